@@ -1,0 +1,14 @@
+//! The crate-wide error type.
+
+use crate::scene::SceneError;
+
+/// Any usanet error; each module's error converts into it.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scene could not be loaded, generated or written.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}
+
+/// `Result` with the crate [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,16 @@
+//! # usanet
+//!
+//! A simulator and gym environment for language-goal robot navigation built around USA-Net
+//! (Bolte et al., "Unified Semantic and Affordance Representations for Robot Memory").
+//!
+//! The pipeline, one module per stage (each depends only on the ones before it):
+//! [`scene`] (formats, generator, ground truth) → [`physics`] (rapier world, robot) → …
+//!
+//! World convention everywhere: **Z-up, right-handed, metres, radians**.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod math;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,16 @@
+//! Scenes: the scene model, loaders (glTF/GLB, Habitat scene datasets), the procedural
+//! apartment generator and exact ground-truth queries.
+//!
+//! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
+
+mod error;
+mod label;
+mod mesh;
+mod model;
+mod object;
+
+pub use self::error::SceneError;
+pub use self::label::label_from_name;
+pub use self::mesh::{Material, Mesh, Texture};
+pub use self::model::Scene;
+pub use self::object::SceneObject;
