@@ -12,5 +12,6 @@
 pub mod error;
 pub mod math;
 pub mod scene;
+pub mod sensor;
 
 pub use error::{Error, Result};

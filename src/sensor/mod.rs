@@ -1,0 +1,22 @@
+//! Sensors: a BVH ray caster over all scene triangles, a pinhole RGB-D + semantic renderer, a
+//! RealSense-like noise model and the SDF-bias model of noisy point clouds.
+//!
+//! Entry points: [`RayCaster`] (first hit of a ray), [`Camera`] + [`Renderer`] (RGB-D +
+//! instance-id frames), [`NoiseConfig`] (depth and pose noise), [`SdfBias`] (expected distance
+//! underestimate).
+
+mod anchor_poses;
+mod camera;
+mod caster;
+mod error;
+mod frame;
+mod ray;
+mod renderer;
+
+pub use self::anchor_poses::AnchorPose;
+pub use self::camera::{Camera, D435_HFOV_DEG, D435_VFOV_DEG, Intrinsics, STRETCH_HEAD_HEIGHT_M};
+pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
+pub use self::error::SensorError;
+pub use self::frame::Frame;
+pub use self::ray::{Ray, RayHit};
+pub use self::renderer::{RenderConfig, Renderer};

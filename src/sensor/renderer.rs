@@ -1,0 +1,353 @@
+//! [`Renderer`]: RGB-D + instance-id images of a scene through a [`Camera`].
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::math::{Vec2, Vec3, Vec4};
+use crate::scene::Scene;
+
+use super::camera::Camera;
+use super::caster::{RayCaster, RayCasterConfig};
+use super::frame::Frame;
+use super::ray::{Ray, RayHit};
+
+/// Shading and output options of a [`Renderer`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RenderConfig {
+    /// Ambient light term (default 0.3): a surface seen edge-on gets `ambient * colour`.
+    pub ambient: f32,
+    /// Headlight (a light at the camera) Lambert term (default 0.7): a surface seen head-on gets
+    /// `(ambient + headlight) * colour`.
+    pub headlight: f32,
+    /// Colour of pixels without a hit (default black).
+    pub background_rgb: [u8; 3],
+    /// Whether to output world-frame normals (default `false`).
+    pub with_normals: bool,
+    /// The BVH options (default: CWBVH, medium quality).
+    pub caster: RayCasterConfig,
+}
+
+impl Default for RenderConfig {
+    fn default() -> Self {
+        Self {
+            ambient: 0.3,
+            headlight: 0.7,
+            background_rgb: [0, 0, 0],
+            with_normals: false,
+            caster: RayCasterConfig::default(),
+        }
+    }
+}
+
+/// What one pixel sees before it is split into channels.
+#[derive(Clone, Copy, Default)]
+struct Sample {
+    depth_m: f32,
+    rgb: [u8; 3],
+    instance_id: u32,
+    normal: Vec3,
+}
+
+/// Renders frames of one scene; owns the scene's [`RayCaster`].
+///
+/// Rendering is parallel over image rows (rayon) and deterministic: every pixel is computed
+/// independently, so the output does not depend on the thread count.
+#[derive(Debug)]
+pub struct Renderer {
+    scene: Arc<Scene>,
+    caster: RayCaster,
+    config: RenderConfig,
+}
+
+impl Renderer {
+    /// Builds the BVH of `scene` (the expensive step) with the default [`RenderConfig`].
+    pub fn new(scene: Arc<Scene>) -> Self {
+        Self::with_config(scene, RenderConfig::default())
+    }
+
+    /// Builds the BVH of `scene` with `config`.
+    pub fn with_config(scene: Arc<Scene>, config: RenderConfig) -> Self {
+        let caster = RayCaster::with_config(&scene, config.caster);
+        Self {
+            scene,
+            caster,
+            config,
+        }
+    }
+
+    /// The scene rendered.
+    pub fn scene(&self) -> &Arc<Scene> {
+        &self.scene
+    }
+
+    /// The ray caster (for custom queries).
+    pub fn caster(&self) -> &RayCaster {
+        &self.caster
+    }
+
+    /// The options.
+    pub fn config(&self) -> &RenderConfig {
+        &self.config
+    }
+
+    /// Renders all channels of one frame.
+    pub fn render(&self, camera: &Camera) -> Frame {
+        let w = camera.intrinsics.width as usize;
+        let n = camera.intrinsics.pixel_count();
+        let mut samples = vec![Sample::default(); n];
+        samples.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+            for (u, s) in row.iter_mut().enumerate() {
+                *s = self.sample(camera, u as u32, v as u32);
+            }
+        });
+        Frame {
+            width: camera.intrinsics.width,
+            height: camera.intrinsics.height,
+            depth_m: samples.iter().map(|s| s.depth_m).collect(),
+            rgb: samples.iter().map(|s| s.rgb).collect(),
+            instance_id: samples.iter().map(|s| s.instance_id).collect(),
+            normals: self
+                .config
+                .with_normals
+                .then(|| samples.iter().map(|s| s.normal).collect()),
+        }
+    }
+
+    /// First-hit depth (metres along the optical axis, 0 = no hit) and global triangle index
+    /// (`u32::MAX` = no hit) of every pixel: the workload the Embree anchor benchmark times.
+    ///
+    /// # Shapes
+    /// `depth_m` and `triangle` have `width * height` elements, row-major.
+    pub fn render_depth_into(&self, camera: &Camera, depth_m: &mut [f32], triangle: &mut [u32]) {
+        let w = camera.intrinsics.width as usize;
+        let origin = camera.position();
+        depth_m
+            .par_chunks_mut(w)
+            .zip(triangle.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(v, (drow, trow))| {
+                for (u, (d, t)) in drow.iter_mut().zip(trow.iter_mut()).enumerate() {
+                    let ray = Ray::new(origin, camera.pixel_direction(u as u32, v as u32));
+                    match self.caster.cast_t(&ray) {
+                        Some((hit_t, tri)) => {
+                            *d = hit_t;
+                            *t = tri;
+                        }
+                        None => {
+                            *d = 0.0;
+                            *t = u32::MAX;
+                        }
+                    }
+                }
+            });
+    }
+
+    fn sample(&self, camera: &Camera, u: u32, v: u32) -> Sample {
+        let dir = camera.pixel_direction(u, v);
+        let ray = Ray::new(camera.position(), dir);
+        match self.caster.cast(&ray) {
+            Some(hit) => {
+                let (rgb, normal) = self.shade(&hit, dir);
+                Sample {
+                    depth_m: hit.t,
+                    rgb,
+                    instance_id: hit.instance_id,
+                    normal,
+                }
+            }
+            None => Sample {
+                rgb: self.config.background_rgb,
+                ..Sample::default()
+            },
+        }
+    }
+
+    /// Colour and camera-facing unit normal of a hit seen along `dir`.
+    fn shade(&self, hit: &RayHit, dir: Vec3) -> ([u8; 3], Vec3) {
+        let mesh = &self.scene.objects[hit.object as usize].meshes[hit.mesh as usize];
+        let corners = mesh.triangles[hit.mesh_triangle as usize];
+        let [a, b, c] = mesh.triangle(hit.mesh_triangle as usize);
+        let (bu, bv) = (hit.barycentric.x, hit.barycentric.y);
+        let bw = 1.0 - bu - bv;
+        let mut color: Vec4 = mesh.material.base_color;
+        if let Some(colors) = &mesh.colors {
+            let [i, j, k] = corners.map(|x| colors.get(x as usize).copied().unwrap_or(Vec4::ONE));
+            color *= bw * i + bu * j + bv * k;
+        }
+        if let (Some(tex), Some(uvs)) = (&mesh.material.base_color_texture, &mesh.uvs) {
+            let [i, j, k] = corners.map(|x| uvs.get(x as usize).copied().unwrap_or(Vec2::ZERO));
+            color *= tex.sample_bilinear(bw * i + bu * j + bv * k);
+        }
+        let mut normal = (b - a).cross(c - a).normalize_or_zero();
+        if normal.dot(dir) > 0.0 {
+            normal = -normal;
+        }
+        let cos = (-normal.dot(dir.normalize_or_zero())).max(0.0);
+        let light = self.config.ambient + self.config.headlight * cos;
+        let rgb = [color.x, color.y, color.z]
+            .map(|x| ((x * light).clamp(0.0, 1.0) * 255.0).round() as u8);
+        (rgb, normal)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Material, Mesh, SceneObject};
+    use crate::sensor::camera::Intrinsics;
+
+    /// An axis-aligned box `[lo, hi]` as 12 outward triangles.
+    fn cuboid(lo: Vec3, hi: Vec3) -> Mesh {
+        let p = |i: u32| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        };
+        let positions = (0..8).map(p).collect();
+        let triangles = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6], // z- / z+
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7], // y- / y+
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5], // x- / x+
+        ];
+        Mesh::new(positions, triangles)
+    }
+
+    fn object(id: u32, mesh: Mesh) -> SceneObject {
+        SceneObject {
+            name: format!("o{id}"),
+            label: "wall".into(),
+            description: None,
+            instance_id: id,
+            meshes: vec![mesh],
+        }
+    }
+
+    /// A wall (front face at x = 3) and a thin plate (front face at x = 2) in front of part of it.
+    fn scene() -> Arc<Scene> {
+        let wall = cuboid(Vec3::new(3.0, -50.0, -50.0), Vec3::new(3.1, 50.0, 50.0))
+            .with_material(Material::from_rgb(0.8, 0.2, 0.4));
+        let block = cuboid(Vec3::new(2.0, 0.2, -0.3), Vec3::new(2.00005, 0.6, 0.3))
+            .with_material(Material::from_rgb(0.1, 0.9, 0.5));
+        Arc::new(Scene::from_objects(vec![object(5, wall), object(7, block)]))
+    }
+
+    #[test]
+    fn depth_is_planar_distance_and_ids_match() {
+        let r = Renderer::with_config(
+            scene(),
+            RenderConfig {
+                with_normals: true,
+                ..Default::default()
+            },
+        );
+        let intr = Intrinsics::d435(96, 64);
+        for yaw in [0.0f32, 0.4, -0.6] {
+            let cam = Camera::from_yaw_pitch(intr, Vec3::ZERO, yaw, 0.1);
+            let f = r.render(&cam);
+            let mut block_pixels = 0;
+            for v in 0..intr.height {
+                for u in 0..intr.width {
+                    let i = f.index(u, v);
+                    let dir = cam.pixel_direction(u, v);
+                    // Analytic: where does the pixel ray meet the box front face, else the wall?
+                    let tb = 2.0 / dir.x;
+                    let pb = tb * dir;
+                    let (want_t, want_id) =
+                        if (0.2..=0.6).contains(&pb.y) && (-0.3..=0.3).contains(&pb.z) {
+                            (tb, 7)
+                        } else {
+                            (3.0 / dir.x, 5)
+                        };
+                    // Pixels within a hair of the block's silhouette may go either way.
+                    let near_edge = [pb.y - 0.2, pb.y - 0.6, pb.z + 0.3, pb.z - 0.3]
+                        .iter()
+                        .any(|e| e.abs() < 1e-4);
+                    if near_edge {
+                        continue;
+                    }
+                    assert_eq!(f.instance_id[i], want_id, "pixel ({u},{v}) yaw {yaw}");
+                    assert!(
+                        (f.depth_m[i] - want_t).abs() < 2e-6 * want_t,
+                        "{} vs {want_t}",
+                        f.depth_m[i]
+                    );
+                    block_pixels += usize::from(want_id == 7);
+                    let n = f.normals.as_ref().unwrap()[i];
+                    assert!((n - Vec3::NEG_X).length() < 1e-6);
+                }
+            }
+            if yaw == 0.0 {
+                assert!(block_pixels > 20, "block not in view: {block_pixels}");
+            }
+        }
+    }
+
+    #[test]
+    fn colour_is_material_times_lambert() {
+        let r = Renderer::new(scene());
+        let intr = Intrinsics::new(40.0, 40.0, 40.0, 20.0, 80, 40).unwrap();
+        let cam = Camera::from_yaw_pitch(intr, Vec3::new(0.0, -5.0, 0.0), 0.0, 0.0);
+        let f = r.render(&cam);
+        for (u, v) in [(39u32, 19u32), (0, 0), (79, 39), (60, 10)] {
+            let dir = cam.pixel_direction(u, v);
+            let cos = 1.0 / dir.length();
+            let light = 0.3 + 0.7 * cos;
+            let want = [0.8f32, 0.2, 0.4].map(|c| ((c * light) * 255.0).round() as u8);
+            let got = f.rgb[f.index(u, v)];
+            for k in 0..3 {
+                assert!(
+                    got[k].abs_diff(want[k]) <= 1,
+                    "pixel ({u},{v}): {got:?} vs {want:?}"
+                );
+            }
+        }
+        // Near the centre the wall is seen head-on: exactly the base colour.
+        assert_eq!(f.rgb[f.index(40, 20)], [204, 51, 102]);
+    }
+
+    #[test]
+    fn misses_are_masked_and_threads_do_not_matter() {
+        let r = Renderer::new(scene());
+        let intr = Intrinsics::d435(64, 48);
+        // Looking away from everything.
+        let away = r.render(&Camera::from_yaw_pitch(
+            intr,
+            Vec3::ZERO,
+            std::f32::consts::PI,
+            0.0,
+        ));
+        assert!(away.depth_m.iter().all(|&d| d == 0.0));
+        assert!(away.instance_id.iter().all(|&i| i == 0));
+        assert!(away.valid_mask().iter().all(|&m| !m));
+        let cam = Camera::from_yaw_pitch(intr, Vec3::ZERO, 0.2, 0.0);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| r.render(&cam));
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap()
+            .install(|| r.render(&cam));
+        assert_eq!(one, two);
+        let mut d = vec![0.0; intr.pixel_count()];
+        let mut t = vec![0; intr.pixel_count()];
+        r.render_depth_into(&cam, &mut d, &mut t);
+        assert_eq!(d, one.depth_m);
+    }
+}
