@@ -1,8 +1,10 @@
 //! [`RayCaster`]: first-hit ray casting against every triangle of a [`Scene`] through one BVH.
 //!
-//! The BVH is [`obvhs`]'s compressed-wide BVH (CWBVH, 8-wide nodes traversed with SSE), built
-//! with PLOC plus reinsertion. It was chosen by measurement against obvhs's binary BVH and
-//! parry's BVH on the anchor scene (see `BENCHMARKS.md`, section "Renderer").
+//! The BVH is built by [`obvhs`] (PLOC plus reinsertion). Camera rays traverse a flattened copy
+//! of its binary tree as 16-ray packets (4 x 4 pixel tiles, 16-lane AVX-512 code, see
+//! `packet.rs`); single rays use obvhs's own traversal. This was chosen by measurement against
+//! obvhs's compressed-wide BVH (CWBVH) with single-ray traversal and parry's BVH on the
+//! Embree anchor's scene (see `BENCHMARKS.md`, section "Renderer").
 
 use obvhs::{
     BvhBuildParams, bvh2::Bvh2, cwbvh::CwBvh, ray::Ray as ObRay, ray::RayHit as ObHit,
@@ -14,16 +16,19 @@ use serde::{Deserialize, Serialize};
 use crate::math::{Vec2, Vec3};
 use crate::scene::Scene;
 
+use super::packet::{LANES, Packet, PacketBvh};
 use super::ray::{Ray, RayHit};
 
 /// Which BVH layout a [`RayCaster`] builds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BvhLayout {
-    /// obvhs compressed-wide BVH (8 children per node, quantised boxes); the fastest measured.
-    #[default]
+    /// obvhs compressed-wide BVH (8 children per node, quantised boxes), single-ray traversal:
+    /// the fastest for scattered rays.
     Cwbvh,
-    /// obvhs binary BVH with multi-triangle leaves.
+    /// obvhs binary BVH with multi-triangle leaves; coherent rays (camera tiles) traverse it as
+    /// 16-ray packets (the fastest measured for camera rays, so the default).
+    #[default]
     Bvh2,
 }
 
@@ -54,7 +59,7 @@ impl BvhQuality {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RayCasterConfig {
-    /// BVH layout; default [`BvhLayout::Cwbvh`].
+    /// BVH layout; default [`BvhLayout::Bvh2`].
     pub layout: BvhLayout,
     /// Build effort; default [`BvhQuality::Medium`].
     pub quality: BvhQuality,
@@ -85,6 +90,8 @@ pub struct RayCaster {
     triangles: Vec<RtTriangle>,
     /// Provenance of `triangles[i]`.
     refs: Vec<TriangleRef>,
+    /// Packet-traversal copy of a binary tree, when there is one.
+    packet: Option<PacketBvh>,
 }
 
 impl std::fmt::Debug for RayCaster {
@@ -148,15 +155,20 @@ impl RayCaster {
                 }
             }
         };
-        let triangles = order
+        let triangles: Vec<RtTriangle> = order
             .iter()
             .map(|&i| RtTriangle::from(&tris[i as usize]))
             .collect();
         let refs = order.iter().map(|&i| refs[i as usize]).collect();
+        let packet = match &tree {
+            Tree::Binary(bvh) => PacketBvh::from_bvh2(bvh, &triangles),
+            Tree::Cw(_) => None,
+        };
         Self {
             tree,
             triangles,
             refs,
+            packet,
         }
     }
 
@@ -186,11 +198,56 @@ impl RayCaster {
     /// The first triangle `ray` hits within `[0, ray.t_max]`, or `None`.
     pub fn cast(&self, ray: &Ray) -> Option<RayHit> {
         let (t, slot) = self.closest(ray)?;
+        Some(self.hit_from_slot(ray, t, slot))
+    }
+
+    /// Closest hits `(t, BVH slot)` of 16 unbounded rays from one origin (`slot == u32::MAX`:
+    /// no hit), as a packet when the tree allows it.
+    #[inline]
+    pub(crate) fn cast_tile(
+        &self,
+        origin: Vec3,
+        dirs: &[Vec3; LANES],
+    ) -> ([f32; LANES], [u32; LANES]) {
+        match &self.packet {
+            Some(bvh) => {
+                let mut d = [[0.0; LANES]; 3];
+                for (l, v) in dirs.iter().enumerate() {
+                    d[0][l] = v.x;
+                    d[1][l] = v.y;
+                    d[2][l] = v.z;
+                }
+                let mut p = Packet::new(origin.to_array(), d);
+                bvh.traverse(&mut p);
+                (p.t, p.slot)
+            }
+            None => {
+                let mut t = [f32::INFINITY; LANES];
+                let mut slot = [u32::MAX; LANES];
+                for (l, d) in dirs.iter().enumerate() {
+                    if let Some((ht, hs)) = self.closest(&Ray::new(origin, *d)) {
+                        t[l] = ht;
+                        slot[l] = hs;
+                    }
+                }
+                (t, slot)
+            }
+        }
+    }
+
+    /// The global triangle index of BVH slot `slot`.
+    #[inline]
+    pub(crate) fn global_triangle(&self, slot: u32) -> u32 {
+        self.refs[slot as usize].triangle
+    }
+
+    /// The full hit record of `ray` hitting BVH slot `slot` at `t`.
+    pub(crate) fn hit_from_slot(&self, ray: &Ray, t: f32, slot: u32) -> RayHit {
         let tri = &self.triangles[slot as usize];
         let r = self.refs[slot as usize];
         let ob = ObRay::new(vec3a(ray.origin), vec3a(ray.direction), 0.0, ray.t_max);
         let uv = tri.compute_barycentric(&ob);
-        Some(RayHit {
+        RayHit {
             t,
             triangle: r.triangle,
             object: r.object,
@@ -198,7 +255,27 @@ impl RayCaster {
             mesh_triangle: r.mesh_triangle,
             instance_id: r.instance_id,
             barycentric: Vec2::new(uv.x, uv.y),
-        })
+        }
+    }
+
+    /// Casts unbounded rays that share `origin` (such as one camera's pixel rays, best in 4 x 4
+    /// pixel tiles, 16 consecutive directions per tile), 16 at a time as packets, in parallel.
+    /// Same results as [`RayCaster::cast`] per ray (up to ties between coincident triangles).
+    ///
+    /// # Shapes
+    /// `out.len() == directions.len()`; extra elements of either are ignored.
+    pub fn cast_from_origin(&self, origin: Vec3, directions: &[Vec3], out: &mut [Option<RayHit>]) {
+        out.par_chunks_mut(LANES)
+            .zip(directions.par_chunks(LANES))
+            .for_each(|(o, d)| {
+                let mut dirs = [d[0]; LANES];
+                dirs[..d.len()].copy_from_slice(d);
+                let (t, slot) = self.cast_tile(origin, &dirs);
+                for (l, o) in o.iter_mut().enumerate().take(d.len()) {
+                    *o = (slot[l] != u32::MAX)
+                        .then(|| self.hit_from_slot(&Ray::new(origin, dirs[l]), t[l], slot[l]));
+                }
+            });
     }
 
     /// Only the hit distance `t` and the global triangle index (the Embree benchmark's output).
@@ -344,6 +421,50 @@ mod tests {
                 }
             }
             assert!(hits > 200, "too few hits to be a test: {hits}");
+        }
+    }
+
+    #[test]
+    fn packets_match_single_rays() {
+        use rand::{Rng, SeedableRng};
+        let scene = random_scene(3000, 4);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
+            let caster = RayCaster::with_config(
+                &scene,
+                RayCasterConfig {
+                    layout,
+                    ..Default::default()
+                },
+            );
+            let origin = Vec3::new(-0.5, 0.4, 0.6);
+            // Coherent bundles and scattered directions, 1003 rays (a partial last packet).
+            let dirs: Vec<Vec3> = (0..1003)
+                .map(|i| {
+                    let base = Vec3::new(1.0, 0.1 * (i / 16) as f32 / 60.0, 0.0);
+                    if i % 5 == 0 {
+                        Vec3::new(rng.random(), rng.random(), rng.random()) - 0.3
+                    } else {
+                        base + 0.01 * Vec3::new(0.0, (i % 4) as f32, (i % 16 / 4) as f32)
+                    }
+                })
+                .collect();
+            let mut out = vec![None; dirs.len()];
+            caster.cast_from_origin(origin, &dirs, &mut out);
+            let mut hits = 0;
+            for (d, o) in dirs.iter().zip(&out) {
+                let single = caster.cast(&Ray::new(origin, *d));
+                assert_eq!(single.is_some(), o.is_some());
+                if let (Some(a), Some(b)) = (single, o) {
+                    hits += 1;
+                    assert!((a.t - b.t).abs() <= 1e-6 * a.t, "{} vs {}", a.t, b.t);
+                    assert!(a.triangle == b.triangle || (a.t - b.t).abs() == 0.0);
+                    assert!(
+                        (a.barycentric - b.barycentric).length() < 1e-3 || a.triangle != b.triangle
+                    );
+                }
+            }
+            assert!(hits > 300, "{hits}");
         }
     }
 

@@ -10,6 +10,7 @@ mod camera;
 mod caster;
 mod error;
 mod frame;
+mod packet;
 mod ray;
 mod renderer;
 

@@ -26,7 +26,7 @@ pub struct RenderConfig {
     pub background_rgb: [u8; 3],
     /// Whether to output world-frame normals (default `false`).
     pub with_normals: bool,
-    /// The BVH options (default: CWBVH, medium quality).
+    /// The BVH options (default: binary BVH with packet traversal, medium quality).
     pub caster: RayCasterConfig,
 }
 
@@ -95,13 +95,27 @@ impl Renderer {
 
     /// Renders all channels of one frame.
     pub fn render(&self, camera: &Camera) -> Frame {
-        let w = camera.intrinsics.width as usize;
         let n = camera.intrinsics.pixel_count();
         let mut samples = vec![Sample::default(); n];
-        samples.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-            for (u, s) in row.iter_mut().enumerate() {
-                *s = self.sample(camera, u as u32, v as u32);
-            }
+        let background = self.config.background_rgb;
+        self.for_each_tile_row(camera, &mut samples, |s, dir, t, slot| {
+            *s = if slot == u32::MAX {
+                Sample {
+                    rgb: background,
+                    ..Sample::default()
+                }
+            } else {
+                let hit = self
+                    .caster
+                    .hit_from_slot(&Ray::new(camera.position(), dir), t, slot);
+                let (rgb, normal) = self.shade(&hit, dir);
+                Sample {
+                    depth_m: t,
+                    rgb,
+                    instance_id: hit.instance_id,
+                    normal,
+                }
+            };
         });
         Frame {
             width: camera.intrinsics.width,
@@ -120,49 +134,50 @@ impl Renderer {
     /// (`u32::MAX` = no hit) of every pixel: the workload the Embree anchor benchmark times.
     ///
     /// # Shapes
-    /// `depth_m` and `triangle` have `width * height` elements, row-major.
-    pub fn render_depth_into(&self, camera: &Camera, depth_m: &mut [f32], triangle: &mut [u32]) {
+    /// `out` has `width * height` elements, row-major: `(depth_m, triangle)`.
+    pub fn render_depth_into(&self, camera: &Camera, out: &mut [(f32, u32)]) {
+        self.for_each_tile_row(camera, out, |o, _dir, t, slot| {
+            *o = if slot == u32::MAX {
+                (0.0, u32::MAX)
+            } else {
+                (t, self.caster.global_triangle(slot))
+            };
+        });
+    }
+
+    /// Casts every pixel ray of `camera` in 4 x 4 tiles (parallel over rows of tiles) and calls
+    /// `f(out[pixel], direction, t, bvh_slot)` for each pixel (`slot == u32::MAX`: no hit).
+    fn for_each_tile_row<T: Send, F>(&self, camera: &Camera, out: &mut [T], f: F)
+    where
+        F: Fn(&mut T, Vec3, f32, u32) + Sync,
+    {
+        const TILE: usize = 4;
         let w = camera.intrinsics.width as usize;
+        let h = camera.intrinsics.height as usize;
         let origin = camera.position();
-        depth_m
-            .par_chunks_mut(w)
-            .zip(triangle.par_chunks_mut(w))
+        out[..w * h]
+            .par_chunks_mut(TILE * w)
             .enumerate()
-            .for_each(|(v, (drow, trow))| {
-                for (u, (d, t)) in drow.iter_mut().zip(trow.iter_mut()).enumerate() {
-                    let ray = Ray::new(origin, camera.pixel_direction(u as u32, v as u32));
-                    match self.caster.cast_t(&ray) {
-                        Some((hit_t, tri)) => {
-                            *d = hit_t;
-                            *t = tri;
-                        }
-                        None => {
-                            *d = 0.0;
-                            *t = u32::MAX;
+            .for_each(|(tile_row, rows)| {
+                let v0 = tile_row * TILE;
+                let rows_here = rows.len() / w;
+                for u0 in (0..w).step_by(TILE) {
+                    let mut dirs = [Vec3::ZERO; TILE * TILE];
+                    for (l, d) in dirs.iter_mut().enumerate() {
+                        // Lanes outside the image repeat the last pixel (results ignored).
+                        let u = (u0 + l % TILE).min(w - 1);
+                        let v = (v0 + l / TILE).min(v0 + rows_here - 1);
+                        *d = camera.pixel_direction(u as u32, v as u32);
+                    }
+                    let (t, slot) = self.caster.cast_tile(origin, &dirs);
+                    for l in 0..TILE * TILE {
+                        let (du, dv) = (l % TILE, l / TILE);
+                        if u0 + du < w && dv < rows_here {
+                            f(&mut rows[dv * w + u0 + du], dirs[l], t[l], slot[l]);
                         }
                     }
                 }
             });
-    }
-
-    fn sample(&self, camera: &Camera, u: u32, v: u32) -> Sample {
-        let dir = camera.pixel_direction(u, v);
-        let ray = Ray::new(camera.position(), dir);
-        match self.caster.cast(&ray) {
-            Some(hit) => {
-                let (rgb, normal) = self.shade(&hit, dir);
-                Sample {
-                    depth_m: hit.t,
-                    rgb,
-                    instance_id: hit.instance_id,
-                    normal,
-                }
-            }
-            None => Sample {
-                rgb: self.config.background_rgb,
-                ..Sample::default()
-            },
-        }
     }
 
     /// Colour and camera-facing unit normal of a hit seen along `dir`.
@@ -345,9 +360,8 @@ mod tests {
             .unwrap()
             .install(|| r.render(&cam));
         assert_eq!(one, two);
-        let mut d = vec![0.0; intr.pixel_count()];
-        let mut t = vec![0; intr.pixel_count()];
-        r.render_depth_into(&cam, &mut d, &mut t);
-        assert_eq!(d, one.depth_m);
+        let mut d = vec![(0.0, 0); intr.pixel_count()];
+        r.render_depth_into(&cam, &mut d);
+        assert_eq!(d.iter().map(|x| x.0).collect::<Vec<_>>(), one.depth_m);
     }
 }

@@ -1,5 +1,7 @@
 //! The `usanet` command-line tool.
 
+mod sensor_cmd;
+
 use clap::{Parser, Subcommand};
 
 /// usanet: scenes, sensors, USA-Net maps, planners and a gym environment for language-goal
@@ -12,9 +14,15 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Performance benchmarks, printed as JSON.
+    #[command(subcommand)]
+    Bench(sensor_cmd::BenchCommand),
+}
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
+    }
 }

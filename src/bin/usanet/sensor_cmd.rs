@@ -1,0 +1,250 @@
+//! `usanet bench render` and `usanet bias`: the sensor module's commands.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand};
+use usanet::math::{Mat4, Vec3, Vec4};
+use usanet::scene::{Material, Mesh, Scene, SceneObject};
+use usanet::sensor::{
+    AnchorPose, BvhLayout, BvhQuality, Camera, RayCasterConfig, RenderConfig, Renderer,
+};
+
+/// `usanet bench ...`: performance measurements printed as JSON.
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Primary-ray throughput of the renderer on a scene and a pose file (the Embree anchor's
+    /// workload: one ray per pixel centre, first hit only).
+    Render(BenchRenderArgs),
+}
+
+/// Arguments of `usanet bench render`.
+#[derive(Args)]
+pub struct BenchRenderArgs {
+    /// Scene file (glTF/GLB).
+    scene: PathBuf,
+    /// Pose file: the anchor's `scene.json` (`camera.poses`, in the scene file's own frame).
+    #[arg(long)]
+    poses: PathBuf,
+    /// Image width (pixels); intrinsics fx = fy = W/2, cx = W/2, cy = H/2.
+    #[arg(long, default_value_t = 160)]
+    width: u32,
+    /// Image height (pixels).
+    #[arg(long, default_value_t = 120)]
+    height: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Timed sweeps over all poses (median reported), after one warm-up sweep.
+    #[arg(long, default_value_t = 5)]
+    reps: usize,
+    /// BVH layout.
+    #[arg(long, value_enum, default_value = "bvh2")]
+    layout: LayoutArg,
+    /// BVH build effort.
+    #[arg(long, value_enum, default_value = "medium")]
+    quality: QualityArg,
+    /// Print JSON (the only output format; kept for the documented command line).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LayoutArg {
+    Cwbvh,
+    Bvh2,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum QualityArg {
+    Fast,
+    Medium,
+    High,
+}
+
+/// Runs `usanet bench ...`.
+pub fn run_bench(cmd: BenchCommand) -> anyhow::Result<()> {
+    match cmd {
+        BenchCommand::Render(args) => bench_render(args),
+    }
+}
+
+/// Reads a GLB/glTF scene: one object per mesh node, positions mapped by the node's world
+/// transform and then `world_from_file`, material base colours kept.
+// TODO: switch to `usanet::scene::load_scene` once the lead's loader is merged.
+fn read_gltf(path: &Path, world_from_file: &Mat4) -> anyhow::Result<Scene> {
+    let (doc, buffers, _images) =
+        gltf::import(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut objects = Vec::new();
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .with_context(|| format!("{}: no scene", path.display()))?;
+    let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, *world_from_file)).collect();
+    while let Some((node, parent)) = stack.pop() {
+        let world_from_node = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        for child in node.children() {
+            stack.push((child, world_from_node));
+        }
+        let Some(mesh) = node.mesh() else { continue };
+        let mut meshes = Vec::new();
+        for prim in mesh.primitives() {
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let positions: Vec<Vec3> = reader
+                .read_positions()
+                .with_context(|| {
+                    format!("{}: mesh {:?} has no POSITION", path.display(), mesh.name())
+                })?
+                .map(Vec3::from)
+                .collect();
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            let triangles = indices
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            let c = prim.material().pbr_metallic_roughness().base_color_factor();
+            let mut m = Mesh::new(positions, triangles).with_material(Material {
+                base_color: Vec4::from(c),
+                base_color_texture: None,
+            });
+            m.transform(&world_from_node);
+            meshes.push(m);
+        }
+        let name = node.name().unwrap_or("object").to_string();
+        objects.push(SceneObject {
+            label: usanet::scene::label_from_name(&name),
+            name,
+            description: None,
+            instance_id: 0,
+            meshes,
+        });
+    }
+    // Deterministic order and ids: by node name.
+    objects.sort_by(|a, b| a.name.cmp(&b.name));
+    for (i, o) in objects.iter_mut().enumerate() {
+        o.instance_id = i as u32 + 1;
+    }
+    Ok(Scene::from_objects(objects))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
+    let _ = args.json;
+    if args.reps == 0 {
+        bail!("--reps must be >= 1");
+    }
+    let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
+    if threads == 0 {
+        bail!("--threads must be >= 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    // The scene in usanet's Z-up frame; the poses (file frame) are mapped the same way.
+    let world_from_file = usanet::math::z_up_from_y_up();
+    let t_load = Instant::now();
+    let scene = Arc::new(read_gltf(&args.scene, &world_from_file)?);
+    let load_s = t_load.elapsed().as_secs_f64();
+    let poses = AnchorPose::load_all(&args.poses)?;
+    let intr = AnchorPose::intrinsics(args.width, args.height)?;
+    let cameras: Vec<Camera> = poses
+        .iter()
+        .map(|p| p.camera(intr, &world_from_file))
+        .collect::<Result<_, _>>()?;
+    let config = RenderConfig {
+        caster: RayCasterConfig {
+            layout: match args.layout {
+                LayoutArg::Cwbvh => BvhLayout::Cwbvh,
+                LayoutArg::Bvh2 => BvhLayout::Bvh2,
+            },
+            quality: match args.quality {
+                QualityArg::Fast => BvhQuality::Fast,
+                QualityArg::Medium => BvhQuality::Medium,
+                QualityArg::High => BvhQuality::High,
+            },
+        },
+        ..RenderConfig::default()
+    };
+    // BVH build: median of 3 builds.
+    let mut builds = Vec::new();
+    let mut renderer = None;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let r = pool.install(|| Renderer::with_config(scene.clone(), config));
+        builds.push(t.elapsed().as_secs_f64());
+        renderer = Some(r);
+    }
+    let renderer = renderer.context("no build")?;
+    let n = intr.pixel_count();
+    let mut hits_buf = vec![vec![(0.0f32, 0u32); n]; cameras.len()];
+    let sweep = |out: &mut [Vec<(f32, u32)>]| {
+        let t = Instant::now();
+        pool.install(|| {
+            for (cam, o) in cameras.iter().zip(out.iter_mut()) {
+                renderer.render_depth_into(cam, o);
+            }
+        });
+        t.elapsed().as_secs_f64()
+    };
+    sweep(&mut hits_buf);
+    let times: Vec<f64> = (0..args.reps).map(|_| sweep(&mut hits_buf)).collect();
+    let depth: Vec<Vec<f32>> = hits_buf
+        .iter()
+        .map(|f| f.iter().map(|h| h.0).collect())
+        .collect();
+    let sweep_s = median(times.clone());
+    let rays = (cameras.len() * n) as f64;
+    let hits = depth.iter().flatten().filter(|&&d| d > 0.0).count();
+    let depth_sum: f64 = depth.iter().flatten().map(|&d| f64::from(d)).sum();
+    // Full frames (depth + RGB + ids), for reference.
+    let full_times: Vec<f64> = (0..args.reps.min(3))
+        .map(|_| {
+            let t = Instant::now();
+            pool.install(|| {
+                for cam in &cameras {
+                    std::hint::black_box(renderer.render(cam));
+                }
+            });
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let full_s = median(full_times);
+    let out = serde_json::json!({
+        "scene": args.scene,
+        "triangles": scene.triangle_count(),
+        "objects": scene.objects.len(),
+        "poses": cameras.len(),
+        "width": args.width,
+        "height": args.height,
+        "threads": threads,
+        "layout": format!("{:?}", config.caster.layout).to_lowercase(),
+        "quality": format!("{:?}", config.caster.quality).to_lowercase(),
+        "reps": args.reps,
+        "rays_per_s": rays / sweep_s,
+        "ms_per_frame": 1e3 * sweep_s / cameras.len() as f64,
+        "sweep_s": times,
+        "bvh_build_s": median(builds.clone()),
+        "bvh_build_runs_s": builds,
+        "scene_load_s": load_s,
+        "hit_fraction": hits as f64 / rays,
+        "mean_depth_m": depth_sum / hits.max(1) as f64,
+        "full_render_rays_per_s": rays / full_s,
+        "full_render_ms_per_frame": 1e3 * full_s / cameras.len() as f64,
+    });
+    println!("{out}");
+    Ok(())
+}
