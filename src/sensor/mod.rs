@@ -10,6 +10,7 @@ mod camera;
 mod caster;
 mod error;
 mod frame;
+mod noise;
 mod packet;
 mod ray;
 mod renderer;
@@ -19,5 +20,6 @@ pub use self::camera::{Camera, D435_HFOV_DEG, D435_VFOV_DEG, Intrinsics, STRETCH
 pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
 pub use self::error::SensorError;
 pub use self::frame::Frame;
+pub use self::noise::{DepthNoiseConfig, NoiseConfig, NoiseModel, PoseNoiseConfig};
 pub use self::ray::{Ray, RayHit};
 pub use self::renderer::{RenderConfig, Renderer};
