@@ -6,20 +6,24 @@
 //! underestimate).
 
 mod anchor_poses;
+mod bias;
 mod camera;
 mod caster;
 mod error;
 mod frame;
 mod noise;
 mod packet;
+mod plot;
 mod ray;
 mod renderer;
 
 pub use self::anchor_poses::AnchorPose;
+pub use self::bias::{SdfBias, erfc, expected_nearest_distance, monte_carlo_nearest_distance};
 pub use self::camera::{Camera, D435_HFOV_DEG, D435_VFOV_DEG, Intrinsics, STRETCH_HEAD_HEIGHT_M};
 pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
 pub use self::error::SensorError;
 pub use self::frame::Frame;
 pub use self::noise::{DepthNoiseConfig, NoiseConfig, NoiseModel, PoseNoiseConfig};
+pub use self::plot::{LinePlot, Series};
 pub use self::ray::{Ray, RayHit};
 pub use self::renderer::{RenderConfig, Renderer};

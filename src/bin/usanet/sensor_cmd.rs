@@ -248,3 +248,123 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
     println!("{out}");
     Ok(())
 }
+
+/// Arguments of `usanet bias`.
+#[derive(Args)]
+pub struct BiasArgs {
+    /// Point noise sigma_C (metres), per axis.
+    #[arg(long, default_value_t = 0.01)]
+    sigma_c: f64,
+    /// True distance d from the query point to the points' centre (metres).
+    #[arg(long, default_value_t = 1.0)]
+    distance: f64,
+    /// Largest number of aggregated points N on the curve.
+    #[arg(long, default_value_t = 10000)]
+    max_points: u64,
+    /// Output folder (created): `bias.csv`, `bias.png`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Monte Carlo trials per decade N (0 = no Monte Carlo check).
+    #[arg(long, default_value_t = 300)]
+    mc_trials: u32,
+    /// Monte Carlo seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Also print the estimator's correction for this noise preset
+    /// (`none`, `realsense`, `realsense_bad_pose`)...
+    #[arg(long)]
+    noise: Option<String>,
+    /// ... at this typical depth (metres) ...
+    #[arg(long, default_value_t = 2.0)]
+    depth: f64,
+    /// ... and this fused point density (points per square metre of surface).
+    #[arg(long, default_value_t = 10000.0)]
+    points_per_m2: f64,
+}
+
+/// Runs `usanet bias`: the SDF-bias curve (CSV + PNG) and optionally the estimator.
+pub fn run_bias(args: BiasArgs) -> anyhow::Result<()> {
+    use usanet::sensor::{
+        LinePlot, NoiseConfig, SdfBias, Series, expected_nearest_distance,
+        monte_carlo_nearest_distance,
+    };
+    if args.max_points == 0 {
+        bail!("--max-points must be >= 1");
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    // ~20 points per decade, deduplicated.
+    let decades = (args.max_points as f64).log10();
+    let steps = (decades * 20.0).ceil().max(1.0) as usize;
+    let mut ns: Vec<u64> = (0..=steps)
+        .map(|i| 10f64.powf(decades * i as f64 / steps as f64).round() as u64)
+        .collect();
+    ns.dedup();
+    let mut csv =
+        String::from("n_points,expected_nearest_m,expected_bias_m,mc_nearest_m,mc_stderr_m\n");
+    let mut curve = Vec::new();
+    let mut mc_points = Vec::new();
+    let mut max_z = 0.0f64;
+    for &n in &ns {
+        let e = expected_nearest_distance(args.sigma_c, args.distance, n)?;
+        let is_decade = (n as f64).log10().fract() == 0.0 || n == args.max_points;
+        let (mc, se) = if args.mc_trials > 0 && is_decade {
+            let (m, s) = monte_carlo_nearest_distance(
+                args.sigma_c,
+                args.distance,
+                n,
+                args.mc_trials,
+                args.seed ^ n,
+            );
+            mc_points.push((n as f64, args.distance - m));
+            max_z = max_z.max((m - e).abs() / s.max(1e-300));
+            (format!("{m}"), format!("{s}"))
+        } else {
+            (String::new(), String::new())
+        };
+        csv.push_str(&format!("{n},{e},{},{mc},{se}\n", args.distance - e));
+        curve.push((n as f64, args.distance - e));
+    }
+    let csv_path = args.out.join("bias.csv");
+    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+    let png_path = args.out.join("bias.png");
+    LinePlot {
+        width: 720,
+        height: 480,
+        series: vec![
+            Series {
+                points: curve,
+                rgb: [30, 90, 200],
+                line: true,
+            },
+            Series {
+                points: mc_points,
+                rgb: [220, 40, 40],
+                line: false,
+            },
+        ],
+    }
+    .save_png(&png_path)?;
+    let mut out = serde_json::json!({
+        "csv": csv_path,
+        "png": png_path,
+        "sigma_c_m": args.sigma_c,
+        "distance_m": args.distance,
+        "bias_at_max_points_m": args.distance - expected_nearest_distance(args.sigma_c, args.distance, args.max_points)?,
+        "mc_max_abs_z": max_z,
+    });
+    if let Some(name) = &args.noise {
+        let cfg = NoiseConfig::preset(name)?;
+        let est = SdfBias::from_noise(&cfg, args.depth, args.points_per_m2)?;
+        out["estimator"] = serde_json::json!({
+            "noise": name,
+            "sigma_d_m": est.sigma_d_m,
+            "sigma_p_m": est.sigma_p_m,
+            "sigma_c_m": est.sigma_c_m,
+            "points": est.points,
+            "correction_m": est.correction_m(args.distance)?,
+        });
+    }
+    println!("{out}");
+    Ok(())
+}
