@@ -120,7 +120,7 @@ impl LinePlot {
         let (y_lo, y_hi) = (y_lo - pad, y_hi + pad);
         let (left, right, top, bottom) = (
             70.0,
-            self.width as f64 - 20.0,
+            self.width as f64 - 50.0,
             20.0,
             self.height as f64 - 40.0,
         );
