@@ -75,6 +75,16 @@ struct TriangleRef {
     instance_id: u32,
 }
 
+/// Closest hits of one packet of rays (`slot == u32::MAX`: no hit).
+pub(crate) struct TileHits {
+    /// Hit parameters.
+    pub(crate) t: [f32; LANES],
+    /// BVH slots hit.
+    pub(crate) slot: [u32; LANES],
+    /// Barycentric `(u, v)` per lane.
+    pub(crate) bary: [[f32; LANES]; 2],
+}
+
 enum Tree {
     Cw(CwBvh),
     Binary(Bvh2),
@@ -198,17 +208,13 @@ impl RayCaster {
     /// The first triangle `ray` hits within `[0, ray.t_max]`, or `None`.
     pub fn cast(&self, ray: &Ray) -> Option<RayHit> {
         let (t, slot) = self.closest(ray)?;
-        Some(self.hit_from_slot(ray, t, slot))
+        Some(self.hit_record(t, slot, self.barycentric(ray, slot)))
     }
 
-    /// Closest hits `(t, BVH slot)` of 16 unbounded rays from one origin (`slot == u32::MAX`:
-    /// no hit), as a packet when the tree allows it.
+    /// Closest hits of [`LANES`] unbounded rays from one origin, as a packet when the tree
+    /// allows it.
     #[inline]
-    pub(crate) fn cast_tile(
-        &self,
-        origin: Vec3,
-        dirs: &[Vec3; LANES],
-    ) -> ([f32; LANES], [u32; LANES]) {
+    pub(crate) fn cast_tile(&self, origin: Vec3, dirs: &[Vec3; LANES]) -> TileHits {
         match &self.packet {
             Some(bvh) => {
                 let mut d = [[0.0; LANES]; 3];
@@ -219,18 +225,29 @@ impl RayCaster {
                 }
                 let mut p = Packet::new(origin.to_array(), d);
                 bvh.traverse(&mut p);
-                (p.t, p.slot)
+                TileHits {
+                    t: p.t,
+                    slot: p.slot,
+                    bary: p.bary,
+                }
             }
             None => {
-                let mut t = [f32::INFINITY; LANES];
-                let mut slot = [u32::MAX; LANES];
+                let mut hits = TileHits {
+                    t: [f32::INFINITY; LANES],
+                    slot: [u32::MAX; LANES],
+                    bary: [[0.0; LANES]; 2],
+                };
                 for (l, d) in dirs.iter().enumerate() {
-                    if let Some((ht, hs)) = self.closest(&Ray::new(origin, *d)) {
-                        t[l] = ht;
-                        slot[l] = hs;
+                    let ray = Ray::new(origin, *d);
+                    if let Some((t, slot)) = self.closest(&ray) {
+                        let uv = self.barycentric(&ray, slot);
+                        hits.t[l] = t;
+                        hits.slot[l] = slot;
+                        hits.bary[0][l] = uv.x;
+                        hits.bary[1][l] = uv.y;
                     }
                 }
-                (t, slot)
+                hits
             }
         }
     }
@@ -241,12 +258,17 @@ impl RayCaster {
         self.refs[slot as usize].triangle
     }
 
-    /// The full hit record of `ray` hitting BVH slot `slot` at `t`.
-    pub(crate) fn hit_from_slot(&self, ray: &Ray, t: f32, slot: u32) -> RayHit {
-        let tri = &self.triangles[slot as usize];
-        let r = self.refs[slot as usize];
+    /// Barycentrics of `ray`'s hit on the triangle in BVH slot `slot`.
+    fn barycentric(&self, ray: &Ray, slot: u32) -> Vec2 {
         let ob = ObRay::new(vec3a(ray.origin), vec3a(ray.direction), 0.0, ray.t_max);
-        let uv = tri.compute_barycentric(&ob);
+        let uv = self.triangles[slot as usize].compute_barycentric(&ob);
+        Vec2::new(uv.x, uv.y)
+    }
+
+    /// The full hit record of a hit at `t` on BVH slot `slot` with barycentrics `barycentric`.
+    #[inline]
+    pub(crate) fn hit_record(&self, t: f32, slot: u32, barycentric: Vec2) -> RayHit {
+        let r = self.refs[slot as usize];
         RayHit {
             t,
             triangle: r.triangle,
@@ -254,12 +276,12 @@ impl RayCaster {
             mesh: r.mesh,
             mesh_triangle: r.mesh_triangle,
             instance_id: r.instance_id,
-            barycentric: Vec2::new(uv.x, uv.y),
+            barycentric,
         }
     }
 
     /// Casts unbounded rays that share `origin` (such as one camera's pixel rays, best in 4 x 4
-    /// pixel tiles, 16 consecutive directions per tile), 16 at a time as packets, in parallel.
+    /// pixel tiles, consecutive directions per tile), [`LANES`] at a time as packets, in parallel.
     /// Same results as [`RayCaster::cast`] per ray (up to ties between coincident triangles).
     ///
     /// # Shapes
@@ -270,10 +292,11 @@ impl RayCaster {
             .for_each(|(o, d)| {
                 let mut dirs = [d[0]; LANES];
                 dirs[..d.len()].copy_from_slice(d);
-                let (t, slot) = self.cast_tile(origin, &dirs);
+                let h = self.cast_tile(origin, &dirs);
                 for (l, o) in o.iter_mut().enumerate().take(d.len()) {
-                    *o = (slot[l] != u32::MAX)
-                        .then(|| self.hit_from_slot(&Ray::new(origin, dirs[l]), t[l], slot[l]));
+                    *o = (h.slot[l] != u32::MAX).then(|| {
+                        self.hit_record(h.t[l], h.slot[l], Vec2::new(h.bary[0][l], h.bary[1][l]))
+                    });
                 }
             });
     }

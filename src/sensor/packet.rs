@@ -1,5 +1,5 @@
-//! Packet traversal: 16 coherent rays with a common origin (a 4 x 4 pixel tile of a pinhole
-//! camera) traverse a binary BVH together, 16 lanes wide (AVX-512 / AVX2 when the CPU has them,
+//! Packet traversal: coherent rays with a common origin (a [`TILE_W`] x [`TILE_H`] pixel tile of a
+//! pinhole camera) traverse a binary BVH together, 16 lanes wide (AVX-512 / AVX2 when the CPU has them,
 //! chosen at run time; portable code otherwise).
 //!
 //! For primary camera rays this visits each node once per tile instead of once per pixel, which
@@ -8,8 +8,12 @@
 use obvhs::bvh2::Bvh2;
 use obvhs::rt_triangle::RtTriangle;
 
-/// Rays per packet.
-pub(crate) const LANES: usize = 16;
+/// Packet tile width in pixels.
+pub(crate) const TILE_W: usize = 4;
+/// Packet tile height in pixels.
+pub(crate) const TILE_H: usize = 4;
+/// Rays per packet (lane `l` is pixel `(l % TILE_W, l / TILE_W)` of its tile).
+pub(crate) const LANES: usize = TILE_W * TILE_H;
 
 /// Traversal stack entries (trees deeper than this minus 2 are not flattened).
 const STACK: usize = 128;
@@ -51,6 +55,8 @@ pub(crate) struct Packet {
     inv: [[f32; LANES]; 3],
     pub(crate) t: [f32; LANES],
     pub(crate) slot: [u32; LANES],
+    /// Barycentric `(u, v)` of the closest hit (see [`super::RayHit::barycentric`]).
+    pub(crate) bary: [[f32; LANES]; 2],
 }
 
 /// `min` without NaN handling (one `vminps`; the inputs here are never NaN).
@@ -105,6 +111,7 @@ impl Packet {
             inv,
             t: [f32::INFINITY; LANES],
             slot: [u32::MAX; LANES],
+            bary: [[0.0; LANES]; 2],
         }
     }
 }
@@ -240,6 +247,8 @@ impl PacketBvh {
             let ok = u >= 0.0 && v >= 0.0 && w >= 0.0 && t >= 0.0 && t < p.t[l];
             p.t[l] = if ok { t } else { p.t[l] };
             p.slot[l] = if ok { slot } else { p.slot[l] };
+            p.bary[0][l] = if ok { u } else { p.bary[0][l] };
+            p.bary[1][l] = if ok { v } else { p.bary[1][l] };
         }
     }
 

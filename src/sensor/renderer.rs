@@ -9,9 +9,10 @@ use crate::math::{Vec2, Vec3, Vec4};
 use crate::scene::Scene;
 
 use super::camera::Camera;
-use super::caster::{RayCaster, RayCasterConfig};
+use super::caster::{RayCaster, RayCasterConfig, TileHits};
 use super::frame::Frame;
-use super::ray::{Ray, RayHit};
+use super::packet::{LANES, TILE_H, TILE_W};
+use super::ray::RayHit;
 
 /// Shading and output options of a [`Renderer`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -98,16 +99,16 @@ impl Renderer {
         let n = camera.intrinsics.pixel_count();
         let mut samples = vec![Sample::default(); n];
         let background = self.config.background_rgb;
-        self.for_each_tile_row(camera, &mut samples, |s, dir, t, slot| {
+        self.for_each_tile_row(camera, &mut samples, |s, dir, hits, l| {
+            let (t, slot) = (hits.t[l], hits.slot[l]);
             *s = if slot == u32::MAX {
                 Sample {
                     rgb: background,
                     ..Sample::default()
                 }
             } else {
-                let hit = self
-                    .caster
-                    .hit_from_slot(&Ray::new(camera.position(), dir), t, slot);
+                let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
+                let hit = self.caster.hit_record(t, slot, bary);
                 let (rgb, normal) = self.shade(&hit, dir);
                 Sample {
                     depth_m: t,
@@ -136,44 +137,44 @@ impl Renderer {
     /// # Shapes
     /// `out` has `width * height` elements, row-major: `(depth_m, triangle)`.
     pub fn render_depth_into(&self, camera: &Camera, out: &mut [(f32, u32)]) {
-        self.for_each_tile_row(camera, out, |o, _dir, t, slot| {
-            *o = if slot == u32::MAX {
+        self.for_each_tile_row(camera, out, |o, _dir, hits, l| {
+            *o = if hits.slot[l] == u32::MAX {
                 (0.0, u32::MAX)
             } else {
-                (t, self.caster.global_triangle(slot))
+                (hits.t[l], self.caster.global_triangle(hits.slot[l]))
             };
         });
     }
 
-    /// Casts every pixel ray of `camera` in 4 x 4 tiles (parallel over rows of tiles) and calls
-    /// `f(out[pixel], direction, t, bvh_slot)` for each pixel (`slot == u32::MAX`: no hit).
+    /// Casts every pixel ray of `camera` in tiles (parallel over rows of tiles) and calls
+    /// `f(out[pixel], direction, hits, lane)` for each pixel (`hits.slot[lane] == u32::MAX`:
+    /// no hit).
     fn for_each_tile_row<T: Send, F>(&self, camera: &Camera, out: &mut [T], f: F)
     where
-        F: Fn(&mut T, Vec3, f32, u32) + Sync,
+        F: Fn(&mut T, Vec3, &TileHits, usize) + Sync,
     {
-        const TILE: usize = 4;
         let w = camera.intrinsics.width as usize;
         let h = camera.intrinsics.height as usize;
         let origin = camera.position();
         out[..w * h]
-            .par_chunks_mut(TILE * w)
+            .par_chunks_mut(TILE_H * w)
             .enumerate()
             .for_each(|(tile_row, rows)| {
-                let v0 = tile_row * TILE;
+                let v0 = tile_row * TILE_H;
                 let rows_here = rows.len() / w;
-                for u0 in (0..w).step_by(TILE) {
-                    let mut dirs = [Vec3::ZERO; TILE * TILE];
+                for u0 in (0..w).step_by(TILE_W) {
+                    let mut dirs = [Vec3::ZERO; LANES];
                     for (l, d) in dirs.iter_mut().enumerate() {
                         // Lanes outside the image repeat the last pixel (results ignored).
-                        let u = (u0 + l % TILE).min(w - 1);
-                        let v = (v0 + l / TILE).min(v0 + rows_here - 1);
+                        let u = (u0 + l % TILE_W).min(w - 1);
+                        let v = (v0 + l / TILE_W).min(v0 + rows_here - 1);
                         *d = camera.pixel_direction(u as u32, v as u32);
                     }
-                    let (t, slot) = self.caster.cast_tile(origin, &dirs);
-                    for l in 0..TILE * TILE {
-                        let (du, dv) = (l % TILE, l / TILE);
+                    let hits = self.caster.cast_tile(origin, &dirs);
+                    for (l, dir) in dirs.iter().enumerate() {
+                        let (du, dv) = (l % TILE_W, l / TILE_W);
                         if u0 + du < w && dv < rows_here {
-                            f(&mut rows[dv * w + u0 + du], dirs[l], t[l], slot[l]);
+                            f(&mut rows[dv * w + u0 + du], *dir, &hits, l);
                         }
                     }
                 }
