@@ -4,13 +4,20 @@
 //! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
 
 mod error;
+mod gltf_loader;
+mod ground_truth;
+pub mod habitat;
 mod label;
+mod load;
 mod mesh;
 mod model;
 mod object;
 
 pub use self::error::SceneError;
+pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf};
+pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
 pub use self::label::label_from_name;
+pub use self::load::load_scene;
 pub use self::mesh::{Material, Mesh, Texture};
 pub use self::model::Scene;
 pub use self::object::SceneObject;

@@ -1,6 +1,6 @@
 //! One labelled object of a scene.
 
-use crate::math::Vec3;
+use crate::math::{Mat4, Vec3};
 
 use super::mesh::Mesh;
 
@@ -18,6 +18,10 @@ pub struct SceneObject {
     pub instance_id: u32,
     /// The object's geometry, world frame (Z-up, metres).
     pub meshes: Vec<Mesh>,
+    /// The transform that placed the object's asset in the world (the instance pose for
+    /// Habitat objects, the Y-up to Z-up conversion for plain glTF files). Informative only:
+    /// `meshes` are already in world coordinates.
+    pub world_from_object: Mat4,
 }
 
 impl SceneObject {

@@ -1,5 +1,7 @@
 //! The `usanet` command-line tool.
 
+mod scene_cmd;
+
 use clap::{Parser, Subcommand};
 
 /// usanet: scenes, sensors, USA-Net maps, planners and a gym environment for language-goal
@@ -12,9 +14,24 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Inspect and generate scenes.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
+}
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    match cli.command {}
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Scene(c) => scene_cmd::run(c),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }
