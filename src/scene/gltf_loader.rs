@@ -49,6 +49,19 @@ pub fn read_gltf(path: &Path) -> Result<Vec<GltfObject>, SceneError> {
         gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_err(e.to_string()))?;
     validate_views(&document).map_err(gltf_err)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
+    for buffer in document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = buffer.source()
+            && !uri.starts_with("data:")
+            && !base.join(uri).is_file()
+        {
+            return Err(SceneError::MissingReference {
+                path: path.to_path_buf(),
+                what: format!("buffers[{}].uri", buffer.index()),
+                reference: uri.to_string(),
+                hint: String::new(),
+            });
+        }
+    }
     let buffers = gltf::import_buffers(&document, Some(base), blob).map_err(|e| match e {
         gltf::Error::Io(source) => SceneError::io(path, source),
         other => gltf_err(format!("buffer: {other}")),

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use crate::math::{Mat3, Mat4, Quat, Vec3, z_up_from_y_up};
 
 use super::super::error::SceneError;
-use super::super::gltf_loader::{merge_meshes, read_gltf};
+use super::super::gltf_loader::{GltfObject, merge_meshes, read_gltf};
 use super::super::label::label_from_name;
 use super::super::mesh::Mesh;
 use super::super::model::Scene;
@@ -169,7 +169,7 @@ struct Placed {
     meshes: Vec<Mesh>,
     world_from_object: Mat4,
     /// The stage's node groups become separate objects.
-    groups: Vec<(String, Option<String>, Option<String>, Vec<Mesh>)>,
+    groups: Vec<GltfObject>,
 }
 
 fn load_template_asset(
@@ -259,12 +259,10 @@ fn load_template_asset(
             for m in &mut meshes {
                 m.transform(&world_from_file);
             }
-            groups.push((
-                o.name.clone(),
-                o.label.clone(),
-                o.description.clone(),
+            groups.push(GltfObject {
                 meshes,
-            ));
+                ..o.clone()
+            });
         }
     }
     let mut meshes = merge_meshes(objects);
@@ -329,9 +327,15 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
                 &stage,
                 TranslationOrigin::AssetLocal,
             )?;
-            let labelled_groups = placed.groups.iter().filter(|g| g.1.is_some()).count();
+            let labelled_groups = placed.groups.iter().filter(|g| g.label.is_some()).count();
             if labelled_groups > 0 || placed.groups.len() > 1 {
-                for (name, label, description, meshes) in placed.groups {
+                for GltfObject {
+                    name,
+                    label,
+                    description,
+                    meshes,
+                } in placed.groups
+                {
                     if !meshes.is_empty() {
                         push(
                             &mut objects,

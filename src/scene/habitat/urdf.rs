@@ -9,7 +9,7 @@ use super::super::error::SceneError;
 use super::super::gltf_loader::{merge_meshes, read_gltf};
 use super::super::mesh::Mesh;
 
-/// The robot name and all link visual meshes of a URDF file, in the URDF root frame, with every
+/// The object's label source (the first visual mesh's node name, else the robot name) and all link visual meshes of a URDF file, in the URDF root frame, with every
 /// joint at its zero position (articulated objects become static geometry).
 pub(crate) fn load_urdf_visuals(path: &Path) -> Result<(String, Vec<Mesh>), SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| SceneError::io(path, e))?;
@@ -25,10 +25,11 @@ pub(crate) fn load_urdf_visuals(path: &Path) -> Result<(String, Vec<Mesh>), Scen
             robot.tag_name().name()
         )));
     }
-    let name = robot
+    let mut name = robot
         .attribute("name")
         .unwrap_or("articulated_object")
         .to_string();
+    let mut named_by_mesh = false;
 
     // parent link of each child link, with the joint origin
     let mut parent_of: HashMap<String, (String, Mat4)> = HashMap::new();
@@ -100,7 +101,12 @@ pub(crate) fn load_urdf_visuals(path: &Path) -> Result<(String, Vec<Mesh>), Scen
             // URDF meshes are used in their file coordinates (no glTF Y-up conversion),
             // as Habitat does.
             let transform = pose * origin * Mat4::from_scale(scale);
-            for mut m in merge_meshes(read_gltf(&asset)?) {
+            let objects = read_gltf(&asset)?;
+            if !named_by_mesh && let Some(first) = objects.first() {
+                name = first.label.clone().unwrap_or_else(|| first.name.clone());
+                named_by_mesh = true;
+            }
+            for mut m in merge_meshes(objects) {
                 m.transform(&transform);
                 meshes.push(m);
             }

@@ -1,0 +1,6 @@
+//! Scene loading, ground truth and bad input.
+
+mod bad_input;
+mod gltf_files;
+mod ground_truth;
+mod real_scenes;

@@ -1,0 +1,4 @@
+//! Integration tests, compiled as one binary: one module per area.
+
+mod common;
+mod scene;
