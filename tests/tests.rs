@@ -1,4 +1,5 @@
 //! Integration tests, compiled as one binary: one module per area.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 mod scene;
