@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::physics::PhysicsError;
 use crate::scene::SceneError;
 
 /// Any usanet error; each module's error converts into it.
@@ -8,6 +9,9 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// The physics world could not be built or queried.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
 }
 
 /// `Result` with the crate [`Error`].

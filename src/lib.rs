@@ -11,6 +11,7 @@
 
 pub mod error;
 pub mod math;
+pub mod physics;
 pub mod scene;
 
 pub use error::{Error, Result};

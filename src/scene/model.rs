@@ -54,35 +54,41 @@ impl Scene {
     /// The floor height (metres): the lowest height at which a large share of upward-facing
     /// surface lies.
     ///
-    /// Upward-facing triangle area is binned in 2 cm bins; the floor is the lowest bin holding
+    /// Upward-facing triangle area is binned in 2 cm bins; the floor bin is the lowest holding
     /// at least 20 % of the largest bin's area (so a thin rug or a low step does not win over
-    /// the floor, while a table top above the floor never does). `None` when the scene has no
-    /// upward-facing surface.
+    /// the floor, while a table top above the floor never does). Within that bin the height
+    /// (to 1 mm) with the most area is returned. `None` when the scene has no upward-facing
+    /// surface.
     pub fn floor_z(&self) -> Option<f32> {
-        const BIN_M: f32 = 0.02;
-        let (lo, hi) = self.bounds()?;
-        let bins = (((hi.z - lo.z) / BIN_M).ceil() as usize).max(1) + 1;
-        let mut area = vec![0.0f64; bins];
-        let mut height_sum = vec![0.0f64; bins];
+        use std::collections::BTreeMap;
+        const BIN_MM: i64 = 20;
+        let mut area_by_mm: BTreeMap<i64, f64> = BTreeMap::new();
         for mesh in self.objects.iter().flat_map(|o| &o.meshes) {
             for i in 0..mesh.triangles.len() {
                 let [a, b, c] = mesh.triangle(i);
                 let n = (b - a).cross(c - a);
                 let len = n.length();
-                if len <= 0.0 || n.z / len < 0.9 {
+                if !(len > 0.0) || n.z / len < 0.9 {
                     continue;
                 }
-                let z = (a.z + b.z + c.z) / 3.0;
-                let bin = (((z - lo.z) / BIN_M) as usize).min(bins - 1);
-                area[bin] += f64::from(0.5 * len);
-                height_sum[bin] += f64::from(0.5 * len * z);
+                let z_mm = ((a.z + b.z + c.z) / 3.0 * 1000.0).round() as i64;
+                *area_by_mm.entry(z_mm).or_insert(0.0) += f64::from(0.5 * len);
             }
         }
-        let max = area.iter().cloned().fold(0.0, f64::max);
+        let mut bins: BTreeMap<i64, f64> = BTreeMap::new();
+        for (&mm, &a) in &area_by_mm {
+            *bins.entry(mm.div_euclid(BIN_MM)).or_insert(0.0) += a;
+        }
+        let max = bins.values().cloned().fold(0.0, f64::max);
         if max <= 0.0 {
             return None;
         }
-        let bin = area.iter().position(|&a| a >= 0.2 * max)?;
-        Some((height_sum[bin] / area[bin]) as f32)
+        let (&bin, _) = bins.iter().find(|&(_, &a)| a >= 0.2 * max)?;
+        let (mm, _) = area_by_mm
+            .range(bin * BIN_MM..(bin + 1) * BIN_MM)
+            .fold((bin * BIN_MM, -1.0), |best, (&mm, &a)| {
+                if a > best.1 { (mm, a) } else { best }
+            });
+        Some(mm as f32 / 1000.0)
     }
 }

@@ -2,5 +2,5 @@
 
 mod bad_input;
 mod gltf_files;
-mod ground_truth;
+pub mod ground_truth;
 mod real_scenes;
