@@ -180,8 +180,10 @@ fn clearance_is_the_horizontal_gap() {
 
 #[test]
 fn invalid_robot_config_is_an_error() {
-    let mut bad = RobotConfig::default();
-    bad.height_m = f32::NAN;
+    let bad = RobotConfig {
+        height_m: f32::NAN,
+        ..RobotConfig::default()
+    };
     assert!(PhysicsScene::new(&room(), bad).is_err());
     let bad = RobotConfig::cylinder(-0.1);
     assert!(PhysicsScene::new(&room(), bad).is_err());
