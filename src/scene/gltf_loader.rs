@@ -41,12 +41,21 @@ pub struct GltfObject {
 /// accessors out of range, indices out of range, non-finite transforms or positions.
 pub fn read_gltf(path: &Path) -> Result<Vec<GltfObject>, SceneError> {
     let bytes = std::fs::read(path).map_err(|e| SceneError::io(path, e))?;
+    read_gltf_bytes(&bytes, path)
+}
+
+/// [`read_gltf`] on bytes already in memory; `path` names the file in errors and its folder
+/// resolves external buffers and images.
+///
+/// # Errors
+/// As [`read_gltf`].
+pub fn read_gltf_bytes(bytes: &[u8], path: &Path) -> Result<Vec<GltfObject>, SceneError> {
     let gltf_err = |message: String| SceneError::Gltf {
         path: path.to_path_buf(),
         message,
     };
     let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_err(e.to_string()))?;
+        gltf::Gltf::from_slice(bytes).map_err(|e| gltf_err(e.to_string()))?;
     validate_views(&document).map_err(gltf_err)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     for buffer in document.buffers() {

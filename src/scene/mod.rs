@@ -14,7 +14,7 @@ mod model;
 mod object;
 
 pub use self::error::SceneError;
-pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf};
+pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf, read_gltf_bytes};
 pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
 pub use self::label::label_from_name;
 pub use self::load::load_scene;
