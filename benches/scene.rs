@@ -19,14 +19,18 @@ fn largest_shipped_scene() -> Option<(PathBuf, Scene)> {
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
     let mut best: Option<(PathBuf, Scene)> = None;
     for entry in std::fs::read_dir(&assets).ok()?.flatten() {
-        let Ok(files) = std::fs::read_dir(entry.path()) else { continue };
+        let Ok(files) = std::fs::read_dir(entry.path()) else {
+            continue;
+        };
         for f in files.flatten() {
             let p = f.path();
             if !p.to_string_lossy().ends_with(".scene_dataset_config.json") {
                 continue;
             }
             if let Ok(scene) = load_scene(&p, None)
-                && best.as_ref().is_none_or(|(_, b)| scene.triangle_count() > b.triangle_count())
+                && best
+                    .as_ref()
+                    .is_none_or(|(_, b)| scene.triangle_count() > b.triangle_count())
             {
                 best = Some((p, scene));
             }
@@ -48,21 +52,35 @@ fn bench(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("scene");
     g.sample_size(20);
-    g.bench_function("load", |b| b.iter(|| load_scene(&path, None).map(|s| s.objects.len())));
+    g.bench_function("load", |b| {
+        b.iter(|| load_scene(&path, None).map(|s| s.objects.len()))
+    });
     g.bench_function("physics", |b| {
         b.iter(|| PhysicsScene::new(&scene, RobotConfig::default()).map(|p| p.floor_z()))
     });
-    g.bench_function("ground_truth", |b| b.iter(|| GroundTruth::new(&scene).map(|g| g.floor_z())));
+    g.bench_function("ground_truth", |b| {
+        b.iter(|| GroundTruth::new(&scene).map(|g| g.floor_z()))
+    });
     if let Ok(gt) = GroundTruth::new(&scene) {
         let (lo, hi) = gt.bounds();
         let points: Vec<Vec3> = (0..1000)
             .map(|i| {
-                let f = |k: u32| (i.wrapping_mul(2654435761).wrapping_add(k.wrapping_mul(40503)) % 1000) as f32 / 1000.0;
+                let f = |k: u32| {
+                    (i.wrapping_mul(2654435761)
+                        .wrapping_add(k.wrapping_mul(40503))
+                        % 1000) as f32
+                        / 1000.0
+                };
                 lo + (hi - lo) * Vec3::new(f(1), f(7), f(13))
             })
             .collect();
         g.bench_function("distance_1k", |b| {
-            b.iter(|| points.iter().map(|p| gt.distance(*p).signed_distance_m).sum::<f32>())
+            b.iter(|| {
+                points
+                    .iter()
+                    .map(|p| gt.distance(*p).signed_distance_m)
+                    .sum::<f32>()
+            })
         });
     }
     g.finish();

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod grid;
 pub mod math;
 pub mod physics;
 pub mod scene;

@@ -84,11 +84,12 @@ impl Scene {
             return None;
         }
         let (&bin, _) = bins.iter().find(|&(_, &a)| a >= 0.2 * max)?;
-        let (mm, _) = area_by_mm
-            .range(bin * BIN_MM..(bin + 1) * BIN_MM)
-            .fold((bin * BIN_MM, -1.0), |best, (&mm, &a)| {
+        let (mm, _) = area_by_mm.range(bin * BIN_MM..(bin + 1) * BIN_MM).fold(
+            (bin * BIN_MM, -1.0),
+            |best, (&mm, &a)| {
                 if a > best.1 { (mm, a) } else { best }
-            });
+            },
+        );
         Some(mm as f32 / 1000.0)
     }
 }
