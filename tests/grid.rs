@@ -56,16 +56,16 @@ fn astar_is_optimal_against_brute_force() {
         let truth = brute_force(&g, start);
         let field = distance_field(&g, &[start]);
         let reach = reachable_from(&g, start);
-        for i in 0..g.data.len() {
+        for (i, &best) in truth.iter().enumerate() {
             let goal = g.cell_of_index(i);
             let path = astar(&g, start, goal);
             assert_eq!(
                 path.is_some(),
-                truth[i].is_finite(),
+                best.is_finite(),
                 "seed {seed} goal {goal:?}"
             );
-            assert_eq!(reach.data[i], truth[i].is_finite());
-            assert!((field.data[i] - truth[i]).abs() < 1e-4 || field.data[i] == truth[i]);
+            assert_eq!(reach.data[i], best.is_finite());
+            assert!((field.data[i] - best).abs() < 1e-4 || field.data[i] == best);
             if let Some(p) = path {
                 assert_eq!(p.first(), Some(&start));
                 assert_eq!(p.last(), Some(&goal));
@@ -74,9 +74,9 @@ fn astar_is_optimal_against_brute_force() {
                 }
                 let len = path_length_m(g.cell_m, &p);
                 assert!(
-                    (len - truth[i]).abs() < 1e-4,
+                    (len - best).abs() < 1e-4,
                     "seed {seed}: A* {len} vs optimum {}",
-                    truth[i]
+                    best
                 );
                 checked += 1;
             }
