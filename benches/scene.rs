@@ -63,7 +63,7 @@ fn bench(c: &mut Criterion) {
     });
     if let Ok(gt) = GroundTruth::new(&scene) {
         let (lo, hi) = gt.bounds();
-        let points: Vec<Vec3> = (0..1000)
+        let points: Vec<Vec3> = (0..1000u32)
             .map(|i| {
                 let f = |k: u32| {
                     (i.wrapping_mul(2654435761)
