@@ -15,4 +15,8 @@ pub mod math;
 pub mod physics;
 pub mod scene;
 
+/// Scanning trajectories (moves into `sensor` when the sensor module lands).
+#[path = "sensor/trajectory.rs"]
+pub mod trajectory;
+
 pub use error::{Error, Result};

@@ -5,3 +5,4 @@ mod common;
 mod grid;
 mod physics;
 mod scene;
+mod sensor;

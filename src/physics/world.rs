@@ -39,6 +39,7 @@ pub struct PhysicsScene {
     robot: RobotConfig,
     robot_shape: SharedShape,
     floor_z: f32,
+    bounds: (Vec3, Vec3),
 }
 
 impl std::fmt::Debug for PhysicsScene {
@@ -101,6 +102,7 @@ impl PhysicsScene {
             robot_shape: robot.shape(),
             robot,
             floor_z,
+            bounds: (lo, hi),
         })
     }
 
@@ -112,6 +114,11 @@ impl PhysicsScene {
     /// The floor height the robot stands on, metres.
     pub fn floor_z(&self) -> f32 {
         self.floor_z
+    }
+
+    /// Axis-aligned bounds of the scene's geometry, metres.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.bounds
     }
 
     /// The underlying rapier world (colliders, broad phase).
@@ -159,6 +166,35 @@ impl PhysicsScene {
             .into_iter()
             .map(|instance_id| Contact { instance_id })
             .collect())
+    }
+
+    /// Whether the robot with its footprint grown by `margin_m` (see
+    /// [`RobotConfig::inflated`]) touches anything at `pose`: a collision test with a safety
+    /// margin.
+    ///
+    /// # Errors
+    /// [`PhysicsError::InvalidQuery`] for a non-finite pose or a negative margin.
+    pub fn collides_with_margin(
+        &self,
+        pose: RobotPose,
+        margin_m: f32,
+    ) -> Result<bool, PhysicsError> {
+        Self::check(&pose)?;
+        if !margin_m.is_finite() || margin_m < 0.0 {
+            return Err(PhysicsError::InvalidQuery(format!(
+                "margin {margin_m} must be finite and >= 0"
+            )));
+        }
+        let shape = self.robot.inflated(margin_m).shape();
+        Ok(self
+            .world
+            .intersect_shape(
+                pose.to_pose(self.floor_z),
+                shape.as_ref(),
+                QueryFilter::default(),
+            )
+            .next()
+            .is_some())
     }
 
     /// Whether the robot collides with anything at `pose`.
