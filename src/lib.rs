@@ -19,4 +19,8 @@ pub mod scene;
 #[path = "sensor/trajectory.rs"]
 pub mod trajectory;
 
+/// The point-cloud occupancy baseline (moves into `sensor` when the sensor module lands).
+#[path = "sensor/occupancy.rs"]
+pub mod occupancy;
+
 pub use error::{Error, Result};
