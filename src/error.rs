@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::physics::PhysicsError;
 use crate::scene::SceneError;
 use crate::sensor::SensorError;
 
@@ -9,6 +10,9 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// The physics world could not be built or queried.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
     /// A sensor (camera, renderer, noise, bias model) operation failed.
     #[error(transparent)]
     Sensor(#[from] SensorError),

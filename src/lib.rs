@@ -10,8 +10,18 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod grid;
 pub mod math;
+pub mod physics;
 pub mod scene;
 pub mod sensor;
+
+/// Scanning trajectories (moves into `sensor` when the sensor module lands).
+#[path = "sensor/trajectory.rs"]
+pub mod trajectory;
+
+/// The point-cloud occupancy baseline (moves into `sensor` when the sensor module lands).
+#[path = "sensor/occupancy.rs"]
+pub mod occupancy;
 
 pub use error::{Error, Result};

@@ -1,5 +1,6 @@
 //! The `usanet` command-line tool.
 
+mod scene_cmd;
 mod sensor_cmd;
 
 use clap::{Parser, Subcommand};
@@ -15,6 +16,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Inspect and generate scenes.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
@@ -22,10 +26,20 @@ enum Command {
     Bias(sensor_cmd::BiasArgs),
 }
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Scene(c) => scene_cmd::run(c),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }

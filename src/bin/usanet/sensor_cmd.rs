@@ -1,13 +1,11 @@
 //! `usanet bench render` and `usanet bias`: the sensor module's commands.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
-use usanet::math::{Mat4, Vec3, Vec4};
-use usanet::scene::{Material, Mesh, Scene, SceneObject};
 use usanet::sensor::{
     AnchorPose, BvhLayout, BvhQuality, Camera, RayCasterConfig, RenderConfig, Renderer,
 };
@@ -71,67 +69,6 @@ pub fn run_bench(cmd: BenchCommand) -> anyhow::Result<()> {
     }
 }
 
-/// Reads a GLB/glTF scene: one object per mesh node, positions mapped by the node's world
-/// transform and then `world_from_file`, material base colours kept.
-// TODO: switch to `usanet::scene::load_scene` once the lead's loader is merged.
-fn read_gltf(path: &Path, world_from_file: &Mat4) -> anyhow::Result<Scene> {
-    let (doc, buffers, _images) =
-        gltf::import(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut objects = Vec::new();
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .with_context(|| format!("{}: no scene", path.display()))?;
-    let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, *world_from_file)).collect();
-    while let Some((node, parent)) = stack.pop() {
-        let world_from_node = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        for child in node.children() {
-            stack.push((child, world_from_node));
-        }
-        let Some(mesh) = node.mesh() else { continue };
-        let mut meshes = Vec::new();
-        for prim in mesh.primitives() {
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let positions: Vec<Vec3> = reader
-                .read_positions()
-                .with_context(|| {
-                    format!("{}: mesh {:?} has no POSITION", path.display(), mesh.name())
-                })?
-                .map(Vec3::from)
-                .collect();
-            let indices: Vec<u32> = match reader.read_indices() {
-                Some(i) => i.into_u32().collect(),
-                None => (0..positions.len() as u32).collect(),
-            };
-            let triangles = indices
-                .chunks_exact(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect();
-            let c = prim.material().pbr_metallic_roughness().base_color_factor();
-            let mut m = Mesh::new(positions, triangles).with_material(Material {
-                base_color: Vec4::from(c),
-                base_color_texture: None,
-            });
-            m.transform(&world_from_node);
-            meshes.push(m);
-        }
-        let name = node.name().unwrap_or("object").to_string();
-        objects.push(SceneObject {
-            label: usanet::scene::label_from_name(&name),
-            name,
-            description: None,
-            instance_id: 0,
-            meshes,
-        });
-    }
-    // Deterministic order and ids: by node name.
-    objects.sort_by(|a, b| a.name.cmp(&b.name));
-    for (i, o) in objects.iter_mut().enumerate() {
-        o.instance_id = i as u32 + 1;
-    }
-    Ok(Scene::from_objects(objects))
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -154,10 +91,10 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
-    // The scene in usanet's Z-up frame; the poses (file frame) are mapped the same way.
+    // The loader converts the Y-up glTF file to usanet's Z-up frame; map the poses the same way.
     let world_from_file = usanet::math::z_up_from_y_up();
     let t_load = Instant::now();
-    let scene = Arc::new(read_gltf(&args.scene, &world_from_file)?);
+    let scene = Arc::new(usanet::scene::load_scene(&args.scene, None)?);
     let load_s = t_load.elapsed().as_secs_f64();
     let poses = AnchorPose::load_all(&args.poses)?;
     let intr = AnchorPose::intrinsics(args.width, args.height)?;
