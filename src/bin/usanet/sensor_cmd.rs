@@ -44,6 +44,11 @@ pub struct BenchRenderArgs {
     /// BVH build effort.
     #[arg(long, value_enum, default_value = "medium")]
     quality: QualityArg,
+    /// Also write every ray's hit (little-endian `f32 t, u32 instance_id, u32 mesh_triangle`,
+    /// poses x rows x columns; misses `0, 0, u32::MAX`) to this file, for
+    /// `benches/embree_agreement.py`.
+    #[arg(long)]
+    dump: Option<PathBuf>,
     /// Print JSON (the only output format; kept for the documented command line).
     #[arg(long)]
     json: bool,
@@ -160,6 +165,30 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
         })
         .collect();
     let full_s = median(full_times);
+    if let Some(path) = &args.dump {
+        let mut bytes = Vec::with_capacity(cameras.len() * n * 12);
+        for cam in &cameras {
+            let dirs: Vec<_> = (0..intr.height)
+                .flat_map(|v| (0..intr.width).map(move |u| (u, v)))
+                .map(|(u, v)| cam.pixel_direction(u, v))
+                .collect();
+            let mut hits = vec![None; dirs.len()];
+            pool.install(|| {
+                renderer
+                    .caster()
+                    .cast_from_origin(cam.position(), &dirs, &mut hits)
+            });
+            for h in hits {
+                let (t, id, tri) = h.map_or((0.0f32, 0u32, u32::MAX), |h| {
+                    (h.t, h.instance_id, h.mesh_triangle)
+                });
+                bytes.extend_from_slice(&t.to_le_bytes());
+                bytes.extend_from_slice(&id.to_le_bytes());
+                bytes.extend_from_slice(&tri.to_le_bytes());
+            }
+        }
+        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+    }
     let out = serde_json::json!({
         "scene": args.scene,
         "triangles": scene.triangle_count(),
