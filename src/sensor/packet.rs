@@ -9,7 +9,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::rt_triangle::RtTriangle;
 
 /// Packet tile width in pixels.
-pub(crate) const TILE_W: usize = 4;
+pub(crate) const TILE_W: usize = 8;
 /// Packet tile height in pixels.
 pub(crate) const TILE_H: usize = 4;
 /// Rays per packet (lane `l` is pixel `(l % TILE_W, l / TILE_W)` of its tile).
