@@ -244,11 +244,16 @@ impl PacketBvh {
             let v = (rx * tri.e1[0] + ry * tri.e1[1] + rz * tri.e1[2]) * inv_det;
             let w = 1.0 - u - v;
             let t = ngc * inv_det;
-            let ok = u >= 0.0 && v >= 0.0 && w >= 0.0 && t >= 0.0 && t < p.t[l];
-            p.t[l] = if ok { t } else { p.t[l] };
-            p.slot[l] = if ok { slot } else { p.slot[l] };
-            p.bary[0][l] = if ok { u } else { p.bary[0][l] };
-            p.bary[1][l] = if ok { v } else { p.bary[1][l] };
+            let ok = (u >= 0.0) & (v >= 0.0) & (w >= 0.0) & (t >= 0.0) & (t < p.t[l]);
+            // Branch-free blends by bit masks: an `if` here becomes masked stores, which are
+            // slow on some CPUs.
+            let keep = (ok as u32).wrapping_sub(1); // all ones when the old hit stays
+            let take = !keep;
+            let blend = |new: f32, old: f32| f32::from_bits((new.to_bits() & take) | (old.to_bits() & keep));
+            p.t[l] = blend(t, p.t[l]);
+            p.slot[l] = (slot & take) | (p.slot[l] & keep);
+            p.bary[0][l] = blend(u, p.bary[0][l]);
+            p.bary[1][l] = blend(v, p.bary[1][l]);
         }
     }
 
