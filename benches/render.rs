@@ -77,6 +77,7 @@ fn scene() -> Arc<Scene> {
             description: None,
             instance_id: id,
             meshes: vec![mesh.with_material(Material::from_rgb(0.3 + 0.01 * id as f32, 0.5, 0.7))],
+            ..Default::default()
         });
     };
     add(cuboid(

@@ -352,6 +352,7 @@ mod tests {
                 description: None,
                 instance_id: id * 10,
                 meshes: vec![Mesh::new(positions, triangles)],
+                ..Default::default()
             });
         }
         Scene::from_objects(objects)

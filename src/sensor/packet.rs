@@ -249,7 +249,9 @@ impl PacketBvh {
             // slow on some CPUs.
             let keep = (ok as u32).wrapping_sub(1); // all ones when the old hit stays
             let take = !keep;
-            let blend = |new: f32, old: f32| f32::from_bits((new.to_bits() & take) | (old.to_bits() & keep));
+            let blend = |new: f32, old: f32| {
+                f32::from_bits((new.to_bits() & take) | (old.to_bits() & keep))
+            };
             p.t[l] = blend(t, p.t[l]);
             p.slot[l] = (slot & take) | (p.slot[l] & keep);
             p.bary[0][l] = blend(u, p.bary[0][l]);

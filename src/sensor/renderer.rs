@@ -249,6 +249,7 @@ mod tests {
             description: None,
             instance_id: id,
             meshes: vec![mesh],
+            ..Default::default()
         }
     }
 
