@@ -5,6 +5,8 @@
 //! Run with: `cargo bench --bench render` (add `-- depth` to filter). For the like-for-like
 //! comparison with Embree on the anchor scene use `usanet bench render` (see BENCHMARKS.md).
 
+#![allow(clippy::unwrap_used)] // a benchmark: a failed set-up should abort loudly
+
 use std::hint::black_box;
 use std::sync::Arc;
 

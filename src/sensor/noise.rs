@@ -304,8 +304,7 @@ impl NoiseModel {
                 .flatten()
                 .any(|&j| truth[j] <= 0.0 || (truth[j] - z).abs() > c.edge_threshold_rel * z)
         };
-        for i in 0..truth.len() {
-            let z = truth[i];
+        for (i, &z) in truth.iter().enumerate() {
             if z <= 0.0 {
                 continue;
             }
