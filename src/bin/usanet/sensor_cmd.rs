@@ -135,10 +135,15 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
     let mut hits_buf = vec![vec![(0.0f32, 0u32); n]; cameras.len()];
     let sweep = |out: &mut [Vec<(f32, u32)>]| {
         let t = Instant::now();
+        // Frames in parallel too (each frame's tiles are parallel inside), so that threads
+        // do not meet at a barrier after every frame; the Embree harness likewise hands
+        // whole frames to its threads.
         pool.install(|| {
-            for (cam, o) in cameras.iter().zip(out.iter_mut()) {
-                renderer.render_depth_into(cam, o);
-            }
+            use rayon::prelude::*;
+            cameras
+                .par_iter()
+                .zip(out.par_iter_mut())
+                .for_each(|(cam, o)| renderer.render_depth_into(cam, o));
         });
         t.elapsed().as_secs_f64()
     };
@@ -157,9 +162,10 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
         .map(|_| {
             let t = Instant::now();
             pool.install(|| {
-                for cam in &cameras {
+                use rayon::prelude::*;
+                cameras.par_iter().for_each(|cam| {
                     std::hint::black_box(renderer.render(cam));
-                }
+                });
             });
             t.elapsed().as_secs_f64()
         })
