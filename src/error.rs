@@ -1,6 +1,7 @@
 //! The crate-wide error type.
 
 use crate::scene::SceneError;
+use crate::scene::generate::GenerateError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -8,6 +9,9 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// A scene could not be generated.
+    #[error(transparent)]
+    Generate(#[from] GenerateError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -4,12 +4,15 @@
 //! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
 
 mod error;
+pub mod generate;
+mod glb_writer;
 mod label;
 mod mesh;
 mod model;
 mod object;
 
 pub use self::error::SceneError;
+pub use self::glb_writer::{GlbNode, glb_bytes, vertex_normals, write_glb, y_up_from_z_up};
 pub use self::label::label_from_name;
 pub use self::mesh::{Material, Mesh, Texture};
 pub use self::model::Scene;

@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod scene_generate_cmd;
+
 /// usanet: scenes, sensors, USA-Net maps, planners and a gym environment for language-goal
 /// robot navigation.
 #[derive(Parser)]
@@ -12,9 +14,15 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Generate a procedural Habitat scene dataset (temporary top-level wiring; the lead moves
+    /// it under `usanet scene generate`).
+    SceneGenerate(scene_generate_cmd::GenerateArgs),
+}
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::SceneGenerate(args) => scene_generate_cmd::run(args),
+    }
 }
