@@ -305,6 +305,9 @@ fn render_top_views() {
                 let c = mesh.material.base_color;
                 for t in 0..mesh.triangles.len() {
                     let [a, b, cc] = mesh.triangle(t);
+                    if a.z.min(b.z).min(cc.z) > 2.0 {
+                        continue;
+                    }
                     let n = (b - a).cross(cc - a).normalize_or_zero();
                     let shade = 0.55 + 0.45 * n.z.abs();
                     let to_px = |p: Vec3| Vec2::new((p.x - lo.x) * px, (hi.y - p.y) * px);
