@@ -1,3 +1,6 @@
-//! Integration tests, compiled as one binary; one module per area.
+//! Integration tests, compiled as one binary: one module per area.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+mod scene;
 mod scene_generate;

@@ -231,23 +231,47 @@ fn invalid(path: &Path, mesh: &str, message: impl Into<String>) -> SceneError {
 /// Checks one mesh before writing; `path` only names the target in errors.
 fn validate(path: &Path, name: &str, mesh: &Mesh) -> Result<(), SceneError> {
     if mesh.triangles.is_empty() {
-        return Err(invalid(path, name, "no triangles (glTF accessors must not be empty)"));
+        return Err(invalid(
+            path,
+            name,
+            "no triangles (glTF accessors must not be empty)",
+        ));
     }
     let n = mesh.positions.len();
-    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
-        return Err(invalid(path, name, format!("triangle {t:?} indexes past {n} vertices")));
+    if let Some(t) = mesh
+        .triangles
+        .iter()
+        .find(|t| t.iter().any(|&i| i as usize >= n))
+    {
+        return Err(invalid(
+            path,
+            name,
+            format!("triangle {t:?} indexes past {n} vertices"),
+        ));
     }
     if mesh.positions.iter().any(|p| !p.is_finite()) {
         return Err(invalid(path, name, "non-finite vertex position"));
     }
     if mesh.uvs.as_ref().is_some_and(|u| u.len() != n) {
-        return Err(invalid(path, name, "uvs length differs from positions length"));
+        return Err(invalid(
+            path,
+            name,
+            "uvs length differs from positions length",
+        ));
     }
     if mesh.colors.as_ref().is_some_and(|c| c.len() != n) {
-        return Err(invalid(path, name, "colors length differs from positions length"));
+        return Err(invalid(
+            path,
+            name,
+            "colors length differs from positions length",
+        ));
     }
     if mesh.material.base_color_texture.is_some() {
-        return Err(invalid(path, name, "base-colour textures are not supported by the GLB writer"));
+        return Err(invalid(
+            path,
+            name,
+            "base-colour textures are not supported by the GLB writer",
+        ));
     }
     if !mesh.material.base_color.is_finite() {
         return Err(invalid(path, name, "non-finite base colour"));
@@ -436,7 +460,10 @@ mod tests {
 
     #[test]
     fn gltf_crate_reads_back_names_extras_geometry_and_colours() {
-        let meshes_a = vec![sample_mesh(2.0, [1.0, 0.0, 0.0]), sample_mesh(5.0, [0.0, 0.5, 1.0])];
+        let meshes_a = vec![
+            sample_mesh(2.0, [1.0, 0.0, 0.0]),
+            sample_mesh(5.0, [0.0, 0.5, 1.0]),
+        ];
         let meshes_b = vec![sample_mesh(-1.0, [1.0, 0.0, 0.0])];
         let nodes = [
             GlbNode {
@@ -454,7 +481,10 @@ mod tests {
         ];
         let bytes = glb_bytes(Path::new("test.glb"), &nodes).unwrap();
         assert_eq!(&bytes[0..4], b"glTF");
-        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, bytes.len());
+        assert_eq!(
+            u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+            bytes.len()
+        );
         let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
         let gnodes: Vec<_> = doc.nodes().collect();
         assert_eq!(gnodes.len(), 2);
@@ -513,7 +543,10 @@ mod tests {
             meshes: &empty,
         };
         let err = glb_bytes(Path::new("x.glb"), &[node]).unwrap_err();
-        assert!(err.to_string().contains("x.glb") && err.to_string().contains("empty"), "{err}");
+        assert!(
+            err.to_string().contains("x.glb") && err.to_string().contains("empty"),
+            "{err}"
+        );
         let bad = vec![Mesh::new(vec![Vec3::ZERO], vec![[0, 1, 2]])];
         let node = GlbNode {
             meshes: &bad,

@@ -6,14 +6,21 @@
 mod error;
 pub mod generate;
 mod glb_writer;
+mod gltf_loader;
+mod ground_truth;
+pub mod habitat;
 mod label;
+mod load;
 mod mesh;
 mod model;
 mod object;
 
 pub use self::error::SceneError;
 pub use self::glb_writer::{GlbNode, glb_bytes, vertex_normals, write_glb, y_up_from_z_up};
+pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf};
+pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
 pub use self::label::label_from_name;
+pub use self::load::load_scene;
 pub use self::mesh::{Material, Mesh, Texture};
 pub use self::model::Scene;
 pub use self::object::SceneObject;

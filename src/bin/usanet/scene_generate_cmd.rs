@@ -53,8 +53,10 @@ pub struct GenerateArgs {
 pub fn run(args: GenerateArgs) -> anyhow::Result<()> {
     let mut config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-            serde_json::from_str::<GeneratorConfig>(&text).with_context(|| format!("{}: invalid generator config", path.display()))?
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            serde_json::from_str::<GeneratorConfig>(&text)
+                .with_context(|| format!("{}: invalid generator config", path.display()))?
         }
         None => GeneratorConfig::default(),
     };

@@ -121,21 +121,37 @@ impl GeneratedScene {
     /// The whole scene in world coordinates: stage parts first (instance ids from 1), then
     /// the objects in order.
     pub fn to_scene(&self) -> Scene {
-        let stage = self.stage.iter().map(|p| (p.name.clone(), p.label.clone(), p.description.clone(), p.meshes.clone()));
-        let objects = self
-            .objects
-            .iter()
-            .map(|o| (o.name.clone(), o.label.clone(), o.description.clone(), o.world_meshes()));
+        let stage = self.stage.iter().map(|p| {
+            (
+                p.name.clone(),
+                p.label.clone(),
+                p.description.clone(),
+                p.meshes.clone(),
+                Mat4::IDENTITY,
+            )
+        });
+        let objects = self.objects.iter().map(|o| {
+            (
+                o.name.clone(),
+                o.label.clone(),
+                o.description.clone(),
+                o.world_meshes(),
+                o.world_from_object(),
+            )
+        });
         let objects = stage
             .chain(objects)
             .enumerate()
-            .map(|(i, (name, label, description, meshes))| SceneObject {
-                name,
-                label,
-                description: Some(description),
-                instance_id: i as u32 + 1,
-                meshes,
-            })
+            .map(
+                |(i, (name, label, description, meshes, world_from_object))| SceneObject {
+                    name,
+                    label,
+                    description: Some(description),
+                    instance_id: i as u32 + 1,
+                    meshes,
+                    world_from_object,
+                },
+            )
             .collect();
         Scene::from_objects(objects)
     }
@@ -222,15 +238,27 @@ fn human(name: &str) -> String {
     name.replace('_', " ")
 }
 
-fn build_stage<R: rand::Rng>(rng: &mut R, config: &GeneratorConfig, layout: &Layout) -> Vec<StagePart> {
+fn build_stage<R: rand::Rng>(
+    rng: &mut R,
+    config: &GeneratorConfig,
+    layout: &Layout,
+) -> Vec<StagePart> {
     let t = config.wall_thickness_m;
     let h = config.wall_height_m;
     let mut parts = Vec::new();
     for room in &layout.rooms {
-        let wet = matches!(room.kind, RoomKind::Bathroom | RoomKind::Kitchen | RoomKind::Laundry | RoomKind::BreakRoom);
-        let finish = if wet { palette::pick(rng, &FLOOR[2..4]) } else { palette::pick(rng, &[FLOOR[0], FLOOR[1], FLOOR[4]]) };
+        let wet = matches!(
+            room.kind,
+            RoomKind::Bathroom | RoomKind::Kitchen | RoomKind::Laundry | RoomKind::BreakRoom
+        );
+        let finish = if wet {
+            palette::pick(rng, &FLOOR[2..4])
+        } else {
+            palette::pick(rng, &[FLOOR[0], FLOOR[1], FLOOR[4]])
+        };
         let r = room.rect;
-        let mesh = cuboid(r.min.extend(-SLAB_M), r.max.extend(0.0)).with_material(finish.material());
+        let mesh =
+            cuboid(r.min.extend(-SLAB_M), r.max.extend(0.0)).with_material(finish.material());
         parts.push(StagePart {
             name: format!("floor_{}", room.name),
             label: "floor".to_string(),
@@ -241,11 +269,17 @@ fn build_stage<R: rand::Rng>(rng: &mut R, config: &GeneratorConfig, layout: &Lay
     let paint = palette::pick(rng, WALL);
     let mut walls = Mesh::default().with_material(paint.material());
     for piece in layout.wall_pieces(t) {
-        super::primitives::append(&mut walls, &cuboid(piece.min.extend(0.0), piece.max.extend(h)));
+        super::primitives::append(
+            &mut walls,
+            &cuboid(piece.min.extend(0.0), piece.max.extend(h)),
+        );
     }
     for door in &layout.doors {
         let o: Rect = door.opening(&layout.walls, t);
-        super::primitives::append(&mut walls, &cuboid(o.min.extend(config.door_height_m), o.max.extend(h)));
+        super::primitives::append(
+            &mut walls,
+            &cuboid(o.min.extend(config.door_height_m), o.max.extend(h)),
+        );
     }
     parts.push(StagePart {
         name: "walls".to_string(),
@@ -260,7 +294,8 @@ fn build_stage<R: rand::Rng>(rng: &mut R, config: &GeneratorConfig, layout: &Lay
         meshes: vec![walls],
     });
     let outer = layout.outer.inflated(t / 2.0);
-    let ceiling = cuboid(outer.min.extend(h), (outer.max).extend(h + SLAB_M)).with_material(fixed::CEILING.material());
+    let ceiling = cuboid(outer.min.extend(h), (outer.max).extend(h + SLAB_M))
+        .with_material(fixed::CEILING.material());
     parts.push(StagePart {
         name: "ceiling".to_string(),
         label: "ceiling".to_string(),

@@ -51,7 +51,10 @@ impl Rect {
 
     /// This rectangle grown by `margin` on every side (shrunk when negative).
     pub fn inflated(&self, margin: f32) -> Self {
-        Self::new(self.min - Vec2::splat(margin), self.max + Vec2::splat(margin))
+        Self::new(
+            self.min - Vec2::splat(margin),
+            self.max + Vec2::splat(margin),
+        )
     }
 
     /// Whether the interiors overlap.
@@ -137,11 +140,20 @@ impl Door {
     /// The opening as a rectangle on the floor plane (the wall's thickness across).
     pub fn opening(&self, walls: &[Wall], thickness: f32) -> Rect {
         let w = walls[self.door_wall_index(walls)];
-        let (a, b) = (self.center - self.width / 2.0, self.center + self.width / 2.0);
+        let (a, b) = (
+            self.center - self.width / 2.0,
+            self.center + self.width / 2.0,
+        );
         if w.along_x {
-            Rect::new(Vec2::new(a, w.offset - thickness / 2.0), Vec2::new(b, w.offset + thickness / 2.0))
+            Rect::new(
+                Vec2::new(a, w.offset - thickness / 2.0),
+                Vec2::new(b, w.offset + thickness / 2.0),
+            )
         } else {
-            Rect::new(Vec2::new(w.offset - thickness / 2.0, a), Vec2::new(w.offset + thickness / 2.0, b))
+            Rect::new(
+                Vec2::new(w.offset - thickness / 2.0, a),
+                Vec2::new(w.offset + thickness / 2.0, b),
+            )
         }
     }
 
@@ -227,12 +239,39 @@ impl Layout {
         let outer = Rect::new(Vec2::ZERO, size);
         let mut leaves = Vec::new();
         let mut splits = Vec::new();
-        partition(rng, outer, kinds.len(), min_room_m, &mut leaves, &mut splits)?;
+        partition(
+            rng,
+            outer,
+            kinds.len(),
+            min_room_m,
+            &mut leaves,
+            &mut splits,
+        )?;
         let mut walls = vec![
-            Wall { along_x: true, offset: 0.0, from: 0.0, to: size.x },
-            Wall { along_x: true, offset: size.y, from: 0.0, to: size.x },
-            Wall { along_x: false, offset: 0.0, from: 0.0, to: size.y },
-            Wall { along_x: false, offset: size.x, from: 0.0, to: size.y },
+            Wall {
+                along_x: true,
+                offset: 0.0,
+                from: 0.0,
+                to: size.x,
+            },
+            Wall {
+                along_x: true,
+                offset: size.y,
+                from: 0.0,
+                to: size.x,
+            },
+            Wall {
+                along_x: false,
+                offset: 0.0,
+                from: 0.0,
+                to: size.y,
+            },
+            Wall {
+                along_x: false,
+                offset: size.x,
+                from: 0.0,
+                to: size.y,
+            },
         ];
         let mut doors = Vec::new();
         let need = config.door_width_m + 2.0 * DOOR_MARGIN_M;
@@ -243,9 +282,19 @@ impl Layout {
                 for &b in &split.side_b {
                     let (ra, rb): (Rect, Rect) = (leaves[a], leaves[b]);
                     let (touch_a, touch_b, lo, hi) = if w.along_x {
-                        (ra.max.y == w.offset, rb.min.y == w.offset, ra.min.x.max(rb.min.x), ra.max.x.min(rb.max.x))
+                        (
+                            ra.max.y == w.offset,
+                            rb.min.y == w.offset,
+                            ra.min.x.max(rb.min.x),
+                            ra.max.x.min(rb.max.x),
+                        )
                     } else {
-                        (ra.max.x == w.offset, rb.min.x == w.offset, ra.min.y.max(rb.min.y), ra.max.y.min(rb.max.y))
+                        (
+                            ra.max.x == w.offset,
+                            rb.min.x == w.offset,
+                            ra.min.y.max(rb.min.y),
+                            ra.max.y.min(rb.max.y),
+                        )
                     };
                     if touch_a && touch_b && hi - lo >= need {
                         candidates.push((a, b, lo, hi));
@@ -272,7 +321,12 @@ impl Layout {
         }
         // Largest leaf gets the first (main) room kind, and so on.
         let mut order: Vec<usize> = (0..leaves.len()).collect();
-        order.sort_by(|&i, &j| leaves[j].area().total_cmp(&leaves[i].area()).then(i.cmp(&j)));
+        order.sort_by(|&i, &j| {
+            leaves[j]
+                .area()
+                .total_cmp(&leaves[i].area())
+                .then(i.cmp(&j))
+        });
         let mut assigned = vec![kinds[0]; leaves.len()];
         for (rank, &leaf) in order.iter().enumerate() {
             assigned[leaf] = kinds[rank];
@@ -286,9 +340,18 @@ impl Layout {
             } else {
                 format!("{}_{}", kind.name(), same + 1)
             };
-            rooms.push(Room { kind, name, rect: *rect });
+            rooms.push(Room {
+                kind,
+                name,
+                rect: *rect,
+            });
         }
-        Ok(Layout { outer, rooms, walls, doors })
+        Ok(Layout {
+            outer,
+            rooms,
+            walls,
+            doors,
+        })
     }
 
     /// The floor-plane rectangles of all solid wall pieces (openings cut out).
@@ -331,12 +394,20 @@ fn partition<R: Rng>(
     let n_a = if n == 2 { 1 } else { rng.random_range(1..n) };
     let n_b = n - n_a;
     // Prefer cutting the longer side; fall back to the other.
-    let mut axes = if size.x >= size.y { [true, false] } else { [false, true] };
+    let mut axes = if size.x >= size.y {
+        [true, false]
+    } else {
+        [false, true]
+    };
     if rng.random_bool(0.2) {
         axes.swap(0, 1);
     }
     for cut_x in axes {
-        let (lo, len) = if cut_x { (rect.min.x, size.x) } else { (rect.min.y, size.y) };
+        let (lo, len) = if cut_x {
+            (rect.min.x, size.x)
+        } else {
+            (rect.min.y, size.y)
+        };
         let share = n_a as f32 / n as f32;
         let frac = (share + rng.random_range(-0.12..0.12)).clamp(0.2, 0.8);
         let at = ((lo + len * frac) * 10.0).round() / 10.0;
@@ -344,7 +415,9 @@ fn partition<R: Rng>(
         let across = if cut_x { size.y } else { size.x };
         // Each side must hold its rooms at min_room_m per side along the cut direction or
         // across it.
-        let fits = |l: f32, k: usize| l >= min_room_m && (l * across) >= k as f32 * min_room_m * min_room_m * 1.3;
+        let fits = |l: f32, k: usize| {
+            l >= min_room_m && (l * across) >= k as f32 * min_room_m * min_room_m * 1.3
+        };
         if !fits(len_a, n_a) || !fits(len_b, n_b) {
             continue;
         }
@@ -352,18 +425,32 @@ fn partition<R: Rng>(
             (
                 Rect::new(rect.min, Vec2::new(at, rect.max.y)),
                 Rect::new(Vec2::new(at, rect.min.y), rect.max),
-                Wall { along_x: false, offset: at, from: rect.min.y, to: rect.max.y },
+                Wall {
+                    along_x: false,
+                    offset: at,
+                    from: rect.min.y,
+                    to: rect.max.y,
+                },
             )
         } else {
             (
                 Rect::new(rect.min, Vec2::new(rect.max.x, at)),
                 Rect::new(Vec2::new(rect.min.x, at), rect.max),
-                Wall { along_x: true, offset: at, from: rect.min.x, to: rect.max.x },
+                Wall {
+                    along_x: true,
+                    offset: at,
+                    from: rect.min.x,
+                    to: rect.max.x,
+                },
             )
         };
         let side_a = partition(rng, ra, n_a, min_room_m, leaves, splits)?;
         let side_b = partition(rng, rb, n_b, min_room_m, leaves, splits)?;
-        splits.push(Split { wall, side_a: side_a.clone(), side_b: side_b.clone() });
+        splits.push(Split {
+            wall,
+            side_a: side_a.clone(),
+            side_b: side_b.clone(),
+        });
         let mut all = side_a;
         all.extend(side_b);
         return Ok(all);
@@ -379,7 +466,13 @@ mod tests {
 
     fn layout(seed: u64) -> Layout {
         let config = GeneratorConfig::default();
-        let kinds = [RoomKind::LivingRoom, RoomKind::Kitchen, RoomKind::Bedroom, RoomKind::Bedroom, RoomKind::Bathroom];
+        let kinds = [
+            RoomKind::LivingRoom,
+            RoomKind::Kitchen,
+            RoomKind::Bedroom,
+            RoomKind::Bedroom,
+            RoomKind::Bathroom,
+        ];
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         loop {
             if let Ok(l) = Layout::generate(&mut rng, &config, Vec2::new(11.0, 8.0), &kinds, 2.4) {
@@ -436,10 +529,18 @@ mod tests {
 
     #[test]
     fn openings_are_cut_from_walls() {
-        let w = Wall { along_x: true, offset: 2.0, from: 0.0, to: 5.0 };
+        let w = Wall {
+            along_x: true,
+            offset: 2.0,
+            from: 0.0,
+            to: 5.0,
+        };
         let pieces = w.solid_pieces(&[(1.5, 1.0), (4.0, 1.0)], 0.1);
         assert_eq!(pieces.len(), 3);
-        assert_eq!(pieces[0], Rect::new(Vec2::new(-0.05, 1.95), Vec2::new(1.0, 2.05)));
+        assert_eq!(
+            pieces[0],
+            Rect::new(Vec2::new(-0.05, 1.95), Vec2::new(1.0, 2.05))
+        );
         assert_eq!(pieces[1].min.x, 2.0);
         assert_eq!(pieces[1].max.x, 3.5);
         assert_eq!(pieces[2].max.x, 5.05);

@@ -29,8 +29,8 @@ pub use self::palette::Color;
 pub use self::placement::Placed;
 pub use self::preset::{GeneratorConfig, Preset, RoomKind};
 pub use self::primitives::{
-    append, box_centered, cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between, rotate_z, sphere,
-    torus, translate,
+    append, box_centered, cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between,
+    rotate_z, sphere, torus, translate,
 };
 pub use self::reachability::OccupancyGrid;
 pub use self::writer::{DatasetPaths, write_dataset};

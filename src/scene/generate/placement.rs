@@ -49,12 +49,18 @@ fn z_range(f: &Furniture) -> (f32, f32) {
     f.meshes
         .iter()
         .flat_map(|m| &m.positions)
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| (lo.min(p.z), hi.max(p.z)))
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.z), hi.max(p.z))
+        })
 }
 
 fn footprint(position: Vec3, yaw: f32, size: Vec3) -> Rect {
     let quarter = ((yaw / FRAC_PI_2).round() as i64).rem_euclid(2) == 1;
-    let s = if quarter { Vec2::new(size.y, size.x) } else { Vec2::new(size.x, size.y) };
+    let s = if quarter {
+        Vec2::new(size.y, size.x)
+    } else {
+        Vec2::new(size.x, size.y)
+    };
     Rect::centered(position.truncate(), s)
 }
 
@@ -164,11 +170,14 @@ fn furnish_zones(layout: &Layout, config: &GeneratorConfig) -> Vec<Rect> {
 
 impl<R: Rng> Furnisher<'_, R> {
     fn interior(&self, room: usize) -> Rect {
-        self.layout.rooms[room].rect.inflated(-self.config.wall_thickness_m / 2.0)
+        self.layout.rooms[room]
+            .rect
+            .inflated(-self.config.wall_thickness_m / 2.0)
     }
 
     fn chance(&mut self, p: f64) -> bool {
-        self.rng.random_bool((p * f64::from(self.config.furniture_density)).clamp(0.0, 1.0))
+        self.rng
+            .random_bool((p * f64::from(self.config.furniture_density)).clamp(0.0, 1.0))
     }
 
     fn build(&mut self, kind: FurnitureKind) -> Furniture {
@@ -188,7 +197,10 @@ impl<R: Rng> Furnisher<'_, R> {
             return false;
         }
         if traversable {
-            return !self.placed.iter().any(|p| p.furniture.kind.is_traversable() && p.footprint().overlaps(&fp));
+            return !self
+                .placed
+                .iter()
+                .any(|p| p.furniture.kind.is_traversable() && p.footprint().overlaps(&fp));
         }
         let elevated = !obstacle;
         self.placed.iter().enumerate().all(|(i, p)| {
@@ -203,7 +215,10 @@ impl<R: Rng> Furnisher<'_, R> {
     /// Whether every room is reachable and every obstacle approachable with the current pieces.
     fn reachable(&self) -> bool {
         let r = self.config.robot_radius_m + GRID_CELL_M;
-        let mut grid = OccupancyGrid::new(self.layout.outer.inflated(self.config.wall_thickness_m), GRID_CELL_M);
+        let mut grid = OccupancyGrid::new(
+            self.layout.outer.inflated(self.config.wall_thickness_m),
+            GRID_CELL_M,
+        );
         for w in &self.walls {
             grid.block_rect(*w, r);
         }
@@ -221,7 +236,8 @@ impl<R: Rng> Furnisher<'_, R> {
         });
         let doors_ok = self.layout.doors.iter().all(|d| {
             let c = d.center_point(&self.layout.walls);
-            grid.cell_of(c).is_some_and(|(i, j)| reached[j * grid.nx + i])
+            grid.cell_of(c)
+                .is_some_and(|(i, j)| reached[j * grid.nx + i])
         });
         let pieces_ok = self
             .placed
@@ -272,13 +288,20 @@ impl<R: Rng> Furnisher<'_, R> {
     }
 
     /// Places a group of pieces side by side (local +X order) against a wall.
-    fn against_wall_group(&mut self, room: usize, pieces: Vec<Furniture>, side: Option<Side>) -> Option<(usize, Side)> {
+    fn against_wall_group(
+        &mut self,
+        room: usize,
+        pieces: Vec<Furniture>,
+        side: Option<Side>,
+    ) -> Option<(usize, Side)> {
         let total_w: f32 = pieces.iter().map(|f| f.size.x).sum();
         let max_d = pieces.iter().map(|f| f.size.y).fold(0.0, f32::max);
         for _ in 0..TRIES {
             let s = side.unwrap_or(Side::ALL[self.rng.random_range(0..4)]);
             let along = self.rng.random_range(0.0..1.0f32);
-            let Some((center, yaw)) = self.wall_pose(room, s, Vec3::new(total_w, max_d, 0.0), along) else {
+            let Some((center, yaw)) =
+                self.wall_pose(room, s, Vec3::new(total_w, max_d, 0.0), along)
+            else {
                 continue;
             };
             let q = Quat::from_rotation_z(yaw);
@@ -302,7 +325,12 @@ impl<R: Rng> Furnisher<'_, R> {
         None
     }
 
-    fn against_wall(&mut self, room: usize, f: Furniture, side: Option<Side>) -> Option<(usize, Side)> {
+    fn against_wall(
+        &mut self,
+        room: usize,
+        f: Furniture,
+        side: Option<Side>,
+    ) -> Option<(usize, Side)> {
         self.against_wall_group(room, vec![f], side)
     }
 
@@ -314,7 +342,9 @@ impl<R: Rng> Furnisher<'_, R> {
     /// Places `f` on top of piece `anchor`, offset `dx` along the anchor's local X.
     fn on_top(&mut self, anchor: usize, f: Furniture, dx: f32) -> Option<usize> {
         let a = &self.placed[anchor];
-        if f.size.x + 2.0 * dx.abs() > a.furniture.size.x + 1e-3 || f.size.y > a.furniture.size.y + 1e-3 {
+        if f.size.x + 2.0 * dx.abs() > a.furniture.size.x + 1e-3
+            || f.size.y > a.furniture.size.y + 1e-3
+        {
             return None;
         }
         let q = Quat::from_rotation_z(a.yaw);
@@ -330,7 +360,14 @@ impl<R: Rng> Furnisher<'_, R> {
     }
 
     /// Places `f` in front of piece `anchor` at `gap`, facing it when `facing`.
-    fn in_front(&mut self, anchor: usize, f: Furniture, gap: f32, dx: f32, facing: bool) -> Option<usize> {
+    fn in_front(
+        &mut self,
+        anchor: usize,
+        f: Furniture,
+        gap: f32,
+        dx: f32,
+        facing: bool,
+    ) -> Option<usize> {
         let a = &self.placed[anchor];
         let q = Quat::from_rotation_z(a.yaw);
         let local = Vec3::new(dx, a.furniture.size.y / 2.0 + gap + f.size.y / 2.0, 0.0);
@@ -349,7 +386,11 @@ impl<R: Rng> Furnisher<'_, R> {
     fn free_standing(&mut self, room: usize, f: Furniture, margin: f32) -> Option<usize> {
         let interior = self.interior(room);
         for _ in 0..TRIES {
-            let yaw = if self.rng.random_bool(0.5) { 0.0 } else { FRAC_PI_2 };
+            let yaw = if self.rng.random_bool(0.5) {
+                0.0
+            } else {
+                FRAC_PI_2
+            };
             let fp = footprint(Vec3::ZERO, yaw, f.size).inflated(margin);
             let s = fp.size();
             let room_s = interior.size();
@@ -382,14 +423,23 @@ impl<R: Rng> Furnisher<'_, R> {
     }
 
     /// A table with chairs around it (chairs facing the table).
-    fn table_with_chairs(&mut self, room: usize, table: FurnitureKind, chair: FurnitureKind, max_per_side: usize) {
+    fn table_with_chairs(
+        &mut self,
+        room: usize,
+        table: FurnitureKind,
+        chair: FurnitureKind,
+        max_per_side: usize,
+    ) {
         let t = self.build(table);
         let sample = self.build(chair);
         let margin = sample.size.y + 0.1;
         let Some(ti) = self.free_standing(room, t, margin) else {
             return;
         };
-        let (tw, td) = (self.placed[ti].furniture.size.x, self.placed[ti].furniture.size.y);
+        let (tw, td) = (
+            self.placed[ti].furniture.size.x,
+            self.placed[ti].furniture.size.y,
+        );
         let per_side = ((tw / (sample.size.x + 0.15)) as usize).clamp(1, max_per_side);
         let anchor = self.placed[ti].clone();
         let q = Quat::from_rotation_z(anchor.yaw);
@@ -461,7 +511,11 @@ impl<R: Rng> Furnisher<'_, R> {
             }
             let width = |v: &[Furniture]| v.iter().map(|f| f.size.x).sum::<f32>();
             let with_fridge = width(&middle) + fridge.size.x + 0.6 <= len;
-            let budget = if with_fridge { len - fridge.size.x } else { len };
+            let budget = if with_fridge {
+                len - fridge.size.x
+            } else {
+                len
+            };
             for _ in 0..3 {
                 let c = self.build(FurnitureKind::KitchenCounter);
                 if width(&middle) + c.size.x <= budget * 0.9 {
@@ -705,17 +759,35 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let (size, kinds) = config.preset.program(&mut rng);
         let layout = loop {
-            if let Ok(l) = Layout::generate(&mut rng, &config, size, &kinds, 2.4) { break l; }
+            if let Ok(l) = Layout::generate(&mut rng, &config, size, &kinds, 2.4) {
+                break l;
+            }
         };
         let placed = furnish(&mut rng, &config, &layout);
         let door_zones = furnish_zones(&layout, &config);
-        let mut f = Furnisher { rng: &mut rng, config: &config, walls: layout.wall_pieces(0.1), layout: &layout, door_zones, placed };
+        let mut f = Furnisher {
+            rng: &mut rng,
+            config: &config,
+            walls: layout.wall_pieces(0.1),
+            layout: &layout,
+            door_zones,
+            placed,
+        };
         println!("reachable: {}", f.reachable());
-        let k = layout.rooms.iter().position(|r| r.kind == RoomKind::Kitchen).unwrap();
+        let k = layout
+            .rooms
+            .iter()
+            .position(|r| r.kind == RoomKind::Kitchen)
+            .unwrap();
         for _ in 0..5 {
             let t = f.build(FurnitureKind::TrashCan);
             let (pos, yaw) = f.wall_pose(k, Side::South, t.size, 0.5).unwrap();
-            let p = Placed { furniture: t, position: pos, yaw, room: k };
+            let p = Placed {
+                furniture: t,
+                position: pos,
+                yaw,
+                room: k,
+            };
             println!("fits {} {:?}", f.fits(k, &p, &[]), p.footprint());
             println!("commit {:?}", f.commit(vec![p], &[]));
         }

@@ -49,7 +49,11 @@ impl Preset {
                 );
                 let mut kinds = vec![RoomKind::LivingRoom, RoomKind::Bedroom, RoomKind::Kitchen];
                 if five {
-                    kinds.push(if rng.random_bool(0.5) { RoomKind::Study } else { RoomKind::Bedroom });
+                    kinds.push(if rng.random_bool(0.5) {
+                        RoomKind::Study
+                    } else {
+                        RoomKind::Bedroom
+                    });
                 }
                 kinds.push(RoomKind::Bathroom);
                 (size, kinds)
@@ -72,7 +76,11 @@ impl Preset {
                     round(rng.random_range(10.0..13.0)),
                     round(rng.random_range(7.0..9.0)),
                 );
-                let mut kinds = vec![RoomKind::OpenOffice, RoomKind::MeetingRoom, RoomKind::BreakRoom];
+                let mut kinds = vec![
+                    RoomKind::OpenOffice,
+                    RoomKind::MeetingRoom,
+                    RoomKind::BreakRoom,
+                ];
                 if four {
                     kinds.push(RoomKind::Study);
                 }
@@ -239,7 +247,10 @@ impl GeneratorConfig {
             }
         }
         if self.wall_thickness_m > 0.5 {
-            return bad("wall_thickness_m", format!("expected at most 0.5, got {}", self.wall_thickness_m));
+            return bad(
+                "wall_thickness_m",
+                format!("expected at most 0.5, got {}", self.wall_thickness_m),
+            );
         }
         if self.door_width_m < 2.0 * self.robot_radius_m + 0.2 {
             return bad(
@@ -253,19 +264,31 @@ impl GeneratorConfig {
             );
         }
         if self.door_width_m > 1.6 {
-            return bad("door_width_m", format!("expected at most 1.6, got {}", self.door_width_m));
+            return bad(
+                "door_width_m",
+                format!("expected at most 1.6, got {}", self.door_width_m),
+            );
         }
         if self.door_height_m >= self.wall_height_m {
             return bad(
                 "door_height_m",
-                format!("{} must be below wall_height_m {}", self.door_height_m, self.wall_height_m),
+                format!(
+                    "{} must be below wall_height_m {}",
+                    self.door_height_m, self.wall_height_m
+                ),
             );
         }
         if self.wall_height_m < 2.3 || self.wall_height_m > 5.0 {
-            return bad("wall_height_m", format!("expected 2.3 to 5.0, got {}", self.wall_height_m));
+            return bad(
+                "wall_height_m",
+                format!("expected 2.3 to 5.0, got {}", self.wall_height_m),
+            );
         }
         if self.robot_radius_m > 0.6 {
-            return bad("robot_radius_m", format!("expected at most 0.6, got {}", self.robot_radius_m));
+            return bad(
+                "robot_radius_m",
+                format!("expected at most 0.6, got {}", self.robot_radius_m),
+            );
         }
         if !(0.0..=1.0).contains(&self.furniture_density) {
             return bad(
@@ -298,12 +321,22 @@ mod tests {
             door_width_m: 0.7,
             ..GeneratorConfig::default()
         };
-        assert!(c.validate().unwrap_err().to_string().contains("door_width_m"));
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("door_width_m")
+        );
         let c = GeneratorConfig {
             wall_height_m: f32::NAN,
             ..GeneratorConfig::default()
         };
-        assert!(c.validate().unwrap_err().to_string().contains("wall_height_m"));
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("wall_height_m")
+        );
         let c: Result<GeneratorConfig, _> = serde_json::from_str(r#"{"preset":"office","sed":3}"#);
         assert!(c.unwrap_err().to_string().contains("sed"));
         let c: GeneratorConfig = serde_json::from_str(r#"{"preset":"office","seed":3}"#).unwrap();

@@ -201,7 +201,9 @@ pub fn torus(
         for k in 0..s {
             let p = TAU * k as f32 / s as f32;
             positions.push(
-                center + (major_radius + minor_radius * p.cos()) * radial + minor_radius * p.sin() * w,
+                center
+                    + (major_radius + minor_radius * p.cos()) * radial
+                    + minor_radius * p.sin() * w,
             );
         }
     }
@@ -221,8 +223,12 @@ pub fn torus(
 pub fn append(mesh: &mut Mesh, other: &Mesh) {
     let base = mesh.positions.len() as u32;
     mesh.positions.extend_from_slice(&other.positions);
-    mesh.triangles
-        .extend(other.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+    mesh.triangles.extend(
+        other
+            .triangles
+            .iter()
+            .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+    );
 }
 
 /// Rotates `mesh` about the vertical axis through `pivot` by `yaw` radians (counter-clockwise

@@ -41,7 +41,11 @@ impl OccupancyGrid {
 
     /// The centre of cell `(i, j)`.
     pub fn center(&self, i: usize, j: usize) -> Vec2 {
-        self.origin + Vec2::new((i as f32 + 0.5) * self.cell_m, (j as f32 + 0.5) * self.cell_m)
+        self.origin
+            + Vec2::new(
+                (i as f32 + 0.5) * self.cell_m,
+                (j as f32 + 0.5) * self.cell_m,
+            )
     }
 
     /// The cell containing `p`, if inside the grid.
@@ -144,7 +148,9 @@ impl OccupancyGrid {
     /// Whether some reached cell centre lies within `distance` of `rect`.
     pub fn reaches_near(&self, reached: &[bool], rect: Rect, distance: f32) -> bool {
         let grown = rect.inflated(distance);
-        let lo = ((grown.min - self.origin) / self.cell_m).floor().max(Vec2::ZERO);
+        let lo = ((grown.min - self.origin) / self.cell_m)
+            .floor()
+            .max(Vec2::ZERO);
         let hi = ((grown.max - self.origin) / self.cell_m).ceil();
         if hi.x < 0.0 || hi.y < 0.0 {
             return false;
@@ -153,7 +159,8 @@ impl OccupancyGrid {
         let i1 = (hi.x as usize).min(self.nx.saturating_sub(1));
         let j1 = (hi.y as usize).min(self.ny.saturating_sub(1));
         (j0..=j1).any(|j| {
-            (i0..=i1).any(|i| reached[j * self.nx + i] && rect.distance(self.center(i, j)) <= distance)
+            (i0..=i1)
+                .any(|i| reached[j * self.nx + i] && rect.distance(self.center(i, j)) <= distance)
         })
     }
 }
@@ -168,8 +175,14 @@ mod tests {
         for (gap, passes) in [(1.0, true), (0.5, false)] {
             let mut g = OccupancyGrid::new(bounds, 0.05);
             // Wall at x = 2 from y = 0 to 2 with a gap centred at y = 1.
-            g.block_rect(Rect::new(Vec2::new(1.95, 0.0), Vec2::new(2.05, 1.0 - gap / 2.0)), 0.28);
-            g.block_rect(Rect::new(Vec2::new(1.95, 1.0 + gap / 2.0), Vec2::new(2.05, 2.0)), 0.28);
+            g.block_rect(
+                Rect::new(Vec2::new(1.95, 0.0), Vec2::new(2.05, 1.0 - gap / 2.0)),
+                0.28,
+            );
+            g.block_rect(
+                Rect::new(Vec2::new(1.95, 1.0 + gap / 2.0), Vec2::new(2.05, 2.0)),
+                0.28,
+            );
             let start = g.cell_of(Vec2::new(0.5, 1.0)).unwrap();
             let reached = g.flood_fill(start);
             let right = Rect::new(Vec2::new(2.5, 0.0), Vec2::new(4.0, 2.0));

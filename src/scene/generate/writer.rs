@@ -22,8 +22,8 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::scene::glb_writer::{GlbNode, write_glb, y_up_from_z_up};
 use crate::scene::SceneError;
+use crate::scene::glb_writer::{GlbNode, write_glb, y_up_from_z_up};
 
 use super::error::GenerateError;
 use super::generator::{GeneratedScene, semantic_classes};
@@ -218,7 +218,11 @@ pub fn write_dataset(
         units_to_meters: 1.0,
         semantic_id: None,
     };
-    write_json(&dir.join("stages").join(format!("{stage}.stage_config.json")), &stage_config)?;
+    write_json(
+        &dir.join("stages")
+            .join(format!("{stage}.stage_config.json")),
+        &stage_config,
+    )?;
     bar.inc(1);
 
     // Objects.
@@ -243,10 +247,14 @@ pub fn write_dataset(
             units_to_meters: 1.0,
             semantic_id: Some(o.semantic_id),
         };
-        write_json(&dir.join("objects").join(format!("{}.object_config.json", o.name)), &config)?;
+        write_json(
+            &dir.join("objects")
+                .join(format!("{}.object_config.json", o.name)),
+            &config,
+        )?;
         bar.inc(1);
         instances.push(InstanceJson {
-            template_name: format!("objects/{}", o.name),
+            template_name: o.name.clone(),
             translation: y_up_from_z_up(o.translation).to_array(),
             rotation: habitat_rotation(o.yaw),
             motion_type: Some("STATIC"),
@@ -291,13 +299,27 @@ pub fn write_dataset(
                 .collect(),
         },
     };
-    let scene_instance = dir.join("scenes").join(format!("{}.scene_instance.json", scene.name));
+    let scene_instance = dir
+        .join("scenes")
+        .join(format!("{}.scene_instance.json", scene.name));
     write_json(&scene_instance, &instance)?;
     bar.inc(1);
     let dataset = DatasetJson {
-        stages: PathsJson { paths: PathsInner { json: vec!["stages".into()] } },
-        objects: PathsJson { paths: PathsInner { json: vec!["objects".into()] } },
-        scene_instances: PathsJson { paths: PathsInner { json: vec!["scenes".into()] } },
+        stages: PathsJson {
+            paths: PathsInner {
+                json: vec!["stages".into()],
+            },
+        },
+        objects: PathsJson {
+            paths: PathsInner {
+                json: vec!["objects".into()],
+            },
+        },
+        scene_instances: PathsJson {
+            paths: PathsInner {
+                json: vec!["scenes".into()],
+            },
+        },
         semantic_scene_descriptor_instances: [(lexicon_name, lexicon_rel)].into_iter().collect(),
     };
     let dataset_config = dir.join(format!("{}.scene_dataset_config.json", scene.name));
