@@ -870,7 +870,7 @@ fn desk<R: Rng>(rng: &mut R) -> Furniture {
         dim(rng, 0.72, 0.76),
     );
     let top = palette::pick(rng, WOOD);
-    let frame = palette::pick(rng, &APPLIANCE[..]);
+    let frame = palette::pick(rng, APPLIANCE);
     let mut p = Parts::default();
     p.cube([-w / 2.0, -d / 2.0, h - 0.03], [w / 2.0, d / 2.0, h], top);
     // Left: a drawer unit; right: two legs.

@@ -491,6 +491,19 @@ impl<R: Rng> Furnisher<'_, R> {
         true
     }
 
+    /// A free-standing desk with a computer and an office chair, away from the walls.
+    fn island_workstation(&mut self, room: usize) {
+        let desk = self.build(FurnitureKind::Desk);
+        let Some(d) = self.free_standing(room, desk, 0.9) else {
+            return;
+        };
+        let pc = self.build(FurnitureKind::Computer);
+        let dx = (self.placed[d].furniture.size.x - pc.size.x) / 2.0 - 0.02;
+        let _ = self.on_top(d, pc, dx.max(0.0));
+        let chair = self.build(FurnitureKind::OfficeChair);
+        let _ = self.in_front(d, chair, 0.05, 0.1, true);
+    }
+
     /// A kitchen counter run (counters, sink, stove) with a refrigerator at one end, wall
     /// cabinets above the counters and sometimes a microwave.
     fn kitchen_run(&mut self, room: usize, stove: bool) {
@@ -609,11 +622,13 @@ impl<R: Rng> Furnisher<'_, R> {
                         }
                     }
                 }
-                self.some(room, K::Armchair, 0.7, 1);
-                self.some(room, K::Bookshelf, 0.7, 1);
-                self.some(room, K::PottedPlant, 0.7, 2);
-                self.some(room, K::Lamp, 0.6, 1);
-                self.some(room, K::Bicycle, 0.25, 1);
+                self.some(room, K::Armchair, 0.7, 2);
+                self.some(room, K::Bookshelf, 0.7, 2);
+                self.some(room, K::PottedPlant, 0.8, 3);
+                self.some(room, K::Lamp, 0.6, 2);
+                self.some(room, K::Dresser, 0.3, 1);
+                self.some(room, K::Bicycle, 0.3, 1);
+                self.some(room, K::TrashCan, 0.3, 1);
             }
             RoomKind::Kitchen => {
                 self.kitchen_run(room, true);
@@ -621,7 +636,8 @@ impl<R: Rng> Furnisher<'_, R> {
                     self.table_with_chairs(room, K::DiningTable, K::Chair, 2);
                 }
                 self.some(room, K::TrashCan, 0.8, 1);
-                self.some(room, K::PottedPlant, 0.3, 1);
+                self.some(room, K::WashingMachine, 0.2, 1);
+                self.some(room, K::PottedPlant, 0.4, 2);
             }
             RoomKind::DiningRoom => {
                 self.rug(room, 0.4);
@@ -658,8 +674,13 @@ impl<R: Rng> Furnisher<'_, R> {
                     self.some(room, K::Wardrobe, 1.0, 1);
                 }
                 self.some(room, K::Dresser, 0.6, 1);
-                self.some(room, K::Lamp, 0.4, 1);
-                self.some(room, K::PottedPlant, 0.3, 1);
+                if self.chance(0.3) {
+                    self.workstation(room);
+                }
+                self.some(room, K::Bookshelf, 0.3, 1);
+                self.some(room, K::Lamp, 0.5, 1);
+                self.some(room, K::PottedPlant, 0.4, 1);
+                self.some(room, K::TrashCan, 0.3, 1);
             }
             RoomKind::Bathroom => {
                 self.some(room, K::Bathtub, 0.85, 1);
@@ -681,6 +702,9 @@ impl<R: Rng> Furnisher<'_, R> {
                 let desks = self.rng.random_range(4..=7);
                 for _ in 0..desks {
                     self.workstation(room);
+                }
+                for _ in 0..self.rng.random_range(1..=3) {
+                    self.island_workstation(room);
                 }
                 self.some(room, K::FilingCabinet, 0.8, 2);
                 self.some(room, K::Whiteboard, 0.6, 1);
@@ -753,10 +777,9 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    #[test]
-    fn debug_kitchen() {
-        let config = GeneratorConfig::new(Preset::Apartment, 1);
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
+    fn furnished(preset: Preset, seed: u64) -> (Layout, Vec<Placed>) {
+        let config = GeneratorConfig::new(preset, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (size, kinds) = config.preset.program(&mut rng);
         let layout = loop {
             if let Ok(l) = Layout::generate(&mut rng, &config, size, &kinds, 2.4) {
@@ -764,32 +787,68 @@ mod tests {
             }
         };
         let placed = furnish(&mut rng, &config, &layout);
-        let door_zones = furnish_zones(&layout, &config);
-        let mut f = Furnisher {
-            rng: &mut rng,
-            config: &config,
-            walls: layout.wall_pieces(0.1),
-            layout: &layout,
-            door_zones,
-            placed,
-        };
-        println!("reachable: {}", f.reachable());
-        let k = layout
-            .rooms
-            .iter()
-            .position(|r| r.kind == RoomKind::Kitchen)
-            .unwrap();
-        for _ in 0..5 {
-            let t = f.build(FurnitureKind::TrashCan);
-            let (pos, yaw) = f.wall_pose(k, Side::South, t.size, 0.5).unwrap();
-            let p = Placed {
-                furniture: t,
-                position: pos,
-                yaw,
-                room: k,
-            };
-            println!("fits {} {:?}", f.fits(k, &p, &[]), p.footprint());
-            println!("commit {:?}", f.commit(vec![p], &[]));
+        (layout, placed)
+    }
+
+    #[test]
+    fn floor_pieces_do_not_overlap_and_stay_in_their_rooms() {
+        for preset in Preset::ALL {
+            for seed in 0..10 {
+                let (layout, placed) = furnished(preset, seed);
+                assert!(
+                    placed.len() >= 8,
+                    "{preset} {seed}: only {} pieces",
+                    placed.len()
+                );
+                for (i, a) in placed.iter().enumerate() {
+                    let interior = layout.rooms[a.room].rect.inflated(-0.05);
+                    assert!(
+                        interior.contains_rect(&a.footprint()),
+                        "{:?} leaves its room",
+                        a.furniture.kind
+                    );
+                    if !a.is_obstacle(1.4) || a.position.z > 0.0 {
+                        continue;
+                    }
+                    for b in placed[i + 1..]
+                        .iter()
+                        .filter(|b| b.is_obstacle(1.4) && b.position.z == 0.0)
+                    {
+                        // Touching (a counter run) is fine, overlapping by more than 1 mm is not.
+                        let overlap = a.footprint().inflated(-0.001).overlaps(&b.footprint());
+                        assert!(
+                            !overlap,
+                            "{preset} {seed}: {:?} overlaps {:?}",
+                            a.furniture.kind, b.furniture.kind
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn yaws_are_quarter_turns_and_backs_face_walls() {
+        let (layout, placed) = furnished(Preset::Apartment, 3);
+        for p in &placed {
+            let k = (p.yaw / FRAC_PI_2).round();
+            assert!((p.yaw - k * FRAC_PI_2).abs() < 1e-6);
+            if p.furniture.kind == FurnitureKind::Refrigerator {
+                // Its back (local -Y) points at the nearest wall of its room.
+                let back = Quat::from_rotation_z(p.yaw) * Vec3::NEG_Y;
+                let interior = layout.rooms[p.room].rect.inflated(-0.05);
+                let fp = p.footprint();
+                let gap = if back.x > 0.5 {
+                    interior.max.x - fp.max.x
+                } else if back.x < -0.5 {
+                    fp.min.x - interior.min.x
+                } else if back.y > 0.5 {
+                    interior.max.y - fp.max.y
+                } else {
+                    fp.min.y - interior.min.y
+                };
+                assert!(gap.abs() < 0.03, "refrigerator back {gap} m from the wall");
+            }
         }
     }
 }

@@ -157,7 +157,7 @@ fn every_room_is_reachable_by_the_robot() {
 fn a_wall_without_a_door_would_be_caught() {
     // The check above must be able to fail: close one door with a solid wall piece.
     let mut g = generate(&GeneratorConfig::new(Preset::Kitchen, 3)).unwrap();
-    assert_eq!(g.layout.rooms.len() >= 2, true);
+    assert!(g.layout.rooms.len() >= 2);
     let door = g.layout.doors[0];
     let o = door.opening(&g.layout.walls, 0.1);
     let plug = usanet::scene::generate::cuboid(o.min.extend(0.0), o.max.extend(2.6));
@@ -484,5 +484,56 @@ fn generated_dataset_round_trips_through_load_scene() {
                 }
             }
         }
+    }
+}
+
+/// The scenes shipped in `assets/` are exactly what the generator writes today (re-mint with the
+/// commands in `assets/README.md`).
+#[test]
+fn shipped_assets_match_the_generator() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    for (preset, seed) in [
+        (Preset::Apartment, 1),
+        (Preset::Kitchen, 2),
+        (Preset::Office, 1),
+    ] {
+        let shipped = root.join(preset.name());
+        let dir = tempfile::tempdir().unwrap();
+        let g = generate(&GeneratorConfig::new(preset, seed)).unwrap();
+        let paths = write_dataset(&g, dir.path(), false, false).unwrap();
+        let mut count = 0;
+        let mut stack = vec![dir.path().to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                    continue;
+                }
+                let rel = p.strip_prefix(dir.path()).unwrap();
+                let theirs = std::fs::read(shipped.join(rel)).unwrap_or_else(|e| {
+                    panic!(
+                        "assets/{}/{}: {e}; re-mint (see assets/README.md)",
+                        preset.name(),
+                        rel.display()
+                    )
+                });
+                assert!(
+                    theirs == std::fs::read(&p).unwrap(),
+                    "assets/{}/{} is stale; re-mint (see assets/README.md)",
+                    preset.name(),
+                    rel.display()
+                );
+                count += 1;
+            }
+        }
+        assert_eq!(count, paths.files);
+        // And the shipped copy loads.
+        let scene = usanet::scene::load_scene(
+            &shipped.join(format!("{}.scene_dataset_config.json", g.name)),
+            Some(&g.name),
+        )
+        .unwrap();
+        assert_eq!(scene.objects.len(), g.stage.len() + g.objects.len());
     }
 }
