@@ -172,7 +172,7 @@ pub struct GeneratorConfig {
     /// Wall thickness. Default: 0.1.
     pub wall_thickness_m: f32,
     /// Clear width of every door opening; must leave the robot room to pass
-    /// (`>= 2 * robot_radius_m + 0.2`). Default: 1.0.
+    /// (`>= max(0.9, 2 * robot_radius_m + 0.2)`). Default: 1.0.
     pub door_width_m: f32,
     /// Height of door openings (a lintel fills the wall above). Default: 2.1.
     pub door_height_m: f32,
@@ -252,14 +252,13 @@ impl GeneratorConfig {
                 format!("expected at most 0.5, got {}", self.wall_thickness_m),
             );
         }
-        if self.door_width_m < 2.0 * self.robot_radius_m + 0.2 {
+        let min_door = (2.0 * self.robot_radius_m + 0.2).max(0.9);
+        if self.door_width_m < min_door {
             return bad(
                 "door_width_m",
                 format!(
-                    "{} is too narrow for a robot of radius {} (need at least {})",
-                    self.door_width_m,
-                    self.robot_radius_m,
-                    2.0 * self.robot_radius_m + 0.2
+                    "{} is too narrow for a robot of radius {} (need at least {min_door})",
+                    self.door_width_m, self.robot_radius_m
                 ),
             );
         }

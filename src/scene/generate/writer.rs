@@ -132,7 +132,9 @@ fn create_dir(path: &Path) -> Result<(), SceneError> {
 /// Y-up `[w, x, y, z]` quaternion of a rotation by `yaw` about usanet's +Z.
 fn habitat_rotation(yaw: f32) -> [f32; 4] {
     let (s, c) = (0.5 * yaw).sin_cos();
-    [c, 0.0, s, 0.0]
+    // Quarter turns give exact zeros instead of 1e-8 noise.
+    let clean = |v: f32| if v.abs() < 1e-6 { 0.0 } else { v };
+    [clean(c), 0.0, clean(s), 0.0]
 }
 
 /// Writes `scene` as a Habitat dataset into `dir` (created if missing).
