@@ -537,3 +537,41 @@ fn shipped_assets_match_the_generator() {
         assert_eq!(scene.objects.len(), g.stage.len() + g.objects.len());
     }
 }
+
+#[test]
+fn bad_output_folders_and_configs_are_typed_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = generate(&GeneratorConfig::new(Preset::Kitchen, 0)).unwrap();
+    // The output "folder" is a file.
+    let file = dir.path().join("not_a_dir");
+    std::fs::write(&file, b"x").unwrap();
+    let err = write_dataset(&g, &file, true, false).unwrap_err();
+    assert!(err.to_string().contains("not_a_dir"), "{err}");
+    // A config the robot could not drive through is refused by field name.
+    let config = GeneratorConfig {
+        door_width_m: 0.8,
+        ..GeneratorConfig::new(Preset::Apartment, 0)
+    };
+    let err = generate(&config).unwrap_err();
+    assert!(err.to_string().contains("door_width_m"), "{err}");
+    let config = GeneratorConfig {
+        furniture_density: 1.5,
+        ..GeneratorConfig::new(Preset::Apartment, 0)
+    };
+    assert!(
+        generate(&config)
+            .unwrap_err()
+            .to_string()
+            .contains("furniture_density")
+    );
+    // Density 0 leaves the rooms empty but still valid.
+    let empty =
+        generate(&GeneratorConfig::new(Preset::Apartment, 0).with_furniture_density(0.0)).unwrap();
+    let full = generate(&GeneratorConfig::new(Preset::Apartment, 0)).unwrap();
+    assert!(
+        empty.objects.len() < full.objects.len() / 2,
+        "{} vs {}",
+        empty.objects.len(),
+        full.objects.len()
+    );
+}
