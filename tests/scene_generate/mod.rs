@@ -575,3 +575,69 @@ fn bad_output_folders_and_configs_are_typed_errors() {
         full.objects.len()
     );
 }
+
+/// Writes a front-view catalogue of every furniture class into `$USANET_RENDER_DIR`
+/// (`--ignored`; for eyeballing shapes).
+#[test]
+#[ignore]
+fn render_furniture_catalogue() {
+    use rand::SeedableRng;
+    use usanet::scene::generate::FurnitureKind;
+    let Ok(out) = std::env::var("USANET_RENDER_DIR") else {
+        println!("set USANET_RENDER_DIR to write renders");
+        return;
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (cell, px) = (2.4f32, 50.0f32);
+    let cols = 7;
+    let rows = FurnitureKind::ALL.len().div_ceil(cols);
+    let (w, h) = ((cols as f32 * cell * px) as u32, (rows as f32 * cell * px) as u32);
+    let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    let mut zbuf = vec![f32::NEG_INFINITY; (w * h) as usize];
+    for (n, kind) in FurnitureKind::ALL.iter().enumerate() {
+        let f = kind.build(&mut rng);
+        let ox = (n % cols) as f32 * cell + cell / 2.0;
+        let oy = (n / cols) as f32 * cell + cell - 0.2;
+        // Three-quarter view: rotate 30 degrees about Z, tilt 20 degrees, look from +Y.
+        let q = Quat::from_rotation_x(0.35) * Quat::from_rotation_z(0.5);
+        for mesh in f.meshes.iter().chain(f.attachments.iter().flat_map(|a| &a.meshes)) {
+            let c = mesh.material.base_color;
+            for t in 0..mesh.triangles.len() {
+                let tri = mesh.triangle(t).map(|p| q * p);
+                let nrm = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
+                if nrm.y < 0.0 {
+                    // Back faces (seen from +Y) are hidden.
+                    continue;
+                }
+                let shade = 0.35 + 0.65 * (nrm.dot(Vec3::new(0.3, 0.8, 0.5).normalize())).max(0.0);
+                let to_px = |p: Vec3| Vec2::new((ox + p.x) * px, (oy - p.z) * px);
+                let (pa, pb, pc) = (to_px(tri[0]), to_px(tri[1]), to_px(tri[2]));
+                let bmin = pa.min(pb).min(pc).max(Vec2::ZERO);
+                let bmax = pa.max(pb).max(pc).min(Vec2::new(w as f32 - 1.0, h as f32 - 1.0));
+                let area = (pb - pa).perp_dot(pc - pa);
+                if area.abs() < 1e-9 {
+                    continue;
+                }
+                for y in bmin.y as u32..=bmax.y as u32 {
+                    for x in bmin.x as u32..=bmax.x as u32 {
+                        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                        let w0 = (pc - pb).perp_dot(p - pb) / area;
+                        let w1 = (pa - pc).perp_dot(p - pc) / area;
+                        let w2 = 1.0 - w0 - w1;
+                        if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+                            continue;
+                        }
+                        let depth = w0 * tri[0].y + w1 * tri[1].y + w2 * tri[2].y;
+                        let k = (y * w + x) as usize;
+                        if depth > zbuf[k] {
+                            zbuf[k] = depth;
+                            let col = [c.x, c.y, c.z].map(|v| (v * shade * 255.0).clamp(0.0, 255.0) as u8);
+                            img.put_pixel(x, y, image::Rgb(col));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    img.save(Path::new(&out).join("furniture.png")).unwrap();
+}
