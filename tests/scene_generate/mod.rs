@@ -474,6 +474,14 @@ fn generated_dataset_round_trips_through_load_scene() {
                 assert_eq!(e.description, l.description, "{}", e.name);
                 assert_eq!(e.triangle_count(), l.triangle_count(), "{}", e.name);
                 assert_eq!(e.meshes.len(), l.meshes.len(), "{}", e.name);
+                assert_eq!(e.instance_id, l.instance_id, "{}", e.name);
+                assert!(
+                    e.world_from_object.abs_diff_eq(l.world_from_object, 1e-6),
+                    "{}: {} vs {}",
+                    e.name,
+                    e.world_from_object,
+                    l.world_from_object
+                );
                 for (me, ml) in e.meshes.iter().zip(&l.meshes) {
                     assert_eq!(me.triangles, ml.triangles, "{}", e.name);
                     assert_eq!(me.material.base_color, ml.material.base_color, "{}", e.name);
@@ -591,7 +599,10 @@ fn render_furniture_catalogue() {
     let (cell, px) = (2.4f32, 50.0f32);
     let cols = 7;
     let rows = FurnitureKind::ALL.len().div_ceil(cols);
-    let (w, h) = ((cols as f32 * cell * px) as u32, (rows as f32 * cell * px) as u32);
+    let (w, h) = (
+        (cols as f32 * cell * px) as u32,
+        (rows as f32 * cell * px) as u32,
+    );
     let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
     let mut zbuf = vec![f32::NEG_INFINITY; (w * h) as usize];
     for (n, kind) in FurnitureKind::ALL.iter().enumerate() {
@@ -600,7 +611,11 @@ fn render_furniture_catalogue() {
         let oy = (n / cols) as f32 * cell + cell - 0.2;
         // Three-quarter view: rotate 30 degrees about Z, tilt 20 degrees, look from +Y.
         let q = Quat::from_rotation_x(0.35) * Quat::from_rotation_z(0.5);
-        for mesh in f.meshes.iter().chain(f.attachments.iter().flat_map(|a| &a.meshes)) {
+        for mesh in f
+            .meshes
+            .iter()
+            .chain(f.attachments.iter().flat_map(|a| &a.meshes))
+        {
             let c = mesh.material.base_color;
             for t in 0..mesh.triangles.len() {
                 let tri = mesh.triangle(t).map(|p| q * p);
@@ -613,7 +628,10 @@ fn render_furniture_catalogue() {
                 let to_px = |p: Vec3| Vec2::new((ox + p.x) * px, (oy - p.z) * px);
                 let (pa, pb, pc) = (to_px(tri[0]), to_px(tri[1]), to_px(tri[2]));
                 let bmin = pa.min(pb).min(pc).max(Vec2::ZERO);
-                let bmax = pa.max(pb).max(pc).min(Vec2::new(w as f32 - 1.0, h as f32 - 1.0));
+                let bmax = pa
+                    .max(pb)
+                    .max(pc)
+                    .min(Vec2::new(w as f32 - 1.0, h as f32 - 1.0));
                 let area = (pb - pa).perp_dot(pc - pa);
                 if area.abs() < 1e-9 {
                     continue;
@@ -631,7 +649,8 @@ fn render_furniture_catalogue() {
                         let k = (y * w + x) as usize;
                         if depth > zbuf[k] {
                             zbuf[k] = depth;
-                            let col = [c.x, c.y, c.z].map(|v| (v * shade * 255.0).clamp(0.0, 255.0) as u8);
+                            let col = [c.x, c.y, c.z]
+                                .map(|v| (v * shade * 255.0).clamp(0.0, 255.0) as u8);
                             img.put_pixel(x, y, image::Rgb(col));
                         }
                     }

@@ -6,7 +6,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::math::{Mat4, Quat, Vec3};
+use crate::math::{Mat4, Quat, Vec3, z_up_from_y_up};
 use crate::scene::{Mesh, Scene, SceneObject};
 
 use super::error::GenerateError;
@@ -119,7 +119,9 @@ impl GeneratedScene {
     }
 
     /// The whole scene in world coordinates: stage parts first (instance ids from 1), then
-    /// the objects in order.
+    /// the objects in order. As a loader would report it for the written dataset,
+    /// `world_from_object` maps the Y-up asset frame of the written GLB to the world (the
+    /// instance pose after [`z_up_from_y_up`]).
     pub fn to_scene(&self) -> Scene {
         let stage = self.stage.iter().map(|p| {
             (
@@ -127,7 +129,7 @@ impl GeneratedScene {
                 p.label.clone(),
                 p.description.clone(),
                 p.meshes.clone(),
-                Mat4::IDENTITY,
+                z_up_from_y_up(),
             )
         });
         let objects = self.objects.iter().map(|o| {
@@ -136,7 +138,7 @@ impl GeneratedScene {
                 o.label.clone(),
                 o.description.clone(),
                 o.world_meshes(),
-                o.world_from_object(),
+                o.world_from_object() * z_up_from_y_up(),
             )
         });
         let objects = stage
