@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::physics::PhysicsError;
 use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
 
@@ -12,6 +13,9 @@ pub enum Error {
     /// A scene could not be generated.
     #[error(transparent)]
     Generate(#[from] GenerateError),
+    /// The physics world could not be built or queried.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -2,5 +2,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+mod grid;
+mod physics;
 mod scene;
 mod scene_generate;
+mod sensor;
