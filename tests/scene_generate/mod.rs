@@ -89,7 +89,9 @@ fn flood(nx: usize, ny: usize, blocked: &[bool], start: usize) -> Vec<bool> {
     reached
 }
 
-fn check_reachability(g: &GeneratedScene) {
+/// Checks that every room is reachable and every object approachable; returns the centres of
+/// the reached cells.
+fn check_reachability(g: &GeneratedScene) -> Vec<Vec2> {
     let scene = g.to_scene();
     let (origin, nx, ny, blocked) = grid_from_triangles(&scene);
     let center =
@@ -140,6 +142,10 @@ fn check_reachability(g: &GeneratedScene) {
         });
         assert!(near, "{}: {} cannot be approached", g.name, o.name);
     }
+    (0..reached.len())
+        .filter(|&k| reached[k])
+        .map(center)
+        .collect()
 }
 
 #[test]
@@ -148,7 +154,7 @@ fn every_room_is_reachable_by_the_robot() {
         for seed in 0..12 {
             let g = generate(&GeneratorConfig::new(preset, seed)).unwrap();
             assert!(g.layout.doors.iter().all(|d| d.width >= 0.9));
-            check_reachability(&g);
+            let _ = check_reachability(&g);
         }
     }
 }
@@ -170,7 +176,9 @@ fn a_wall_without_a_door_would_be_caught() {
             .meshes[0],
         &plug,
     );
-    let result = std::panic::catch_unwind(|| check_reachability(&g));
+    let result = std::panic::catch_unwind(|| {
+        check_reachability(&g);
+    });
     assert!(result.is_err(), "a closed door went unnoticed");
 }
 
@@ -659,4 +667,41 @@ fn render_furniture_catalogue() {
         }
     }
     img.save(Path::new(&out).join("furniture.png")).unwrap();
+}
+
+/// Where the flood fill says the robot's centre may be, rapier's exact collision test of the
+/// Stretch-sized collider agrees: no contact (checked on a sample of the reached cells).
+#[test]
+fn reached_cells_are_collision_free_in_rapier() {
+    use usanet::physics::{PhysicsScene, RobotConfig, RobotPose};
+    for preset in Preset::ALL {
+        let g = generate(&GeneratorConfig::new(preset, 1)).unwrap();
+        let cells = check_reachability(&g);
+        let physics = PhysicsScene::new(&g.to_scene(), RobotConfig::default()).unwrap();
+        assert!(
+            physics.floor_z().abs() < 1e-3,
+            "floor at {}",
+            physics.floor_z()
+        );
+        let mut checked = 0;
+        for c in cells.iter().step_by(11) {
+            for yaw in [0.0, 1.0] {
+                let contacts = physics.contacts_at(RobotPose::new(c.x, c.y, yaw)).unwrap();
+                assert!(
+                    contacts.is_empty(),
+                    "{}: robot at {c} touches {contacts:?}",
+                    g.name
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 500, "{checked}");
+        // And the check can fail: the centre of a wall piece collides.
+        let wall = g.layout.wall_pieces(0.1)[0];
+        assert!(
+            physics
+                .collides_at(RobotPose::new(wall.center().x, wall.center().y, 0.0))
+                .unwrap()
+        );
+    }
 }
