@@ -15,7 +15,7 @@ use rand::Rng;
 use crate::math::Vec3;
 use crate::scene::Mesh;
 
-use super::palette::{self, APPLIANCE, BRIGHT, Color, FABRIC, WOOD, fixed};
+use super::palette::{self, APPLIANCE, BRIGHT, Color, FABRIC, POT, STONE, WOOD, fixed};
 use super::primitives::{
     append, cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between, rotate_z, torus,
 };
@@ -1049,10 +1049,7 @@ fn counter<R: Rng>(rng: &mut R, sink: bool) -> Furniture {
     };
     let (d, h) = (0.62, 0.9);
     let body = palette::pick(rng, WOOD);
-    let stone = palette::pick(
-        rng,
-        &[palette::FLOOR[2], APPLIANCE[2], fixed::CERAMIC, WOOD[1]],
-    );
+    let stone = palette::pick(rng, STONE);
     let top = 0.04;
     let mut p = Parts::default();
     p.cube(
@@ -1430,17 +1427,7 @@ fn washbasin<R: Rng>(rng: &mut R) -> Furniture {
 }
 
 fn potted_plant<R: Rng>(rng: &mut R) -> Furniture {
-    let pot = palette::pick(
-        rng,
-        &[
-            BRIGHT[0],
-            BRIGHT[1],
-            BRIGHT[3],
-            fixed::CERAMIC,
-            fixed::DARK,
-            palette::FLOOR[3],
-        ],
-    );
+    let pot = palette::pick(rng, POT);
     let species = ["fern", "ficus", "palm", "monstera", "rubber"][rng.random_range(0..5)];
     let (r, ph) = (dim(rng, 0.14, 0.22), dim(rng, 0.25, 0.4));
     let height = dim(rng, 0.7, 1.4);

@@ -236,7 +236,15 @@ fn name_objects(layout: &Layout, placed: Vec<Placed>) -> Vec<GeneratedObject> {
     out
 }
 
+/// A room name for descriptions: `bedroom_2` -> `second bedroom`, `living_room` -> `living room`.
 fn human(name: &str) -> String {
+    const ORDINALS: [&str; 5] = ["first", "second", "third", "fourth", "fifth"];
+    if let Some((base, n)) = name.rsplit_once('_')
+        && let Ok(n) = n.parse::<usize>()
+        && let Some(ord) = ORDINALS.get(n.wrapping_sub(1))
+    {
+        return format!("{ord} {}", base.replace('_', " "));
+    }
     name.replace('_', " ")
 }
 
@@ -305,4 +313,35 @@ fn build_stage<R: rand::Rng>(
         meshes: vec![ceiling],
     });
     parts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::generate::preset::Preset;
+
+    #[test]
+    fn room_names_read_naturally() {
+        assert_eq!(human("bedroom_2"), "second bedroom");
+        assert_eq!(human("living_room"), "living room");
+        assert_eq!(human("laundry_room"), "laundry room");
+    }
+
+    #[test]
+    fn semantic_ids_are_unique_and_match_labels() {
+        let classes = semantic_classes();
+        let mut ids: Vec<u32> = classes.iter().map(|c| c.1).collect();
+        ids.dedup();
+        assert_eq!(ids.len(), classes.len());
+        let g = generate(&GeneratorConfig::new(Preset::Apartment, 2)).unwrap();
+        for o in &g.objects {
+            let (name, _) = classes.iter().find(|c| c.1 == o.semantic_id).unwrap();
+            assert_eq!(name, &o.label);
+            assert!(o.name.starts_with(&o.label.replace(' ', "_")));
+        }
+        // Instance ids run 1..=n over stage parts and objects.
+        let scene = g.to_scene();
+        let ids: Vec<u32> = scene.objects.iter().map(|o| o.instance_id).collect();
+        assert_eq!(ids, (1..=scene.objects.len() as u32).collect::<Vec<_>>());
+    }
 }

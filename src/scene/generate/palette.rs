@@ -71,6 +71,24 @@ pub const BRIGHT: &[Color] = &[
     c("turquoise", 0.20, 0.75, 0.72),
 ];
 
+/// Countertop finishes.
+pub const STONE: &[Color] = &[
+    c("grey granite", 0.45, 0.45, 0.47),
+    c("black granite", 0.10, 0.10, 0.11),
+    c("white marble", 0.93, 0.93, 0.92),
+    c("butcher-block wood", 0.62, 0.45, 0.28),
+];
+
+/// Plant pot colours.
+pub const POT: &[Color] = &[
+    c("terracotta", 0.72, 0.38, 0.24),
+    c("white", 0.95, 0.95, 0.94),
+    c("black", 0.10, 0.10, 0.11),
+    c("red", 0.80, 0.12, 0.12),
+    c("blue", 0.15, 0.30, 0.80),
+    c("yellow", 0.93, 0.80, 0.15),
+];
+
 /// Floor finishes of rooms.
 pub const FLOOR: &[Color] = &[
     c("light oak parquet", 0.74, 0.58, 0.40),
