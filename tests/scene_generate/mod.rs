@@ -150,8 +150,13 @@ fn check_reachability(g: &GeneratedScene) -> Vec<Vec2> {
 
 #[test]
 fn every_room_is_reachable_by_the_robot() {
+    // USANET_GEN_SEEDS=N soaks more seeds (default 12 per preset).
+    let seeds: u64 = std::env::var("USANET_GEN_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(12);
     for preset in Preset::ALL {
-        for seed in 0..12 {
+        for seed in 0..seeds {
             let g = generate(&GeneratorConfig::new(preset, seed)).unwrap();
             assert!(g.layout.doors.iter().all(|d| d.width >= 0.9));
             let _ = check_reachability(&g);

@@ -34,6 +34,25 @@ impl Placed {
         footprint(self.position, self.yaw, self.furniture.size)
     }
 
+    /// The world-frame floor footprints of its attachments (jackets in a closet).
+    pub fn attachment_footprints(&self) -> Vec<Rect> {
+        let q = Quat::from_rotation_z(self.yaw);
+        self.furniture
+            .attachments
+            .iter()
+            .filter_map(|a| {
+                let mut pts = a
+                    .meshes
+                    .iter()
+                    .flat_map(|m| &m.positions)
+                    .map(|p| (self.position + q * *p).truncate());
+                let first = pts.next()?;
+                let (lo, hi) = pts.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
+                Some(Rect::new(lo, hi))
+            })
+            .collect()
+    }
+
     /// Whether any of its geometry lies within the robot's height band
     /// `[0.05, robot_height_m]` and it is no traversable rug.
     pub fn is_obstacle(&self, robot_height_m: f32) -> bool {
@@ -243,7 +262,11 @@ impl<R: Rng> Furnisher<'_, R> {
             .placed
             .iter()
             .filter(|p| p.is_obstacle(height))
-            .all(|p| grid.reaches_near(&reached, p.footprint(), r + APPROACH_M));
+            .all(|p| {
+                std::iter::once(p.footprint())
+                    .chain(p.attachment_footprints())
+                    .all(|fp| grid.reaches_near(&reached, fp, r + APPROACH_M))
+            });
         rooms_ok && doors_ok && pieces_ok
     }
 
