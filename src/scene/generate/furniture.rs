@@ -59,6 +59,11 @@ pub enum FurnitureKind {
     FilingCabinet,
     Whiteboard,
     ConferenceTable,
+    SideTable,
+    ShoeRack,
+    Piano,
+    Ottoman,
+    LaundryBasket,
 }
 
 impl FurnitureKind {
@@ -99,6 +104,11 @@ impl FurnitureKind {
         Self::FilingCabinet,
         Self::Whiteboard,
         Self::ConferenceTable,
+        Self::SideTable,
+        Self::ShoeRack,
+        Self::Piano,
+        Self::Ottoman,
+        Self::LaundryBasket,
     ];
 
     /// The semantic label (lower case, words separated by spaces).
@@ -139,6 +149,11 @@ impl FurnitureKind {
             Self::FilingCabinet => "filing cabinet",
             Self::Whiteboard => "whiteboard",
             Self::ConferenceTable => "conference table",
+            Self::SideTable => "side table",
+            Self::ShoeRack => "shoe rack",
+            Self::Piano => "piano",
+            Self::Ottoman => "ottoman",
+            Self::LaundryBasket => "laundry basket",
         }
     }
 
@@ -184,6 +199,11 @@ impl FurnitureKind {
             Self::TrashCan => trash_can(rng),
             Self::FilingCabinet => drawers(rng, self),
             Self::Whiteboard => whiteboard(rng),
+            Self::SideTable => side_table(rng),
+            Self::ShoeRack => shoe_rack(rng),
+            Self::Piano => piano(rng),
+            Self::Ottoman => ottoman(rng),
+            Self::LaundryBasket => laundry_basket(rng),
         }
     }
 }
@@ -1749,6 +1769,203 @@ fn whiteboard<R: Rng>(rng: &mut R) -> Furniture {
         p,
         Vec3::new(w, 0.08, z0 + bh),
         z0 + bh,
+    )
+}
+
+fn side_table<R: Rng>(rng: &mut R) -> Furniture {
+    let wood = palette::pick(rng, WOOD);
+    let (r, h) = (dim(rng, 0.22, 0.3), dim(rng, 0.5, 0.6));
+    let mut p = Parts::default();
+    p.add(cylinder_z(Vec3::ZERO, 0.16, 0.03, 16), wood);
+    p.add(
+        cylinder_z(Vec3::new(0.0, 0.0, 0.03), 0.03, h - 0.06, 10),
+        wood,
+    );
+    p.add(cylinder_z(Vec3::new(0.0, 0.0, h - 0.03), r, 0.03, 20), wood);
+    let description = format!(
+        "a small round {} side table on a single pedestal",
+        wood.name
+    );
+    piece(
+        FurnitureKind::SideTable,
+        description,
+        p,
+        Vec3::new(2.0 * r, 2.0 * r, h),
+        h,
+    )
+}
+
+fn shoe_rack<R: Rng>(rng: &mut R) -> Furniture {
+    let color = palette::pick(rng, &[WOOD[0], WOOD[4], WOOD[5], fixed::METAL]);
+    let (w, d, h) = (dim(rng, 0.6, 0.9), 0.3, 0.45);
+    let mut p = Parts::default();
+    for sx in [-1.0, 1.0] {
+        let x = sx * (w / 2.0 - 0.01);
+        p.cube([x - 0.01, -d / 2.0, 0.0], [x + 0.01, d / 2.0, h], color);
+    }
+    let mut pairs = 0;
+    for z in [0.05, 0.25] {
+        p.cube(
+            [-w / 2.0 + 0.02, -d / 2.0, z],
+            [w / 2.0 - 0.02, d / 2.0, z + 0.015],
+            color,
+        );
+        let mut x = -w / 2.0 + 0.04;
+        while x + 0.2 < w / 2.0 - 0.02 {
+            if rng.random_bool(0.75) {
+                let shoe = palette::pick(
+                    rng,
+                    &[fixed::DARK, FABRIC[1], BRIGHT[0], fixed::CERAMIC, WOOD[1]],
+                );
+                for k in 0..2 {
+                    let x0 = x + k as f32 * 0.095;
+                    p.cube(
+                        [x0, -d / 2.0 + 0.02, z + 0.015],
+                        [x0 + 0.085, d / 2.0 - 0.02, z + 0.1],
+                        shoe,
+                    );
+                }
+                pairs += 1;
+            }
+            x += 0.21;
+        }
+    }
+    p.cube(
+        [-w / 2.0 + 0.02, -d / 2.0, h - 0.02],
+        [w / 2.0 - 0.02, d / 2.0, h],
+        color,
+    );
+    let description = format!(
+        "{} {} two-tier shoe rack holding {} pairs of shoes",
+        article(color.name),
+        color.name,
+        number_word(pairs)
+    );
+    piece(
+        FurnitureKind::ShoeRack,
+        description,
+        p,
+        Vec3::new(w, d, h),
+        h,
+    )
+}
+
+fn piano<R: Rng>(rng: &mut R) -> Furniture {
+    let color = palette::pick(rng, &[fixed::DARK, WOOD[1], WOOD[4]]);
+    let (w, d, h) = (1.5, 0.6, dim(rng, 1.15, 1.3));
+    let mut p = Parts::default();
+    // Upright case, key bed with white and black keys, two legs under the keys.
+    p.cube(
+        [-w / 2.0, -d / 2.0, 0.0],
+        [w / 2.0, -d / 2.0 + 0.3, h],
+        color,
+    );
+    p.cube(
+        [-w / 2.0, -d / 2.0 + 0.3, 0.66],
+        [w / 2.0, d / 2.0 - 0.05, 0.74],
+        color,
+    );
+    p.cube(
+        [-w / 2.0 + 0.06, -d / 2.0 + 0.3, 0.74],
+        [w / 2.0 - 0.06, -d / 2.0 + 0.45, 0.76],
+        fixed::CERAMIC,
+    );
+    let keys = 36;
+    let kw = (w - 0.12) / keys as f32;
+    for k in 0..keys {
+        if k % 7 == 2 || k % 7 == 6 {
+            continue;
+        }
+        let x = -w / 2.0 + 0.06 + (k as f32 + 0.65) * kw;
+        p.cube(
+            [x, -d / 2.0 + 0.36, 0.76],
+            [x + 0.6 * kw, -d / 2.0 + 0.45, 0.78],
+            fixed::DARK,
+        );
+    }
+    for sx in [-1.0, 1.0] {
+        let x = sx * (w / 2.0 - 0.04);
+        p.cube(
+            [x - 0.03, d / 2.0 - 0.11, 0.0],
+            [x + 0.03, d / 2.0 - 0.05, 0.66],
+            color,
+        );
+    }
+    p.cube(
+        [-w / 2.0, -d / 2.0 + 0.3, 0.0],
+        [w / 2.0, -d / 2.0 + 0.33, 0.2],
+        color,
+    );
+    let description = format!(
+        "{} {} upright piano with a keyboard of black and white keys",
+        article(color.name),
+        color.name
+    );
+    piece(FurnitureKind::Piano, description, p, Vec3::new(w, d, h), h)
+}
+
+fn ottoman<R: Rng>(rng: &mut R) -> Furniture {
+    let fabric = palette::pick(rng, FABRIC);
+    let round = rng.random_bool(0.5);
+    let h = dim(rng, 0.38, 0.45);
+    let mut p = Parts::default();
+    let s = if round {
+        let r = dim(rng, 0.25, 0.32);
+        p.add(cylinder_z(Vec3::ZERO, r, h, 20), fabric);
+        2.0 * r
+    } else {
+        let s = dim(rng, 0.5, 0.65);
+        p.cube([-s / 2.0, -s / 2.0, 0.05], [s / 2.0, s / 2.0, h], fabric);
+        p.legs(s, s, 0.05, 0.02, 0.05, fixed::DARK);
+        s
+    };
+    let description = format!(
+        "{} {} {} upholstered ottoman",
+        article(fabric.name),
+        fabric.name,
+        if round { "round" } else { "square" }
+    );
+    piece(
+        FurnitureKind::Ottoman,
+        description,
+        p,
+        Vec3::new(s, s, h),
+        h,
+    )
+}
+
+fn laundry_basket<R: Rng>(rng: &mut R) -> Furniture {
+    let color = palette::pick(rng, &[fixed::CERAMIC, BRIGHT[1], BRIGHT[7], WOOD[2]]);
+    let (r, h) = (dim(rng, 0.2, 0.26), dim(rng, 0.45, 0.6));
+    let mut p = Parts::default();
+    p.add(
+        frustum_between(Vec3::ZERO, Vec3::new(0.0, 0.0, h), r * 0.85, r, 16),
+        color,
+    );
+    p.add(
+        torus(Vec3::new(0.0, 0.0, h), Vec3::Z, r, 0.015, 20, 6),
+        color,
+    );
+    p.add(
+        ellipsoid(
+            Vec3::new(0.0, 0.0, h),
+            Vec3::new(r * 0.8, r * 0.8, 0.08),
+            12,
+            5,
+        ),
+        palette::pick(rng, FABRIC),
+    );
+    let description = format!(
+        "{} {} laundry basket full of clothes",
+        article(color.name),
+        color.name
+    );
+    piece(
+        FurnitureKind::LaundryBasket,
+        description,
+        p,
+        Vec3::new(2.0 * r + 0.03, 2.0 * r + 0.03, h + 0.08),
+        h,
     )
 }
 

@@ -650,6 +650,13 @@ impl<R: Rng> Furnisher<'_, R> {
                 self.some(room, K::PottedPlant, 0.8, 3);
                 self.some(room, K::Lamp, 0.6, 2);
                 self.some(room, K::Dresser, 0.3, 1);
+                self.some(room, K::SideTable, 0.6, 2);
+                self.some(room, K::Piano, 0.2, 1);
+                self.some(room, K::ShoeRack, 0.5, 1);
+                if self.chance(0.4) {
+                    let o = self.build(K::Ottoman);
+                    let _ = self.free_standing(room, o, 0.3);
+                }
                 self.some(room, K::Bicycle, 0.3, 1);
                 self.some(room, K::TrashCan, 0.3, 1);
             }
@@ -703,6 +710,8 @@ impl<R: Rng> Furnisher<'_, R> {
                 self.some(room, K::Bookshelf, 0.3, 1);
                 self.some(room, K::Lamp, 0.5, 1);
                 self.some(room, K::PottedPlant, 0.4, 1);
+                self.some(room, K::LaundryBasket, 0.4, 1);
+                self.some(room, K::Ottoman, 0.2, 1);
                 self.some(room, K::TrashCan, 0.3, 1);
             }
             RoomKind::Bathroom => {
@@ -710,6 +719,7 @@ impl<R: Rng> Furnisher<'_, R> {
                 self.some(room, K::Toilet, 1.0, 1);
                 self.some(room, K::Washbasin, 1.0, 1);
                 self.some(room, K::WashingMachine, 0.3, 1);
+                self.some(room, K::LaundryBasket, 0.4, 1);
                 self.some(room, K::TrashCan, 0.5, 1);
             }
             RoomKind::Study => {
@@ -718,6 +728,8 @@ impl<R: Rng> Furnisher<'_, R> {
                 self.some(room, K::FilingCabinet, 0.4, 1);
                 self.some(room, K::Bicycle, 0.4, 1);
                 self.some(room, K::Armchair, 0.3, 1);
+                self.some(room, K::SideTable, 0.3, 1);
+                self.some(room, K::Piano, 0.15, 1);
                 self.some(room, K::PottedPlant, 0.5, 1);
                 self.some(room, K::Lamp, 0.5, 1);
             }
@@ -758,6 +770,7 @@ impl<R: Rng> Furnisher<'_, R> {
             }
             RoomKind::Laundry => {
                 self.some(room, K::WashingMachine, 1.0, 2);
+                self.some(room, K::LaundryBasket, 0.8, 2);
                 self.some(room, K::Bookshelf, 0.5, 1);
                 self.some(room, K::TrashCan, 0.6, 1);
                 self.some(room, K::Bicycle, 0.3, 1);
