@@ -22,47 +22,86 @@ use super::primitives::{
 
 /// A furniture class. [`FurnitureKind::label`] is its semantic label.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[allow(missing_docs)]
 pub enum FurnitureKind {
+    /// A sofa.
     Sofa,
+    /// An armchair.
     Armchair,
+    /// A coffee table.
     CoffeeTable,
+    /// A tv stand.
     TvStand,
+    /// A television.
     Television,
+    /// A bed.
     Bed,
+    /// A nightstand.
     Nightstand,
+    /// A wardrobe.
     Wardrobe,
+    /// A closet.
     Closet,
+    /// A jacket.
     Jacket,
+    /// A bookshelf.
     Bookshelf,
+    /// A dining table.
     DiningTable,
+    /// A chair.
     Chair,
+    /// A desk.
     Desk,
+    /// An office chair.
     OfficeChair,
+    /// A computer.
     Computer,
+    /// A refrigerator.
     Refrigerator,
+    /// A kitchen counter.
     KitchenCounter,
+    /// A sink.
     Sink,
+    /// A stove.
     Stove,
+    /// A cabinet.
     Cabinet,
+    /// A bathtub.
     Bathtub,
+    /// A toilet.
     Toilet,
+    /// A washbasin.
     Washbasin,
+    /// A potted plant.
     PottedPlant,
+    /// A lamp.
     Lamp,
+    /// A bicycle.
     Bicycle,
+    /// A rug.
     Rug,
+    /// A dresser.
     Dresser,
+    /// A microwave.
     Microwave,
+    /// A washing machine.
     WashingMachine,
+    /// A trash can.
     TrashCan,
+    /// A filing cabinet.
     FilingCabinet,
+    /// A whiteboard.
     Whiteboard,
+    /// A conference table.
     ConferenceTable,
+    /// A side table.
     SideTable,
+    /// A shoe rack.
     ShoeRack,
+    /// A piano.
     Piano,
+    /// An ottoman.
     Ottoman,
+    /// A laundry basket.
     LaundryBasket,
 }
 
