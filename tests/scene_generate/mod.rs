@@ -497,6 +497,7 @@ fn generated_dataset_round_trips_through_load_scene() {
                 );
                 for (me, ml) in e.meshes.iter().zip(&l.meshes) {
                     assert_eq!(me.triangles, ml.triangles, "{}", e.name);
+                    assert!(ml.is_closed(), "{}: loaded mesh is open", e.name);
                     assert_eq!(me.material.base_color, ml.material.base_color, "{}", e.name);
                     assert_eq!(me.positions.len(), ml.positions.len());
                     for (a, b) in me.positions.iter().zip(&ml.positions) {
@@ -708,5 +709,28 @@ fn reached_cells_are_collision_free_in_rapier() {
                 .collides_at(RobotPose::new(wall.center().x, wall.center().y, 0.0))
                 .unwrap()
         );
+    }
+}
+
+/// Every generated mesh is closed and outward-facing (so the ground truth can sign distances),
+/// in the world frame after placement.
+#[test]
+fn every_generated_mesh_is_closed_in_the_world_frame() {
+    for preset in Preset::ALL {
+        for seed in 0..4 {
+            let g = generate(&GeneratorConfig::new(preset, seed)).unwrap();
+            for o in g.to_scene().objects {
+                for m in &o.meshes {
+                    assert!(m.is_closed(), "{}: {} has an open mesh", g.name, o.name);
+                    let volume: f32 = (0..m.triangles.len())
+                        .map(|i| {
+                            let [a, b, c] = m.triangle(i);
+                            a.dot(b.cross(c)) / 6.0
+                        })
+                        .sum();
+                    assert!(volume > 0.0, "{}: {} faces inwards", g.name, o.name);
+                }
+            }
+        }
     }
 }

@@ -15,9 +15,10 @@ use rand::Rng;
 use crate::math::Vec3;
 use crate::scene::Mesh;
 
-use super::palette::{self, APPLIANCE, BRIGHT, Color, FABRIC, POT, STONE, WOOD, fixed};
+use super::palette::{self, APPLIANCE, BRIGHT, FABRIC, POT, STONE, WOOD, fixed};
+use super::parts::Parts;
 use super::primitives::{
-    append, cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between, rotate_z, torus,
+    cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between, rotate_z, torus,
 };
 
 /// A furniture class. [`FurnitureKind::label`] is its semantic label.
@@ -264,41 +265,6 @@ pub struct Furniture {
     /// Separate objects that belong to this one (jackets in a closet), in this piece's local
     /// frame.
     pub attachments: Vec<Furniture>,
-}
-
-/// Collects primitives into one mesh per colour.
-#[derive(Default)]
-struct Parts {
-    meshes: Vec<(Color, Mesh)>,
-}
-
-impl Parts {
-    fn add(&mut self, mesh: Mesh, color: Color) {
-        match self.meshes.iter_mut().find(|(c, _)| *c == color) {
-            Some((_, m)) => append(m, &mesh),
-            None => {
-                let material = color.material();
-                self.meshes.push((color, mesh.with_material(material)));
-            }
-        }
-    }
-
-    /// A box from `(x0, y0, z0)` to `(x1, y1, z1)`.
-    fn cube(&mut self, lo: [f32; 3], hi: [f32; 3], color: Color) {
-        self.add(cuboid(Vec3::from_array(lo), Vec3::from_array(hi)), color);
-    }
-
-    /// Four cylindrical legs inset `inset` from the corners of a `w` x `d` footprint.
-    fn legs(&mut self, w: f32, d: f32, inset: f32, radius: f32, height: f32, color: Color) {
-        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            let base = Vec3::new(sx * (w / 2.0 - inset), sy * (d / 2.0 - inset), 0.0);
-            self.add(cylinder_z(base, radius, height, 8), color);
-        }
-    }
-
-    fn finish(self) -> Vec<Mesh> {
-        self.meshes.into_iter().map(|(_, m)| m).collect()
-    }
 }
 
 /// A random length in `[lo, hi)`, rounded to whole centimetres.

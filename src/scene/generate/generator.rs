@@ -13,6 +13,7 @@ use super::error::GenerateError;
 use super::furniture::FurnitureKind;
 use super::layout::{Layout, Rect};
 use super::palette::{self, FLOOR, WALL, fixed};
+use super::parts::Parts;
 use super::placement::{Placed, furnish};
 use super::preset::{GeneratorConfig, RoomKind};
 use super::primitives::cuboid;
@@ -277,18 +278,15 @@ fn build_stage<R: rand::Rng>(
         });
     }
     let paint = palette::pick(rng, WALL);
-    let mut walls = Mesh::default().with_material(paint.material());
+    let mut walls = Parts::default();
     for piece in layout.wall_pieces(t) {
-        super::primitives::append(
-            &mut walls,
-            &cuboid(piece.min.extend(0.0), piece.max.extend(h)),
-        );
+        walls.add(cuboid(piece.min.extend(0.0), piece.max.extend(h)), paint);
     }
     for door in &layout.doors {
         let o: Rect = door.opening(&layout.walls, t);
-        super::primitives::append(
-            &mut walls,
-            &cuboid(o.min.extend(config.door_height_m), o.max.extend(h)),
+        walls.add(
+            cuboid(o.min.extend(config.door_height_m), o.max.extend(h)),
+            paint,
         );
     }
     parts.push(StagePart {
@@ -301,7 +299,7 @@ fn build_stage<R: rand::Rng>(
             layout.doors.len(),
             config.door_width_m
         ),
-        meshes: vec![walls],
+        meshes: walls.finish(),
     });
     let outer = layout.outer.inflated(t / 2.0);
     let ceiling = cuboid(outer.min.extend(h), (outer.max).extend(h + SLAB_M))

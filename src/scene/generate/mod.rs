@@ -15,6 +15,7 @@ mod furniture;
 mod generator;
 mod layout;
 mod palette;
+mod parts;
 mod placement;
 mod preset;
 mod primitives;
