@@ -334,3 +334,34 @@ pub fn write_dataset(
         files: total as usize,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Quat, Vec3, z_up_from_y_up};
+    use std::f32::consts::{FRAC_1_SQRT_2, FRAC_PI_2, PI};
+
+    #[test]
+    fn quarter_turns_are_exact_wxyz_quaternions_about_y_up() {
+        assert_eq!(habitat_rotation(0.0), [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(habitat_rotation(PI), [0.0, 0.0, 1.0, 0.0]);
+        let q = habitat_rotation(FRAC_PI_2);
+        assert!((q[0] - FRAC_1_SQRT_2).abs() < 1e-7 && (q[2] - FRAC_1_SQRT_2).abs() < 1e-7);
+        // Rotating by the Y-up quaternion and converting equals rotating about Z-up's Z.
+        for yaw in [0.3f32, FRAC_PI_2, -FRAC_PI_2, PI] {
+            let [w, x, y, z] = habitat_rotation(yaw);
+            let q_y = Quat::from_xyzw(x, y, z, w);
+            let p = Vec3::new(0.4, -1.2, 0.7);
+            let via_y = z_up_from_y_up().transform_point3(q_y * y_up_from_z_up(p));
+            let direct = Quat::from_rotation_z(yaw) * p;
+            assert!(
+                (via_y - direct).length() < 1e-6,
+                "{yaw}: {via_y} vs {direct}"
+            );
+        }
+        assert_eq!(
+            y_up_from_z_up(Vec3::new(1.0, 2.0, 3.0)),
+            Vec3::new(1.0, 3.0, -2.0)
+        );
+    }
+}
