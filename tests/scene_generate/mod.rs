@@ -734,3 +734,57 @@ fn every_generated_mesh_is_closed_in_the_world_frame() {
         }
     }
 }
+
+/// The command line: `usanet scene generate` (or the temporary top-level `scene-generate`).
+#[test]
+fn cli_writes_a_dataset_and_refuses_to_overwrite_without_force() {
+    use std::process::Command;
+    let exe = env!("CARGO_BIN_EXE_usanet");
+    let nested = Command::new(exe)
+        .args(["scene", "generate", "--help"])
+        .output()
+        .unwrap()
+        .status
+        .success();
+    let prefix: &[&str] = if nested {
+        &["scene", "generate"]
+    } else {
+        &["scene-generate"]
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("office");
+    let run = |extra: &[&str]| {
+        Command::new(exe)
+            .args(prefix)
+            .args(["--preset", "office", "--seed", "3", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let first = run(&[]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        stdout.contains("office_3") && stdout.contains("objects"),
+        "{stdout}"
+    );
+    assert!(out.join("office_3.scene_dataset_config.json").is_file());
+    assert!(out.join("scenes/office_3.scene_instance.json").is_file());
+    let again = run(&[]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
+    assert!(run(&["--force"]).status.success());
+    // The same seed through the library gives the same scene instance file.
+    let g = generate(&GeneratorConfig::new(Preset::Office, 3)).unwrap();
+    let lib_dir = dir.path().join("lib");
+    let paths = write_dataset(&g, &lib_dir, false, false).unwrap();
+    assert_eq!(
+        std::fs::read(&paths.scene_instance).unwrap(),
+        std::fs::read(out.join("scenes/office_3.scene_instance.json")).unwrap()
+    );
+}
