@@ -456,6 +456,22 @@ fn render_top_views() {
                     }
                 }
             }
+            // Solid wall pieces (door openings left out) in dark grey.
+            for piece in g.layout.wall_pieces(0.1) {
+                let (x0, x1) = (
+                    ((piece.min.x - lo.x) * px) as u32,
+                    ((piece.max.x - lo.x) * px) as u32,
+                );
+                let (y0, y1) = (
+                    ((hi.y - piece.max.y) * px) as u32,
+                    ((hi.y - piece.min.y) * px) as u32,
+                );
+                for y in y0..=y1.min(h - 1) {
+                    for x in x0..=x1.min(w - 1) {
+                        img.put_pixel(x, y, image::Rgb([60, 60, 60]));
+                    }
+                }
+            }
             img.save(Path::new(&out).join(format!("{}.png", g.name)))
                 .unwrap();
         }
