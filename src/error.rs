@@ -2,6 +2,7 @@
 
 use crate::physics::PhysicsError;
 use crate::scene::SceneError;
+use crate::sensor::SensorError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -12,6 +13,9 @@ pub enum Error {
     /// The physics world could not be built or queried.
     #[error(transparent)]
     Physics(#[from] PhysicsError),
+    /// A sensor (camera, renderer, noise, bias model) operation failed.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -14,6 +14,7 @@ pub mod grid;
 pub mod math;
 pub mod physics;
 pub mod scene;
+pub mod sensor;
 
 /// Scanning trajectories (moves into `sensor` when the sensor module lands).
 #[path = "sensor/trajectory.rs"]

@@ -1,6 +1,7 @@
 //! The `usanet` command-line tool.
 
 mod scene_cmd;
+mod sensor_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -18,11 +19,18 @@ enum Command {
     /// Inspect and generate scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// Performance benchmarks, printed as JSON.
+    #[command(subcommand)]
+    Bench(sensor_cmd::BenchCommand),
+    /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
+    Bias(sensor_cmd::BiasArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(c) => scene_cmd::run(c),
+        Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
+        Command::Bias(args) => sensor_cmd::run_bias(args),
     }
 }
 
