@@ -2,6 +2,7 @@
 
 use crate::physics::PhysicsError;
 use crate::scene::SceneError;
+use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
 
 /// Any usanet error; each module's error converts into it.
@@ -10,6 +11,9 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// A scene could not be generated.
+    #[error(transparent)]
+    Generate(#[from] GenerateError),
     /// The physics world could not be built or queried.
     #[error(transparent)]
     Physics(#[from] PhysicsError),

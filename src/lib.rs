@@ -4,7 +4,8 @@
 //! (Bolte et al., "Unified Semantic and Affordance Representations for Robot Memory").
 //!
 //! The pipeline, one module per stage (each depends only on the ones before it):
-//! [`scene`] (formats, generator, ground truth) → [`physics`] (rapier world, robot) → …
+//! [`scene`] (formats, generator, ground truth) → [`physics`] (rapier world, robot) →
+//! [`grid`] (2-D grids, A*) → [`sensor`] (renderer, noise, capture, occupancy) → …
 //!
 //! World convention everywhere: **Z-up, right-handed, metres, radians**.
 #![warn(missing_docs)]
@@ -15,13 +16,5 @@ pub mod math;
 pub mod physics;
 pub mod scene;
 pub mod sensor;
-
-/// Scanning trajectories (moves into `sensor` when the sensor module lands).
-#[path = "sensor/trajectory.rs"]
-pub mod trajectory;
-
-/// The point-cloud occupancy baseline (moves into `sensor` when the sensor module lands).
-#[path = "sensor/occupancy.rs"]
-pub mod occupancy;
 
 pub use error::{Error, Result};

@@ -5,4 +5,5 @@ mod common;
 mod grid;
 mod physics;
 mod scene;
+mod scene_generate;
 mod sensor;
