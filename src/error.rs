@@ -1,6 +1,7 @@
 //! The crate-wide error type.
 
 use crate::physics::PhysicsError;
+use crate::plan::PlanError;
 use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
@@ -20,6 +21,9 @@ pub enum Error {
     /// A sensor (camera, renderer, noise, bias model) operation failed.
     #[error(transparent)]
     Sensor(#[from] SensorError),
+    /// A plan could not be made.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
 }
 
 /// `Result` with the crate [`Error`].

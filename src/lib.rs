@@ -14,6 +14,7 @@ pub mod error;
 pub mod grid;
 pub mod math;
 pub mod physics;
+pub mod plan;
 pub mod scene;
 pub mod sensor;
 

@@ -4,6 +4,7 @@
 mod common;
 mod grid;
 mod physics;
+mod plan;
 mod scene;
 mod scene_generate;
 mod sensor;

@@ -1,3 +1,3 @@
 //! Sensors: scanning trajectories (and, with the sensor module, rendering and noise).
 
-mod trajectory;
+pub mod trajectory;

@@ -1,0 +1,107 @@
+//! [`SceneField`]: what planners query — signed distance and text similarity at points.
+
+use crate::math::Vec3;
+use crate::scene::{GroundTruth, Scene};
+
+use super::error::PlanError;
+
+/// A continuous scene representation planners can query: the USA-Net map, or the exact ground
+/// truth (an oracle used for tests and as the reference in evaluations).
+pub trait SceneField: Sync {
+    /// Signed distance to the nearest surface at each point, metres.
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32>;
+
+    /// Similarity of each point to the text `query` (higher is better; only the order matters).
+    ///
+    /// # Errors
+    /// [`PlanError::UnknownQuery`] when the field cannot score the query.
+    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError>;
+}
+
+/// The exact scene as a field: SDF from the meshes; similarity of a point to a query is minus
+/// its distance to the nearest object whose label or description contains the query's
+/// label words (so the best point is the one closest to such an object).
+pub struct GroundTruthField {
+    truth: GroundTruth,
+    /// Per object: (label, description, truth of that object alone).
+    objects: Vec<(String, Option<String>, GroundTruth)>,
+}
+
+impl std::fmt::Debug for GroundTruthField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GroundTruthField")
+            .field("objects", &self.objects.len())
+            .finish()
+    }
+}
+
+impl GroundTruthField {
+    /// Builds the field of `scene`.
+    ///
+    /// # Errors
+    /// When the scene has no triangles.
+    pub fn new(scene: &Scene) -> Result<Self, crate::scene::SceneError> {
+        let truth = GroundTruth::new(scene)?;
+        let mut objects = Vec::new();
+        for o in &scene.objects {
+            if o.triangle_count() == 0 {
+                continue;
+            }
+            let single = Scene::from_objects(vec![o.clone()]);
+            objects.push((
+                o.label.clone(),
+                o.description.clone(),
+                GroundTruth::new(&single)?,
+            ));
+        }
+        Ok(Self { truth, objects })
+    }
+
+    /// The exact ground truth.
+    pub fn truth(&self) -> &GroundTruth {
+        &self.truth
+    }
+
+    /// The objects matching `query`: those whose label is contained in the query ("go to the
+    /// refrigerator" matches "refrigerator") or equals it.
+    fn matching(&self, query: &str) -> Vec<&GroundTruth> {
+        let q = query.to_lowercase();
+        self.objects
+            .iter()
+            .filter(|(label, _, _)| !label.is_empty() && q.contains(&label.to_lowercase()))
+            .map(|(_, _, t)| t)
+            .collect()
+    }
+}
+
+impl SceneField for GroundTruthField {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.truth
+            .distances(points)
+            .iter()
+            .map(|d| d.signed_distance_m)
+            .collect()
+    }
+
+    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
+        let targets = self.matching(query);
+        if targets.is_empty() {
+            let mut labels: Vec<&str> = self.objects.iter().map(|(l, _, _)| l.as_str()).collect();
+            labels.sort_unstable();
+            labels.dedup();
+            return Err(PlanError::UnknownQuery {
+                query: query.to_string(),
+                hint: format!("; labels in the scene: {}", labels.join(", ")),
+            });
+        }
+        Ok(points
+            .iter()
+            .map(|p| {
+                -targets
+                    .iter()
+                    .map(|t| t.distance(*p).distance_m())
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .collect())
+    }
+}

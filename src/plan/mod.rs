@@ -1,0 +1,19 @@
+//! Motion planners on the floor plane, behind one [`Planner`] trait.
+//!
+//! - [`BaselinePlanner`]: the paper's baseline, A* + line-of-sight smoothing on the point-cloud
+//!   occupancy grid.
+//! - [`GridPlanner`]: an occupancy grid from a [`SceneField`]'s SDF (the USA-Net map, or the exact
+//!   [`GroundTruthField`]), A*, smoothing; text goals resolved by similarity.
+
+mod baseline;
+mod error;
+mod field;
+mod grid_planner;
+mod grid_search;
+mod planner;
+
+pub use self::baseline::BaselinePlanner;
+pub use self::error::PlanError;
+pub use self::field::{GroundTruthField, SceneField};
+pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
+pub use self::planner::{Goal, PlannedPath, Planner};
