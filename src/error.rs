@@ -1,8 +1,10 @@
 //! The crate-wide error type.
 
 use crate::physics::PhysicsError;
+use crate::plan::PlanError;
 use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
+use crate::sensor::SensorError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +18,12 @@ pub enum Error {
     /// The physics world could not be built or queried.
     #[error(transparent)]
     Physics(#[from] PhysicsError),
+    /// A sensor (camera, renderer, noise, bias model) operation failed.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
+    /// A plan could not be made.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -2,6 +2,7 @@
 
 mod scene_cmd;
 mod scene_generate_cmd;
+mod sensor_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -19,15 +20,18 @@ enum Command {
     /// Inspect and generate scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
-    /// Generate a procedural Habitat scene dataset (temporary top-level wiring until it moves
-    /// under `usanet scene generate`).
-    SceneGenerate(scene_generate_cmd::GenerateArgs),
+    /// Performance benchmarks, printed as JSON.
+    #[command(subcommand)]
+    Bench(sensor_cmd::BenchCommand),
+    /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
+    Bias(sensor_cmd::BiasArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(c) => scene_cmd::run(c),
-        Command::SceneGenerate(args) => scene_generate_cmd::run(args),
+        Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
+        Command::Bias(args) => sensor_cmd::run_bias(args),
     }
 }
 

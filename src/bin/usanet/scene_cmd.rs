@@ -12,6 +12,8 @@ use usanet::scene::{Scene, load_scene};
 pub enum SceneCommand {
     /// Print the objects, bounds and floor height of a scene (any supported format).
     Info(InfoArgs),
+    /// Generate a procedural ReplicaCAD-like Habitat scene dataset.
+    Generate(crate::scene_generate_cmd::GenerateArgs),
 }
 
 /// Arguments of `usanet scene info`.
@@ -31,6 +33,7 @@ pub struct InfoArgs {
 pub fn run(command: SceneCommand) -> anyhow::Result<()> {
     match command {
         SceneCommand::Info(args) => info(args),
+        SceneCommand::Generate(args) => crate::scene_generate_cmd::run(args),
     }
 }
 
