@@ -1,7 +1,9 @@
 //! The crate-wide error type.
 
 use crate::physics::PhysicsError;
+use crate::plan::PlanError;
 use crate::scene::SceneError;
+use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
 
 /// Any usanet error; each module's error converts into it.
@@ -10,12 +12,18 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// A scene could not be generated.
+    #[error(transparent)]
+    Generate(#[from] GenerateError),
     /// The physics world could not be built or queried.
     #[error(transparent)]
     Physics(#[from] PhysicsError),
     /// A sensor (camera, renderer, noise, bias model) operation failed.
     #[error(transparent)]
     Sensor(#[from] SensorError),
+    /// A plan could not be made.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
 }
 
 /// `Result` with the crate [`Error`].

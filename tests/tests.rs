@@ -1,8 +1,11 @@
 //! Integration tests, compiled as one binary: one module per area.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod cli;
 mod common;
 mod grid;
 mod physics;
+mod plan;
 mod scene;
+mod scene_generate;
 mod sensor;

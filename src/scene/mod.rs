@@ -4,6 +4,8 @@
 //! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
 
 mod error;
+pub mod generate;
+mod glb_writer;
 mod gltf_loader;
 mod ground_truth;
 pub mod habitat;
@@ -14,6 +16,7 @@ mod model;
 mod object;
 
 pub use self::error::SceneError;
+pub use self::glb_writer::{GlbNode, glb_bytes, vertex_normals, write_glb, y_up_from_z_up};
 pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf, read_gltf_bytes};
 pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
 pub use self::label::label_from_name;

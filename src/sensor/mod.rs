@@ -12,10 +12,12 @@ mod caster;
 mod error;
 mod frame;
 mod noise;
+mod occupancy;
 mod packet;
 mod plot;
 mod ray;
 mod renderer;
+mod trajectory;
 
 pub use self::anchor_poses::AnchorPose;
 pub use self::bias::{SdfBias, erfc, expected_nearest_distance, monte_carlo_nearest_distance};
@@ -24,6 +26,10 @@ pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
 pub use self::error::SensorError;
 pub use self::frame::Frame;
 pub use self::noise::{DepthNoiseConfig, NoiseConfig, NoiseModel, PoseNoiseConfig};
+pub use self::occupancy::{OccupancyConfig, OccupancyMapBuilder};
 pub use self::plot::{LinePlot, Series};
 pub use self::ray::{Ray, RayHit};
 pub use self::renderer::{RenderConfig, Renderer};
+pub use self::trajectory::{
+    ScanConfig, ScanTrajectory, TrajectoryError, free_space_grid, scan_trajectory,
+};

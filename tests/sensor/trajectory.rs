@@ -3,7 +3,7 @@
 use usanet::math::Vec3;
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::scene::{Mesh, Scene, SceneObject};
-use usanet::trajectory::{ScanConfig, scan_trajectory};
+use usanet::sensor::{ScanConfig, scan_trajectory};
 
 use crate::scene::ground_truth::box_mesh;
 

@@ -1,6 +1,7 @@
 //! The `usanet` command-line tool.
 
 mod scene_cmd;
+mod scene_generate_cmd;
 mod sensor_cmd;
 
 use clap::{Parser, Subcommand};
