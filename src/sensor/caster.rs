@@ -1,7 +1,8 @@
 //! [`RayCaster`]: first-hit ray casting against every triangle of a [`Scene`] through one BVH.
 //!
 //! The BVH is built by [`obvhs`] (PLOC plus reinsertion). Camera rays traverse a flattened copy
-//! of its binary tree as 16-ray packets (4 x 4 pixel tiles, 16-lane AVX-512 code, see
+//! of its binary tree as 32-ray packets (8 x 4 pixel tiles, SIMD code compiled for AVX2 and
+//! AVX-512 and picked at run time, see
 //! `packet.rs`); single rays use obvhs's own traversal. This was chosen by measurement against
 //! obvhs's compressed-wide BVH (CWBVH) with single-ray traversal and parry's BVH on the
 //! Embree anchor's scene (see `BENCHMARKS.md`, section "Renderer").
@@ -27,7 +28,7 @@ pub enum BvhLayout {
     /// the fastest for scattered rays.
     Cwbvh,
     /// obvhs binary BVH with multi-triangle leaves; coherent rays (camera tiles) traverse it as
-    /// 16-ray packets (the fastest measured for camera rays, so the default).
+    /// 32-ray packets (the fastest measured for camera rays, so the default).
     #[default]
     Bvh2,
 }
@@ -280,7 +281,7 @@ impl RayCaster {
         }
     }
 
-    /// Casts unbounded rays that share `origin` (such as one camera's pixel rays, best in 4 x 4
+    /// Casts unbounded rays that share `origin` (such as one camera's pixel rays, best in 8 x 4
     /// pixel tiles, consecutive directions per tile), [`LANES`] at a time as packets, in parallel.
     /// Same results as [`RayCaster::cast`] per ray (up to ties between coincident triangles).
     ///

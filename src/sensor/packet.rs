@@ -1,6 +1,7 @@
 //! Packet traversal: coherent rays with a common origin (a [`TILE_W`] x [`TILE_H`] pixel tile of a
-//! pinhole camera) traverse a binary BVH together, 16 lanes wide (AVX-512 / AVX2 when the CPU has them,
-//! chosen at run time; portable code otherwise).
+//! pinhole camera) traverse a binary BVH together, all lanes at once: plain loops over lane
+//! arrays that the compiler vectorises, compiled for AVX-512 and for AVX2 + FMA and picked at
+//! run time (portable code otherwise). Lane results are blended with bit masks, not branches.
 //!
 //! For primary camera rays this visits each node once per tile instead of once per pixel, which
 //! is what makes the renderer faster than single-ray traversal (see `BENCHMARKS.md`).
@@ -46,7 +47,7 @@ pub(crate) struct PacketBvh {
     tris: Vec<Tri>,
 }
 
-/// 16 rays sharing one origin, structure-of-arrays; `t` and `slot` hold the closest hit found
+/// [`LANES`] rays sharing one origin, structure-of-arrays; `t` and `slot` hold the closest hit found
 /// so far (`slot == u32::MAX`: none).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Packet {
@@ -71,7 +72,7 @@ fn fmax(a: f32, b: f32) -> f32 {
     if a > b { a } else { b }
 }
 
-/// Tree reduction of 16 lanes with `op` (vectorises, unlike a sequential fold).
+/// Tree reduction of the lanes with `op` (vectorises, unlike a sequential fold).
 #[inline(always)]
 fn reduce(mut x: [f32; LANES], op: impl Fn(f32, f32) -> f32) -> f32 {
     let mut w = LANES / 2;
@@ -97,7 +98,7 @@ fn safe_inverse(x: f32) -> f32 {
 }
 
 impl Packet {
-    /// A packet from a common origin and 16 directions, each ray unbounded.
+    /// A packet from a common origin and [`LANES`] directions, each ray unbounded.
     pub(crate) fn new(origin: [f32; 3], dir: [[f32; LANES]; 3]) -> Self {
         let mut inv = [[0.0; LANES]; 3];
         for a in 0..3 {
