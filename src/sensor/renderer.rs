@@ -337,6 +337,65 @@ mod tests {
     }
 
     #[test]
+    fn texture_and_vertex_colours_multiply_the_base_colour() {
+        use crate::math::Vec2;
+        use crate::scene::Texture;
+        // A quad facing -X at x = 2 spanning y, z in [-1, 1]; UV (0,0) at (y=1, z=1).
+        let positions = vec![
+            Vec3::new(2.0, 1.0, 1.0),
+            Vec3::new(2.0, -1.0, 1.0),
+            Vec3::new(2.0, -1.0, -1.0),
+            Vec3::new(2.0, 1.0, -1.0),
+        ];
+        let mut quad = Mesh::new(positions, vec![[0, 2, 1], [0, 3, 2]]);
+        quad.uvs = Some(vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ]);
+        quad.colors = Some(vec![Vec4::new(1.0, 0.5, 1.0, 1.0); 4]);
+        // 2 x 2 texture: left column white, right column (0.2, 0.4, 0.6).
+        let tex = Texture {
+            width: 2,
+            height: 2,
+            rgba8: vec![
+                255, 255, 255, 255, 51, 102, 153, 255, 255, 255, 255, 255, 51, 102, 153, 255,
+            ],
+        };
+        quad.material = Material {
+            base_color: Vec4::new(0.5, 1.0, 1.0, 1.0),
+            base_color_texture: Some(Arc::new(tex.clone())),
+        };
+        let scene = Arc::new(Scene::from_objects(vec![object(3, quad)]));
+        let r = Renderer::with_config(
+            scene,
+            RenderConfig {
+                ambient: 1.0,
+                headlight: 0.0,
+                ..Default::default()
+            },
+        );
+        let intr = Intrinsics::new(20.0, 20.0, 20.0, 20.0, 40, 40).unwrap();
+        let cam = Camera::from_yaw_pitch(intr, Vec3::ZERO, 0.0, 0.0);
+        let f = r.render(&cam);
+        for (u, v) in [(11u32, 20u32), (28, 12), (20, 20), (14, 27)] {
+            let p = cam.pixel_direction(u, v) * 2.0; // on the quad (x = 2)
+            let uv = Vec2::new((1.0 - p.y) / 2.0, (1.0 - p.z) / 2.0);
+            let t = tex.sample_bilinear(uv);
+            let want = [0.5 * t.x, 0.5 * t.y, t.z].map(|c| (c * 255.0).round() as u8);
+            let got = f.rgb[f.index(u, v)];
+            for k in 0..3 {
+                assert!(
+                    got[k].abs_diff(want[k]) <= 1,
+                    "({u},{v}) uv {uv}: {got:?} vs {want:?}"
+                );
+            }
+            assert_eq!(f.instance_id[f.index(u, v)], 3);
+        }
+    }
+
+    #[test]
     fn misses_are_masked_and_threads_do_not_matter() {
         let r = Renderer::new(scene());
         let intr = Intrinsics::d435(64, 48);
