@@ -191,7 +191,12 @@ impl RayCaster {
     /// Closest hit along `ray` as `(t, BVH primitive slot)`; the cheap core of every query.
     #[inline]
     fn closest(&self, ray: &Ray) -> Option<(f32, u32)> {
-        let ob = ObRay::new(vec3a(ray.origin), vec3a(ray.direction), 0.0, ray.t_max);
+        let ob = ObRay::new(
+            vec3a(ray.origin),
+            vec3a(ray.direction),
+            f32::MIN_POSITIVE,
+            ray.t_max,
+        );
         let mut hit = ObHit::none();
         let tris = &self.triangles;
         let found = match &self.tree {
@@ -206,7 +211,7 @@ impl RayCaster {
         found.then_some((hit.t, hit.primitive_id))
     }
 
-    /// The first triangle `ray` hits within `[0, ray.t_max]`, or `None`.
+    /// The first triangle `ray` hits with `t` in `(0, ray.t_max]`, or `None`.
     pub fn cast(&self, ray: &Ray) -> Option<RayHit> {
         let (t, slot) = self.closest(ray)?;
         Some(self.hit_record(t, slot, self.barycentric(ray, slot)))

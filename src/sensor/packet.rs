@@ -245,7 +245,7 @@ impl PacketBvh {
             let v = (rx * tri.e1[0] + ry * tri.e1[1] + rz * tri.e1[2]) * inv_det;
             let w = 1.0 - u - v;
             let t = ngc * inv_det;
-            let ok = (u >= 0.0) & (v >= 0.0) & (w >= 0.0) & (t >= 0.0) & (t < p.t[l]);
+            let ok = (u >= 0.0) & (v >= 0.0) & (w >= 0.0) & (t > 0.0) & (t < p.t[l]);
             // Branch-free blends by bit masks: an `if` here becomes masked stores, which are
             // slow on some CPUs.
             let keep = (ok as u32).wrapping_sub(1); // all ones when the old hit stays

@@ -2,7 +2,8 @@
 
 use crate::math::{Vec2, Vec3};
 
-/// A ray `origin + t * direction`, `t` in `[0, t_max]`. The direction need not be unit length;
+/// A ray `origin + t * direction`, `t` in `(0, t_max]` (a surface through the origin itself is
+/// not a hit). The direction need not be unit length;
 /// hit distances `t` are then in units of `direction`'s length.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ray {

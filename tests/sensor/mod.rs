@@ -1,3 +1,4 @@
-//! Sensors: scanning trajectories (and, with the sensor module, rendering and noise).
+//! Sensors: scanning trajectories, rendering against the ground truth, noise, bias command.
 
+mod render;
 pub mod trajectory;
