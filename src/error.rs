@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::embed::EmbedError;
 use crate::scene::SceneError;
 
 /// Any usanet error; each module's error converts into it.
@@ -8,6 +9,9 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// A text encoder could not be loaded, fetched or run.
+    #[error(transparent)]
+    Embed(#[from] EmbedError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -9,6 +9,7 @@
 //! World convention everywhere: **Z-up, right-handed, metres, radians**.
 #![warn(missing_docs)]
 
+pub mod embed;
 pub mod error;
 pub mod math;
 pub mod scene;

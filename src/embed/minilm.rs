@@ -1,0 +1,181 @@
+//! [`MiniLm`]: the all-MiniLM-L6-v2 sentence encoder (BERT in burn on the flex CPU backend).
+
+use std::path::PathBuf;
+
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
+use tokenizers::{PaddingParams, PaddingStrategy, Tokenizer, TruncationParams};
+
+use super::bert::{BertConfig, BertModel};
+use super::fetch::{ModelSource, ensure_model_files};
+use super::pooling::masked_mean_normalized;
+use super::{EmbedError, Embedder, ModelFiles};
+
+/// Settings of the [`MiniLm`] encoder.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MiniLmConfig {
+    /// Folder holding `model.safetensors`, `tokenizer.json` and `config.json`. Default `None`:
+    /// `$USANET_MODEL_DIR`, else `~/.cache/usanet/models/all-MiniLM-L6-v2` (see
+    /// [`ModelFiles::locate`]).
+    pub model_dir: Option<PathBuf>,
+    /// Longest token sequence, special tokens included; longer texts are truncated. Default
+    /// 256 (as sentence-transformers does for this model).
+    pub max_seq_len: usize,
+    /// Most texts run through the network at once; longer batches are split. Default 64.
+    pub max_batch: usize,
+    /// Fetch the files with `pip download` when they are missing. Default `true`.
+    pub fetch_if_missing: bool,
+}
+
+impl Default for MiniLmConfig {
+    fn default() -> Self {
+        Self {
+            model_dir: None,
+            max_seq_len: 256,
+            max_batch: 64,
+            fetch_if_missing: true,
+        }
+    }
+}
+
+impl MiniLmConfig {
+    /// The model folder this config points at.
+    pub fn model_files(&self) -> Result<ModelFiles, EmbedError> {
+        match &self.model_dir {
+            Some(dir) => Ok(ModelFiles::in_dir(dir)),
+            None => ModelFiles::locate(),
+        }
+    }
+
+    /// Finds (or fetches) the model files and loads the encoder.
+    pub fn init(&self) -> Result<MiniLm, EmbedError> {
+        let files = self.model_files()?;
+        if self.fetch_if_missing {
+            ensure_model_files(&files, &ModelSource::default())?;
+        }
+        MiniLm::load(&files, self)
+    }
+}
+
+/// The all-MiniLM-L6-v2 sentence encoder: word-piece tokens -> 6-layer BERT -> masked mean
+/// pooling -> L2 normalisation, 384 dimensions. Reproduces sentence-transformers'
+/// `encode(normalize_embeddings=True)` (cosine >= 0.99999, see the golden test).
+///
+/// Texts of a batch are padded to the longest one; padding never changes a text's vector
+/// beyond float rounding.
+#[derive(Debug)]
+pub struct MiniLm {
+    tokenizer: Tokenizer,
+    model: BertModel,
+    device: Device,
+    dim: usize,
+    max_batch: usize,
+}
+
+impl MiniLm {
+    /// Loads the encoder from a complete model folder (no fetching).
+    pub fn load(files: &ModelFiles, config: &MiniLmConfig) -> Result<Self, EmbedError> {
+        files.check()?;
+        if config.max_seq_len < 2 {
+            return Err(EmbedError::InvalidConfig {
+                field: "max_seq_len",
+                message: format!("must be at least 2 ([CLS] and [SEP]), got {}", config.max_seq_len),
+            });
+        }
+        if config.max_batch == 0 {
+            return Err(EmbedError::InvalidConfig {
+                field: "max_batch",
+                message: "must be at least 1".into(),
+            });
+        }
+        let bert = BertConfig::from_file(&files.config())?;
+        if config.max_seq_len > bert.max_position_embeddings {
+            return Err(EmbedError::InvalidConfig {
+                field: "max_seq_len",
+                message: format!(
+                    "must be at most max_position_embeddings = {} of {}, got {}",
+                    bert.max_position_embeddings,
+                    files.config().display(),
+                    config.max_seq_len
+                ),
+            });
+        }
+        let tok_path = files.tokenizer();
+        let tok_err = |message: String| EmbedError::Tokenizer {
+            path: tok_path.clone(),
+            message,
+        };
+        let mut tokenizer =
+            Tokenizer::from_file(&tok_path).map_err(|e| tok_err(e.to_string()))?;
+        // tokenizer.json ships fixed 128-token padding and truncation; override both.
+        tokenizer.with_padding(Some(PaddingParams {
+            strategy: PaddingStrategy::BatchLongest,
+            ..PaddingParams::default()
+        }));
+        tokenizer
+            .with_truncation(Some(TruncationParams {
+                max_length: config.max_seq_len,
+                ..TruncationParams::default()
+            }))
+            .map_err(|e| tok_err(e.to_string()))?;
+        let device = Device::flex();
+        let model = bert.init(&device).load_safetensors(&files.weights())?;
+        Ok(Self {
+            tokenizer,
+            model,
+            device,
+            dim: bert.hidden_size,
+            max_batch: config.max_batch,
+        })
+    }
+
+    fn embed_chunk(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        let encodings = self
+            .tokenizer
+            .encode_batch(texts.to_vec(), true)
+            .map_err(|e| EmbedError::Tokenize {
+                text: shorten(texts.first().copied().unwrap_or_default()),
+                message: e.to_string(),
+            })?;
+        let batch = encodings.len();
+        let seq = encodings.first().map_or(0, |e| e.len());
+        let mut ids = Vec::with_capacity(batch * seq);
+        let mut types = Vec::with_capacity(batch * seq);
+        let mut mask = Vec::with_capacity(batch * seq);
+        for e in &encodings {
+            ids.extend(e.get_ids().iter().map(|&x| i64::from(x)));
+            types.extend(e.get_type_ids().iter().map(|&x| i64::from(x)));
+            mask.extend(e.get_attention_mask().iter().map(|&x| i64::from(x)));
+        }
+        let int = |v: Vec<i64>| Tensor::<2, Int>::from_data(TensorData::new(v, [batch, seq]), &self.device);
+        let mask = int(mask);
+        let hidden = self.model.forward(int(ids), int(types), mask.clone());
+        let pooled = masked_mean_normalized(hidden, mask);
+        let flat: Vec<f32> = pooled
+            .into_data()
+            .try_into_vec_as::<f32>()
+            .map_err(|e| EmbedError::Readback {
+                message: format!("{e:?}"),
+            })?;
+        Ok(flat.chunks(self.dim).map(<[f32]>::to_vec).collect())
+    }
+}
+
+fn shorten(text: &str) -> String {
+    text.chars().take(60).collect()
+}
+
+impl Embedder for MiniLm {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+
+    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        let mut out = Vec::with_capacity(texts.len());
+        for chunk in texts.chunks(self.max_batch) {
+            out.extend(self.embed_chunk(chunk)?);
+        }
+        Ok(out)
+    }
+}
