@@ -63,7 +63,11 @@ impl<E: Embedder> CachedEmbedder<E> {
         CacheStats {
             hits: self.hits.load(Ordering::Relaxed),
             misses: self.misses.load(Ordering::Relaxed),
-            entries: self.map.lock().unwrap_or_else(PoisonError::into_inner).len(),
+            entries: self
+                .map
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .len(),
         }
     }
 
@@ -159,14 +163,21 @@ mod tests {
         let s = cached.stats();
         assert_eq!((s.hits, s.misses, s.entries), (2, 3, 3));
         // A fourth distinct text overflows capacity 3: the cache restarts, results unchanged.
-        assert_eq!(cached.embed("table").unwrap(), hashed.embed("table").unwrap());
+        assert_eq!(
+            cached.embed("table").unwrap(),
+            hashed.embed("table").unwrap()
+        );
         assert_eq!(cached.stats().entries, 1);
     }
 
     #[test]
     fn shared_between_threads() {
         let cached = Arc::new(CachedEmbedder::new(HashedConfig::default().init().unwrap()));
-        let reference = HashedConfig::default().init().unwrap().embed("couch").unwrap();
+        let reference = HashedConfig::default()
+            .init()
+            .unwrap()
+            .embed("couch")
+            .unwrap();
         std::thread::scope(|s| {
             for _ in 0..4 {
                 let c = cached.clone();

@@ -72,7 +72,10 @@ impl Hashed {
     pub fn features(&self, text: &str) -> Vec<String> {
         let lower = text.to_lowercase();
         let mut features = Vec::new();
-        for word in lower.split(|c: char| !c.is_alphanumeric()).filter(|w| !w.is_empty()) {
+        for word in lower
+            .split(|c: char| !c.is_alphanumeric())
+            .filter(|w| !w.is_empty())
+        {
             let marked: Vec<char> = std::iter::once('<')
                 .chain(word.chars())
                 .chain(std::iter::once('>'))
@@ -182,10 +185,28 @@ mod tests {
             let expected = dot / (na * nb);
             let v = h.embed_batch(&[a, b]).unwrap();
             let got = cosine_similarity(&v[0], &v[1]);
-            assert!((f64::from(got) - expected).abs() < 1e-6, "{a} / {b}: {got} vs {expected}");
+            assert!(
+                (f64::from(got) - expected).abs() < 1e-6,
+                "{a} / {b}: {got} vs {expected}"
+            );
         }
-        assert!(HashedConfig { dim: 0, ..Default::default() }.init().is_err());
-        assert!(HashedConfig { min_n: 4, max_n: 3, ..Default::default() }.init().is_err());
+        assert!(
+            HashedConfig {
+                dim: 0,
+                ..Default::default()
+            }
+            .init()
+            .is_err()
+        );
+        assert!(
+            HashedConfig {
+                min_n: 4,
+                max_n: 3,
+                ..Default::default()
+            }
+            .init()
+            .is_err()
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
-use tokenizers::{PaddingParams, PaddingStrategy, Tokenizer, TruncationParams};
+use tokenizers::{Encoding, Tokenizer, TruncationParams};
 
 use super::bert::{BertConfig, BertModel};
 use super::fetch::{ModelSource, ensure_model_files};
@@ -62,8 +62,9 @@ impl MiniLmConfig {
 /// pooling -> L2 normalisation, 384 dimensions. Reproduces sentence-transformers'
 /// `encode(normalize_embeddings=True)` (cosine >= 0.99999, see the golden test).
 ///
-/// Texts of a batch are padded to the longest one; padding never changes a text's vector
-/// beyond float rounding.
+/// Texts of a batch are padded to the longest one (after grouping by length); padding never
+/// changes a text's vector beyond float rounding (< 1e-6 per component, see the tests).
+/// Results are bit-identical across runs and thread counts for the same batch.
 #[derive(Debug)]
 pub struct MiniLm {
     tokenizer: Tokenizer,
@@ -80,7 +81,10 @@ impl MiniLm {
         if config.max_seq_len < 2 {
             return Err(EmbedError::InvalidConfig {
                 field: "max_seq_len",
-                message: format!("must be at least 2 ([CLS] and [SEP]), got {}", config.max_seq_len),
+                message: format!(
+                    "must be at least 2 ([CLS] and [SEP]), got {}",
+                    config.max_seq_len
+                ),
             });
         }
         if config.max_batch == 0 {
@@ -106,13 +110,10 @@ impl MiniLm {
             path: tok_path.clone(),
             message,
         };
-        let mut tokenizer =
-            Tokenizer::from_file(&tok_path).map_err(|e| tok_err(e.to_string()))?;
-        // tokenizer.json ships fixed 128-token padding and truncation; override both.
-        tokenizer.with_padding(Some(PaddingParams {
-            strategy: PaddingStrategy::BatchLongest,
-            ..PaddingParams::default()
-        }));
+        let mut tokenizer = Tokenizer::from_file(&tok_path).map_err(|e| tok_err(e.to_string()))?;
+        // tokenizer.json ships fixed 128-token padding and truncation; override both
+        // (batches are padded to their longest member in `embed_padded`).
+        tokenizer.with_padding(None);
         tokenizer
             .with_truncation(Some(TruncationParams {
                 max_length: config.max_seq_len,
@@ -130,34 +131,44 @@ impl MiniLm {
         })
     }
 
-    fn embed_chunk(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
-        let encodings = self
-            .tokenizer
-            .encode_batch(texts.to_vec(), true)
-            .map_err(|e| EmbedError::Tokenize {
-                text: shorten(texts.first().copied().unwrap_or_default()),
-                message: e.to_string(),
-            })?;
+    /// Runs one padded batch through the network.
+    ///
+    /// # Shapes
+    /// - `encodings`: unpadded token sequences (special tokens included)
+    /// - output: one `dim`-vector per encoding
+    fn embed_padded(&self, encodings: &[&Encoding]) -> Result<Vec<Vec<f32>>, EmbedError> {
         let batch = encodings.len();
-        let seq = encodings.first().map_or(0, |e| e.len());
-        let mut ids = Vec::with_capacity(batch * seq);
-        let mut types = Vec::with_capacity(batch * seq);
-        let mut mask = Vec::with_capacity(batch * seq);
-        for e in &encodings {
-            ids.extend(e.get_ids().iter().map(|&x| i64::from(x)));
-            types.extend(e.get_type_ids().iter().map(|&x| i64::from(x)));
-            mask.extend(e.get_attention_mask().iter().map(|&x| i64::from(x)));
+        let seq = encodings.iter().map(|e| e.len()).max().unwrap_or(0);
+        let mut ids = vec![0i64; batch * seq];
+        let mut types = vec![0i64; batch * seq];
+        let mut mask = vec![0i64; batch * seq];
+        for (row, e) in encodings.iter().enumerate() {
+            let at = row * seq;
+            for (j, ((&id, &ty), &m)) in e
+                .get_ids()
+                .iter()
+                .zip(e.get_type_ids())
+                .zip(e.get_attention_mask())
+                .enumerate()
+            {
+                ids[at + j] = i64::from(id);
+                types[at + j] = i64::from(ty);
+                mask[at + j] = i64::from(m);
+            }
         }
-        let int = |v: Vec<i64>| Tensor::<2, Int>::from_data(TensorData::new(v, [batch, seq]), &self.device);
+        let int = |v: Vec<i64>| {
+            Tensor::<2, Int>::from_data(TensorData::new(v, [batch, seq]), &self.device)
+        };
         let mask = int(mask);
         let hidden = self.model.forward(int(ids), int(types), mask.clone());
         let pooled = masked_mean_normalized(hidden, mask);
-        let flat: Vec<f32> = pooled
-            .into_data()
-            .try_into_vec_as::<f32>()
-            .map_err(|e| EmbedError::Readback {
-                message: format!("{e:?}"),
-            })?;
+        let flat: Vec<f32> =
+            pooled
+                .into_data()
+                .try_into_vec_as::<f32>()
+                .map_err(|e| EmbedError::Readback {
+                    message: format!("{e:?}"),
+                })?;
         Ok(flat.chunks(self.dim).map(<[f32]>::to_vec).collect())
     }
 }
@@ -171,10 +182,29 @@ impl Embedder for MiniLm {
         self.dim
     }
 
+    /// Tokenizes every text, groups texts of similar token length (stable sort, so the
+    /// grouping depends only on the inputs) into batches of at most `max_batch`, pads each
+    /// batch to its longest member and returns the vectors in input order.
     fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
-        let mut out = Vec::with_capacity(texts.len());
-        for chunk in texts.chunks(self.max_batch) {
-            out.extend(self.embed_chunk(chunk)?);
+        let encodings = texts
+            .iter()
+            .map(|t| {
+                self.tokenizer
+                    .encode(*t, true)
+                    .map_err(|e| EmbedError::Tokenize {
+                        text: shorten(t),
+                        message: e.to_string(),
+                    })
+            })
+            .collect::<Result<Vec<Encoding>, _>>()?;
+        let mut order: Vec<usize> = (0..texts.len()).collect();
+        order.sort_by_key(|&i| encodings[i].len());
+        let mut out = vec![Vec::new(); texts.len()];
+        for chunk in order.chunks(self.max_batch) {
+            let group: Vec<&Encoding> = chunk.iter().map(|&i| &encodings[i]).collect();
+            for (&i, v) in chunk.iter().zip(self.embed_padded(&group)?) {
+                out[i] = v;
+            }
         }
         Ok(out)
     }

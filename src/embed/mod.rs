@@ -29,7 +29,6 @@ pub use self::fetch::{
 pub use self::hashed::{Hashed, HashedConfig, fnv1a64};
 pub use self::minilm::{MiniLm, MiniLmConfig};
 pub use self::model_files::{
-    CONFIG_FILE, MODEL_DIR_ENV, MODEL_FILES, MODEL_NAME, ModelFiles, TOKENIZER_FILE,
-    WEIGHTS_FILE,
+    CONFIG_FILE, MODEL_DIR_ENV, MODEL_FILES, MODEL_NAME, ModelFiles, TOKENIZER_FILE, WEIGHTS_FILE,
 };
 pub use self::pooling::masked_mean_normalized;

@@ -40,9 +40,15 @@ mod tests {
             &device,
         );
         let mask = Tensor::<2, Int>::from_data(TensorData::new(vec![1i64, 1, 0], [1, 3]), &device);
-        let out: Vec<f32> = masked_mean_normalized(hidden, mask).into_data().try_into_vec_as::<f32>().unwrap();
+        let out: Vec<f32> = masked_mean_normalized(hidden, mask)
+            .into_data()
+            .try_into_vec_as::<f32>()
+            .unwrap();
         // mean = (2, 2) -> normalised (1/sqrt2, 1/sqrt2)
         let r = std::f32::consts::FRAC_1_SQRT_2;
-        assert!((out[0] - r).abs() < 1e-6 && (out[1] - r).abs() < 1e-6, "{out:?}");
+        assert!(
+            (out[0] - r).abs() < 1e-6 && (out[1] - r).abs() < 1e-6,
+            "{out:?}"
+        );
     }
 }

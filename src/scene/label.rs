@@ -1,7 +1,14 @@
 //! Semantic labels from object names (`frl_apartment_chair_05` -> `"chair"`).
 
 /// Prefixes that name a dataset or a room rather than the object class.
-const KNOWN_PREFIXES: &[&str] = &["frl_apartment_", "frl_", "replicacad_", "apartment_", "objects/", "stages/"];
+const KNOWN_PREFIXES: &[&str] = &[
+    "frl_apartment_",
+    "frl_",
+    "replicacad_",
+    "apartment_",
+    "objects/",
+    "stages/",
+];
 
 /// The semantic label for an object name: known dataset prefixes, file extensions, trailing
 /// numeric suffixes (`_05`, `.001`, `-3`) and separators are stripped; underscores become
@@ -56,7 +63,10 @@ mod tests {
     #[test]
     fn strips_prefixes_and_suffixes() {
         assert_eq!(label_from_name("frl_apartment_chair_05"), "chair");
-        assert_eq!(label_from_name("frl_apartment_kitchen_counter_02"), "kitchen counter");
+        assert_eq!(
+            label_from_name("frl_apartment_kitchen_counter_02"),
+            "kitchen counter"
+        );
         assert_eq!(label_from_name("objects/frl_apartment_basket"), "basket");
         assert_eq!(label_from_name("wall_4"), "wall");
         assert_eq!(label_from_name("Lamp.001"), "lamp");

@@ -195,7 +195,10 @@ mod tests {
         let mut m = tetrahedron();
         m.transform(&Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
         assert!(m.is_closed());
-        assert_eq!(m.bounds(), Some((Vec3::new(-1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 1.0))));
+        assert_eq!(
+            m.bounds(),
+            Some((Vec3::new(-1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 1.0)))
+        );
     }
 
     #[test]

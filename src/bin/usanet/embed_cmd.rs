@@ -110,7 +110,10 @@ pub fn run_embed(args: EmbedArgs) -> anyhow::Result<()> {
                     .iter()
                     .map(|(label, score)| serde_json::json!({"label": label, "score": score}))
                     .collect();
-                println!("{}", serde_json::json!({"query": query, "ranking": ranking}));
+                println!(
+                    "{}",
+                    serde_json::json!({"query": query, "ranking": ranking})
+                );
             } else {
                 for (label, score) in ranking {
                     println!("{score:.4}\t{label}");
@@ -119,7 +122,17 @@ pub fn run_embed(args: EmbedArgs) -> anyhow::Result<()> {
         }
         None => {
             if args.json {
-                println!("{}", serde_json::json!({ "embeddings": vectors }));
+                // Serialised as f32 (shortest round-trip form), not widened to f64.
+                #[derive(serde::Serialize)]
+                struct Out<'a> {
+                    embeddings: &'a [Vec<f32>],
+                }
+                println!(
+                    "{}",
+                    serde_json::to_string(&Out {
+                        embeddings: &vectors
+                    })?
+                );
             } else {
                 for (text, v) in texts.iter().zip(&vectors) {
                     let values: Vec<String> = v.iter().map(|x| x.to_string()).collect();

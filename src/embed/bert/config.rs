@@ -77,15 +77,23 @@ impl BertConfig {
             message,
         };
         if self.hidden_act != "gelu" {
-            return Err(bad("hidden_act", format!("expected \"gelu\", got {:?}", self.hidden_act)));
+            return Err(bad(
+                "hidden_act",
+                format!("expected \"gelu\", got {:?}", self.hidden_act),
+            ));
         }
         if self.position_embedding_type != "absolute" {
             return Err(bad(
                 "position_embedding_type",
-                format!("expected \"absolute\", got {:?}", self.position_embedding_type),
+                format!(
+                    "expected \"absolute\", got {:?}",
+                    self.position_embedding_type
+                ),
             ));
         }
-        if self.num_attention_heads == 0 || self.hidden_size % self.num_attention_heads != 0 {
+        if self.num_attention_heads == 0
+            || !self.hidden_size.is_multiple_of(self.num_attention_heads)
+        {
             return Err(bad(
                 "num_attention_heads",
                 format!(
@@ -105,8 +113,11 @@ impl BertConfig {
                 return Err(bad(field, "must be at least 1".into()));
             }
         }
-        if !(self.layer_norm_eps > 0.0) {
-            return Err(bad("layer_norm_eps", format!("must be > 0, got {}", self.layer_norm_eps)));
+        if self.layer_norm_eps.is_nan() || self.layer_norm_eps <= 0.0 {
+            return Err(bad(
+                "layer_norm_eps",
+                format!("must be > 0, got {}", self.layer_norm_eps),
+            ));
         }
         Ok(())
     }
@@ -115,7 +126,11 @@ impl BertConfig {
     /// [`BertModel::load_safetensors`]).
     pub fn init(&self, device: &Device) -> BertModel {
         let h = self.hidden_size;
-        let norm = || LayerNormConfig::new(h).with_epsilon(self.layer_norm_eps).init(device);
+        let norm = || {
+            LayerNormConfig::new(h)
+                .with_epsilon(self.layer_norm_eps)
+                .init(device)
+        };
         let embeddings = BertEmbeddings {
             word_embeddings: EmbeddingConfig::new(self.vocab_size, h).init(device),
             position_embeddings: EmbeddingConfig::new(self.max_position_embeddings, h).init(device),
