@@ -40,16 +40,6 @@ impl EncoderConfig {
     }
 }
 
-impl Embedder for Box<dyn Embedder> {
-    fn dim(&self) -> usize {
-        self.as_ref().dim()
-    }
-
-    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
-        self.as_ref().embed_batch(texts)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,6 +27,26 @@ pub trait Embedder: Send + Sync {
     }
 }
 
+impl<E: Embedder + ?Sized> Embedder for Box<E> {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+
+    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        (**self).embed_batch(texts)
+    }
+}
+
+impl<E: Embedder + ?Sized> Embedder for std::sync::Arc<E> {
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+
+    fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
+        (**self).embed_batch(texts)
+    }
+}
+
 /// Cosine similarity of two vectors of equal length (their dot product divided by both norms;
 /// 0 when either is the zero vector).
 pub fn cosine_similarity(a: &[f32], b: &[f32]) -> f32 {

@@ -116,3 +116,41 @@ fn rank_cli_puts_kitchen_sink_first() {
     assert!(first.ends_with("\tkitchen sink"), "{stdout}");
     assert_eq!(stdout.lines().count(), 10);
 }
+
+#[test]
+fn embed_minilm_json_matches_golden_in_input_order() {
+    if minilm().is_none() {
+        return;
+    }
+    let Some(shared) = super::support::shared_dir() else {
+        eprintln!("SKIPPED: ../shared is absent");
+        return;
+    };
+    let golden: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("golden/minilm_embeddings.json")).unwrap(),
+    )
+    .unwrap();
+    let cases = golden["cases"].as_array().unwrap();
+    // Three cases, reversed, the empty string among them.
+    let picked: Vec<&serde_json::Value> = [23usize, 17, 0].iter().map(|&i| &cases[i]).collect();
+    let texts: Vec<&str> = picked.iter().map(|c| c["text"].as_str().unwrap()).collect();
+    assert!(texts.contains(&""));
+    let out = usanet()
+        .args(["embed", "--json"])
+        .args(&texts)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let got: Vec<Vec<f32>> = serde_json::from_value(json["embeddings"].clone()).unwrap();
+    assert_eq!(got.len(), 3);
+    for (v, case) in got.iter().zip(&picked) {
+        let reference: Vec<f32> = serde_json::from_value(case["embedding"].clone()).unwrap();
+        let c = usanet::embed::cosine_similarity(v, &reference);
+        assert!(c >= 0.99999, "{:?}: cosine {c}", case["text"]);
+    }
+}
