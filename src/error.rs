@@ -1,7 +1,9 @@
 //! The crate-wide error type.
 
 use crate::embed::EmbedError;
+use crate::physics::PhysicsError;
 use crate::scene::SceneError;
+use crate::sensor::SensorError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -9,6 +11,12 @@ pub enum Error {
     /// A scene could not be loaded, generated or written.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// The physics world could not be built or queried.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    /// A sensor (camera, renderer, noise, bias model) operation failed.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
     /// A text encoder could not be loaded, fetched or run.
     #[error(transparent)]
     Embed(#[from] EmbedError),

@@ -1,6 +1,8 @@
 //! The `usanet` command-line tool.
 
 mod embed_cmd;
+mod scene_cmd;
+mod sensor_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -15,16 +17,36 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Inspect and generate scenes.
+    #[command(subcommand)]
+    Scene(scene_cmd::SceneCommand),
+    /// Performance benchmarks, printed as JSON.
+    #[command(subcommand)]
+    Bench(sensor_cmd::BenchCommand),
+    /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
+    Bias(sensor_cmd::BiasArgs),
     /// Embed texts with the text encoder, or rank labels against a query.
     Embed(embed_cmd::EmbedArgs),
     /// Manage model files (`usanet models fetch`).
     Models(embed_cmd::ModelsArgs),
 }
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Scene(c) => scene_cmd::run(c),
+        Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
+        Command::Bias(args) => sensor_cmd::run_bias(args),
         Command::Embed(args) => embed_cmd::run_embed(args),
         Command::Models(args) => embed_cmd::run_models(args),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }
