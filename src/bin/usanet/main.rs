@@ -1,5 +1,6 @@
 //! The `usanet` command-line tool.
 
+mod embed_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
 mod sensor_cmd;
@@ -25,6 +26,10 @@ enum Command {
     Bench(sensor_cmd::BenchCommand),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
     Bias(sensor_cmd::BiasArgs),
+    /// Embed texts with the text encoder, or rank labels against a query.
+    Embed(embed_cmd::EmbedArgs),
+    /// Manage model files (`usanet models fetch`).
+    Models(embed_cmd::ModelsArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -32,6 +37,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Scene(c) => scene_cmd::run(c),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
+        Command::Embed(args) => embed_cmd::run_embed(args),
+        Command::Models(args) => embed_cmd::run_models(args),
     }
 }
 
