@@ -258,6 +258,14 @@ impl RayCaster {
         }
     }
 
+    /// Unit geometric normal of the triangle in BVH slot `slot`, oriented like the mesh's
+    /// counter-clockwise winding (`(b - a) x (c - a)`).
+    #[inline]
+    pub(crate) fn face_normal(&self, slot: u32) -> Vec3 {
+        let n = self.triangles[slot as usize].compute_normal();
+        Vec3::new(n.x, n.y, n.z)
+    }
+
     /// The global triangle index of BVH slot `slot`.
     #[inline]
     pub(crate) fn global_triangle(&self, slot: u32) -> u32 {

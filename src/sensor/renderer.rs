@@ -109,7 +109,7 @@ impl Renderer {
             } else {
                 let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
                 let hit = self.caster.hit_record(t, slot, bary);
-                let (rgb, normal) = self.shade(&hit, dir);
+                let (rgb, normal) = self.shade(&hit, self.caster.face_normal(slot), dir);
                 Sample {
                     depth_m: t,
                     rgb,
@@ -182,29 +182,33 @@ impl Renderer {
     }
 
     /// Colour and camera-facing unit normal of a hit seen along `dir`.
-    fn shade(&self, hit: &RayHit, dir: Vec3) -> ([u8; 3], Vec3) {
+    /// `face_normal` is the hit triangle's unit normal (either orientation).
+    fn shade(&self, hit: &RayHit, face_normal: Vec3, dir: Vec3) -> ([u8; 3], Vec3) {
         let mesh = &self.scene.objects[hit.object as usize].meshes[hit.mesh as usize];
-        let corners = mesh.triangles[hit.mesh_triangle as usize];
-        let [a, b, c] = mesh.triangle(hit.mesh_triangle as usize);
-        let (bu, bv) = (hit.barycentric.x, hit.barycentric.y);
-        let bw = 1.0 - bu - bv;
         let mut color: Vec4 = mesh.material.base_color;
-        if let Some(colors) = &mesh.colors {
-            let [i, j, k] = corners.map(|x| colors.get(x as usize).copied().unwrap_or(Vec4::ONE));
-            color *= bw * i + bu * j + bv * k;
+        let textured = mesh.material.base_color_texture.is_some() && mesh.uvs.is_some();
+        if mesh.colors.is_some() || textured {
+            let corners = mesh.triangles[hit.mesh_triangle as usize];
+            let (bu, bv) = (hit.barycentric.x, hit.barycentric.y);
+            let bw = 1.0 - bu - bv;
+            if let Some(colors) = &mesh.colors {
+                let [i, j, k] =
+                    corners.map(|x| colors.get(x as usize).copied().unwrap_or(Vec4::ONE));
+                color *= bw * i + bu * j + bv * k;
+            }
+            if let (Some(tex), Some(uvs)) = (&mesh.material.base_color_texture, &mesh.uvs) {
+                let [i, j, k] = corners.map(|x| uvs.get(x as usize).copied().unwrap_or(Vec2::ZERO));
+                color *= tex.sample_bilinear(bw * i + bu * j + bv * k);
+            }
         }
-        if let (Some(tex), Some(uvs)) = (&mesh.material.base_color_texture, &mesh.uvs) {
-            let [i, j, k] = corners.map(|x| uvs.get(x as usize).copied().unwrap_or(Vec2::ZERO));
-            color *= tex.sample_bilinear(bw * i + bu * j + bv * k);
-        }
-        let mut normal = (b - a).cross(c - a).normalize_or_zero();
+        let mut normal = face_normal;
         if normal.dot(dir) > 0.0 {
             normal = -normal;
         }
         let cos = (-normal.dot(dir.normalize_or_zero())).max(0.0);
         let light = self.config.ambient + self.config.headlight * cos;
-        let rgb = [color.x, color.y, color.z]
-            .map(|x| ((x * light).clamp(0.0, 1.0) * 255.0).round() as u8);
+        let rgb =
+            [color.x, color.y, color.z].map(|x| ((x * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
         (rgb, normal)
     }
 }
