@@ -8,7 +8,9 @@
 mod anchor_poses;
 mod bias;
 mod camera;
+mod capture;
 mod caster;
+mod dataset;
 mod error;
 mod frame;
 mod noise;
@@ -22,7 +24,14 @@ mod trajectory;
 pub use self::anchor_poses::AnchorPose;
 pub use self::bias::{SdfBias, erfc, expected_nearest_distance, monte_carlo_nearest_distance};
 pub use self::camera::{Camera, D435_HFOV_DEG, D435_VFOV_DEG, Intrinsics, STRETCH_HEAD_HEIGHT_M};
+pub use self::capture::{
+    CaptureConfig, CaptureError, CloudPoint, capture, frame_points, fuse_point_cloud,
+};
 pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
+pub use self::dataset::{
+    CapturedFrame, DATASET_VERSION, DatasetError, DatasetReader, FrameRecord, Manifest,
+    ObjectEntry, write_dataset,
+};
 pub use self::error::SensorError;
 pub use self::frame::Frame;
 pub use self::noise::{DepthNoiseConfig, NoiseConfig, NoiseModel, PoseNoiseConfig};

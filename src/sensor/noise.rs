@@ -70,7 +70,8 @@ impl DepthNoiseConfig {
             sigma0_m: 0.0,
             k_per_m: 0.0,
             min_range_m: 0.0,
-            max_range_m: f32::INFINITY,
+            // No limit, but finite so the config round-trips through JSON and TOML.
+            max_range_m: f32::MAX,
             dropout_prob: 0.0,
             edge_dropout_prob: 0.0,
             edge_threshold_rel: 0.05,

@@ -1,3 +1,4 @@
 //! Sensors: scanning trajectories (and, with the sensor module, rendering and noise).
 
+mod capture;
 pub mod trajectory;

@@ -1,5 +1,6 @@
 //! The `usanet` command-line tool.
 
+mod capture_cmd;
 mod embed_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
@@ -21,6 +22,8 @@ enum Command {
     /// Inspect and generate scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// Scan a scene and write an RGB-D + semantic dataset.
+    Capture(capture_cmd::CaptureArgs),
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
@@ -35,6 +38,7 @@ enum Command {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(c) => scene_cmd::run(c),
+        Command::Capture(args) => capture_cmd::run(args),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
         Command::Embed(args) => embed_cmd::run_embed(args),

@@ -1,0 +1,100 @@
+//! `usanet capture`: scan a scene and write an RGB-D + semantic dataset.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::scene::load_scene;
+use usanet::sensor::{
+    CaptureConfig, DATASET_VERSION, Intrinsics, Manifest, NoiseConfig, ObjectEntry, capture,
+    write_dataset,
+};
+
+/// Arguments of `usanet capture`.
+#[derive(Args)]
+pub struct CaptureArgs {
+    /// The scene (any supported format).
+    pub scene: PathBuf,
+    /// Output dataset folder (written atomically).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Scene name inside a dataset config.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Number of frames.
+    #[arg(long, default_value_t = 200)]
+    pub frames: usize,
+    /// Noise preset: none, realsense, realsense_bad_pose.
+    #[arg(long, default_value = "realsense")]
+    pub noise: String,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 160)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 120)]
+    pub height: u32,
+    /// Seed of the scan headings and of the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Replace an existing dataset at --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise}")
+    {
+        pb.set_style(style);
+    }
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Runs `usanet capture`.
+pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
+    let scene = load_scene(&args.scene, args.name.as_deref())
+        .with_context(|| format!("loading scene {}", args.scene.display()))?;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
+    let mut config = CaptureConfig {
+        frames: args.frames,
+        width: args.width,
+        height: args.height,
+        noise: NoiseConfig::preset(&args.noise)?.with_seed(args.seed),
+        ..CaptureConfig::default()
+    };
+    config.scan.seed = args.seed;
+    let objects = scene
+        .objects
+        .iter()
+        .map(|o| ObjectEntry {
+            instance_id: o.instance_id,
+            label: o.label.clone(),
+            description: o.description.clone(),
+        })
+        .collect();
+    let scene = Arc::new(scene);
+    let pb = bar(args.frames as u64, "render");
+    let frames = capture(scene, &physics, &config, &pb)?;
+    pb.finish();
+    let manifest = Manifest {
+        version: DATASET_VERSION,
+        scene: args.scene.display().to_string(),
+        scene_name: args.name.clone(),
+        noise: config.noise,
+        intrinsics: Intrinsics::d435(config.width, config.height),
+        frames: frames.len(),
+        depth_scale_m: 0.001,
+        objects,
+        seed: args.seed,
+    };
+    let pb = bar(frames.len() as u64, "write");
+    write_dataset(&args.out, &manifest, &frames, args.force, &pb)?;
+    pb.finish();
+    eprintln!("wrote {} frames to {}", frames.len(), args.out.display());
+    Ok(())
+}

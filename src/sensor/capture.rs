@@ -1,0 +1,179 @@
+//! Capturing a scan: scan poses → rendered frames → noise → reported poses, and fusing frames
+//! into a world point cloud.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::math::Vec3;
+use crate::physics::PhysicsScene;
+use crate::scene::Scene;
+
+use super::camera::{Camera, Intrinsics};
+use super::dataset::CapturedFrame;
+use super::error::SensorError;
+use super::noise::{NoiseConfig, NoiseModel};
+use super::renderer::Renderer;
+use super::trajectory::{ScanConfig, TrajectoryError, scan_trajectory};
+
+/// What to capture. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CaptureConfig {
+    /// Number of frames [200].
+    pub frames: usize,
+    /// Image width [160, the training resolution].
+    pub width: u32,
+    /// Image height [120].
+    pub height: u32,
+    /// Camera pitch, degrees, positive up [-15: the head camera looks slightly down].
+    pub pitch_deg: f32,
+    /// Noise applied to depth and the reported pose [the `realsense` preset].
+    pub noise: NoiseConfig,
+    /// How the scan trajectory is laid out.
+    pub scan: ScanConfig,
+}
+
+impl Default for CaptureConfig {
+    fn default() -> Self {
+        Self {
+            frames: 200,
+            width: 160,
+            height: 120,
+            pitch_deg: -15.0,
+            noise: NoiseConfig::realsense(),
+            scan: ScanConfig::default(),
+        }
+    }
+}
+
+/// Why a capture failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaptureError {
+    /// The scan trajectory could not be planned.
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    /// A sensor parameter is invalid.
+    #[error(transparent)]
+    Sensor(#[from] SensorError),
+    /// The frame count is zero.
+    #[error("capture needs at least one frame")]
+    NoFrames,
+}
+
+/// Captures `config.frames` frames of `scene` along a collision-free scan: poses are chosen
+/// evenly along the scan trajectory, rendered in parallel from the true poses, then corrupted
+/// in order by the noise model (so the result is the same for any thread count).
+///
+/// # Errors
+/// [`CaptureError`] when no trajectory exists or a parameter is invalid.
+pub fn capture(
+    scene: Arc<Scene>,
+    physics: &PhysicsScene,
+    config: &CaptureConfig,
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<CapturedFrame>, CaptureError> {
+    if config.frames == 0 {
+        return Err(CaptureError::NoFrames);
+    }
+    let intrinsics = Intrinsics::d435(config.width, config.height);
+    intrinsics.validate()?;
+    let mut noise = NoiseModel::new(config.noise)?;
+    let scan = scan_trajectory(physics, config.frames, &config.scan)?;
+    let n = scan.poses.len();
+    let picks: Vec<usize> = (0..config.frames)
+        .map(|k| {
+            if config.frames == 1 {
+                0
+            } else {
+                k * (n - 1) / (config.frames - 1)
+            }
+        })
+        .collect();
+    let renderer = Renderer::new(scene);
+    let floor_z = physics.floor_z();
+    let pitch = config.pitch_deg.to_radians();
+    let cameras: Vec<Camera> = picks
+        .iter()
+        .map(|&i| {
+            let p = scan.poses[i];
+            Camera::stretch_head(intrinsics, p.x, p.y, floor_z, p.yaw, pitch)
+        })
+        .collect();
+    progress.set_length(cameras.len() as u64);
+    let frames: Vec<_> = cameras
+        .par_iter()
+        .map(|c| {
+            let f = renderer.render(c);
+            progress.inc(1);
+            f
+        })
+        .collect();
+    Ok(frames
+        .into_iter()
+        .zip(&cameras)
+        .map(|(mut frame, camera)| {
+            let reported = noise.apply(&mut frame, &camera.world_from_camera);
+            CapturedFrame {
+                frame,
+                world_from_camera: reported,
+                world_from_camera_true: camera.world_from_camera,
+            }
+        })
+        .collect())
+}
+
+/// A point of a fused cloud: world position and the instance id of the object it lies on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudPoint {
+    /// World position, metres.
+    pub position: Vec3,
+    /// Instance id seen at the pixel (0 = unknown).
+    pub instance_id: u32,
+}
+
+/// Back-projects the valid pixels of one frame with `intrinsics`, using the reported pose (what
+/// a robot knows) or, with `true_pose`, the pose it was rendered from.
+pub fn frame_points(
+    frame: &CapturedFrame,
+    intrinsics: &Intrinsics,
+    true_pose: bool,
+) -> Vec<CloudPoint> {
+    let pose = if true_pose {
+        frame.world_from_camera_true
+    } else {
+        frame.world_from_camera
+    };
+    let f = &frame.frame;
+    let mut out = Vec::new();
+    for v in 0..f.height {
+        for u in 0..f.width {
+            let i = f.index(u, v);
+            if !f.is_valid(i) {
+                continue;
+            }
+            let p = pose.transform_point3(intrinsics.unproject(u, v, f.depth_m[i]));
+            out.push(CloudPoint {
+                position: p,
+                instance_id: f.instance_id[i],
+            });
+        }
+    }
+    out
+}
+
+/// Fuses all frames into one world point cloud (see [`frame_points`]).
+pub fn fuse_point_cloud(
+    frames: &[CapturedFrame],
+    intrinsics: &Intrinsics,
+    true_pose: bool,
+) -> Vec<CloudPoint> {
+    frames
+        .par_iter()
+        .map(|f| frame_points(f, intrinsics, true_pose))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
