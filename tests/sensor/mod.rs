@@ -1,4 +1,6 @@
-//! Sensors: scanning trajectories, rendering against the ground truth, noise, bias command.
+//! Sensors: scanning trajectories, capture datasets, rendering against the ground truth, noise,
+//! the bias command.
 
+mod capture;
 mod render;
 pub mod trajectory;
