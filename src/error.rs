@@ -1,6 +1,7 @@
 //! The crate-wide error type.
 
 use crate::embed::EmbedError;
+use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
 use crate::scene::SceneError;
@@ -28,6 +29,9 @@ pub enum Error {
     /// A text encoder could not be loaded, fetched or run.
     #[error(transparent)]
     Embed(#[from] EmbedError),
+    /// A USA-Net map could not be trained, saved, loaded or evaluated.
+    #[error(transparent)]
+    Map(#[from] MapError),
 }
 
 /// `Result` with the crate [`Error`].

@@ -13,6 +13,7 @@
 pub mod embed;
 pub mod error;
 pub mod grid;
+pub mod map;
 pub mod math;
 pub mod physics;
 pub mod plan;

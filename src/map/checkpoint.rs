@@ -1,0 +1,125 @@
+//! Checkpoints: a folder holding the burn records of the network and the optimizer plus a
+//! JSON file with the config, the step and the data reference. Written atomically: into a
+//! sibling temporary folder, then swapped in by renames.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{MapConfig, MapError, ObjectInfo};
+
+/// File of the checkpoint's metadata ([`CheckpointMeta`], JSON).
+pub const CHECKPOINT_META: &str = "map.json";
+/// File of the network weights (burnpack).
+pub const CHECKPOINT_WEIGHTS: &str = "weights.bpk";
+/// File of the optimizer state (burnpack).
+pub const CHECKPOINT_OPTIM: &str = "optimizer.bpk";
+
+/// One object of the training data, as stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StoredObject {
+    /// Instance id.
+    pub instance_id: u32,
+    /// Label.
+    pub label: String,
+    /// Description.
+    pub description: Option<String>,
+}
+
+/// What a checkpoint says besides its weights.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointMeta {
+    /// The training config.
+    pub config: MapConfig,
+    /// Steps done.
+    pub step: u64,
+    /// The scene or dataset trained from.
+    pub source: String,
+    /// Noise preset or description of the capture, when known.
+    pub noise: Option<crate::sensor::NoiseConfig>,
+    /// The objects of the training data.
+    pub objects: Vec<StoredObject>,
+    /// Last loss seen.
+    pub last_loss: Option<f32>,
+}
+
+impl CheckpointMeta {
+    pub(crate) fn objects_info(&self) -> Vec<ObjectInfo> {
+        self.objects
+            .iter()
+            .map(|o| ObjectInfo {
+                instance_id: o.instance_id,
+                label: o.label.clone(),
+                description: o.description.clone(),
+            })
+            .collect()
+    }
+
+    /// Reads `dir/map.json`.
+    ///
+    /// # Errors
+    /// [`MapError::Io`] / [`MapError::Json`] naming the file.
+    pub fn load(dir: &Path) -> Result<Self, MapError> {
+        let path = dir.join(CHECKPOINT_META);
+        let text = std::fs::read_to_string(&path).map_err(|source| MapError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let meta: Self = serde_json::from_str(&text).map_err(|e| MapError::Json {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        meta.config.validate()?;
+        Ok(meta)
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
+    move |source| MapError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes a checkpoint folder atomically: `write` fills a fresh temporary folder next to
+/// `dir`, which then replaces `dir` (the old one is moved aside and removed after the swap).
+pub(crate) fn write_atomically(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> Result<(), MapError>,
+) -> Result<(), MapError> {
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(io(&parent))?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "map".into());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+    write(&tmp)?;
+    if dir.exists() {
+        std::fs::rename(dir, &old).map_err(io(dir))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(io(dir))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(io(&old))?;
+    }
+    Ok(())
+}
+
+/// Writes `meta` as JSON to `dir/map.json`.
+pub(crate) fn write_meta(dir: &Path, meta: &CheckpointMeta) -> Result<(), MapError> {
+    let path = dir.join(CHECKPOINT_META);
+    let text = serde_json::to_string_pretty(meta).map_err(|e| MapError::Json {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(&path, text).map_err(io(&path))
+}

@@ -1,0 +1,272 @@
+//! [`MapConfig`]: how a USA-Net map is built and trained.
+
+use serde::{Deserialize, Serialize};
+
+use super::MapError;
+
+/// The input encoding of points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum EncodingConfig {
+    /// NeRF encoding `[x, sin(2^k x), cos(2^k x)]`, `k = 0..frequencies` (USA-Net's choice;
+    /// 6 frequencies give 39 inputs).
+    Positional {
+        /// Number of frequencies [6].
+        frequencies: usize,
+    },
+}
+
+impl Default for EncodingConfig {
+    fn default() -> Self {
+        Self::Positional { frequencies: 6 }
+    }
+}
+
+impl EncodingConfig {
+    /// Width of the encoded input.
+    pub fn width(&self) -> usize {
+        match self {
+            Self::Positional { frequencies } => 3 + 6 * frequencies,
+        }
+    }
+}
+
+/// Which points the SDF targets are measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SdfTargetSource {
+    /// The back-projected points of the batch's frames (the paper found this better).
+    #[default]
+    Batch,
+    /// The fused cloud of every frame.
+    Global,
+}
+
+/// How the SDF targets are corrected for the underestimate caused by noisy points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum BiasCorrection {
+    /// No correction.
+    Off,
+    /// Add a fixed amount to every free-space target.
+    Constant {
+        /// Metres added.
+        correction_m: f32,
+    },
+    /// Add [`SdfBias::correction_m`](crate::sensor::SdfBias::correction_m) of the data's noise
+    /// model at each target distance (no correction when the data has no noise model).
+    #[default]
+    Estimated,
+}
+
+/// Everything that defines a map and its training. Defaults in brackets; they follow the
+/// USA-Net implementation (4 linear layers of 256, Adam 3e-4, 16 frames per batch).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MapConfig {
+    /// Input encoding [positional, 6 frequencies].
+    pub encoding: EncodingConfig,
+    /// Width of the hidden layers [256].
+    pub hidden_width: usize,
+    /// Number of linear layers, output layer included [4].
+    pub layers: usize,
+    /// Embedding dimension; must equal the text encoder's [384 = MiniLM].
+    pub embedding_dim: usize,
+    /// Weight of the SDF mean squared error [1].
+    pub sdf_weight: f32,
+    /// Weight of the contrastive semantic loss [1].
+    pub semantic_weight: f32,
+    /// Temperature dividing the cosine similarities of the contrastive loss [0.1].
+    pub temperature: f32,
+    /// Temperature of the softmax over `-|sdf target|` that weights each contrastive row [0.1]
+    /// (points near surfaces count most).
+    pub sdf_weight_temperature_m: f32,
+    /// Ray samples per batch [4096].
+    pub samples_per_batch: usize,
+    /// How many of the batch's samples enter the contrastive loss [512].
+    pub contrastive_samples: usize,
+    /// Fraction of samples placed behind the observed surface with negative targets [0.1].
+    pub behind_fraction: f32,
+    /// How far behind the surface those samples go, metres [0.1].
+    pub behind_max_m: f32,
+    /// Free-space samples lie at a uniform fraction in `[min_depth_fraction, 1]` of the
+    /// observed depth along the ray [0.1].
+    pub min_depth_fraction: f32,
+    /// Frames per batch [16].
+    pub frames_per_batch: usize,
+    /// Back-projected points kept per frame for the nearest-neighbour targets (a regular
+    /// pixel stride, so every frame contributes evenly) [4096].
+    pub points_per_frame: usize,
+    /// Source of the SDF targets [batch].
+    pub sdf_target: SdfTargetSource,
+    /// Adam learning rate [3e-4].
+    pub learning_rate: f64,
+    /// Training steps [3000].
+    pub steps: usize,
+    /// Write a checkpoint every this many steps (0 = only at the end) [500].
+    pub checkpoint_every: usize,
+    /// Seed of the weights and of every sample [0].
+    pub seed: u64,
+    /// Bias correction of the SDF targets [estimated].
+    pub bias_correction: BiasCorrection,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self {
+            encoding: EncodingConfig::default(),
+            hidden_width: 256,
+            layers: 4,
+            embedding_dim: 384,
+            sdf_weight: 1.0,
+            semantic_weight: 1.0,
+            temperature: 0.1,
+            sdf_weight_temperature_m: 0.1,
+            samples_per_batch: 4096,
+            contrastive_samples: 512,
+            behind_fraction: 0.1,
+            behind_max_m: 0.1,
+            min_depth_fraction: 0.1,
+            frames_per_batch: 16,
+            points_per_frame: 4096,
+            sdf_target: SdfTargetSource::Batch,
+            learning_rate: 3e-4,
+            steps: 3000,
+            checkpoint_every: 500,
+            seed: 0,
+            bias_correction: BiasCorrection::Estimated,
+        }
+    }
+}
+
+impl MapConfig {
+    /// Reads a config from a JSON file (missing fields take their defaults).
+    ///
+    /// # Errors
+    /// [`MapError::Io`] / [`MapError::Json`] naming the file, or an invalid field.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, MapError> {
+        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let c: Self = serde_json::from_str(&text).map_err(|e| MapError::Json {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`MapError::InvalidConfig`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), MapError> {
+        let positive = [
+            ("hidden_width", self.hidden_width),
+            ("embedding_dim", self.embedding_dim),
+            ("samples_per_batch", self.samples_per_batch),
+            ("contrastive_samples", self.contrastive_samples),
+            ("frames_per_batch", self.frames_per_batch),
+            ("points_per_frame", self.points_per_frame),
+        ];
+        for (field, v) in positive {
+            if v == 0 {
+                return Err(MapError::config(field, "must be at least 1, found 0"));
+            }
+        }
+        if self.layers < 2 {
+            return Err(MapError::config(
+                "layers",
+                format!("must be at least 2, found {}", self.layers),
+            ));
+        }
+        if self.contrastive_samples > self.samples_per_batch {
+            return Err(MapError::config(
+                "contrastive_samples",
+                format!(
+                    "must be at most samples_per_batch = {}, found {}",
+                    self.samples_per_batch, self.contrastive_samples
+                ),
+            ));
+        }
+        let EncodingConfig::Positional { frequencies } = self.encoding;
+        if frequencies > 20 {
+            return Err(MapError::config(
+                "encoding.frequencies",
+                format!("must be at most 20, found {frequencies}"),
+            ));
+        }
+        for (field, v) in [
+            ("sdf_weight", self.sdf_weight),
+            ("semantic_weight", self.semantic_weight),
+            ("behind_max_m", self.behind_max_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(MapError::config(field, format!("must be finite and >= 0, found {v}")));
+            }
+        }
+        for (field, v) in [
+            ("temperature", self.temperature),
+            ("sdf_weight_temperature_m", self.sdf_weight_temperature_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(MapError::config(field, format!("must be finite and > 0, found {v}")));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.behind_fraction) {
+            return Err(MapError::config(
+                "behind_fraction",
+                format!("must be in [0, 1], found {}", self.behind_fraction),
+            ));
+        }
+        if !(self.min_depth_fraction > 0.0 && self.min_depth_fraction <= 1.0) {
+            return Err(MapError::config(
+                "min_depth_fraction",
+                format!("must be in (0, 1], found {}", self.min_depth_fraction),
+            ));
+        }
+        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
+            return Err(MapError::config(
+                "learning_rate",
+                format!("must be finite and > 0, found {}", self.learning_rate),
+            ));
+        }
+        if let BiasCorrection::Constant { correction_m } = self.bias_correction
+            && !correction_m.is_finite()
+        {
+            return Err(MapError::config(
+                "bias_correction.correction_m",
+                format!("must be finite, found {correction_m}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The network's output width: one SDF value plus the embedding.
+    pub fn output_width(&self) -> usize {
+        1 + self.embedding_dim
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_and_validate() {
+        let c = MapConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.encoding.width(), 39);
+        let j = serde_json::to_string(&c).unwrap();
+        assert_eq!(serde_json::from_str::<MapConfig>(&j).unwrap(), c);
+        let bad = MapConfig {
+            layers: 1,
+            ..MapConfig::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(MapError::InvalidConfig { field: "layers", .. })
+        ));
+    }
+}

@@ -1,0 +1,157 @@
+//! [`TrainingData`]: posed RGB-D frames with instance labels, the input of training.
+//! [`InMemoryData`] renders them from a scene; a dataset reader can implement the trait too.
+
+use std::sync::Arc;
+
+use crate::math::{Affine3A, Vec3};
+use crate::physics::{PhysicsScene, RobotConfig};
+use crate::scene::Scene;
+use crate::sensor::{
+    Camera, Frame, Intrinsics, NoiseConfig, NoiseModel, Renderer, ScanConfig, scan_trajectory,
+};
+
+use super::MapError;
+
+/// What the semantic target of an object is made from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectInfo {
+    /// `SceneObject::instance_id` (>= 1).
+    pub instance_id: u32,
+    /// Class label ("sofa").
+    pub label: String,
+    /// Free-text description, when the scene has one.
+    pub description: Option<String>,
+}
+
+impl ObjectInfo {
+    /// The text that is embedded as this object's semantic target: the description when
+    /// present, else the label.
+    pub fn text(&self) -> &str {
+        self.description.as_deref().unwrap_or(&self.label)
+    }
+}
+
+/// One frame ready for sampling: camera origin and the world points of its valid pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedFrame {
+    /// Reported camera position (world).
+    pub origin: Vec3,
+    /// World points of every valid pixel (back-projected with the reported pose).
+    pub points: Vec<Vec3>,
+    /// Instance id of each point.
+    pub instance_ids: Vec<u32>,
+}
+
+impl PreparedFrame {
+    /// Back-projects `frame` seen with `intrinsics` from `world_from_camera` (the reported
+    /// pose); invalid pixels are skipped.
+    pub fn from_frame(frame: &Frame, intrinsics: &Intrinsics, world_from_camera: &Affine3A) -> Self {
+        let mut points = Vec::new();
+        let mut instance_ids = Vec::new();
+        for v in 0..frame.height {
+            for u in 0..frame.width {
+                let i = frame.index(u, v);
+                let d = frame.depth_m[i];
+                if d > 0.0 {
+                    points.push(world_from_camera.transform_point3(intrinsics.unproject(u, v, d)));
+                    instance_ids.push(frame.instance_id[i]);
+                }
+            }
+        }
+        Self {
+            origin: world_from_camera.translation.into(),
+            points,
+            instance_ids,
+        }
+    }
+}
+
+/// Posed frames with labels: what a map is trained from.
+pub trait TrainingData: Sync {
+    /// Number of frames.
+    fn frame_count(&self) -> usize;
+    /// Frame `i` (`i < frame_count()`).
+    fn frame(&self, i: usize) -> &PreparedFrame;
+    /// The objects the instance ids refer to.
+    fn objects(&self) -> &[ObjectInfo];
+    /// The noise the frames were captured with, when known (used by the bias estimate).
+    fn noise(&self) -> Option<&NoiseConfig>;
+    /// A reference to where the data came from (scene or dataset path), stored in checkpoints.
+    fn source(&self) -> &str;
+}
+
+/// Frames held in memory.
+#[derive(Clone, Debug)]
+pub struct InMemoryData {
+    /// The frames.
+    pub frames: Vec<PreparedFrame>,
+    /// The objects.
+    pub objects: Vec<ObjectInfo>,
+    /// The capture noise.
+    pub noise: Option<NoiseConfig>,
+    /// Source reference.
+    pub source: String,
+}
+
+impl InMemoryData {
+    /// Renders a scan of `scene`: the robot drives a [`scan_trajectory`] of at least
+    /// `min_frames` poses, the Stretch head camera (`intrinsics`, pitched `pitch_rad`) renders
+    /// each, and `noise` corrupts depth and reports a noisy pose.
+    ///
+    /// # Errors
+    /// When the scan cannot be planned or the noise config is invalid.
+    pub fn capture(
+        scene: Arc<Scene>,
+        source: impl Into<String>,
+        noise: &NoiseConfig,
+        intrinsics: Intrinsics,
+        min_frames: usize,
+        pitch_rad: f32,
+    ) -> Result<Self, MapError> {
+        let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
+        let scan = scan_trajectory(&physics, min_frames, &ScanConfig::default())?;
+        let floor_z = scene.floor_z().unwrap_or(0.0);
+        let renderer = Renderer::new(scene.clone());
+        let mut model = NoiseModel::new(noise.clone())?;
+        let mut frames = Vec::with_capacity(scan.poses.len());
+        for pose in &scan.poses {
+            let cam = Camera::stretch_head(intrinsics, pose.x, pose.y, floor_z, pose.yaw, pitch_rad);
+            let mut frame = renderer.render(&cam);
+            let reported = model.apply(&mut frame, &cam.world_from_camera);
+            frames.push(PreparedFrame::from_frame(&frame, &intrinsics, &reported));
+        }
+        let objects = scene
+            .objects
+            .iter()
+            .map(|o| ObjectInfo {
+                instance_id: o.instance_id,
+                label: o.label.clone(),
+                description: o.description.clone(),
+            })
+            .collect();
+        Ok(Self {
+            frames,
+            objects,
+            noise: Some(noise.clone()),
+            source: source.into(),
+        })
+    }
+}
+
+impl TrainingData for InMemoryData {
+    fn frame_count(&self) -> usize {
+        self.frames.len()
+    }
+    fn frame(&self, i: usize) -> &PreparedFrame {
+        &self.frames[i]
+    }
+    fn objects(&self) -> &[ObjectInfo] {
+        &self.objects
+    }
+    fn noise(&self) -> Option<&NoiseConfig> {
+        self.noise.as_ref()
+    }
+    fn source(&self) -> &str {
+        &self.source
+    }
+}

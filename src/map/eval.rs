@@ -1,0 +1,366 @@
+//! [`evaluate`]: a trained map measured against the exact scene.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::embed::cosine_similarity;
+use crate::math::Vec3;
+use crate::plan::{GroundTruthField, SceneField};
+use crate::scene::{GroundTruth, Scene};
+
+use super::{MapError, TrainedMap};
+
+/// How an evaluation samples the scene. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// Random points drawn in the scene bounds for the SDF errors [20000].
+    pub sdf_samples: usize,
+    /// Only free-space points within this distance of a surface count, metres [2].
+    pub max_distance_m: f32,
+    /// "Near surface" threshold, metres [0.3].
+    pub near_m: f32,
+    /// Surface points for the semantic metrics [2000].
+    pub surface_samples: usize,
+    /// Robot radius for the navigable area, metres [0.25].
+    pub robot_radius_m: f32,
+    /// Lowest and highest height above the floor of the robot's body, metres [0.1, 1.4].
+    pub height_band_m: [f32; 2],
+    /// Levels sampled in the height band [6].
+    pub height_levels: usize,
+    /// Cell size of the navigable-area grid, metres [0.1].
+    pub cell_m: f32,
+    /// A label's best point is a hit within this distance of an object with the label [0.5].
+    pub hit_radius_m: f32,
+    /// Seed of the sample points [0].
+    pub seed: u64,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        Self {
+            sdf_samples: 20000,
+            max_distance_m: 2.0,
+            near_m: 0.3,
+            surface_samples: 2000,
+            robot_radius_m: 0.25,
+            height_band_m: [0.1, 1.4],
+            height_levels: 6,
+            cell_m: 0.1,
+            hit_radius_m: 0.5,
+            seed: 0,
+        }
+    }
+}
+
+/// The metrics (JSON keys as named).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// Mean |sdf error| at free-space points within `max_distance_m` of a surface, metres.
+    pub sdf_mae_m: f32,
+    /// The same for points within `near_m`.
+    pub sdf_mae_near_m: f32,
+    /// Navigable-area IoU (free at the robot radius in the height band), map as trained.
+    pub nav_iou: f32,
+    /// The same with the training's bias correction taken back out of the predicted SDF
+    /// (`d - c(d)`), i.e. what targets without correction would have given.
+    pub nav_iou_uncorrected: f32,
+    /// Fraction of surface points whose most similar label is their object's label.
+    pub semantic_top1: f32,
+    /// Fraction of labels whose most similar surface point lies within `hit_radius_m` of an
+    /// object with that label.
+    pub label_hit_rate: f32,
+    /// Points behind each mean (sdf, near, surface) and cells in the IoU region.
+    pub counts: BTreeMap<String, usize>,
+}
+
+/// The navigable-area grid: cell centres, the floor height, the grid size.
+struct NavGrid {
+    cells: Vec<(f32, f32)>,
+    floor_z: f32,
+}
+
+fn nav_grid(truth: &GroundTruth, cell_m: f32) -> NavGrid {
+    let (lo, hi) = truth.bounds();
+    let floor_z = truth.floor_z();
+    let nx = ((hi.x - lo.x) / cell_m).ceil() as usize;
+    let ny = ((hi.y - lo.y) / cell_m).ceil() as usize;
+    let mut cells = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let x = lo.x + (i as f32 + 0.5) * cell_m;
+            let y = lo.y + (j as f32 + 0.5) * cell_m;
+            // Inside the building: something lies below (the floor or furniture on it).
+            let down = truth.cast_ray(Vec3::new(x, y, floor_z + 2.0), -Vec3::Z, 2.5);
+            if down.is_some() {
+                cells.push((x, y));
+            }
+        }
+    }
+    NavGrid { cells, floor_z }
+}
+
+/// Free flags of the cells: the minimum of `sdf` over the height levels exceeds the radius.
+fn navigable(sdf: &[f32], levels: usize, radius: f32) -> Vec<bool> {
+    sdf.chunks(levels)
+        .map(|c| c.iter().copied().fold(f32::INFINITY, f32::min) > radius)
+        .collect()
+}
+
+fn iou(a: &[bool], b: &[bool]) -> f32 {
+    let (mut inter, mut union) = (0usize, 0usize);
+    for (&x, &y) in a.iter().zip(b) {
+        inter += usize::from(x && y);
+        union += usize::from(x || y);
+    }
+    if union == 0 { 1.0 } else { inter as f32 / union as f32 }
+}
+
+/// Measures `field` (SDF + per-point embeddings via `embed`) against `scene`. `labels` are
+/// the texts compared for the semantic metrics, with each object's label.
+///
+/// `embed(points)` gives unit embeddings; `label_vectors` the unit embeddings of `labels`.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_parts(
+    sdf: &dyn Fn(&[Vec3]) -> Vec<f32>,
+    sdf_uncorrected: &dyn Fn(&[Vec3]) -> Vec<f32>,
+    embed: &dyn Fn(&[Vec3]) -> Result<Vec<Vec<f32>>, MapError>,
+    scene: &Scene,
+    labels: &[String],
+    label_vectors: &[Vec<f32>],
+    config: &EvalConfig,
+) -> Result<EvalReport, MapError> {
+    let gt = GroundTruthField::new(scene)?;
+    let truth = gt.truth();
+    let (lo, hi) = truth.bounds();
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut counts = BTreeMap::new();
+
+    // SDF errors.
+    let candidates: Vec<Vec3> = (0..config.sdf_samples)
+        .map(|_| {
+            Vec3::new(
+                rng.random_range(lo.x..=hi.x),
+                rng.random_range(lo.y..=hi.y),
+                rng.random_range(lo.z..=hi.z),
+            )
+        })
+        .collect();
+    let true_d = gt.sdf(&candidates);
+    let (pts, d): (Vec<Vec3>, Vec<f32>) = candidates
+        .iter()
+        .zip(&true_d)
+        .filter(|(_, d)| **d > 0.0 && **d <= config.max_distance_m)
+        .map(|(p, d)| (*p, *d))
+        .unzip();
+    let pred = sdf(&pts);
+    let (mut sum, mut sum_near, mut n_near) = (0.0f64, 0.0f64, 0usize);
+    for (p, t) in pred.iter().zip(&d) {
+        let e = f64::from((p - t).abs());
+        sum += e;
+        if *t < config.near_m {
+            sum_near += e;
+            n_near += 1;
+        }
+    }
+    counts.insert("sdf_points".into(), d.len());
+    counts.insert("sdf_near_points".into(), n_near);
+
+    // Navigable area.
+    let grid = nav_grid(truth, config.cell_m);
+    let levels = config.height_levels.max(1);
+    let mut probe = Vec::with_capacity(grid.cells.len() * levels);
+    for &(x, y) in &grid.cells {
+        for k in 0..levels {
+            let t = if levels == 1 { 0.0 } else { k as f32 / (levels - 1) as f32 };
+            let h = config.height_band_m[0] + t * (config.height_band_m[1] - config.height_band_m[0]);
+            probe.push(Vec3::new(x, y, grid.floor_z + h));
+        }
+    }
+    let truth_free = navigable(&gt.sdf(&probe), levels, config.robot_radius_m);
+    let map_free = navigable(&sdf(&probe), levels, config.robot_radius_m);
+    let raw_free = navigable(&sdf_uncorrected(&probe), levels, config.robot_radius_m);
+    counts.insert("nav_cells".into(), grid.cells.len());
+
+    // Semantics on surface points: closest points of random points near surfaces.
+    let mut surface = Vec::new();
+    let mut surface_label = Vec::new();
+    let mut tries = 0;
+    while surface.len() < config.surface_samples && tries < config.surface_samples * 50 {
+        tries += 1;
+        let p = Vec3::new(
+            rng.random_range(lo.x..=hi.x),
+            rng.random_range(lo.y..=hi.y),
+            rng.random_range(lo.z..=hi.z),
+        );
+        let s = truth.distance(p);
+        if s.signed_distance_m <= 0.0 || s.signed_distance_m > config.near_m {
+            continue;
+        }
+        let Some(obj) = scene.object_by_id(s.instance_id) else {
+            continue;
+        };
+        let Some(li) = labels.iter().position(|l| *l == obj.label) else {
+            continue;
+        };
+        // Step 1 cm off the surface towards the sample (the map's zero level set).
+        surface.push(s.closest_point + (p - s.closest_point).normalize_or_zero() * 0.01);
+        surface_label.push(li);
+    }
+    let emb = embed(&surface)?;
+    let scores: Vec<Vec<f32>> = emb
+        .iter()
+        .map(|e| label_vectors.iter().map(|l| cosine_similarity(e, l)).collect())
+        .collect();
+    let mut correct = 0usize;
+    for (s, &li) in scores.iter().zip(&surface_label) {
+        let best = s
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(i, _)| i);
+        correct += usize::from(best == Some(li));
+    }
+    let mut hits = 0usize;
+    let mut present = 0usize;
+    for (li, label) in labels.iter().enumerate() {
+        if !surface_label.contains(&li) {
+            continue;
+        }
+        present += 1;
+        let best = scores
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1[li].total_cmp(&b.1[li]))
+            .map(|(i, _)| surface[i]);
+        if let Some(p) = best
+            && let Ok(sim) = gt.similarity(&[p], label)
+            && -sim[0] <= config.hit_radius_m
+        {
+            hits += 1;
+        }
+    }
+    counts.insert("surface_points".into(), surface.len());
+    counts.insert("labels".into(), present);
+
+    let ratio = |a: f64, n: usize| if n == 0 { f32::NAN } else { (a / n as f64) as f32 };
+    Ok(EvalReport {
+        sdf_mae_m: ratio(sum, d.len()),
+        sdf_mae_near_m: ratio(sum_near, n_near),
+        nav_iou: iou(&map_free, &truth_free),
+        nav_iou_uncorrected: iou(&raw_free, &truth_free),
+        semantic_top1: ratio(correct as f64, surface.len()),
+        label_hit_rate: ratio(hits as f64, present),
+        counts,
+    })
+}
+
+/// Evaluates `map` against `scene` (labels: every distinct object label of the scene,
+/// embedded with the map's encoder).
+///
+/// # Errors
+/// Scene, encoder or readback failures.
+pub fn evaluate(map: &TrainedMap, scene: &Scene, config: &EvalConfig) -> Result<EvalReport, MapError> {
+    let mut labels: Vec<String> = scene
+        .objects
+        .iter()
+        .map(|o| o.label.clone())
+        .filter(|l| !l.is_empty())
+        .collect();
+    labels.sort();
+    labels.dedup();
+    let refs: Vec<&str> = labels.iter().map(String::as_str).collect();
+    let vectors = map.embedder().embed_batch(&refs)?;
+    let bias = map.bias().clone();
+    evaluate_parts(
+        &|p| map.sdf(p),
+        &|p| {
+            map.sdf(p)
+                .into_iter()
+                .map(|d| d - bias.correction(d))
+                .collect()
+        },
+        &|p| map.embedding(p),
+        scene,
+        &labels,
+        &vectors,
+        config,
+    )
+}
+
+/// Evaluates the exact ground truth through the same code (every metric at its best value):
+/// a check of the metrics themselves.
+///
+/// # Errors
+/// Scene failures.
+pub fn evaluate_ground_truth(scene: &Scene, config: &EvalConfig) -> Result<EvalReport, MapError> {
+    let gt = GroundTruthField::new(scene)?;
+    let mut labels: Vec<String> = scene.objects.iter().map(|o| o.label.clone()).collect();
+    labels.sort();
+    labels.dedup();
+    // One-hot label vectors; a point's embedding is the one-hot of its nearest object's label.
+    let vectors: Vec<Vec<f32>> = (0..labels.len())
+        .map(|i| (0..labels.len()).map(|j| f32::from(u8::from(i == j))).collect())
+        .collect();
+    let truth = gt.truth();
+    evaluate_parts(
+        &|p| gt.sdf(p),
+        &|p| gt.sdf(p),
+        &|p| {
+            Ok(truth
+                .distances(p)
+                .iter()
+                .map(|s| {
+                    let label = scene
+                        .object_by_id(s.instance_id)
+                        .map(|o| o.label.as_str())
+                        .unwrap_or("");
+                    let li = labels.iter().position(|l| l == label);
+                    (0..labels.len()).map(|j| f32::from(u8::from(Some(j) == li))).collect()
+                })
+                .collect())
+        },
+        scene,
+        &labels,
+        &vectors,
+        config,
+    )
+}
+
+/// Writes a top view of `values` on a `width x height` grid as a PNG (blue = low, red =
+/// high, between `lo` and `hi`; NaN black).
+///
+/// # Errors
+/// I/O failures naming the file.
+pub fn write_heat_png(
+    path: &Path,
+    values: &[f32],
+    width: u32,
+    height: u32,
+    lo: f32,
+    hi: f32,
+) -> Result<(), MapError> {
+    let mut img = image::RgbImage::new(width, height);
+    for (i, v) in values.iter().enumerate() {
+        let (x, y) = (i as u32 % width, i as u32 / width);
+        if y >= height {
+            break;
+        }
+        let px = if v.is_finite() {
+            let t = ((v - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0);
+            [(255.0 * t) as u8, (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8, (255.0 * (1.0 - t)) as u8]
+        } else {
+            [0, 0, 0]
+        };
+        // Row 0 of the image is the largest y (north up).
+        img.put_pixel(x, height - 1 - y, image::Rgb(px));
+    }
+    img.save(path).map_err(|e| MapError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    })
+}

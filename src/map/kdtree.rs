@@ -1,0 +1,142 @@
+//! [`KdTree`]: exact nearest neighbours of 3-D points (targets are never an N x M matrix).
+
+use crate::math::Vec3;
+
+/// A static 3-D k-d tree over a point cloud (median splits, leaves of up to 8 points).
+#[derive(Clone, Debug)]
+pub struct KdTree {
+    points: Vec<Vec3>,
+    /// Original index of each (reordered) point.
+    index: Vec<u32>,
+    nodes: Vec<Node>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    /// Leaf: range `[start, end)` of `points`; inner: children at `left`, `left + 1`...
+    start: u32,
+    end: u32,
+    /// Split axis (3 = leaf).
+    axis: u8,
+    split: f32,
+    left: u32,
+    right: u32,
+}
+
+const LEAF: usize = 8;
+
+impl KdTree {
+    /// Builds the tree (O(n log n)).
+    pub fn new(points: &[Vec3]) -> Self {
+        let mut order: Vec<u32> = (0..points.len() as u32).collect();
+        let mut nodes = Vec::new();
+        if !points.is_empty() {
+            build(points, &mut order, 0, &mut nodes);
+        }
+        Self {
+            points: order.iter().map(|&i| points[i as usize]).collect(),
+            index: order,
+            nodes,
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the tree holds no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The nearest point to `query`: `(index in the input slice, distance in metres)`;
+    /// `None` for an empty tree. Ties go to the point met first.
+    pub fn nearest(&self, query: Vec3) -> Option<(usize, f32)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best = (u32::MAX, f32::INFINITY);
+        self.search(0, query, &mut best);
+        Some((self.index[best.0 as usize] as usize, best.1.sqrt()))
+    }
+
+    fn search(&self, node: usize, q: Vec3, best: &mut (u32, f32)) {
+        let n = self.nodes[node];
+        if n.axis == 3 {
+            for i in n.start..n.end {
+                let d = self.points[i as usize].distance_squared(q);
+                if d < best.1 {
+                    *best = (i, d);
+                }
+            }
+            return;
+        }
+        let diff = q[n.axis as usize] - n.split;
+        let (near, far) = if diff < 0.0 {
+            (n.left, n.right)
+        } else {
+            (n.right, n.left)
+        };
+        self.search(near as usize, q, best);
+        if diff * diff < best.1 {
+            self.search(far as usize, q, best);
+        }
+    }
+}
+
+fn build(points: &[Vec3], order: &mut [u32], offset: u32, nodes: &mut Vec<Node>) -> u32 {
+    let id = nodes.len() as u32;
+    nodes.push(Node {
+        start: offset,
+        end: offset + order.len() as u32,
+        axis: 3,
+        split: 0.0,
+        left: 0,
+        right: 0,
+    });
+    if order.len() <= LEAF {
+        return id;
+    }
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for &i in order.iter() {
+        lo = lo.min(points[i as usize]);
+        hi = hi.max(points[i as usize]);
+    }
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = order.len() / 2;
+    order.select_nth_unstable_by(mid, |&a, &b| {
+        points[a as usize][axis]
+            .total_cmp(&points[b as usize][axis])
+            .then(a.cmp(&b))
+    });
+    let split = points[order[mid] as usize][axis];
+    let (l, r) = order.split_at_mut(mid);
+    let left = build(points, l, offset, nodes);
+    let right = build(points, r, offset + mid as u32, nodes);
+    let node = &mut nodes[id as usize];
+    node.axis = axis as u8;
+    node.split = split;
+    node.left = left;
+    node.right = right;
+    id
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_cases() {
+        assert!(KdTree::new(&[]).nearest(Vec3::ZERO).is_none());
+        let t = KdTree::new(&[Vec3::X, Vec3::Y * 3.0]);
+        assert_eq!(t.nearest(Vec3::new(0.0, 2.5, 0.0)), Some((1, 0.5)));
+    }
+}

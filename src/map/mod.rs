@@ -1,0 +1,44 @@
+//! The USA-Net map: an MLP field trained from posed RGB-D frames to predict a signed distance
+//! and a text-aligned embedding at every point.
+//!
+//! Entry points:
+//! - [`MapConfig`]: every training knob (encoding, network, losses, sampling, optimizer, bias
+//!   correction), serde with documented defaults.
+//! - [`TrainingData`] + [`InMemoryData`]: posed frames to train from ([`InMemoryData::capture`]
+//!   renders a scan of a scene with a noise preset).
+//! - [`KdTree`]: exact nearest neighbours for the SDF and semantic targets.
+//! - [`sample_batch`] / [`Batch`]: ray samples and their targets; [`map_loss`]: the loss.
+//! - [`Trainer`]: burn autodiff training with checkpoints and resume.
+//! - [`TrainedMap`]: batched `sdf` / `embedding` / `similarity` queries; a
+//!   [`SceneField`](crate::plan::SceneField).
+//! - [`evaluate`]: metrics against the exact ground truth.
+
+mod bias;
+mod checkpoint;
+mod config;
+mod data;
+mod encoding;
+mod error;
+mod eval;
+mod kdtree;
+mod loss;
+mod model;
+mod targets;
+mod trained;
+mod trainer;
+
+pub use self::bias::BiasTable;
+pub use self::checkpoint::{
+    CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, StoredObject,
+};
+pub use self::config::{BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource};
+pub use self::data::{InMemoryData, ObjectInfo, PreparedFrame, TrainingData};
+pub use self::encoding::encode_positional;
+pub use self::error::MapError;
+pub use self::eval::{EvalConfig, EvalReport, evaluate, evaluate_ground_truth, write_heat_png};
+pub use self::kdtree::KdTree;
+pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
+pub use self::model::FieldNet;
+pub use self::targets::{Batch, sample_batch};
+pub use self::trained::TrainedMap;
+pub use self::trainer::{StepStats, Trainer};

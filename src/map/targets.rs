@@ -1,0 +1,111 @@
+//! [`sample_batch`]: free-space (and behind-surface) samples along camera rays with their
+//! SDF and semantic targets from nearest back-projected points.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::math::Vec3;
+
+use super::{BiasTable, KdTree, MapConfig, SdfTargetSource, TrainingData};
+
+/// One training batch.
+///
+/// # Shapes
+/// - `points`, `sdf_m`, `object`: `config.samples_per_batch`
+/// - the first `config.contrastive_samples` samples enter the contrastive loss.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Batch {
+    /// Sample positions, world frame.
+    pub points: Vec<Vec3>,
+    /// SDF targets (bias-corrected when free space; negative behind surfaces), metres.
+    pub sdf_m: Vec<f32>,
+    /// Index (into the data's objects) of the nearest surface point's object.
+    pub object: Vec<u32>,
+}
+
+/// The batch's surface cloud: the strided points of the chosen frames and their object
+/// indices.
+pub(crate) fn frame_cloud(
+    data: &dyn TrainingData,
+    frames: &[usize],
+    points_per_frame: usize,
+    id_to_object: &dyn Fn(u32) -> u32,
+) -> (Vec<Vec3>, Vec<u32>) {
+    let mut cloud = Vec::new();
+    let mut objects = Vec::new();
+    for &f in frames {
+        let fr = data.frame(f);
+        let stride = fr.points.len().div_ceil(points_per_frame).max(1);
+        for i in (0..fr.points.len()).step_by(stride) {
+            cloud.push(fr.points[i]);
+            objects.push(id_to_object(fr.instance_ids[i]));
+        }
+    }
+    (cloud, objects)
+}
+
+/// Draws batch number `step`: `frames_per_batch` frames, then per sample a frame and a valid
+/// pixel of it, a point at a uniform fraction of the ray `[min_depth_fraction, 1]` (or, with
+/// probability `behind_fraction`, up to `behind_max_m` behind the surface), and its targets
+/// from the nearest point of the batch cloud (or of `global`, with its object indices).
+/// Deterministic in `(config.seed, step)`.
+pub fn sample_batch(
+    data: &dyn TrainingData,
+    config: &MapConfig,
+    step: u64,
+    bias: &BiasTable,
+    id_to_object: &(dyn Fn(u32) -> u32 + Sync),
+    global: Option<(&KdTree, &[u32])>,
+) -> Batch {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    rng.set_stream(step);
+    let n_frames = data.frame_count();
+    let frames: Vec<usize> = (0..config.frames_per_batch)
+        .map(|_| rng.random_range(0..n_frames))
+        .filter(|&f| !data.frame(f).points.is_empty())
+        .collect();
+    let mut points = Vec::with_capacity(config.samples_per_batch);
+    let mut behind = Vec::with_capacity(config.samples_per_batch);
+    if !frames.is_empty() {
+        for _ in 0..config.samples_per_batch {
+            let fr = data.frame(frames[rng.random_range(0..frames.len())]);
+            let s = fr.points[rng.random_range(0..fr.points.len())];
+            let ray = s - fr.origin;
+            if rng.random::<f32>() < config.behind_fraction {
+                let delta = rng.random::<f32>() * config.behind_max_m;
+                points.push(s + ray.normalize_or_zero() * delta);
+                behind.push(true);
+            } else {
+                let frac = config.min_depth_fraction
+                    + (1.0 - config.min_depth_fraction) * rng.random::<f32>();
+                points.push(fr.origin + ray * frac);
+                behind.push(false);
+            }
+        }
+    }
+    let local;
+    let (tree, objects) = match (config.sdf_target, global) {
+        (SdfTargetSource::Global, Some(g)) => g,
+        _ => {
+            let (cloud, objects) =
+                frame_cloud(data, &frames, config.points_per_frame, id_to_object);
+            local = (KdTree::new(&cloud), objects);
+            (&local.0, local.1.as_slice())
+        }
+    };
+    let targets: Vec<(f32, u32)> = points
+        .par_iter()
+        .zip(&behind)
+        .map(|(p, &b)| match tree.nearest(*p) {
+            Some((i, d)) if b => (-d, objects[i]),
+            Some((i, d)) => (d + bias.correction(d), objects[i]),
+            None => (0.0, 0),
+        })
+        .collect();
+    Batch {
+        points,
+        sdf_m: targets.iter().map(|t| t.0).collect(),
+        object: targets.iter().map(|t| t.1).collect(),
+    }
+}

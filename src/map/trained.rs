@@ -1,0 +1,180 @@
+//! [`TrainedMap`]: a trained network answering batched queries; a [`SceneField`].
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::embed::{Embedder, cosine_similarity};
+use crate::math::Vec3;
+use crate::plan::{PlanError, SceneField};
+
+use super::config::EncodingConfig;
+use super::{
+    BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
+    encode_positional,
+};
+
+/// Points per forward pass of a query.
+const QUERY_CHUNK: usize = 16384;
+
+/// A trained USA-Net map on the flex CPU backend (no autodiff) with the text encoder that
+/// embeds queries.
+pub struct TrainedMap {
+    config: MapConfig,
+    model: FieldNet,
+    device: Device,
+    embedder: Box<dyn Embedder>,
+    meta: CheckpointMeta,
+    bias: BiasTable,
+}
+
+impl std::fmt::Debug for TrainedMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TrainedMap")
+            .field("step", &self.meta.step)
+            .field("source", &self.meta.source)
+            .finish()
+    }
+}
+
+impl TrainedMap {
+    /// Loads a checkpoint folder; `embedder` must have the map's embedding dimension.
+    ///
+    /// # Errors
+    /// Missing or unreadable files, or a dimension mismatch.
+    pub fn load(dir: &Path, embedder: Box<dyn Embedder>) -> Result<Self, MapError> {
+        let meta = CheckpointMeta::load(dir)?;
+        if embedder.dim() != meta.config.embedding_dim {
+            return Err(MapError::config(
+                "embedding_dim",
+                format!(
+                    "{}: the map has {} dimensions but the text encoder {}",
+                    dir.display(),
+                    meta.config.embedding_dim,
+                    embedder.dim()
+                ),
+            ));
+        }
+        let device = Device::flex();
+        let path = dir.join(CHECKPOINT_WEIGHTS);
+        let model = FieldNet::new(&meta.config, &device)
+            .try_load_file(&path)
+            .map_err(|e| MapError::Record {
+                path: path.clone(),
+                message: format!("{e:?}"),
+            })?;
+        let bias = super::trainer::bias_table(&meta.config, meta.noise.as_ref())?;
+        Ok(Self {
+            config: meta.config.clone(),
+            model,
+            device,
+            embedder,
+            meta,
+            bias,
+        })
+    }
+
+    /// The training config.
+    pub fn config(&self) -> &MapConfig {
+        &self.config
+    }
+
+    /// The checkpoint metadata (step, source, objects).
+    pub fn meta(&self) -> &CheckpointMeta {
+        &self.meta
+    }
+
+    /// The objects of the training data.
+    pub fn objects(&self) -> Vec<ObjectInfo> {
+        self.meta.objects_info()
+    }
+
+    /// The text encoder.
+    pub fn embedder(&self) -> &dyn Embedder {
+        self.embedder.as_ref()
+    }
+
+    /// The bias correction the map was trained with (`c(d)` added to targets).
+    pub fn bias(&self) -> &BiasTable {
+        &self.bias
+    }
+
+    /// Raw network outputs for `points`, row-major `[n, 1 + e]`.
+    fn outputs(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
+        let EncodingConfig::Positional { frequencies } = self.config.encoding;
+        let w = self.config.encoding.width();
+        let mut out = Vec::with_capacity(points.len() * self.config.output_width());
+        for chunk in points.chunks(QUERY_CHUNK) {
+            let x = Tensor::<2>::from_data(
+                TensorData::new(encode_positional(chunk, frequencies), [chunk.len(), w]),
+                &self.device,
+            );
+            let y = self
+                .model
+                .forward(x)
+                .into_data()
+                .try_into_vec_as::<f32>()
+                .map_err(|e| MapError::Readback {
+                    message: format!("{e:?}"),
+                })?;
+            out.extend(y);
+        }
+        Ok(out)
+    }
+
+    /// Predicted signed distance at each point, metres.
+    ///
+    /// # Errors
+    /// [`MapError::Readback`].
+    pub fn try_sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
+        let w = self.config.output_width();
+        Ok(self.outputs(points)?.chunks(w).map(|r| r[0]).collect())
+    }
+
+    /// Predicted embedding at each point, L2-normalised.
+    ///
+    /// # Errors
+    /// [`MapError::Readback`].
+    pub fn embedding(&self, points: &[Vec3]) -> Result<Vec<Vec<f32>>, MapError> {
+        let w = self.config.output_width();
+        Ok(self
+            .outputs(points)?
+            .chunks(w)
+            .map(|r| {
+                let e = &r[1..];
+                let n = e.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
+                e.iter().map(|v| v / n).collect()
+            })
+            .collect())
+    }
+
+    /// Cosine similarity of each point's embedding to the embedding of `text`.
+    ///
+    /// # Errors
+    /// Encoder or readback failures.
+    pub fn try_similarity(&self, points: &[Vec3], text: &str) -> Result<Vec<f32>, MapError> {
+        let q = self.embedder.embed(text)?;
+        Ok(self
+            .embedding(points)?
+            .iter()
+            .map(|e| cosine_similarity(e, &q))
+            .collect())
+    }
+}
+
+impl SceneField for TrainedMap {
+    /// Predicted SDF; NaN for every point if the network output cannot be read back.
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.try_sdf(points)
+            .unwrap_or_else(|_| vec![f32::NAN; points.len()])
+    }
+
+    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
+        self.try_similarity(points, query)
+            .map_err(|e| PlanError::UnknownQuery {
+                query: query.to_string(),
+                hint: format!("; map query failed: {e}"),
+            })
+    }
+}
