@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod embed;
 mod grid;
+mod map;
 mod physics;
 mod plan;
 mod scene;

@@ -203,7 +203,10 @@ impl MapConfig {
             ("behind_max_m", self.behind_max_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(MapError::config(field, format!("must be finite and >= 0, found {v}")));
+                return Err(MapError::config(
+                    field,
+                    format!("must be finite and >= 0, found {v}"),
+                ));
             }
         }
         for (field, v) in [
@@ -211,7 +214,10 @@ impl MapConfig {
             ("sdf_weight_temperature_m", self.sdf_weight_temperature_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(MapError::config(field, format!("must be finite and > 0, found {v}")));
+                return Err(MapError::config(
+                    field,
+                    format!("must be finite and > 0, found {v}"),
+                ));
             }
         }
         if !(0.0..=1.0).contains(&self.behind_fraction) {
@@ -266,7 +272,10 @@ mod tests {
         };
         assert!(matches!(
             bad.validate(),
-            Err(MapError::InvalidConfig { field: "layers", .. })
+            Err(MapError::InvalidConfig {
+                field: "layers",
+                ..
+            })
         ));
     }
 }

@@ -45,7 +45,11 @@ pub struct PreparedFrame {
 impl PreparedFrame {
     /// Back-projects `frame` seen with `intrinsics` from `world_from_camera` (the reported
     /// pose); invalid pixels are skipped.
-    pub fn from_frame(frame: &Frame, intrinsics: &Intrinsics, world_from_camera: &Affine3A) -> Self {
+    pub fn from_frame(
+        frame: &Frame,
+        intrinsics: &Intrinsics,
+        world_from_camera: &Affine3A,
+    ) -> Self {
         let mut points = Vec::new();
         let mut instance_ids = Vec::new();
         for v in 0..frame.height {
@@ -115,7 +119,8 @@ impl InMemoryData {
         let mut model = NoiseModel::new(noise.clone())?;
         let mut frames = Vec::with_capacity(scan.poses.len());
         for pose in &scan.poses {
-            let cam = Camera::stretch_head(intrinsics, pose.x, pose.y, floor_z, pose.yaw, pitch_rad);
+            let cam =
+                Camera::stretch_head(intrinsics, pose.x, pose.y, floor_z, pose.yaw, pitch_rad);
             let mut frame = renderer.render(&cam);
             let reported = model.apply(&mut frame, &cam.world_from_camera);
             frames.push(PreparedFrame::from_frame(&frame, &intrinsics, &reported));

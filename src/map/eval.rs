@@ -117,7 +117,11 @@ fn iou(a: &[bool], b: &[bool]) -> f32 {
         inter += usize::from(x && y);
         union += usize::from(x || y);
     }
-    if union == 0 { 1.0 } else { inter as f32 / union as f32 }
+    if union == 0 {
+        1.0
+    } else {
+        inter as f32 / union as f32
+    }
 }
 
 /// Measures `field` (SDF + per-point embeddings via `embed`) against `scene`. `labels` are
@@ -176,8 +180,13 @@ fn evaluate_parts(
     let mut probe = Vec::with_capacity(grid.cells.len() * levels);
     for &(x, y) in &grid.cells {
         for k in 0..levels {
-            let t = if levels == 1 { 0.0 } else { k as f32 / (levels - 1) as f32 };
-            let h = config.height_band_m[0] + t * (config.height_band_m[1] - config.height_band_m[0]);
+            let t = if levels == 1 {
+                0.0
+            } else {
+                k as f32 / (levels - 1) as f32
+            };
+            let h =
+                config.height_band_m[0] + t * (config.height_band_m[1] - config.height_band_m[0]);
             probe.push(Vec3::new(x, y, grid.floor_z + h));
         }
     }
@@ -214,7 +223,12 @@ fn evaluate_parts(
     let emb = embed(&surface)?;
     let scores: Vec<Vec<f32>> = emb
         .iter()
-        .map(|e| label_vectors.iter().map(|l| cosine_similarity(e, l)).collect())
+        .map(|e| {
+            label_vectors
+                .iter()
+                .map(|l| cosine_similarity(e, l))
+                .collect()
+        })
         .collect();
     let mut correct = 0usize;
     for (s, &li) in scores.iter().zip(&surface_label) {
@@ -247,7 +261,13 @@ fn evaluate_parts(
     counts.insert("surface_points".into(), surface.len());
     counts.insert("labels".into(), present);
 
-    let ratio = |a: f64, n: usize| if n == 0 { f32::NAN } else { (a / n as f64) as f32 };
+    let ratio = |a: f64, n: usize| {
+        if n == 0 {
+            f32::NAN
+        } else {
+            (a / n as f64) as f32
+        }
+    };
     Ok(EvalReport {
         sdf_mae_m: ratio(sum, d.len()),
         sdf_mae_near_m: ratio(sum_near, n_near),
@@ -264,7 +284,11 @@ fn evaluate_parts(
 ///
 /// # Errors
 /// Scene, encoder or readback failures.
-pub fn evaluate(map: &TrainedMap, scene: &Scene, config: &EvalConfig) -> Result<EvalReport, MapError> {
+pub fn evaluate(
+    map: &TrainedMap,
+    scene: &Scene,
+    config: &EvalConfig,
+) -> Result<EvalReport, MapError> {
     let mut labels: Vec<String> = scene
         .objects
         .iter()
@@ -304,7 +328,11 @@ pub fn evaluate_ground_truth(scene: &Scene, config: &EvalConfig) -> Result<EvalR
     labels.dedup();
     // One-hot label vectors; a point's embedding is the one-hot of its nearest object's label.
     let vectors: Vec<Vec<f32>> = (0..labels.len())
-        .map(|i| (0..labels.len()).map(|j| f32::from(u8::from(i == j))).collect())
+        .map(|i| {
+            (0..labels.len())
+                .map(|j| f32::from(u8::from(i == j)))
+                .collect()
+        })
         .collect();
     let truth = gt.truth();
     evaluate_parts(
@@ -320,7 +348,9 @@ pub fn evaluate_ground_truth(scene: &Scene, config: &EvalConfig) -> Result<EvalR
                         .map(|o| o.label.as_str())
                         .unwrap_or("");
                     let li = labels.iter().position(|l| l == label);
-                    (0..labels.len()).map(|j| f32::from(u8::from(Some(j) == li))).collect()
+                    (0..labels.len())
+                        .map(|j| f32::from(u8::from(Some(j) == li)))
+                        .collect()
                 })
                 .collect())
         },
@@ -352,7 +382,11 @@ pub fn write_heat_png(
         }
         let px = if v.is_finite() {
             let t = ((v - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0);
-            [(255.0 * t) as u8, (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8, (255.0 * (1.0 - t)) as u8]
+            [
+                (255.0 * t) as u8,
+                (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+                (255.0 * (1.0 - t)) as u8,
+            ]
         } else {
             [0, 0, 0]
         };

@@ -12,13 +12,13 @@ use crate::embed::Embedder;
 use crate::sensor::SdfBias;
 
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
+use super::config::EncodingConfig;
+use super::targets::frame_cloud;
 use super::{
     BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
     KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask,
     encode_positional, map_loss, sample_batch, sdf_softmax_weights,
 };
-use super::config::EncodingConfig;
-use super::targets::frame_cloud;
 
 /// Surface density assumed by the estimated bias correction, points per m^2 of surface.
 const BIAS_POINTS_PER_M2: f64 = 2000.0;
@@ -103,7 +103,8 @@ impl Trainer {
                 ),
             ));
         }
-        if data.frame_count() == 0 || (0..data.frame_count()).all(|i| data.frame(i).points.is_empty())
+        if data.frame_count() == 0
+            || (0..data.frame_count()).all(|i| data.frame(i).points.is_empty())
         {
             return Err(MapError::Data {
                 message: format!("{}: no frame has a valid pixel", data.source()),
@@ -237,7 +238,10 @@ impl Trainer {
             Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev),
             pred_emb.slice([0..m, 0..e]),
             Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
-            Tensor::<2>::from_data(TensorData::new(contrastive_mask(&batch.object[..m]), [m, m]), dev),
+            Tensor::<2>::from_data(
+                TensorData::new(contrastive_mask(&batch.object[..m]), [m, m]),
+                dev,
+            ),
             Tensor::<1>::from_data(
                 TensorData::new(
                     sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),

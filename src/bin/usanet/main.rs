@@ -1,6 +1,7 @@
 //! The `usanet` command-line tool.
 
 mod embed_cmd;
+mod map_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
 mod sensor_cmd;
@@ -30,6 +31,11 @@ enum Command {
     Embed(embed_cmd::EmbedArgs),
     /// Manage model files (`usanet models fetch`).
     Models(embed_cmd::ModelsArgs),
+    /// Train a USA-Net map from a simulated scan of a scene.
+    Train(map_cmd::TrainArgs),
+    /// Evaluate and benchmark USA-Net maps.
+    #[command(subcommand)]
+    Map(map_cmd::MapCommand),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -39,6 +45,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bias(args) => sensor_cmd::run_bias(args),
         Command::Embed(args) => embed_cmd::run_embed(args),
         Command::Models(args) => embed_cmd::run_models(args),
+        Command::Train(args) => map_cmd::run_train(args),
+        Command::Map(cmd) => map_cmd::run_map(cmd),
     }
 }
 

@@ -1,0 +1,291 @@
+//! `usanet train` and `usanet map ...`: train a USA-Net map, evaluate it against the scene.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, Subcommand, ValueEnum};
+use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
+use usanet::map::{
+    EvalConfig, InMemoryData, MapConfig, TrainedMap, Trainer, evaluate, write_heat_png,
+};
+use usanet::math::Vec3;
+use usanet::plan::SceneField;
+use usanet::scene::{GroundTruth, load_scene};
+use usanet::sensor::{Intrinsics, NoiseConfig};
+
+/// Which text encoder embeds the object labels.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Encoder {
+    /// all-MiniLM-L6-v2 (needs `usanet models fetch`).
+    Minilm,
+    /// Hashed character n-grams (no model files; a fallback for tests).
+    Hashed,
+}
+
+fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
+    let config = match kind {
+        Encoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
+        Encoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
+    };
+    Ok(Box::new(
+        config.init_cached().context("loading the text encoder")?,
+    ))
+}
+
+/// Capture options shared by `train` and `map bench`.
+#[derive(Args, Debug, Clone)]
+pub struct CaptureArgs {
+    /// Noise preset of the simulated capture: none, realsense, realsense_bad_pose.
+    #[arg(long, default_value = "realsense")]
+    noise: String,
+    /// Minimum number of frames of the scan.
+    #[arg(long, default_value_t = 120)]
+    frames: usize,
+    /// Render resolution, WIDTHxHEIGHT.
+    #[arg(long, default_value = "160x120")]
+    resolution: String,
+    /// Camera pitch, degrees (negative looks down).
+    #[arg(long, default_value_t = -20.0)]
+    pitch_deg: f32,
+    /// Scene name inside a multi-scene dataset config.
+    #[arg(long)]
+    name: Option<String>,
+    /// Text encoder.
+    #[arg(long, value_enum, default_value = "minilm")]
+    encoder: Encoder,
+}
+
+fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData> {
+    let scene = load_scene(scene_path, args.name.as_deref())
+        .with_context(|| format!("loading scene {}", scene_path.display()))?;
+    let (w, h) = args
+        .resolution
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .with_context(|| {
+            format!(
+                "--resolution: expected WIDTHxHEIGHT, found {:?}",
+                args.resolution
+            )
+        })?;
+    let noise = NoiseConfig::preset(&args.noise)?;
+    let t = Instant::now();
+    let data = InMemoryData::capture(
+        Arc::new(scene),
+        scene_path.display().to_string(),
+        &noise,
+        Intrinsics::d435(w, h),
+        args.frames,
+        args.pitch_deg.to_radians(),
+    )?;
+    eprintln!(
+        "captured {} frames in {:.1} s",
+        data.frames.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(data)
+}
+
+/// `usanet train SCENE --out MAP`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Scene (or dataset config) to capture and train from.
+    scene: PathBuf,
+    /// Output map folder (checkpoints are written here; resumed when it exists).
+    #[arg(long)]
+    out: PathBuf,
+    /// Total training steps (overrides the config).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Map config JSON (defaults otherwise).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Start from scratch even if `--out` holds a checkpoint.
+    #[arg(long)]
+    fresh: bool,
+    #[command(flatten)]
+    capture: CaptureArgs,
+}
+
+/// Runs `usanet train`.
+pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
+    let mut config = match &args.config {
+        Some(p) => MapConfig::from_file(p)?,
+        None => MapConfig::default(),
+    };
+    if let Some(s) = args.steps {
+        config.steps = s;
+    }
+    let data = capture(&args.scene, &args.capture)?;
+    let enc = encoder(args.capture.encoder)?;
+    let mut trainer = if !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists() {
+        let t = Trainer::resume(&args.out, &data, enc.as_ref())?;
+        eprintln!("resuming {} at step {}", args.out.display(), t.step_count());
+        t
+    } else {
+        Trainer::new(config.clone(), &data, enc.as_ref())?
+    };
+    let steps = config.steps as u64;
+    let t = Instant::now();
+    let start = trainer.step_count();
+    let stats = trainer.train(&data, steps, true, Some(&args.out))?;
+    let secs = t.elapsed().as_secs_f64();
+    println!(
+        "{}",
+        serde_json::json!({
+            "out": args.out.display().to_string(),
+            "steps": trainer.step_count(),
+            "seconds": secs,
+            "steps_per_s": (trainer.step_count() - start) as f64 / secs.max(1e-9),
+            "final_loss": stats.last().map(|s| s.loss),
+        })
+    );
+    Ok(())
+}
+
+/// `usanet map ...`.
+#[derive(Subcommand, Debug)]
+pub enum MapCommand {
+    /// Measure a trained map against the exact scene.
+    Eval(EvalArgs),
+    /// Time training steps (JSON): the given network on a capture of the scene.
+    Bench(BenchArgs),
+}
+
+/// `usanet map eval MAP --scene SCENE`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Map folder written by `usanet train`.
+    map: PathBuf,
+    /// The scene the map was trained on.
+    #[arg(long)]
+    scene: PathBuf,
+    /// Scene name inside a multi-scene dataset config.
+    #[arg(long)]
+    name: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write PNG pictures (SDF slice, similarity heat map) into this folder.
+    #[arg(long)]
+    pictures: Option<PathBuf>,
+    /// Query for the similarity heat map.
+    #[arg(long, default_value = "sofa")]
+    query: String,
+    /// Text encoder (the one used for training).
+    #[arg(long, value_enum, default_value = "minilm")]
+    encoder: Encoder,
+}
+
+/// `usanet map bench SCENE`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Scene to capture.
+    scene: PathBuf,
+    /// Timed steps.
+    #[arg(long, default_value_t = 30)]
+    steps: usize,
+    /// Untimed warm-up steps.
+    #[arg(long, default_value_t = 3)]
+    warmup: usize,
+    /// Map config JSON.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[command(flatten)]
+    capture: CaptureArgs,
+}
+
+/// Runs `usanet map ...`.
+pub fn run_map(cmd: MapCommand) -> anyhow::Result<()> {
+    match cmd {
+        MapCommand::Eval(a) => run_eval(a),
+        MapCommand::Bench(a) => run_bench(a),
+    }
+}
+
+fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
+    let scene = load_scene(&args.scene, args.name.as_deref())
+        .with_context(|| format!("loading scene {}", args.scene.display()))?;
+    let map = TrainedMap::load(&args.map, encoder(args.encoder)?)?;
+    let report = evaluate(&map, &scene, &EvalConfig::default())?;
+    if let Some(dir) = &args.pictures {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let truth = GroundTruth::new(&scene)?;
+        let (lo, hi) = truth.bounds();
+        let cell = 0.05f32;
+        let (w, h) = (
+            ((hi.x - lo.x) / cell).ceil() as u32,
+            ((hi.y - lo.y) / cell).ceil() as u32,
+        );
+        let z = truth.floor_z() + 0.5;
+        let pts: Vec<Vec3> = (0..h)
+            .flat_map(|j| {
+                (0..w).map(move |i| {
+                    Vec3::new(
+                        lo.x + (i as f32 + 0.5) * cell,
+                        lo.y + (j as f32 + 0.5) * cell,
+                        z,
+                    )
+                })
+            })
+            .collect();
+        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+        let sim = map.try_similarity(&pts, &args.query)?;
+        let (mn, mx) = sim
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        write_heat_png(&dir.join("similarity.png"), &sim, w, h, mn, mx)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("sdf MAE (within 2 m)      {:.4} m", report.sdf_mae_m);
+        println!("sdf MAE (within 0.3 m)    {:.4} m", report.sdf_mae_near_m);
+        println!("navigable IoU             {:.3}", report.nav_iou);
+        println!(
+            "navigable IoU (no corr.)  {:.3}",
+            report.nav_iou_uncorrected
+        );
+        println!("semantic top-1            {:.3}", report.semantic_top1);
+        println!("label hit rate            {:.3}", report.label_hit_rate);
+    }
+    Ok(())
+}
+
+fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
+    let config = match &args.config {
+        Some(p) => MapConfig::from_file(p)?,
+        None => MapConfig::default(),
+    };
+    let data = capture(&args.scene, &args.capture)?;
+    let enc = encoder(args.capture.encoder)?;
+    let mut trainer = Trainer::new(config.clone(), &data, enc.as_ref())?;
+    for _ in 0..args.warmup {
+        trainer.step(&data)?;
+    }
+    let mut times = Vec::with_capacity(args.steps);
+    for _ in 0..args.steps {
+        let t = Instant::now();
+        trainer.step(&data)?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    println!(
+        "{}",
+        serde_json::json!({
+            "hidden_width": config.hidden_width,
+            "layers": config.layers,
+            "batch": config.samples_per_batch,
+            "contrastive": config.contrastive_samples,
+            "median_step_s": median,
+            "steps_per_s": 1.0 / median,
+            "threads": rayon::current_num_threads(),
+        })
+    );
+    Ok(())
+}
