@@ -116,7 +116,7 @@ impl InMemoryData {
         let scan = scan_trajectory(&physics, min_frames, &ScanConfig::default())?;
         let floor_z = scene.floor_z().unwrap_or(0.0);
         let renderer = Renderer::new(scene.clone());
-        let mut model = NoiseModel::new(noise.clone())?;
+        let mut model = NoiseModel::new(*noise)?;
         let mut frames = Vec::with_capacity(scan.poses.len());
         for pose in &scan.poses {
             let cam =
@@ -137,7 +137,7 @@ impl InMemoryData {
         Ok(Self {
             frames,
             objects,
-            noise: Some(noise.clone()),
+            noise: Some(*noise),
             source: source.into(),
         })
     }

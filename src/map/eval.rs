@@ -78,6 +78,9 @@ pub struct EvalReport {
     pub counts: BTreeMap<String, usize>,
 }
 
+/// Embeddings of points (unit vectors, one per point).
+type EmbedFn<'a> = dyn Fn(&[Vec3]) -> Result<Vec<Vec<f32>>, MapError> + 'a;
+
 /// The navigable-area grid: cell centres, the floor height, the grid size.
 struct NavGrid {
     cells: Vec<(f32, f32)>,
@@ -132,7 +135,7 @@ fn iou(a: &[bool], b: &[bool]) -> f32 {
 fn evaluate_parts(
     sdf: &dyn Fn(&[Vec3]) -> Vec<f32>,
     sdf_uncorrected: &dyn Fn(&[Vec3]) -> Vec<f32>,
-    embed: &dyn Fn(&[Vec3]) -> Result<Vec<Vec<f32>>, MapError>,
+    embed: &EmbedFn<'_>,
     scene: &Scene,
     labels: &[String],
     label_vectors: &[Vec<f32>],

@@ -143,7 +143,7 @@ impl Trainer {
                 })
                 .collect(),
             source: data.source().to_string(),
-            noise: data.noise().cloned(),
+            noise: data.noise().copied(),
             last_loss: None,
             config,
         };
@@ -318,7 +318,9 @@ impl Trainer {
             ));
             if let Some(dir) = checkpoint
                 && self.config.checkpoint_every > 0
-                && self.step % self.config.checkpoint_every as u64 == 0
+                && self
+                    .step
+                    .is_multiple_of(self.config.checkpoint_every as u64)
                 && self.step < steps
             {
                 self.save(dir)?;
@@ -340,7 +342,7 @@ impl Trainer {
             config: self.config.clone(),
             step: self.step,
             source: self.source.clone(),
-            noise: self.noise.clone(),
+            noise: self.noise,
             objects: self.meta_objects.clone(),
             last_loss: self.last_loss,
         };
