@@ -28,7 +28,8 @@ pub struct EvalConfig {
     pub surface_samples: usize,
     /// Robot radius for the navigable area, metres [0.25].
     pub robot_radius_m: f32,
-    /// Lowest and highest height above the floor of the robot's body, metres [0.1, 1.4].
+    /// Lowest and highest height above the floor at which the free radius is checked, metres
+    /// [0.3, 1.4] (the lowest must exceed `robot_radius_m`, or the floor itself blocks).
     pub height_band_m: [f32; 2],
     /// Levels sampled in the height band [6].
     pub height_levels: usize,
@@ -48,7 +49,7 @@ impl Default for EvalConfig {
             near_m: 0.3,
             surface_samples: 2000,
             robot_radius_m: 0.25,
-            height_band_m: [0.1, 1.4],
+            height_band_m: [0.3, 1.4],
             height_levels: 6,
             cell_m: 0.1,
             hit_radius_m: 0.5,
@@ -197,6 +198,7 @@ fn evaluate_parts(
     let map_free = navigable(&sdf(&probe), levels, config.robot_radius_m);
     let raw_free = navigable(&sdf_uncorrected(&probe), levels, config.robot_radius_m);
     counts.insert("nav_cells".into(), grid.cells.len());
+    counts.insert("nav_free_cells_truth".into(), truth_free.iter().filter(|f| **f).count());
 
     // Semantics on surface points: closest points of random points near surfaces.
     let mut surface = Vec::new();

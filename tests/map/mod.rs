@@ -304,6 +304,10 @@ fn metrics_of_the_exact_field_are_perfect() {
     assert!(r.semantic_top1 > 0.97, "{r:?}");
     assert_eq!(r.label_hit_rate, 1.0);
     assert!(r.counts["nav_cells"] > 1000, "{r:?}");
+    // The room is 4 x 3 m with a 0.8 x 0.8 m table: free cells at radius 0.25 m cover about
+    // (4 - 0.5) x (3 - 0.5) minus the grown table (1.3 x 1.3, partly clipped) ~ 7 m^2.
+    let free = r.counts["nav_free_cells_truth"] as f32 * 0.01;
+    assert!(free > 6.0 && free < 8.0, "{free} m^2 free, {r:?}");
 }
 
 #[test]
