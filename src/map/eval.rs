@@ -198,7 +198,10 @@ fn evaluate_parts(
     let map_free = navigable(&sdf(&probe), levels, config.robot_radius_m);
     let raw_free = navigable(&sdf_uncorrected(&probe), levels, config.robot_radius_m);
     counts.insert("nav_cells".into(), grid.cells.len());
-    counts.insert("nav_free_cells_truth".into(), truth_free.iter().filter(|f| **f).count());
+    counts.insert(
+        "nav_free_cells_truth".into(),
+        truth_free.iter().filter(|f| **f).count(),
+    );
 
     // Semantics on surface points: closest points of random points near surfaces.
     let mut surface = Vec::new();
