@@ -40,3 +40,21 @@ pub fn assert_close(a: usanet::math::Vec3, b: usanet::math::Vec3, tol: f32) {
         "{a:?} != {b:?} (tol {tol})"
     );
 }
+
+/// A scene of closed axis-aligned boxes `(label, min, max)`, instance ids from 1 in order.
+pub fn scene_of_boxes(
+    boxes: &[(&str, usanet::math::Vec3, usanet::math::Vec3)],
+) -> usanet::scene::Scene {
+    let objects = boxes
+        .iter()
+        .enumerate()
+        .map(|(i, (label, lo, hi))| usanet::scene::SceneObject {
+            name: format!("{label}_{}", i + 1),
+            label: (*label).into(),
+            instance_id: i as u32 + 1,
+            meshes: vec![crate::scene::ground_truth::box_mesh(*lo, *hi)],
+            ..Default::default()
+        })
+        .collect();
+    usanet::scene::Scene::from_objects(objects)
+}

@@ -14,10 +14,8 @@ use usanet::map::{
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
-use usanet::scene::{GroundTruth, Mesh, Scene, SceneObject};
+use usanet::scene::{GroundTruth, Scene};
 use usanet::sensor::{Camera, Intrinsics, Renderer};
-
-use crate::scene::ground_truth::box_mesh;
 
 fn scalar(t: Tensor<1>) -> f64 {
     f64::from(t.into_data().try_into_vec_as::<f32>().unwrap()[0])
@@ -97,42 +95,18 @@ fn kd_tree_nearest_equals_brute_force() {
 
 /// A 4 m x 3 m room (floor, four walls) with a table box: ids 1 floor, 2-5 walls, 6 table.
 fn room() -> Scene {
-    let mut objects = Vec::new();
-    let mut add = |label: &str, mesh: Mesh| {
-        let id = objects.len() as u32 + 1;
-        objects.push(SceneObject {
-            name: format!("{label}_{id}"),
-            label: label.into(),
-            instance_id: id,
-            meshes: vec![mesh],
-            ..Default::default()
-        });
-    };
-    add(
-        "floor",
-        box_mesh(Vec3::new(-0.1, -0.1, -0.1), Vec3::new(4.1, 3.1, 0.0)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, -0.1, 0.0), Vec3::new(4.1, 0.0, 2.0)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, 3.0, 0.0), Vec3::new(4.1, 3.1, 2.0)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 3.0, 2.0)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.1, 3.0, 2.0)),
-    );
-    add(
-        "table",
-        box_mesh(Vec3::new(2.8, 1.8, 0.0), Vec3::new(3.6, 2.6, 0.75)),
-    );
-    Scene::from_objects(objects)
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(4.1, 3.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(4.1, 0.0, 2.0)),
+        ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(4.1, 3.1, 2.0)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 3.0, 2.0)),
+        ("wall", Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.1, 3.0, 2.0)),
+        ("table", Vec3::new(2.8, 1.8, 0.0), Vec3::new(3.6, 2.6, 0.75)),
+    ])
 }
 
 /// Noise-free frames of `scene` from a ring of poses in the room.

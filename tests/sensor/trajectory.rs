@@ -2,58 +2,26 @@
 
 use usanet::math::Vec3;
 use usanet::physics::{PhysicsScene, RobotConfig};
-use usanet::scene::{Mesh, Scene, SceneObject};
+use usanet::scene::Scene;
 use usanet::sensor::{ScanConfig, scan_trajectory};
-
-use crate::scene::ground_truth::box_mesh;
 
 /// Two 4 m x 4 m rooms side by side (x in [0,8], y in [0,4]) joined by a 1 m door at
 /// x = 4, y in [1.5, 2.5]; 2.5 m walls, 0.1 m thick; a box table in the right room.
 pub fn two_rooms() -> Scene {
-    let mut objects = Vec::new();
-    let mut add = |label: &str, mesh: Mesh| {
-        let id = objects.len() as u32 + 1;
-        objects.push(SceneObject {
-            name: format!("{label}_{id}"),
-            label: label.into(),
-            instance_id: id,
-            meshes: vec![mesh],
-            ..Default::default()
-        });
-    };
-    add(
-        "floor",
-        box_mesh(Vec3::new(-0.1, -0.1, -0.1), Vec3::new(8.1, 4.1, 0.0)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, -0.1, 0.0), Vec3::new(8.1, 0.0, 2.5)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, 4.0, 0.0), Vec3::new(8.1, 4.1, 2.5)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.5)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(8.0, 0.0, 0.0), Vec3::new(8.1, 4.0, 2.5)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(3.95, 0.0, 0.0), Vec3::new(4.05, 1.5, 2.5)),
-    );
-    add(
-        "wall",
-        box_mesh(Vec3::new(3.95, 2.5, 0.0), Vec3::new(4.05, 4.0, 2.5)),
-    );
-    add(
-        "table",
-        box_mesh(Vec3::new(5.5, 1.5, 0.0), Vec3::new(6.5, 2.5, 0.75)),
-    );
-    Scene::from_objects(objects)
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(8.1, 4.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(8.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 4.0, 0.0), Vec3::new(8.1, 4.1, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.5)),
+        ("wall", Vec3::new(8.0, 0.0, 0.0), Vec3::new(8.1, 4.0, 2.5)),
+        ("wall", Vec3::new(3.95, 0.0, 0.0), Vec3::new(4.05, 1.5, 2.5)),
+        ("wall", Vec3::new(3.95, 2.5, 0.0), Vec3::new(4.05, 4.0, 2.5)),
+        ("table", Vec3::new(5.5, 1.5, 0.0), Vec3::new(6.5, 2.5, 0.75)),
+    ])
 }
 
 #[test]
