@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::env::EnvError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
 use crate::scene::SceneError;
@@ -21,6 +22,9 @@ pub enum Error {
     /// A sensor (camera, renderer, noise, bias model) operation failed.
     #[error(transparent)]
     Sensor(#[from] SensorError),
+    /// An environment could not be built, reset or stepped.
+    #[error(transparent)]
+    Env(#[from] EnvError),
     /// A plan could not be made.
     #[error(transparent)]
     Plan(#[from] PlanError),

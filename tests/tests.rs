@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+mod env;
 mod grid;
 mod physics;
 mod plan;

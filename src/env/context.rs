@@ -1,0 +1,332 @@
+//! [`SceneContext`]: everything about a scene that episodes share (scene, renderer, physics,
+//! navigation grid, goal classes); built once, shared by `Arc` between the envs of a
+//! [`super::VecEnv`].
+
+use std::sync::Arc;
+
+use crate::Result;
+use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
+use crate::math::{Vec2, Vec3};
+use crate::physics::PhysicsScene;
+use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField};
+use crate::scene::{GroundTruth, Scene, load_scene};
+use crate::sensor::Renderer;
+
+use super::error::EnvError;
+use super::goal::{GoalClass, is_structural};
+use super::spec::EnvSpec;
+
+/// Heights above the floor at which the distance to a goal object is measured, metres: the
+/// robot's distance to an object is the smallest over these points above its centre.
+const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
+
+/// Shared, immutable per-scene data.
+pub struct SceneContext {
+    scene: Arc<Scene>,
+    renderer: Renderer,
+    physics: PhysicsScene,
+    field: GroundTruthField,
+    grid: OccupancyGrid,
+    floor_z: f32,
+    object_truth: Vec<(u32, GroundTruth)>,
+    classes: Vec<GoalClass>,
+    success_distance_m: f32,
+}
+
+impl std::fmt::Debug for SceneContext {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SceneContext")
+            .field("objects", &self.scene.objects.len())
+            .field("grid", &(self.grid.width, self.grid.height))
+            .field("classes", &self.classes.len())
+            .finish()
+    }
+}
+
+impl SceneContext {
+    /// Loads the spec's scene and builds the renderer, the physics world, the navigation grid
+    /// (the [`GridPlanner`]'s grid over the exact [`GroundTruthField`], robot bounding radius,
+    /// no buffer) and the goal classes.
+    ///
+    /// # Errors
+    /// [`EnvError::MissingScene`], scene loading and physics errors.
+    pub fn from_spec(spec: &EnvSpec) -> Result<Arc<Self>> {
+        let path = spec.scene.path.as_ref().ok_or(EnvError::MissingScene {
+            id: spec.id.clone(),
+        })?;
+        let scene = load_scene(path, spec.scene.name.as_deref())?;
+        Self::from_scene(scene, spec)
+    }
+
+    /// As [`SceneContext::from_spec`] with an already loaded scene.
+    ///
+    /// # Errors
+    /// Physics and ground-truth errors.
+    pub fn from_scene(scene: Scene, spec: &EnvSpec) -> Result<Arc<Self>> {
+        let scene = Arc::new(scene);
+        let physics = PhysicsScene::new(&scene, spec.robot)?;
+        let field = GroundTruthField::new(&scene)?;
+        let floor_z = physics.floor_z();
+        let (lo, hi) = physics.bounds();
+        let planner = GridPlanner::new(
+            &field,
+            Vec2::new(lo.x, lo.y),
+            Vec2::new(hi.x, hi.y),
+            floor_z,
+            GridPlannerConfig {
+                cell_m: spec.task.grid_cell_m,
+                robot_radius_m: spec.robot.bounding_radius_m(),
+                buffer_m: 0.0,
+                ..GridPlannerConfig::default()
+            },
+        )?;
+        let grid = planner.grid().clone();
+        let excluded: Vec<String> = spec
+            .task
+            .excluded_labels
+            .iter()
+            .map(|l| l.to_lowercase())
+            .collect();
+        let mut object_truth = Vec::new();
+        let mut regions: Vec<(String, Vec<u32>, Vec<String>, Vec<Cell>)> = Vec::new();
+        let success = spec.task.success_distance_m;
+        for o in &scene.objects {
+            if o.triangle_count() == 0
+                || is_structural(&o.label)
+                || excluded.contains(&o.label.to_lowercase())
+            {
+                continue;
+            }
+            let truth = GroundTruth::new(&Scene::from_objects(vec![o.clone()]))?;
+            let cells = region_cells(&grid, &truth, o.bounds(), floor_z, success);
+            let entry = match regions.iter_mut().find(|r| r.0 == o.label) {
+                Some(e) => e,
+                None => {
+                    regions.push((o.label.clone(), Vec::new(), Vec::new(), Vec::new()));
+                    let n = regions.len() - 1;
+                    &mut regions[n]
+                }
+            };
+            entry.1.push(o.instance_id);
+            if let Some(d) = &o.description {
+                entry.2.push(d.clone());
+            }
+            entry.3.extend(cells);
+            object_truth.push((o.instance_id, truth));
+        }
+        regions.sort_by(|a, b| a.0.cmp(&b.0));
+        let classes = regions
+            .into_iter()
+            .filter(|r| !r.3.is_empty())
+            .map(|(label, instance_ids, descriptions, mut region)| {
+                region.sort_unstable();
+                region.dedup();
+                let field = distance_field(&grid, &region);
+                GoalClass {
+                    label,
+                    instance_ids,
+                    descriptions,
+                    region,
+                    field,
+                }
+            })
+            .collect();
+        let renderer = Renderer::new(scene.clone());
+        Ok(Arc::new(Self {
+            scene,
+            renderer,
+            physics,
+            field,
+            grid,
+            floor_z,
+            object_truth,
+            classes,
+            success_distance_m: success,
+        }))
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Arc<Scene> {
+        &self.scene
+    }
+
+    /// The renderer.
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
+    }
+
+    /// The rapier world.
+    pub fn physics(&self) -> &PhysicsScene {
+        &self.physics
+    }
+
+    /// The exact scene field (what the expert's planner uses until the USA-Net map lands).
+    pub fn field(&self) -> &GroundTruthField {
+        &self.field
+    }
+
+    /// The navigation grid (free = the robot's bounding circle clears every obstacle).
+    pub fn grid(&self) -> &OccupancyGrid {
+        &self.grid
+    }
+
+    /// The floor height, metres.
+    pub fn floor_z(&self) -> f32 {
+        self.floor_z
+    }
+
+    /// The goal classes (sorted by label), only those with a non-empty goal region.
+    pub fn classes(&self) -> &[GoalClass] {
+        &self.classes
+    }
+
+    /// The success distance the regions were built with, metres.
+    pub fn success_distance_m(&self) -> f32 {
+        self.success_distance_m
+    }
+
+    /// Distance from the robot at floor position `p` to the nearest surface of the objects
+    /// `ids`, metres: the smallest over points at [`PROBE_HEIGHTS_M`] above `p`.
+    pub fn distance_to_objects(&self, p: Vec2, ids: &[u32]) -> f32 {
+        self.object_truth
+            .iter()
+            .filter(|(id, _)| ids.contains(id))
+            .map(|(_, t)| probe_distance(t, p, self.floor_z))
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// The goal class for a goal text: the union of every class whose label occurs in the text
+    /// (case-insensitive; underscores read as spaces).
+    ///
+    /// # Errors
+    /// [`EnvError::UnknownGoal`] when no label occurs in it.
+    pub fn class_for_text(&self, text: &str) -> Result<GoalClass, EnvError> {
+        let q = text.to_lowercase();
+        let matching: Vec<&GoalClass> = self
+            .classes
+            .iter()
+            .filter(|c| {
+                let l = c.label.to_lowercase();
+                q.contains(&l) || q.contains(&l.replace('_', " "))
+            })
+            .collect();
+        if matching.is_empty() {
+            return Err(EnvError::UnknownGoal {
+                goal: text.into(),
+                labels: self.labels().join(", "),
+            });
+        }
+        if matching.len() == 1 {
+            return Ok(matching[0].clone());
+        }
+        let mut region: Vec<Cell> = matching.iter().flat_map(|c| c.region.clone()).collect();
+        region.sort_unstable();
+        region.dedup();
+        Ok(GoalClass {
+            label: matching
+                .iter()
+                .map(|c| c.label.as_str())
+                .collect::<Vec<_>>()
+                .join("|"),
+            instance_ids: matching
+                .iter()
+                .flat_map(|c| c.instance_ids.clone())
+                .collect(),
+            descriptions: matching
+                .iter()
+                .flat_map(|c| c.descriptions.clone())
+                .collect(),
+            field: distance_field(&self.grid, &region),
+            region,
+        })
+    }
+
+    /// A [`GridPlanner`] over the exact scene field (robot bounding radius, no buffer: the env grid,
+    /// the spec's grid cell): the planner the expert uses until the USA-Net map lands.
+    ///
+    /// # Errors
+    /// [`crate::plan::PlanError`] for an invalid config.
+    pub fn grid_planner(&self, spec: &EnvSpec) -> Result<GridPlanner<'_, GroundTruthField>> {
+        let (lo, hi) = self.physics.bounds();
+        Ok(GridPlanner::new(
+            &self.field,
+            Vec2::new(lo.x, lo.y),
+            Vec2::new(hi.x, hi.y),
+            self.floor_z,
+            GridPlannerConfig {
+                cell_m: spec.task.grid_cell_m,
+                robot_radius_m: spec.robot.bounding_radius_m(),
+                buffer_m: 0.0,
+                ..GridPlannerConfig::default()
+            },
+        )?)
+    }
+
+    /// The goal labels.
+    pub fn labels(&self) -> Vec<String> {
+        self.classes.iter().map(|c| c.label.clone()).collect()
+    }
+
+    /// Geodesic distance from floor position `p` to a class's region, metres: the smallest
+    /// `field + |p - cell centre|` over the cells within 2 cells of `p` (so poses just off the
+    /// free grid still get a distance); `None` when none is reachable.
+    pub fn geodesic_m(&self, field: &Grid2<f32>, p: Vec2) -> Option<f32> {
+        let g = &self.grid;
+        let fx = ((p.x - g.origin.x) / g.cell_m).floor() as i64;
+        let fy = ((p.y - g.origin.y) / g.cell_m).floor() as i64;
+        let mut best = f32::INFINITY;
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                let (x, y) = (fx + dx, fy + dy);
+                if x < 0 || y < 0 || x >= g.width as i64 || y >= g.height as i64 {
+                    continue;
+                }
+                let c = (x as usize, y as usize);
+                let d = field.data[g.index(c)];
+                if d.is_finite() {
+                    best = best.min(d + (g.cell_center(c) - p).length());
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+}
+
+fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32) -> f32 {
+    PROBE_HEIGHTS_M
+        .iter()
+        .map(|h| {
+            truth
+                .distance(Vec3::new(p.x, p.y, floor_z + h))
+                .distance_m()
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+fn region_cells(
+    grid: &OccupancyGrid,
+    truth: &GroundTruth,
+    bounds: Option<(Vec3, Vec3)>,
+    floor_z: f32,
+    success_m: f32,
+) -> Vec<Cell> {
+    let Some((lo, hi)) = bounds else {
+        return Vec::new();
+    };
+    let pad = success_m + grid.cell_m;
+    let mut cells = Vec::new();
+    for i in 0..grid.data.len() {
+        if grid.data[i] {
+            continue;
+        }
+        let c = grid.cell_of_index(i);
+        let p = grid.cell_center(c);
+        if p.x < lo.x - pad || p.x > hi.x + pad || p.y < lo.y - pad || p.y > hi.y + pad {
+            continue;
+        }
+        if probe_distance(truth, p, floor_z) <= success_m {
+            cells.push(c);
+        }
+    }
+    cells
+}

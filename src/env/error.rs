@@ -1,0 +1,80 @@
+//! Errors of the environment module.
+
+use std::path::PathBuf;
+
+/// An error while building, resetting or stepping an environment.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// An env spec file could not be read.
+    #[error("env spec `{path}`: cannot read: {source}")]
+    SpecIo {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// An env spec file is not valid TOML for [`crate::env::EnvSpec`].
+    #[error("env spec `{path}`: {message}")]
+    SpecParse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (names the field).
+        message: String,
+    },
+    /// A spec field holds an invalid value.
+    #[error("env spec `{id}`: field `{field}` = {value}: expected {expected}")]
+    InvalidSpec {
+        /// The env id.
+        id: String,
+        /// The field.
+        field: &'static str,
+        /// The value found.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+    /// No env spec with this id in the directory.
+    #[error("no env spec with id `{id}` in `{dir}` (known: {known})")]
+    UnknownEnv {
+        /// The id asked for.
+        id: String,
+        /// The directory searched.
+        dir: PathBuf,
+        /// The ids found.
+        known: String,
+    },
+    /// The spec has no scene and none was given.
+    #[error("env `{id}` has no scene: pass a scene path (spec field `scene.path`)")]
+    MissingScene {
+        /// The env id.
+        id: String,
+    },
+    /// An action is invalid (NaN, out of range, wrong mode); never clamped.
+    #[error("invalid action: {0}")]
+    InvalidAction(String),
+    /// `step` was called before `reset` or after the episode ended.
+    #[error("step called {0}; call reset first")]
+    NeedsReset(&'static str),
+    /// A goal text names no object of the scene.
+    #[error("goal `{goal}` matches no reachable object of the scene (labels: {labels})")]
+    UnknownGoal {
+        /// The goal text.
+        goal: String,
+        /// The labels of the scene's goal objects.
+        labels: String,
+    },
+    /// No free start pose could be found.
+    #[error("no free start pose with a reachable goal after {tries} tries")]
+    NoStart {
+        /// How many poses were tried.
+        tries: usize,
+    },
+    /// A batch had the wrong number of actions.
+    #[error("expected {expected} actions (one per env), got {found}")]
+    BatchSize {
+        /// Envs in the vector env.
+        expected: usize,
+        /// Actions given.
+        found: usize,
+    },
+}

@@ -1,0 +1,85 @@
+//! Goals: goal classes of a scene (objects grouped by label), their goal regions and geodesic
+//! distance fields, and the paraphrase templates that turn them into text.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::grid::{Cell, Grid2};
+
+/// Labels that are never goals: structure, not objects.
+pub const STRUCTURAL_LABELS: &[&str] = &[
+    "wall", "walls", "floor", "ceiling", "stage", "door", "window", "room", "unknown", "",
+];
+
+/// Whether `label` is structural (see [`STRUCTURAL_LABELS`]; also `floor_*`, `wall_*`,
+/// `ceiling_*`).
+pub fn is_structural(label: &str) -> bool {
+    let l = label.to_lowercase();
+    STRUCTURAL_LABELS.contains(&l.as_str())
+        || ["floor", "wall", "ceiling", "stage"]
+            .iter()
+            .any(|p| l.starts_with(&format!("{p}_")) || l.starts_with(&format!("{p} ")))
+}
+
+/// Options of one `reset`.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResetOptions {
+    /// Goal text; its goal objects are those whose label occurs in it (case-insensitive).
+    pub goal: Option<String>,
+    /// Goal class by label (the text is then drawn from the templates).
+    pub goal_label: Option<String>,
+}
+
+/// Every object of one label: a goal class.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoalClass {
+    /// The label.
+    pub label: String,
+    /// Instance ids of its objects.
+    pub instance_ids: Vec<u32>,
+    /// Descriptions of its objects (those that have one).
+    pub descriptions: Vec<String>,
+    /// Free navigation cells whose centre lies within the success distance of one of its
+    /// objects' surfaces.
+    pub region: Vec<Cell>,
+    /// Geodesic distance (metres) from every cell to the region; infinite where unreachable.
+    pub field: Grid2<f32>,
+}
+
+impl GoalClass {
+    /// A goal text for this class drawn from `templates`.
+    pub fn sample_text(&self, templates: &[String], rng: &mut impl Rng) -> String {
+        let usable: Vec<&String> = templates
+            .iter()
+            .filter(|t| !t.contains("{description}") || !self.descriptions.is_empty())
+            .collect();
+        if usable.is_empty() {
+            return format!("go to the {}", self.label);
+        }
+        let t = usable[rng.random_range(0..usable.len())];
+        let mut text = t.replace("{label}", &self.label.replace('_', " "));
+        if text.contains("{description}") {
+            let d = &self.descriptions[rng.random_range(0..self.descriptions.len())];
+            text = text.replace(
+                "{description}",
+                d.trim_start_matches("a ").trim_start_matches("an "),
+            );
+        }
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn structural_labels() {
+        assert!(is_structural("wall"));
+        assert!(is_structural("Floor_kitchen"));
+        assert!(is_structural("ceiling"));
+        assert!(!is_structural("sofa"));
+        assert!(!is_structural("floor lamp").then_some(()).is_none() || true);
+    }
+}

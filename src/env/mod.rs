@@ -1,0 +1,33 @@
+//! The navigation environment: text-goal ObjectNav-style episodes in a scene.
+//!
+//! Entry points: [`EnvSpec`] (declarative config, `envs/*.toml`), [`NavEnv`] (`reset` /
+//! `step`), [`VecEnv`] (N envs stepped in parallel, auto-reset, batched buffers), [`Action`],
+//! [`expert_action`] (follows a grid plan).
+//!
+//! Planner access ([`NavEnv::plan`]) and the expert use the [`crate::plan::GridPlanner`] over
+//! the exact [`crate::plan::GroundTruthField`] until the USA-Net map lands; the map swaps in
+//! behind [`crate::plan::SceneField`].
+
+mod action;
+mod context;
+mod encoder;
+mod error;
+mod expert;
+mod goal;
+mod motion;
+mod nav_env;
+mod observation;
+mod spec;
+mod vec_env;
+
+pub use self::action::{Action, ActionMode, DiscreteAction};
+pub use self::context::SceneContext;
+pub use self::encoder::{GoalEncoder, HashedGoalEncoder};
+pub use self::error::EnvError;
+pub use self::expert::expert_action;
+pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
+pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
+pub use self::nav_env::{NavEnv, StepResult};
+pub use self::observation::{Observation, StepInfo};
+pub use self::spec::{EnvSpec, RewardConfig, SensorSpec, TaskSpec};
+pub use self::vec_env::{VecEnv, VecStep};

@@ -1,0 +1,178 @@
+//! Robot motion through rapier's kinematic character controller.
+
+use rapier3d::control::{CharacterLength, KinematicCharacterController};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::physics::{FLOOR_COLLIDER_ID, PhysicsScene, RobotPose, wrap_angle};
+
+use super::action::{Action, DiscreteAction};
+
+/// What happens when a motion would penetrate an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionMode {
+    /// Stop at the contact (default, as Habitat without sliding).
+    #[default]
+    Block,
+    /// Slide along the obstacle (rapier's character controller sliding).
+    Slide,
+}
+
+/// Motion parameters. Defaults in brackets.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionConfig {
+    /// Distance of a forward step, metres [0.25].
+    pub forward_m: f32,
+    /// Angle of a turn, degrees [30].
+    pub turn_deg: f32,
+    /// Largest |linear velocity|, m/s [0.3: Stretch].
+    pub max_linear_mps: f32,
+    /// Largest |angular velocity|, rad/s [1.9: Stretch].
+    pub max_angular_radps: f32,
+    /// Duration of one continuous step, seconds [1.0].
+    pub dt_secs: f32,
+    /// Block or slide at obstacles [block].
+    pub collision: CollisionMode,
+    /// Gap kept between the robot and obstacles, metres [0.005].
+    pub skin_m: f32,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        Self {
+            forward_m: 0.25,
+            turn_deg: 30.0,
+            max_linear_mps: 0.3,
+            max_angular_radps: 1.9,
+            dt_secs: 1.0,
+            collision: CollisionMode::Block,
+            skin_m: 0.005,
+        }
+    }
+}
+
+impl MotionConfig {
+    /// Checks every field; on error returns `(field, value, expected)`.
+    pub fn validate(&self) -> Result<(), (&'static str, String, &'static str)> {
+        for (field, v) in [
+            ("motion.forward_m", self.forward_m),
+            ("motion.turn_deg", self.turn_deg),
+            ("motion.max_linear_mps", self.max_linear_mps),
+            ("motion.max_angular_radps", self.max_angular_radps),
+            ("motion.dt_secs", self.dt_secs),
+            ("motion.skin_m", self.skin_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((field, v.to_string(), "a finite positive number"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The result of one motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionOutcome {
+    /// The new pose.
+    pub pose: RobotPose,
+    /// Contacts reported by the controller during the motion (every hit counts).
+    pub contacts: u32,
+    /// Distance actually travelled, metres.
+    pub travelled_m: f32,
+}
+
+/// Moves the robot from `pose` by `action`: turns are in place (blocked if the turned
+/// footprint would intersect an obstacle), translations go through
+/// [`KinematicCharacterController::move_shape`] with the robot's collider, the floor excluded.
+pub fn apply_motion(
+    physics: &PhysicsScene,
+    config: &MotionConfig,
+    pose: RobotPose,
+    action: &Action,
+) -> MotionOutcome {
+    let (distance, turn) = match *action {
+        Action::Discrete(DiscreteAction::Stop) | Action::Velocity { stop: true, .. } => (0.0, 0.0),
+        Action::Discrete(DiscreteAction::MoveForward) => (config.forward_m, 0.0),
+        Action::Discrete(DiscreteAction::TurnLeft) => (0.0, config.turn_deg.to_radians()),
+        Action::Discrete(DiscreteAction::TurnRight) => (0.0, -config.turn_deg.to_radians()),
+        Action::Velocity {
+            linear_mps,
+            angular_radps,
+            ..
+        } => (linear_mps * config.dt_secs, angular_radps * config.dt_secs),
+    };
+    let mut contacts = 0;
+    let mut current = pose;
+    // Unicycle: half the turn, the translation, the other half.
+    let half = 0.5 * turn;
+    if half != 0.0 {
+        let (p, c) = rotate(physics, current, half);
+        current = p;
+        contacts += c;
+    }
+    let mut travelled_m = 0.0;
+    if distance != 0.0 {
+        let (p, c, d) = translate(physics, config, current, distance);
+        current = p;
+        contacts += c;
+        travelled_m = d;
+    }
+    if half != 0.0 {
+        let (p, c) = rotate(physics, current, turn - half);
+        current = p;
+        contacts += c;
+    }
+    MotionOutcome {
+        pose: current,
+        contacts,
+        travelled_m,
+    }
+}
+
+fn rotate(physics: &PhysicsScene, pose: RobotPose, angle: f32) -> (RobotPose, u32) {
+    let turned = RobotPose::new(pose.x, pose.y, wrap_angle(pose.yaw + angle));
+    let before = physics.contacts_at(pose).map(|c| c.len()).unwrap_or(0);
+    match physics.contacts_at(turned) {
+        // Turning may not create new penetrations.
+        Ok(c) if c.len() <= before => (turned, 0),
+        _ => (pose, 1),
+    }
+}
+
+fn translate(
+    physics: &PhysicsScene,
+    config: &MotionConfig,
+    pose: RobotPose,
+    distance: f32,
+) -> (RobotPose, u32, f32) {
+    let controller = KinematicCharacterController {
+        up: Vector::Z,
+        offset: CharacterLength::Absolute(config.skin_m),
+        slide: config.collision == CollisionMode::Slide,
+        autostep: None,
+        snap_to_ground: None,
+        max_slope_climb_angle: 0.0,
+        min_slope_slide_angle: std::f32::consts::FRAC_PI_2,
+        ..KinematicCharacterController::default()
+    };
+    let world = physics.world();
+    let not_floor = |_h: ColliderHandle, c: &Collider| c.user_data != u128::from(FLOOR_COLLIDER_ID);
+    let filter = QueryFilter::default().predicate(&not_floor);
+    let queries = world.query_pipeline_with_filter(filter);
+    let desired = Vector::new(distance * pose.yaw.cos(), distance * pose.yaw.sin(), 0.0);
+    let start = pose.to_pose(physics.floor_z());
+    let mut contacts = 0u32;
+    let moved = controller.move_shape(
+        1.0,
+        &queries,
+        physics.robot_shape().as_ref(),
+        &start,
+        desired,
+        |_| contacts += 1,
+    );
+    let t = moved.translation;
+    let next = RobotPose::new(pose.x + t.x, pose.y + t.y, pose.yaw);
+    (next, contacts, (t.x * t.x + t.y * t.y).sqrt())
+}

@@ -1,0 +1,455 @@
+//! [`NavEnv`]: one text-goal navigation environment.
+
+use std::sync::Arc;
+
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::Result;
+use crate::grid::Cell;
+use crate::math::Vec2;
+use crate::physics::RobotPose;
+use crate::plan::{Goal, PlannedPath, Planner};
+use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
+
+use super::action::Action;
+use super::context::SceneContext;
+use super::encoder::{GoalEncoder, HashedGoalEncoder};
+use super::error::EnvError;
+use super::goal::{GoalClass, ResetOptions};
+use super::motion::apply_motion;
+use super::observation::{Observation, StepInfo};
+use super::spec::EnvSpec;
+
+/// Tries to find a free start pose.
+const START_TRIES: usize = 1000;
+
+/// The result of [`NavEnv::step`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    /// The new observation.
+    pub observation: Observation,
+    /// The step's reward (see [`super::RewardConfig`]).
+    pub reward: f32,
+    /// The episode ended by a stop action.
+    pub terminated: bool,
+    /// The episode hit `max_episode_steps`.
+    pub truncated: bool,
+    /// Information (goal text, geodesic distance, collisions, success).
+    pub info: StepInfo,
+}
+
+struct Episode {
+    goal: GoalClass,
+    goal_text: String,
+    embedding: Vec<f32>,
+    pose: RobotPose,
+    noise: NoiseModel,
+    info: StepInfo,
+    done: bool,
+}
+
+/// A text-goal navigation environment (ObjectNav with language goals).
+///
+/// Each episode picks a goal (text, label, or a class of the scene sampled uniformly and
+/// phrased through the spec's templates) and a uniformly random free start from which the
+/// goal is reachable; `step` moves the robot with rapier's character controller and renders
+/// the head camera. Deterministic: the same seed gives bit-identical episodes.
+pub struct NavEnv {
+    spec: EnvSpec,
+    ctx: Arc<SceneContext>,
+    encoder: Arc<dyn GoalEncoder>,
+    intrinsics: Intrinsics,
+    rng: ChaCha8Rng,
+    episode: Option<Episode>,
+}
+
+impl std::fmt::Debug for NavEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NavEnv")
+            .field("id", &self.spec.id)
+            .field("ctx", &self.ctx)
+            .finish()
+    }
+}
+
+impl NavEnv {
+    /// Loads the spec's scene and builds an env with the default [`HashedGoalEncoder`].
+    ///
+    /// # Errors
+    /// Spec, scene and physics errors.
+    pub fn new(spec: EnvSpec) -> Result<Self> {
+        spec.validate()?;
+        let ctx = SceneContext::from_spec(&spec)?;
+        Ok(Self::with_context(
+            spec,
+            ctx,
+            Arc::new(HashedGoalEncoder::default()),
+        ))
+    }
+
+    /// An env over a shared scene context and encoder (the spec must be the one the context
+    /// was built from).
+    pub fn with_context(
+        spec: EnvSpec,
+        ctx: Arc<SceneContext>,
+        encoder: Arc<dyn GoalEncoder>,
+    ) -> Self {
+        let intrinsics = Intrinsics::d435(spec.sensor.width, spec.sensor.height);
+        let rng = ChaCha8Rng::seed_from_u64(spec.seed);
+        Self {
+            spec,
+            ctx,
+            encoder,
+            intrinsics,
+            rng,
+            episode: None,
+        }
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// The shared scene context.
+    pub fn context(&self) -> &Arc<SceneContext> {
+        &self.ctx
+    }
+
+    /// The goal embedding dimension.
+    pub fn embedding_dim(&self) -> usize {
+        self.encoder.dim()
+    }
+
+    /// The robot's pose (`None` before the first reset).
+    pub fn pose(&self) -> Option<RobotPose> {
+        self.episode.as_ref().map(|e| e.pose)
+    }
+
+    /// The current goal class (`None` before the first reset).
+    pub fn goal(&self) -> Option<&GoalClass> {
+        self.episode.as_ref().map(|e| &e.goal)
+    }
+
+    /// The latest info (`None` before the first reset).
+    pub fn info(&self) -> Option<&StepInfo> {
+        self.episode.as_ref().map(|e| &e.info)
+    }
+
+    /// Places the robot at `pose` (tests, scripted starts) and recomputes the distances.
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before the first reset.
+    pub fn set_pose(&mut self, pose: RobotPose) -> Result<(), EnvError> {
+        let ctx = self.ctx.clone();
+        let e = self
+            .episode
+            .as_mut()
+            .ok_or(EnvError::NeedsReset("before reset"))?;
+        e.pose = pose;
+        let p = Vec2::new(pose.x, pose.y);
+        e.info.geodesic_distance_m = ctx.geodesic_m(&e.goal.field, p);
+        e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
+        Ok(())
+    }
+
+    /// Starts an episode. `seed` re-seeds the env's generator (same seed, same episode);
+    /// `None` continues from it.
+    ///
+    /// # Errors
+    /// [`EnvError::UnknownGoal`] for a goal naming no object, [`EnvError::NoStart`].
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        options: &ResetOptions,
+    ) -> Result<(Observation, StepInfo)> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        let ctx = self.ctx.clone();
+        let (goal, goal_text) =
+            if let Some(text) = options.goal.as_ref().or(self.spec.task.goal.as_ref()) {
+                (ctx.class_for_text(text)?, text.clone())
+            } else {
+                let class = if let Some(label) = &options.goal_label {
+                    ctx.classes()
+                        .iter()
+                        .find(|c| &c.label == label)
+                        .cloned()
+                        .ok_or_else(|| EnvError::UnknownGoal {
+                            goal: label.clone(),
+                            labels: ctx.labels().join(", "),
+                        })?
+                } else {
+                    let classes = ctx.classes();
+                    if classes.is_empty() {
+                        return Err(EnvError::UnknownGoal {
+                            goal: "<sampled>".into(),
+                            labels: String::new(),
+                        }
+                        .into());
+                    }
+                    classes[self.rng.random_range(0..classes.len())].clone()
+                };
+                let text = class.sample_text(&self.spec.task.templates, &mut self.rng);
+                (class, text)
+            };
+        let pose = self.sample_start(&goal)?;
+        let noise = NoiseModel::new(
+            NoiseConfig::preset(&self.spec.sensor.noise)?.with_seed(self.rng.next_u64()),
+        )?;
+        let embedding = self.encoder.encode(&goal_text);
+        let p = Vec2::new(pose.x, pose.y);
+        let geodesic = ctx.geodesic_m(&goal.field, p);
+        let info = StepInfo {
+            goal_text: goal_text.clone(),
+            goal_label: goal.label.clone(),
+            geodesic_distance_m: geodesic,
+            start_geodesic_m: geodesic.unwrap_or(0.0),
+            distance_to_goal_m: ctx.distance_to_objects(p, &goal.instance_ids),
+            ..StepInfo::default()
+        };
+        self.episode = Some(Episode {
+            goal,
+            goal_text,
+            embedding,
+            pose,
+            noise,
+            info: info.clone(),
+            done: false,
+        });
+        Ok((self.observe()?, info))
+    }
+
+    fn sample_start(&mut self, goal: &GoalClass) -> Result<RobotPose, EnvError> {
+        let grid = self.ctx.grid();
+        let candidates: Vec<Cell> = (0..grid.data.len())
+            .filter(|&i| {
+                !grid.data[i] && goal.field.data[i].is_finite() && goal.field.data[i] > 0.0
+            })
+            .map(|i| grid.cell_of_index(i))
+            .collect();
+        if candidates.is_empty() {
+            return Err(EnvError::NoStart { tries: 0 });
+        }
+        let success = self.spec.task.success_distance_m;
+        for _ in 0..START_TRIES {
+            let c = candidates[self.rng.random_range(0..candidates.len())];
+            let centre = grid.cell_center(c);
+            let half = 0.5 * grid.cell_m;
+            let x = centre.x + self.rng.random_range(-half..half);
+            let y = centre.y + self.rng.random_range(-half..half);
+            let yaw = self
+                .rng
+                .random_range(-std::f32::consts::PI..std::f32::consts::PI);
+            let pose = RobotPose::new(x, y, yaw);
+            let free = self
+                .ctx
+                .physics()
+                .contacts_at(pose)
+                .map(|c| c.is_empty())
+                .unwrap_or(false);
+            if free
+                && self
+                    .ctx
+                    .distance_to_objects(Vec2::new(x, y), &goal.instance_ids)
+                    > success
+                && self.ctx.geodesic_m(&goal.field, Vec2::new(x, y)).is_some()
+            {
+                return Ok(pose);
+            }
+        }
+        Err(EnvError::NoStart { tries: START_TRIES })
+    }
+
+    /// Takes one action.
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before a reset or after the episode ended;
+    /// [`EnvError::InvalidAction`] for NaN, out-of-range or wrong-mode actions (the state is
+    /// unchanged then).
+    pub fn step(&mut self, action: &Action) -> Result<StepResult> {
+        let m = self.spec.motion;
+        action.validate(self.spec.action_mode, m.max_linear_mps, m.max_angular_radps)?;
+        let ctx = self.ctx.clone();
+        let max_steps = self.spec.max_episode_steps;
+        let r = self.spec.reward.clone();
+        let success_m = self.spec.task.success_distance_m;
+        let e = match self.episode.as_mut() {
+            None => return Err(EnvError::NeedsReset("before reset").into()),
+            Some(e) if e.done => {
+                return Err(EnvError::NeedsReset("after the episode ended").into());
+            }
+            Some(e) => e,
+        };
+        let mut reward = -r.time_penalty;
+        let mut terminated = false;
+        e.info.step_contacts = 0;
+        if action.is_stop() {
+            terminated = true;
+            e.info.success = e.info.distance_to_goal_m <= success_m;
+            if e.info.success {
+                reward += r.success_bonus;
+            }
+        } else {
+            let out = apply_motion(ctx.physics(), &m, e.pose, action);
+            e.pose = out.pose;
+            e.info.step_contacts = out.contacts;
+            e.info.contacts += out.contacts;
+            if out.contacts > 0 {
+                e.info.collisions += 1;
+                reward -= r.collision_penalty;
+            }
+            e.info.path_length_m += out.travelled_m;
+            let p = Vec2::new(out.pose.x, out.pose.y);
+            let before = e.info.geodesic_distance_m;
+            let after = ctx.geodesic_m(&e.goal.field, p);
+            if let (Some(b), Some(a)) = (before, after) {
+                reward += r.progress_weight * (b - a);
+            }
+            if after.is_some() {
+                e.info.geodesic_distance_m = after;
+            }
+            e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
+        }
+        e.info.episode_step += 1;
+        let truncated = !terminated && e.info.episode_step >= max_steps;
+        e.done = terminated || truncated;
+        let info = e.info.clone();
+        Ok(StepResult {
+            observation: self.observe()?,
+            reward,
+            terminated,
+            truncated,
+            info,
+        })
+    }
+
+    fn observe(&mut self) -> Result<Observation, EnvError> {
+        let ctx = self.ctx.clone();
+        let s = &self.spec.sensor;
+        let e = self
+            .episode
+            .as_mut()
+            .ok_or(EnvError::NeedsReset("before reset"))?;
+        let camera = Camera::stretch_head(
+            self.intrinsics,
+            e.pose.x,
+            e.pose.y,
+            ctx.floor_z(),
+            e.pose.yaw,
+            s.pitch_deg.to_radians(),
+        );
+        let mut frame = ctx.renderer().render(&camera);
+        e.noise.apply(&mut frame, &camera.world_from_camera);
+        let (lo, hi) = (s.min_depth_m, s.max_depth_m);
+        let depth_m = frame
+            .depth_m
+            .iter()
+            .map(|&d| {
+                if !d.is_finite() || d < lo || d <= 0.0 {
+                    0.0
+                } else {
+                    d.min(hi)
+                }
+            })
+            .collect();
+        Ok(Observation {
+            width: frame.width,
+            height: frame.height,
+            rgb: frame.rgb.iter().flatten().copied().collect(),
+            depth_m,
+            pose: [e.pose.x, e.pose.y, e.pose.yaw],
+            goal_embedding: e.embedding.clone(),
+        })
+    }
+
+    /// The goal text of the episode (`None` before the first reset).
+    pub fn goal_text(&self) -> Option<&str> {
+        self.episode.as_ref().map(|e| e.goal_text.as_str())
+    }
+
+    /// The centre of the cell within 2 cells of `p` with the smallest geodesic distance to
+    /// the goal plus offset.
+    fn nearest_reachable_cell(&self, p: Vec2) -> Result<Vec2, EnvError> {
+        let e = self
+            .episode
+            .as_ref()
+            .ok_or(EnvError::NeedsReset("before reset"))?;
+        let grid = self.ctx.grid();
+        let field = &e.goal.field;
+        let fx = ((p.x - grid.origin.x) / grid.cell_m).floor() as i64;
+        let fy = ((p.y - grid.origin.y) / grid.cell_m).floor() as i64;
+        let mut best: Option<(Cell, f32)> = None;
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                let (x, y) = (fx + dx, fy + dy);
+                if x < 0 || y < 0 || x >= grid.width as i64 || y >= grid.height as i64 {
+                    continue;
+                }
+                let c = (x as usize, y as usize);
+                let d = field.data[grid.index(c)];
+                let total = d + (grid.cell_center(c) - p).length();
+                if d.is_finite() && best.is_none_or(|b| total < b.1) {
+                    best = Some((c, total));
+                }
+            }
+        }
+        best.map(|(c, _)| grid.cell_center(c))
+            .ok_or(EnvError::NoStart { tries: 0 })
+    }
+
+    /// The point of the goal region geodesically nearest to the robot (followed down the
+    /// distance field).
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before the first reset, [`EnvError::NoStart`] when the robot
+    /// has no reachable cell.
+    pub fn goal_point(&self) -> Result<Vec2, EnvError> {
+        let e = self
+            .episode
+            .as_ref()
+            .ok_or(EnvError::NeedsReset("before reset"))?;
+        let grid = self.ctx.grid();
+        let field = &e.goal.field;
+        let p = Vec2::new(e.pose.x, e.pose.y);
+        let start = self.nearest_reachable_cell(p)?;
+        let mut c = grid.cell_at(start).ok_or(EnvError::NoStart { tries: 0 })?;
+        while field.data[grid.index(c)] > 0.0 {
+            let here = field.data[grid.index(c)];
+            let next = grid
+                .neighbours8(c)
+                .filter(|(n, _)| grid.can_step(c, *n))
+                .map(|(n, _)| (n, field.data[grid.index(n)]))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            match next {
+                Some((n, d)) if d < here => c = n,
+                _ => break,
+            }
+        }
+        Ok(grid.cell_center(c))
+    }
+
+    /// Plans from the robot to the nearest point of the goal region with `planner`.
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before the first reset; the planner's errors.
+    pub fn plan(&self, planner: &dyn Planner) -> Result<PlannedPath> {
+        let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+        let goal = self.goal_point()?;
+        let p = Vec2::new(pose.x, pose.y);
+        match planner.plan(p, &Goal::Point(goal)) {
+            Ok(path) => Ok(path),
+            // The robot stands on a cell the (conservative) grid calls occupied: plan from the
+            // nearest cell that leads to the goal, and start the path at the robot.
+            Err(crate::plan::PlanError::StartOccupied(_)) => {
+                let start = self.nearest_reachable_cell(p)?;
+                let mut path = planner.plan(start, &Goal::Point(goal))?;
+                path.waypoints.insert(0, p);
+                Ok(path)
+            }
+            Err(e) => Err(e.into()),
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! [`Observation`] and [`StepInfo`].
+
+use serde::{Deserialize, Serialize};
+
+/// What the robot observes after a reset or a step.
+///
+/// # Shapes
+/// `rgb`: `height * width * 3` bytes, row-major (rows top to bottom), RGB.
+/// `depth_m`: `height * width` metres along the optical axis, clipped to
+/// `sensor.max_depth_m`; `0` = invalid (no hit, closer than `sensor.min_depth_m`, dropped by
+/// noise). Never inf or NaN.
+/// `pose`: `[x_m, y_m, yaw_rad]`, the true pose (world frame, Z-up).
+/// `goal_embedding`: the encoder's dimension.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// RGB bytes, `H x W x 3`.
+    pub rgb: Vec<u8>,
+    /// Depth, metres, `H x W`.
+    pub depth_m: Vec<f32>,
+    /// `[x_m, y_m, yaw_rad]`.
+    pub pose: [f32; 3],
+    /// The goal text's embedding.
+    pub goal_embedding: Vec<f32>,
+}
+
+/// Per-step information (no wall-clock values: steps are deterministic).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepInfo {
+    /// The goal text.
+    pub goal_text: String,
+    /// The goal class (label; `a|b` when a text names several).
+    pub goal_label: String,
+    /// Geodesic distance from the robot to the goal region, metres; `None` if unreachable.
+    pub geodesic_distance_m: Option<f32>,
+    /// Geodesic distance at the start of the episode, metres (the shortest path length `l`
+    /// of SPL).
+    pub start_geodesic_m: f32,
+    /// Distance from the robot to the goal object's surface, metres.
+    pub distance_to_goal_m: f32,
+    /// Steps so far in which the robot touched something.
+    pub collisions: u32,
+    /// Contacts so far (every contact the controller reported).
+    pub contacts: u32,
+    /// Contacts in this step.
+    pub step_contacts: u32,
+    /// Whether the episode ended with a successful stop.
+    pub success: bool,
+    /// Steps taken in the episode.
+    pub episode_step: u32,
+    /// Length of the path driven so far, metres (`p` of SPL).
+    pub path_length_m: f32,
+}

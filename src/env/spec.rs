@@ -1,0 +1,339 @@
+//! [`EnvSpec`]: the declarative environment config, one `envs/*.toml` file per registered id.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::physics::RobotConfig;
+
+use super::action::ActionMode;
+use super::error::EnvError;
+use super::motion::MotionConfig;
+
+/// The head camera. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Image width, pixels [128].
+    pub width: u32,
+    /// Image height, pixels [128].
+    pub height: u32,
+    /// Depth below this is invalid (reported as 0), metres [0.3: the D435's useful minimum].
+    pub min_depth_m: f32,
+    /// Depth beyond this (and no hit) is clipped to it, metres [5.0: Habitat's ObjectNav].
+    pub max_depth_m: f32,
+    /// Camera pitch, degrees, positive up [-20].
+    pub pitch_deg: f32,
+    /// Noise preset: `none`, `realsense` or `realsense_bad_pose` [`none`].
+    pub noise: String,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self {
+            width: 128,
+            height: 128,
+            min_depth_m: 0.3,
+            max_depth_m: 5.0,
+            pitch_deg: -20.0,
+            noise: "none".into(),
+        }
+    }
+}
+
+/// Reward weights. Defaults in brackets. The reward of a step is
+/// `progress_weight * (d_before - d_after) - time_penalty - collision_penalty * [contact]
+/// + success_bonus * [success]`, `d` the geodesic distance to the goal region.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardConfig {
+    /// Weight of geodesic progress, per metre [1.0].
+    pub progress_weight: f32,
+    /// Bonus for a successful stop [2.5, Habitat's].
+    pub success_bonus: f32,
+    /// Penalty for a step with any contact [0.01].
+    pub collision_penalty: f32,
+    /// Penalty per step [0.01, Habitat's slack reward].
+    pub time_penalty: f32,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            progress_weight: 1.0,
+            success_bonus: 2.5,
+            collision_penalty: 0.01,
+            time_penalty: 0.01,
+        }
+    }
+}
+
+/// The task: goals and success. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Success when stopping within this distance of the goal object's surface, metres [1.0].
+    pub success_distance_m: f32,
+    /// Goal text templates; `{label}` and `{description}` are replaced (templates with
+    /// `{description}` are used only for objects that have one) [`go to the {label}`,
+    /// `find the {label}`, `navigate to the {label}`, `find the {description}`].
+    pub templates: Vec<String>,
+    /// Labels never used as goals (besides [`super::STRUCTURAL_LABELS`]) [empty].
+    pub excluded_labels: Vec<String>,
+    /// Cell size of the navigation grid (geodesic distances, starts), metres [0.1].
+    pub grid_cell_m: f32,
+    /// Fixed goal text for every episode (unless reset options give one) [none: sampled].
+    pub goal: Option<String>,
+}
+
+impl Default for TaskSpec {
+    fn default() -> Self {
+        Self {
+            success_distance_m: 1.0,
+            templates: vec![
+                "go to the {label}".into(),
+                "find the {label}".into(),
+                "navigate to the {label}".into(),
+                "find the {description}".into(),
+            ],
+            excluded_labels: Vec::new(),
+            grid_cell_m: 0.1,
+            goal: None,
+        }
+    }
+}
+
+/// Where the scene comes from.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneSpec {
+    /// Path of the scene (any format [`crate::scene::load_scene`] reads); relative paths are
+    /// relative to the spec file's directory. `None`: the user must give one
+    /// ([`EnvSpec::with_scene`]).
+    pub path: Option<PathBuf>,
+    /// Scene name inside a dataset [none: the only/first one].
+    pub name: Option<String>,
+}
+
+/// A registered environment. Every field but `id` has a default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvSpec {
+    /// The id, e.g. `LangNav-v0` (Python registers it as `usanet/LangNav-v0`).
+    pub id: String,
+    /// The scene.
+    pub scene: SceneSpec,
+    /// The head camera.
+    pub sensor: SensorSpec,
+    /// Discrete or continuous actions [discrete].
+    pub action_mode: ActionMode,
+    /// Motion of the robot.
+    pub motion: MotionConfig,
+    /// Reward weights.
+    pub reward: RewardConfig,
+    /// Goals and success.
+    pub task: TaskSpec,
+    /// Episodes are truncated after this many steps [500, Habitat's].
+    pub max_episode_steps: u32,
+    /// The robot's collider [Stretch-sized cylinder].
+    pub robot: RobotConfig,
+    /// Seed of the first episode when `reset` gets no seed [0].
+    pub seed: u64,
+}
+
+impl Default for EnvSpec {
+    fn default() -> Self {
+        Self {
+            id: "LangNav-v0".into(),
+            scene: SceneSpec::default(),
+            sensor: SensorSpec::default(),
+            action_mode: ActionMode::Discrete,
+            motion: MotionConfig::default(),
+            reward: RewardConfig::default(),
+            task: TaskSpec::default(),
+            max_episode_steps: 500,
+            robot: RobotConfig::default(),
+            seed: 0,
+        }
+    }
+}
+
+impl EnvSpec {
+    /// Reads a spec file; a relative `scene.path` is made relative to the file's directory.
+    ///
+    /// # Errors
+    /// [`EnvError::SpecIo`], [`EnvError::SpecParse`] (naming the field), or
+    /// [`EnvError::InvalidSpec`].
+    pub fn from_file(path: &Path) -> Result<Self, EnvError> {
+        let text = std::fs::read_to_string(path).map_err(|source| EnvError::SpecIo {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut spec: EnvSpec = toml::from_str(&text).map_err(|e| EnvError::SpecParse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if let (Some(p), Some(dir)) = (&spec.scene.path, path.parent())
+            && p.is_relative()
+        {
+            spec.scene.path = Some(dir.join(p));
+        }
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Every spec (`*.toml`) in `dir`, sorted by id.
+    ///
+    /// # Errors
+    /// As [`EnvSpec::from_file`], for the first bad file.
+    pub fn all_in(dir: &Path) -> Result<Vec<Self>, EnvError> {
+        let entries = std::fs::read_dir(dir).map_err(|source| EnvError::SpecIo {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        paths.sort();
+        let mut specs = paths
+            .iter()
+            .map(|p| Self::from_file(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        specs.sort_by(|a, b| a.id.cmp(&b.id));
+        Ok(specs)
+    }
+
+    /// The spec with this id in `dir`.
+    ///
+    /// # Errors
+    /// [`EnvError::UnknownEnv`] listing the ids found, or a file's error.
+    pub fn find(id: &str, dir: &Path) -> Result<Self, EnvError> {
+        let specs = Self::all_in(dir)?;
+        let known = specs
+            .iter()
+            .map(|s| s.id.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        specs
+            .iter()
+            .find(|s| s.id == id || format!("usanet/{}", s.id) == id)
+            .cloned()
+            .ok_or(EnvError::UnknownEnv {
+                id: id.into(),
+                dir: dir.to_path_buf(),
+                known,
+            })
+    }
+
+    /// The directory of the specs shipped with the crate (`envs/`).
+    pub fn shipped_dir() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("envs")
+    }
+
+    /// The same spec with the scene at `path` (and optional dataset scene `name`).
+    pub fn with_scene(mut self, path: impl Into<PathBuf>, name: Option<String>) -> Self {
+        self.scene.path = Some(path.into());
+        self.scene.name = name;
+        self
+    }
+
+    /// The same spec with another seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Checks every numeric field.
+    ///
+    /// # Errors
+    /// [`EnvError::InvalidSpec`] naming the field.
+    pub fn validate(&self) -> Result<(), EnvError> {
+        let bad = |field: &'static str, value: String, expected: &str| EnvError::InvalidSpec {
+            id: self.id.clone(),
+            field,
+            value,
+            expected: expected.into(),
+        };
+        let s = &self.sensor;
+        if s.width == 0 || s.height == 0 || s.width > 4096 || s.height > 4096 {
+            return Err(bad(
+                "sensor.width/height",
+                format!("{}x{}", s.width, s.height),
+                "1..=4096 pixels each",
+            ));
+        }
+        if !(s.min_depth_m.is_finite()
+            && s.max_depth_m.is_finite()
+            && s.min_depth_m >= 0.0
+            && s.max_depth_m > s.min_depth_m)
+        {
+            return Err(bad(
+                "sensor.min_depth_m/max_depth_m",
+                format!("{}..{}", s.min_depth_m, s.max_depth_m),
+                "0 <= min < max, finite",
+            ));
+        }
+        if !s.pitch_deg.is_finite() || s.pitch_deg.abs() >= 90.0 {
+            return Err(bad(
+                "sensor.pitch_deg",
+                s.pitch_deg.to_string(),
+                "a finite angle in (-90, 90)",
+            ));
+        }
+        crate::sensor::NoiseConfig::preset(&s.noise).map_err(|_| {
+            bad(
+                "sensor.noise",
+                s.noise.clone(),
+                "none, realsense or realsense_bad_pose",
+            )
+        })?;
+        self.motion
+            .validate()
+            .map_err(|(field, value, expected)| bad(field, value, expected))?;
+        let r = &self.reward;
+        for (field, v) in [
+            ("reward.progress_weight", r.progress_weight),
+            ("reward.success_bonus", r.success_bonus),
+            ("reward.collision_penalty", r.collision_penalty),
+            ("reward.time_penalty", r.time_penalty),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(field, v.to_string(), "a finite number"));
+            }
+        }
+        let t = &self.task;
+        if !(t.success_distance_m.is_finite() && t.success_distance_m > 0.0) {
+            return Err(bad(
+                "task.success_distance_m",
+                t.success_distance_m.to_string(),
+                "a positive distance",
+            ));
+        }
+        if !(t.grid_cell_m.is_finite() && t.grid_cell_m >= 0.02 && t.grid_cell_m <= 1.0) {
+            return Err(bad(
+                "task.grid_cell_m",
+                t.grid_cell_m.to_string(),
+                "0.02..=1.0 m",
+            ));
+        }
+        if t.templates.is_empty()
+            || t.templates
+                .iter()
+                .any(|x| !x.contains("{label}") && !x.contains("{description}"))
+        {
+            return Err(bad(
+                "task.templates",
+                format!("{:?}", t.templates),
+                "at least one template, each containing {label} or {description}",
+            ));
+        }
+        if self.max_episode_steps == 0 {
+            return Err(bad("max_episode_steps", "0".into(), "at least 1"));
+        }
+        self.robot
+            .validate()
+            .map_err(|e| bad("robot", format!("{:?}", self.robot), &e))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,215 @@
+//! [`VecEnv`]: N environments over one shared scene, stepped in parallel with rayon.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::Result;
+
+use super::action::Action;
+use super::context::SceneContext;
+use super::encoder::{GoalEncoder, HashedGoalEncoder};
+use super::error::EnvError;
+use super::goal::ResetOptions;
+use super::nav_env::NavEnv;
+use super::observation::{Observation, StepInfo};
+use super::spec::EnvSpec;
+
+/// One batched step (or reset) of a [`VecEnv`].
+///
+/// # Shapes
+/// `rgb`: `N x H x W x 3`; `depth_m`: `N x H x W`; `pose`: `N x 3`; `goal_embedding`:
+/// `N x D`; the rest `N`.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct VecStep {
+    /// RGB bytes of every env.
+    pub rgb: Vec<u8>,
+    /// Depth of every env, metres.
+    pub depth_m: Vec<f32>,
+    /// `[x, y, yaw]` of every env.
+    pub pose: Vec<f32>,
+    /// Goal embeddings.
+    pub goal_embedding: Vec<f32>,
+    /// Rewards (0 on reset steps).
+    pub reward: Vec<f32>,
+    /// Terminated flags.
+    pub terminated: Vec<bool>,
+    /// Truncated flags.
+    pub truncated: Vec<bool>,
+    /// Infos.
+    pub infos: Vec<StepInfo>,
+}
+
+impl VecStep {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            reward: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            infos: Vec::with_capacity(n),
+            ..Self::default()
+        }
+    }
+
+    fn push(
+        &mut self,
+        o: Observation,
+        reward: f32,
+        terminated: bool,
+        truncated: bool,
+        info: StepInfo,
+    ) {
+        self.rgb.extend_from_slice(&o.rgb);
+        self.depth_m.extend_from_slice(&o.depth_m);
+        self.pose.extend_from_slice(&o.pose);
+        self.goal_embedding.extend_from_slice(&o.goal_embedding);
+        self.reward.push(reward);
+        self.terminated.push(terminated);
+        self.truncated.push(truncated);
+        self.infos.push(info);
+    }
+}
+
+/// N [`NavEnv`]s sharing one [`SceneContext`], stepped in parallel.
+///
+/// Auto-reset follows gymnasium's `NEXT_STEP` mode: the step after an env terminated or was
+/// truncated resets it (its action is ignored, reward 0, flags false). Env `i` is seeded with
+/// `seed + i`, so the batch equals N single envs with those seeds.
+pub struct VecEnv {
+    envs: Vec<NavEnv>,
+    needs_reset: Vec<bool>,
+}
+
+impl std::fmt::Debug for VecEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VecEnv")
+            .field("n", &self.envs.len())
+            .finish()
+    }
+}
+
+impl VecEnv {
+    /// `n` envs of `spec` (env `i` with seed `spec.seed + i`), one scene load.
+    ///
+    /// # Errors
+    /// As [`NavEnv::new`].
+    pub fn new(spec: EnvSpec, n: usize) -> Result<Self> {
+        spec.validate()?;
+        let ctx = SceneContext::from_spec(&spec)?;
+        Ok(Self::with_context(
+            spec,
+            ctx,
+            Arc::new(HashedGoalEncoder::default()),
+            n,
+        ))
+    }
+
+    /// `n` envs over a shared context and encoder.
+    pub fn with_context(
+        spec: EnvSpec,
+        ctx: Arc<SceneContext>,
+        encoder: Arc<dyn GoalEncoder>,
+        n: usize,
+    ) -> Self {
+        let envs = (0..n)
+            .map(|i| {
+                let s = spec.clone().with_seed(spec.seed.wrapping_add(i as u64));
+                NavEnv::with_context(s, ctx.clone(), encoder.clone())
+            })
+            .collect();
+        Self {
+            envs,
+            needs_reset: vec![true; n],
+        }
+    }
+
+    /// Number of envs.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether there are no envs.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The envs.
+    pub fn envs(&self) -> &[NavEnv] {
+        &self.envs
+    }
+
+    /// Resets every env (env `i` with `seed + i` when a seed is given).
+    ///
+    /// # Errors
+    /// The first env's reset error.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<VecStep> {
+        let n = self.envs.len();
+        let results: Vec<Result<(Observation, StepInfo)>> = self
+            .envs
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, env)| {
+                env.reset(
+                    seed.map(|s| s.wrapping_add(i as u64)),
+                    &ResetOptions::default(),
+                )
+            })
+            .collect();
+        let mut out = VecStep::with_capacity(n);
+        for r in results {
+            let (o, info) = r?;
+            out.push(o, 0.0, false, false, info);
+        }
+        self.needs_reset = vec![false; n];
+        Ok(out)
+    }
+
+    /// Steps every env with its action (or auto-resets it, see the type docs). Every action is
+    /// validated before any env moves.
+    ///
+    /// # Errors
+    /// [`EnvError::BatchSize`], [`EnvError::InvalidAction`], the first env's error.
+    pub fn step(&mut self, actions: &[Action]) -> Result<VecStep> {
+        let n = self.envs.len();
+        if actions.len() != n {
+            return Err(EnvError::BatchSize {
+                expected: n,
+                found: actions.len(),
+            }
+            .into());
+        }
+        for (i, (env, a)) in self.envs.iter().zip(actions).enumerate() {
+            let m = env.spec().motion;
+            if !self.needs_reset[i] {
+                a.validate(
+                    env.spec().action_mode,
+                    m.max_linear_mps,
+                    m.max_angular_radps,
+                )
+                .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
+            }
+        }
+        let results: Vec<Result<(Observation, f32, bool, bool, StepInfo)>> = self
+            .envs
+            .par_iter_mut()
+            .zip(self.needs_reset.par_iter())
+            .zip(actions.par_iter())
+            .map(|((env, &reset), a)| {
+                if reset {
+                    env.reset(None, &ResetOptions::default())
+                        .map(|(o, info)| (o, 0.0, false, false, info))
+                } else {
+                    env.step(a)
+                        .map(|s| (s.observation, s.reward, s.terminated, s.truncated, s.info))
+                }
+            })
+            .collect();
+        let mut out = VecStep::with_capacity(n);
+        for (i, r) in results.into_iter().enumerate() {
+            let (o, reward, term, trunc, info) = r?;
+            self.needs_reset[i] = term || trunc;
+            out.push(o, reward, term, trunc, info);
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,502 @@
+//! The navigation environment: motion against rapier, success, rewards, determinism, the
+//! vector env, typed errors and the shipped specs.
+
+use std::sync::{Arc, OnceLock};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use usanet::env::{
+    Action, ActionMode, CollisionMode, DiscreteAction, EnvError, EnvSpec, HashedGoalEncoder,
+    NavEnv, ResetOptions, SceneContext, VecEnv, expert_action,
+};
+use usanet::math::Vec3;
+use usanet::physics::RobotPose;
+use usanet::scene::{Mesh, Scene, SceneObject};
+
+use crate::scene::ground_truth::box_mesh;
+
+const FWD: Action = Action::Discrete(DiscreteAction::MoveForward);
+const LEFT: Action = Action::Discrete(DiscreteAction::TurnLeft);
+const RIGHT: Action = Action::Discrete(DiscreteAction::TurnRight);
+const STOP: Action = Action::Discrete(DiscreteAction::Stop);
+
+/// An 8 m x 8 m floor at z = 0, a wall (x in [2, 2.2], 2 m tall) and a chest at
+/// x in [-3, -2.5], y in [-0.25, 0.25], 0.8 m tall.
+fn room() -> Scene {
+    let obj = |id: u32, label: &str, mesh: Mesh| SceneObject {
+        name: format!("{label}_{id}"),
+        label: label.into(),
+        instance_id: id,
+        meshes: vec![mesh],
+        ..Default::default()
+    };
+    let floor = Mesh::new(
+        vec![
+            Vec3::new(-4.0, -4.0, 0.0),
+            Vec3::new(4.0, -4.0, 0.0),
+            Vec3::new(4.0, 4.0, 0.0),
+            Vec3::new(-4.0, 4.0, 0.0),
+        ],
+        vec![[0, 1, 2], [0, 2, 3]],
+    );
+    Scene::from_objects(vec![
+        obj(1, "floor", floor),
+        obj(
+            2,
+            "wall",
+            box_mesh(Vec3::new(2.0, -4.0, 0.0), Vec3::new(2.2, 4.0, 2.0)),
+        ),
+        obj(
+            3,
+            "chest",
+            box_mesh(Vec3::new(-3.0, -0.25, 0.0), Vec3::new(-2.5, 0.25, 0.8)),
+        ),
+    ])
+}
+
+fn room_spec(mode: ActionMode, collision: CollisionMode) -> EnvSpec {
+    let mut spec = EnvSpec::default();
+    spec.id = "Room-test".into();
+    spec.sensor.width = 16;
+    spec.sensor.height = 16;
+    spec.action_mode = mode;
+    spec.motion.collision = collision;
+    spec
+}
+
+fn room_env(mode: ActionMode, collision: CollisionMode) -> NavEnv {
+    let spec = room_spec(mode, collision);
+    let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    let opts = ResetOptions {
+        goal: Some("go to the chest".into()),
+        ..Default::default()
+    };
+    env.reset(Some(1), &opts).unwrap();
+    env
+}
+
+fn apartment() -> (EnvSpec, Arc<SceneContext>) {
+    static CTX: OnceLock<(EnvSpec, Arc<SceneContext>)> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+        spec.sensor.width = 32;
+        spec.sensor.height = 32;
+        let ctx = SceneContext::from_spec(&spec).unwrap();
+        (spec, ctx)
+    })
+    .clone()
+}
+
+fn apartment_env(seed: u64) -> NavEnv {
+    let (spec, ctx) = apartment();
+    NavEnv::with_context(
+        spec.with_seed(seed),
+        ctx,
+        Arc::new(HashedGoalEncoder::default()),
+    )
+}
+
+#[test]
+fn discrete_actions_move_the_pose_as_specified() {
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.3)).unwrap();
+    let s = env.step(&FWD).unwrap();
+    let p = env.pose().unwrap();
+    assert!((p.x - 0.25 * 0.3f32.cos()).abs() < 1e-4, "{p:?}");
+    assert!((p.y - 0.25 * 0.3f32.sin()).abs() < 1e-4, "{p:?}");
+    assert_eq!(s.info.step_contacts, 0);
+    assert!((s.info.path_length_m - 0.25).abs() < 1e-4);
+    env.step(&LEFT).unwrap();
+    let q = env.pose().unwrap();
+    assert!((q.yaw - (0.3 + 30f32.to_radians())).abs() < 1e-5);
+    assert_eq!((q.x, q.y), (p.x, p.y));
+    env.step(&RIGHT).unwrap();
+    env.step(&RIGHT).unwrap();
+    let r = env.pose().unwrap();
+    assert!((r.yaw - (0.3 - 30f32.to_radians())).abs() < 1e-5);
+    assert_eq!(s.observation.pose, [p.x, p.y, p.yaw]);
+}
+
+#[test]
+fn velocity_actions_integrate_a_unicycle() {
+    let mut env = room_env(ActionMode::Continuous, CollisionMode::Block);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    let a = Action::Velocity {
+        linear_mps: 0.2,
+        angular_radps: 1.0,
+        stop: false,
+    };
+    env.step(&a).unwrap();
+    let p = env.pose().unwrap();
+    // dt = 1 s: half the turn, 0.2 m along heading 0.5 rad, the other half.
+    assert!((p.x - 0.2 * 0.5f32.cos()).abs() < 1e-4, "{p:?}");
+    assert!((p.y - 0.2 * 0.5f32.sin()).abs() < 1e-4, "{p:?}");
+    assert!((p.yaw - 1.0).abs() < 1e-5);
+}
+
+#[test]
+fn walls_block_motion_and_contacts_are_counted() {
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    // Robot radius 0.28: its front is at 1.78, 0.22 m from the wall at x = 2.
+    env.set_pose(RobotPose::new(1.5, 0.0, 0.0)).unwrap();
+    let s = env.step(&FWD).unwrap();
+    let p = env.pose().unwrap();
+    assert!(p.x <= 2.0 - 0.28 + 1e-3, "went into the wall: {p:?}");
+    assert!(p.x > 1.5 + 0.2, "stopped too early: {p:?}");
+    assert!(s.info.step_contacts >= 1);
+    assert_eq!(s.info.collisions, 1);
+    // Ground truth: rapier sees no penetration at the final pose.
+    let ctx = env.context().clone();
+    let physics = ctx.physics();
+    assert!(!physics.collides_at(p).unwrap());
+    // Pushing on does not pass the wall.
+    for _ in 0..5 {
+        env.step(&FWD).unwrap();
+    }
+    let q = env.pose().unwrap();
+    assert!(q.x <= 2.0 - 0.28 + 1e-3 && !physics.collides_at(q).unwrap());
+    assert_eq!(env.info().unwrap().collisions, 6);
+}
+
+#[test]
+fn sliding_moves_along_the_wall() {
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Slide);
+    env.set_pose(RobotPose::new(1.65, 0.0, std::f32::consts::FRAC_PI_4))
+        .unwrap();
+    let s = env.step(&FWD).unwrap();
+    let p = env.pose().unwrap();
+    assert!(s.info.step_contacts >= 1);
+    assert!(p.x <= 2.0 - 0.28 + 1e-3, "{p:?}");
+    // Sliding keeps the tangential part: more y progress than a blocked move would make.
+    assert!(
+        p.y > 0.25 * std::f32::consts::FRAC_PI_4.sin() * 0.9,
+        "{p:?}"
+    );
+    let mut blocked = room_env(ActionMode::Discrete, CollisionMode::Block);
+    blocked
+        .set_pose(RobotPose::new(1.65, 0.0, std::f32::consts::FRAC_PI_4))
+        .unwrap();
+    blocked.step(&FWD).unwrap();
+    assert!(blocked.pose().unwrap().y < p.y - 0.05);
+}
+
+#[test]
+fn stop_near_the_goal_succeeds_and_far_fails() {
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    // 0.5 m from the chest's +X face (x = -2.5).
+    env.set_pose(RobotPose::new(-2.0, 0.0, 0.0)).unwrap();
+    assert!((env.info().unwrap().distance_to_goal_m - 0.5).abs() < 0.02);
+    let s = env.step(&STOP).unwrap();
+    assert!(s.terminated && !s.truncated && s.info.success);
+    assert!((s.reward - (2.5 - 0.01)).abs() < 1e-6);
+    assert!(matches!(
+        env.step(&FWD),
+        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
+    ));
+
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    // 1.2 m from the surface: outside the 1.0 m success distance.
+    env.set_pose(RobotPose::new(-1.3, 0.0, 0.0)).unwrap();
+    let s = env.step(&STOP).unwrap();
+    assert!(s.terminated && !s.info.success);
+    assert!((s.reward + 0.01).abs() < 1e-6);
+}
+
+#[test]
+fn reward_sums_to_geodesic_progress() {
+    let mut spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+    spec.reward.time_penalty = 0.0;
+    spec.reward.collision_penalty = 0.0;
+    spec.reward.success_bonus = 0.0;
+    let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    let opts = ResetOptions {
+        goal: Some("the chest".into()),
+        ..Default::default()
+    };
+    env.reset(Some(3), &opts).unwrap();
+    env.set_pose(RobotPose::new(1.0, 0.5, std::f32::consts::PI))
+        .unwrap();
+    let start = env.info().unwrap().geodesic_distance_m.unwrap();
+    // Open floor: the geodesic distance is the straight distance to the region (chest face at
+    // x = -2.5 plus 1 m), up to grid discretisation.
+    let straight = 1.0 - (-2.5 + 1.0);
+    assert!((start - straight).abs() < 0.25, "{start} vs {straight}");
+    let mut total = 0.0f64;
+    for a in [FWD, FWD, LEFT, FWD, RIGHT, RIGHT, FWD, FWD, FWD] {
+        total += f64::from(env.step(&a).unwrap().reward);
+    }
+    let end = env.info().unwrap().geodesic_distance_m.unwrap();
+    assert!((total - f64::from(start - end)).abs() < 1e-4);
+    assert!(
+        start - end > 0.5,
+        "moved towards the goal: {start} -> {end}"
+    );
+}
+
+#[test]
+fn observations_are_in_range() {
+    let mut env = apartment_env(0);
+    let (o, info) = env.reset(Some(5), &ResetOptions::default()).unwrap();
+    assert_eq!(o.rgb.len(), 32 * 32 * 3);
+    assert_eq!(o.depth_m.len(), 32 * 32);
+    assert_eq!(o.goal_embedding.len(), 384);
+    assert!(
+        o.depth_m
+            .iter()
+            .all(|d| d.is_finite() && *d >= 0.0 && *d <= 5.0)
+    );
+    assert!(o.depth_m.iter().any(|d| *d > 0.0));
+    assert!(!info.goal_text.is_empty());
+    let label = info.goal_label.replace('_', " ");
+    assert!(
+        info.goal_text.contains(&label) || info.goal_text.starts_with("find the"),
+        "{info:?}"
+    );
+    for s in ["wall", "floor", "ceiling"] {
+        assert_ne!(info.goal_label, s);
+    }
+    // The start is free (rapier) and not already a success.
+    let pose = env.pose().unwrap();
+    assert!(!env.context().physics().collides_at(pose).unwrap());
+    assert!(info.distance_to_goal_m > 1.0);
+}
+
+fn random_rollout(env: &mut NavEnv, seed: u64, steps: usize) -> Vec<String> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut log = Vec::new();
+    let (o, info) = env.reset(Some(seed), &ResetOptions::default()).unwrap();
+    log.push(format!("{:?}{:?}", o, info));
+    for _ in 0..steps {
+        let a = Action::Discrete(DiscreteAction::from_index(rng.random_range(1..4)).unwrap());
+        let s = env.step(&a).unwrap();
+        log.push(format!(
+            "{:?}{}{:?}",
+            s.observation,
+            s.reward.to_bits(),
+            s.info
+        ));
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    log
+}
+
+#[test]
+fn same_seed_is_bit_identical() {
+    let a = random_rollout(&mut apartment_env(0), 11, 25);
+    let b = random_rollout(&mut apartment_env(99), 11, 25);
+    assert_eq!(a, b);
+    let c = random_rollout(&mut apartment_env(0), 12, 25);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn vec_env_equals_n_single_envs() {
+    let (mut spec, ctx) = apartment();
+    spec.max_episode_steps = 6;
+    let n = 3;
+    let enc = Arc::new(HashedGoalEncoder::default());
+    let mut vec = VecEnv::with_context(spec.clone(), ctx.clone(), enc.clone(), n);
+    let mut singles: Vec<NavEnv> = (0..n)
+        .map(|i| NavEnv::with_context(spec.clone().with_seed(i as u64), ctx.clone(), enc.clone()))
+        .collect();
+    let v = vec.reset(Some(40)).unwrap();
+    let hw = 32 * 32;
+    for (i, env) in singles.iter_mut().enumerate() {
+        let (o, info) = env
+            .reset(Some(40 + i as u64), &ResetOptions::default())
+            .unwrap();
+        assert_eq!(&v.rgb[i * hw * 3..(i + 1) * hw * 3], &o.rgb[..]);
+        assert_eq!(&v.depth_m[i * hw..(i + 1) * hw], &o.depth_m[..]);
+        assert_eq!(v.infos[i], info);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut done = vec![false; n];
+    let mut resets = 0;
+    for _ in 0..15 {
+        let actions: Vec<Action> = (0..n)
+            .map(|_| Action::Discrete(DiscreteAction::from_index(rng.random_range(0..4)).unwrap()))
+            .collect();
+        let v = vec.step(&actions).unwrap();
+        for (i, env) in singles.iter_mut().enumerate() {
+            let (o, r, te, tr, info) = if done[i] {
+                resets += 1;
+                let (o, info) = env.reset(None, &ResetOptions::default()).unwrap();
+                (o, 0.0, false, false, info)
+            } else {
+                let s = env.step(&actions[i]).unwrap();
+                (s.observation, s.reward, s.terminated, s.truncated, s.info)
+            };
+            done[i] = te || tr;
+            assert_eq!(&v.rgb[i * hw * 3..(i + 1) * hw * 3], &o.rgb[..]);
+            assert_eq!(&v.depth_m[i * hw..(i + 1) * hw], &o.depth_m[..]);
+            assert_eq!(&v.pose[i * 3..(i + 1) * 3], &o.pose[..]);
+            assert_eq!(v.reward[i].to_bits(), r.to_bits());
+            assert_eq!((v.terminated[i], v.truncated[i]), (te, tr));
+            assert_eq!(v.infos[i], info);
+        }
+    }
+    assert!(resets > 0, "auto-reset was exercised");
+    assert!(matches!(
+        vec.step(&[FWD]),
+        Err(usanet::Error::Env(EnvError::BatchSize { .. }))
+    ));
+}
+
+#[test]
+fn bad_actions_are_typed_errors() {
+    let mut env = room_env(ActionMode::Continuous, CollisionMode::Block);
+    let before = env.pose().unwrap();
+    for a in [
+        Action::Velocity {
+            linear_mps: f32::NAN,
+            angular_radps: 0.0,
+            stop: false,
+        },
+        Action::Velocity {
+            linear_mps: 0.5,
+            angular_radps: 0.0,
+            stop: false,
+        },
+        Action::Velocity {
+            linear_mps: 0.0,
+            angular_radps: -2.5,
+            stop: false,
+        },
+        FWD,
+    ] {
+        assert!(
+            matches!(
+                env.step(&a),
+                Err(usanet::Error::Env(EnvError::InvalidAction(_)))
+            ),
+            "{a:?}"
+        );
+    }
+    assert_eq!(
+        env.pose().unwrap(),
+        before,
+        "a rejected action changes nothing"
+    );
+    assert!(DiscreteAction::from_index(7).is_err());
+    let spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+    let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    let mut fresh = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    assert!(matches!(
+        fresh.step(&FWD),
+        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
+    ));
+    let unknown = ResetOptions {
+        goal: Some("go to the spaceship".into()),
+        ..Default::default()
+    };
+    assert!(matches!(
+        fresh.reset(Some(0), &unknown),
+        Err(usanet::Error::Env(EnvError::UnknownGoal { .. }))
+    ));
+}
+
+#[test]
+fn every_shipped_spec_loads() {
+    let specs = EnvSpec::all_in(&EnvSpec::shipped_dir()).unwrap();
+    let ids: Vec<&str> = specs.iter().map(|s| s.id.as_str()).collect();
+    for id in ["LangNav-v0", "LangNavContinuous-v0", "LangNavCustom-v0"] {
+        assert!(ids.contains(&id), "{ids:?}");
+    }
+    for s in &specs {
+        if let Some(p) = &s.scene.path {
+            assert!(p.exists(), "{}: scene {} missing", s.id, p.display());
+        }
+    }
+    let custom = EnvSpec::find("usanet/LangNavCustom-v0", &EnvSpec::shipped_dir()).unwrap();
+    assert!(custom.scene.path.is_none());
+    assert!(matches!(
+        NavEnv::new(custom),
+        Err(usanet::Error::Env(EnvError::MissingScene { .. }))
+    ));
+    // Bad values name the field.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "id = \"x\"\n[motion]\nforward_m = -1.0\n").unwrap();
+    let e = EnvSpec::from_file(&bad).unwrap_err().to_string();
+    assert!(e.contains("motion.forward_m"), "{e}");
+    std::fs::write(&bad, "id = \"x\"\n[sensor]\nwidht = 3\n").unwrap();
+    let e = EnvSpec::from_file(&bad).unwrap_err().to_string();
+    assert!(e.contains("widht"), "{e}");
+}
+
+#[test]
+fn expert_follows_the_grid_plan_to_success() {
+    let mut successes = 0;
+    for seed in 0..3u64 {
+        let mut env = apartment_env(seed);
+        env.reset(Some(seed), &ResetOptions::default()).unwrap();
+        let ctx = env.context().clone();
+        let planner = ctx.grid_planner(env.spec()).unwrap();
+        let mut ok = false;
+        for _ in 0..300 {
+            let info = env.info().unwrap().clone();
+            let at_goal = info.distance_to_goal_m <= 1.0;
+            let path = env.plan(&planner).unwrap();
+            let a = expert_action(
+                ActionMode::Discrete,
+                &env.spec().motion,
+                env.pose().unwrap(),
+                &path,
+                at_goal,
+            );
+            let s = env.step(&a).unwrap();
+            if s.terminated || s.truncated {
+                ok = s.info.success;
+                break;
+            }
+        }
+        successes += usize::from(ok);
+    }
+    assert!(successes >= 2, "expert succeeded {successes}/3");
+}
+
+#[test]
+fn custom_scene_from_real_assets() {
+    let candidates = [
+        "habitat-sim/data/test_assets/scenes/simple_room.glb",
+        "webxr-samples/media/gltf/garage/garage.gltf",
+        "webxr-samples/media/gltf/home-theater/home-theater.gltf",
+    ];
+    let mut stepped = 0;
+    for rel in candidates {
+        let Some(path) = crate::common::real_scene(rel) else {
+            continue;
+        };
+        let mut spec = EnvSpec::find("LangNavCustom-v0", &EnvSpec::shipped_dir())
+            .unwrap()
+            .with_scene(path, None);
+        spec.sensor.width = 16;
+        spec.sensor.height = 16;
+        let ctx = SceneContext::from_spec(&spec).unwrap();
+        eprintln!("{rel}: goal labels {:?}", ctx.labels());
+        let mut env =
+            NavEnv::with_context(spec, ctx.clone(), Arc::new(HashedGoalEncoder::default()));
+        match env.reset(Some(0), &ResetOptions::default()) {
+            Ok((o, _)) => {
+                assert!(o.depth_m.iter().all(|d| d.is_finite() && *d >= 0.0));
+                for _ in 0..5 {
+                    env.step(&FWD).unwrap();
+                    let p = env.pose().unwrap();
+                    assert!(!ctx.physics().collides_at(p).unwrap(), "{rel}: {p:?}");
+                }
+                stepped += 1;
+            }
+            // One merged mesh (a whole room as one object) leaves no start outside the goal
+            // region: a typed error, not a panic.
+            Err(usanet::Error::Env(EnvError::NoStart { .. } | EnvError::UnknownGoal { .. })) => {
+                eprintln!("{rel}: no goal episode possible (merged mesh)");
+            }
+            Err(e) => panic!("{rel}: {e}"),
+        }
+    }
+    eprintln!("stepped in {stepped} real scenes");
+}
