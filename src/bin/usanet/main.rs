@@ -1,5 +1,6 @@
 //! The `usanet` command-line tool.
 
+mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
 mod sensor_cmd;
@@ -23,6 +24,8 @@ enum Command {
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
+    /// Run a policy in an environment: success, SPL, collision rate (JSON).
+    Rollout(rollout_cmd::RolloutArgs),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
     Bias(sensor_cmd::BiasArgs),
 }
@@ -32,6 +35,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Scene(c) => scene_cmd::run(c),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
+        Command::Rollout(args) => rollout_cmd::run(args),
     }
 }
 
