@@ -1,0 +1,332 @@
+//! `usanet._native`: the Rust side of the Python package (envs and the vector env). The
+//! gymnasium classes live in the pure-Python package `usanet` on top.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use usanet::env::{
+    Action, ActionMode, DiscreteAction, EnvError, EnvSpec, NavEnv, Observation, ResetOptions,
+    StepInfo, VecEnv, VecStep,
+};
+
+create_exception!(_native, UsanetError, PyException, "Base of every usanet error.");
+create_exception!(_native, SpecError, UsanetError, "An env spec is missing or invalid.");
+create_exception!(_native, SceneError, UsanetError, "A scene could not be loaded or built.");
+create_exception!(_native, InvalidActionError, UsanetError, "An action is NaN, out of range, of the wrong mode or shape.");
+create_exception!(_native, GoalError, UsanetError, "A goal text names no object of the scene.");
+create_exception!(_native, ResetNeededError, UsanetError, "step() before reset() or after the episode ended.");
+create_exception!(_native, InternalError, UsanetError, "A bug in usanet (a Rust panic, caught).");
+
+fn to_py(e: usanet::Error) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        usanet::Error::Env(env) => match env {
+            EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => {
+                InvalidActionError::new_err(msg)
+            }
+            EnvError::NeedsReset(_) => ResetNeededError::new_err(msg),
+            EnvError::UnknownGoal { .. } | EnvError::NoStart { .. } => GoalError::new_err(msg),
+            EnvError::MissingScene { .. } => SceneError::new_err(msg),
+            _ => SpecError::new_err(msg),
+        },
+        usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {
+            SceneError::new_err(msg)
+        }
+        _ => UsanetError::new_err(msg),
+    }
+}
+
+/// Runs `f` without the GIL, turning errors and panics into Python exceptions.
+fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send) -> PyResult<T> {
+    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
+        .map_err(|p| {
+            let what = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            InternalError::new_err(format!("internal error (Rust panic): {what}"))
+        })?
+        .map_err(to_py)
+}
+
+fn load_spec(
+    spec_path: PathBuf,
+    scene: Option<PathBuf>,
+    scene_name: Option<String>,
+    width: Option<u32>,
+    height: Option<u32>,
+    max_episode_steps: Option<u32>,
+) -> usanet::Result<EnvSpec> {
+    let mut spec = EnvSpec::from_file(&spec_path)?;
+    if let Some(s) = scene {
+        spec = spec.with_scene(s, scene_name);
+    }
+    if let Some(w) = width {
+        spec.sensor.width = w;
+    }
+    if let Some(h) = height {
+        spec.sensor.height = h;
+    }
+    if let Some(m) = max_episode_steps {
+        spec.max_episode_steps = m;
+    }
+    spec.validate()?;
+    Ok(spec)
+}
+
+fn obs_dict<'py>(py: Python<'py>, o: Observation) -> PyResult<Bound<'py, PyDict>> {
+    let (h, w) = (o.height as usize, o.width as usize);
+    let d = PyDict::new(py);
+    d.set_item("rgb", PyArray1::from_vec(py, o.rgb).reshape([h, w, 3])?)?;
+    d.set_item("depth", PyArray1::from_vec(py, o.depth_m).reshape([h, w, 1])?)?;
+    d.set_item("pose", PyArray1::from_vec(py, o.pose.to_vec()))?;
+    d.set_item("goal", PyArray1::from_vec(py, o.goal_embedding))?;
+    Ok(d)
+}
+
+fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("goal_text", &i.goal_text)?;
+    d.set_item("goal_label", &i.goal_label)?;
+    d.set_item("geodesic_distance", i.geodesic_distance_m.map(f64::from))?;
+    d.set_item("start_geodesic_distance", f64::from(i.start_geodesic_m))?;
+    d.set_item("distance_to_goal", f64::from(i.distance_to_goal_m))?;
+    d.set_item("collisions", i.collisions)?;
+    d.set_item("contacts", i.contacts)?;
+    d.set_item("step_contacts", i.step_contacts)?;
+    d.set_item("success", i.success)?;
+    d.set_item("episode_step", i.episode_step)?;
+    d.set_item("path_length", f64::from(i.path_length_m))?;
+    Ok(d)
+}
+
+fn velocity(a: [f32; 3]) -> Action {
+    Action::Velocity {
+        linear_mps: a[0],
+        angular_radps: a[1],
+        stop: a[2] >= 0.5,
+    }
+}
+
+fn discrete(a: i64) -> usanet::Result<Action> {
+    Ok(Action::Discrete(DiscreteAction::from_index(a)?))
+}
+
+/// One environment (see `usanet.LangNavEnv` for the gymnasium class).
+#[pyclass(module = "usanet._native")]
+struct NativeEnv {
+    env: NavEnv,
+}
+
+#[pymethods]
+impl NativeEnv {
+    #[new]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None))]
+    fn new(
+        py: Python<'_>,
+        spec_path: PathBuf,
+        scene: Option<PathBuf>,
+        scene_name: Option<String>,
+        width: Option<u32>,
+        height: Option<u32>,
+        max_episode_steps: Option<u32>,
+    ) -> PyResult<Self> {
+        let env = guarded(py, || {
+            NavEnv::new(load_spec(spec_path, scene, scene_name, width, height, max_episode_steps)?)
+        })?;
+        Ok(Self { env })
+    }
+
+    /// `(width, height, embedding_dim, action_mode, max_linear, max_angular, max_depth,
+    /// max_episode_steps, id)`.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        spec_dict(py, self.env.spec(), self.env.embedding_dim())
+    }
+
+    #[pyo3(signature = (seed=None, goal=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        goal: Option<String>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let env = &mut self.env;
+        let opts = ResetOptions {
+            goal,
+            goal_label: None,
+        };
+        let (o, i) = guarded(py, || env.reset(seed, &opts))?;
+        Ok((obs_dict(py, o)?, info_dict(py, &i)?))
+    }
+
+    /// Discrete step: 0 stop, 1 forward, 2 left, 3 right.
+    fn step_discrete<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<Bound<'py, PyAny>> {
+        let env = &mut self.env;
+        let s = guarded(py, || env.step(&discrete(action)?))?;
+        step_tuple(py, s)
+    }
+
+    /// Continuous step: `[linear_mps, angular_radps, stop (>= 0.5)]`.
+    fn step_velocity<'py>(&mut self, py: Python<'py>, action: [f32; 3]) -> PyResult<Bound<'py, PyAny>> {
+        let env = &mut self.env;
+        let s = guarded(py, || env.step(&velocity(action)))?;
+        step_tuple(py, s)
+    }
+}
+
+fn step_tuple<'py>(py: Python<'py>, s: usanet::env::StepResult) -> PyResult<Bound<'py, PyAny>> {
+    let t = (
+        obs_dict(py, s.observation)?,
+        f64::from(s.reward),
+        s.terminated,
+        s.truncated,
+        info_dict(py, &s.info)?,
+    );
+    Ok(t.into_pyobject(py)?.into_any())
+}
+
+fn spec_dict<'py>(py: Python<'py>, spec: &EnvSpec, dim: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("id", &spec.id)?;
+    d.set_item("width", spec.sensor.width)?;
+    d.set_item("height", spec.sensor.height)?;
+    d.set_item("embedding_dim", dim)?;
+    d.set_item(
+        "action_mode",
+        match spec.action_mode {
+            ActionMode::Discrete => "discrete",
+            ActionMode::Continuous => "continuous",
+        },
+    )?;
+    d.set_item("max_linear", spec.motion.max_linear_mps)?;
+    d.set_item("max_angular", spec.motion.max_angular_radps)?;
+    d.set_item("max_depth", spec.sensor.max_depth_m)?;
+    d.set_item("max_episode_steps", spec.max_episode_steps)?;
+    Ok(d)
+}
+
+/// N environments stepped in parallel in Rust (auto-reset NEXT_STEP).
+#[pyclass(module = "usanet._native")]
+struct NativeVecEnv {
+    env: VecEnv,
+    spec: EnvSpec,
+}
+
+fn batch<'py>(py: Python<'py>, v: VecStep, spec: &EnvSpec, n: usize) -> PyResult<Bound<'py, PyAny>> {
+    let (h, w) = (spec.sensor.height as usize, spec.sensor.width as usize);
+    let d = PyDict::new(py);
+    let dim = if n > 0 { v.goal_embedding.len() / n } else { 0 };
+    d.set_item("rgb", PyArray1::from_vec(py, v.rgb).reshape([n, h, w, 3])?)?;
+    d.set_item("depth", PyArray1::from_vec(py, v.depth_m).reshape([n, h, w, 1])?)?;
+    d.set_item("pose", PyArray1::from_vec(py, v.pose).reshape([n, 3])?)?;
+    d.set_item("goal", PyArray1::from_vec(py, v.goal_embedding).reshape([n, dim])?)?;
+    let infos = PyList::empty(py);
+    for i in &v.infos {
+        infos.append(info_dict(py, i)?)?;
+    }
+    let rewards: Vec<f64> = v.reward.iter().map(|r| f64::from(*r)).collect();
+    let t = (
+        d,
+        PyArray1::from_vec(py, rewards),
+        PyArray1::from_vec(py, v.terminated),
+        PyArray1::from_vec(py, v.truncated),
+        infos,
+    );
+    Ok(t.into_pyobject(py)?.into_any())
+}
+
+#[pymethods]
+impl NativeVecEnv {
+    #[new]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None))]
+    fn new(
+        py: Python<'_>,
+        spec_path: PathBuf,
+        num_envs: usize,
+        scene: Option<PathBuf>,
+        scene_name: Option<String>,
+        width: Option<u32>,
+        height: Option<u32>,
+        max_episode_steps: Option<u32>,
+    ) -> PyResult<Self> {
+        let (env, spec) = guarded(py, || {
+            let spec = load_spec(spec_path, scene, scene_name, width, height, max_episode_steps)?;
+            Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
+        })?;
+        Ok(Self { env, spec })
+    }
+
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dim = self.env.envs().first().map_or(0, NavEnv::embedding_dim);
+        spec_dict(py, &self.spec, dim)
+    }
+
+    /// `(obs, rewards, terminated, truncated, infos)` with zero rewards.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.env.len();
+        let env = &mut self.env;
+        let v = guarded(py, || env.reset(seed))?;
+        batch(py, v, &self.spec, n)
+    }
+
+    fn step_discrete<'py>(&mut self, py: Python<'py>, actions: Vec<i64>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.env.len();
+        let env = &mut self.env;
+        let v = guarded(py, || {
+            let a = actions
+                .iter()
+                .map(|&a| discrete(a))
+                .collect::<usanet::Result<Vec<_>>>()?;
+            env.step(&a)
+        })?;
+        batch(py, v, &self.spec, n)
+    }
+
+    fn step_velocity<'py>(&mut self, py: Python<'py>, actions: Vec<[f32; 3]>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.env.len();
+        let env = &mut self.env;
+        let v = guarded(py, || {
+            let a: Vec<Action> = actions.iter().map(|&a| velocity(a)).collect();
+            env.step(&a)
+        })?;
+        batch(py, v, &self.spec, n)
+    }
+}
+
+/// The directory of the env specs compiled into this build.
+#[pyfunction]
+fn shipped_envs_dir() -> PathBuf {
+    EnvSpec::shipped_dir()
+}
+
+/// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
+    guarded(py, || -> usanet::Result<()> { panic!("deliberate test panic") })
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("UsanetError", py.get_type::<UsanetError>())?;
+    m.add("SpecError", py.get_type::<SpecError>())?;
+    m.add("SceneError", py.get_type::<SceneError>())?;
+    m.add("InvalidActionError", py.get_type::<InvalidActionError>())?;
+    m.add("GoalError", py.get_type::<GoalError>())?;
+    m.add("ResetNeededError", py.get_type::<ResetNeededError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add_class::<NativeEnv>()?;
+    m.add_class::<NativeVecEnv>()?;
+    m.add_function(wrap_pyfunction!(shipped_envs_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,116 @@
+"""gymnasium conformance, determinism, the vector env and errors, on every registered id."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import usanet
+
+HERE_SIZE = {"width": 32, "height": 32}
+
+
+def make(env_id, **kw):
+    if env_id.endswith("LangNavCustom-v0"):
+        kw.setdefault("scene", str(usanet.envs_dir().parent / "assets/kitchen/kitchen_2.scene_dataset_config.json"))
+    return gym.make(env_id, **HERE_SIZE, **kw)
+
+
+def test_import_version_and_error_tree():
+    assert usanet.__version__
+    for e in (usanet.SpecError, usanet.SceneError, usanet.InvalidActionError, usanet.GoalError,
+              usanet.ResetNeededError, usanet.InternalError):
+        assert issubclass(e, usanet.UsanetError)
+    assert set(usanet.ENV_IDS) >= {"usanet/LangNav-v0", "usanet/LangNavContinuous-v0", "usanet/LangNavCustom-v0"}
+
+
+def test_rust_panic_is_an_exception():
+    with pytest.raises(usanet.InternalError, match="panic"):
+        usanet._native._panic_for_tests()
+
+
+@pytest.mark.parametrize("env_id", sorted(usanet.ENV_IDS))
+def test_check_env(env_id):
+    env = make(env_id)
+    check_env(env.unwrapped, skip_render_check=False)
+    env.close()
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", sorted(usanet.ENV_IDS))
+def test_same_seed_rollouts_identical(env_id):
+    def rollout():
+        env = make(env_id)
+        env.action_space.seed(3)
+        obs, info = env.reset(seed=42)
+        log = [(obs, info)]
+        for _ in range(15):
+            out = env.step(env.action_space.sample())
+            log.append(out)
+            assert type(out[1]) is float and type(out[2]) is bool and type(out[3]) is bool
+            if out[2] or out[3]:
+                break
+        return log
+
+    a, b = rollout(), rollout()
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert gym.utils.env_checker.data_equivalence(x, y, exact=True)
+
+
+@pytest.mark.parametrize("env_id", ["usanet/LangNav-v0", "usanet/LangNavContinuous-v0"])
+def test_vector_env_equals_single_envs(env_id):
+    n = 3
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                       **HERE_SIZE, max_episode_steps=5)
+    assert isinstance(vec.unwrapped if hasattr(vec, "unwrapped") else vec, usanet.LangNavVectorEnv)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **HERE_SIZE, max_episode_steps=5)
+                                     for _ in range(n)])
+    o1, _ = vec.reset(seed=7)
+    o2, _ = sync.reset(seed=7)
+    for k in o1:
+        np.testing.assert_array_equal(o1[k], o2[k])
+    sync.action_space.seed(1)
+    for _ in range(12):
+        a = sync.action_space.sample()
+        r1 = vec.step(a)
+        r2 = sync.step(a)
+        for k in r1[0]:
+            np.testing.assert_array_equal(r1[0][k], r2[0][k])
+        np.testing.assert_array_equal(r1[1], r2[1])
+        np.testing.assert_array_equal(r1[2], r2[2])
+        np.testing.assert_array_equal(r1[3], r2[3])
+    vec.close()
+    sync.close()
+
+
+def test_bad_actions_raise():
+    env = make("usanet/LangNavContinuous-v0")
+    env.reset(seed=0)
+    for bad in ([np.nan, 0, 0], [0.5, 0, 0], [0, -3.0, 0], [0.1, 0.1], [[0.1, 0.1, 0]]):
+        with pytest.raises(usanet.InvalidActionError):
+            env.unwrapped.step(np.array(bad, dtype=np.float32))
+    d = make("usanet/LangNav-v0")
+    d.reset(seed=0)
+    for bad in (7, -1, 1.5, [1, 2]):
+        with pytest.raises(usanet.InvalidActionError):
+            d.unwrapped.step(bad)
+    with pytest.raises(usanet.GoalError):
+        d.reset(seed=0, options={"goal": "go to the spaceship"})
+    fresh = usanet.LangNavEnv("LangNav-v0", **HERE_SIZE)
+    with pytest.raises(usanet.ResetNeededError):
+        fresh.step(1)
+    with pytest.raises(usanet.SceneError):
+        usanet.LangNavEnv("LangNavCustom-v0")
+    with pytest.raises(usanet.SpecError):
+        usanet.LangNavEnv("NoSuchEnv-v0")
+
+
+def test_fresh_arrays_and_goal_text_in_info():
+    env = make("usanet/LangNav-v0", render_mode="rgb_array")
+    o1, info = env.reset(seed=1)
+    assert isinstance(info["goal_text"], str) and info["goal_text"]
+    o2, *_ = env.step(2)
+    assert not np.shares_memory(o1["rgb"], o2["rgb"])
+    assert o1["depth"].dtype == np.float32 and np.isfinite(o1["depth"]).all()
+    assert env.render().shape == (32, 32, 3)

@@ -1,0 +1,99 @@
+"""The gymnasium ``VectorEnv`` over the Rust ``VecEnv`` (envs stepped in parallel in Rust)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from usanet import _native
+from usanet._native import InvalidActionError
+from usanet.env import check_action, make_spaces, spec_path
+
+_INFO_KEYS = (
+    "goal_text",
+    "goal_label",
+    "geodesic_distance",
+    "start_geodesic_distance",
+    "distance_to_goal",
+    "collisions",
+    "contacts",
+    "step_contacts",
+    "success",
+    "episode_step",
+    "path_length",
+)
+
+
+class LangNavVectorEnv(VectorEnv):
+    """``num_envs`` :class:`usanet.LangNavEnv` s stepped in parallel in Rust (rayon), one
+    batched buffer per observation key, autoreset ``NEXT_STEP``; env ``i`` is seeded
+    ``seed + i``, so it equals a ``SyncVectorEnv`` of single envs."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        env_id: str = "LangNav-v0",
+        scene: Optional[str] = None,
+        scene_name: Optional[str] = None,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        render_mode: Optional[str] = None,
+        max_episode_steps: Optional[int] = None,
+        **_: object,
+    ) -> None:
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self._native = _native.NativeVecEnv(
+            str(spec_path(env_id)),
+            num_envs,
+            scene=None if scene is None else str(scene),
+            scene_name=scene_name,
+            width=width,
+            height=height,
+            max_episode_steps=max_episode_steps,
+        )
+        cfg = self._native.config()
+        self.single_action_space, self.single_observation_space = make_spaces(cfg)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self._discrete = cfg["action_mode"] == "discrete"
+
+    def _infos(self, infos: list) -> dict:
+        out: dict = {}
+        for k in _INFO_KEYS:
+            vals = [i[k] for i in infos]
+            arr = np.array(vals, dtype=object if k.startswith("goal_") or k == "geodesic_distance" else None)
+            out[k] = arr
+            out["_" + k] = np.ones(self.num_envs, dtype=bool)
+        return out
+
+    def reset(self, *, seed=None, options=None):
+        if isinstance(seed, (list, tuple)):
+            seed = seed[0]
+        super().reset(seed=seed)
+        obs, _, _, _, infos = self._native.reset(seed=seed)
+        return obs, self._infos(infos)
+
+    def step(self, actions):
+        if self._discrete:
+            a = np.asarray(actions)
+            if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
+                raise InvalidActionError(
+                    f"expected {self.num_envs} integer actions, got shape {a.shape} dtype {a.dtype}"
+                )
+            out = self._native.step_discrete([int(x) for x in a])
+        else:
+            a = np.asarray(actions)
+            if a.shape != (self.num_envs, 3):
+                raise InvalidActionError(f"expected actions of shape ({self.num_envs}, 3), got {a.shape}")
+            out = self._native.step_velocity([check_action(self.single_action_space, x) for x in a])
+        obs, rewards, terminated, truncated, infos = out
+        return obs, rewards, terminated, truncated, self._infos(infos)
+
+    def close_extras(self, **kwargs) -> None:
+        pass
