@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::embed::EmbedError;
 use crate::env::EnvError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -28,6 +29,9 @@ pub enum Error {
     /// A plan could not be made.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A text encoder could not be loaded, fetched or run.
+    #[error(transparent)]
+    Embed(#[from] EmbedError),
 }
 
 /// `Result` with the crate [`Error`].

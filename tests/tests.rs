@@ -1,7 +1,9 @@
 //! Integration tests, compiled as one binary: one module per area.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod cli;
 mod common;
+mod embed;
 mod env;
 mod grid;
 mod physics;

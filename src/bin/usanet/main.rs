@@ -1,5 +1,7 @@
 //! The `usanet` command-line tool.
 
+mod capture_cmd;
+mod embed_cmd;
 mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
@@ -21,6 +23,8 @@ enum Command {
     /// Inspect and generate scenes.
     #[command(subcommand)]
     Scene(scene_cmd::SceneCommand),
+    /// Scan a scene and write an RGB-D + semantic dataset.
+    Capture(capture_cmd::CaptureArgs),
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
@@ -28,13 +32,20 @@ enum Command {
     Rollout(rollout_cmd::RolloutArgs),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
     Bias(sensor_cmd::BiasArgs),
+    /// Embed texts with the text encoder, or rank labels against a query.
+    Embed(embed_cmd::EmbedArgs),
+    /// Manage model files (`usanet models fetch`).
+    Models(embed_cmd::ModelsArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(c) => scene_cmd::run(c),
+        Command::Capture(args) => capture_cmd::run(args),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
+        Command::Embed(args) => embed_cmd::run_embed(args),
+        Command::Models(args) => embed_cmd::run_models(args),
         Command::Rollout(args) => rollout_cmd::run(args),
     }
 }
