@@ -3,12 +3,8 @@
 //!
 //! Run with: `cargo bench --bench env` (throughput is reported as elements = env steps).
 
-use std::sync::Arc;
-
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use usanet::env::{
-    Action, DiscreteAction, EnvSpec, HashedGoalEncoder, NavEnv, ResetOptions, SceneContext, VecEnv,
-};
+use usanet::env::{Action, DiscreteAction, EnvSpec, NavEnv, ResetOptions, SceneContext, VecEnv};
 
 fn action(k: usize) -> Action {
     // Forward, forward, left: never stops, so episodes run to truncation.
@@ -28,7 +24,7 @@ fn bench_env(c: &mut Criterion) {
         eprintln!("SKIPPED: the apartment scene did not load");
         return;
     };
-    let enc = Arc::new(HashedGoalEncoder::default());
+    let enc = usanet::env::default_encoder().unwrap();
     let mut group = c.benchmark_group("env_128x128");
     group.sample_size(10);
     group.measurement_time(std::time::Duration::from_secs(4));

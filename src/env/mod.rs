@@ -22,7 +22,7 @@ mod vec_env;
 
 pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::context::SceneContext;
-pub use self::encoder::{GoalEncoder, HashedGoalEncoder};
+pub use self::encoder::default_encoder;
 pub use self::error::EnvError;
 pub use self::expert::expert_action;
 pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};

@@ -6,6 +6,7 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::Result;
+use crate::embed::Embedder;
 use crate::grid::Cell;
 use crate::math::Vec2;
 use crate::physics::RobotPose;
@@ -14,7 +15,7 @@ use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
 
 use super::action::Action;
 use super::context::SceneContext;
-use super::encoder::{GoalEncoder, HashedGoalEncoder};
+use super::encoder::default_encoder;
 use super::error::EnvError;
 use super::goal::{GoalClass, ResetOptions};
 use super::motion::apply_motion;
@@ -58,7 +59,7 @@ struct Episode {
 pub struct NavEnv {
     spec: EnvSpec,
     ctx: Arc<SceneContext>,
-    encoder: Arc<dyn GoalEncoder>,
+    encoder: Arc<dyn Embedder>,
     intrinsics: Intrinsics,
     rng: ChaCha8Rng,
     episode: Option<Episode>,
@@ -74,27 +75,19 @@ impl std::fmt::Debug for NavEnv {
 }
 
 impl NavEnv {
-    /// Loads the spec's scene and builds an env with the default [`HashedGoalEncoder`].
+    /// Loads the spec's scene and builds an env with the [`default_encoder`].
     ///
     /// # Errors
     /// Spec, scene and physics errors.
     pub fn new(spec: EnvSpec) -> Result<Self> {
         spec.validate()?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(
-            spec,
-            ctx,
-            Arc::new(HashedGoalEncoder::default()),
-        ))
+        Ok(Self::with_context(spec, ctx, default_encoder()?))
     }
 
     /// An env over a shared scene context and encoder (the spec must be the one the context
     /// was built from).
-    pub fn with_context(
-        spec: EnvSpec,
-        ctx: Arc<SceneContext>,
-        encoder: Arc<dyn GoalEncoder>,
-    ) -> Self {
+    pub fn with_context(spec: EnvSpec, ctx: Arc<SceneContext>, encoder: Arc<dyn Embedder>) -> Self {
         let intrinsics = Intrinsics::d435(spec.sensor.width, spec.sensor.height);
         let rng = ChaCha8Rng::seed_from_u64(spec.seed);
         Self {
@@ -199,7 +192,7 @@ impl NavEnv {
         let noise = NoiseModel::new(
             NoiseConfig::preset(&self.spec.sensor.noise)?.with_seed(self.rng.next_u64()),
         )?;
-        let embedding = self.encoder.encode(&goal_text);
+        let embedding = self.encoder.embed(&goal_text)?;
         let p = Vec2::new(pose.x, pose.y);
         let geodesic = ctx.geodesic_m(&goal.field, p);
         let info = StepInfo {

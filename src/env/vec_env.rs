@@ -5,10 +5,11 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::Result;
+use crate::embed::Embedder;
 
 use super::action::Action;
 use super::context::SceneContext;
-use super::encoder::{GoalEncoder, HashedGoalEncoder};
+use super::encoder::default_encoder;
 use super::error::EnvError;
 use super::goal::ResetOptions;
 use super::nav_env::NavEnv;
@@ -96,19 +97,14 @@ impl VecEnv {
     pub fn new(spec: EnvSpec, n: usize) -> Result<Self> {
         spec.validate()?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(
-            spec,
-            ctx,
-            Arc::new(HashedGoalEncoder::default()),
-            n,
-        ))
+        Ok(Self::with_context(spec, ctx, default_encoder()?, n))
     }
 
     /// `n` envs over a shared context and encoder.
     pub fn with_context(
         spec: EnvSpec,
         ctx: Arc<SceneContext>,
-        encoder: Arc<dyn GoalEncoder>,
+        encoder: Arc<dyn Embedder>,
         n: usize,
     ) -> Self {
         let envs = (0..n)

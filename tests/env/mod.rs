@@ -6,8 +6,8 @@ use std::sync::{Arc, OnceLock};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usanet::env::{
-    Action, ActionMode, CollisionMode, DiscreteAction, EnvError, EnvSpec, HashedGoalEncoder,
-    NavEnv, ResetOptions, SceneContext, VecEnv, expert_action,
+    Action, ActionMode, CollisionMode, DiscreteAction, EnvError, EnvSpec, NavEnv, ResetOptions,
+    SceneContext, VecEnv, expert_action,
 };
 use usanet::math::Vec3;
 use usanet::physics::RobotPose;
@@ -67,7 +67,7 @@ fn room_spec(mode: ActionMode, collision: CollisionMode) -> EnvSpec {
 fn room_env(mode: ActionMode, collision: CollisionMode) -> NavEnv {
     let spec = room_spec(mode, collision);
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();
-    let mut env = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
     let opts = ResetOptions {
         goal: Some("go to the chest".into()),
         ..Default::default()
@@ -93,7 +93,7 @@ fn apartment_env(seed: u64) -> NavEnv {
     NavEnv::with_context(
         spec.with_seed(seed),
         ctx,
-        Arc::new(HashedGoalEncoder::default()),
+        usanet::env::default_encoder().unwrap(),
     )
 }
 
@@ -210,7 +210,7 @@ fn reward_sums_to_geodesic_progress() {
     spec.reward.collision_penalty = 0.0;
     spec.reward.success_bonus = 0.0;
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();
-    let mut env = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
     let opts = ResetOptions {
         goal: Some("the chest".into()),
         ..Default::default()
@@ -298,7 +298,7 @@ fn vec_env_equals_n_single_envs() {
     let (mut spec, ctx) = apartment();
     spec.max_episode_steps = 6;
     let n = 3;
-    let enc = Arc::new(HashedGoalEncoder::default());
+    let enc = usanet::env::default_encoder().unwrap();
     let mut vec = VecEnv::with_context(spec.clone(), ctx.clone(), enc.clone(), n);
     let mut singles: Vec<NavEnv> = (0..n)
         .map(|i| NavEnv::with_context(spec.clone().with_seed(i as u64), ctx.clone(), enc.clone()))
@@ -384,7 +384,7 @@ fn bad_actions_are_typed_errors() {
     assert!(DiscreteAction::from_index(7).is_err());
     let spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();
-    let mut fresh = NavEnv::with_context(spec, ctx, Arc::new(HashedGoalEncoder::default()));
+    let mut fresh = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
     assert!(matches!(
         fresh.step(&FWD),
         Err(usanet::Error::Env(EnvError::NeedsReset(_)))
@@ -479,7 +479,7 @@ fn custom_scene_from_real_assets() {
         let ctx = SceneContext::from_spec(&spec).unwrap();
         eprintln!("{rel}: goal labels {:?}", ctx.labels());
         let mut env =
-            NavEnv::with_context(spec, ctx.clone(), Arc::new(HashedGoalEncoder::default()));
+            NavEnv::with_context(spec, ctx.clone(), usanet::env::default_encoder().unwrap());
         match env.reset(Some(0), &ResetOptions::default()) {
             Ok((o, _)) => {
                 assert!(o.depth_m.iter().all(|d| d.is_finite() && *d >= 0.0));
