@@ -24,7 +24,10 @@ fn bench_env(c: &mut Criterion) {
         eprintln!("SKIPPED: the apartment scene did not load");
         return;
     };
-    let enc = usanet::env::default_encoder().unwrap();
+    let Ok(enc) = usanet::env::default_encoder() else {
+        eprintln!("SKIPPED: no encoder");
+        return;
+    };
     let mut group = c.benchmark_group("env_128x128");
     group.sample_size(10);
     group.measurement_time(std::time::Duration::from_secs(4));

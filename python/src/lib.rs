@@ -15,13 +15,48 @@ use usanet::env::{
     StepInfo, VecEnv, VecStep,
 };
 
-create_exception!(_native, UsanetError, PyException, "Base of every usanet error.");
-create_exception!(_native, SpecError, UsanetError, "An env spec is missing or invalid.");
-create_exception!(_native, SceneError, UsanetError, "A scene could not be loaded or built.");
-create_exception!(_native, InvalidActionError, UsanetError, "An action is NaN, out of range, of the wrong mode or shape.");
-create_exception!(_native, GoalError, UsanetError, "A goal text names no object of the scene.");
-create_exception!(_native, ResetNeededError, UsanetError, "step() before reset() or after the episode ended.");
-create_exception!(_native, InternalError, UsanetError, "A bug in usanet (a Rust panic, caught).");
+create_exception!(
+    _native,
+    UsanetError,
+    PyException,
+    "Base of every usanet error."
+);
+create_exception!(
+    _native,
+    SpecError,
+    UsanetError,
+    "An env spec is missing or invalid."
+);
+create_exception!(
+    _native,
+    SceneError,
+    UsanetError,
+    "A scene could not be loaded or built."
+);
+create_exception!(
+    _native,
+    InvalidActionError,
+    UsanetError,
+    "An action is NaN, out of range, of the wrong mode or shape."
+);
+create_exception!(
+    _native,
+    GoalError,
+    UsanetError,
+    "A goal text names no object of the scene."
+);
+create_exception!(
+    _native,
+    ResetNeededError,
+    UsanetError,
+    "step() before reset() or after the episode ended."
+);
+create_exception!(
+    _native,
+    InternalError,
+    UsanetError,
+    "A bug in usanet (a Rust panic, caught)."
+);
 
 fn to_py(e: usanet::Error) -> PyErr {
     let msg = e.to_string();
@@ -85,7 +120,10 @@ fn obs_dict<'py>(py: Python<'py>, o: Observation) -> PyResult<Bound<'py, PyDict>
     let (h, w) = (o.height as usize, o.width as usize);
     let d = PyDict::new(py);
     d.set_item("rgb", PyArray1::from_vec(py, o.rgb).reshape([h, w, 3])?)?;
-    d.set_item("depth", PyArray1::from_vec(py, o.depth_m).reshape([h, w, 1])?)?;
+    d.set_item(
+        "depth",
+        PyArray1::from_vec(py, o.depth_m).reshape([h, w, 1])?,
+    )?;
     d.set_item("pose", PyArray1::from_vec(py, o.pose.to_vec()))?;
     d.set_item("goal", PyArray1::from_vec(py, o.goal_embedding))?;
     Ok(d)
@@ -139,7 +177,14 @@ impl NativeEnv {
         max_episode_steps: Option<u32>,
     ) -> PyResult<Self> {
         let env = guarded(py, || {
-            NavEnv::new(load_spec(spec_path, scene, scene_name, width, height, max_episode_steps)?)
+            NavEnv::new(load_spec(
+                spec_path,
+                scene,
+                scene_name,
+                width,
+                height,
+                max_episode_steps,
+            )?)
         })?;
         Ok(Self { env })
     }
@@ -174,7 +219,11 @@ impl NativeEnv {
     }
 
     /// Continuous step: `[linear_mps, angular_radps, stop (>= 0.5)]`.
-    fn step_velocity<'py>(&mut self, py: Python<'py>, action: [f32; 3]) -> PyResult<Bound<'py, PyAny>> {
+    fn step_velocity<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: [f32; 3],
+    ) -> PyResult<Bound<'py, PyAny>> {
         let env = &mut self.env;
         let s = guarded(py, || env.step(&velocity(action)))?;
         step_tuple(py, s)
@@ -219,14 +268,25 @@ struct NativeVecEnv {
     spec: EnvSpec,
 }
 
-fn batch<'py>(py: Python<'py>, v: VecStep, spec: &EnvSpec, n: usize) -> PyResult<Bound<'py, PyAny>> {
+fn batch<'py>(
+    py: Python<'py>,
+    v: VecStep,
+    spec: &EnvSpec,
+    n: usize,
+) -> PyResult<Bound<'py, PyAny>> {
     let (h, w) = (spec.sensor.height as usize, spec.sensor.width as usize);
     let d = PyDict::new(py);
-    let dim = if n > 0 { v.goal_embedding.len() / n } else { 0 };
+    let dim = v.goal_embedding.len().checked_div(n).unwrap_or(0);
     d.set_item("rgb", PyArray1::from_vec(py, v.rgb).reshape([n, h, w, 3])?)?;
-    d.set_item("depth", PyArray1::from_vec(py, v.depth_m).reshape([n, h, w, 1])?)?;
+    d.set_item(
+        "depth",
+        PyArray1::from_vec(py, v.depth_m).reshape([n, h, w, 1])?,
+    )?;
     d.set_item("pose", PyArray1::from_vec(py, v.pose).reshape([n, 3])?)?;
-    d.set_item("goal", PyArray1::from_vec(py, v.goal_embedding).reshape([n, dim])?)?;
+    d.set_item(
+        "goal",
+        PyArray1::from_vec(py, v.goal_embedding).reshape([n, dim])?,
+    )?;
     let infos = PyList::empty(py);
     for i in &v.infos {
         infos.append(info_dict(py, i)?)?;
@@ -245,6 +305,7 @@ fn batch<'py>(py: Python<'py>, v: VecStep, spec: &EnvSpec, n: usize) -> PyResult
 #[pymethods]
 impl NativeVecEnv {
     #[new]
+    #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None))]
     fn new(
         py: Python<'_>,
@@ -257,7 +318,14 @@ impl NativeVecEnv {
         max_episode_steps: Option<u32>,
     ) -> PyResult<Self> {
         let (env, spec) = guarded(py, || {
-            let spec = load_spec(spec_path, scene, scene_name, width, height, max_episode_steps)?;
+            let spec = load_spec(
+                spec_path,
+                scene,
+                scene_name,
+                width,
+                height,
+                max_episode_steps,
+            )?;
             Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
         })?;
         Ok(Self { env, spec })
@@ -277,7 +345,11 @@ impl NativeVecEnv {
         batch(py, v, &self.spec, n)
     }
 
-    fn step_discrete<'py>(&mut self, py: Python<'py>, actions: Vec<i64>) -> PyResult<Bound<'py, PyAny>> {
+    fn step_discrete<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: Vec<i64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
         let v = guarded(py, || {
@@ -290,7 +362,11 @@ impl NativeVecEnv {
         batch(py, v, &self.spec, n)
     }
 
-    fn step_velocity<'py>(&mut self, py: Python<'py>, actions: Vec<[f32; 3]>) -> PyResult<Bound<'py, PyAny>> {
+    fn step_velocity<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: Vec<[f32; 3]>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
         let v = guarded(py, || {
@@ -310,7 +386,9 @@ fn shipped_envs_dir() -> PathBuf {
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
-    guarded(py, || -> usanet::Result<()> { panic!("deliberate test panic") })
+    guarded(py, || -> usanet::Result<()> {
+        panic!("deliberate test panic")
+    })
 }
 
 #[pymodule]

@@ -20,6 +20,9 @@ use super::spec::EnvSpec;
 /// robot's distance to an object is the smallest over these points above its centre.
 const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
 
+/// Label, instance ids, descriptions and goal cells of one class under construction.
+type ClassParts = (String, Vec<u32>, Vec<String>, Vec<Cell>);
+
 /// Shared, immutable per-scene data.
 pub struct SceneContext {
     scene: Arc<Scene>,
@@ -88,7 +91,7 @@ impl SceneContext {
             .map(|l| l.to_lowercase())
             .collect();
         let mut object_truth = Vec::new();
-        let mut regions: Vec<(String, Vec<u32>, Vec<String>, Vec<Cell>)> = Vec::new();
+        let mut regions: Vec<ClassParts> = Vec::new();
         let success = spec.task.success_distance_m;
         for o in &scene.objects {
             if o.triangle_count() == 0

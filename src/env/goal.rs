@@ -12,13 +12,13 @@ pub const STRUCTURAL_LABELS: &[&str] = &[
 ];
 
 /// Whether `label` is structural (see [`STRUCTURAL_LABELS`]; also `floor_*`, `wall_*`,
-/// `ceiling_*`).
+/// `ceiling_*`, `stage_*`: stage parts such as `floor_kitchen`; "floor lamp" is an object).
 pub fn is_structural(label: &str) -> bool {
     let l = label.to_lowercase();
     STRUCTURAL_LABELS.contains(&l.as_str())
         || ["floor", "wall", "ceiling", "stage"]
             .iter()
-            .any(|p| l.starts_with(&format!("{p}_")) || l.starts_with(&format!("{p} ")))
+            .any(|p| l.starts_with(&format!("{p}_")))
 }
 
 /// Options of one `reset`.
@@ -80,6 +80,6 @@ mod tests {
         assert!(is_structural("Floor_kitchen"));
         assert!(is_structural("ceiling"));
         assert!(!is_structural("sofa"));
-        assert!(!is_structural("floor lamp").then_some(()).is_none() || true);
+        assert!(!is_structural("floor lamp"));
     }
 }

@@ -16,6 +16,9 @@ use super::nav_env::NavEnv;
 use super::observation::{Observation, StepInfo};
 use super::spec::EnvSpec;
 
+/// One env's step: observation, reward, terminated, truncated, info.
+type EnvStep = (Observation, f32, bool, bool, StepInfo);
+
 /// One batched step (or reset) of a [`VecEnv`].
 ///
 /// # Shapes
@@ -185,7 +188,7 @@ impl VecEnv {
                 .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
             }
         }
-        let results: Vec<Result<(Observation, f32, bool, bool, StepInfo)>> = self
+        let results: Vec<Result<EnvStep>> = self
             .envs
             .par_iter_mut()
             .zip(self.needs_reset.par_iter())

@@ -55,8 +55,10 @@ fn room() -> Scene {
 }
 
 fn room_spec(mode: ActionMode, collision: CollisionMode) -> EnvSpec {
-    let mut spec = EnvSpec::default();
-    spec.id = "Room-test".into();
+    let mut spec = EnvSpec {
+        id: "Room-test".into(),
+        ..EnvSpec::default()
+    };
     spec.sensor.width = 16;
     spec.sensor.height = 16;
     spec.action_mode = mode;
