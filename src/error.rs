@@ -1,6 +1,7 @@
 //! The crate-wide error type.
 
 use crate::embed::EmbedError;
+use crate::env::EnvError;
 use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -23,6 +24,9 @@ pub enum Error {
     /// A sensor (camera, renderer, noise, bias model) operation failed.
     #[error(transparent)]
     Sensor(#[from] SensorError),
+    /// An environment could not be built, reset or stepped.
+    #[error(transparent)]
+    Env(#[from] EnvError),
     /// A plan could not be made.
     #[error(transparent)]
     Plan(#[from] PlanError),

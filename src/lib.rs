@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod embed;
+pub mod env;
 pub mod error;
 pub mod grid;
 pub mod map;

@@ -4,6 +4,7 @@
 mod cli;
 mod common;
 mod embed;
+mod env;
 mod grid;
 mod map;
 mod physics;

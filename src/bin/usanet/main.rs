@@ -3,6 +3,7 @@
 mod capture_cmd;
 mod embed_cmd;
 mod map_cmd;
+mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
 mod sensor_cmd;
@@ -28,6 +29,8 @@ enum Command {
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
+    /// Run a policy in an environment: success, SPL, collision rate (JSON).
+    Rollout(rollout_cmd::RolloutArgs),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
     Bias(sensor_cmd::BiasArgs),
     /// Embed texts with the text encoder, or rank labels against a query.
@@ -51,6 +54,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Models(args) => embed_cmd::run_models(args),
         Command::Train(args) => map_cmd::run_train(args),
         Command::Map(cmd) => map_cmd::run_map(cmd),
+        Command::Rollout(args) => rollout_cmd::run(args),
     }
 }
 
