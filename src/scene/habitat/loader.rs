@@ -109,6 +109,12 @@ fn translation_origin(
     }
 }
 
+/// The required `template_name` of an instance.
+fn template_name<'a>(f: &Fields<'a>) -> Result<&'a str, SceneError> {
+    f.str("template_name")?
+        .ok_or_else(|| SceneError::field(f.path, format!("{}.template_name", f.prefix), "missing"))
+}
+
 fn check_motion_type(f: &Fields) -> Result<(), SceneError> {
     match f
         .str("motion_type")?
@@ -313,9 +319,7 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
     };
 
     if let Some(stage) = f.object("stage_instance")? {
-        let handle = stage.str("template_name")?.ok_or_else(|| {
-            SceneError::field(instance_path, "stage_instance.template_name", "missing")
-        })?;
+        let handle = template_name(&stage)?;
         if !handle.eq_ignore_ascii_case("none") {
             let template = dataset.template(TemplateKind::Stage, handle, instance_path)?;
             // Habitat places stages by their asset origin unless told otherwise.
@@ -361,13 +365,7 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
     }
     for inst in f.objects("object_instances")? {
         check_motion_type(&inst)?;
-        let handle = inst.str("template_name")?.ok_or_else(|| {
-            SceneError::field(
-                instance_path,
-                format!("{}.template_name", inst.prefix),
-                "missing",
-            )
-        })?;
+        let handle = template_name(&inst)?;
         let template = dataset.template(TemplateKind::Object, handle, instance_path)?;
         let placed = load_template_asset(
             dataset,
@@ -388,13 +386,7 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
     }
     for inst in f.objects("articulated_object_instances")? {
         check_motion_type(&inst)?;
-        let handle = inst.str("template_name")?.ok_or_else(|| {
-            SceneError::field(
-                instance_path,
-                format!("{}.template_name", inst.prefix),
-                "missing",
-            )
-        })?;
+        let handle = template_name(&inst)?;
         let template = dataset.template(TemplateKind::Articulated, handle, instance_path)?;
         let urdf = Fields::new(&template.file, "", &template.attributes)
             .str("render_asset")?
