@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::demo::DemoError;
 use crate::embed::EmbedError;
 use crate::env::EnvError;
 use crate::map::MapError;
@@ -36,6 +37,9 @@ pub enum Error {
     /// A USA-Net map could not be trained, saved, loaded or evaluated.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// The demo could not start or write its report.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
 }
 
 /// `Result` with the crate [`Error`].

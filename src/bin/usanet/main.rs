@@ -1,6 +1,7 @@
 //! The `usanet` command-line tool.
 
 mod capture_cmd;
+mod demo_cmd;
 mod embed_cmd;
 mod map_cmd;
 mod rollout_cmd;
@@ -42,6 +43,8 @@ enum Command {
     /// Evaluate and benchmark USA-Net maps.
     #[command(subcommand)]
     Map(map_cmd::MapCommand),
+    /// One command from a scene to a report: capture, map, evaluation, planners, rollout.
+    Demo(demo_cmd::DemoArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -55,6 +58,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => map_cmd::run_train(args),
         Command::Map(cmd) => map_cmd::run_map(cmd),
         Command::Rollout(args) => rollout_cmd::run(args),
+        Command::Demo(args) => demo_cmd::run(args),
     }
 }
 

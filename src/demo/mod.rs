@@ -1,0 +1,36 @@
+//! The demo: one command from a scene to a report.
+//!
+//! [`run_demo`] loads a scene (the shipped apartment by default), captures a noisy RGB-D scan,
+//! plots the SDF-bias curve, trains the USA-Net map, measures it against the exact scene, plans
+//! paths to text queries on it, draws pictures, runs the planner evaluation and the expert
+//! rollout, and writes `report.md`, `report.html` and `report.json` (see [`DemoReport`]).
+//! Captures and maps are cached by a [`CacheKey`] of the scene's content and the configs
+//! ([`DemoCache`]). `usanet demo` is the command-line front end.
+//!
+//! Entry points: [`DemoConfig`] (with [`DemoConfig::quick`]), [`DemoOptions`], [`run_demo`],
+//! [`DemoReport`], [`write_report`].
+
+mod cache;
+mod cache_key;
+mod config;
+mod encoder;
+mod error;
+mod pictures;
+mod pipeline;
+mod report;
+mod report_writer;
+mod stage;
+
+pub use self::cache::DemoCache;
+pub use self::cache_key::{CACHE_FORMAT_VERSION, CacheKey};
+pub use self::config::{BiasCurveConfig, DemoConfig, PlannerEvalSettings, RolloutSettings};
+pub use self::encoder::{EncoderSummary, ResolvedEncoder, resolve_encoder};
+pub use self::error::DemoError;
+pub use self::pictures::{PATH_COLORS, Raster, TopViewPath, write_heat_map, write_top_view};
+pub use self::pipeline::{DEFAULT_SCENE, DEFAULT_SCENE_NAME, DemoOptions, STAGES, run_demo};
+pub use self::report::{
+    BiasSummary, CacheSummary, CaptureSummary, DemoReport, PathSummary, Picture, SceneSummary,
+    TrainingSummary,
+};
+pub use self::report_writer::{REPORT_FILES, render_html, render_markdown, write_report};
+pub use self::stage::{StageContext, StageRecord, StageRunner, StageStatus};

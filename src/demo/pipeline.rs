@@ -1,0 +1,700 @@
+//! [`run_demo`]: scene → noisy RGB-D capture → SDF-bias curve → USA-Net map → map evaluation
+//! → paths to queries → pictures → planner evaluation → expert rollout → report.
+//!
+//! Each step is a stage of a [`StageRunner`]: it shows a spinner (or the library's own
+//! progress bar) and its time; when one fails, the stages that need its result are recorded
+//! as skipped with the reason, and the others still run.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::embed::Embedder;
+use crate::map::{CheckpointMeta, InMemoryData, ObjectInfo, PreparedFrame, TrainedMap, Trainer};
+use crate::math::{Vec2, Vec3};
+use crate::physics::{PhysicsScene, RobotConfig};
+use crate::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
+use crate::scene::generate::{GeneratorConfig, Preset};
+use crate::scene::{GroundTruth, Scene, load_scene};
+use crate::sensor::{
+    DATASET_VERSION, DatasetReader, Intrinsics, LinePlot, Manifest, ObjectEntry, SdfBias,
+    Series, expected_nearest_distance,
+};
+
+use super::pictures::{PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_top_view};
+use super::{
+    BiasSummary, CacheKey, CacheSummary, CaptureSummary, DemoCache, DemoConfig, DemoError,
+    DemoReport, PathSummary, Picture, ResolvedEncoder, SceneSummary, StageRunner,
+    TrainingSummary, resolve_encoder, write_report,
+};
+
+/// The shipped apartment, relative to the crate root.
+pub const DEFAULT_SCENE: &str = "assets/apartment/apartment_1.scene_dataset_config.json";
+/// Its scene name.
+pub const DEFAULT_SCENE_NAME: &str = "apartment_1";
+
+/// Stage names, in order (the report's `stages[].name`).
+pub const STAGES: [&str; 10] = [
+    "scene",
+    "text encoder",
+    "capture",
+    "bias curve",
+    "train map",
+    "map eval",
+    "paths",
+    "pictures",
+    "planner eval",
+    "rollout",
+];
+
+/// How the demo runs (what is not part of the experiment's config).
+#[derive(Debug)]
+pub struct DemoOptions {
+    /// Scene path (`None`: the shipped apartment, regenerated into the cache by the
+    /// procedural generator when the crate's `assets/` folder is not there).
+    pub scene: Option<PathBuf>,
+    /// Scene name inside a multi-scene dataset config.
+    pub scene_name: Option<String>,
+    /// Report folder.
+    pub out: PathBuf,
+    /// Where captures and maps are kept.
+    pub cache: DemoCache,
+    /// Draw spinners and progress bars.
+    pub show_progress: bool,
+    /// `default`, `quick` or `custom`, for the report.
+    pub profile: String,
+}
+
+/// The scene, ready for every stage.
+struct SceneStage {
+    scene: Arc<Scene>,
+    path: PathBuf,
+    name: Option<String>,
+    key: CacheKey,
+    truth: GroundTruth,
+    physics: PhysicsScene,
+}
+
+/// The capture, as training data.
+struct CaptureStage {
+    data: InMemoryData,
+    key: CacheKey,
+    /// The true camera positions (x, y) of the scan: collision-free robot positions.
+    poses: Vec<Vec2>,
+}
+
+fn default_scene(cache: &DemoCache, note: &mut dyn FnMut(String)) -> Result<PathBuf, String> {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_SCENE);
+    if shipped.is_file() {
+        return Ok(shipped);
+    }
+    // The shipped assets are what the generator writes for this config (a test checks the
+    // bytes), so a binary run away from its checkout regenerates them.
+    let config = GeneratorConfig {
+        preset: Preset::Apartment,
+        seed: 1,
+        ..GeneratorConfig::default()
+    };
+    let file = format!("{}.scene_dataset_config.json", config.scene_name());
+    let key = CacheKey::of_scene(&Scene::default())
+        .derive("generated scene", &config)
+        .map_err(|e| e.to_string())?;
+    if let Some(dir) = cache.lookup("scenes", &key) {
+        return Ok(dir.join(file));
+    }
+    note(format!(
+        "{} not found; generating the same apartment (preset apartment, seed 1)",
+        shipped.display()
+    ));
+    let generated = crate::scene::generate::generate(&config).map_err(|e| e.to_string())?;
+    let dir = cache.publish("scenes", &key, |tmp| {
+        crate::scene::generate::write_dataset(&generated, tmp, false, false)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    })?;
+    Ok(dir.join(file))
+}
+
+fn scene_stage(
+    options: &DemoOptions,
+    note: &mut dyn FnMut(String),
+) -> Result<SceneStage, String> {
+    let (path, name) = match &options.scene {
+        Some(p) => (p.clone(), options.scene_name.clone()),
+        None => (
+            default_scene(&options.cache, note)?,
+            Some(
+                options
+                    .scene_name
+                    .clone()
+                    .unwrap_or_else(|| DEFAULT_SCENE_NAME.into()),
+            ),
+        ),
+    };
+    let scene = load_scene(&path, name.as_deref()).map_err(|e| e.to_string())?;
+    if scene.objects.is_empty() {
+        return Err(format!("{}: the scene has no objects", path.display()));
+    }
+    let key = CacheKey::of_scene(&scene);
+    let truth = GroundTruth::new(&scene).map_err(|e| e.to_string())?;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default()).map_err(|e| e.to_string())?;
+    Ok(SceneStage {
+        scene: Arc::new(scene),
+        path,
+        name,
+        key,
+        truth,
+        physics,
+    })
+}
+
+fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, usize), String> {
+    let reader = DatasetReader::open(dir).map_err(|e| e.to_string())?;
+    let mut frames = Vec::with_capacity(reader.len());
+    for i in 0..reader.len() {
+        let f = reader.frame(i).map_err(|e| e.to_string())?;
+        let intrinsics = reader.records[i].intrinsics;
+        frames.push(PreparedFrame::from_frame(
+            &f.frame,
+            &intrinsics,
+            &f.world_from_camera,
+        ));
+    }
+    let poses: Vec<Vec2> = reader
+        .records
+        .iter()
+        .map(|r| Vec2::new(r.world_from_camera_true[0][3], r.world_from_camera_true[1][3]))
+        .collect();
+    if poses.is_empty() {
+        return Err(format!("{}: the capture has no frames", dir.display()));
+    }
+    let points = frames.iter().map(|f| f.points.len()).sum();
+    let objects = reader
+        .manifest
+        .objects
+        .iter()
+        .map(|o| ObjectInfo {
+            instance_id: o.instance_id,
+            label: o.label.clone(),
+            description: o.description.clone(),
+        })
+        .collect();
+    Ok((
+        InMemoryData {
+            frames,
+            objects,
+            noise: Some(reader.manifest.noise),
+            source: source.to_string(),
+        },
+        poses,
+        points,
+    ))
+}
+
+fn capture_stage(
+    s: &SceneStage,
+    config: &DemoConfig,
+    cache: &DemoCache,
+    ctx: &mut super::StageContext,
+) -> Result<(CaptureStage, CaptureSummary), String> {
+    let c = &config.capture;
+    let key = s
+        .key
+        .derive("capture", c)
+        .map_err(|e| e.to_string())?;
+    let (dir, cached) = match cache.lookup("captures", &key) {
+        Some(dir) => {
+            ctx.note(format!("reusing the cached capture {}", dir.display()));
+            ctx.mark_cached();
+            (dir, true)
+        }
+        None => {
+            let frames = crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.frames as u64))
+                .map_err(|e| e.to_string())?;
+            let manifest = Manifest {
+                version: DATASET_VERSION,
+                scene: s.path.display().to_string(),
+                scene_name: s.name.clone(),
+                noise: c.noise,
+                intrinsics: Intrinsics::d435(c.width, c.height),
+                frames: frames.len(),
+                depth_scale_m: 0.001,
+                objects: s
+                    .scene
+                    .objects
+                    .iter()
+                    .map(|o| ObjectEntry {
+                        instance_id: o.instance_id,
+                        label: o.label.clone(),
+                        description: o.description.clone(),
+                    })
+                    .collect(),
+                seed: c.noise.seed,
+            };
+            ctx.bar().set_message("writing");
+            let dir = cache.publish("captures", &key, |tmp| {
+                crate::sensor::write_dataset(
+                    tmp,
+                    &manifest,
+                    &frames,
+                    false,
+                    &indicatif::ProgressBar::hidden(),
+                )
+                .map_err(|e| e.to_string())
+            })?;
+            (dir, false)
+        }
+    };
+    // Cached or not, training reads the frames back from the dataset (depth quantised to
+    // millimetres), so a rerun trains on exactly the same data.
+    ctx.bar().set_message("reading back");
+    let (data, poses, points) = read_capture(&dir, &s.path.display().to_string())?;
+    let summary = CaptureSummary {
+        frames: data.frames.len(),
+        points,
+        width: c.width,
+        height: c.height,
+        noise: c.noise,
+        cached,
+        key: key.to_string(),
+        dir: dir.display().to_string(),
+    };
+    Ok((CaptureStage { data, key, poses }, summary))
+}
+
+fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture), String> {
+    let b = &config.bias;
+    let est = SdfBias::from_noise(&config.capture.noise, b.typical_depth_m, b.points_per_m2)
+        .map_err(|e| e.to_string())?;
+    let decades = (b.max_points as f64).log10();
+    let steps = (decades * 20.0).ceil().max(1.0) as usize;
+    let mut ns: Vec<u64> = (0..=steps)
+        .map(|i| 10f64.powf(decades * i as f64 / steps as f64).round() as u64)
+        .collect();
+    ns.dedup();
+    let mut curve = Vec::with_capacity(ns.len());
+    for n in ns {
+        let e = expected_nearest_distance(est.sigma_c_m, b.distance_m, n).map_err(|e| e.to_string())?;
+        curve.push([n as f64, b.distance_m - e]);
+    }
+    let file = "bias.png";
+    LinePlot {
+        width: 720,
+        height: 480,
+        series: vec![Series {
+            points: curve.iter().map(|p| (p[0], p[1])).collect(),
+            rgb: [30, 90, 200],
+            line: true,
+        }],
+    }
+    .save_png(&out.join(file))
+    .map_err(|e| e.to_string())?;
+    let summary = BiasSummary {
+        sigma_c_m: est.sigma_c_m,
+        sigma_d_m: est.sigma_d_m,
+        sigma_p_m: est.sigma_p_m,
+        points: est.points,
+        distance_m: b.distance_m,
+        correction_m: est.correction_m(b.distance_m).map_err(|e| e.to_string())?,
+        curve,
+    };
+    let picture = Picture {
+        file: file.into(),
+        title: "SDF bias curve".into(),
+        caption: format!(
+            "Expected SDF underestimate (metres, y) of a point {} m from a surface against the \
+             number of noisy points near it (log x), sigma_C = {:.4} m.",
+            b.distance_m, est.sigma_c_m
+        ),
+    };
+    Ok((summary, picture))
+}
+
+fn network_name(c: &crate::map::MapConfig) -> String {
+    let enc = serde_json::to_value(&c.encoding)
+        .ok()
+        .and_then(|v| v.get("type").and_then(|t| t.as_str()).map(String::from))
+        .unwrap_or_else(|| "encoding".into());
+    format!("{enc} encoding, {} layers of {}", c.layers, c.hidden_width)
+}
+
+fn train_stage(
+    cap: &CaptureStage,
+    enc: &ResolvedEncoder,
+    config: &DemoConfig,
+    options: &DemoOptions,
+    ctx: &mut super::StageContext,
+) -> Result<(TrainedMap, TrainingSummary), String> {
+    let key = cap
+        .key
+        .derive("map", &(&config.map, &enc.summary.fingerprint))
+        .map_err(|e| e.to_string())?;
+    let cache = &options.cache;
+    let mut summary = TrainingSummary {
+        steps: 0,
+        seconds: 0.0,
+        steps_per_s: None,
+        final_loss: None,
+        network: network_name(&config.map),
+        cached: false,
+        key: key.to_string(),
+        dir: String::new(),
+    };
+    let dir = match cache.lookup("maps", &key) {
+        Some(dir) => {
+            ctx.note(format!("reusing the cached map {}", dir.display()));
+            ctx.mark_cached();
+            summary.cached = true;
+            dir
+        }
+        None => {
+            let mut trainer = Trainer::new(config.map.clone(), &cap.data, enc.embedder.as_ref())
+                .map_err(|e| e.to_string())?;
+            ctx.hide_spinner();
+            let t = Instant::now();
+            let steps = config.map.steps as u64;
+            let mut stats = Vec::new();
+            let dir = cache.publish("maps", &key, |tmp| {
+                stats = trainer
+                    .train(&cap.data, steps, options.show_progress, Some(tmp))
+                    .map_err(|e| e.to_string())?;
+                Ok(())
+            })?;
+            summary.seconds = t.elapsed().as_secs_f64();
+            summary.steps_per_s = Some(stats.len() as f64 / summary.seconds.max(1e-9));
+            dir
+        }
+    };
+    let meta = CheckpointMeta::load(&dir).map_err(|e| e.to_string())?;
+    summary.steps = meta.step;
+    summary.final_loss = meta.last_loss;
+    summary.dir = dir.display().to_string();
+    let embedder: Box<dyn Embedder> = Box::new(enc.embedder.clone());
+    let map = TrainedMap::load(&dir, embedder).map_err(|e| e.to_string())?;
+    Ok((map, summary))
+}
+
+fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>, String> {
+    let q = query.trim().to_lowercase();
+    let objects: Vec<_> = s
+        .scene
+        .objects
+        .iter()
+        .filter(|o| o.label.to_lowercase() == q)
+        .cloned()
+        .collect();
+    if objects.is_empty() {
+        return Ok(None);
+    }
+    let truth = GroundTruth::new(&Scene::from_objects(objects)).map_err(|e| e.to_string())?;
+    let floor = s.truth.floor_z();
+    let d = [0.1f32, 0.5, 1.0]
+        .iter()
+        .map(|h| truth.distance(Vec3::new(goal.x, goal.y, floor + h)).distance_m())
+        .fold(f32::INFINITY, f32::min);
+    Ok(Some(d))
+}
+
+/// The scan position whose free region on `grid` is largest (the map may block some scan
+/// positions that the true scene leaves free).
+fn pick_start(grid: &crate::grid::OccupancyGrid, poses: &[Vec2]) -> Option<Vec2> {
+    let step = (poses.len() / 24).max(1);
+    poses
+        .iter()
+        .step_by(step)
+        .filter_map(|&p| {
+            let cell = grid.cell_at(p).filter(|&c| grid.is_free(c))?;
+            let size = crate::grid::reachable_from(grid, cell)
+                .data
+                .iter()
+                .filter(|&&r| r)
+                .count();
+            Some((size, p))
+        })
+        .max_by_key(|(size, _)| *size)
+        .map(|(_, p)| p)
+}
+
+fn paths_stage(
+    s: &SceneStage,
+    map: &TrainedMap,
+    poses: &[Vec2],
+    config: &DemoConfig,
+    ctx: &mut super::StageContext,
+) -> Result<(Vec<PathSummary>, Vec2), String> {
+    let (lo, hi) = s.truth.bounds();
+    let planner_config = GridPlannerConfig::default();
+    let name = format!(
+        "grid {:.0} cm on the USA-Net map",
+        planner_config.cell_m * 100.0
+    );
+    let planner = GridPlanner::new(map, lo.truncate(), hi.truncate(), s.truth.floor_z(), planner_config)
+        .map_err(|e| e.to_string())?;
+    let start = pick_start(planner.grid(), poses).ok_or_else(|| {
+        "every scan position is occupied on the map's grid (the map is not trained enough)"
+            .to_string()
+    })?;
+    let mut out = Vec::new();
+    for q in &config.queries {
+        ctx.bar().set_message(q.clone());
+        match planner.plan(start, &Goal::Query(q.clone())) {
+            Ok(path) => {
+                let collision_free = s
+                    .physics
+                    .first_collision_along(&path.as_arrays())
+                    .map_err(|e| e.to_string())?
+                    .is_none();
+                let goal_to_label_m = label_distance(s, q, path.goal)?;
+                out.push(PathSummary {
+                    query: q.clone(),
+                    planner: name.clone(),
+                    start: [start.x, start.y],
+                    goal: [path.goal.x, path.goal.y],
+                    length_m: path.length_m(),
+                    waypoints: path.as_arrays(),
+                    goal_to_label_m,
+                    success: goal_to_label_m.is_some_and(|d| d <= 1.0),
+                    collision_free,
+                });
+            }
+            Err(e) => ctx.note(format!("no path to {q:?}: {e}")),
+        }
+    }
+    if out.is_empty() && !config.queries.is_empty() {
+        return Err("no query could be planned to".into());
+    }
+    Ok((out, start))
+}
+
+fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' })
+        .collect()
+}
+
+fn pictures_stage(
+    s: &SceneStage,
+    map: Option<&TrainedMap>,
+    paths: &[PathSummary],
+    start: Option<Vec2>,
+    config: &DemoConfig,
+    out: &Path,
+    ctx: &mut super::StageContext,
+) -> Result<Vec<Picture>, String> {
+    let (lo, hi) = s.truth.bounds();
+    let raster = Raster::covering(lo.truncate(), hi.truncate(), config.picture_cell_m);
+    let z = s.truth.floor_z() + config.slice_height_m;
+    let pts = raster.points(z);
+    let truth: Vec<f32> = s.truth.distances(&pts).iter().map(|d| d.signed_distance_m).collect();
+    let mut pics = Vec::new();
+    let drawn: Vec<TopViewPath> = paths
+        .iter()
+        .zip(PATH_COLORS.iter().cycle())
+        .map(|(p, rgb)| TopViewPath {
+            waypoints: p.waypoints.iter().map(|w| Vec2::from(*w)).collect(),
+            rgb: *rgb,
+        })
+        .collect();
+    write_top_view(
+        &out.join("top_view.png"),
+        &raster,
+        &truth,
+        RobotConfig::default().bounding_radius_m(),
+        &drawn,
+        start,
+    )?;
+    let legend: Vec<String> = paths
+        .iter()
+        .zip(["red", "blue", "green", "orange", "purple", "teal"].iter().cycle())
+        .map(|(p, c)| format!("{c}: \"{}\" ({:.1} m)", p.query, p.length_m))
+        .collect();
+    pics.push(Picture {
+        file: "top_view.png".into(),
+        title: "Scene top view with paths".into(),
+        caption: format!(
+            "The exact scene {:.2} m above the floor (black: surfaces, grey: closer than the \
+             robot radius), the start (black dot) and the grid planner's paths on the trained \
+             map{}{}.",
+            config.slice_height_m,
+            if legend.is_empty() { "" } else { ": " },
+            legend.join(", ")
+        ),
+    });
+    write_heat_map(&out.join("sdf_truth.png"), &raster, &truth, 0.0, 1.5, &truth)?;
+    pics.push(Picture {
+        file: "sdf_truth.png".into(),
+        title: "Exact SDF slice".into(),
+        caption: format!(
+            "Distance to the nearest surface {:.2} m above the floor, 0 (blue) to 1.5 m (red).",
+            config.slice_height_m
+        ),
+    });
+    let Some(map) = map else {
+        ctx.note("no trained map: only the exact scene is drawn");
+        return Ok(pics);
+    };
+    ctx.bar().set_message("SDF slice");
+    let sdf = map.try_sdf(&pts).map_err(|e| e.to_string())?;
+    write_heat_map(&out.join("sdf_slice.png"), &raster, &sdf, 0.0, 1.5, &truth)?;
+    pics.push(Picture {
+        file: "sdf_slice.png".into(),
+        title: "SDF slice of the map".into(),
+        caption: format!(
+            "The trained map's SDF at the same height and scale (exact surfaces in black); \
+             compare with the exact slice."
+        ),
+    });
+    for q in &config.queries {
+        ctx.bar().set_message(format!("similarity to {q:?}"));
+        let sim = map.try_similarity(&pts, q).map_err(|e| e.to_string())?;
+        let (a, b) = finite_range(&sim);
+        let file = format!("similarity_{}.png", slug(q));
+        write_heat_map(&out.join(&file), &raster, &sim, a, b, &truth)?;
+        pics.push(Picture {
+            file,
+            title: format!("Similarity to \"{q}\""),
+            caption: format!(
+                "Cosine similarity of the map's embedding to the text \"{q}\" {:.2} m above \
+                 the floor, {a:.3} (blue) to {b:.3} (red).",
+                config.slice_height_m
+            ),
+        });
+    }
+    Ok(pics)
+}
+
+/// Runs the whole demo and writes `report.md`, `report.html`, `report.json` and the pictures
+/// into `options.out`. Stage failures are recorded in the report, not returned.
+///
+/// # Errors
+/// [`DemoError`] when the config is invalid or the report folder cannot be written.
+pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport, DemoError> {
+    config.validate()?;
+    let t0 = Instant::now();
+    let out = options.out.clone();
+    std::fs::create_dir_all(&out).map_err(DemoError::io(&out))?;
+    let mut runner = StageRunner::new(STAGES.len(), options.show_progress);
+
+    let scene = runner.run("scene", |ctx| {
+        let mut notes = Vec::new();
+        let s = scene_stage(&options, &mut |n| notes.push(n));
+        for n in notes {
+            ctx.note(n);
+        }
+        s
+    });
+    let encoder = runner.run("text encoder", |ctx| {
+        let mut notes = Vec::new();
+        let r = resolve_encoder(&config.encoder, config.allow_encoder_fallback, &mut |n| {
+            notes.push(n)
+        });
+        for n in notes {
+            ctx.note(n);
+        }
+        r
+    });
+    let mut capture_summary = None;
+    let capture = match &scene {
+        Some(s) => runner.run("capture", |ctx| {
+            let (c, summary) = capture_stage(s, config, &options.cache, ctx)?;
+            capture_summary = Some(summary);
+            Ok(c)
+        }),
+        None => {
+            runner.skip("capture", "needs the scene, which failed to load");
+            None
+        }
+    };
+    let mut pictures = Vec::new();
+    let bias = runner.run("bias curve", |_| {
+        let (b, pic) = bias_stage(config, &out)?;
+        pictures.push(pic);
+        Ok(b)
+    });
+    let mut training = None;
+    let map = match (&capture, &encoder) {
+        (Some(c), Some(e)) => runner.run("train map", |ctx| {
+            let (m, s) = train_stage(c, e, config, &options, ctx)?;
+            training = Some(s);
+            Ok(m)
+        }),
+        (None, _) => {
+            runner.skip("train map", "needs the capture, which did not run");
+            None
+        }
+        (_, None) => {
+            runner.skip("train map", "needs the text encoder, which failed");
+            None
+        }
+    };
+    let map_eval = match (&scene, &map) {
+        (Some(s), Some(m)) => runner.run("map eval", |_| {
+            crate::map::evaluate(m, &s.scene, &config.map_eval).map_err(|e| e.to_string())
+        }),
+        _ => {
+            runner.skip("map eval", "needs the trained map");
+            None
+        }
+    };
+    let (paths, start) = match (&scene, &map, &capture) {
+        (Some(s), Some(m), Some(c)) => runner
+            .run("paths", |ctx| paths_stage(s, m, &c.poses, config, ctx))
+            .map(|(p, st)| (p, Some(st)))
+            .unwrap_or_default(),
+        _ => {
+            runner.skip("paths", "needs the trained map");
+            (Vec::new(), None)
+        }
+    };
+    match &scene {
+        Some(s) => {
+            if let Some(p) = runner.run("pictures", |ctx| {
+                pictures_stage(s, map.as_ref(), &paths, start, config, &out, ctx)
+            }) {
+                pictures.extend(p);
+            }
+        }
+        None => runner.skip("pictures", "needs the scene"),
+    }
+    runner.skip(
+        "planner eval",
+        "the evaluation harness (usanet::eval, contract 2) is not in this build yet",
+    );
+    runner.skip(
+        "rollout",
+        "the library rollout (usanet::env::rollout, contract 3) is not in this build yet",
+    );
+
+    let report = DemoReport {
+        usanet_version: env!("CARGO_PKG_VERSION").into(),
+        profile: options.profile.clone(),
+        total_seconds: t0.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+        cache: CacheSummary {
+            dir: options.cache.root().display().to_string(),
+            reuse: options.cache.reuses(),
+        },
+        stages: runner.into_records(),
+        scene: scene.as_ref().map(|s| SceneSummary {
+            source: s.path.display().to_string(),
+            name: s.name.clone(),
+            objects: s.scene.objects.len(),
+            triangles: s.scene.triangle_count(),
+            labels: s.scene.labels(),
+            key: s.key.to_string(),
+        }),
+        encoder: encoder.as_ref().map(|e| e.summary.clone()),
+        capture: capture_summary,
+        bias,
+        training,
+        map_eval,
+        paths,
+        planners: None,
+        planners_markdown: None,
+        rollout: None,
+        pictures,
+        config: config.clone(),
+    };
+    write_report(&out, &report)?;
+    Ok(report)
+}
