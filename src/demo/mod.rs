@@ -9,6 +9,17 @@
 //!
 //! Entry points: [`DemoConfig`] (with [`DemoConfig::quick`]), [`DemoOptions`], [`run_demo`],
 //! [`DemoReport`], [`write_report`].
+//!
+//! ```no_run
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use usanet::demo::{DemoConfig, DemoOptions, run_demo};
+//! let options = DemoOptions::new("demo-report")?.with_scene("assets/kitchen/kitchen_2.scene_dataset_config.json", None);
+//! let report = run_demo(&DemoConfig::quick(), options)?; // report.md, report.html, report.json, PNGs
+//! let eval = report.map_eval.expect("the map was trained");
+//! println!("SDF error {:.3} m, navigable IoU {:.2}", eval.sdf_mae_m, eval.nav_iou);
+//! # Ok(())
+//! # }
+//! ```
 
 mod cache;
 mod cache_key;

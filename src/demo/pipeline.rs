@@ -65,6 +65,37 @@ pub struct DemoOptions {
     pub profile: String,
 }
 
+impl DemoOptions {
+    /// Report into `out` on the shipped apartment, with the default cache folder and progress
+    /// bars; change fields or use the `with_*` methods for the rest.
+    ///
+    /// # Errors
+    /// [`DemoError::NoCacheDir`] when no cache folder can be chosen.
+    pub fn new(out: impl Into<PathBuf>) -> Result<Self, DemoError> {
+        Ok(Self {
+            scene: None,
+            scene_name: None,
+            out: out.into(),
+            cache: DemoCache::at(DemoCache::default_dir()?),
+            show_progress: true,
+            profile: "custom".into(),
+        })
+    }
+
+    /// Runs on the scene at `path` (`name`: the scene inside a multi-scene dataset config).
+    pub fn with_scene(mut self, path: impl Into<PathBuf>, name: Option<&str>) -> Self {
+        self.scene = Some(path.into());
+        self.scene_name = name.map(String::from);
+        self
+    }
+
+    /// Uses `cache` for captures and maps.
+    pub fn with_cache(mut self, cache: DemoCache) -> Self {
+        self.cache = cache;
+        self
+    }
+}
+
 /// The scene, ready for every stage.
 struct SceneStage {
     scene: Arc<Scene>,

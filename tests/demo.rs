@@ -1,0 +1,188 @@
+//! The demo pipeline end to end on the shipped kitchen with a tiny config: every stage runs or
+//! says why not, the report has its sections and sane values, a rerun reuses the cache and
+//! gives the same numbers, a config change retrains, a bad scene fails gracefully.
+
+use std::path::{Path, PathBuf};
+
+use usanet::demo::{DemoCache, DemoConfig, DemoOptions, DemoReport, StageStatus, run_demo};
+use usanet::embed::{EncoderConfig, HashedConfig};
+use usanet::map::{EvalConfig, MapConfig};
+use usanet::sensor::CaptureConfig;
+
+fn kitchen() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/kitchen/kitchen_2.scene_dataset_config.json")
+}
+
+fn tiny() -> DemoConfig {
+    let q = DemoConfig::quick();
+    DemoConfig {
+        capture: CaptureConfig {
+            frames: 6,
+            width: 32,
+            height: 24,
+            ..q.capture
+        },
+        map: MapConfig {
+            steps: 3,
+            hidden_width: 32,
+            samples_per_batch: 256,
+            contrastive_samples: 64,
+            frames_per_batch: 2,
+            points_per_frame: 256,
+            ..q.map
+        },
+        map_eval: EvalConfig {
+            sdf_samples: 300,
+            surface_samples: 100,
+            ..q.map_eval
+        },
+        encoder: EncoderConfig::Hashed(HashedConfig::default()),
+        queries: vec!["refrigerator".into()],
+        picture_cell_m: 0.25,
+        ..q
+    }
+}
+
+fn run(config: &DemoConfig, scene: PathBuf, out: &Path, cache: &Path) -> DemoReport {
+    run_demo(
+        config,
+        DemoOptions {
+            scene: Some(scene),
+            scene_name: None,
+            out: out.to_path_buf(),
+            cache: DemoCache::at(cache),
+            show_progress: false,
+            profile: "custom".into(),
+        },
+    )
+    .unwrap()
+}
+
+fn status<'a>(r: &'a DemoReport, name: &str) -> &'a StageStatus {
+    &r.stage(name)
+        .unwrap_or_else(|| panic!("no stage {name}: {:?}", r.stages))
+        .status
+}
+
+#[test]
+fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, cache) = (dir.path().join("report"), dir.path().join("cache"));
+    let config = tiny();
+    let r = run(&config, kitchen(), &out, &cache);
+    for name in [
+        "scene",
+        "text encoder",
+        "capture",
+        "bias curve",
+        "train map",
+        "map eval",
+        "pictures",
+    ] {
+        assert_eq!(status(&r, name), &StageStatus::Done, "{name}: {:?}", r.stages);
+    }
+    // A 3-step map may block every start; then the stage must say so, not vanish.
+    let paths = status(&r, "paths");
+    assert!(paths.is_ok() || paths.reason().is_some(), "{paths:?}");
+    for name in ["planner eval", "rollout"] {
+        assert!(status(&r, name).reason().is_some(), "{name} must say why");
+    }
+    assert_eq!(r.stages.len(), usanet::demo::STAGES.len());
+
+    let scene = r.scene.as_ref().unwrap();
+    assert!(scene.labels.contains(&"refrigerator".to_string()));
+    let cap = r.capture.as_ref().unwrap();
+    assert_eq!(cap.frames, 6);
+    assert!(!cap.cached);
+    // At most every pixel is valid.
+    assert!(cap.points > 0 && cap.points <= 6 * 32 * 24, "{}", cap.points);
+    let t = r.training.as_ref().unwrap();
+    assert_eq!(t.steps, 3);
+    assert!(!t.cached && t.steps_per_s.is_some_and(|s| s > 0.0));
+    let e = r.map_eval.as_ref().unwrap();
+    for v in [e.sdf_mae_m, e.sdf_mae_near_m] {
+        assert!(v.is_finite() && (0.0..10.0).contains(&v), "{e:?}");
+    }
+    for v in [e.nav_iou, e.nav_iou_uncorrected, e.semantic_top1, e.label_hit_rate] {
+        assert!((0.0..=1.0).contains(&v), "{e:?}");
+    }
+    let b = r.bias.as_ref().unwrap();
+    // The bias model: the underestimate grows with the number of points.
+    assert!(b.curve.windows(2).all(|w| w[1][1] >= w[0][1] - 1e-9), "{:?}", b.curve);
+    assert!(b.correction_m > 0.0 && b.correction_m < b.distance_m);
+    for f in ["report.md", "report.html", "report.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for p in &r.pictures {
+        let img = image::open(out.join(&p.file)).unwrap();
+        assert!(img.width() > 0, "{}", p.file);
+    }
+    let files: Vec<&str> = r.pictures.iter().map(|p| p.file.as_str()).collect();
+    for f in ["bias.png", "top_view.png", "sdf_slice.png", "similarity_refrigerator.png"] {
+        assert!(files.contains(&f), "{f} not in {files:?}");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for s in ["## Stages", "## Map vs ground truth", "| sdf_mae_m |", "![Scene top view"] {
+        assert!(md.contains(s), "{s} missing from report.md");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["stages"][0]["name"], "scene");
+    assert_eq!(json["stages"][0]["status"], "done");
+    assert!(json["map_eval"]["nav_iou"].is_number());
+
+    // Rerun: capture and map come from the cache, the numbers are the same.
+    let out2 = dir.path().join("report2");
+    let r2 = run(&config, kitchen(), &out2, &cache);
+    assert_eq!(status(&r2, "capture"), &StageStatus::Cached);
+    assert_eq!(status(&r2, "train map"), &StageStatus::Cached);
+    assert!(r2.capture.as_ref().unwrap().cached);
+    assert!(r2.training.as_ref().unwrap().cached);
+    assert_eq!(r2.map_eval, r.map_eval);
+    assert_eq!(r2.training.as_ref().unwrap().key, t.key);
+    assert!(
+        r2.stage("capture").unwrap().notes[0].contains("reusing"),
+        "the rerun says so"
+    );
+
+    // One more step: the capture is reused, the map is trained again.
+    let more = DemoConfig {
+        map: MapConfig {
+            steps: 4,
+            ..config.map.clone()
+        },
+        ..config.clone()
+    };
+    let r3 = run(&more, kitchen(), &dir.path().join("report3"), &cache);
+    assert_eq!(status(&r3, "capture"), &StageStatus::Cached);
+    assert_eq!(status(&r3, "train map"), &StageStatus::Done);
+    assert_ne!(r3.training.as_ref().unwrap().key, t.key);
+}
+
+#[test]
+fn a_missing_scene_fails_its_stage_and_the_rest_say_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let r = run(
+        &tiny(),
+        dir.path().join("nowhere.glb"),
+        &out,
+        &dir.path().join("cache"),
+    );
+    let reason = status(&r, "scene").reason().unwrap();
+    assert!(reason.contains("nowhere.glb"), "{reason}");
+    assert!(matches!(status(&r, "scene"), StageStatus::Failed { .. }));
+    for name in ["capture", "train map", "map eval", "paths", "pictures"] {
+        assert!(
+            matches!(status(&r, name), StageStatus::Skipped { .. }),
+            "{name}: {:?}",
+            status(&r, name)
+        );
+    }
+    // Stages that do not need the scene still run.
+    assert_eq!(status(&r, "bias curve"), &StageStatus::Done);
+    assert_eq!(status(&r, "text encoder"), &StageStatus::Done);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("skipped: needs the scene"), "{md}");
+    assert!(md.contains("| scene | failed |"), "{md}");
+}
