@@ -1,5 +1,7 @@
 //! Input encodings of 3-D points.
 
+use burn::tensor::Tensor;
+
 use crate::math::Vec3;
 
 /// NeRF positional encoding `[x, sin(2^k x), cos(2^k x)]`, `k = 0..frequencies`, of raw
@@ -21,6 +23,22 @@ pub fn encode_positional(points: &[Vec3], frequencies: usize) -> Vec<f32> {
         }
     }
     out
+}
+
+/// [`encode_positional`] as tensor operations, so that gradients flow back to the points.
+///
+/// # Shapes
+/// - `points`: `[n, 3]`
+/// - output: `[n, 3 + 6 * frequencies]`, the same column order as [`encode_positional`].
+pub fn encode_positional_tensor(points: Tensor<2>, frequencies: usize) -> Tensor<2> {
+    let mut parts = Vec::with_capacity(1 + 2 * frequencies);
+    parts.push(points.clone());
+    for k in 0..frequencies {
+        let scaled = points.clone().mul_scalar((1u64 << k) as f32);
+        parts.push(scaled.clone().sin());
+        parts.push(scaled.cos());
+    }
+    Tensor::cat(parts, 1)
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ pub use self::checkpoint::{
 };
 pub use self::config::{BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource};
 pub use self::data::{InMemoryData, ObjectInfo, PreparedFrame, TrainingData};
-pub use self::encoding::encode_positional;
+pub use self::encoding::{encode_positional, encode_positional_tensor};
 pub use self::error::MapError;
 pub use self::eval::{EvalConfig, EvalReport, evaluate, evaluate_ground_truth, write_heat_png};
 pub use self::kdtree::KdTree;

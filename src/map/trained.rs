@@ -12,7 +12,7 @@ use crate::plan::{PlanError, SceneField};
 use super::config::EncodingConfig;
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
-    encode_positional,
+    encode_positional, encode_positional_tensor,
 };
 
 /// Points per forward pass of a query.
@@ -160,6 +160,99 @@ impl TrainedMap {
             .iter()
             .map(|e| cosine_similarity(e, &q))
             .collect())
+    }
+}
+
+impl TrainedMap {
+    /// Values of `head(network output)` and their gradients with respect to the points, by
+    /// burn autodiff through the encoding and the network, in chunks of [`QUERY_CHUNK`].
+    fn value_and_gradient(
+        &self,
+        points: &[Vec3],
+        head: &dyn Fn(Tensor<2>) -> Tensor<1>,
+    ) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
+        let EncodingConfig::Positional { frequencies } = self.config.encoding;
+        let readback = |t: Tensor<1>| {
+            t.into_data()
+                .try_into_vec_as::<f32>()
+                .map_err(|e| MapError::Readback {
+                    message: format!("{e:?}"),
+                })
+        };
+        let mut values = Vec::with_capacity(points.len());
+        let mut grads = Vec::with_capacity(points.len());
+        for chunk in points.chunks(QUERY_CHUNK) {
+            let n = chunk.len();
+            let flat: Vec<f32> = chunk.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+            let p = Tensor::<2>::from_data(TensorData::new(flat, [n, 3]), &self.device)
+                .autodiff()
+                .require_grad();
+            let v = head(
+                self.model
+                    .forward(encode_positional_tensor(p.clone(), frequencies)),
+            );
+            let g = v.clone().sum().backward();
+            values.extend(readback(v.inner())?);
+            let dp = p.grad(&g).ok_or_else(|| MapError::Readback {
+                message: "no gradient reached the query points".into(),
+            })?;
+            let dp = readback(dp.reshape([3 * n]))?;
+            grads.extend(dp.chunks(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        }
+        Ok((values, grads))
+    }
+
+    /// Predicted signed distance at each point (metres) and its gradient with respect to the
+    /// point (burn autodiff through encoding and network; batched).
+    ///
+    /// # Errors
+    /// [`MapError::Readback`].
+    pub fn sdf_and_gradient(&self, points: &[Vec3]) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
+        self.value_and_gradient(points, &|y| {
+            let n = y.dims()[0];
+            y.slice([0..n, 0..1]).reshape([n])
+        })
+    }
+
+    /// Cosine similarity of each point's embedding to the embedding of `text` (as
+    /// [`try_similarity`](Self::try_similarity)) and its gradient with respect to the point.
+    ///
+    /// # Errors
+    /// Encoder or readback failures.
+    pub fn similarity_and_gradient(
+        &self,
+        points: &[Vec3],
+        text: &str,
+    ) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
+        let q = self.embedder.embed(text)?;
+        let e = self.config.embedding_dim;
+        if q.len() != e {
+            return Err(MapError::config(
+                "embedding_dim",
+                format!(
+                    "the map has {e} dimensions but the query embedding {}",
+                    q.len()
+                ),
+            ));
+        }
+        let norm = q.iter().map(|v| f64::from(*v).powi(2)).sum::<f64>().sqrt();
+        let q: Vec<f32> = if norm > 0.0 {
+            q.iter().map(|v| (f64::from(*v) / norm) as f32).collect()
+        } else {
+            q
+        };
+        let query = Tensor::<2>::from_data(TensorData::new(q, [e, 1]), &self.device);
+        self.value_and_gradient(points, &|y| {
+            let [n, w] = y.dims();
+            let emb = y.slice([0..n, 1..w]);
+            let len = emb
+                .clone()
+                .powi_scalar(2)
+                .sum_dim(1)
+                .sqrt()
+                .clamp_min(1e-12);
+            (emb / len).matmul(query.clone()).reshape([n])
+        })
     }
 }
 

@@ -17,6 +17,8 @@ use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, Scene};
 use usanet::sensor::{Camera, Intrinsics, Renderer};
 
+mod gradient;
+
 fn scalar(t: Tensor<1>) -> f64 {
     f64::from(t.into_data().try_into_vec_as::<f32>().unwrap()[0])
 }
