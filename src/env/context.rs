@@ -13,6 +13,7 @@ use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 
 use super::error::EnvError;
+use super::expert_planner::ExpertPlanner;
 use super::goal::{GoalClass, is_structural};
 use super::spec::EnvSpec;
 
@@ -34,6 +35,7 @@ pub struct SceneContext {
     object_truth: Vec<(u32, GroundTruth)>,
     classes: Vec<GoalClass>,
     success_distance_m: f32,
+    expert: ExpertPlanner,
 }
 
 impl std::fmt::Debug for SceneContext {
@@ -135,6 +137,13 @@ impl SceneContext {
             })
             .collect();
         let renderer = Renderer::new(scene.clone());
+        let expert = ExpertPlanner::new(
+            grid.clone(),
+            format!(
+                "grid {:.0} cm over the exact scene field",
+                spec.task.grid_cell_m * 100.0
+            ),
+        );
         Ok(Arc::new(Self {
             scene,
             renderer,
@@ -145,6 +154,7 @@ impl SceneContext {
             object_truth,
             classes,
             success_distance_m: success,
+            expert,
         }))
     }
 
@@ -263,6 +273,11 @@ impl SceneContext {
                 ..GridPlannerConfig::default()
             },
         )?)
+    }
+
+    /// The planner the expert follows ([`super::NavEnv::expert_plan`]).
+    pub fn expert_planner(&self) -> &ExpertPlanner {
+        &self.expert
     }
 
     /// The goal labels.

@@ -2,7 +2,8 @@
 //!
 //! Entry points: [`EnvSpec`] (declarative config, `envs/*.toml`), [`NavEnv`] (`reset` /
 //! `step`), [`VecEnv`] (N envs stepped in parallel, auto-reset, batched buffers), [`Action`],
-//! [`expert_action`] (follows a grid plan).
+//! [`expert_action`] (follows a grid plan), [`rollout`] (success, SPL, collision rate of a
+//! policy).
 //!
 //! Planner access ([`NavEnv::plan`]) and the expert use the [`crate::plan::GridPlanner`] over
 //! the exact [`crate::plan::GroundTruthField`] until the USA-Net map lands; the map swaps in
@@ -13,10 +14,12 @@ mod context;
 mod encoder;
 mod error;
 mod expert;
+mod expert_planner;
 mod goal;
 mod motion;
 mod nav_env;
 mod observation;
+mod rollout;
 mod spec;
 mod vec_env;
 
@@ -25,9 +28,13 @@ pub use self::context::SceneContext;
 pub use self::encoder::default_encoder;
 pub use self::error::EnvError;
 pub use self::expert::expert_action;
+pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
 pub use self::nav_env::{NavEnv, StepResult};
 pub use self::observation::{Observation, StepInfo};
+pub use self::rollout::{
+    EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env,
+};
 pub use self::spec::{EnvSpec, RewardConfig, SensorSpec, TaskSpec};
 pub use self::vec_env::{VecEnv, VecStep};

@@ -445,4 +445,18 @@ impl NavEnv {
             Err(e) => Err(e.into()),
         }
     }
+
+    /// Plans with the expert's planner (the spec's expert source, see
+    /// [`SceneContext::expert_planner`]) from the robot to the goal region.
+    ///
+    /// # Errors
+    /// As [`NavEnv::plan`].
+    pub fn expert_plan(&self) -> Result<PlannedPath> {
+        self.plan(self.ctx.expert_planner())
+    }
+
+    /// The name of the expert's planner (for reports).
+    pub fn expert_planner_name(&self) -> String {
+        self.ctx.expert_planner().name()
+    }
 }

@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usanet::env::{
     Action, ActionMode, CollisionMode, DiscreteAction, EnvError, EnvSpec, NavEnv, ResetOptions,
-    SceneContext, VecEnv, expert_action,
+    RolloutPolicy, SceneContext, VecEnv, expert_action, rollout_env,
 };
 use usanet::math::Vec3;
 use usanet::physics::RobotPose;
@@ -501,4 +501,45 @@ fn custom_scene_from_real_assets() {
         }
     }
     eprintln!("stepped in {stepped} real scenes");
+}
+
+#[test]
+fn rollout_expert_succeeds_and_random_truncates() {
+    // Expert over the exact field in the room: reaches the chest every time; SPL in (0.5, 1].
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    let bar = indicatif::ProgressBar::hidden();
+    let r = rollout_env(&mut env, RolloutPolicy::Expert, 3, 5, &bar).unwrap();
+    assert_eq!(r.rows.len(), 3);
+    assert_eq!(r.success, 1.0, "{r:?}");
+    assert!(r.spl > 0.5 && r.spl <= 1.0, "{r:?}");
+    assert!(
+        r.rows.iter().all(|row| row.goal_text.contains("chest")),
+        "{r:?}"
+    );
+    assert_eq!(r.collision_rate, 0.0, "{r:?}");
+    // Random never stops: every episode runs to max_episode_steps, no success, SPL 0.
+    let mut spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+    spec.max_episode_steps = 12;
+    let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+    let r = rollout_env(&mut env, RolloutPolicy::Random, 4, 0, &bar).unwrap();
+    assert_eq!(r.success, 0.0);
+    assert_eq!(r.spl, 0.0);
+    assert!(r.rows.iter().all(|row| row.steps == 12), "{r:?}");
+    assert_eq!(r.mean_steps, 12.0);
+    let json = serde_json::to_value(&r).unwrap();
+    for key in ["success", "spl", "collision_rate", "rows"] {
+        assert!(json.get(key).is_some(), "{key} missing in {json}");
+    }
+}
+
+#[test]
+fn rollout_from_a_spec_in_the_apartment() {
+    let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+    spec.sensor.width = 16;
+    spec.sensor.height = 16;
+    let r = usanet::env::rollout(&spec, RolloutPolicy::Expert, 2, 0).unwrap();
+    assert_eq!(r.env, "LangNav-v0");
+    assert_eq!(r.episodes, 2);
+    assert!(r.success >= 0.5, "{r:?}");
 }

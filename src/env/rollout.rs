@@ -1,0 +1,215 @@
+//! [`rollout`]: run a policy for a number of episodes and report success, SPL and collisions.
+
+use indicatif::ProgressBar;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::Result;
+use crate::math::Vec2;
+use crate::plan::PlannedPath;
+
+use super::action::{Action, ActionMode, DiscreteAction};
+use super::error::EnvError;
+use super::expert::expert_action;
+use super::goal::ResetOptions;
+use super::nav_env::NavEnv;
+use super::spec::EnvSpec;
+
+/// The policy of a [`rollout`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RolloutPolicy {
+    /// Follows the plan of the env's expert planner ([`NavEnv::expert_plan`]) with
+    /// [`expert_action`], stops within the success distance.
+    Expert,
+    /// Uniformly random motion actions (never stops on purpose): forward/left/right, or
+    /// velocities uniform within the limits (waypoints uniform within `waypoint_max_m`).
+    Random,
+}
+
+impl RolloutPolicy {
+    /// `expert` or `random`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RolloutPolicy::Expert => "expert",
+            RolloutPolicy::Random => "random",
+        }
+    }
+}
+
+/// One episode of a [`RolloutReport`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    /// The episode's reset seed.
+    pub seed: u64,
+    /// The goal text.
+    pub goal_text: String,
+    /// Whether it ended with a successful stop.
+    pub success: bool,
+    /// SPL of the episode: `success * l / max(p, l)`.
+    pub spl: f64,
+    /// Steps taken.
+    pub steps: u32,
+    /// Steps with a contact.
+    pub collisions: u32,
+    /// Contacts reported (every hit).
+    pub contacts: u32,
+    /// Shortest geodesic path length from the start `l`, metres.
+    pub start_geodesic_m: f32,
+    /// Length of the path driven `p`, metres.
+    pub path_length_m: f32,
+    /// Summed reward.
+    pub total_reward: f64,
+}
+
+/// The result of a [`rollout`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutReport {
+    /// The env id.
+    pub env: String,
+    /// `expert` or `random`.
+    pub policy: String,
+    /// Which planner the expert followed (for `random`: none).
+    pub planner: String,
+    /// Number of episodes.
+    pub episodes: usize,
+    /// Fraction of episodes that ended with a successful stop.
+    pub success: f64,
+    /// Success weighted by path length (Anderson et al. 2018), mean over episodes.
+    pub spl: f64,
+    /// Steps with a contact / all steps.
+    pub collision_rate: f64,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+    /// One row per episode.
+    pub rows: Vec<EpisodeRow>,
+}
+
+/// Runs `policy` in a fresh env of `spec` for `episodes` episodes (episode `i` reset with
+/// seed `seed + i`; the random policy's generator is seeded from `seed`).
+///
+/// # Errors
+/// Env building, reset, step and planning errors.
+pub fn rollout(
+    spec: &EnvSpec,
+    policy: RolloutPolicy,
+    episodes: usize,
+    seed: u64,
+) -> Result<RolloutReport> {
+    let mut env = NavEnv::new(spec.clone())?;
+    rollout_env(&mut env, policy, episodes, seed, &ProgressBar::hidden())
+}
+
+/// As [`rollout`] on an existing env, advancing `bar` by one per episode.
+///
+/// # Errors
+/// Reset, step and planning errors.
+pub fn rollout_env(
+    env: &mut NavEnv,
+    policy: RolloutPolicy,
+    episodes: usize,
+    seed: u64,
+    bar: &ProgressBar,
+) -> Result<RolloutReport> {
+    let mode = env.spec().action_mode;
+    let motion = env.spec().motion;
+    let success_m = env.spec().task.success_distance_m;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut rows = Vec::with_capacity(episodes);
+    bar.set_length(episodes as u64);
+    for i in 0..episodes {
+        let ep_seed = seed.wrapping_add(i as u64);
+        env.reset(Some(ep_seed), &ResetOptions::default())?;
+        let mut total_reward = 0.0f64;
+        let info = loop {
+            let info = env.info().ok_or(EnvError::NeedsReset("before reset"))?;
+            let at_goal = info.distance_to_goal_m <= success_m;
+            let action = match policy {
+                RolloutPolicy::Expert => {
+                    let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+                    if at_goal {
+                        let none = PlannedPath {
+                            waypoints: Vec::new(),
+                            goal: Vec2::ZERO,
+                        };
+                        expert_action(mode, &motion, pose, &none, true)
+                    } else {
+                        let path = env.expert_plan()?;
+                        expert_action(mode, &motion, pose, &path, false)
+                    }
+                }
+                RolloutPolicy::Random => random_action(mode, &motion, &mut rng)?,
+            };
+            let s = env.step(&action)?;
+            total_reward += f64::from(s.reward);
+            if s.terminated || s.truncated {
+                break s.info;
+            }
+        };
+        let l = f64::from(info.start_geodesic_m);
+        let p = f64::from(info.path_length_m);
+        let spl = if !info.success {
+            0.0
+        } else if p.max(l) > 0.0 {
+            l / p.max(l)
+        } else {
+            1.0
+        };
+        rows.push(EpisodeRow {
+            seed: ep_seed,
+            goal_text: info.goal_text.clone(),
+            success: info.success,
+            spl,
+            steps: info.episode_step,
+            collisions: info.collisions,
+            contacts: info.contacts,
+            start_geodesic_m: info.start_geodesic_m,
+            path_length_m: info.path_length_m,
+            total_reward,
+        });
+        bar.inc(1);
+    }
+    let n = episodes.max(1) as f64;
+    let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
+    let collision_steps: u64 = rows.iter().map(|r| u64::from(r.collisions)).sum();
+    Ok(RolloutReport {
+        env: env.spec().id.clone(),
+        policy: policy.name().into(),
+        planner: match policy {
+            RolloutPolicy::Expert => env.expert_planner_name(),
+            RolloutPolicy::Random => "none".into(),
+        },
+        episodes,
+        success: rows.iter().filter(|r| r.success).count() as f64 / n,
+        spl: rows.iter().map(|r| r.spl).sum::<f64>() / n,
+        collision_rate: if steps > 0 {
+            collision_steps as f64 / steps as f64
+        } else {
+            0.0
+        },
+        mean_steps: steps as f64 / n,
+        rows,
+    })
+}
+
+/// A uniformly random motion action of `mode` (never a stop).
+///
+/// # Errors
+/// Never in practice (the discrete index is always valid).
+pub fn random_action(
+    mode: ActionMode,
+    motion: &super::motion::MotionConfig,
+    rng: &mut impl Rng,
+) -> Result<Action, EnvError> {
+    Ok(match mode {
+        ActionMode::Discrete => {
+            Action::Discrete(DiscreteAction::from_index(rng.random_range(1..4))?)
+        }
+        ActionMode::Continuous => Action::Velocity {
+            linear_mps: rng.random_range(-1.0..=1.0) * motion.max_linear_mps,
+            angular_radps: rng.random_range(-1.0..=1.0) * motion.max_angular_radps,
+            stop: false,
+        },
+    })
+}
