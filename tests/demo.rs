@@ -79,13 +79,27 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
         "map eval",
         "pictures",
     ] {
-        assert_eq!(status(&r, name), &StageStatus::Done, "{name}: {:?}", r.stages);
+        assert_eq!(
+            status(&r, name),
+            &StageStatus::Done,
+            "{name}: {:?}",
+            r.stages
+        );
     }
     // A 3-step map may block every start; then the stage must say so, not vanish.
     let paths = status(&r, "paths");
     assert!(paths.is_ok() || paths.reason().is_some(), "{paths:?}");
     for name in ["planner eval", "rollout"] {
-        assert!(status(&r, name).reason().is_some(), "{name} must say why");
+        let st = status(&r, name);
+        assert!(st.is_ok() || st.reason().is_some(), "{name}: {st:?}");
+    }
+    if status(&r, "rollout").is_ok() {
+        let ro = r.rollout.as_ref().unwrap();
+        for k in ["success", "spl", "collision_rate"] {
+            let v = ro[k].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&v), "rollout {k} = {v}");
+        }
+        assert_eq!(ro["episodes"], 3);
     }
     assert_eq!(r.stages.len(), usanet::demo::STAGES.len());
 
@@ -95,7 +109,11 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     assert_eq!(cap.frames, 6);
     assert!(!cap.cached);
     // At most every pixel is valid.
-    assert!(cap.points > 0 && cap.points <= 6 * 32 * 24, "{}", cap.points);
+    assert!(
+        cap.points > 0 && cap.points <= 6 * 32 * 24,
+        "{}",
+        cap.points
+    );
     let t = r.training.as_ref().unwrap();
     assert_eq!(t.steps, 3);
     assert!(!t.cached && t.steps_per_s.is_some_and(|s| s > 0.0));
@@ -103,12 +121,21 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     for v in [e.sdf_mae_m, e.sdf_mae_near_m] {
         assert!(v.is_finite() && (0.0..10.0).contains(&v), "{e:?}");
     }
-    for v in [e.nav_iou, e.nav_iou_uncorrected, e.semantic_top1, e.label_hit_rate] {
+    for v in [
+        e.nav_iou,
+        e.nav_iou_uncorrected,
+        e.semantic_top1,
+        e.label_hit_rate,
+    ] {
         assert!((0.0..=1.0).contains(&v), "{e:?}");
     }
     let b = r.bias.as_ref().unwrap();
     // The bias model: the underestimate grows with the number of points.
-    assert!(b.curve.windows(2).all(|w| w[1][1] >= w[0][1] - 1e-9), "{:?}", b.curve);
+    assert!(
+        b.curve.windows(2).all(|w| w[1][1] >= w[0][1] - 1e-9),
+        "{:?}",
+        b.curve
+    );
     assert!(b.correction_m > 0.0 && b.correction_m < b.distance_m);
     for f in ["report.md", "report.html", "report.json"] {
         assert!(out.join(f).is_file(), "{f}");
@@ -118,11 +145,21 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
         assert!(img.width() > 0, "{}", p.file);
     }
     let files: Vec<&str> = r.pictures.iter().map(|p| p.file.as_str()).collect();
-    for f in ["bias.png", "top_view.png", "sdf_slice.png", "similarity_refrigerator.png"] {
+    for f in [
+        "bias.png",
+        "top_view.png",
+        "sdf_slice.png",
+        "similarity_refrigerator.png",
+    ] {
         assert!(files.contains(&f), "{f} not in {files:?}");
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for s in ["## Stages", "## Map vs ground truth", "| sdf_mae_m |", "![Scene top view"] {
+    for s in [
+        "## Stages",
+        "## Map vs ground truth",
+        "| sdf_mae_m |",
+        "![Scene top view",
+    ] {
         assert!(md.contains(s), "{s} missing from report.md");
     }
     let json: serde_json::Value =

@@ -164,7 +164,10 @@ mod tests {
         });
         assert_eq!(err.unwrap_err(), "boom");
         assert!(cache.lookup("maps", &k).is_none());
-        assert_eq!(std::fs::read_dir(dir.path().join("maps")).unwrap().count(), 0);
+        assert_eq!(
+            std::fs::read_dir(dir.path().join("maps")).unwrap().count(),
+            0
+        );
         let p = cache
             .publish("maps", &k, |tmp| {
                 std::fs::create_dir_all(tmp).map_err(|e| e.to_string())?;

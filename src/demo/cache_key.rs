@@ -129,10 +129,7 @@ mod tests {
     use crate::scene::{Mesh, SceneObject};
 
     fn scene() -> Scene {
-        let mesh = Mesh::new(
-            vec![Vec3::ZERO, Vec3::X, Vec3::Y],
-            vec![[0, 1, 2]],
-        );
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
         Scene::from_objects(vec![SceneObject {
             name: "table_1".into(),
             label: "table".into(),

@@ -41,7 +41,7 @@ impl Default for BiasCurveConfig {
 pub struct RolloutSettings {
     /// Environment id from `envs/*.toml` ["LangNav-v0"]; its scene is replaced by the demo's.
     pub env_id: String,
-    /// Episodes [5].
+    /// Episodes [10].
     pub episodes: usize,
     /// Seed of episode 0 [0].
     pub seed: u64,
@@ -51,7 +51,7 @@ impl Default for RolloutSettings {
     fn default() -> Self {
         Self {
             env_id: "LangNav-v0".into(),
-            episodes: 5,
+            episodes: 10,
             seed: 0,
         }
     }
@@ -80,8 +80,8 @@ impl Default for PlannerEvalSettings {
 pub struct DemoConfig {
     /// The noisy RGB-D scan [240 frames at 160x120, pitch -20 degrees, noise preset `realsense`].
     pub capture: CaptureConfig,
-    /// The USA-Net map and its training [MapConfig defaults with 700 steps, no intermediate
-    /// checkpoints].
+    /// The USA-Net map and its training [MapConfig defaults with 700 steps at learning rate
+    /// 1e-3, no intermediate checkpoints].
     pub map: MapConfig,
     /// The map's evaluation against the exact scene [EvalConfig defaults].
     pub map_eval: EvalConfig,
@@ -117,6 +117,7 @@ impl Default for DemoConfig {
             },
             map: MapConfig {
                 steps: 700,
+                learning_rate: 1e-3,
                 checkpoint_every: 0,
                 ..MapConfig::default()
             },
@@ -154,7 +155,6 @@ impl DemoConfig {
                 contrastive_samples: 256,
                 frames_per_batch: 8,
                 points_per_frame: 2048,
-                learning_rate: 1e-3,
                 ..d.map
             },
             map_eval: EvalConfig {
@@ -166,7 +166,7 @@ impl DemoConfig {
             picture_cell_m: 0.1,
             planners: PlannerEvalSettings { pairs: 8, seed: 0 },
             rollout: RolloutSettings {
-                episodes: 2,
+                episodes: 3,
                 ..d.rollout
             },
             ..d

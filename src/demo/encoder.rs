@@ -159,10 +159,18 @@ mod tests {
 
     #[test]
     fn fingerprint_tells_encoders_apart() {
-        let a = resolve_encoder(&EncoderConfig::Hashed(HashedConfig::default()), false, &mut |_| {})
-            .unwrap();
-        let b = resolve_encoder(&EncoderConfig::Hashed(HashedConfig::default()), false, &mut |_| {})
-            .unwrap();
+        let a = resolve_encoder(
+            &EncoderConfig::Hashed(HashedConfig::default()),
+            false,
+            &mut |_| {},
+        )
+        .unwrap();
+        let b = resolve_encoder(
+            &EncoderConfig::Hashed(HashedConfig::default()),
+            false,
+            &mut |_| {},
+        )
+        .unwrap();
         assert_eq!(a.summary.fingerprint, b.summary.fingerprint);
         let c = resolve_encoder(
             &EncoderConfig::Hashed(HashedConfig {

@@ -17,15 +17,17 @@ use crate::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
 use crate::scene::generate::{GeneratorConfig, Preset};
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::{
-    DATASET_VERSION, DatasetReader, Intrinsics, LinePlot, Manifest, ObjectEntry, SdfBias,
-    Series, expected_nearest_distance,
+    DATASET_VERSION, DatasetReader, Intrinsics, LinePlot, Manifest, ObjectEntry, SdfBias, Series,
+    expected_nearest_distance,
 };
 
-use super::pictures::{PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_top_view};
+use super::pictures::{
+    PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_top_view,
+};
 use super::{
     BiasSummary, CacheKey, CacheSummary, CaptureSummary, DemoCache, DemoConfig, DemoError,
-    DemoReport, PathSummary, Picture, ResolvedEncoder, SceneSummary, StageRunner,
-    TrainingSummary, resolve_encoder, write_report,
+    DemoReport, PathSummary, Picture, ResolvedEncoder, SceneSummary, StageRunner, TrainingSummary,
+    resolve_encoder, write_report,
 };
 
 /// The shipped apartment, relative to the crate root.
@@ -146,10 +148,7 @@ fn default_scene(cache: &DemoCache, note: &mut dyn FnMut(String)) -> Result<Path
     Ok(dir.join(file))
 }
 
-fn scene_stage(
-    options: &DemoOptions,
-    note: &mut dyn FnMut(String),
-) -> Result<SceneStage, String> {
+fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<SceneStage, String> {
     let (path, name) = match &options.scene {
         Some(p) => (p.clone(), options.scene_name.clone()),
         None => (
@@ -194,7 +193,12 @@ fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, us
     let poses: Vec<Vec2> = reader
         .records
         .iter()
-        .map(|r| Vec2::new(r.world_from_camera_true[0][3], r.world_from_camera_true[1][3]))
+        .map(|r| {
+            Vec2::new(
+                r.world_from_camera_true[0][3],
+                r.world_from_camera_true[1][3],
+            )
+        })
         .collect();
     if poses.is_empty() {
         return Err(format!("{}: the capture has no frames", dir.display()));
@@ -229,10 +233,7 @@ fn capture_stage(
     ctx: &mut super::StageContext,
 ) -> Result<(CaptureStage, CaptureSummary), String> {
     let c = &config.capture;
-    let key = s
-        .key
-        .derive("capture", c)
-        .map_err(|e| e.to_string())?;
+    let key = s.key.derive("capture", c).map_err(|e| e.to_string())?;
     let (dir, cached) = match cache.lookup("captures", &key) {
         Some(dir) => {
             ctx.note(format!("reusing the cached capture {}", dir.display()));
@@ -240,8 +241,9 @@ fn capture_stage(
             (dir, true)
         }
         None => {
-            let frames = crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.frames as u64))
-                .map_err(|e| e.to_string())?;
+            let frames =
+                crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.frames as u64))
+                    .map_err(|e| e.to_string())?;
             let manifest = Manifest {
                 version: DATASET_VERSION,
                 scene: s.path.display().to_string(),
@@ -305,7 +307,8 @@ fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture),
     ns.dedup();
     let mut curve = Vec::with_capacity(ns.len());
     for n in ns {
-        let e = expected_nearest_distance(est.sigma_c_m, b.distance_m, n).map_err(|e| e.to_string())?;
+        let e =
+            expected_nearest_distance(est.sigma_c_m, b.distance_m, n).map_err(|e| e.to_string())?;
         curve.push([n as f64, b.distance_m - e]);
     }
     let file = "bias.png";
@@ -421,7 +424,11 @@ fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>
     let floor = s.truth.floor_z();
     let d = [0.1f32, 0.5, 1.0]
         .iter()
-        .map(|h| truth.distance(Vec3::new(goal.x, goal.y, floor + h)).distance_m())
+        .map(|h| {
+            truth
+                .distance(Vec3::new(goal.x, goal.y, floor + h))
+                .distance_m()
+        })
         .fold(f32::INFINITY, f32::min);
     Ok(Some(d))
 }
@@ -459,8 +466,14 @@ fn paths_stage(
         "grid {:.0} cm on the USA-Net map",
         planner_config.cell_m * 100.0
     );
-    let planner = GridPlanner::new(map, lo.truncate(), hi.truncate(), s.truth.floor_z(), planner_config)
-        .map_err(|e| e.to_string())?;
+    let planner = GridPlanner::new(
+        map,
+        lo.truncate(),
+        hi.truncate(),
+        s.truth.floor_z(),
+        planner_config,
+    )
+    .map_err(|e| e.to_string())?;
     let start = pick_start(planner.grid(), poses).ok_or_else(|| {
         "every scan position is occupied on the map's grid (the map is not trained enough)"
             .to_string()
@@ -499,7 +512,13 @@ fn paths_stage(
 
 fn slug(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -516,7 +535,12 @@ fn pictures_stage(
     let raster = Raster::covering(lo.truncate(), hi.truncate(), config.picture_cell_m);
     let z = s.truth.floor_z() + config.slice_height_m;
     let pts = raster.points(z);
-    let truth: Vec<f32> = s.truth.distances(&pts).iter().map(|d| d.signed_distance_m).collect();
+    let truth: Vec<f32> = s
+        .truth
+        .distances(&pts)
+        .iter()
+        .map(|d| d.signed_distance_m)
+        .collect();
     let mut pics = Vec::new();
     let drawn: Vec<TopViewPath> = paths
         .iter()
@@ -536,7 +560,11 @@ fn pictures_stage(
     )?;
     let legend: Vec<String> = paths
         .iter()
-        .zip(["red", "blue", "green", "orange", "purple", "teal"].iter().cycle())
+        .zip(
+            ["red", "blue", "green", "orange", "purple", "teal"]
+                .iter()
+                .cycle(),
+        )
         .map(|(p, c)| format!("{c}: \"{}\" ({:.1} m)", p.query, p.length_m))
         .collect();
     pics.push(Picture {
@@ -551,7 +579,14 @@ fn pictures_stage(
             legend.join(", ")
         ),
     });
-    write_heat_map(&out.join("sdf_truth.png"), &raster, &truth, 0.0, 1.5, &truth)?;
+    write_heat_map(
+        &out.join("sdf_truth.png"),
+        &raster,
+        &truth,
+        0.0,
+        1.5,
+        &truth,
+    )?;
     pics.push(Picture {
         file: "sdf_truth.png".into(),
         title: "Exact SDF slice".into(),
@@ -592,6 +627,38 @@ fn pictures_stage(
         });
     }
     Ok(pics)
+}
+
+fn rollout_stage(
+    s: &SceneStage,
+    config: &DemoConfig,
+    ctx: &mut super::StageContext,
+) -> Result<serde_json::Value, String> {
+    let r = &config.rollout;
+    let spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())
+        .map_err(|e| e.to_string())?
+        .with_scene(s.path.clone(), s.name.clone());
+    ctx.bar().set_message("building the env");
+    let mut env = crate::env::NavEnv::new(spec).map_err(|e| e.to_string())?;
+    ctx.bar().set_message(format!("{} episodes", r.episodes));
+    let report = crate::env::rollout_env(
+        &mut env,
+        crate::env::RolloutPolicy::Expert,
+        r.episodes,
+        r.seed,
+        ctx.as_bar(r.episodes as u64),
+    )
+    .map_err(|e| e.to_string())?;
+    ctx.note(format!(
+        "{} episodes of {} following {}: success {:.2}, SPL {:.2}, collision rate {:.3}",
+        report.episodes,
+        report.env,
+        report.planner,
+        report.success,
+        report.spl,
+        report.collision_rate
+    ));
+    serde_json::to_value(&report).map_err(|e| e.to_string())
 }
 
 /// Runs the whole demo and writes `report.md`, `report.html`, `report.json` and the pictures
@@ -691,10 +758,13 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         "planner eval",
         "the evaluation harness (usanet::eval, contract 2) is not in this build yet",
     );
-    runner.skip(
-        "rollout",
-        "the library rollout (usanet::env::rollout, contract 3) is not in this build yet",
-    );
+    let rollout = match &scene {
+        Some(s) => runner.run("rollout", |ctx| rollout_stage(s, config, ctx)),
+        None => {
+            runner.skip("rollout", "needs the scene");
+            None
+        }
+    };
 
     let report = DemoReport {
         usanet_version: env!("CARGO_PKG_VERSION").into(),
@@ -722,7 +792,7 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         paths,
         planners: None,
         planners_markdown: None,
-        rollout: None,
+        rollout,
         pictures,
         config: config.clone(),
     };

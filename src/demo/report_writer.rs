@@ -17,7 +17,11 @@ enum Block {
     Table(Vec<String>, Vec<Vec<String>>),
     /// Preformatted Markdown from another module (the harness tables).
     Markdown(String),
-    Image { file: String, title: String, caption: String },
+    Image {
+        file: String,
+        title: String,
+        caption: String,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -72,9 +76,7 @@ fn sections(r: &DemoReport) -> Vec<Section> {
             },
             e.fallback_reason
                 .as_ref()
-                .map(|why| format!(
-                    "; **fallback** because MiniLM could not be used: {why}"
-                ))
+                .map(|why| format!("; **fallback** because MiniLM could not be used: {why}"))
                 .unwrap_or_default()
         ));
     }
@@ -286,21 +288,7 @@ fn sections(r: &DemoReport) -> Vec<Section> {
     out.push(Section {
         title: "Expert rollout".into(),
         blocks: match &r.rollout {
-            Some(v) => {
-                let g = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
-                vec![Block::Table(
-                    ["metric", "value"].map(String::from).to_vec(),
-                    ["success", "spl", "collision_rate"]
-                        .iter()
-                        .map(|k| {
-                            vec![
-                                (*k).to_string(),
-                                g(k).map(|x| f(x, 3)).unwrap_or_else(|| "n/a".into()),
-                            ]
-                        })
-                        .collect(),
-                )]
-            }
+            Some(v) => rollout_blocks(v),
             None => vec![skipped_text(r, "rollout")],
         },
     });
@@ -321,6 +309,59 @@ fn sections(r: &DemoReport) -> Vec<Section> {
         },
     });
     out
+}
+
+fn rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
+    let num = |v: &serde_json::Value, k: &str| {
+        v.get(k)
+            .and_then(serde_json::Value::as_f64)
+            .map(|x| f(x, 3))
+            .unwrap_or_else(|| "n/a".into())
+    };
+    let text = |v: &serde_json::Value, k: &str| {
+        v.get(k)
+            .map(|x| match x {
+                serde_json::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            })
+            .unwrap_or_else(|| "n/a".into())
+    };
+    let mut blocks = vec![
+        Block::Text(format!(
+            "Env `{}`, policy {} following the {}, {} episodes (`usanet rollout`).",
+            text(v, "env"),
+            text(v, "policy"),
+            text(v, "planner"),
+            text(v, "episodes")
+        )),
+        Block::Table(
+            ["metric", "value"].map(String::from).to_vec(),
+            ["success", "spl", "collision_rate", "mean_steps"]
+                .iter()
+                .map(|k| vec![(*k).to_string(), num(v, k)])
+                .collect(),
+        ),
+    ];
+    if let Some(rows) = v.get("rows").and_then(serde_json::Value::as_array) {
+        blocks.push(Block::Table(
+            ["seed", "goal", "success", "SPL", "steps", "collisions"]
+                .map(String::from)
+                .to_vec(),
+            rows.iter()
+                .map(|row| {
+                    vec![
+                        text(row, "seed"),
+                        text(row, "goal_text"),
+                        text(row, "success"),
+                        num(row, "spl"),
+                        text(row, "steps"),
+                        text(row, "collisions"),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    blocks
 }
 
 fn md_cell(s: &str) -> String {
@@ -553,7 +594,10 @@ mod tests {
         }
         assert!(md.contains("failed: no <path> | here"), "{md}");
         assert!(md.contains("| 1 | capture | failed | 0.2"), "{md}");
-        assert!(md.contains("no <path> \\| here"), "table cells escape |: {md}");
+        assert!(
+            md.contains("no <path> \\| here"),
+            "table cells escape |: {md}"
+        );
         assert!(md.contains("skipped: needs capture"), "{md}");
         let html = render_html(&r);
         assert!(html.contains("no &lt;path&gt; | here"), "{html}");
