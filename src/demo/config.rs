@@ -212,11 +212,14 @@ impl DemoConfig {
             });
         }
         let b = &self.bias;
-        if !(b.typical_depth_m.is_finite() && b.typical_depth_m > 0.0)
-            || !(b.points_per_m2.is_finite() && b.points_per_m2 >= 0.0)
-            || !(b.distance_m.is_finite() && b.distance_m >= 0.0)
-            || b.max_points == 0
-        {
+        let valid = b.typical_depth_m.is_finite()
+            && b.typical_depth_m > 0.0
+            && b.points_per_m2.is_finite()
+            && b.points_per_m2 >= 0.0
+            && b.distance_m.is_finite()
+            && b.distance_m >= 0.0
+            && b.max_points > 0;
+        if !valid {
             return Err(DemoError::InvalidConfig {
                 field: "bias",
                 message: format!(

@@ -37,7 +37,9 @@ pub use self::cache_key::{CACHE_FORMAT_VERSION, CacheKey};
 pub use self::config::{BiasCurveConfig, DemoConfig, PlannerEvalSettings, RolloutSettings};
 pub use self::encoder::{EncoderSummary, ResolvedEncoder, resolve_encoder};
 pub use self::error::DemoError;
-pub use self::pictures::{PATH_COLORS, Raster, TopViewPath, write_heat_map, write_top_view};
+pub use self::pictures::{
+    PATH_COLORS, Raster, TopViewPath, write_heat_map, write_side_by_side, write_top_view,
+};
 pub use self::pipeline::{DEFAULT_SCENE, DEFAULT_SCENE_NAME, DemoOptions, STAGES, run_demo};
 pub use self::report::{
     BiasSummary, CacheSummary, CaptureSummary, DemoReport, PathSummary, Picture, SceneSummary,

@@ -203,6 +203,32 @@ pub fn write_heat_map(
     save(&img, path)
 }
 
+/// Writes the images at `inputs` side by side (top-aligned, 8 white pixels apart) as one PNG.
+///
+/// # Errors
+/// A message naming the file that cannot be read or written.
+pub fn write_side_by_side(path: &Path, inputs: &[&Path]) -> Result<(), String> {
+    let images = inputs
+        .iter()
+        .map(|p| {
+            image::open(p)
+                .map(|i| i.to_rgb8())
+                .map_err(|e| format!("reading {}: {e}", p.display()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let gap = 8;
+    let width =
+        images.iter().map(|i| i.width()).sum::<u32>() + gap * images.len().saturating_sub(1) as u32;
+    let height = images.iter().map(|i| i.height()).max().unwrap_or(1);
+    let mut out = RgbImage::from_pixel(width.max(1), height.max(1), Rgb([255, 255, 255]));
+    let mut x = 0;
+    for img in &images {
+        image::imageops::replace(&mut out, img, i64::from(x), 0);
+        x += img.width() + gap;
+    }
+    save(&out, path)
+}
+
 /// The finite minimum and maximum of `values` (`(0, 1)` when none is finite or all equal).
 pub fn finite_range(values: &[f32]) -> (f32, f32) {
     let (lo, hi) = values

@@ -22,7 +22,8 @@ use crate::sensor::{
 };
 
 use super::pictures::{
-    PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_top_view,
+    PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_side_by_side,
+    write_top_view,
 };
 use super::{
     BiasSummary, CacheKey, CacheSummary, CaptureSummary, DemoCache, DemoConfig, DemoError,
@@ -605,17 +606,20 @@ fn pictures_stage(
     pics.push(Picture {
         file: "sdf_slice.png".into(),
         title: "SDF slice of the map".into(),
-        caption: format!(
-            "The trained map's SDF at the same height and scale (exact surfaces in black); \
-             compare with the exact slice."
-        ),
+        caption: "The trained map's SDF at the same height and scale (exact surfaces in \
+                  black); compare with the exact slice."
+            .into(),
     });
+    let mut first_similarity = None;
     for q in &config.queries {
         ctx.bar().set_message(format!("similarity to {q:?}"));
         let sim = map.try_similarity(&pts, q).map_err(|e| e.to_string())?;
         let (a, b) = finite_range(&sim);
         let file = format!("similarity_{}.png", slug(q));
         write_heat_map(&out.join(&file), &raster, &sim, a, b, &truth)?;
+        if first_similarity.is_none() {
+            first_similarity = Some((file.clone(), q.clone()));
+        }
         pics.push(Picture {
             file,
             title: format!("Similarity to \"{q}\""),
@@ -625,6 +629,25 @@ fn pictures_stage(
                 config.slice_height_m
             ),
         });
+    }
+    if let Some((sim, q)) = first_similarity {
+        let (top, slice, sim) = (
+            out.join("top_view.png"),
+            out.join("sdf_slice.png"),
+            out.join(&sim),
+        );
+        write_side_by_side(&out.join("overview.png"), &[&top, &slice, &sim])?;
+        pics.insert(
+            0,
+            Picture {
+                file: "overview.png".into(),
+                title: "Overview".into(),
+                caption: format!(
+                    "Left to right: the top view with paths, the map's SDF slice, its \
+                     similarity to \"{q}\"."
+                ),
+            },
+        );
     }
     Ok(pics)
 }
