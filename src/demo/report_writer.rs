@@ -379,7 +379,15 @@ pub fn render_markdown(report: &DemoReport) -> String {
                     let _ = writeln!(s, "{t}\n");
                 }
                 Block::Markdown(m) => {
-                    let _ = writeln!(s, "{}\n", m.trim_end());
+                    // Another module's document: its headings go below this section's.
+                    for line in m.trim_end().lines() {
+                        if line.starts_with('#') {
+                            let _ = writeln!(s, "##{line}");
+                        } else {
+                            let _ = writeln!(s, "{line}");
+                        }
+                    }
+                    s.push('\n');
                 }
                 Block::Table(head, rows) => {
                     let _ = writeln!(s, "| {} |", head.join(" | "));
@@ -611,5 +619,22 @@ mod tests {
                 .unwrap();
         assert_eq!(back, r);
         assert_eq!(inline("a `b` **c**"), "a <code>b</code> <strong>c</strong>");
+    }
+
+    #[test]
+    fn embedded_markdown_headings_are_demoted() {
+        let r = DemoReport {
+            planners_markdown: Some("# Planner evaluation: x\n\n## Table I\n\n| a |\n".into()),
+            ..report()
+        };
+        let md = render_markdown(&r);
+        assert!(md.contains("\n### Planner evaluation: x\n"), "{md}");
+        assert!(md.contains("\n#### Table I\n"), "{md}");
+        assert_eq!(
+            md.matches("\n# ").count(),
+            0,
+            "one top-level heading only: {md}"
+        );
+        assert!(render_html(&r).contains("<pre># Planner evaluation: x"));
     }
 }
