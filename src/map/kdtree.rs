@@ -29,10 +29,11 @@ impl KdTree {
     /// Builds the tree (O(n log n)).
     pub fn new(points: &[Vec3]) -> Self {
         let mut order: Vec<u32> = (0..points.len() as u32).collect();
-        let mut nodes = Vec::new();
-        if !points.is_empty() {
-            build(points, &mut order, 0, &mut nodes);
-        }
+        let nodes = if points.is_empty() {
+            Vec::new()
+        } else {
+            build(points, &mut order, 0)
+        };
         Self {
             points: order.iter().map(|&i| points[i as usize]).collect(),
             index: order,
@@ -85,18 +86,23 @@ impl KdTree {
     }
 }
 
-fn build(points: &[Vec3], order: &mut [u32], offset: u32, nodes: &mut Vec<Node>) -> u32 {
-    let id = nodes.len() as u32;
-    nodes.push(Node {
+/// Subtrees at least this large build their two halves in parallel.
+const PARALLEL_BUILD: usize = 8192;
+
+/// Builds the subtree over `order` (whose points start at `offset` in the final order) as a
+/// node list with its root first; child links are indices into that list. The split does not
+/// depend on the thread count, so neither does the tree.
+fn build(points: &[Vec3], order: &mut [u32], offset: u32) -> Vec<Node> {
+    let mut root = Node {
         start: offset,
         end: offset + order.len() as u32,
         axis: 3,
         split: 0.0,
         left: 0,
         right: 0,
-    });
+    };
     if order.len() <= LEAF {
-        return id;
+        return vec![root];
     }
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for &i in order.iter() {
@@ -118,15 +124,36 @@ fn build(points: &[Vec3], order: &mut [u32], offset: u32, nodes: &mut Vec<Node>)
             .then(a.cmp(&b))
     });
     let split = points[order[mid] as usize][axis];
+    let big = order.len() >= PARALLEL_BUILD;
     let (l, r) = order.split_at_mut(mid);
-    let left = build(points, l, offset, nodes);
-    let right = build(points, r, offset + mid as u32, nodes);
-    let node = &mut nodes[id as usize];
-    node.axis = axis as u8;
-    node.split = split;
-    node.left = left;
-    node.right = right;
-    id
+    let (left, right) = if big {
+        rayon::join(
+            || build(points, l, offset),
+            || build(points, r, offset + mid as u32),
+        )
+    } else {
+        (
+            build(points, l, offset),
+            build(points, r, offset + mid as u32),
+        )
+    };
+    root.axis = axis as u8;
+    root.split = split;
+    root.left = 1;
+    root.right = 1 + left.len() as u32;
+    let mut nodes = Vec::with_capacity(1 + left.len() + right.len());
+    nodes.push(root);
+    let shift = |n: &Node, by: u32| {
+        let mut n = *n;
+        if n.axis != 3 {
+            n.left += by;
+            n.right += by;
+        }
+        n
+    };
+    nodes.extend(left.iter().map(|n| shift(n, 1)));
+    nodes.extend(right.iter().map(|n| shift(n, root.right)));
+    nodes
 }
 
 #[cfg(test)]

@@ -49,11 +49,78 @@ impl FieldNet {
         x
     }
 
+    /// The training forward pass: the SDF of all `n` rows, the embedding of the first `m` only
+    /// (the contrastive loss reads no more). Equal to `split(forward(encoded))` restricted to
+    /// those rows, without computing the `(n - m) x embedding_dim` outputs nobody reads.
+    ///
+    /// # Shapes
+    /// - `encoded`: `[n, encoding width]`, `m <= n`
+    /// - output: `([n], [m, embedding_dim])`
+    pub fn forward_sdf_and_head(&self, encoded: Tensor<2>, m: usize) -> (Tensor<1>, Tensor<2>) {
+        let mut x = encoded;
+        let n = x.dims()[0];
+        let Some((last, hidden)) = self.layers.split_last() else {
+            return (
+                x.clone().slice([0..n, 0..1]).reshape([n]),
+                x.narrow(0, 0, m),
+            );
+        };
+        for l in hidden {
+            x = relu(l.forward(x));
+        }
+        let w = last.weight.val();
+        let [d, out] = w.dims();
+        let b = last.bias.as_ref().map(|b| b.val());
+        let mut sdf = x.clone().matmul(w.clone().slice([0..d, 0..1]));
+        let mut emb = x.slice([0..m, 0..d]).matmul(w.slice([0..d, 1..out]));
+        if let Some(b) = b {
+            sdf = sdf + b.clone().narrow(0, 0, 1).reshape([1, 1]);
+            emb = emb + b.narrow(0, 1, out - 1).reshape([1, out - 1]);
+        }
+        (sdf.reshape([n]), emb)
+    }
+
     /// Splits an output into `(sdf [n], embedding [n, e])`.
     pub fn split(output: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
         let [n, w] = output.dims();
         let sdf = output.clone().slice([0..n, 0..1]).reshape([n]);
         let emb = output.slice([0..n, 1..w]);
         (sdf, emb)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::tensor::TensorData;
+
+    #[test]
+    fn head_forward_equals_full_forward_rows() {
+        let config = MapConfig {
+            hidden_width: 16,
+            layers: 3,
+            embedding_dim: 8,
+            ..MapConfig::default()
+        };
+        let dev = Device::flex();
+        dev.seed(1);
+        let net = FieldNet::new(&config, &dev);
+        let x: Vec<f32> = (0..10 * 39)
+            .map(|i| ((i * 37) % 101) as f32 / 50.0 - 1.0)
+            .collect();
+        let x = Tensor::<2>::from_data(TensorData::new(x, [10, 39]), &dev);
+        let (sdf, emb) = FieldNet::split(net.forward(x.clone()));
+        let (s2, e2) = net.forward_sdf_and_head(x, 4);
+        let v = |t: Tensor<1>| t.into_data().try_to_vec::<f32>().unwrap();
+        let w = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
+        for (a, b) in v(sdf).iter().zip(v(s2)) {
+            assert!((a - b).abs() < 1e-5, "{a} {b}");
+        }
+        let full = w(emb);
+        let head = w(e2);
+        assert_eq!(head.len(), 4 * 8);
+        for (a, b) in full[..32].iter().zip(&head) {
+            assert!((a - b).abs() < 1e-5, "{a} {b}");
+        }
     }
 }

@@ -45,19 +45,16 @@ pub(crate) fn frame_cloud(
     (cloud, objects)
 }
 
-/// Draws batch number `step`: `frames_per_batch` frames, then per sample a frame and a valid
-/// pixel of it, a point at a uniform fraction of the ray `[min_depth_fraction, 1]` (or, with
-/// probability `behind_fraction`, up to `behind_max_m` behind the surface), and its targets
-/// from the nearest point of the batch cloud (or of `global`, with its object indices).
-/// Deterministic in `(config.seed, step)`.
-pub fn sample_batch(
-    data: &dyn TrainingData,
-    config: &MapConfig,
-    step: u64,
-    bias: &BiasTable,
-    id_to_object: &(dyn Fn(u32) -> u32 + Sync),
-    global: Option<(&KdTree, &[u32])>,
-) -> Batch {
+/// Ray samples of one batch before their targets: the chosen frames, the points and which
+/// of them lie behind the observed surface.
+pub(crate) struct Samples {
+    pub(crate) frames: Vec<usize>,
+    pub(crate) points: Vec<Vec3>,
+    pub(crate) behind: Vec<bool>,
+}
+
+/// The sampling half of [`sample_batch`] (deterministic in `(config.seed, step)`).
+pub(crate) fn sample_points(data: &dyn TrainingData, config: &MapConfig, step: u64) -> Samples {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(step);
     let n_frames = data.frame_count();
@@ -84,19 +81,26 @@ pub fn sample_batch(
             }
         }
     }
-    let local;
-    let (tree, objects) = match (config.sdf_target, global) {
-        (SdfTargetSource::Global, Some(g)) => g,
-        _ => {
-            let (cloud, objects) =
-                frame_cloud(data, &frames, config.points_per_frame, id_to_object);
-            local = (KdTree::new(&cloud), objects);
-            (&local.0, local.1.as_slice())
-        }
-    };
-    let targets: Vec<(f32, u32)> = points
+    Samples {
+        frames,
+        points,
+        behind,
+    }
+}
+
+/// The target half of [`sample_batch`]: nearest points of `tree` (whose point `i` belongs
+/// to object `objects[i]`), in parallel; the result does not depend on the thread count.
+pub(crate) fn batch_targets(
+    samples: Samples,
+    tree: &KdTree,
+    objects: &[u32],
+    bias: &BiasTable,
+) -> Batch {
+    let targets: Vec<(f32, u32)> = samples
+        .points
         .par_iter()
-        .zip(&behind)
+        .zip(&samples.behind)
+        .with_min_len(256)
         .map(|(p, &b)| match tree.nearest(*p) {
             Some((i, d)) if b => (-d, objects[i]),
             Some((i, d)) => (d + bias.correction(d), objects[i]),
@@ -104,8 +108,34 @@ pub fn sample_batch(
         })
         .collect();
     Batch {
-        points,
+        points: samples.points,
         sdf_m: targets.iter().map(|t| t.0).collect(),
         object: targets.iter().map(|t| t.1).collect(),
+    }
+}
+
+/// Draws batch number `step`: `frames_per_batch` frames, then per sample a frame and a valid
+/// pixel of it, a point at a uniform fraction of the ray `[min_depth_fraction, 1]` (or, with
+/// probability `behind_fraction`, up to `behind_max_m` behind the surface), and its targets
+/// from the nearest point of the batch cloud (or of `global`, with its object indices).
+/// Deterministic in `(config.seed, step)`.
+pub fn sample_batch(
+    data: &dyn TrainingData,
+    config: &MapConfig,
+    step: u64,
+    bias: &BiasTable,
+    id_to_object: &(dyn Fn(u32) -> u32 + Sync),
+    global: Option<(&KdTree, &[u32])>,
+) -> Batch {
+    let samples = sample_points(data, config, step);
+    match (config.sdf_target, global) {
+        (SdfTargetSource::Global, Some((tree, objects))) => {
+            batch_targets(samples, tree, objects, bias)
+        }
+        _ => {
+            let (cloud, objects) =
+                frame_cloud(data, &samples.frames, config.points_per_frame, id_to_object);
+            batch_targets(samples, &KdTree::new(&cloud), &objects, bias)
+        }
     }
 }

@@ -8,22 +8,53 @@ use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 
+use rayon::prelude::*;
+
 use crate::embed::Embedder;
+use crate::math::Vec3;
 use crate::sensor::SdfBias;
 
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
 use super::config::EncodingConfig;
-use super::targets::frame_cloud;
+use super::targets::{batch_targets, frame_cloud, sample_points};
 use super::{
     BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
     KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask,
-    encode_positional, map_loss, sample_batch, sdf_softmax_weights,
+    encode_positional, map_loss, sdf_softmax_weights,
 };
 
 /// Surface density assumed by the estimated bias correction, points per m^2 of surface.
 const BIAS_POINTS_PER_M2: f64 = 2000.0;
 /// Typical observation depth assumed by the estimated bias correction, metres.
 const BIAS_TYPICAL_DEPTH_M: f64 = 2.0;
+
+/// Wall time spent in each part of the steps so far (seconds, summed over steps).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct StepTimings {
+    /// Steps timed.
+    pub steps: u64,
+    /// Drawing frames and ray samples.
+    pub sampling_s: f64,
+    /// Gathering the batch cloud, building its k-d tree, nearest-neighbour queries.
+    pub targets_s: f64,
+    /// Encoding, target embeddings, mask and weights, uploads to tensors.
+    pub inputs_s: f64,
+    /// Forward pass, loss, loss readback and backward pass.
+    pub forward_backward_s: f64,
+    /// Adam update.
+    pub optimizer_s: f64,
+}
+
+impl StepTimings {
+    /// Total of the parts, seconds.
+    pub fn total_s(&self) -> f64 {
+        self.sampling_s
+            + self.targets_s
+            + self.inputs_s
+            + self.forward_backward_s
+            + self.optimizer_s
+    }
+}
 
 /// Losses of one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,6 +81,9 @@ pub struct Trainer {
     id_to_object: HashMap<u32, u32>,
     bias: BiasTable,
     global: Option<(KdTree, Vec<u32>)>,
+    /// Per frame: its strided surface points and their object indices (computed once).
+    clouds: Vec<(Vec<Vec3>, Vec<u32>)>,
+    timings: StepTimings,
     meta_objects: Vec<StoredObject>,
     source: String,
     noise: Option<crate::sensor::NoiseConfig>,
@@ -134,6 +168,8 @@ impl Trainer {
             id_to_object,
             bias,
             global: None,
+            clouds: Vec::new(),
+            timings: StepTimings::default(),
             meta_objects: objects
                 .iter()
                 .map(|o| StoredObject {
@@ -147,13 +183,16 @@ impl Trainer {
             last_loss: None,
             config,
         };
+        let unknown = objects.len() as u32;
+        let map = t.id_to_object.clone();
+        let lookup = |id| map.get(&id).copied().unwrap_or(unknown);
+        t.clouds = (0..data.frame_count())
+            .into_par_iter()
+            .map(|f| frame_cloud(data, &[f], t.config.points_per_frame, &lookup))
+            .collect();
         if t.config.sdf_target == SdfTargetSource::Global {
-            let all: Vec<usize> = (0..data.frame_count()).collect();
-            let unknown = objects.len() as u32;
-            let map = t.id_to_object.clone();
-            let (cloud, objs) = frame_cloud(data, &all, t.config.points_per_frame, &|id| {
-                map.get(&id).copied().unwrap_or(unknown)
-            });
+            let cloud: Vec<Vec3> = t.clouds.iter().flat_map(|c| c.0.clone()).collect();
+            let objs: Vec<u32> = t.clouds.iter().flat_map(|c| c.1.clone()).collect();
             t.global = Some((KdTree::new(&cloud), objs));
         }
         Ok(t)
@@ -199,6 +238,16 @@ impl Trainer {
         &self.config
     }
 
+    /// Where the steps so far spent their time.
+    pub fn timings(&self) -> StepTimings {
+        self.timings
+    }
+
+    /// Forgets the timings so far (e.g. after warm-up steps).
+    pub fn reset_timings(&mut self) {
+        self.timings = StepTimings::default();
+    }
+
     /// The network (on the autodiff device).
     pub fn model(&self) -> &FieldNet {
         &self.model
@@ -210,11 +259,23 @@ impl Trainer {
     /// [`MapError::Readback`] when the loss cannot be read back.
     pub fn step(&mut self, data: &dyn TrainingData) -> Result<StepStats, MapError> {
         let c = &self.config;
-        let unknown = (self.embeddings.len() / c.embedding_dim - 1) as u32;
-        let ids = &self.id_to_object;
-        let lookup = move |id: u32| ids.get(&id).copied().unwrap_or(unknown);
-        let global = self.global.as_ref().map(|(t, o)| (t, o.as_slice()));
-        let batch = sample_batch(data, c, self.step, &self.bias, &lookup, global);
+        let t0 = Instant::now();
+        let samples = sample_points(data, c, self.step);
+        let t1 = Instant::now();
+        let batch = match &self.global {
+            Some((tree, objects)) => batch_targets(samples, tree, objects, &self.bias),
+            None => {
+                let size: usize = samples.frames.iter().map(|&f| self.clouds[f].0.len()).sum();
+                let mut cloud = Vec::with_capacity(size);
+                let mut objects = Vec::with_capacity(size);
+                for &f in &samples.frames {
+                    cloud.extend_from_slice(&self.clouds[f].0);
+                    objects.extend_from_slice(&self.clouds[f].1);
+                }
+                batch_targets(samples, &KdTree::new(&cloud), &objects, &self.bias)
+            }
+        };
+        let t2 = Instant::now();
         let n = batch.points.len();
         let m = c.contrastive_samples.min(n);
         let EncodingConfig::Positional { frequencies } = c.encoding;
@@ -225,7 +286,6 @@ impl Trainer {
             ),
             &self.device,
         );
-        let (pred_sdf, pred_emb) = FieldNet::split(self.model.forward(x));
         let e = c.embedding_dim;
         let mut target_emb = Vec::with_capacity(m * e);
         for &o in &batch.object[..m] {
@@ -233,22 +293,28 @@ impl Trainer {
             target_emb.extend_from_slice(&self.embeddings[o * e..(o + 1) * e]);
         }
         let dev = &self.device;
+        let target_sdf = Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev);
+        let target_emb = Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev);
+        let mask = Tensor::<2>::from_data(
+            TensorData::new(contrastive_mask(&batch.object[..m]), [m, m]),
+            dev,
+        );
+        let weights = Tensor::<1>::from_data(
+            TensorData::new(
+                sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
+                [m],
+            ),
+            dev,
+        );
+        let t3 = Instant::now();
+        let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x, m);
         let loss = map_loss(
             pred_sdf,
-            Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev),
-            pred_emb.slice([0..m, 0..e]),
-            Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
-            Tensor::<2>::from_data(
-                TensorData::new(contrastive_mask(&batch.object[..m]), [m, m]),
-                dev,
-            ),
-            Tensor::<1>::from_data(
-                TensorData::new(
-                    sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
-                    [m],
-                ),
-                dev,
-            ),
+            target_sdf,
+            pred_emb,
+            target_emb,
+            mask,
+            weights,
             c.temperature,
             c.sdf_weight,
             c.semantic_weight,
@@ -272,8 +338,17 @@ impl Trainer {
             semantic_loss: scalar(loss.semantic)?,
         };
         let grads = GradientsParams::from_grads(loss.total.backward(), &self.model);
+        let t4 = Instant::now();
         let lr = self.config.learning_rate;
         self.model = self.optim.step(lr, self.model.clone(), grads);
+        let t5 = Instant::now();
+        let tm = &mut self.timings;
+        tm.steps += 1;
+        tm.sampling_s += (t1 - t0).as_secs_f64();
+        tm.targets_s += (t2 - t1).as_secs_f64();
+        tm.inputs_s += (t3 - t2).as_secs_f64();
+        tm.forward_backward_s += (t4 - t3).as_secs_f64();
+        tm.optimizer_s += (t5 - t4).as_secs_f64();
         self.step += 1;
         self.last_loss = Some(stats.loss);
         Ok(stats)

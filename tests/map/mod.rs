@@ -76,7 +76,8 @@ fn loss_on_tiny_inputs_matches_hand_computation() {
 #[test]
 fn kd_tree_nearest_equals_brute_force() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let mut pts: Vec<Vec3> = (0..3000)
+    // Over 8192 points, so the parallel build path runs too.
+    let mut pts: Vec<Vec3> = (0..20000)
         .map(|_| Vec3::new(rng.random(), rng.random(), rng.random::<f32>() * 0.1) * 5.0)
         .collect();
     // Duplicates and a plane of equal coordinates.

@@ -267,6 +267,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
     for _ in 0..args.warmup {
         trainer.step(&data)?;
     }
+    trainer.reset_timings();
     let mut times = Vec::with_capacity(args.steps);
     for _ in 0..args.steps {
         let t = Instant::now();
@@ -274,6 +275,17 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         times.push(t.elapsed().as_secs_f64());
     }
     times.sort_by(f64::total_cmp);
+    let split = {
+        let t = trainer.timings();
+        let k = t.steps.max(1) as f64;
+        serde_json::json!({
+            "sampling": t.sampling_s / k,
+            "targets": t.targets_s / k,
+            "inputs": t.inputs_s / k,
+            "forward_backward": t.forward_backward_s / k,
+            "optimizer": t.optimizer_s / k,
+        })
+    };
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
     println!(
         "{}",
@@ -285,6 +297,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
             "median_step_s": median,
             "steps_per_s": 1.0 / median,
             "threads": rayon::current_num_threads(),
+            "mean_split_s": split,
         })
     );
     Ok(())
