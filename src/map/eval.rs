@@ -8,8 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::embed::cosine_similarity;
+use crate::math::Vec2;
 use crate::math::Vec3;
-use crate::plan::{GroundTruthField, SceneField};
+use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, PlanError, SceneField};
 use crate::scene::{GroundTruth, Scene};
 
 use super::{MapError, TrainedMap};
@@ -26,15 +27,11 @@ pub struct EvalConfig {
     pub near_m: f32,
     /// Surface points for the semantic metrics [2000].
     pub surface_samples: usize,
-    /// Robot radius for the navigable area, metres [0.25].
-    pub robot_radius_m: f32,
-    /// Lowest and highest height above the floor at which the free radius is checked, metres
-    /// [0.3, 1.4] (the lowest must exceed `robot_radius_m`, or the floor itself blocks).
-    pub height_band_m: [f32; 2],
-    /// Levels sampled in the height band [6].
-    pub height_levels: usize,
-    /// Cell size of the navigable-area grid, metres [0.1].
-    pub cell_m: f32,
+    /// The free-space definition of the navigable area: exactly the grid planner's
+    /// occupancy grid ([`GridPlannerConfig`] defaults: 0.1 m cells, SDF at the cell centre
+    /// and 4 corners at 0.35 / 0.65 / 0.95 / 1.25 m above the floor must reach robot radius
+    /// 0.28 m + buffer 0.05 m).
+    pub planner: GridPlannerConfig,
     /// A label's best point is a hit within this distance of an object with the label [0.5].
     pub hit_radius_m: f32,
     /// Seed of the sample points [0].
@@ -48,10 +45,7 @@ impl Default for EvalConfig {
             max_distance_m: 2.0,
             near_m: 0.3,
             surface_samples: 2000,
-            robot_radius_m: 0.25,
-            height_band_m: [0.3, 1.4],
-            height_levels: 6,
-            cell_m: 0.1,
+            planner: GridPlannerConfig::default(),
             hit_radius_m: 0.5,
             seed: 0,
         }
@@ -61,15 +55,18 @@ impl Default for EvalConfig {
 /// The metrics (JSON keys as named).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
-    /// Mean |sdf error| at free-space points within `max_distance_m` of a surface, metres.
+    /// Mean |sdf error| at free-space points within `max_distance_m` of a surface, metres
+    /// (only points above the scene's footprint: something lies below them, so a scan from
+    /// inside can observe them).
     pub sdf_mae_m: f32,
     /// The same for points within `near_m`.
     pub sdf_mae_near_m: f32,
-    /// Navigable-area IoU (free at the robot radius in the height band), map as trained.
+    /// Navigable-area IoU over the cells of the scene's footprint: free cells of the grid
+    /// planner's occupancy grid built from the map vs from the exact SDF.
     pub nav_iou: f32,
-    /// The same with the training's bias correction taken back out of the predicted SDF
-    /// (`d - c(d)`), i.e. what targets without correction would have given.
-    pub nav_iou_uncorrected: f32,
+    /// The same for a second map trained with the bias correction off on the same data
+    /// (`null` when no such map was given).
+    pub nav_iou_uncorrected: Option<f32>,
     /// Fraction of surface points whose most similar label is their object's label.
     pub semantic_top1: f32,
     /// Fraction of labels whose most similar surface point lies within `hit_radius_m` of an
@@ -82,37 +79,78 @@ pub struct EvalReport {
 /// Embeddings of points (unit vectors, one per point).
 type EmbedFn<'a> = dyn Fn(&[Vec3]) -> Result<Vec<Vec<f32>>, MapError> + 'a;
 
-/// The navigable-area grid: cell centres, the floor height, the grid size.
+/// An SDF-only [`SceneField`] over a closure (for the planner's occupancy grid).
+struct SdfField<'a>(&'a SdfFn<'a>);
+
+impl SceneField for SdfField<'_> {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        (self.0)(points)
+    }
+    fn similarity(&self, _points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
+        Err(PlanError::UnknownQuery {
+            query: query.to_string(),
+            hint: "; the evaluation's SDF field has no semantics".into(),
+        })
+    }
+}
+
+/// A signed distance function over points.
+type SdfFn<'a> = dyn Fn(&[Vec3]) -> Vec<f32> + Sync + 'a;
+
+/// Whether something lies below `p` within `depth_m` (the point is above the footprint).
+fn above_footprint(truth: &GroundTruth, p: Vec3, depth_m: f32) -> bool {
+    truth.cast_ray(p, -Vec3::Z, depth_m).is_some()
+}
+
+/// The navigable-area grid: the planner's occupancy grid over the scene bounds, and which of
+/// its cells lie on the footprint.
 struct NavGrid {
-    cells: Vec<(f32, f32)>,
+    footprint: Vec<bool>,
+    lo: Vec2,
+    hi: Vec2,
     floor_z: f32,
 }
 
-fn nav_grid(truth: &GroundTruth, cell_m: f32) -> NavGrid {
+fn nav_grid(truth: &GroundTruth, planner: &GridPlannerConfig) -> Result<NavGrid, MapError> {
     let (lo, hi) = truth.bounds();
     let floor_z = truth.floor_z();
-    let nx = ((hi.x - lo.x) / cell_m).ceil() as usize;
-    let ny = ((hi.y - lo.y) / cell_m).ceil() as usize;
-    let mut cells = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            let x = lo.x + (i as f32 + 0.5) * cell_m;
-            let y = lo.y + (j as f32 + 0.5) * cell_m;
-            // Inside the building: something lies below (the floor or furniture on it).
-            let down = truth.cast_ray(Vec3::new(x, y, floor_z + 2.0), -Vec3::Z, 2.5);
-            if down.is_some() {
-                cells.push((x, y));
-            }
-        }
-    }
-    NavGrid { cells, floor_z }
+    let (lo, hi) = (lo.truncate(), hi.truncate());
+    let grid = crate::grid::OccupancyGrid::covering(lo, hi, planner.cell_m, false);
+    let footprint = (0..grid.data.len())
+        .map(|i| {
+            let c = grid.cell_center(grid.cell_of_index(i));
+            above_footprint(truth, Vec3::new(c.x, c.y, floor_z + 2.0), 2.5)
+        })
+        .collect();
+    Ok(NavGrid {
+        footprint,
+        lo,
+        hi,
+        floor_z,
+    })
 }
 
-/// Free flags of the cells: the minimum of `sdf` over the height levels exceeds the radius.
-fn navigable(sdf: &[f32], levels: usize, radius: f32) -> Vec<bool> {
-    sdf.chunks(levels)
-        .map(|c| c.iter().copied().fold(f32::INFINITY, f32::min) > radius)
-        .collect()
+/// Free flags of the footprint cells in the planner's occupancy grid of `sdf`.
+fn navigable(
+    sdf: &SdfFn<'_>,
+    grid: &NavGrid,
+    planner: &GridPlannerConfig,
+) -> Result<Vec<bool>, MapError> {
+    let field = SdfField(sdf);
+    let p =
+        GridPlanner::new(&field, grid.lo, grid.hi, grid.floor_z, planner.clone()).map_err(|e| {
+            MapError::config(
+                "planner",
+                format!("the grid planner refused the config: {e}"),
+            )
+        })?;
+    Ok(p.grid()
+        .data
+        .iter()
+        .zip(&grid.footprint)
+        .filter(|(_, f)| **f)
+        .map(|(occupied, _)| !occupied)
+        .collect())
 }
 
 fn iou(a: &[bool], b: &[bool]) -> f32 {
@@ -134,8 +172,8 @@ fn iou(a: &[bool], b: &[bool]) -> f32 {
 /// `embed(points)` gives unit embeddings; `label_vectors` the unit embeddings of `labels`.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_parts(
-    sdf: &dyn Fn(&[Vec3]) -> Vec<f32>,
-    sdf_uncorrected: &dyn Fn(&[Vec3]) -> Vec<f32>,
+    sdf: &SdfFn<'_>,
+    sdf_uncorrected: Option<&SdfFn<'_>>,
     embed: &EmbedFn<'_>,
     scene: &Scene,
     labels: &[String],
@@ -162,7 +200,9 @@ fn evaluate_parts(
     let (pts, d): (Vec<Vec3>, Vec<f32>) = candidates
         .iter()
         .zip(&true_d)
-        .filter(|(_, d)| **d > 0.0 && **d <= config.max_distance_m)
+        .filter(|(p, d)| {
+            **d > 0.0 && **d <= config.max_distance_m && above_footprint(truth, **p, hi.z - lo.z)
+        })
         .map(|(p, d)| (*p, *d))
         .unzip();
     let pred = sdf(&pts);
@@ -179,25 +219,15 @@ fn evaluate_parts(
     counts.insert("sdf_near_points".into(), n_near);
 
     // Navigable area.
-    let grid = nav_grid(truth, config.cell_m);
-    let levels = config.height_levels.max(1);
-    let mut probe = Vec::with_capacity(grid.cells.len() * levels);
-    for &(x, y) in &grid.cells {
-        for k in 0..levels {
-            let t = if levels == 1 {
-                0.0
-            } else {
-                k as f32 / (levels - 1) as f32
-            };
-            let h =
-                config.height_band_m[0] + t * (config.height_band_m[1] - config.height_band_m[0]);
-            probe.push(Vec3::new(x, y, grid.floor_z + h));
-        }
-    }
-    let truth_free = navigable(&gt.sdf(&probe), levels, config.robot_radius_m);
-    let map_free = navigable(&sdf(&probe), levels, config.robot_radius_m);
-    let raw_free = navigable(&sdf_uncorrected(&probe), levels, config.robot_radius_m);
-    counts.insert("nav_cells".into(), grid.cells.len());
+    let grid = nav_grid(truth, &config.planner)?;
+    let gt_sdf = |p: &[Vec3]| gt.sdf(p);
+    let truth_free = navigable(&gt_sdf, &grid, &config.planner)?;
+    let map_free = navigable(sdf, &grid, &config.planner)?;
+    let raw_free = match sdf_uncorrected {
+        Some(f) => Some(navigable(f, &grid, &config.planner)?),
+        None => None,
+    };
+    counts.insert("nav_cells".into(), truth_free.len());
     counts.insert(
         "nav_free_cells_truth".into(),
         truth_free.iter().filter(|f| **f).count(),
@@ -280,7 +310,7 @@ fn evaluate_parts(
         sdf_mae_m: ratio(sum, d.len()),
         sdf_mae_near_m: ratio(sum_near, n_near),
         nav_iou: iou(&map_free, &truth_free),
-        nav_iou_uncorrected: iou(&raw_free, &truth_free),
+        nav_iou_uncorrected: raw_free.map(|r| iou(&r, &truth_free)),
         semantic_top1: ratio(correct as f64, surface.len()),
         label_hit_rate: ratio(hits as f64, present),
         counts,
@@ -288,12 +318,27 @@ fn evaluate_parts(
 }
 
 /// Evaluates `map` against `scene` (labels: every distinct object label of the scene,
-/// embedded with the map's encoder).
+/// embedded with the map's encoder); `nav_iou_uncorrected` is `None` (see
+/// [`evaluate_with_uncorrected`]).
 ///
 /// # Errors
 /// Scene, encoder or readback failures.
 pub fn evaluate(
     map: &TrainedMap,
+    scene: &Scene,
+    config: &EvalConfig,
+) -> Result<EvalReport, MapError> {
+    evaluate_with_uncorrected(map, None, scene, config)
+}
+
+/// [`evaluate`], with `nav_iou_uncorrected` measured on `uncorrected`: a map trained on the
+/// same data with [`BiasCorrection::Off`](super::BiasCorrection::Off).
+///
+/// # Errors
+/// Scene, encoder or readback failures.
+pub fn evaluate_with_uncorrected(
+    map: &TrainedMap,
+    uncorrected: Option<&TrainedMap>,
     scene: &Scene,
     config: &EvalConfig,
 ) -> Result<EvalReport, MapError> {
@@ -307,15 +352,10 @@ pub fn evaluate(
     labels.dedup();
     let refs: Vec<&str> = labels.iter().map(String::as_str).collect();
     let vectors = map.embedder().embed_batch(&refs)?;
-    let bias = map.bias().clone();
+    let raw = uncorrected.map(|m| move |p: &[Vec3]| m.sdf(p));
     evaluate_parts(
         &|p| map.sdf(p),
-        &|p| {
-            map.sdf(p)
-                .into_iter()
-                .map(|d| d - bias.correction(d))
-                .collect()
-        },
+        raw.as_ref().map(|f| f as &SdfFn<'_>),
         &|p| map.embedding(p),
         scene,
         &labels,
@@ -345,7 +385,7 @@ pub fn evaluate_ground_truth(scene: &Scene, config: &EvalConfig) -> Result<EvalR
     let truth = gt.truth();
     evaluate_parts(
         &|p| gt.sdf(p),
-        &|p| gt.sdf(p),
+        Some(&|p| gt.sdf(p)),
         &|p| {
             Ok(truth
                 .distances(p)

@@ -35,7 +35,10 @@ pub use self::config::{BiasCorrection, EncodingConfig, MapConfig, SdfTargetSourc
 pub use self::data::{InMemoryData, ObjectInfo, PreparedFrame, TrainingData};
 pub use self::encoding::{encode_positional, encode_positional_tensor};
 pub use self::error::MapError;
-pub use self::eval::{EvalConfig, EvalReport, evaluate, evaluate_ground_truth, write_heat_png};
+pub use self::eval::{
+    EvalConfig, EvalReport, evaluate, evaluate_ground_truth, evaluate_with_uncorrected,
+    write_heat_png,
+};
 pub use self::kdtree::KdTree;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
 pub use self::model::FieldNet;

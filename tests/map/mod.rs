@@ -278,13 +278,17 @@ fn metrics_of_the_exact_field_are_perfect() {
     assert_eq!(r.sdf_mae_m, 0.0);
     assert_eq!(r.sdf_mae_near_m, 0.0);
     assert_eq!(r.nav_iou, 1.0);
+    assert_eq!(r.nav_iou_uncorrected, Some(1.0));
     assert!(r.semantic_top1 > 0.97, "{r:?}");
     assert_eq!(r.label_hit_rate, 1.0);
     assert!(r.counts["nav_cells"] > 1000, "{r:?}");
-    // The room is 4 x 3 m with a 0.8 x 0.8 m table: free cells at radius 0.25 m cover about
-    // (4 - 0.5) x (3 - 0.5) minus the grown table (1.3 x 1.3, partly clipped) ~ 7 m^2.
+    // The room is 4 x 3 m with a 0.8 x 0.8 m table at (2.8..3.6, 1.8..2.6). The planner's
+    // rule (cell centre and corners 0.33 m clear; corners 0.05 m off the centre) keeps cells
+    // whose centre is 0.38 m from the walls and from the table's sides: the free area is
+    // (4 - 0.76) x (3 - 0.76) minus the table grown by 0.38 m (clipped by the walls'
+    // margins: x 2.42..3.62, y 1.42..2.62) ~ 7.26 - 1.44 (corners rounded) ~ 5.9 m^2.
     let free = r.counts["nav_free_cells_truth"] as f32 * 0.01;
-    assert!(free > 6.0 && free < 8.0, "{free} m^2 free, {r:?}");
+    assert!(free > 5.6 && free < 6.3, "{free} m^2 free, {r:?}");
 }
 
 #[test]

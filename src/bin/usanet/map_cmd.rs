@@ -8,7 +8,8 @@ use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::map::{
-    EvalConfig, InMemoryData, MapConfig, TrainedMap, Trainer, evaluate, write_heat_png,
+    EvalConfig, InMemoryData, MapConfig, TrainedMap, Trainer, evaluate_with_uncorrected,
+    write_heat_png,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
@@ -171,6 +172,10 @@ pub struct EvalArgs {
     /// Write PNG pictures (SDF slice, similarity heat map) into this folder.
     #[arg(long)]
     pictures: Option<PathBuf>,
+    /// A map trained on the same data with `"bias_correction": {"type": "off"}`: gives
+    /// `nav_iou_uncorrected` (null without it).
+    #[arg(long)]
+    uncorrected: Option<PathBuf>,
     /// Query for the similarity heat map.
     #[arg(long, default_value = "sofa")]
     query: String,
@@ -209,7 +214,11 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
     let scene = load_scene(&args.scene, args.name.as_deref())
         .with_context(|| format!("loading scene {}", args.scene.display()))?;
     let map = TrainedMap::load(&args.map, encoder(args.encoder)?)?;
-    let report = evaluate(&map, &scene, &EvalConfig::default())?;
+    let raw = match &args.uncorrected {
+        Some(p) => Some(TrainedMap::load(p, encoder(args.encoder)?)?),
+        None => None,
+    };
+    let report = evaluate_with_uncorrected(&map, raw.as_ref(), &scene, &EvalConfig::default())?;
     if let Some(dir) = &args.pictures {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let truth = GroundTruth::new(&scene)?;
@@ -246,10 +255,10 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
         println!("sdf MAE (within 2 m)      {:.4} m", report.sdf_mae_m);
         println!("sdf MAE (within 0.3 m)    {:.4} m", report.sdf_mae_near_m);
         println!("navigable IoU             {:.3}", report.nav_iou);
-        println!(
-            "navigable IoU (no corr.)  {:.3}",
-            report.nav_iou_uncorrected
-        );
+        match report.nav_iou_uncorrected {
+            Some(v) => println!("navigable IoU (no corr.)  {v:.3}"),
+            None => println!("navigable IoU (no corr.)  n/a (pass --uncorrected MAP_OFF)"),
+        }
         println!("semantic top-1            {:.3}", report.semantic_top1);
         println!("label hit rate            {:.3}", report.label_hit_rate);
     }
