@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::MapError;
+use super::hash_grid::HashGridShape;
 
 /// The input encoding of points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -14,6 +15,23 @@ pub enum EncodingConfig {
         /// Number of frequencies [6].
         frequencies: usize,
     },
+    /// Multiresolution hash grid (Instant-NGP / CLIP-Fields) in world coordinates: `levels`
+    /// levels of `features_per_level` learned features, cell sizes geometric from
+    /// `coarsest_cell_m` to `finest_cell_m`, each level a table of `2^log2_table_size` rows,
+    /// trilinear interpolation; `levels * features_per_level` inputs. Suggested values (what
+    /// [`EncodingConfig::hash_grid`] gives): 16 levels, 2 features, 2^16 rows, 1 m to 2 cm.
+    HashGrid {
+        /// Levels [16].
+        levels: usize,
+        /// Features per level [2].
+        features_per_level: usize,
+        /// log2 of the rows of each level's table [16].
+        log2_table_size: u32,
+        /// Cell edge of the coarsest level, metres [1.0].
+        coarsest_cell_m: f32,
+        /// Cell edge of the finest level, metres [0.02].
+        finest_cell_m: f32,
+    },
 }
 
 impl Default for EncodingConfig {
@@ -23,11 +41,102 @@ impl Default for EncodingConfig {
 }
 
 impl EncodingConfig {
+    /// The hash grid with its suggested values (see [`EncodingConfig::HashGrid`]).
+    pub fn hash_grid() -> Self {
+        Self::HashGrid {
+            levels: 16,
+            features_per_level: 2,
+            log2_table_size: 16,
+            coarsest_cell_m: 1.0,
+            finest_cell_m: 0.02,
+        }
+    }
+
     /// Width of the encoded input.
     pub fn width(&self) -> usize {
         match self {
             Self::Positional { frequencies } => 3 + 6 * frequencies,
+            Self::HashGrid {
+                levels,
+                features_per_level,
+                ..
+            } => levels * features_per_level,
         }
+    }
+
+    /// The hash grid's shape, for a hash-grid encoding.
+    pub fn hash_grid_shape(&self) -> Option<HashGridShape> {
+        match *self {
+            Self::Positional { .. } => None,
+            Self::HashGrid {
+                levels,
+                features_per_level,
+                log2_table_size,
+                coarsest_cell_m,
+                finest_cell_m,
+            } => Some(HashGridShape {
+                levels,
+                features_per_level,
+                log2_table_size,
+                coarsest_cell_m,
+                finest_cell_m,
+            }),
+        }
+    }
+
+    fn validate(&self) -> Result<(), MapError> {
+        match *self {
+            Self::Positional { frequencies } => {
+                if frequencies > 20 {
+                    return Err(MapError::config(
+                        "encoding.frequencies",
+                        format!("must be at most 20, found {frequencies}"),
+                    ));
+                }
+            }
+            Self::HashGrid {
+                levels,
+                features_per_level,
+                log2_table_size,
+                coarsest_cell_m,
+                finest_cell_m,
+            } => {
+                if !(1..=32).contains(&levels) {
+                    return Err(MapError::config(
+                        "encoding.levels",
+                        format!("must be in 1..=32, found {levels}"),
+                    ));
+                }
+                if !(1..=8).contains(&features_per_level) {
+                    return Err(MapError::config(
+                        "encoding.features_per_level",
+                        format!("must be in 1..=8, found {features_per_level}"),
+                    ));
+                }
+                if !(4..=24).contains(&log2_table_size) {
+                    return Err(MapError::config(
+                        "encoding.log2_table_size",
+                        format!("must be in 4..=24, found {log2_table_size}"),
+                    ));
+                }
+                if !(finest_cell_m.is_finite() && finest_cell_m > 0.0) {
+                    return Err(MapError::config(
+                        "encoding.finest_cell_m",
+                        format!("must be finite and > 0, found {finest_cell_m}"),
+                    ));
+                }
+                if !(coarsest_cell_m.is_finite() && coarsest_cell_m >= finest_cell_m) {
+                    return Err(MapError::config(
+                        "encoding.coarsest_cell_m",
+                        format!(
+                            "must be finite and >= finest_cell_m = {finest_cell_m}, found \
+                             {coarsest_cell_m}"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -190,13 +299,7 @@ impl MapConfig {
                 ),
             ));
         }
-        let EncodingConfig::Positional { frequencies } = self.encoding;
-        if frequencies > 20 {
-            return Err(MapError::config(
-                "encoding.frequencies",
-                format!("must be at most 20, found {frequencies}"),
-            ));
-        }
+        self.encoding.validate()?;
         for (field, v) in [
             ("sdf_weight", self.sdf_weight),
             ("semantic_weight", self.semantic_weight),

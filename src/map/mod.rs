@@ -6,6 +6,7 @@
 //!   correction), serde with documented defaults.
 //! - [`TrainingData`] + [`InMemoryData`]: posed frames to train from ([`InMemoryData::capture`]
 //!   renders a scan of a scene with a noise preset).
+//! - [`HashGrid`]: the multiresolution hash encoding ([`EncodingConfig::HashGrid`]).
 //! - [`KdTree`]: exact nearest neighbours for the SDF and semantic targets.
 //! - [`sample_batch`] / [`Batch`]: ray samples and their targets; [`map_loss`]: the loss.
 //! - [`Trainer`]: burn autodiff training with checkpoints and resume.
@@ -20,6 +21,7 @@ mod data;
 mod encoding;
 mod error;
 mod eval;
+mod hash_grid;
 mod kdtree;
 mod loss;
 mod model;
@@ -39,6 +41,7 @@ pub use self::eval::{
     EvalConfig, EvalReport, evaluate, evaluate_ground_truth, evaluate_with_uncorrected,
     write_heat_png,
 };
+pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
 pub use self::model::FieldNet;

@@ -5,7 +5,10 @@ use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
-use super::MapConfig;
+use super::hash_grid::HashGrid;
+use super::{EncodingConfig, MapConfig, encode_positional, encode_positional_tensor};
+use crate::math::Vec3;
+use burn::tensor::TensorData;
 
 /// `layers` linear layers with ReLU between them; output column 0 is the SDF, columns
 /// `1..=embedding_dim` the embedding.
@@ -13,6 +16,8 @@ use super::MapConfig;
 pub struct FieldNet {
     /// The linear layers, input first.
     pub layers: Vec<Linear>,
+    /// The hash-grid tables, for a hash-grid encoding.
+    pub grid: Option<HashGrid>,
 }
 
 impl FieldNet {
@@ -29,7 +34,50 @@ impl FieldNet {
             layers.push(LinearConfig::new(width, out).init(device));
             width = out;
         }
-        Self { layers }
+        let grid = config
+            .encoding
+            .hash_grid_shape()
+            .map(|s| HashGrid::new(&s, device));
+        Self { layers, grid }
+    }
+
+    /// Encodes `points` with `encoding` (the config the network was built with). With
+    /// `points_t` (the same points as a `[n, 3]` tensor), gradients flow back to it; without,
+    /// the points enter as constants.
+    ///
+    /// # Shapes
+    /// - output: `[points.len(), encoding.width()]`
+    pub fn encode(
+        &self,
+        encoding: &EncodingConfig,
+        points: &[Vec3],
+        points_t: Option<Tensor<2>>,
+        device: &Device,
+    ) -> Tensor<2> {
+        let n = points.len();
+        let as_tensor = || {
+            let flat: Vec<f32> = points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+            Tensor::<2>::from_data(TensorData::new(flat, [n, 3]), device)
+        };
+        match (encoding, &self.grid) {
+            (EncodingConfig::HashGrid { .. }, Some(grid)) => {
+                let Some(shape) = encoding.hash_grid_shape() else {
+                    return Tensor::zeros([n, encoding.width()], device);
+                };
+                grid.encode(&shape, points, points_t.unwrap_or_else(as_tensor))
+            }
+            (EncodingConfig::Positional { frequencies }, _) => match points_t {
+                Some(p) => encode_positional_tensor(p, *frequencies),
+                None => Tensor::<2>::from_data(
+                    TensorData::new(
+                        encode_positional(points, *frequencies),
+                        [n, encoding.width()],
+                    ),
+                    device,
+                ),
+            },
+            (EncodingConfig::HashGrid { .. }, None) => Tensor::zeros([n, encoding.width()], device),
+        }
     }
 
     /// Runs the network.
@@ -92,7 +140,6 @@ impl FieldNet {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use burn::tensor::TensorData;
 
     #[test]
     fn head_forward_equals_full_forward_rows() {

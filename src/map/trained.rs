@@ -9,10 +9,8 @@ use crate::embed::{Embedder, cosine_similarity};
 use crate::math::Vec3;
 use crate::plan::{PlanError, SceneField};
 
-use super::config::EncodingConfig;
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
-    encode_positional, encode_positional_tensor,
 };
 
 /// Points per forward pass of a query.
@@ -102,14 +100,11 @@ impl TrainedMap {
 
     /// Raw network outputs for `points`, row-major `[n, 1 + e]`.
     fn outputs(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
-        let EncodingConfig::Positional { frequencies } = self.config.encoding;
-        let w = self.config.encoding.width();
         let mut out = Vec::with_capacity(points.len() * self.config.output_width());
         for chunk in points.chunks(QUERY_CHUNK) {
-            let x = Tensor::<2>::from_data(
-                TensorData::new(encode_positional(chunk, frequencies), [chunk.len(), w]),
-                &self.device,
-            );
+            let x = self
+                .model
+                .encode(&self.config.encoding, chunk, None, &self.device);
             let y = self
                 .model
                 .forward(x)
@@ -171,7 +166,6 @@ impl TrainedMap {
         points: &[Vec3],
         head: &dyn Fn(Tensor<2>) -> Tensor<1>,
     ) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
-        let EncodingConfig::Positional { frequencies } = self.config.encoding;
         let readback = |t: Tensor<1>| {
             t.into_data()
                 .try_into_vec_as::<f32>()
@@ -187,10 +181,10 @@ impl TrainedMap {
             let p = Tensor::<2>::from_data(TensorData::new(flat, [n, 3]), &self.device)
                 .autodiff()
                 .require_grad();
-            let v = head(
-                self.model
-                    .forward(encode_positional_tensor(p.clone(), frequencies)),
-            );
+            let x = self
+                .model
+                .encode(&self.config.encoding, chunk, Some(p.clone()), &self.device);
+            let v = head(self.model.forward(x));
             let g = v.clone().sum().backward();
             values.extend(readback(v.inner())?);
             let dp = p.grad(&g).ok_or_else(|| MapError::Readback {

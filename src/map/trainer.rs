@@ -15,12 +15,11 @@ use crate::math::Vec3;
 use crate::sensor::SdfBias;
 
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
-use super::config::EncodingConfig;
 use super::targets::{batch_targets, frame_cloud, sample_points};
 use super::{
     BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
-    KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask,
-    encode_positional, map_loss, sdf_softmax_weights,
+    KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask, map_loss,
+    sdf_softmax_weights,
 };
 
 /// Surface density assumed by the estimated bias correction, points per m^2 of surface.
@@ -278,14 +277,6 @@ impl Trainer {
         let t2 = Instant::now();
         let n = batch.points.len();
         let m = c.contrastive_samples.min(n);
-        let EncodingConfig::Positional { frequencies } = c.encoding;
-        let x = Tensor::<2>::from_data(
-            TensorData::new(
-                encode_positional(&batch.points, frequencies),
-                [n, c.encoding.width()],
-            ),
-            &self.device,
-        );
         let e = c.embedding_dim;
         let mut target_emb = Vec::with_capacity(m * e);
         for &o in &batch.object[..m] {
@@ -307,6 +298,9 @@ impl Trainer {
             dev,
         );
         let t3 = Instant::now();
+        let x = self
+            .model
+            .encode(&c.encoding, &batch.points, None, &self.device);
         let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x, m);
         let loss = map_loss(
             pred_sdf,

@@ -1,7 +1,7 @@
 //! `TrainedMap::{sdf,similarity}_and_gradient` against central finite differences of
 //! `try_sdf` / `try_similarity` on a small trained map.
 
-use usanet::map::{TrainedMap, Trainer};
+use usanet::map::{EncodingConfig, MapConfig, TrainedMap, Trainer};
 use usanet::math::Vec3;
 
 use super::{frames, hashed, room, small_config};
@@ -52,16 +52,33 @@ fn check(
 
 #[test]
 fn gradients_match_finite_differences() {
+    gradients_match_for(small_config(32));
+}
+
+#[test]
+fn hash_grid_gradients_match_finite_differences() {
+    gradients_match_for(MapConfig {
+        encoding: EncodingConfig::hash_grid(),
+        ..small_config(32)
+    });
+}
+
+fn gradients_match_for(config: MapConfig) {
     let scene = room();
     let data = frames(&scene);
     let dir = tempfile::tempdir().unwrap();
-    let mut t = Trainer::new(small_config(32), &data, &hashed(32)).unwrap();
+    let mut t = Trainer::new(config, &data, &hashed(32)).unwrap();
     t.train(&data, 40, false, Some(dir.path())).unwrap();
     let map = TrainedMap::load(dir.path(), Box::new(hashed(32))).unwrap();
     let pts: Vec<Vec3> = (0..60)
         .map(|i| {
             let s = i as f32;
-            Vec3::new(0.3 + 0.06 * s, 0.4 + 0.037 * s, 0.1 + 0.029 * s)
+            // Off the hash grid's cell faces (multiples of its cell sizes are kinks).
+            Vec3::new(
+                0.3137 + 0.0613 * s,
+                0.4071 + 0.0371 * s,
+                0.1093 + 0.0291 * s,
+            )
         })
         .collect();
     let (v, g) = map.sdf_and_gradient(&pts).unwrap();
