@@ -72,6 +72,22 @@ impl GroundTruthField {
             .map(|(_, _, t)| t)
             .collect()
     }
+
+    /// [`Self::matching`], or [`PlanError::UnknownQuery`] listing the scene's labels when
+    /// nothing matches.
+    pub(crate) fn matching_or_error(&self, query: &str) -> Result<Vec<&GroundTruth>, PlanError> {
+        let targets = self.matching(query);
+        if targets.is_empty() {
+            let mut labels: Vec<&str> = self.objects.iter().map(|(l, _, _)| l.as_str()).collect();
+            labels.sort_unstable();
+            labels.dedup();
+            return Err(PlanError::UnknownQuery {
+                query: query.to_string(),
+                hint: format!("; labels in the scene: {}", labels.join(", ")),
+            });
+        }
+        Ok(targets)
+    }
 }
 
 impl SceneField for GroundTruthField {
@@ -84,16 +100,7 @@ impl SceneField for GroundTruthField {
     }
 
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
-        let targets = self.matching(query);
-        if targets.is_empty() {
-            let mut labels: Vec<&str> = self.objects.iter().map(|(l, _, _)| l.as_str()).collect();
-            labels.sort_unstable();
-            labels.dedup();
-            return Err(PlanError::UnknownQuery {
-                query: query.to_string(),
-                hint: format!("; labels in the scene: {}", labels.join(", ")),
-            });
-        }
+        let targets = self.matching_or_error(query)?;
         Ok(points
             .iter()
             .map(|p| {

@@ -4,16 +4,24 @@
 //!   occupancy grid.
 //! - [`GridPlanner`]: an occupancy grid from a [`SceneField`]'s SDF (the USA-Net map, or the exact
 //!   [`GroundTruthField`]), A*, smoothing; text goals resolved by similarity.
+//! - [`GradientPlanner`]: the grid path optimised with Adam through a [`DifferentiableField`]
+//!   (the paper's four losses).
 
 mod baseline;
+mod differentiable;
 mod error;
 mod field;
+mod gradient_planner;
 mod grid_planner;
 mod grid_search;
 mod planner;
 
 pub use self::baseline::BaselinePlanner;
+pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
 pub use self::error::PlanError;
 pub use self::field::{GroundTruthField, SceneField};
+pub use self::gradient_planner::{
+    GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig,
+};
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub use self::planner::{Goal, PlannedPath, Planner};

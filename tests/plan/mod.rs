@@ -10,7 +10,9 @@ use usanet::sensor::free_space_grid;
 
 use crate::sensor::trajectory::two_rooms;
 
-fn setup() -> (usanet::scene::Scene, GroundTruthField, PhysicsScene) {
+mod gradient;
+
+pub(crate) fn setup() -> (usanet::scene::Scene, GroundTruthField, PhysicsScene) {
     let scene = two_rooms();
     let field = GroundTruthField::new(&scene).unwrap();
     let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
