@@ -15,6 +15,7 @@ mod gradient_planner;
 mod grid_planner;
 mod grid_search;
 mod planner;
+mod trained_field;
 
 pub use self::baseline::BaselinePlanner;
 pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
