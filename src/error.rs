@@ -2,6 +2,7 @@
 
 use crate::embed::EmbedError;
 use crate::env::EnvError;
+use crate::eval::EvalError;
 use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -36,6 +37,9 @@ pub enum Error {
     /// A USA-Net map could not be trained, saved, loaded or evaluated.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// A planner evaluation could not be run or written.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
 }
 
 /// `Result` with the crate [`Error`].

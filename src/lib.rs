@@ -13,6 +13,7 @@
 pub mod embed;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod grid;
 pub mod map;
 pub mod math;

@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod embed;
 mod env;
+mod eval;
 mod grid;
 mod map;
 mod physics;

@@ -43,9 +43,12 @@ pub struct GradientPlannerConfig {
     /// the grid planner: 0.35, 0.65, 0.95, 1.25].
     pub sample_heights_m: Vec<f32>,
     /// Keep waypoints out of collision: a step that moves a waypoint to where the field's SDF
-    /// (least over the heights) is below `robot_radius_m` is undone for that waypoint, and its
-    /// Adam moments reset [true]. Off gives the paper's plain Adam.
+    /// (least over the heights) is below `robot_radius_m + clearance_m` is undone for that
+    /// waypoint, and its Adam moments reset [true]. Off gives the paper's plain Adam.
     pub revert_colliding_waypoints: bool,
+    /// Clearance the revert rule keeps beyond the radius, metres [0.03: the sample heights
+    /// miss low obstacle edges, and the robot moves between waypoints].
+    pub clearance_m: f32,
     /// Cell size of the grid planner that gives the initial path, metres [0.1].
     pub init_cell_m: f32,
     /// Let the length loss move a free (query) goal [false]: with the paper's weights the
@@ -71,6 +74,7 @@ impl Default for GradientPlannerConfig {
             buffer_m: grid.buffer_m,
             sample_heights_m: grid.sample_heights_m,
             revert_colliding_waypoints: true,
+            clearance_m: 0.03,
             init_cell_m: 0.1,
             length_moves_goal: false,
         }
@@ -98,6 +102,7 @@ impl GradientPlannerConfig {
             ("lambda_d", self.lambda_d),
             ("robot_radius_m", self.robot_radius_m),
             ("buffer_m", self.buffer_m),
+            ("clearance_m", self.clearance_m),
             ("tolerance", self.tolerance),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -355,7 +360,8 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     }
 
     /// Loss, its gradient w.r.t. the free waypoints (`[2 * free.len()]`, x then y), and per free
-    /// waypoint whether it is clear of obstacles (least SDF over heights >= robot radius).
+    /// waypoint whether it is clear of obstacles (least SDF over heights >= robot radius +
+    /// clearance).
     fn evaluate(
         &self,
         points: &[Vec2],
@@ -373,7 +379,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             .map(|k| {
                 sdf[k * heights..(k + 1) * heights]
                     .iter()
-                    .all(|&d| d >= c.robot_radius_m)
+                    .all(|&d| d >= c.robot_radius_m + c.clearance_m)
             })
             .collect();
 

@@ -1,0 +1,118 @@
+//! [`HarnessConfig`]: what the harness evaluates and how.
+
+use serde::{Deserialize, Serialize};
+
+use crate::plan::{GradientPlannerConfig, GridPlannerConfig};
+use crate::sensor::OccupancyConfig;
+
+use super::error::EvalError;
+
+/// Harness settings. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HarnessConfig {
+    /// Random start/goal pairs of Table I [100].
+    pub pairs: usize,
+    /// Seed of the pairs and of the query starts [0].
+    pub seed: u64,
+    /// A goal is at least this fraction of the scene's floor diagonal from its start [0.1].
+    pub min_goal_fraction: f32,
+    /// Queries of Table II; each names the objects whose label it contains. Empty: one query
+    /// per non-structural label of the scene ("the <label>") [empty].
+    pub queries: Vec<String>,
+    /// Starts per query (random free positions) [3].
+    pub starts_per_query: usize,
+    /// ObjectNav success radius: the final waypoint within this distance of the surface of an
+    /// object with the queried label, metres [1.0].
+    pub success_radius_m: f32,
+    /// Starts and goals are drawn where the robot fits with this much room to spare, metres
+    /// [0.15: the planners' 5 cm buffer plus the 7 cm from a 10 cm cell's centre to its
+    /// corner, so a fair start is free for the 10 cm grid planner].
+    pub start_margin_m: f32,
+    /// Cell of the ground-truth free-space grid of starts, goals and geodesics, metres [0.05].
+    pub geodesic_cell_m: f32,
+    /// Cell sizes of the grid planners, metres [0.1, 0.2, 0.3, 0.4].
+    pub grid_cells_m: Vec<f32>,
+    /// Grid planner settings besides the cell size [defaults].
+    pub grid: GridPlannerConfig,
+    /// Gradient planner settings [defaults: the paper's].
+    pub gradient: GradientPlannerConfig,
+    /// Run the gradient planner [true].
+    pub with_gradient: bool,
+    /// Occupancy settings of the baseline's grid, when the harness builds it [defaults].
+    pub occupancy: OccupancyConfig,
+    /// Pairs drawn in the Table I picture [8].
+    pub plotted_pairs: usize,
+    /// Queries drawn with their similarity heat map [4].
+    pub plotted_queries: usize,
+    /// Pixel size of the pictures, metres [0.05].
+    pub plot_cell_m: f32,
+}
+
+impl Default for HarnessConfig {
+    fn default() -> Self {
+        Self {
+            pairs: 100,
+            seed: 0,
+            min_goal_fraction: 0.1,
+            queries: Vec::new(),
+            starts_per_query: 3,
+            success_radius_m: 1.0,
+            start_margin_m: 0.15,
+            geodesic_cell_m: 0.05,
+            grid_cells_m: vec![0.1, 0.2, 0.3, 0.4],
+            grid: GridPlannerConfig::default(),
+            gradient: GradientPlannerConfig::default(),
+            with_gradient: true,
+            occupancy: OccupancyConfig::default(),
+            plotted_pairs: 8,
+            plotted_queries: 4,
+            plot_cell_m: 0.05,
+        }
+    }
+}
+
+impl HarnessConfig {
+    /// Checks the fields.
+    ///
+    /// # Errors
+    /// [`EvalError::Config`] naming the field.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        let positive = |field: &'static str, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(EvalError::Config {
+                    field,
+                    message: format!("expected a positive number, found {v}"),
+                })
+            }
+        };
+        positive("success_radius_m", self.success_radius_m)?;
+        positive("geodesic_cell_m", self.geodesic_cell_m)?;
+        positive("plot_cell_m", self.plot_cell_m)?;
+        if !(self.start_margin_m.is_finite() && self.start_margin_m >= 0.0) {
+            return Err(EvalError::Config {
+                field: "start_margin_m",
+                message: format!("expected a number >= 0, found {}", self.start_margin_m),
+            });
+        }
+        for c in &self.grid_cells_m {
+            positive("grid_cells_m", *c)?;
+        }
+        if !(self.min_goal_fraction.is_finite() && (0.0..1.0).contains(&self.min_goal_fraction)) {
+            return Err(EvalError::Config {
+                field: "min_goal_fraction",
+                message: format!("expected 0 <= f < 1, found {}", self.min_goal_fraction),
+            });
+        }
+        if self.queries.iter().any(|q| q.trim().is_empty()) {
+            return Err(EvalError::Config {
+                field: "queries",
+                message: "a query is empty".into(),
+            });
+        }
+        self.gradient.validate()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,22 @@
+//! The evaluation harness: the paper's Tables I (path length) and II (semantic score) plus what
+//! ground truth allows on top: collision rates swept with rapier in the true scene, ObjectNav
+//! success and SPL against geodesic shortest paths, and planning times.
+//!
+//! Entry points: [`run_harness`] with [`HarnessInputs`] and a [`HarnessConfig`], giving a
+//! [`HarnessReport`] ([`HarnessReport::markdown`], [`HarnessReport::write_to`]);
+//! [`baseline_grid`] builds the baseline's occupancy grid from captured frames.
+
+mod baseline_grid;
+mod config;
+mod error;
+mod harness;
+mod metrics;
+mod plot;
+mod report;
+
+pub use self::baseline_grid::baseline_grid;
+pub use self::config::HarnessConfig;
+pub use self::error::EvalError;
+pub use self::harness::{HarnessInputs, run_harness};
+pub use self::metrics::{PathCollisions, path_collisions, spl};
+pub use self::report::{HarnessReport, PairRecord, PlannerRow, QueryRecord};

@@ -1,0 +1,169 @@
+//! Top-down pictures of a report: the true free space, planners' paths, similarity heat maps.
+
+use std::path::{Path, PathBuf};
+
+use image::{Rgb, RgbImage};
+
+use crate::grid::Grid2;
+use crate::math::Vec2;
+
+use super::error::EvalError;
+
+/// Pixels per grid cell.
+const SCALE: u32 = 3;
+
+/// Planner colours, by planner index.
+const COLOURS: [([u8; 3], &str); 8] = [
+    ([120, 120, 120], "grey"),
+    ([230, 160, 0], "orange"),
+    ([0, 150, 230], "sky blue"),
+    ([0, 160, 110], "green"),
+    ([200, 0, 200], "magenta"),
+    ([220, 0, 0], "red"),
+    ([0, 0, 0], "black"),
+    ([120, 60, 0], "brown"),
+];
+
+/// Name of the colour of planner `i`.
+pub(crate) fn colour_name(i: usize) -> &'static str {
+    COLOURS[i % COLOURS.len()].1
+}
+
+/// One query's picture.
+#[derive(Clone, Debug)]
+pub(crate) struct QueryPlot {
+    pub query: String,
+    /// The map's similarity over the floor (NaN where not evaluated).
+    pub heat: Grid2<f32>,
+    /// Per episode, per planner: the path.
+    pub paths: Vec<Vec<Vec<Vec2>>>,
+}
+
+/// What the pictures are drawn from.
+#[derive(Clone, Debug)]
+pub(crate) struct PlotData {
+    /// True free space (`true` = the robot fits).
+    pub free: Grid2<bool>,
+    /// Per pair, per planner: the path.
+    pub pair_paths: Vec<Vec<Vec<Vec2>>>,
+    pub query_plots: Vec<QueryPlot>,
+}
+
+struct Canvas<'a> {
+    img: RgbImage,
+    grid: &'a Grid2<bool>,
+}
+
+impl Canvas<'_> {
+    fn pixel_of(&self, p: Vec2) -> (f32, f32) {
+        let g = self.grid;
+        let s = SCALE as f32;
+        let x = (p.x - g.origin.x) / g.cell_m * s;
+        let y = (g.height as f32 * s) - (p.y - g.origin.y) / g.cell_m * s;
+        (x, y)
+    }
+
+    fn dot(&mut self, x: f32, y: f32, r: i32, c: [u8; 3]) {
+        let (w, h) = (self.img.width() as i32, self.img.height() as i32);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (px, py) = (x as i32 + dx, y as i32 + dy);
+                if px >= 0 && py >= 0 && px < w && py < h {
+                    self.img.put_pixel(px as u32, py as u32, Rgb(c));
+                }
+            }
+        }
+    }
+
+    fn path(&mut self, points: &[Vec2], c: [u8; 3]) {
+        for w in points.windows(2) {
+            let (a, b) = (self.pixel_of(w[0]), self.pixel_of(w[1]));
+            let steps = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
+            for k in 0..=steps {
+                let t = k as f32 / steps as f32;
+                self.dot(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 0, c);
+            }
+        }
+        if let (Some(s), Some(e)) = (points.first(), points.last()) {
+            let (sx, sy) = self.pixel_of(*s);
+            self.dot(sx, sy, 2, [0, 200, 0]);
+            let (ex, ey) = self.pixel_of(*e);
+            self.dot(ex, ey, 2, c);
+        }
+    }
+}
+
+/// A canvas of the free space: white free, dark grey blocked; with `heat`, free cells coloured
+/// blue (low) to red (high) over the heat map's range.
+fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a> {
+    let mut img = RgbImage::new(free.width as u32 * SCALE, free.height as u32 * SCALE);
+    let range = heat.map(|h| {
+        h.data
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+    });
+    for i in 0..free.data.len() {
+        let (cx, cy) = free.cell_of_index(i);
+        let mut c = if free.data[i] {
+            [255, 255, 255]
+        } else {
+            [70, 70, 70]
+        };
+        if let (Some(h), Some((lo, hi))) = (heat, range)
+            && let Some(&v) = h.data.get(i).filter(|v| v.is_finite())
+        {
+            let t = ((v - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0);
+            let dim = if free.data[i] { 1.0 } else { 0.45 };
+            c = [
+                (255.0 * t * dim) as u8,
+                (255.0 * (1.0 - (2.0 * t - 1.0).abs()) * dim) as u8,
+                (255.0 * (1.0 - t) * dim) as u8,
+            ];
+        }
+        let y0 = (free.height - 1 - cy) as u32 * SCALE;
+        for dy in 0..SCALE {
+            for dx in 0..SCALE {
+                img.put_pixel(cx as u32 * SCALE + dx, y0 + dy, Rgb(c));
+            }
+        }
+    }
+    Canvas { img, grid: free }
+}
+
+/// Writes `pairs.png` and `query_<i>.png` into `dir`; returns the files.
+pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
+    if plot.free.data.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut files = Vec::new();
+    let mut canvas = background(&plot.free, None);
+    for pair in &plot.pair_paths {
+        for (i, path) in pair.iter().enumerate() {
+            canvas.path(path, COLOURS[i % COLOURS.len()].0);
+        }
+    }
+    let file = dir.join("pairs.png");
+    canvas
+        .img
+        .save(&file)
+        .map_err(|e| EvalError::write(&file, e))?;
+    files.push(file);
+    for (k, q) in plot.query_plots.iter().enumerate() {
+        let mut canvas = background(&plot.free, Some(&q.heat));
+        for episode in &q.paths {
+            for (i, path) in episode.iter().enumerate() {
+                canvas.path(path, COLOURS[i % COLOURS.len()].0);
+            }
+        }
+        let file = dir.join(format!("query_{k}.png"));
+        canvas
+            .img
+            .save(&file)
+            .map_err(|e| EvalError::write(&file, e))?;
+        files.push(file);
+    }
+    Ok(files)
+}

@@ -1,0 +1,220 @@
+//! [`HarnessReport`]: per-planner rows (Tables I and II plus ground-truth metrics), the raw
+//! records, markdown, and the files of a report folder.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::math::Vec2;
+
+use super::config::HarnessConfig;
+use super::error::EvalError;
+use super::plot::{PlotData, write_pictures};
+
+/// One planner's plan in one episode.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlanRecord {
+    /// Waypoints (empty when the plan failed; drawn in the pictures, not in the JSON).
+    #[serde(skip)]
+    pub waypoints: Vec<Vec2>,
+    /// Path length, metres; `None` when the plan failed.
+    pub length_m: Option<f32>,
+    /// Separate collisions of the path in the true scene (rapier sweep).
+    pub collisions: usize,
+    /// Why the plan failed.
+    pub error: Option<String>,
+    /// Planning time, seconds.
+    pub seconds: f64,
+}
+
+/// One start/goal pair of Table I.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairRecord {
+    /// Start `(x, y)`, metres.
+    pub start: [f32; 2],
+    /// Goal `(x, y)`, metres.
+    pub goal: [f32; 2],
+    /// Geodesic distance on the true free space, metres.
+    pub geodesic_m: Option<f32>,
+    /// One plan per planner, in the order of [`HarnessReport::planners`].
+    pub plans: Vec<PlanRecord>,
+}
+
+/// One query episode of Table II.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct QueryRecord {
+    /// The query text.
+    pub query: String,
+    /// Scene labels it names (the success targets).
+    pub labels: Vec<String>,
+    /// Start `(x, y)`, metres.
+    pub start: [f32; 2],
+    /// Geodesic distance to the nearest success position, metres.
+    pub geodesic_m: Option<f32>,
+    /// One plan per planner.
+    pub plans: Vec<PlanRecord>,
+    /// The map's similarity to the query at each plan's final waypoint (best over heights).
+    pub scores: Vec<Option<f32>>,
+    /// ObjectNav success of each plan (`None` without a plan).
+    pub successes: Vec<Option<bool>>,
+}
+
+/// One planner's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlannerRow {
+    /// Planner name.
+    pub name: String,
+    /// Table I: mean of length / best length of the pair, over the pairs it solved.
+    pub length_ratio: Option<f64>,
+    /// Table II: mean of score / best score of the episode (episodes with a positive best).
+    pub semantic_ratio: Option<f64>,
+    /// Table I pairs it failed to plan.
+    pub failed_plans: usize,
+    /// Queries it failed to plan.
+    pub failed_queries: usize,
+    /// Plans asked of it.
+    pub plans: usize,
+    /// Fraction of its paths that collide in the true scene.
+    pub collision_rate: f64,
+    /// Collisions per metre driven over its paths.
+    pub collisions_per_m: f64,
+    /// ObjectNav success rate on the queries.
+    pub success: Option<f64>,
+    /// SPL on the queries.
+    pub spl: Option<f64>,
+    /// Mean planning time, seconds.
+    pub plan_time_s: f64,
+    /// Longest planning time, seconds.
+    pub max_plan_time_s: f64,
+    /// Time to build its grid (once per map), seconds.
+    pub build_time_s: f64,
+}
+
+/// The harness's result.
+#[derive(Clone, Debug, Serialize)]
+pub struct HarnessReport {
+    /// Scene name.
+    pub scene: String,
+    /// The config it ran with.
+    pub config: HarnessConfig,
+    /// Free cells of the true floor starts and goals were drawn from.
+    pub free_cells: usize,
+    /// One row per planner.
+    pub planners: Vec<PlannerRow>,
+    /// Table I records.
+    pub pairs: Vec<PairRecord>,
+    /// Table II records.
+    pub queries: Vec<QueryRecord>,
+    /// What the pictures are drawn from.
+    #[serde(skip)]
+    pub(crate) plot: PlotData,
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
+}
+
+impl HarnessReport {
+    /// The row of planner `name`.
+    pub fn row(&self, name: &str) -> Option<&PlannerRow> {
+        self.planners.iter().find(|r| r.name == name)
+    }
+
+    /// The report as markdown: Table I, Table II and the ground-truth metrics.
+    pub fn markdown(&self) -> String {
+        let mut s = format!("# Planner evaluation: {}\n\n", self.scene);
+        s += &format!(
+            "{} start/goal pairs (seed {}), {} query episodes; starts and goals on {} free cells \
+             of the true floor ({} m grid).\n\n",
+            self.pairs.len(),
+            self.config.seed,
+            self.queries.len(),
+            self.free_cells,
+            self.config.geodesic_cell_m
+        );
+        s += "## Table I: path length over the best planner of each pair (lower is better)\n\n";
+        s += "| planner | length ratio | failed plans |\n|---|---|---|\n";
+        for r in &self.planners {
+            s += &format!(
+                "| {} | {} | {} / {} |\n",
+                r.name,
+                fmt_opt(r.length_ratio, 3),
+                r.failed_plans,
+                self.pairs.len()
+            );
+        }
+        s += "\n## Table II: map similarity at the final waypoint over the best planner (higher is better)\n\n";
+        s += "| planner | semantic ratio | failed queries |\n|---|---|---|\n";
+        for r in self
+            .planners
+            .iter()
+            .filter(|r| r.semantic_ratio.is_some() || r.success.is_some())
+        {
+            s += &format!(
+                "| {} | {} | {} / {} |\n",
+                r.name,
+                fmt_opt(r.semantic_ratio, 3),
+                r.failed_queries,
+                self.queries.len()
+            );
+        }
+        s += "\n## Against ground truth\n\n";
+        s += "Collisions: every path swept with the robot's collider (rapier) through the true \
+              scene, in pieces of 0.1 m; ObjectNav success: final waypoint within ";
+        s += &format!(
+            "{} m of an object with the queried label, where the robot fits and reachable; SPL \
+             against the geodesic on the true free space.\n\n",
+            self.config.success_radius_m
+        );
+        s += "| planner | collision rate | collisions / m | success | SPL | plan time (mean / max) | grid build |\n|---|---|---|---|---|---|---|\n";
+        for r in &self.planners {
+            s += &format!(
+                "| {} | {:.3} | {:.4} | {} | {} | {:.3} s / {:.3} s | {:.2} s |\n",
+                r.name,
+                r.collision_rate,
+                r.collisions_per_m,
+                fmt_opt(r.success, 3),
+                fmt_opt(r.spl, 3),
+                r.plan_time_s,
+                r.max_plan_time_s,
+                r.build_time_s
+            );
+        }
+        s += "\n## Pictures\n\n- `pairs.png`: the first pairs, every planner's path on the true free space.\n";
+        for (i, q) in self.plot.query_plots.iter().enumerate() {
+            s += &format!(
+                "- `query_{i}.png`: \"{}\", the map's similarity heat map (blue low, red high) with every planner's paths.\n",
+                q.query
+            );
+        }
+        s += "\nColours: ";
+        let names: Vec<String> = self
+            .planners
+            .iter()
+            .enumerate()
+            .map(|(i, r)| format!("{} {}", super::plot::colour_name(i), r.name))
+            .collect();
+        s += &names.join(", ");
+        s += ".\n";
+        s
+    }
+
+    /// Writes `report.md`, `report.json` and the PNGs into `dir` (created if missing) and
+    /// returns the files written.
+    ///
+    /// # Errors
+    /// [`EvalError::Write`] naming the file.
+    pub fn write_to(&self, dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
+        std::fs::create_dir_all(dir).map_err(|e| EvalError::write(dir, e))?;
+        let mut files = Vec::new();
+        let md = dir.join("report.md");
+        std::fs::write(&md, self.markdown()).map_err(|e| EvalError::write(&md, e))?;
+        files.push(md);
+        let json = dir.join("report.json");
+        let text = serde_json::to_string_pretty(self).map_err(|e| EvalError::write(&json, e))?;
+        std::fs::write(&json, text).map_err(|e| EvalError::write(&json, e))?;
+        files.push(json);
+        files.extend(write_pictures(&self.plot, dir)?);
+        Ok(files)
+    }
+}
