@@ -19,4 +19,5 @@ pub use self::config::HarnessConfig;
 pub use self::error::EvalError;
 pub use self::harness::{HarnessInputs, run_harness};
 pub use self::metrics::{PathCollisions, path_collisions, spl};
+pub use self::plot::write_paths_png;
 pub use self::report::{HarnessReport, PairRecord, PlannerRow, QueryRecord};

@@ -167,3 +167,20 @@ pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>
     }
     Ok(files)
 }
+
+/// Writes a top view of `free` (`true` = free: white; blocked dark grey) with `paths` drawn
+/// in the planner colours (path `i` in colour `i`) to `file` (PNG).
+///
+/// # Errors
+/// [`EvalError::Write`] naming the file.
+pub fn write_paths_png(
+    file: &Path,
+    free: &Grid2<bool>,
+    paths: &[Vec<Vec2>],
+) -> Result<(), EvalError> {
+    let mut canvas = background(free, None);
+    for (i, path) in paths.iter().enumerate() {
+        canvas.path(path, COLOURS[i % COLOURS.len()].0);
+    }
+    canvas.img.save(file).map_err(|e| EvalError::write(file, e))
+}

@@ -2,7 +2,9 @@
 
 mod capture_cmd;
 mod embed_cmd;
+mod eval_cmd;
 mod map_cmd;
+mod plan_cmd;
 mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
@@ -42,6 +44,10 @@ enum Command {
     /// Evaluate and benchmark USA-Net maps.
     #[command(subcommand)]
     Map(map_cmd::MapCommand),
+    /// Plan a path on a trained map (baseline, grid or gradient planner).
+    Plan(plan_cmd::PlanArgs),
+    /// Evaluate every planner on a scene and its map: Tables I and II, collisions, SPL.
+    Eval(eval_cmd::EvalArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -54,6 +60,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Models(args) => embed_cmd::run_models(args),
         Command::Train(args) => map_cmd::run_train(args),
         Command::Map(cmd) => map_cmd::run_map(cmd),
+        Command::Plan(args) => plan_cmd::run(args),
+        Command::Eval(args) => eval_cmd::run(args),
         Command::Rollout(args) => rollout_cmd::run(args),
     }
 }

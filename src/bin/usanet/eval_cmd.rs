@@ -1,0 +1,184 @@
+//! `usanet eval`: the planner evaluation harness on a scene and its trained map; shared
+//! loaders for `usanet plan`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use usanet::embed::{Embedder, EncoderConfig, HashedConfig, MiniLmConfig};
+use usanet::eval::{HarnessConfig, HarnessInputs, baseline_grid, run_harness};
+use usanet::grid::OccupancyGrid;
+use usanet::map::{InMemoryData, TrainedMap};
+use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::scene::{Scene, load_scene};
+use usanet::sensor::{Intrinsics, NoiseConfig, OccupancyConfig};
+
+/// Which text encoder the map was trained with.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum MapEncoder {
+    /// all-MiniLM-L6-v2 (needs `usanet models fetch`).
+    Minilm,
+    /// Hashed character n-grams.
+    Hashed,
+}
+
+/// Loads the map folder with the given text encoder.
+pub fn load_map(dir: &Path, encoder: MapEncoder) -> anyhow::Result<TrainedMap> {
+    let config = match encoder {
+        MapEncoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
+        MapEncoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
+    };
+    let embedder: Box<dyn Embedder> =
+        Box::new(config.init_cached().context("loading the text encoder")?);
+    TrainedMap::load(dir, embedder).with_context(|| format!("loading the map {}", dir.display()))
+}
+
+/// The scene: `scene` when given, else the map's training source.
+pub fn map_scene(
+    map: &TrainedMap,
+    scene: Option<&Path>,
+    name: Option<&str>,
+) -> anyhow::Result<(PathBuf, Scene)> {
+    let path = scene.map_or_else(|| PathBuf::from(&map.meta().source), Path::to_path_buf);
+    let loaded = load_scene(&path, name).with_context(|| {
+        format!(
+            "loading the scene {} (give --scene/--dataset when the map's source moved)",
+            path.display()
+        )
+    })?;
+    Ok((path, loaded))
+}
+
+/// The baseline's point-cloud occupancy grid: a fresh scan of `scene` (the capture `usanet
+/// train` makes: 120+ frames, 160x120, pitch -20 deg) with the map's noise (or `noise`).
+pub fn capture_baseline_grid(
+    scene: &Scene,
+    source: &Path,
+    map: &TrainedMap,
+    noise: Option<&str>,
+) -> anyhow::Result<OccupancyGrid> {
+    let noise = match noise {
+        Some(n) => NoiseConfig::preset(n)?,
+        None => map
+            .meta()
+            .noise
+            .unwrap_or(NoiseConfig::preset("realsense")?),
+    };
+    let t = Instant::now();
+    let data = InMemoryData::capture(
+        Arc::new(scene.clone()),
+        source.display().to_string(),
+        &noise,
+        Intrinsics::d435(160, 120),
+        120,
+        (-20.0f32).to_radians(),
+    )?;
+    let physics = PhysicsScene::new(scene, RobotConfig::default())?;
+    let (lo, hi) = physics.bounds();
+    let grid = baseline_grid(
+        &data,
+        lo.truncate(),
+        hi.truncate(),
+        physics.floor_z(),
+        OccupancyConfig::default(),
+    );
+    eprintln!(
+        "baseline grid from {} captured frames in {:.1} s",
+        data.frames.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(grid)
+}
+
+/// `usanet eval --scene SCENE --map MAP --out DIR`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The true scene (the one the map was trained on).
+    #[arg(long)]
+    scene: PathBuf,
+    /// Scene name inside a multi-scene dataset config.
+    #[arg(long)]
+    name: Option<String>,
+    /// Map folder written by `usanet train`.
+    #[arg(long)]
+    map: PathBuf,
+    /// Random start/goal pairs (Table I).
+    #[arg(long)]
+    pairs: Option<usize>,
+    /// Queries, one per line (each must contain an object label of the scene); default: "the
+    /// <label>" for every label.
+    #[arg(long)]
+    queries: Option<PathBuf>,
+    /// Seed of the pairs and query starts.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Harness config JSON (see `usanet::eval::HarnessConfig`); flags override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Capture noise of the baseline's point cloud (default: the map's).
+    #[arg(long)]
+    noise: Option<String>,
+    /// Text encoder the map was trained with.
+    #[arg(long, value_enum, default_value = "minilm")]
+    encoder: MapEncoder,
+    /// Output folder (report.md, report.json, PNGs).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs `usanet eval`.
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    let mut config = match &args.config {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            serde_json::from_str::<HarnessConfig>(&text)
+                .with_context(|| format!("{}: not a harness config", p.display()))?
+        }
+        None => HarnessConfig::default(),
+    };
+    if let Some(n) = args.pairs {
+        config.pairs = n;
+    }
+    if let Some(s) = args.seed {
+        config.seed = s;
+    }
+    if let Some(q) = &args.queries {
+        let text =
+            std::fs::read_to_string(q).with_context(|| format!("reading {}", q.display()))?;
+        config.queries = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .map(String::from)
+            .collect();
+    }
+    let map = load_map(&args.map, args.encoder)?;
+    let (path, scene) = map_scene(&map, Some(&args.scene), args.name.as_deref())?;
+    let grid = capture_baseline_grid(&scene, &path, &map, args.noise.as_deref())?;
+    let scene_name = args
+        .name
+        .clone()
+        .or_else(|| {
+            path.file_name()
+                .and_then(|f| f.to_str())
+                .map(|f| f.split('.').next().unwrap_or(f).to_string())
+        })
+        .unwrap_or_else(|| "scene".into());
+    let inputs = HarnessInputs {
+        scene_name,
+        scene: &scene,
+        map: &map,
+        baseline_grid: &grid,
+    };
+    let t = Instant::now();
+    let report = run_harness(&inputs, &config, true)?;
+    let files = report.write_to(&args.out)?;
+    eprintln!("evaluated in {:.1} s", t.elapsed().as_secs_f64());
+    for f in files {
+        println!("{}", f.display());
+    }
+    Ok(())
+}

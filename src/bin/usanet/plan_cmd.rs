@@ -1,0 +1,161 @@
+//! `usanet plan MAP --from X,Y (--to X,Y | --query TEXT) --planner ...`: one plan on a trained
+//! map.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use usanet::eval::write_paths_png;
+use usanet::math::Vec2;
+use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::plan::{
+    BaselinePlanner, Goal, GradientPlanner, GradientPlannerConfig, GridPlanner, GridPlannerConfig,
+    Planner,
+};
+
+use crate::eval_cmd::{MapEncoder, capture_baseline_grid, load_map, map_scene};
+
+/// Which planner.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PlannerKind {
+    /// A* + line of sight on the point-cloud occupancy grid (needs the scene to re-capture).
+    Baseline,
+    /// A* + line of sight on an occupancy grid from the map's SDF.
+    Grid,
+    /// The grid path optimised through the map with Adam.
+    Gradient,
+}
+
+/// `usanet plan`.
+#[derive(Args, Debug)]
+pub struct PlanArgs {
+    /// Map folder written by `usanet train`.
+    map: PathBuf,
+    /// Start `X,Y`, metres.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    from: Vec2,
+    /// Goal `X,Y`, metres.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, conflicts_with = "query")]
+    to: Option<Vec2>,
+    /// Text goal ("the sofa").
+    #[arg(long)]
+    query: Option<String>,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "grid")]
+    planner: PlannerKind,
+    /// Grid cell size, metres (grid planner).
+    #[arg(long, default_value_t = 0.1)]
+    cell: f32,
+    /// The scene or dataset to capture for the baseline and to bound the grid (default: the
+    /// map's training source).
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Scene name inside a multi-scene dataset config.
+    #[arg(long)]
+    name: Option<String>,
+    /// Text encoder the map was trained with.
+    #[arg(long, value_enum, default_value = "minilm")]
+    encoder: MapEncoder,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Draw the planner's grid and the path into this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+fn parse_point(s: &str) -> Result<Vec2, String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected X,Y (metres), found {s:?}"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|f| f.is_finite())
+            .ok_or_else(|| format!("expected X,Y (metres), found {s:?}"))
+    };
+    Ok(Vec2::new(p(x)?, p(y)?))
+}
+
+/// Runs `usanet plan`.
+pub fn run(args: PlanArgs) -> anyhow::Result<()> {
+    let goal = match (&args.to, &args.query) {
+        (Some(p), None) => Goal::Point(*p),
+        (None, Some(q)) => Goal::Query(q.clone()),
+        _ => bail!("give exactly one of --to X,Y or --query TEXT"),
+    };
+    let map = load_map(&args.map, args.encoder)?;
+    let (source, scene) = map_scene(&map, args.dataset.as_deref(), args.name.as_deref())?;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
+    let (lo3, hi3) = physics.bounds();
+    let (lo, hi, floor_z) = (lo3.truncate(), hi3.truncate(), physics.floor_z());
+    let t = Instant::now();
+    let (name, result, grid) = match args.planner {
+        PlannerKind::Baseline => {
+            let grid = capture_baseline_grid(&scene, &source, &map, None)?;
+            let planner = BaselinePlanner::new(grid);
+            let t = Instant::now();
+            let r = planner.plan(args.from, &goal);
+            eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
+            (planner.name(), r, planner.grid().clone())
+        }
+        PlannerKind::Grid => {
+            let config = GridPlannerConfig {
+                cell_m: args.cell,
+                ..GridPlannerConfig::default()
+            };
+            let planner = GridPlanner::new(&map, lo, hi, floor_z, config)?;
+            let t = Instant::now();
+            let r = planner.plan(args.from, &goal);
+            eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
+            (planner.name(), r, planner.grid().clone())
+        }
+        PlannerKind::Gradient => {
+            let planner =
+                GradientPlanner::new(&map, lo, hi, floor_z, GradientPlannerConfig::default())?;
+            let t = Instant::now();
+            let r = planner.plan(args.from, &goal);
+            eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
+            (planner.name(), r, planner.initial_planner().grid().clone())
+        }
+    };
+    let seconds = t.elapsed().as_secs_f64();
+    let path = result.with_context(|| format!("the {name} planner"))?;
+    let collision = physics.first_collision_along(&path.as_arrays())?;
+    if let Some(file) = &args.png {
+        let free = grid.map(|_, &occupied| !occupied);
+        write_paths_png(file, &free, std::slice::from_ref(&path.waypoints))?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "planner": name,
+                "waypoints": path.as_arrays(),
+                "goal": [path.goal.x, path.goal.y],
+                "length_m": path.length_m(),
+                "seconds": seconds,
+                "collides_in_true_scene": collision.is_some(),
+            }))?
+        );
+    } else {
+        println!(
+            "{name}: {} waypoints, {:.2} m, goal ({:.2}, {:.2}){}",
+            path.waypoints.len(),
+            path.length_m(),
+            path.goal.x,
+            path.goal.y,
+            if collision.is_some() {
+                " (collides in the true scene)"
+            } else {
+                ""
+            }
+        );
+        for p in &path.waypoints {
+            println!("{:.3},{:.3}", p.x, p.y);
+        }
+    }
+    Ok(())
+}
