@@ -1,6 +1,8 @@
 //! Goals: goal classes of a scene (objects grouped by label), their goal regions and geodesic
 //! distance fields, and the paraphrase templates that turn them into text.
 
+use std::path::PathBuf;
+
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +27,13 @@ pub fn is_structural(label: &str) -> bool {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ResetOptions {
+    /// Switch to this scene (any format [`crate::scene::load_scene`] reads; a relative path is
+    /// relative to the working directory) before the episode; it stays the env's scene for the
+    /// next resets. Loaded scenes are kept (the last [`super::SCENE_CACHE_SIZE`]), so switching
+    /// back is cheap. `None`: the current scene.
+    pub scene: Option<PathBuf>,
+    /// Scene name inside a dataset (with `scene`) [none: the only/first one].
+    pub scene_name: Option<String>,
     /// Goal text; its goal objects are those whose label occurs in it (case-insensitive).
     pub goal: Option<String>,
     /// Goal class by label (the text is then drawn from the templates).

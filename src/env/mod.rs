@@ -31,7 +31,7 @@ pub use self::expert::expert_action;
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
-pub use self::nav_env::{NavEnv, StepResult};
+pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};
 pub use self::rollout::{
     EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env,

@@ -1,5 +1,6 @@
 //! [`NavEnv`]: one text-goal navigation environment.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use rand::{Rng, RngCore, SeedableRng};
@@ -8,8 +9,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::Result;
 use crate::embed::Embedder;
 use crate::grid::Cell;
+use crate::math::Affine3A;
 use crate::math::Vec2;
-use crate::physics::RobotPose;
+use crate::physics::{RobotPose, wrap_angle};
 use crate::plan::{Goal, PlannedPath, Planner};
 use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
 
@@ -24,6 +26,13 @@ use super::spec::EnvSpec;
 
 /// Tries to find a free start pose.
 const START_TRIES: usize = 1000;
+
+/// Scenes an env keeps loaded after a [`ResetOptions::scene`] switch (least recently used
+/// dropped first).
+pub const SCENE_CACHE_SIZE: usize = 4;
+
+/// A loaded scene: (path, dataset scene name) and its context.
+type CachedScene = ((Option<PathBuf>, Option<String>), Arc<SceneContext>);
 
 /// The result of [`NavEnv::step`].
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +55,8 @@ struct Episode {
     embedding: Vec<f32>,
     pose: RobotPose,
     noise: NoiseModel,
+    /// Whether the noise model changes anything (not the `none` preset).
+    noise_active: bool,
     info: StepInfo,
     done: bool,
 }
@@ -63,6 +74,8 @@ pub struct NavEnv {
     intrinsics: Intrinsics,
     rng: ChaCha8Rng,
     episode: Option<Episode>,
+    /// Recently used scenes, most recent last.
+    scenes: Vec<CachedScene>,
 }
 
 impl std::fmt::Debug for NavEnv {
@@ -97,6 +110,7 @@ impl NavEnv {
             intrinsics,
             rng,
             episode: None,
+            scenes: Vec::new(),
         }
     }
 
@@ -141,6 +155,7 @@ impl NavEnv {
             .as_mut()
             .ok_or(EnvError::NeedsReset("before reset"))?;
         e.pose = pose;
+        e.info.true_pose = [pose.x, pose.y, pose.yaw];
         let p = Vec2::new(pose.x, pose.y);
         e.info.geodesic_distance_m = ctx.geodesic_m(&e.goal.field, p);
         e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
@@ -157,6 +172,9 @@ impl NavEnv {
         seed: Option<u64>,
         options: &ResetOptions,
     ) -> Result<(Observation, StepInfo)> {
+        if let Some(path) = &options.scene {
+            self.switch_scene(path.clone(), options.scene_name.clone())?;
+        }
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
@@ -189,9 +207,9 @@ impl NavEnv {
                 (class, text)
             };
         let pose = self.sample_start(&goal)?;
-        let noise = NoiseModel::new(
-            NoiseConfig::preset(&self.spec.sensor.noise)?.with_seed(self.rng.next_u64()),
-        )?;
+        let noise_config = NoiseConfig::preset(&self.spec.sensor.noise)?;
+        let noise_active = noise_config != NoiseConfig::none();
+        let noise = NoiseModel::new(noise_config.with_seed(self.rng.next_u64()))?;
         let embedding = self.encoder.embed(&goal_text)?;
         let p = Vec2::new(pose.x, pose.y);
         let geodesic = ctx.geodesic_m(&goal.field, p);
@@ -209,10 +227,62 @@ impl NavEnv {
             embedding,
             pose,
             noise,
-            info: info.clone(),
+            noise_active,
+            info,
             done: false,
         });
-        Ok((self.observe()?, info))
+        let obs = self.observe()?;
+        let info = self
+            .episode
+            .as_ref()
+            .map(|e| e.info.clone())
+            .unwrap_or_default();
+        Ok((obs, info))
+    }
+
+    /// Makes `path` (dataset scene `name`) the env's scene, loading it unless it is the current
+    /// one or cached.
+    fn switch_scene(&mut self, path: PathBuf, name: Option<String>) -> Result<()> {
+        self.switch_scene_with(path, name, None)
+    }
+
+    /// As a [`ResetOptions::scene`] switch, with an already built context of that scene (a
+    /// [`super::VecEnv`] loads a scene once for all its envs). The next call must be a reset.
+    ///
+    /// # Errors
+    /// Scene loading errors when `ctx` is `None` and the scene is neither current nor cached.
+    pub fn switch_scene_with(
+        &mut self,
+        path: PathBuf,
+        name: Option<String>,
+        ctx: Option<Arc<SceneContext>>,
+    ) -> Result<()> {
+        let key = (Some(path.clone()), name.clone());
+        let current = (self.spec.scene.path.clone(), self.spec.scene.name.clone());
+        if key == current {
+            return Ok(());
+        }
+        let cached = self.scenes.iter().position(|(k, _)| *k == key);
+        let ctx = match (ctx, cached) {
+            (Some(c), i) => {
+                if let Some(i) = i {
+                    self.scenes.remove(i);
+                }
+                c
+            }
+            (None, Some(i)) => self.scenes.remove(i).1,
+            (None, None) => {
+                SceneContext::from_spec(&self.spec.clone().with_scene(path.clone(), name.clone()))?
+            }
+        };
+        let old = std::mem::replace(&mut self.ctx, ctx);
+        self.scenes.push((current, old));
+        if self.scenes.len() > SCENE_CACHE_SIZE {
+            self.scenes.remove(0);
+        }
+        self.spec = self.spec.clone().with_scene(path, name);
+        self.episode = None;
+        Ok(())
     }
 
     fn sample_start(&mut self, goal: &GoalClass) -> Result<RobotPose, EnvError> {
@@ -309,9 +379,14 @@ impl NavEnv {
         e.info.episode_step += 1;
         let truncated = !terminated && e.info.episode_step >= max_steps;
         e.done = terminated || truncated;
-        let info = e.info.clone();
+        let observation = self.observe()?;
+        let info = self
+            .episode
+            .as_ref()
+            .map(|e| e.info.clone())
+            .unwrap_or_default();
         Ok(StepResult {
-            observation: self.observe()?,
+            observation,
             reward,
             terminated,
             truncated,
@@ -335,25 +410,30 @@ impl NavEnv {
             s.pitch_deg.to_radians(),
         );
         let mut frame = ctx.renderer().render(&camera);
-        e.noise.apply(&mut frame, &camera.world_from_camera);
+        // The `none` preset changes nothing: skip its per-pixel random draws.
+        let reported = if e.noise_active {
+            e.noise.apply(&mut frame, &camera.world_from_camera)
+        } else {
+            camera.world_from_camera
+        };
+        let reported_pose = reported_robot_pose(e.pose, &camera.world_from_camera, &reported);
+        e.info.true_pose = [e.pose.x, e.pose.y, e.pose.yaw];
+        e.info.reported_pose = reported_pose;
         let (lo, hi) = (s.min_depth_m, s.max_depth_m);
-        let depth_m = frame
-            .depth_m
-            .iter()
-            .map(|&d| {
-                if !d.is_finite() || d < lo || d <= 0.0 {
-                    0.0
-                } else {
-                    d.min(hi)
-                }
-            })
-            .collect();
+        let mut depth_m = frame.depth_m;
+        for d in &mut depth_m {
+            *d = if !d.is_finite() || *d < lo || *d <= 0.0 {
+                0.0
+            } else {
+                d.min(hi)
+            };
+        }
         Ok(Observation {
             width: frame.width,
             height: frame.height,
-            rgb: frame.rgb.iter().flatten().copied().collect(),
+            rgb: frame.rgb.into_flattened(),
             depth_m,
-            pose: [e.pose.x, e.pose.y, e.pose.yaw],
+            pose: reported_pose,
             goal_embedding: e.embedding.clone(),
         })
     }
@@ -459,4 +539,14 @@ impl NavEnv {
     pub fn expert_planner_name(&self) -> String {
         self.ctx.expert_planner().name()
     }
+}
+
+/// The robot pose `[x, y, yaw]` that goes with the reported (noisy) camera pose: the true
+/// pose moved by the camera's position error (x, y) and rotated by the yaw of its rotation
+/// error (about world Z).
+fn reported_robot_pose(truth: RobotPose, camera_true: &Affine3A, reported: &Affine3A) -> [f32; 3] {
+    let dt = reported.translation - camera_true.translation;
+    let dr = reported.matrix3 * camera_true.matrix3.transpose();
+    let dyaw = dr.x_axis.y.atan2(dr.x_axis.x);
+    [truth.x + dt.x, truth.y + dt.y, wrap_angle(truth.yaw + dyaw)]
 }

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 /// `depth_m`: `height * width` metres along the optical axis, clipped to
 /// `sensor.max_depth_m`; `0` = invalid (no hit, closer than `sensor.min_depth_m`, dropped by
 /// noise). Never inf or NaN.
-/// `pose`: `[x_m, y_m, yaw_rad]`, the true pose (world frame, Z-up).
+/// `pose`: `[x_m, y_m, yaw_rad]`, the reported pose (world frame, Z-up): the true pose with
+/// the spec's pose noise (`sensor.noise`; the true pose is in [`StepInfo::true_pose`]).
 /// `goal_embedding`: the encoder's dimension.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
@@ -21,7 +22,7 @@ pub struct Observation {
     pub rgb: Vec<u8>,
     /// Depth, metres, `H x W`.
     pub depth_m: Vec<f32>,
-    /// `[x_m, y_m, yaw_rad]`.
+    /// `[x_m, y_m, yaw_rad]`, the reported (noisy) pose.
     pub pose: [f32; 3],
     /// The goal text's embedding.
     pub goal_embedding: Vec<f32>,
@@ -53,4 +54,8 @@ pub struct StepInfo {
     pub episode_step: u32,
     /// Length of the path driven so far, metres (`p` of SPL).
     pub path_length_m: f32,
+    /// The true robot pose `[x_m, y_m, yaw_rad]`.
+    pub true_pose: [f32; 3],
+    /// The reported (noisy) pose `[x_m, y_m, yaw_rad]`, as in the observation.
+    pub reported_pose: [f32; 3],
 }

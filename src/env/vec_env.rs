@@ -142,17 +142,37 @@ impl VecEnv {
     /// # Errors
     /// The first env's reset error.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<VecStep> {
+        self.reset_with(seed, &ResetOptions::default())
+    }
+
+    /// Resets every env with `options` (a scene switch loads the scene once for all envs;
+    /// a goal text applies to every env).
+    ///
+    /// # Errors
+    /// Scene loading errors, the first env's reset error.
+    pub fn reset_with(&mut self, seed: Option<u64>, options: &ResetOptions) -> Result<VecStep> {
         let n = self.envs.len();
+        if let (Some(path), Some(first)) = (&options.scene, self.envs.first()) {
+            let spec = first.spec().clone();
+            let current = (spec.scene.path.clone(), spec.scene.name.clone());
+            if current != (Some(path.clone()), options.scene_name.clone()) {
+                let ctx = SceneContext::from_spec(
+                    &spec.with_scene(path.clone(), options.scene_name.clone()),
+                )?;
+                for env in &mut self.envs {
+                    env.switch_scene_with(
+                        path.clone(),
+                        options.scene_name.clone(),
+                        Some(ctx.clone()),
+                    )?;
+                }
+            }
+        }
         let results: Vec<Result<(Observation, StepInfo)>> = self
             .envs
             .par_iter_mut()
             .enumerate()
-            .map(|(i, env)| {
-                env.reset(
-                    seed.map(|s| s.wrapping_add(i as u64)),
-                    &ResetOptions::default(),
-                )
-            })
+            .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64)), options))
             .collect();
         let mut out = VecStep::with_capacity(n);
         for r in results {

@@ -543,3 +543,122 @@ fn rollout_from_a_spec_in_the_apartment() {
     assert_eq!(r.episodes, 2);
     assert!(r.success >= 0.5, "{r:?}");
 }
+
+#[test]
+fn observed_pose_carries_the_spec_pose_noise() {
+    let stats = |noise: &str| {
+        let mut spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+        spec.sensor.noise = noise.into();
+        let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+        let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+        let opts = ResetOptions {
+            goal: Some("go to the chest".into()),
+            ..Default::default()
+        };
+        let (o, info) = env.reset(Some(3), &opts).unwrap();
+        let mut errs = vec![(o.pose, info.true_pose)];
+        for _ in 0..300 {
+            let s = env.step(&LEFT).unwrap();
+            let p = env.pose().unwrap();
+            assert_eq!(s.info.true_pose, [p.x, p.y, p.yaw]);
+            assert_eq!(s.info.reported_pose, s.observation.pose);
+            errs.push((s.observation.pose, s.info.true_pose));
+        }
+        let n = errs.len() as f64;
+        let rms = |k: usize| {
+            (errs
+                .iter()
+                .map(|(o, t)| {
+                    let d = f64::from(usanet::physics::wrap_angle(o[k] - t[k]));
+                    d * d
+                })
+                .sum::<f64>()
+                / n)
+                .sqrt()
+        };
+        (rms(0), rms(1), rms(2))
+    };
+    // No noise: the observation is the true pose, exactly.
+    assert_eq!(stats("none"), (0.0, 0.0, 0.0));
+    // RealSense preset: 1 cm per axis, 0.5 degrees per rotation component, no drift.
+    let (x, y, yaw) = stats("realsense");
+    for v in [x, y] {
+        assert!((0.008..0.012).contains(&v), "translation rms {v}");
+    }
+    let deg = yaw.to_degrees();
+    assert!((0.4..0.6).contains(&deg), "yaw rms {deg} degrees");
+}
+
+#[test]
+fn reset_options_choose_the_scene_and_the_goal() {
+    let Some(room_glb) =
+        crate::common::real_scene("habitat-sim/data/test_assets/scenes/simple_room.glb")
+    else {
+        return;
+    };
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    assert_eq!(env.context().labels(), vec!["chest".to_string()]);
+    let opts = ResetOptions {
+        scene: Some(room_glb.clone()),
+        goal: Some("go to the cube".into()),
+        ..Default::default()
+    };
+    let (o, info) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(env.context().labels(), vec!["cube".to_string()]);
+    assert_eq!(info.goal_text, "go to the cube");
+    assert_eq!(info.goal_label, "cube");
+    assert!(o.depth_m.iter().any(|d| *d > 0.0));
+    // The scene stays: a plain reset samples a goal of the new scene.
+    let (_, info) = env.reset(Some(1), &ResetOptions::default()).unwrap();
+    assert_eq!(info.goal_label, "cube");
+    // An unknown goal is a typed error naming the scene's labels; the env stays usable.
+    let bad = ResetOptions {
+        goal: Some("go to the piano".into()),
+        ..Default::default()
+    };
+    match env.reset(Some(0), &bad) {
+        Err(usanet::Error::Env(EnvError::UnknownGoal { goal, labels })) => {
+            assert_eq!(goal, "go to the piano");
+            assert_eq!(labels, "cube");
+        }
+        other => panic!("expected UnknownGoal, got {other:?}"),
+    }
+    // A named scene of a dataset (the shipped apartment, Habitat format).
+    let apartment =
+        EnvSpec::shipped_dir().join("../assets/apartment/apartment_1.scene_dataset_config.json");
+    let opts = ResetOptions {
+        scene: Some(apartment.clone()),
+        scene_name: Some("apartment_1".into()),
+        goal: Some("find the shoe rack".into()),
+        ..Default::default()
+    };
+    let (_, info) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(info.goal_label, "shoe rack");
+    assert!(env.context().labels().len() > 5);
+    // A scene that does not load is an error, not a panic.
+    let missing = ResetOptions {
+        scene: Some("/nonexistent/scene.glb".into()),
+        ..Default::default()
+    };
+    assert!(env.reset(Some(0), &missing).is_err());
+    // The vector env switches every env (scene loaded once); env i equals a single env.
+    let mut vec = VecEnv::with_context(
+        room_spec(ActionMode::Discrete, CollisionMode::Block),
+        SceneContext::from_scene(
+            room(),
+            &room_spec(ActionMode::Discrete, CollisionMode::Block),
+        )
+        .unwrap(),
+        usanet::env::default_encoder().unwrap(),
+        2,
+    );
+    let opts = ResetOptions {
+        scene: Some(room_glb),
+        ..Default::default()
+    };
+    let v = vec.reset_with(Some(7), &opts).unwrap();
+    assert!(v.infos.iter().all(|i| i.goal_label == "cube"));
+    let mut single = room_env(ActionMode::Discrete, CollisionMode::Block);
+    let (o, _) = single.reset(Some(8), &opts).unwrap();
+    assert_eq!(&v.rgb[o.rgb.len()..], &o.rgb[..]);
+}
