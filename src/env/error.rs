@@ -77,4 +77,15 @@ pub enum EnvError {
         /// Actions given.
         found: usize,
     },
+    /// The spec's MiniLM encoder has no model files.
+    #[error(
+        "env `{id}`: field `encoder` = minilm: model file {path} is missing; run `usanet models fetch` \
+         (or set `encoder.type = \"hashed\"`)"
+    )]
+    EncoderModelMissing {
+        /// The env id.
+        id: String,
+        /// The first missing file.
+        path: PathBuf,
+    },
 }

@@ -25,7 +25,7 @@ mod vec_env;
 
 pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::context::SceneContext;
-pub use self::encoder::default_encoder;
+pub use self::encoder::{default_encoder, encoder_for};
 pub use self::error::EnvError;
 pub use self::expert::expert_action;
 pub use self::expert_planner::ExpertPlanner;

@@ -17,7 +17,7 @@ use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
 
 use super::action::Action;
 use super::context::SceneContext;
-use super::encoder::default_encoder;
+use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::goal::{GoalClass, ResetOptions};
 use super::motion::apply_motion;
@@ -88,14 +88,16 @@ impl std::fmt::Debug for NavEnv {
 }
 
 impl NavEnv {
-    /// Loads the spec's scene and builds an env with the [`default_encoder`].
+    /// Loads the spec's scene and builds an env with the spec's encoder
+    /// ([`super::encoder_for`]).
     ///
     /// # Errors
     /// Spec, scene and physics errors.
     pub fn new(spec: EnvSpec) -> Result<Self> {
         spec.validate()?;
+        let encoder = encoder_for(&spec.id, &spec.encoder)?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(spec, ctx, default_encoder()?))
+        Ok(Self::with_context(spec, ctx, encoder))
     }
 
     /// An env over a shared scene context and encoder (the spec must be the one the context

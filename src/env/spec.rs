@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::embed::{EncoderConfig, HashedConfig};
 use crate::physics::RobotConfig;
 
 use super::action::ActionMode;
@@ -139,6 +140,9 @@ pub struct EnvSpec {
     pub robot: RobotConfig,
     /// Seed of the first episode when `reset` gets no seed [0].
     pub seed: u64,
+    /// The goal text encoder, a table tagged by `type`: `hashed` (weight-free, 384-d) or
+    /// `minilm` (all-MiniLM-L6-v2 from `~/.cache/usanet/models`, 384-d) [hashed].
+    pub encoder: EncoderConfig,
 }
 
 impl Default for EnvSpec {
@@ -154,6 +158,7 @@ impl Default for EnvSpec {
             max_episode_steps: 500,
             robot: RobotConfig::default(),
             seed: 0,
+            encoder: EncoderConfig::Hashed(HashedConfig::default()),
         }
     }
 }

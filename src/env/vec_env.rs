@@ -9,7 +9,7 @@ use crate::embed::Embedder;
 
 use super::action::Action;
 use super::context::SceneContext;
-use super::encoder::default_encoder;
+use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::goal::ResetOptions;
 use super::nav_env::NavEnv;
@@ -99,8 +99,9 @@ impl VecEnv {
     /// As [`NavEnv::new`].
     pub fn new(spec: EnvSpec, n: usize) -> Result<Self> {
         spec.validate()?;
+        let encoder = encoder_for(&spec.id, &spec.encoder)?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(spec, ctx, default_encoder()?, n))
+        Ok(Self::with_context(spec, ctx, encoder, n))
     }
 
     /// `n` envs over a shared context and encoder.

@@ -662,3 +662,84 @@ fn reset_options_choose_the_scene_and_the_goal() {
     let (o, _) = single.reset(Some(8), &opts).unwrap();
     assert_eq!(&v.rgb[o.rgb.len()..], &o.rgb[..]);
 }
+
+#[test]
+fn encoder_is_chosen_in_the_spec_file() {
+    let dir = std::env::temp_dir().join(format!("usanet-env-encoder-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let empty = dir.join("no-model");
+    std::fs::create_dir_all(&empty).unwrap();
+    let file = dir.join("Enc-v0.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "id = \"Enc-v0\"\n[scene]\npath = \"{}\"\nname = \"apartment_1\"\n[encoder]\ntype = \"minilm\"\nmodel_dir = \"{}\"\n",
+            EnvSpec::shipped_dir()
+                .join("../assets/apartment/apartment_1.scene_dataset_config.json")
+                .display(),
+            empty.display()
+        ),
+    )
+    .unwrap();
+    let spec = EnvSpec::from_file(&file).unwrap();
+    assert!(matches!(
+        spec.encoder,
+        usanet::embed::EncoderConfig::MiniLm(_)
+    ));
+    // No model files: a clear error that names the fetch command (and nothing is downloaded).
+    let e = NavEnv::new(spec).unwrap_err();
+    assert!(
+        matches!(e, usanet::Error::Env(EnvError::EncoderModelMissing { .. })),
+        "{e}"
+    );
+    assert!(e.to_string().contains("usanet models fetch"), "{e}");
+    // A bad encoder type names the field.
+    std::fs::write(&file, "id = \"Enc-v0\"\n[encoder]\ntype = \"bert\"\n").unwrap();
+    let e = EnvSpec::from_file(&file).unwrap_err().to_string();
+    assert!(e.contains("encoder") || e.contains("bert"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn minilm_goal_embedding_matches_golden() {
+    let files = usanet::embed::ModelFiles::locate().unwrap();
+    if !files.is_complete() {
+        // CI fetches the model and sets USANET_REQUIRE_MODEL: there the skip is a failure.
+        assert!(
+            std::env::var_os("USANET_REQUIRE_MODEL").is_none(),
+            "USANET_REQUIRE_MODEL is set but the MiniLM files are missing"
+        );
+        eprintln!("SKIPPED: MiniLM model files absent (run `usanet models fetch`)");
+        return;
+    }
+    let Some(shared) = crate::common::shared_dir() else {
+        return;
+    };
+    let golden: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("golden/minilm_embeddings.json")).unwrap(),
+    )
+    .unwrap();
+    let want: Vec<f32> = golden["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["text"] == "potted plant")
+        .unwrap()["embedding"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
+    let (mut spec, ctx) = apartment();
+    spec.encoder = usanet::embed::EncoderConfig::MiniLm(Default::default());
+    let enc = usanet::env::encoder_for(&spec.id, &spec.encoder).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, enc);
+    let opts = ResetOptions {
+        goal: Some("potted plant".into()),
+        ..Default::default()
+    };
+    let (o, _) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(o.goal_embedding.len(), 384);
+    let cos = usanet::embed::cosine_similarity(&o.goal_embedding, &want);
+    assert!(cos > 0.9999, "cosine to the golden vector {cos}");
+}
