@@ -13,6 +13,8 @@ pub enum ActionMode {
     Discrete,
     /// [`Action::Velocity`].
     Continuous,
+    /// [`Action::Waypoint`]: drive to a target point (follow a planner's path).
+    Waypoint,
 }
 
 /// The four Habitat ObjectNav actions.
@@ -59,6 +61,17 @@ impl DiscreteAction {
     }
 }
 
+impl ActionMode {
+    /// `discrete`, `continuous` or `waypoint` (as in the spec files).
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionMode::Discrete => "discrete",
+            ActionMode::Continuous => "continuous",
+            ActionMode::Waypoint => "waypoint",
+        }
+    }
+}
+
 /// One action.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
@@ -72,6 +85,17 @@ pub enum Action {
         /// Yaw rate, rad/s (counter-clockwise positive), within `[-max_angular_radps,
         /// max_angular_radps]`.
         angular_radps: f32,
+        /// End the episode instead of moving.
+        stop: bool,
+    },
+    /// Drive to the floor point `(x_m, y_m)` (world frame, waypoint mode only): turn in place
+    /// towards it at `max_angular_radps`, then drive straight at `max_linear_mps`; the motion
+    /// stops at the first contact (every contact is counted).
+    Waypoint {
+        /// Target x, metres (world frame), within the scene's bounds.
+        x_m: f32,
+        /// Target y, metres (world frame), within the scene's bounds.
+        y_m: f32,
         /// End the episode instead of moving.
         stop: bool,
     },
@@ -111,12 +135,34 @@ impl Action {
                 check("linear_mps", *linear_mps, max_linear_mps)?;
                 check("angular_radps", *angular_radps, max_angular_radps)
             }
-            (Action::Discrete(a), ActionMode::Continuous) => Err(EnvError::InvalidAction(format!(
-                "discrete action {a:?} in a continuous-action env: expected a velocity action"
+            (Action::Waypoint { x_m, y_m, .. }, ActionMode::Waypoint) => {
+                if x_m.is_finite() && y_m.is_finite() {
+                    Ok(())
+                } else {
+                    Err(EnvError::InvalidAction(format!(
+                        "waypoint ({x_m}, {y_m}): expected finite coordinates"
+                    )))
+                }
+            }
+            (a, mode) => Err(EnvError::InvalidAction(format!(
+                "{} action in a {}-action env: expected a {} action",
+                a.kind(),
+                mode.name(),
+                match mode {
+                    ActionMode::Discrete => "discrete",
+                    ActionMode::Continuous => "velocity",
+                    ActionMode::Waypoint => "waypoint",
+                }
             ))),
-            (Action::Velocity { .. }, ActionMode::Discrete) => Err(EnvError::InvalidAction(
-                "velocity action in a discrete-action env: expected a discrete action".into(),
-            )),
+        }
+    }
+
+    /// `discrete`, `velocity` or `waypoint`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Action::Discrete(_) => "discrete",
+            Action::Velocity { .. } => "velocity",
+            Action::Waypoint { .. } => "waypoint",
         }
     }
 
@@ -124,7 +170,9 @@ impl Action {
     pub fn is_stop(&self) -> bool {
         matches!(
             self,
-            Action::Discrete(DiscreteAction::Stop) | Action::Velocity { stop: true, .. }
+            Action::Discrete(DiscreteAction::Stop)
+                | Action::Velocity { stop: true, .. }
+                | Action::Waypoint { stop: true, .. }
         )
     }
 }

@@ -10,7 +10,7 @@ use super::motion::MotionConfig;
 /// The action that follows `path` from `pose`: stop when `at_goal`; otherwise head for the
 /// first waypoint more than 5 cm away — turn when it is more than half a turn off the
 /// heading, else drive forward (discrete); or turn and drive at once within the velocity
-/// limits (continuous).
+/// limits (continuous); or drive to that waypoint (waypoint mode).
 pub fn expert_action(
     mode: ActionMode,
     motion: &MotionConfig,
@@ -23,6 +23,11 @@ pub fn expert_action(
         ActionMode::Continuous => Action::Velocity {
             linear_mps: 0.0,
             angular_radps: 0.0,
+            stop: true,
+        },
+        ActionMode::Waypoint => Action::Waypoint {
+            x_m: pose.x,
+            y_m: pose.y,
             stop: true,
         },
     };
@@ -42,6 +47,11 @@ pub fn expert_action(
     let d = *target - p;
     let off = wrap_angle(d.y.atan2(d.x) - pose.yaw);
     match mode {
+        ActionMode::Waypoint => Action::Waypoint {
+            x_m: target.x,
+            y_m: target.y,
+            stop: false,
+        },
         ActionMode::Discrete => {
             let half = 0.5 * motion.turn_deg.to_radians();
             Action::Discrete(if off > half {

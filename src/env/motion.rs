@@ -81,6 +81,10 @@ pub struct MotionOutcome {
     pub contacts: u32,
     /// Distance actually travelled, metres.
     pub travelled_m: f32,
+    /// Simulated duration, seconds: `dt_secs` for velocity actions; for discrete and waypoint
+    /// actions the time at the velocity limits (`|turn| / max_angular_radps + travelled /
+    /// max_linear_mps`).
+    pub duration_s: f32,
 }
 
 /// Moves the robot from `pose` by `action`: turns are in place (blocked if the turned
@@ -92,8 +96,18 @@ pub fn apply_motion(
     pose: RobotPose,
     action: &Action,
 ) -> MotionOutcome {
+    if let Action::Waypoint {
+        x_m,
+        y_m,
+        stop: false,
+    } = *action
+    {
+        return drive_to(physics, config, pose, x_m, y_m);
+    }
     let (distance, turn) = match *action {
-        Action::Discrete(DiscreteAction::Stop) | Action::Velocity { stop: true, .. } => (0.0, 0.0),
+        Action::Discrete(DiscreteAction::Stop)
+        | Action::Velocity { stop: true, .. }
+        | Action::Waypoint { .. } => (0.0, 0.0),
         Action::Discrete(DiscreteAction::MoveForward) => (config.forward_m, 0.0),
         Action::Discrete(DiscreteAction::TurnLeft) => (0.0, config.turn_deg.to_radians()),
         Action::Discrete(DiscreteAction::TurnRight) => (0.0, -config.turn_deg.to_radians()),
@@ -124,10 +138,68 @@ pub fn apply_motion(
         current = p;
         contacts += c;
     }
+    let duration_s = match *action {
+        Action::Velocity { stop: false, .. } => config.dt_secs,
+        _ => {
+            let turned = wrap_angle(current.yaw - pose.yaw).abs();
+            turned / config.max_angular_radps + travelled_m / config.max_linear_mps
+        }
+    };
     MotionOutcome {
         pose: current,
         contacts,
         travelled_m,
+        duration_s,
+    }
+}
+
+/// Waypoint motion: turn in place towards `(x, y)` in steps of at most `turn_deg` (stopping at
+/// the first blocked step), then drive straight to it, stopping at the first contact (block
+/// mode, whatever `collision` says).
+fn drive_to(
+    physics: &PhysicsScene,
+    config: &MotionConfig,
+    pose: RobotPose,
+    x: f32,
+    y: f32,
+) -> MotionOutcome {
+    let (dx, dy) = (x - pose.x, y - pose.y);
+    let distance = (dx * dx + dy * dy).sqrt();
+    let mut current = pose;
+    let mut contacts = 0;
+    let mut turned = 0.0f32;
+    // Closer than the controller's skin: only a turn would be left, and its heading is noise.
+    if distance > config.skin_m {
+        let turn = wrap_angle(dy.atan2(dx) - pose.yaw);
+        let max_step = config.turn_deg.to_radians();
+        let steps = (turn.abs() / max_step).ceil().max(1.0);
+        let step = turn / steps;
+        for _ in 0..steps as usize {
+            let (p, c) = rotate(physics, current, step);
+            if c > 0 {
+                contacts += c;
+                break;
+            }
+            current = p;
+            turned += step.abs();
+        }
+    }
+    let mut travelled_m = 0.0;
+    if contacts == 0 && distance > config.skin_m {
+        let block = MotionConfig {
+            collision: CollisionMode::Block,
+            ..*config
+        };
+        let (p, c, d) = translate(physics, &block, current, distance);
+        current = p;
+        contacts += c;
+        travelled_m = d;
+    }
+    MotionOutcome {
+        pose: current,
+        contacts,
+        travelled_m,
+        duration_s: turned / config.max_angular_radps + travelled_m / config.max_linear_mps,
     }
 }
 

@@ -328,6 +328,27 @@ impl NavEnv {
         Err(EnvError::NoStart { tries: START_TRIES })
     }
 
+    /// Checks `action` against the env's mode, velocity limits and (waypoints) the scene's
+    /// floor bounds, without stepping.
+    ///
+    /// # Errors
+    /// [`EnvError::InvalidAction`] naming the component and the allowed range.
+    pub fn check_action(&self, action: &Action) -> Result<(), EnvError> {
+        let m = self.spec.motion;
+        action.validate(self.spec.action_mode, m.max_linear_mps, m.max_angular_radps)?;
+        if let Action::Waypoint { x_m, y_m, .. } = *action {
+            let (lo, hi) = self.ctx.physics().bounds();
+            if !(lo.x..=hi.x).contains(&x_m) || !(lo.y..=hi.y).contains(&y_m) {
+                return Err(EnvError::InvalidAction(format!(
+                    "waypoint ({x_m}, {y_m}): expected a point within the scene's bounds \
+                     x in [{}, {}], y in [{}, {}]",
+                    lo.x, hi.x, lo.y, hi.y
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Takes one action.
     ///
     /// # Errors
@@ -335,8 +356,8 @@ impl NavEnv {
     /// [`EnvError::InvalidAction`] for NaN, out-of-range or wrong-mode actions (the state is
     /// unchanged then).
     pub fn step(&mut self, action: &Action) -> Result<StepResult> {
+        self.check_action(action)?;
         let m = self.spec.motion;
-        action.validate(self.spec.action_mode, m.max_linear_mps, m.max_angular_radps)?;
         let ctx = self.ctx.clone();
         let max_steps = self.spec.max_episode_steps;
         let r = self.spec.reward.clone();
@@ -367,6 +388,7 @@ impl NavEnv {
                 reward -= r.collision_penalty;
             }
             e.info.path_length_m += out.travelled_m;
+            e.info.sim_time_s += out.duration_s;
             let p = Vec2::new(out.pose.x, out.pose.y);
             let before = e.info.geodesic_distance_m;
             let after = ctx.geodesic_m(&e.goal.field, p);

@@ -54,6 +54,8 @@ pub struct StepInfo {
     pub episode_step: u32,
     /// Length of the path driven so far, metres (`p` of SPL).
     pub path_length_m: f32,
+    /// Simulated time driven so far, seconds (see [`super::MotionOutcome::duration_s`]).
+    pub sim_time_s: f32,
     /// The true robot pose `[x_m, y_m, yaw_rad]`.
     pub true_pose: [f32; 3],
     /// The reported (noisy) pose `[x_m, y_m, yaw_rad]`, as in the observation.

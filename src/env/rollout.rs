@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Result;
 use crate::math::Vec2;
+use crate::physics::RobotPose;
 use crate::plan::PlannedPath;
 
 use super::action::{Action, ActionMode, DiscreteAction};
@@ -24,7 +25,8 @@ pub enum RolloutPolicy {
     /// [`expert_action`], stops within the success distance.
     Expert,
     /// Uniformly random motion actions (never stops on purpose): forward/left/right, or
-    /// velocities uniform within the limits (waypoints uniform within `waypoint_max_m`).
+    /// velocities uniform within the limits, waypoints within 1 m per axis (see
+    /// [`random_action`]).
     Random,
 }
 
@@ -139,7 +141,18 @@ pub fn rollout_env(
                         expert_action(mode, &motion, pose, &path, false)
                     }
                 }
-                RolloutPolicy::Random => random_action(mode, &motion, &mut rng)?,
+                RolloutPolicy::Random => {
+                    let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+                    // Waypoints off the scene's floor bounds are redrawn.
+                    let mut a = random_action(mode, &motion, pose, &mut rng)?;
+                    for _ in 0..100 {
+                        if env.check_action(&a).is_ok() {
+                            break;
+                        }
+                        a = random_action(mode, &motion, pose, &mut rng)?;
+                    }
+                    a
+                }
             };
             let s = env.step(&action)?;
             total_reward += f64::from(s.reward);
@@ -193,13 +206,15 @@ pub fn rollout_env(
     })
 }
 
-/// A uniformly random motion action of `mode` (never a stop).
+/// A uniformly random motion action of `mode` (never a stop); waypoints are uniform in the
+/// 2 m x 2 m square centred on `pose`.
 ///
 /// # Errors
 /// Never in practice (the discrete index is always valid).
 pub fn random_action(
     mode: ActionMode,
     motion: &super::motion::MotionConfig,
+    pose: RobotPose,
     rng: &mut impl Rng,
 ) -> Result<Action, EnvError> {
     Ok(match mode {
@@ -209,6 +224,11 @@ pub fn random_action(
         ActionMode::Continuous => Action::Velocity {
             linear_mps: rng.random_range(-1.0..=1.0) * motion.max_linear_mps,
             angular_radps: rng.random_range(-1.0..=1.0) * motion.max_angular_radps,
+            stop: false,
+        },
+        ActionMode::Waypoint => Action::Waypoint {
+            x_m: pose.x + rng.random_range(-1.0..=1.0),
+            y_m: pose.y + rng.random_range(-1.0..=1.0),
             stop: false,
         },
     })

@@ -199,14 +199,9 @@ impl VecEnv {
             .into());
         }
         for (i, (env, a)) in self.envs.iter().zip(actions).enumerate() {
-            let m = env.spec().motion;
             if !self.needs_reset[i] {
-                a.validate(
-                    env.spec().action_mode,
-                    m.max_linear_mps,
-                    m.max_angular_radps,
-                )
-                .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
+                env.check_action(a)
+                    .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
             }
         }
         let results: Vec<Result<EnvStep>> = self

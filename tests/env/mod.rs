@@ -743,3 +743,86 @@ fn minilm_goal_embedding_matches_golden() {
     let cos = usanet::embed::cosine_similarity(&o.goal_embedding, &want);
     assert!(cos > 0.9999, "cosine to the golden vector {cos}");
 }
+
+fn waypoint(x_m: f32, y_m: f32) -> Action {
+    Action::Waypoint {
+        x_m,
+        y_m,
+        stop: false,
+    }
+}
+
+#[test]
+fn waypoint_actions_turn_then_drive_at_the_stretch_limits() {
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Slide);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    let s = env.step(&waypoint(0.0, 1.5)).unwrap();
+    let p = env.pose().unwrap();
+    assert!(p.x.abs() < 1e-3 && (p.y - 1.5).abs() < 1e-3, "{p:?}");
+    assert!((p.yaw - std::f32::consts::FRAC_PI_2).abs() < 1e-5, "{p:?}");
+    assert_eq!(s.info.step_contacts, 0);
+    assert!((s.info.path_length_m - 1.5).abs() < 1e-3);
+    // A quarter turn at 1.9 rad/s, then 1.5 m at 0.3 m/s.
+    let t = std::f32::consts::FRAC_PI_2 / 1.9 + 1.5 / 0.3;
+    assert!(
+        (s.info.sim_time_s - t).abs() < 1e-3,
+        "{} vs {t}",
+        s.info.sim_time_s
+    );
+    // Through the wall (x in [2, 2.2]): stops at the contact, even though the spec slides.
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    let s = env.step(&waypoint(3.0, 0.5)).unwrap();
+    let p = env.pose().unwrap();
+    assert!(s.info.step_contacts > 0, "{:?}", s.info);
+    let r = env.spec().robot.bounding_radius_m();
+    assert!(p.x < 2.0 && p.x > 2.0 - r - 0.2, "{p:?}");
+    // On the straight line to the target: no sliding along the wall.
+    assert!((p.y / p.x - 0.5 / 3.0).abs() < 1e-3, "{p:?}");
+    assert!(!env.context().physics().collides_at(p).unwrap());
+}
+
+#[test]
+fn bad_waypoints_are_typed_errors_and_change_nothing() {
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    for (a, what) in [
+        (waypoint(9.0, 0.0), "bounds"),
+        (waypoint(f32::NAN, 0.0), "finite"),
+        (waypoint(0.0, f32::INFINITY), "finite"),
+        (
+            Action::Velocity {
+                linear_mps: 0.1,
+                angular_radps: 0.0,
+                stop: false,
+            },
+            "waypoint action",
+        ),
+        (FWD, "waypoint action"),
+    ] {
+        match env.step(&a) {
+            Err(usanet::Error::Env(EnvError::InvalidAction(m))) => {
+                assert!(m.contains(what), "{a:?}: {m}")
+            }
+            other => panic!("{a:?}: expected InvalidAction, got {other:?}"),
+        }
+    }
+    let p = env.pose().unwrap();
+    assert_eq!((p.x, p.y, p.yaw), (0.0, 0.0, 0.0));
+    assert_eq!(env.info().unwrap().episode_step, 0);
+}
+
+#[test]
+fn expert_reaches_the_goal_with_waypoints() {
+    let bar = indicatif::ProgressBar::hidden();
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    let r = rollout_env(&mut env, RolloutPolicy::Expert, 3, 2, &bar).unwrap();
+    assert_eq!(r.success, 1.0, "{r:?}");
+    assert_eq!(r.collision_rate, 0.0, "{r:?}");
+    // A smoothed path has few corners: a handful of waypoint steps, not dozens of turns.
+    assert!(r.mean_steps < 8.0, "{r:?}");
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    let r = rollout_env(&mut env, RolloutPolicy::Random, 2, 2, &bar).unwrap();
+    assert_eq!(r.success, 0.0);
+    let spec = EnvSpec::find("LangNavWaypoint-v0", &EnvSpec::shipped_dir()).unwrap();
+    assert_eq!(spec.action_mode, ActionMode::Waypoint);
+}
