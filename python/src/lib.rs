@@ -11,8 +11,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use usanet::env::{
-    Action, ActionMode, DiscreteAction, EnvError, EnvSpec, NavEnv, Observation, ResetOptions,
-    StepInfo, VecEnv, VecStep,
+    Action, DiscreteAction, EnvError, EnvSpec, NavEnv, Observation, ResetOptions, StepInfo, VecEnv,
+    VecStep,
 };
 
 create_exception!(
@@ -142,6 +142,12 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("success", i.success)?;
     d.set_item("episode_step", i.episode_step)?;
     d.set_item("path_length", f64::from(i.path_length_m))?;
+    d.set_item("sim_time", f64::from(i.sim_time_s))?;
+    d.set_item("true_pose", PyArray1::from_vec(py, i.true_pose.to_vec()))?;
+    d.set_item(
+        "reported_pose",
+        PyArray1::from_vec(py, i.reported_pose.to_vec()),
+    )?;
     Ok(d)
 }
 
@@ -150,6 +156,27 @@ fn velocity(a: [f32; 3]) -> Action {
         linear_mps: a[0],
         angular_radps: a[1],
         stop: a[2] >= 0.5,
+    }
+}
+
+fn waypoint(a: [f32; 3]) -> Action {
+    Action::Waypoint {
+        x_m: a[0],
+        y_m: a[1],
+        stop: a[2] >= 0.5,
+    }
+}
+
+fn reset_options(
+    goal: Option<String>,
+    scene: Option<PathBuf>,
+    scene_name: Option<String>,
+) -> ResetOptions {
+    ResetOptions {
+        goal,
+        goal_label: None,
+        scene,
+        scene_name,
     }
 }
 
@@ -192,21 +219,21 @@ impl NativeEnv {
     /// `(width, height, embedding_dim, action_mode, max_linear, max_angular, max_depth,
     /// max_episode_steps, id)`.
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        spec_dict(py, self.env.spec(), self.env.embedding_dim())
+        spec_dict(py, &self.env)
     }
 
-    #[pyo3(signature = (seed=None, goal=None))]
+    /// Resets; `scene` (+ `scene_name`) switches the scene, `goal` fixes the goal text.
+    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
         seed: Option<u64>,
         goal: Option<String>,
+        scene: Option<PathBuf>,
+        scene_name: Option<String>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let env = &mut self.env;
-        let opts = ResetOptions {
-            goal,
-            goal_label: None,
-        };
+        let opts = reset_options(goal, scene, scene_name);
         let (o, i) = guarded(py, || env.reset(seed, &opts))?;
         Ok((obs_dict(py, o)?, info_dict(py, &i)?))
     }
@@ -228,6 +255,17 @@ impl NativeEnv {
         let s = guarded(py, || env.step(&velocity(action)))?;
         step_tuple(py, s)
     }
+
+    /// Waypoint step: `[x_m, y_m, stop (>= 0.5)]`.
+    fn step_waypoint<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: [f32; 3],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let env = &mut self.env;
+        let s = guarded(py, || env.step(&waypoint(action)))?;
+        step_tuple(py, s)
+    }
 }
 
 fn step_tuple<'py>(py: Python<'py>, s: usanet::env::StepResult) -> PyResult<Bound<'py, PyAny>> {
@@ -241,19 +279,17 @@ fn step_tuple<'py>(py: Python<'py>, s: usanet::env::StepResult) -> PyResult<Boun
     Ok(t.into_pyobject(py)?.into_any())
 }
 
-fn spec_dict<'py>(py: Python<'py>, spec: &EnvSpec, dim: usize) -> PyResult<Bound<'py, PyDict>> {
+fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>> {
+    let spec = env.spec();
+    let dim = env.embedding_dim();
+    let (lo, hi) = env.context().physics().bounds();
     let d = PyDict::new(py);
+    d.set_item("bounds", (lo.x, lo.y, hi.x, hi.y))?;
     d.set_item("id", &spec.id)?;
     d.set_item("width", spec.sensor.width)?;
     d.set_item("height", spec.sensor.height)?;
     d.set_item("embedding_dim", dim)?;
-    d.set_item(
-        "action_mode",
-        match spec.action_mode {
-            ActionMode::Discrete => "discrete",
-            ActionMode::Continuous => "continuous",
-        },
-    )?;
+    d.set_item("action_mode", spec.action_mode.name())?;
     d.set_item("max_linear", spec.motion.max_linear_mps)?;
     d.set_item("max_angular", spec.motion.max_angular_radps)?;
     d.set_item("max_depth", spec.sensor.max_depth_m)?;
@@ -332,16 +368,41 @@ impl NativeVecEnv {
     }
 
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let dim = self.env.envs().first().map_or(0, NavEnv::embedding_dim);
-        spec_dict(py, &self.spec, dim)
+        match self.env.envs().first() {
+            Some(env) => spec_dict(py, env),
+            None => Err(SpecError::new_err("a vector env needs at least one env")),
+        }
     }
 
-    /// `(obs, rewards, terminated, truncated, infos)` with zero rewards.
-    #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyAny>> {
+    /// `(obs, rewards, terminated, truncated, infos)` with zero rewards; `scene` (+
+    /// `scene_name`) switches every env's scene, `goal` fixes every env's goal text.
+    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        goal: Option<String>,
+        scene: Option<PathBuf>,
+        scene_name: Option<String>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
-        let v = guarded(py, || env.reset(seed))?;
+        let opts = reset_options(goal, scene, scene_name);
+        let v = guarded(py, || env.reset_with(seed, &opts))?;
+        batch(py, v, &self.spec, n)
+    }
+
+    fn step_waypoint<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: Vec<[f32; 3]>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.env.len();
+        let env = &mut self.env;
+        let v = guarded(py, || {
+            let a: Vec<Action> = actions.iter().map(|&a| waypoint(a)).collect();
+            env.step(&a)
+        })?;
         batch(py, v, &self.spec, n)
     }
 

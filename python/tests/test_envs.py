@@ -114,3 +114,71 @@ def test_fresh_arrays_and_goal_text_in_info():
     assert not np.shares_memory(o1["rgb"], o2["rgb"])
     assert o1["depth"].dtype == np.float32 and np.isfinite(o1["depth"]).all()
     assert env.render().shape == (32, 32, 3)
+
+
+REAL_SCENES = usanet.envs_dir().parent.parent / "shared" / "real-scenes"
+SIMPLE_ROOM = REAL_SCENES / "habitat-sim/data/test_assets/scenes/simple_room.glb"
+APARTMENT = usanet.envs_dir().parent / "assets/apartment/apartment_1.scene_dataset_config.json"
+
+
+def test_reset_options_choose_scene_and_goal():
+    if not SIMPLE_ROOM.exists():
+        pytest.skip(f"SKIPPED: {SIMPLE_ROOM} is absent (../shared/real-scenes)")
+    env = make("usanet/LangNav-v0")
+    obs, info = env.reset(seed=0, options={"scene": str(SIMPLE_ROOM), "goal": "go to the cube"})
+    assert info["goal_text"] == "go to the cube" and info["goal_label"] == "cube"
+    assert env.observation_space.contains(obs)
+    # The scene stays; an unknown goal is a GoalError naming the labels.
+    _, info = env.reset(seed=1)
+    assert info["goal_label"] == "cube"
+    with pytest.raises(usanet.GoalError, match="cube"):
+        env.reset(seed=0, options={"goal": "go to the piano"})
+    # Back to a named scene of a dataset.
+    _, info = env.reset(seed=0, options={"scene": str(APARTMENT), "scene_name": "apartment_1",
+                                         "goal": "find the shoe rack"})
+    assert info["goal_label"] == "shoe rack"
+    with pytest.raises(usanet.SpecError, match="unknown reset option"):
+        env.reset(seed=0, options={"scnee": "x"})
+    with pytest.raises(usanet.SceneError):
+        env.reset(seed=0, options={"scene": "/nonexistent/scene.glb"})
+    vec = gym.make_vec("usanet/LangNav-v0", num_envs=2, vectorization_mode="vector_entry_point", **HERE_SIZE)
+    _, infos = vec.reset(seed=0, options={"scene": str(SIMPLE_ROOM)})
+    assert list(infos["goal_label"]) == ["cube", "cube"]
+
+
+def test_observed_pose_is_noisy_and_true_pose_in_info():
+    env = make("usanet/LangNavContinuous-v0")  # realsense preset: 1 cm / 0.5 degree pose noise
+    obs, info = env.reset(seed=0)
+    errs = []
+    for _ in range(40):
+        obs, _, term, trunc, info = env.step(np.array([0.0, 1.0, 0.0], dtype=np.float32))
+        np.testing.assert_array_equal(obs["pose"], info["reported_pose"])
+        errs.append(obs["pose"][:2] - info["true_pose"][:2])
+    rms = float(np.sqrt(np.mean(np.square(errs))))
+    assert 0.006 < rms < 0.015, rms
+    exact = make("usanet/LangNav-v0")  # noise "none"
+    obs, info = exact.reset(seed=0)
+    np.testing.assert_array_equal(obs["pose"], info["true_pose"])
+
+
+def test_waypoint_env_drives_to_the_target():
+    env = make("usanet/LangNavWaypoint-v0")
+    space = env.action_space
+    assert isinstance(space, gym.spaces.Box) and space.shape == (3,)
+    obs, info = env.reset(seed=0)
+    x, y, yaw = info["true_pose"]
+    target = np.array([x + 0.3 * np.cos(yaw), y + 0.3 * np.sin(yaw), 0.0], dtype=np.float32)
+    obs, reward, term, trunc, info = env.step(target)
+    if info["step_contacts"] == 0:
+        np.testing.assert_allclose(info["true_pose"][:2], target[:2], atol=2e-3)
+        assert abs(info["sim_time"] - 0.3 / 0.3) < 0.05
+    assert info["path_length"] <= 0.3 + 1e-3
+    for bad in ([np.nan, 0, 0], [1e6, 0, 0], [0, 0, 2.0], [0, 0]):
+        with pytest.raises(usanet.InvalidActionError):
+            env.unwrapped.step(np.array(bad, dtype=np.float32))
+    vec = gym.make_vec("usanet/LangNavWaypoint-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       **HERE_SIZE)
+    vec.reset(seed=0)
+    vec.action_space.seed(0)
+    obs, *_ = vec.step(vec.action_space.sample())
+    assert obs["rgb"].shape == (2, 32, 32, 3)

@@ -50,6 +50,13 @@ def make_spaces(cfg: dict) -> tuple[spaces.Space, spaces.Dict]:
     h, w, d = cfg["height"], cfg["width"], cfg["embedding_dim"]
     if cfg["action_mode"] == "discrete":
         action_space: spaces.Space = spaces.Discrete(4)
+    elif cfg["action_mode"] == "waypoint":
+        xlo, ylo, xhi, yhi = cfg["bounds"]
+        action_space = spaces.Box(
+            low=np.array([xlo, ylo, 0.0], dtype=np.float32),
+            high=np.array([xhi, yhi, 1.0], dtype=np.float32),
+            dtype=np.float32,
+        )
     else:
         lo = np.array([-cfg["max_linear"], -cfg["max_angular"], 0.0], dtype=np.float32)
         action_space = spaces.Box(low=lo, high=-lo + np.array([0, 0, 1], np.float32), dtype=np.float32)
@@ -62,6 +69,27 @@ def make_spaces(cfg: dict) -> tuple[spaces.Space, spaces.Dict]:
         }
     )
     return action_space, obs
+
+
+RESET_OPTIONS = ("scene", "scene_name", "goal")
+
+
+def reset_kwargs(options: Optional[dict], default_goal: Optional[str] = None) -> dict:
+    """The ``_native`` reset arguments of gymnasium ``options`` (keys ``scene``: a scene path in
+    any supported format, ``scene_name``: the scene inside a dataset, ``goal``: the goal text);
+    any other key raises :class:`usanet.SpecError`."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if unknown:
+        raise _native.SpecError(f"unknown reset option(s) {unknown}: expected any of {list(RESET_OPTIONS)}")
+    scene = options.get("scene")
+    if options.get("scene_name") is not None and scene is None:
+        raise _native.SpecError("reset option `scene_name` needs `scene` (the dataset's path)")
+    return {
+        "goal": options.get("goal", default_goal),
+        "scene": None if scene is None else str(scene),
+        "scene_name": options.get("scene_name"),
+    }
 
 
 def check_action(action_space: spaces.Space, action: Any) -> Any:
@@ -77,7 +105,8 @@ def check_action(action_space: spaces.Space, action: Any) -> Any:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != (3,):
         raise InvalidActionError(
-            f"continuous action must have shape (3,) [linear_mps, angular_radps, stop], got shape {a.shape}"
+            f"continuous and waypoint actions must have shape (3,) [linear_mps, angular_radps, stop] "
+            f"or [x_m, y_m, stop], got shape {a.shape}"
         )
     if not np.all(np.isfinite(a)):
         raise InvalidActionError(f"continuous action must be finite, got {a.tolist()}")
@@ -91,13 +120,19 @@ class LangNavEnv(gym.Env):
 
     ## Action space
     ``Discrete(4)``: 0 stop, 1 forward 0.25 m, 2 turn left 30°, 3 turn right 30° (Habitat
-    ObjectNav); or for continuous envs ``Box([-0.3, -1.9, 0], [0.3, 1.9, 1], float32)``:
-    linear m/s, angular rad/s, stop (>= 0.5 ends the episode). Out-of-range or NaN actions
-    raise :class:`usanet.InvalidActionError` (never clamped).
+    ObjectNav); for continuous envs ``Box([-0.3, -1.9, 0], [0.3, 1.9, 1], float32)``:
+    linear m/s, angular rad/s, stop (>= 0.5 ends the episode); for waypoint envs
+    (``LangNavWaypoint-v0``) ``Box([xmin, ymin, 0], [xmax, ymax, 1], float32)``: a target
+    point in the world frame (within the scene's floor bounds) and stop — the robot turns in
+    place towards it, then drives straight to it at the Stretch limits, stopping at the
+    first contact (e.g. the next waypoint of a planner's path). Out-of-range or
+    NaN actions raise :class:`usanet.InvalidActionError` (never clamped).
 
     ## Observation space
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
-    invalid, pose: float32 (3,) [x, y, yaw], goal: float32 (D,) goal text embedding)``.
+    invalid, pose: float32 (3,) [x, y, yaw] the reported pose (with the spec's pose noise;
+    the true pose is ``info["true_pose"]``), goal: float32 (D,) goal text embedding, D = 384
+    for both encoders ``hashed`` and ``minilm`` chosen in the env file)``.
 
     ## Rewards
     Geodesic progress towards the goal region (metres), +2.5 on success, -0.01 per step, -0.01
@@ -111,6 +146,12 @@ class LangNavEnv(gym.Env):
     ``env_id`` (spec id), ``scene`` / ``scene_name`` (a scene for ``LangNavCustom-v0``),
     ``width`` / ``height``, ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``).
     The goal text is in ``info["goal_text"]``.
+
+    ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
+    supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
+    ``goal`` (goal text; one naming no object of the scene raises :class:`usanet.GoalError`).
+    The observation space does not depend on the scene, but a waypoint env's action bounds
+    are those of the scene it was made with.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -143,8 +184,7 @@ class LangNavEnv(gym.Env):
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
-        goal = (options or {}).get("goal", self._goal)
-        obs, info = self._native.reset(seed=seed, goal=goal)
+        obs, info = self._native.reset(seed=seed, **reset_kwargs(options, self._goal))
         self._last_rgb = obs["rgb"]
         return obs, info
 
@@ -152,6 +192,8 @@ class LangNavEnv(gym.Env):
         a = check_action(self.action_space, action)
         if isinstance(a, int):
             out = self._native.step_discrete(a)
+        elif self._cfg["action_mode"] == "waypoint":
+            out = self._native.step_waypoint(a)
         else:
             out = self._native.step_velocity(a)
         obs, reward, terminated, truncated, info = out

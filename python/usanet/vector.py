@@ -10,7 +10,7 @@ from gymnasium.vector.utils import batch_space
 
 from usanet import _native
 from usanet._native import InvalidActionError
-from usanet.env import check_action, make_spaces, spec_path
+from usanet.env import check_action, make_spaces, reset_kwargs, spec_path
 
 _INFO_KEYS = (
     "goal_text",
@@ -24,13 +24,18 @@ _INFO_KEYS = (
     "success",
     "episode_step",
     "path_length",
+    "sim_time",
+    "true_pose",
+    "reported_pose",
 )
 
 
 class LangNavVectorEnv(VectorEnv):
     """``num_envs`` :class:`usanet.LangNavEnv` s stepped in parallel in Rust (rayon), one
     batched buffer per observation key, autoreset ``NEXT_STEP``; env ``i`` is seeded
-    ``seed + i``, so it equals a ``SyncVectorEnv`` of single envs."""
+    ``seed + i``, so it equals a ``SyncVectorEnv`` of single envs. ``reset(options=...)``
+    takes the options of :meth:`usanet.LangNavEnv.reset` (a scene is loaded once for all
+    envs; a goal applies to every env)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -62,6 +67,7 @@ class LangNavVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._discrete = cfg["action_mode"] == "discrete"
+        self._waypoint = cfg["action_mode"] == "waypoint"
 
     def _infos(self, infos: list) -> dict:
         out: dict = {}
@@ -76,7 +82,7 @@ class LangNavVectorEnv(VectorEnv):
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
         super().reset(seed=seed)
-        obs, _, _, _, infos = self._native.reset(seed=seed)
+        obs, _, _, _, infos = self._native.reset(seed=seed, **reset_kwargs(options))
         return obs, self._infos(infos)
 
     def step(self, actions):
@@ -91,7 +97,9 @@ class LangNavVectorEnv(VectorEnv):
             a = np.asarray(actions)
             if a.shape != (self.num_envs, 3):
                 raise InvalidActionError(f"expected actions of shape ({self.num_envs}, 3), got {a.shape}")
-            out = self._native.step_velocity([check_action(self.single_action_space, x) for x in a])
+            checked = [check_action(self.single_action_space, x) for x in a]
+            step = self._native.step_waypoint if self._waypoint else self._native.step_velocity
+            out = step(checked)
         obs, rewards, terminated, truncated, infos = out
         return obs, rewards, terminated, truncated, self._infos(infos)
 
