@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::demo::DemoError;
 use crate::embed::EmbedError;
 use crate::env::EnvError;
 use crate::eval::EvalError;
@@ -40,6 +41,9 @@ pub enum Error {
     /// A planner evaluation could not be run or written.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// The demo could not start or write its report.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
 }
 
 /// `Result` with the crate [`Error`].
