@@ -14,6 +14,7 @@ pub mod demo;
 pub mod embed;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod grid;
 pub mod map;
 pub mod math;

@@ -6,6 +6,7 @@ mod common;
 mod demo;
 mod embed;
 mod env;
+mod eval;
 mod grid;
 mod map;
 mod physics;
