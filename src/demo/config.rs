@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::embed::EncoderConfig;
+use crate::eval::HarnessConfig;
 use crate::map::{EvalConfig, MapConfig};
 use crate::sensor::CaptureConfig;
 
@@ -57,19 +58,13 @@ impl Default for RolloutSettings {
     }
 }
 
-/// The planner evaluation (the paper's Tables I and II). Defaults in brackets.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlannerEvalSettings {
-    /// Random start/goal pairs for Table I [30].
-    pub pairs: usize,
-    /// Seed of the pairs [0].
-    pub seed: u64,
-}
-
-impl Default for PlannerEvalSettings {
-    fn default() -> Self {
-        Self { pairs: 30, seed: 0 }
+/// The demo's planner evaluation: the harness's defaults with fewer pairs (30) and one start per
+/// query, so that it fits the demo's time budget.
+pub fn demo_harness_config() -> HarnessConfig {
+    HarnessConfig {
+        pairs: 30,
+        starts_per_query: 1,
+        ..HarnessConfig::default()
     }
 }
 
@@ -99,8 +94,9 @@ pub struct DemoConfig {
     pub picture_cell_m: f32,
     /// Height of the SDF slice and heat maps above the floor, metres [0.5].
     pub slice_height_m: f32,
-    /// The planner evaluation.
-    pub planners: PlannerEvalSettings,
+    /// The planner evaluation (the paper's Tables I and II, collisions, success, SPL)
+    /// [[`demo_harness_config`]].
+    pub planners: HarnessConfig,
     /// The expert rollout.
     pub rollout: RolloutSettings,
 }
@@ -130,7 +126,7 @@ impl Default for DemoConfig {
                 .to_vec(),
             picture_cell_m: 0.05,
             slice_height_m: 0.5,
-            planners: PlannerEvalSettings::default(),
+            planners: demo_harness_config(),
             rollout: RolloutSettings::default(),
         }
     }
@@ -164,7 +160,11 @@ impl DemoConfig {
             },
             queries: ["sofa", "refrigerator"].map(String::from).to_vec(),
             picture_cell_m: 0.1,
-            planners: PlannerEvalSettings { pairs: 8, seed: 0 },
+            planners: HarnessConfig {
+                pairs: 8,
+                grid_cells_m: vec![0.1, 0.2],
+                ..demo_harness_config()
+            },
             rollout: RolloutSettings {
                 episodes: 3,
                 ..d.rollout
@@ -228,6 +228,12 @@ impl DemoConfig {
                 ),
             });
         }
+        self.planners
+            .validate()
+            .map_err(|e| DemoError::InvalidConfig {
+                field: "planners",
+                message: e.to_string(),
+            })?;
         Ok(())
     }
 }

@@ -34,7 +34,7 @@ mod stage;
 
 pub use self::cache::DemoCache;
 pub use self::cache_key::{CACHE_FORMAT_VERSION, CacheKey};
-pub use self::config::{BiasCurveConfig, DemoConfig, PlannerEvalSettings, RolloutSettings};
+pub use self::config::{BiasCurveConfig, DemoConfig, RolloutSettings, demo_harness_config};
 pub use self::encoder::{EncoderSummary, ResolvedEncoder, resolve_encoder};
 pub use self::error::DemoError;
 pub use self::pictures::{

@@ -652,6 +652,69 @@ fn pictures_stage(
     Ok(pics)
 }
 
+fn planner_eval_stage(
+    s: &SceneStage,
+    map: &TrainedMap,
+    cap: &CaptureStage,
+    config: &DemoConfig,
+    options: &DemoOptions,
+    ctx: &mut super::StageContext,
+) -> Result<(serde_json::Value, String, Vec<Picture>), String> {
+    let (lo, hi) = s.physics.bounds();
+    ctx.bar().set_message("baseline occupancy grid");
+    let grid = crate::eval::baseline_grid(
+        &cap.data,
+        lo.truncate(),
+        hi.truncate(),
+        s.physics.floor_z(),
+        config.planners.occupancy.clone(),
+    );
+    let inputs = crate::eval::HarnessInputs {
+        scene_name: s
+            .name
+            .clone()
+            .unwrap_or_else(|| s.path.display().to_string()),
+        scene: &s.scene,
+        map,
+        baseline_grid: &grid,
+    };
+    ctx.hide_spinner();
+    let report = crate::eval::run_harness(&inputs, &config.planners, options.show_progress)
+        .map_err(|e| e.to_string())?;
+    let dir = options.out.join("planners");
+    let files = report.write_to(&dir).map_err(|e| e.to_string())?;
+    let pictures = files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+        .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .map(|name| Picture {
+            title: format!(
+                "Planner evaluation: {}",
+                name.trim_end_matches(".png").replace('_', " ")
+            ),
+            caption: "Written by the evaluation harness (`usanet eval`); its own report is in \
+                      `planners/report.md`."
+                .into(),
+            file: format!("planners/{name}"),
+        })
+        .collect();
+    for row in &report.planners {
+        ctx.note(format!(
+            "{}: length ratio {}, success {}, collision rate {:.3}",
+            row.name,
+            row.length_ratio
+                .map(|v| format!("{v:.3}"))
+                .unwrap_or_else(|| "n/a".into()),
+            row.success
+                .map(|v| format!("{v:.2}"))
+                .unwrap_or_else(|| "n/a".into()),
+            row.collision_rate
+        ));
+    }
+    let json = serde_json::to_value(&report).map_err(|e| e.to_string())?;
+    Ok((json, report.markdown(), pictures))
+}
+
 fn rollout_stage(
     s: &SceneStage,
     config: &DemoConfig,
@@ -777,10 +840,19 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         }
         None => runner.skip("pictures", "needs the scene"),
     }
-    runner.skip(
-        "planner eval",
-        "the evaluation harness (usanet::eval, contract 2) is not in this build yet",
-    );
+    let mut planners_markdown = None;
+    let planners = match (&scene, &map, &capture) {
+        (Some(s), Some(m), Some(c)) => runner.run("planner eval", |ctx| {
+            let (json, md, pics) = planner_eval_stage(s, m, c, config, &options, ctx)?;
+            planners_markdown = Some(md);
+            pictures.extend(pics);
+            Ok(json)
+        }),
+        _ => {
+            runner.skip("planner eval", "needs the trained map and the capture");
+            None
+        }
+    };
     let rollout = match &scene {
         Some(s) => runner.run("rollout", |ctx| rollout_stage(s, config, ctx)),
         None => {
@@ -813,8 +885,8 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         training,
         map_eval,
         paths,
-        planners: None,
-        planners_markdown: None,
+        planners,
+        planners_markdown,
         rollout,
         pictures,
         config: config.clone(),

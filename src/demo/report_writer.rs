@@ -218,8 +218,12 @@ fn sections(r: &DemoReport) -> Vec<Section> {
                     ],
                     vec![
                         "nav_iou_uncorrected".into(),
-                        f(f64::from(e.nav_iou_uncorrected), 3),
-                        "the same with the correction taken out".into(),
+                        e.nav_iou_uncorrected
+                            .map(|v| f(f64::from(v), 3))
+                            .unwrap_or_else(|| "n/a".into()),
+                        "the same for a map trained without the bias correction (not trained \
+                         by the demo: n/a)"
+                            .into(),
                     ],
                     vec![
                         "semantic_top1".into(),
