@@ -121,12 +121,10 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     for v in [e.sdf_mae_m, e.sdf_mae_near_m] {
         assert!(v.is_finite() && (0.0..10.0).contains(&v), "{e:?}");
     }
-    for v in [
-        e.nav_iou,
-        e.nav_iou_uncorrected,
-        e.semantic_top1,
-        e.label_hit_rate,
-    ] {
+    for v in [e.nav_iou, e.semantic_top1, e.label_hit_rate]
+        .into_iter()
+        .chain(e.nav_iou_uncorrected)
+    {
         assert!((0.0..=1.0).contains(&v), "{e:?}");
     }
     let b = r.bias.as_ref().unwrap();

@@ -218,8 +218,9 @@ fn sections(r: &DemoReport) -> Vec<Section> {
                     ],
                     vec![
                         "nav_iou_uncorrected".into(),
-                        f(f64::from(e.nav_iou_uncorrected), 3),
-                        "the same with the correction taken out".into(),
+                        e.nav_iou_uncorrected
+                            .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),
+                        "the same for a map trained without the bias correction".into(),
                     ],
                     vec![
                         "semantic_top1".into(),
