@@ -219,11 +219,8 @@ fn sections(r: &DemoReport) -> Vec<Section> {
                     vec![
                         "nav_iou_uncorrected".into(),
                         e.nav_iou_uncorrected
-                            .map(|v| f(f64::from(v), 3))
-                            .unwrap_or_else(|| "n/a".into()),
-                        "the same for a map trained without the bias correction (not trained \
-                         by the demo: n/a)"
-                            .into(),
+                            .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),
+                        "the same for a map trained without the bias correction".into(),
                     ],
                     vec![
                         "semantic_top1".into(),
