@@ -4,8 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use usanet::demo::{DemoCache, DemoConfig, DemoOptions, DemoReport, StageStatus, run_demo};
+use usanet::demo::{
+    DemoCache, DemoConfig, DemoOptions, DemoReport, RolloutSettings, StageStatus, run_demo,
+};
 use usanet::embed::{EncoderConfig, HashedConfig};
+use usanet::eval::HarnessConfig;
 use usanet::map::{EvalConfig, MapConfig};
 use usanet::sensor::CaptureConfig;
 
@@ -39,6 +42,20 @@ fn tiny() -> DemoConfig {
         encoder: EncoderConfig::Hashed(HashedConfig::default()),
         queries: vec!["refrigerator".into()],
         picture_cell_m: 0.25,
+        planners: HarnessConfig {
+            pairs: 2,
+            queries: vec!["refrigerator".into()],
+            grid_cells_m: vec![0.2],
+            geodesic_cell_m: 0.1,
+            plotted_pairs: 2,
+            plotted_queries: 1,
+            plot_cell_m: 0.2,
+            ..q.planners
+        },
+        rollout: RolloutSettings {
+            episodes: 1,
+            ..q.rollout
+        },
         ..q
     }
 }
@@ -99,9 +116,16 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
             let v = ro[k].as_f64().unwrap();
             assert!((0.0..=1.0).contains(&v), "rollout {k} = {v}");
         }
-        assert_eq!(ro["episodes"], 3);
+        assert_eq!(ro["episodes"], 1);
     }
     assert_eq!(r.stages.len(), usanet::demo::STAGES.len());
+    if status(&r, "planner eval").is_ok() {
+        let p = r.planners.as_ref().unwrap();
+        assert_eq!(p["pairs"].as_array().unwrap().len(), 2);
+        assert!(r.planners_markdown.as_ref().unwrap().contains("Table I"));
+        assert!(out.join("planners/report.json").is_file());
+        assert!(r.pictures.iter().any(|p| p.file.starts_with("planners/")));
+    }
 
     let scene = r.scene.as_ref().unwrap();
     assert!(scene.labels.contains(&"refrigerator".to_string()));

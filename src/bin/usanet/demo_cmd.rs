@@ -35,6 +35,9 @@ pub struct DemoArgs {
     /// Training steps (overrides the config).
     #[arg(long)]
     steps: Option<usize>,
+    /// Print the config that would run (JSON, a starting point for `--config`) and exit.
+    #[arg(long)]
+    print_config: bool,
 }
 
 /// Runs `usanet demo`.
@@ -46,6 +49,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     };
     if let Some(s) = args.steps {
         config.map.steps = s;
+    }
+    if args.print_config {
+        println!("{}", serde_json::to_string_pretty(&config)?);
+        return Ok(());
     }
     let cache = if args.no_cache {
         DemoCache::disabled()?
