@@ -475,10 +475,15 @@ fn paths_stage(
         planner_config,
     )
     .map_err(|e| e.to_string())?;
-    let start = pick_start(planner.grid(), poses).ok_or_else(|| {
-        "every scan position is occupied on the map's grid (the map is not trained enough)"
-            .to_string()
-    })?;
+    // A map that blocks every start, or every goal, is a result (of too little training),
+    // not a failure of the stage: the report says so.
+    let Some(start) = pick_start(planner.grid(), poses) else {
+        ctx.note(
+            "no path: every scan position is occupied on the map's grid (the map is not \
+             trained enough)",
+        );
+        return Ok((Vec::new(), poses.first().copied().unwrap_or(Vec2::ZERO)));
+    };
     let mut out = Vec::new();
     for q in &config.queries {
         ctx.bar().set_message(q.clone());
@@ -504,9 +509,6 @@ fn paths_stage(
             }
             Err(e) => ctx.note(format!("no path to {q:?}: {e}")),
         }
-    }
-    if out.is_empty() && !config.queries.is_empty() {
-        return Err("no query could be planned to".into());
     }
     Ok((out, start))
 }

@@ -243,7 +243,14 @@ fn sections(r: &DemoReport) -> Vec<Section> {
     });
 
     let paths = if r.paths.is_empty() {
-        vec![skipped_text(r, "paths")]
+        match r.stage("paths") {
+            Some(st) if st.status.is_ok() => vec![Block::Text(if st.notes.is_empty() {
+                "No query was given.".into()
+            } else {
+                st.notes.join("; ")
+            })],
+            _ => vec![skipped_text(r, "paths")],
+        }
     } else {
         vec![Block::Table(
             [

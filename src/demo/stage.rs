@@ -85,7 +85,7 @@ impl StageContext {
     /// Prints `text` above the spinner and records it in the report.
     pub fn note(&mut self, text: impl Into<String>) {
         let text = text.into();
-        if self.bar.is_hidden() {
+        if self.bar.is_hidden() || self.bar.is_finished() {
             eprintln!("  {}: {text}", self.label);
         } else {
             self.bar.println(format!("  {}: {text}", self.label));
