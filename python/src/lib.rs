@@ -73,6 +73,7 @@ fn to_py(e: usanet::Error) -> PyErr {
         usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {
             SceneError::new_err(msg)
         }
+        usanet::Error::Plan(_) => GoalError::new_err(msg),
         _ => UsanetError::new_err(msg),
     }
 }
@@ -254,6 +255,21 @@ impl NativeEnv {
         let env = &mut self.env;
         let s = guarded(py, || env.step(&velocity(action)))?;
         step_tuple(py, s)
+    }
+
+    /// The expert's plan from the robot to the goal region: `(N, 2)` float32 waypoints
+    /// (world frame, metres) on the spec's expert grid (exact field or USA-Net map).
+    fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let env = &self.env;
+        let path = guarded(py, || env.expert_plan())?;
+        let n = path.waypoints.len();
+        let flat: Vec<f32> = path.waypoints.iter().flat_map(|p| [p.x, p.y]).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?.into_any())
+    }
+
+    /// The expert planner's name.
+    fn planner_name(&self) -> String {
+        self.env.expert_planner_name()
     }
 
     /// Waypoint step: `[x_m, y_m, stop (>= 0.5)]`.

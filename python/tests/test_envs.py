@@ -182,3 +182,19 @@ def test_waypoint_env_drives_to_the_target():
     vec.action_space.seed(0)
     obs, *_ = vec.step(vec.action_space.sample())
     assert obs["rgb"].shape == (2, 32, 32, 3)
+
+
+def test_expert_plan_followed_with_waypoints_reaches_the_goal():
+    env = make("usanet/LangNavWaypoint-v0")
+    with pytest.raises(usanet.ResetNeededError):
+        usanet.LangNavEnv("LangNavWaypoint-v0", **HERE_SIZE).plan()
+    obs, info = env.reset(seed=3)
+    for _ in range(30):
+        if info["distance_to_goal"] <= 1.0:
+            break
+        path = env.unwrapped.plan()
+        assert path.dtype == np.float32 and path.ndim == 2 and path.shape[1] == 2
+        np.testing.assert_allclose(path[0], info["true_pose"][:2], atol=0.15)
+        obs, reward, term, trunc, info = env.step(np.array([path[1][0], path[1][1], 0.0], np.float32))
+    obs, reward, term, trunc, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
+    assert term and info["success"]

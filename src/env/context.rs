@@ -12,9 +12,11 @@ use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField};
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 
+use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::expert_planner::ExpertPlanner;
 use super::goal::{GoalClass, is_structural};
+use super::map_expert::{ExpertSource, MapCacheEntry, cached_map};
 use super::spec::EnvSpec;
 
 /// Heights above the floor at which the distance to a goal object is measured, metres: the
@@ -36,6 +38,7 @@ pub struct SceneContext {
     classes: Vec<GoalClass>,
     success_distance_m: f32,
     expert: ExpertPlanner,
+    map_cache: Option<MapCacheEntry>,
 }
 
 impl std::fmt::Debug for SceneContext {
@@ -137,13 +140,40 @@ impl SceneContext {
             })
             .collect();
         let renderer = Renderer::new(scene.clone());
-        let expert = ExpertPlanner::new(
-            grid.clone(),
-            format!(
-                "grid {:.0} cm over the exact scene field",
-                spec.task.grid_cell_m * 100.0
+        let (expert, map_cache) = match spec.expert.source {
+            ExpertSource::GroundTruth => (
+                ExpertPlanner::new(
+                    grid.clone(),
+                    format!(
+                        "grid {:.0} cm over the exact scene field",
+                        spec.task.grid_cell_m * 100.0
+                    ),
+                ),
+                None,
             ),
-        );
+            ExpertSource::Map => {
+                let encoder = encoder_for(&spec.id, &spec.encoder)?;
+                let (map, entry) = cached_map(&scene, &spec.expert, &spec.encoder, encoder)?;
+                let on_map = GridPlanner::new(
+                    &map,
+                    Vec2::new(lo.x, lo.y),
+                    Vec2::new(hi.x, hi.y),
+                    floor_z,
+                    GridPlannerConfig {
+                        cell_m: spec.task.grid_cell_m,
+                        robot_radius_m: spec.robot.bounding_radius_m(),
+                        buffer_m: 0.0,
+                        ..GridPlannerConfig::default()
+                    },
+                )?;
+                let name = format!(
+                    "grid {:.0} cm over the USA-Net map {}",
+                    spec.task.grid_cell_m * 100.0,
+                    entry.key
+                );
+                (ExpertPlanner::new(on_map.grid().clone(), name), Some(entry))
+            }
+        };
         Ok(Arc::new(Self {
             scene,
             renderer,
@@ -155,6 +185,7 @@ impl SceneContext {
             classes,
             success_distance_m: success,
             expert,
+            map_cache,
         }))
     }
 
@@ -278,6 +309,12 @@ impl SceneContext {
     /// The planner the expert follows ([`super::NavEnv::expert_plan`]).
     pub fn expert_planner(&self) -> &ExpertPlanner {
         &self.expert
+    }
+
+    /// The map cache entry of a map-based expert (`None` for the ground-truth expert): its
+    /// key, folder and whether it was reused.
+    pub fn map_cache(&self) -> Option<&MapCacheEntry> {
+        self.map_cache.as_ref()
     }
 
     /// The goal labels.

@@ -88,4 +88,12 @@ pub enum EnvError {
         /// The first missing file.
         path: PathBuf,
     },
+    /// The map cache folder cannot be used.
+    #[error("map cache `{path}`: {message}")]
+    MapCache {
+        /// The folder.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
 }

@@ -5,9 +5,9 @@
 //! [`expert_action`] (follows a grid plan), [`rollout`] (success, SPL, collision rate of a
 //! policy).
 //!
-//! Planner access ([`NavEnv::plan`]) and the expert use the [`crate::plan::GridPlanner`] over
-//! the exact [`crate::plan::GroundTruthField`] until the USA-Net map lands; the map swaps in
-//! behind [`crate::plan::SceneField`].
+//! Planner access: [`NavEnv::plan`] with any planner; [`NavEnv::expert_plan`] with the
+//! expert's [`ExpertPlanner`], a grid over the exact [`crate::plan::GroundTruthField`] or over
+//! the USA-Net map of the scene ([`ExpertSpec`], maps cached by [`cached_map`]).
 
 mod action;
 mod context;
@@ -16,6 +16,7 @@ mod error;
 mod expert;
 mod expert_planner;
 mod goal;
+mod map_expert;
 mod motion;
 mod nav_env;
 mod observation;
@@ -30,6 +31,10 @@ pub use self::error::EnvError;
 pub use self::expert::expert_action;
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
+pub use self::map_expert::{
+    ExpertSource, ExpertSpec, MapCacheEntry, cached_map, default_map_cache_dir, map_cache_key,
+    scene_content_hash,
+};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
 pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};

@@ -328,15 +328,20 @@ impl NavEnv {
         Err(EnvError::NoStart { tries: START_TRIES })
     }
 
-    /// Checks `action` against the env's mode, velocity limits and (waypoints) the scene's
-    /// floor bounds, without stepping.
+    /// Checks `action` against the env's mode, velocity limits and (waypoints that are not a
+    /// stop) the scene's floor bounds, without stepping.
     ///
     /// # Errors
     /// [`EnvError::InvalidAction`] naming the component and the allowed range.
     pub fn check_action(&self, action: &Action) -> Result<(), EnvError> {
         let m = self.spec.motion;
         action.validate(self.spec.action_mode, m.max_linear_mps, m.max_angular_radps)?;
-        if let Action::Waypoint { x_m, y_m, .. } = *action {
+        if let Action::Waypoint {
+            x_m,
+            y_m,
+            stop: false,
+        } = *action
+        {
             let (lo, hi) = self.ctx.physics().bounds();
             if !(lo.x..=hi.x).contains(&x_m) || !(lo.y..=hi.y).contains(&y_m) {
                 return Err(EnvError::InvalidAction(format!(

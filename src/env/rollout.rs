@@ -63,6 +63,8 @@ pub struct EpisodeRow {
     pub path_length_m: f32,
     /// Summed reward.
     pub total_reward: f64,
+    /// The expert found no plan and stopped.
+    pub expert_gave_up: bool,
 }
 
 /// The result of a [`rollout`].
@@ -84,6 +86,10 @@ pub struct RolloutReport {
     pub collision_rate: f64,
     /// Mean steps per episode.
     pub mean_steps: f64,
+    /// Episodes in which the expert found no plan and stopped.
+    pub expert_gave_up: usize,
+    /// The map cache entry of a map-based expert (key, folder, reused).
+    pub map_cache: Option<super::map_expert::MapCacheEntry>,
     /// One row per episode.
     pub rows: Vec<EpisodeRow>,
 }
@@ -124,21 +130,32 @@ pub fn rollout_env(
         let ep_seed = seed.wrapping_add(i as u64);
         env.reset(Some(ep_seed), &ResetOptions::default())?;
         let mut total_reward = 0.0f64;
+        let mut gave_up = false;
         let info = loop {
             let info = env.info().ok_or(EnvError::NeedsReset("before reset"))?;
             let at_goal = info.distance_to_goal_m <= success_m;
             let action = match policy {
                 RolloutPolicy::Expert => {
                     let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+                    let none = PlannedPath {
+                        waypoints: Vec::new(),
+                        goal: Vec2::ZERO,
+                    };
                     if at_goal {
-                        let none = PlannedPath {
-                            waypoints: Vec::new(),
-                            goal: Vec2::ZERO,
-                        };
                         expert_action(mode, &motion, pose, &none, true)
                     } else {
-                        let path = env.expert_plan()?;
-                        expert_action(mode, &motion, pose, &path, false)
+                        match env.expert_plan() {
+                            Ok(path) => expert_action(mode, &motion, pose, &path, false),
+                            // No plan on the expert's grid (a map may close a passage): the
+                            // expert gives up and stops (a failed episode).
+                            Err(
+                                crate::Error::Plan(_) | crate::Error::Env(EnvError::NoStart { .. }),
+                            ) => {
+                                gave_up = true;
+                                expert_action(mode, &motion, pose, &none, true)
+                            }
+                            Err(e) => return Err(e),
+                        }
                     }
                 }
                 RolloutPolicy::Random => {
@@ -180,6 +197,7 @@ pub fn rollout_env(
             start_geodesic_m: info.start_geodesic_m,
             path_length_m: info.path_length_m,
             total_reward,
+            expert_gave_up: gave_up,
         });
         bar.inc(1);
     }
@@ -202,6 +220,8 @@ pub fn rollout_env(
             0.0
         },
         mean_steps: steps as f64 / n,
+        expert_gave_up: rows.iter().filter(|r| r.expert_gave_up).count(),
+        map_cache: env.context().map_cache().cloned(),
         rows,
     })
 }

@@ -9,6 +9,7 @@ use crate::physics::RobotConfig;
 
 use super::action::ActionMode;
 use super::error::EnvError;
+use super::map_expert::ExpertSpec;
 use super::motion::MotionConfig;
 
 /// The head camera. Defaults in brackets.
@@ -143,6 +144,9 @@ pub struct EnvSpec {
     /// The goal text encoder, a table tagged by `type`: `hashed` (weight-free, 384-d) or
     /// `minilm` (all-MiniLM-L6-v2 from `~/.cache/usanet/models`, 384-d) [hashed].
     pub encoder: EncoderConfig,
+    /// The expert's planner source and map settings (`[expert]`, `source = "ground_truth"` or
+    /// `"map"`) [ground_truth].
+    pub expert: ExpertSpec,
 }
 
 impl Default for EnvSpec {
@@ -159,6 +163,7 @@ impl Default for EnvSpec {
             robot: RobotConfig::default(),
             seed: 0,
             encoder: EncoderConfig::Hashed(HashedConfig::default()),
+            expert: ExpertSpec::default(),
         }
     }
 }

@@ -826,3 +826,106 @@ fn expert_reaches_the_goal_with_waypoints() {
     let spec = EnvSpec::find("LangNavWaypoint-v0", &EnvSpec::shipped_dir()).unwrap();
     assert_eq!(spec.action_mode, ActionMode::Waypoint);
 }
+
+fn tiny_map_spec(cache: &std::path::Path) -> EnvSpec {
+    let mut spec = room_spec(ActionMode::Waypoint, CollisionMode::Block);
+    spec.expert = usanet::env::ExpertSpec {
+        source: usanet::env::ExpertSource::Map,
+        map: usanet::map::MapConfig {
+            hidden_width: 64,
+            layers: 3,
+            samples_per_batch: 512,
+            contrastive_samples: 64,
+            frames_per_batch: 4,
+            points_per_frame: 512,
+            learning_rate: 3e-3,
+            steps: 600,
+            checkpoint_every: 0,
+            bias_correction: usanet::map::BiasCorrection::Off,
+            ..usanet::map::MapConfig::default()
+        },
+        capture_frames: 24,
+        capture_width: 48,
+        capture_height: 36,
+        capture_noise: "none".into(),
+        cache_dir: Some(cache.to_path_buf()),
+        ..Default::default()
+    };
+    spec
+}
+
+#[test]
+fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
+    let cache = tempfile::tempdir().unwrap();
+    let spec = tiny_map_spec(cache.path());
+    let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    let entry = ctx.map_cache().unwrap().clone();
+    assert!(!entry.reused);
+    assert_eq!(entry.key.len(), 16);
+    assert!(entry.dir.starts_with(cache.path()) && entry.dir.join("map.json").is_file());
+    // Same scene content and configs: the entry is reused, and it is the same map.
+    let again = SceneContext::from_scene(room(), &spec).unwrap();
+    assert!(again.map_cache().unwrap().reused);
+    assert_eq!(again.map_cache().unwrap().key, entry.key);
+    assert_eq!(
+        again.expert_planner().grid().data,
+        ctx.expert_planner().grid().data
+    );
+    // The key follows the map config and the scene content.
+    let mut other = spec.clone();
+    other.expert.map.seed = 1;
+    let scene = room();
+    assert_ne!(
+        usanet::env::map_cache_key(&scene, &other.expert, &other.encoder),
+        entry.key
+    );
+    let mut moved = room();
+    moved.objects[2].meshes[0].positions[0].x += 0.01;
+    assert_ne!(
+        usanet::env::scene_content_hash(&moved),
+        usanet::env::scene_content_hash(&scene)
+    );
+    // Inside the scanned room (x < 2 m, the wall's near side), the map's occupancy grid
+    // agrees with the exact one on most cells.
+    let g = ctx.grid();
+    let on_map = ctx.expert_planner().grid();
+    assert_eq!(g.data.len(), on_map.data.len());
+    let (mut agree, mut total, mut false_free, mut false_occ) = (0usize, 0usize, 0usize, 0usize);
+    for i in 0..g.data.len() {
+        let c = g.cell_center(g.cell_of_index(i));
+        if c.x >= 2.0 {
+            continue;
+        }
+        total += 1;
+        match (g.data[i], on_map.data[i]) {
+            (a, b) if a == b => agree += 1,
+            (true, false) => false_free += 1,
+            _ => false_occ += 1,
+        }
+    }
+    let frac = agree as f64 / total as f64;
+    eprintln!(
+        "map grid agrees with the exact grid on {:.1}% of {total} room cells \
+         ({false_free} falsely free, {false_occ} falsely occupied)",
+        100.0 * frac
+    );
+    assert!(frac > 0.8, "{frac}");
+    // Safety: cells the map calls free that an obstacle blocks are rare.
+    assert!(false_free * 100 < total, "{false_free} falsely free cells");
+    // The map expert drives to the chest.
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+    let r = rollout_env(
+        &mut env,
+        RolloutPolicy::Expert,
+        3,
+        2,
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    eprintln!(
+        "map expert: success {} spl {} gave up {}",
+        r.success, r.spl, r.expert_gave_up
+    );
+    assert!(r.planner.contains("USA-Net map"), "{}", r.planner);
+    assert!(r.success >= 2.0 / 3.0, "{r:?}");
+}

@@ -54,6 +54,18 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         spec = spec.with_scene(scene.clone(), args.scene_name.clone());
     }
     let mut env = NavEnv::new(spec).context("building the env")?;
+    if let Some(entry) = env.context().map_cache() {
+        eprintln!(
+            "{} the USA-Net map {} ({})",
+            if entry.reused {
+                "reusing cached"
+            } else {
+                "trained and cached"
+            },
+            entry.key,
+            entry.dir.display()
+        );
+    }
     let bar = if args.json {
         ProgressBar::hidden()
     } else {

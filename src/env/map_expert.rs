@@ -1,0 +1,204 @@
+//! The map-based expert: a USA-Net map of the env's scene ([`crate::map::Trainer`] on a
+//! simulated scan), trained once per (scene content, capture config, map config, encoder) and
+//! cached on disk under `~/.cache/usanet/maps/<key>/`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Result;
+use crate::embed::{Embedder, EncoderConfig};
+use crate::map::{CHECKPOINT_META, InMemoryData, MapConfig, TrainedMap, Trainer};
+use crate::scene::Scene;
+use crate::sensor::{Intrinsics, NoiseConfig};
+
+use super::error::EnvError;
+
+/// The planner the expert follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpertSource {
+    /// A grid over the exact scene field (an oracle) [default].
+    #[default]
+    GroundTruth,
+    /// A grid over the USA-Net map of the scene (trained once, cached).
+    Map,
+}
+
+/// The expert: its source and, for `map`, how the map is captured and trained. Defaults in
+/// brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExpertSpec {
+    /// `ground_truth` or `map` [ground_truth].
+    pub source: ExpertSource,
+    /// The map's training config [`MapConfig::default`] (3000 steps).
+    pub map: MapConfig,
+    /// Frames of the simulated scan the map is trained on (at least) [60].
+    pub capture_frames: usize,
+    /// Scan image width, pixels [96].
+    pub capture_width: u32,
+    /// Scan image height, pixels [72].
+    pub capture_height: u32,
+    /// Noise preset of the scan (`none`, `realsense`, `realsense_bad_pose`) [realsense].
+    pub capture_noise: String,
+    /// Camera pitch of the scan, degrees [-20].
+    pub capture_pitch_deg: f32,
+    /// Cache folder [`$XDG_CACHE_HOME/usanet/maps` or `~/.cache/usanet/maps`].
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Default for ExpertSpec {
+    fn default() -> Self {
+        Self {
+            source: ExpertSource::GroundTruth,
+            map: MapConfig::default(),
+            capture_frames: 60,
+            capture_width: 96,
+            capture_height: 72,
+            capture_noise: "realsense".into(),
+            capture_pitch_deg: -20.0,
+            cache_dir: None,
+        }
+    }
+}
+
+/// Where a map came from.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MapCacheEntry {
+    /// The cache key (hex).
+    pub key: String,
+    /// The map's folder (a [`Trainer::save`] checkpoint).
+    pub dir: PathBuf,
+    /// Whether the entry was already there (no training happened).
+    pub reused: bool,
+}
+
+/// 64-bit FNV-1a, fed incrementally.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= u64::from(x);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn f32s(&mut self, v: impl IntoIterator<Item = f32>) {
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+    fn str(&mut self, s: &str) {
+        self.bytes(&(s.len() as u64).to_le_bytes());
+        self.bytes(s.as_bytes());
+    }
+}
+
+/// A hash of what a map learns from: every object's name, label, description, instance id,
+/// vertex positions and triangles.
+pub fn scene_content_hash(scene: &Scene) -> u64 {
+    let mut h = Fnv::new();
+    for o in &scene.objects {
+        h.str(&o.name);
+        h.str(&o.label);
+        h.str(o.description.as_deref().unwrap_or(""));
+        h.bytes(&o.instance_id.to_le_bytes());
+        for m in &o.meshes {
+            h.bytes(&(m.positions.len() as u64).to_le_bytes());
+            h.f32s(m.positions.iter().flat_map(|p| p.to_array()));
+            for t in &m.triangles {
+                for i in t {
+                    h.bytes(&i.to_le_bytes());
+                }
+            }
+        }
+    }
+    h.0
+}
+
+/// The cache key of the map of `scene` under `spec` and `encoder`: 16 hex digits over the
+/// scene content hash and the JSON of the capture and map configs and the encoder.
+pub fn map_cache_key(scene: &Scene, spec: &ExpertSpec, encoder: &EncoderConfig) -> String {
+    let mut h = Fnv::new();
+    h.bytes(&scene_content_hash(scene).to_le_bytes());
+    let capture = (
+        spec.capture_frames,
+        spec.capture_width,
+        spec.capture_height,
+        &spec.capture_noise,
+        spec.capture_pitch_deg.to_bits(),
+    );
+    for part in [
+        serde_json::to_string(&capture).unwrap_or_default(),
+        serde_json::to_string(&spec.map).unwrap_or_default(),
+        serde_json::to_string(encoder).unwrap_or_default(),
+    ] {
+        h.str(&part);
+    }
+    format!("{:016x}", h.0)
+}
+
+/// The default cache folder: `$XDG_CACHE_HOME/usanet/maps` or `$HOME/.cache/usanet/maps`.
+///
+/// # Errors
+/// [`EnvError::MapCache`] when neither variable is set.
+pub fn default_map_cache_dir() -> Result<PathBuf, EnvError> {
+    let base = match std::env::var_os("XDG_CACHE_HOME") {
+        Some(d) if !d.is_empty() => PathBuf::from(d),
+        _ => match std::env::var_os("HOME") {
+            Some(h) if !h.is_empty() => Path::new(&h).join(".cache"),
+            _ => {
+                return Err(EnvError::MapCache {
+                    path: PathBuf::from("~/.cache/usanet/maps"),
+                    message: "neither XDG_CACHE_HOME nor HOME is set: set `expert.cache_dir`"
+                        .into(),
+                });
+            }
+        },
+    };
+    Ok(base.join("usanet").join("maps"))
+}
+
+/// The map of `scene` for `spec`: loaded from the cache when its entry exists, else
+/// captured (a simulated scan with the spec's noise), trained (`spec.map.steps` steps, a
+/// progress bar on a terminal) and saved atomically into the cache.
+///
+/// # Errors
+/// Capture, training, save and load errors; [`EnvError::MapCache`].
+pub fn cached_map(
+    scene: &Arc<Scene>,
+    spec: &ExpertSpec,
+    encoder_config: &EncoderConfig,
+    encoder: Arc<dyn Embedder>,
+) -> Result<(TrainedMap, MapCacheEntry)> {
+    let key = map_cache_key(scene, spec, encoder_config);
+    let root = match &spec.cache_dir {
+        Some(d) => d.clone(),
+        None => default_map_cache_dir()?,
+    };
+    let dir = root.join(&key);
+    let reused = dir.join(CHECKPOINT_META).is_file();
+    if !reused {
+        let noise = NoiseConfig::preset(&spec.capture_noise)?;
+        let data = InMemoryData::capture(
+            scene.clone(),
+            format!("env expert scan {key}"),
+            &noise,
+            Intrinsics::d435(spec.capture_width, spec.capture_height),
+            spec.capture_frames,
+            spec.capture_pitch_deg.to_radians(),
+        )?;
+        let mut trainer = Trainer::new(spec.map.clone(), &data, encoder.as_ref())?;
+        let progress = std::io::stderr().is_terminal();
+        trainer.train(&data, spec.map.steps as u64, progress, None)?;
+        trainer.save(&dir)?;
+    }
+    let map = TrainedMap::load(&dir, Box::new(encoder))?;
+    Ok((map, MapCacheEntry { key, dir, reused }))
+}
