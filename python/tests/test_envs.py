@@ -1,5 +1,9 @@
 """gymnasium conformance, determinism, the vector env and errors, on every registered id."""
 
+import json
+import os
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -198,3 +202,33 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal():
         obs, reward, term, trunc, info = env.step(np.array([path[1][0], path[1][1], 0.0], np.float32))
     obs, reward, term, trunc, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
     assert term and info["success"]
+
+
+def _encoder_spec(tmp_path, encoder_table):
+    text = (usanet.envs_dir() / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.envs_dir().parent}/assets/')
+    text = text.split("[encoder]")[0].replace('id = "LangNav-v0"', 'id = "EncTest-v0"') + encoder_table
+    (tmp_path / "EncTest-v0.toml").write_text(text)
+    return tmp_path
+
+
+def test_encoder_from_the_env_file(tmp_path, monkeypatch):
+    empty = tmp_path / "no-model"
+    empty.mkdir()
+    spec_dir = _encoder_spec(tmp_path, f'[encoder]\ntype = "minilm"\nmodel_dir = "{empty}"\n')
+    monkeypatch.setenv("USANET_ENVS_DIR", str(spec_dir))
+    with pytest.raises(usanet.SpecError, match="usanet models fetch"):
+        usanet.LangNavEnv("EncTest-v0", **HERE_SIZE)
+    model = Path.home() / ".cache/usanet/models/all-MiniLM-L6-v2"
+    golden = usanet.envs_dir().parent.parent / "shared/golden/minilm_embeddings.json"
+    if not (model / "model.safetensors").exists() or not golden.exists():
+        if os.environ.get("USANET_REQUIRE_MODEL"):
+            pytest.fail("USANET_REQUIRE_MODEL is set but the MiniLM model or the golden file is missing")
+        pytest.skip("SKIPPED: MiniLM model files absent (run `usanet models fetch`)")
+    _encoder_spec(tmp_path, '[encoder]\ntype = "minilm"\n')
+    env = usanet.LangNavEnv("EncTest-v0", **HERE_SIZE)
+    obs, _ = env.reset(seed=0, options={"goal": "potted plant"})
+    want = next(c["embedding"] for c in json.loads(golden.read_text())["cases"] if c["text"] == "potted plant")
+    want = np.asarray(want, np.float32)
+    cos = float(obs["goal"] @ want / (np.linalg.norm(obs["goal"]) * np.linalg.norm(want)))
+    assert obs["goal"].shape == (384,) and cos > 0.9999, cos
