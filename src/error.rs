@@ -1,7 +1,9 @@
 //! The crate-wide error type.
 
+use crate::demo::DemoError;
 use crate::embed::EmbedError;
 use crate::env::EnvError;
+use crate::eval::EvalError;
 use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -36,6 +38,12 @@ pub enum Error {
     /// A USA-Net map could not be trained, saved, loaded or evaluated.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// A planner evaluation could not be run or written.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// The demo could not start or write its report.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
 }
 
 /// `Result` with the crate [`Error`].

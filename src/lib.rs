@@ -10,9 +10,11 @@
 //! World convention everywhere: **Z-up, right-handed, metres, radians**.
 #![warn(missing_docs)]
 
+pub mod demo;
 pub mod embed;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod grid;
 pub mod map;
 pub mod math;

@@ -3,8 +3,10 @@
 
 mod cli;
 mod common;
+mod demo;
 mod embed;
 mod env;
+mod eval;
 mod grid;
 mod map;
 mod physics;
