@@ -122,6 +122,7 @@ def test_fresh_arrays_and_goal_text_in_info():
 
 REAL_SCENES = usanet.envs_dir().parent.parent / "shared" / "real-scenes"
 SIMPLE_ROOM = REAL_SCENES / "habitat-sim/data/test_assets/scenes/simple_room.glb"
+GOLDEN = usanet.envs_dir().parent.parent / "shared" / "golden" / "minilm_embeddings.json"
 APARTMENT = usanet.envs_dir().parent / "assets/apartment/apartment_1.scene_dataset_config.json"
 
 
@@ -205,8 +206,8 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal():
 
 
 def _encoder_spec(tmp_path, encoder_table):
-    text = (usanet.envs_dir() / "LangNav-v0.toml").read_text()
-    text = text.replace('path = "../assets/', f'path = "{usanet.envs_dir().parent}/assets/')
+    text = (APARTMENT.parent.parent.parent / "envs" / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{APARTMENT.parent.parent.parent}/assets/')
     text = text.split("[encoder]")[0].replace('id = "LangNav-v0"', 'id = "EncTest-v0"') + encoder_table
     (tmp_path / "EncTest-v0.toml").write_text(text)
     return tmp_path
@@ -220,7 +221,7 @@ def test_encoder_from_the_env_file(tmp_path, monkeypatch):
     with pytest.raises(usanet.SpecError, match="usanet models fetch"):
         usanet.LangNavEnv("EncTest-v0", **HERE_SIZE)
     model = Path.home() / ".cache/usanet/models/all-MiniLM-L6-v2"
-    golden = usanet.envs_dir().parent.parent / "shared/golden/minilm_embeddings.json"
+    golden = GOLDEN
     if not (model / "model.safetensors").exists() or not golden.exists():
         if os.environ.get("USANET_REQUIRE_MODEL"):
             pytest.fail("USANET_REQUIRE_MODEL is set but the MiniLM model or the golden file is missing")

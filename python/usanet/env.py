@@ -145,7 +145,11 @@ class LangNavEnv(gym.Env):
     ## Arguments
     ``env_id`` (spec id), ``scene`` / ``scene_name`` (a scene for ``LangNavCustom-v0``),
     ``width`` / ``height``, ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``).
-    The goal text is in ``info["goal_text"]``.
+    The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
+    ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
+    (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
+    ``episode_step``, ``path_length``, ``sim_time`` (seconds driven at the Stretch limits),
+    ``true_pose`` and ``reported_pose`` (float32 ``[x, y, yaw]``).
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
