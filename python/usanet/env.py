@@ -145,7 +145,11 @@ class LangNavEnv(gym.Env):
     ## Arguments
     ``env_id`` (spec id), ``scene`` / ``scene_name`` (a scene for ``LangNavCustom-v0``),
     ``width`` / ``height``, ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``).
-    The goal text is in ``info["goal_text"]``.
+    The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
+    ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
+    (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
+    ``episode_step``, ``path_length``, ``sim_time`` (seconds driven at the Stretch limits),
+    ``true_pose`` and ``reported_pose`` (float32 ``[x, y, yaw]``).
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
@@ -199,6 +203,15 @@ class LangNavEnv(gym.Env):
         obs, reward, terminated, truncated, info = out
         self._last_rgb = obs["rgb"]
         return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def plan(self) -> np.ndarray:
+        """The expert's path from the robot to the goal region: float32 ``(N, 2)`` world-frame
+        waypoints (metres), planned on the grid of the env file's expert source
+        (``[expert] source = "ground_truth"`` or ``"map"``: the scene's USA-Net map, trained
+        once and cached under ``~/.cache/usanet/maps/``). In a waypoint env, stepping to
+        ``[*plan()[1], 0]`` follows it. Raises :class:`usanet.ResetNeededError` before
+        ``reset``, :class:`usanet.GoalError` when no plan exists."""
+        return self._native.plan()
 
     def render(self):
         if self.render_mode == "rgb_array" and self._last_rgb is not None:
