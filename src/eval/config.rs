@@ -29,6 +29,10 @@ pub struct HarnessConfig {
     /// [0.15: the planners' 5 cm buffer plus the 7 cm from a 10 cm cell's centre to its
     /// corner, so a fair start is free for the 10 cm grid planner].
     pub start_margin_m: f32,
+    /// Every planner moves a start or goal that its own map calls occupied to the nearest free
+    /// cell within this distance, metres [0.5] (overrides the planner configs' `snap_m`):
+    /// a learned map or a noisy point cloud often blocks the cell a robot stands in.
+    pub snap_m: f32,
     /// Cell of the ground-truth free-space grid of starts, goals and geodesics, metres [0.05].
     pub geodesic_cell_m: f32,
     /// Cell sizes of the grid planners, metres [0.1, 0.2, 0.3, 0.4].
@@ -59,6 +63,7 @@ impl Default for HarnessConfig {
             starts_per_query: 3,
             success_radius_m: 1.0,
             start_margin_m: 0.15,
+            snap_m: 0.5,
             geodesic_cell_m: 0.05,
             grid_cells_m: vec![0.1, 0.2, 0.3, 0.4],
             grid: GridPlannerConfig::default(),
@@ -91,6 +96,12 @@ impl HarnessConfig {
         positive("success_radius_m", self.success_radius_m)?;
         positive("geodesic_cell_m", self.geodesic_cell_m)?;
         positive("plot_cell_m", self.plot_cell_m)?;
+        if !(self.snap_m.is_finite() && self.snap_m >= 0.0) {
+            return Err(EvalError::Config {
+                field: "snap_m",
+                message: format!("expected a number >= 0, found {}", self.snap_m),
+            });
+        }
         if !(self.start_margin_m.is_finite() && self.start_margin_m >= 0.0) {
             return Err(EvalError::Config {
                 field: "start_margin_m",

@@ -93,13 +93,14 @@ pub fn run_harness<F: DifferentiableField>(
     }
 
     // Planners.
-    let baseline = BaselinePlanner::new(inputs.baseline_grid.clone());
+    let baseline = BaselinePlanner::new(inputs.baseline_grid.clone()).with_snap(config.snap_m);
     let mut build_times = vec![0.0f64];
     let mut grids = Vec::new();
     for &cell in &config.grid_cells_m {
         let t = Instant::now();
         let grid_config = GridPlannerConfig {
             cell_m: cell,
+            snap_m: config.snap_m,
             ..config.grid.clone()
         };
         grids.push(GridPlanner::new(inputs.map, lo, hi, floor_z, grid_config)?);
@@ -107,7 +108,16 @@ pub fn run_harness<F: DifferentiableField>(
     }
     let gradient = if config.with_gradient {
         let t = Instant::now();
-        let g = GradientPlanner::new(inputs.map, lo, hi, floor_z, config.gradient.clone())?;
+        let g = GradientPlanner::new(
+            inputs.map,
+            lo,
+            hi,
+            floor_z,
+            crate::plan::GradientPlannerConfig {
+                snap_m: config.snap_m,
+                ..config.gradient.clone()
+            },
+        )?;
         build_times.push(t.elapsed().as_secs_f64());
         Some(g)
     } else {
@@ -399,7 +409,9 @@ fn summarise(
                 None => failed_plans += 1,
             }
         }
-        // Table II: score over the best semantic planner's, where the best is positive.
+        // Table II: score over the best semantic planner's, cosine similarities mapped to
+        // [0, 1] by (1 + c) / 2 first (the paper's CLIP scores are positive; ours can be
+        // negative).
         let mut sem = Vec::new();
         let mut failed_queries = 0;
         let mut episodes = Vec::new();
@@ -415,7 +427,7 @@ fn summarise(
                 .filter_map(|(v, _)| *v)
                 .fold(f32::NEG_INFINITY, f32::max);
             match q.scores[i] {
-                Some(s) if best > 0.0 => sem.push(f64::from(s / best)),
+                Some(s) if best > -1.0 => sem.push(f64::from((1.0 + s) / (1.0 + best))),
                 Some(_) => {}
                 None => failed_queries += 1,
             }
@@ -580,7 +592,7 @@ mod tests {
         assert!((b.length_ratio.unwrap() - (1.5 + 1.0) / 2.0).abs() < 1e-6);
         assert_eq!((a.failed_plans, b.failed_plans), (0, 1));
         assert_eq!(a.semantic_ratio, Some(1.0));
-        assert!((b.semantic_ratio.unwrap() - 0.5).abs() < 1e-6);
+        assert!((b.semantic_ratio.unwrap() - 1.4 / 1.8).abs() < 1e-6);
         assert_eq!((a.success, b.success), (Some(1.0), Some(0.0)));
         assert!((a.spl.unwrap() - 0.5).abs() < 1e-6);
         // B: 3 of 4 plans made, one of them collides; 1 collision over 3 + 4 + 2 m.

@@ -66,7 +66,8 @@ pub struct PlannerRow {
     pub name: String,
     /// Table I: mean of length / best length of the pair, over the pairs it solved.
     pub length_ratio: Option<f64>,
-    /// Table II: mean of score / best score of the episode (episodes with a positive best).
+    /// Table II: mean of score / best score of the episode, scores (cosine similarities)
+    /// mapped to [0, 1] by `(1 + c) / 2` first.
     pub semantic_ratio: Option<f64>,
     /// Table I pairs it failed to plan.
     pub failed_plans: usize,
@@ -144,6 +145,7 @@ impl HarnessReport {
             );
         }
         s += "\n## Table II: map similarity at the final waypoint over the best planner (higher is better)\n\n";
+        s += "Similarity: the map's cosine similarity to the query, best over the sample heights, mapped to [0, 1] by (1 + c) / 2.\n\n";
         s += "| planner | semantic ratio | failed queries |\n|---|---|---|\n";
         for r in self
             .planners

@@ -54,8 +54,9 @@ impl DifferentiableField for GroundTruthField {
             .unzip())
     }
 
-    /// Similarity is minus the distance to the nearest matching object, so its gradient points
-    /// from the point towards that object's nearest surface point.
+    /// Similarity is `exp(-d)` of the distance `d` to the nearest matching object, so its
+    /// gradient, `exp(-d)` long, points from the point towards that object's nearest surface
+    /// point.
     fn similarity_and_gradient(
         &self,
         points: &[Vec3],
@@ -70,8 +71,11 @@ impl DifferentiableField for GroundTruthField {
                     .map(|t| t.distance(*p))
                     .min_by(|a, b| a.distance_m().total_cmp(&b.distance_m()));
                 match best {
-                    Some(s) => (-s.distance_m(), -away_from(*p, s.closest_point)),
-                    None => (f32::NEG_INFINITY, Vec3::ZERO),
+                    Some(s) => {
+                        let v = (-s.distance_m()).exp();
+                        (v, -v * away_from(*p, s.closest_point))
+                    }
+                    None => (0.0, Vec3::ZERO),
                 }
             })
             .unzip())
@@ -157,8 +161,9 @@ mod tests {
         let (s, gs) = field
             .similarity_and_gradient(&[Vec3::new(1.7, 0.4, 0.5)], "the box")
             .unwrap();
-        assert!((s[0] + 0.7).abs() < 1e-5);
-        assert!((gs[0] - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-5);
+        let e = (-0.7f32).exp();
+        assert!((s[0] - e).abs() < 1e-5);
+        assert!((gs[0] - Vec3::new(-e, 0.0, 0.0)).length() < 1e-5);
         assert!(matches!(
             field.similarity_and_gradient(&[Vec3::ZERO], "a piano"),
             Err(PlanError::UnknownQuery { .. })

@@ -18,9 +18,9 @@ pub trait SceneField: Sync {
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError>;
 }
 
-/// The exact scene as a field: SDF from the meshes; similarity of a point to a query is minus
-/// its distance to the nearest object whose label or description contains the query's
-/// label words (so the best point is the one closest to such an object).
+/// The exact scene as a field: SDF from the meshes; similarity of a point to a query is
+/// `exp(-d)`, `d` its distance to the nearest object whose label the query contains (1 on
+/// such an object, falling towards 0 away from it, like a cosine score's useful range).
 pub struct GroundTruthField {
     truth: GroundTruth,
     /// Per object: (label, description, truth of that object alone).
@@ -104,10 +104,11 @@ impl SceneField for GroundTruthField {
         Ok(points
             .iter()
             .map(|p| {
-                -targets
+                (-targets
                     .iter()
                     .map(|t| t.distance(*p).distance_m())
-                    .fold(f32::INFINITY, f32::min)
+                    .fold(f32::INFINITY, f32::min))
+                .exp()
             })
             .collect())
     }

@@ -51,6 +51,8 @@ pub struct GradientPlannerConfig {
     pub clearance_m: f32,
     /// Cell size of the grid planner that gives the initial path, metres [0.1].
     pub init_cell_m: f32,
+    /// Snapping of the initial grid planner ([`GridPlannerConfig::snap_m`]), metres [0].
+    pub snap_m: f32,
     /// Let the length loss move a free (query) goal [false]: with the paper's weights the
     /// length term (25) outpulls the semantic term (15) on the last waypoint and drags the goal
     /// back along the path, so by default `L_d` sees the last waypoint detached and only
@@ -76,6 +78,7 @@ impl Default for GradientPlannerConfig {
             revert_colliding_waypoints: true,
             clearance_m: 0.03,
             init_cell_m: 0.1,
+            snap_m: 0.0,
             length_moves_goal: false,
         }
     }
@@ -103,6 +106,7 @@ impl GradientPlannerConfig {
             ("robot_radius_m", self.robot_radius_m),
             ("buffer_m", self.buffer_m),
             ("clearance_m", self.clearance_m),
+            ("snap_m", self.snap_m),
             ("tolerance", self.tolerance),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -197,6 +201,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             buffer_m: config.buffer_m,
             sample_heights_m: config.sample_heights_m.clone(),
             smooth: false,
+            snap_m: config.snap_m,
         };
         let init = GridPlanner::new(field, lo, hi, floor_z, grid)?;
         Ok(Self {

@@ -28,6 +28,9 @@ pub struct GridPlannerConfig {
     pub sample_heights_m: Vec<f32>,
     /// Shortcut the A* path by line of sight [true].
     pub smooth: bool,
+    /// A start or goal in an occupied cell moves to the nearest free cell within this
+    /// distance, metres [0: no snapping, such starts and goals are errors].
+    pub snap_m: f32,
 }
 
 impl Default for GridPlannerConfig {
@@ -38,6 +41,7 @@ impl Default for GridPlannerConfig {
             buffer_m: 0.05,
             sample_heights_m: vec![0.35, 0.65, 0.95, 1.25],
             smooth: true,
+            snap_m: 0.0,
         }
     }
 }
@@ -80,10 +84,12 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         }
         if !(config.robot_radius_m.is_finite()
             && config.robot_radius_m >= 0.0
-            && config.buffer_m.is_finite())
+            && config.buffer_m.is_finite()
+            && config.snap_m.is_finite()
+            && config.snap_m >= 0.0)
         {
             return Err(PlanError::Invalid(
-                "robot_radius_m and buffer_m must be finite".into(),
+                "robot_radius_m, buffer_m and snap_m must be finite (snap_m >= 0)".into(),
             ));
         }
         let mut grid = OccupancyGrid::covering(lo, hi, config.cell_m, false);
@@ -131,7 +137,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     /// # Errors
     /// Start errors, or [`PlanError::UnknownQuery`] from the field.
     pub fn query_goal(&self, start: Vec2, query: &str) -> Result<Vec2, PlanError> {
-        let s = free_cell(&self.grid, start, true)?;
+        let s = free_cell(&self.grid, start, true, self.config.snap_m)?;
         let reach = reachable_from(&self.grid, s);
         let cells: Vec<usize> = (0..reach.data.len()).filter(|&i| reach.data[i]).collect();
         let heights = &self.config.sample_heights_m;
@@ -176,6 +182,12 @@ impl<F: SceneField> Planner for GridPlanner<'_, F> {
             Goal::Point(g) => *g,
             Goal::Query(q) => self.query_goal(start, q)?,
         };
-        search(&self.grid, start, target, self.config.smooth)
+        search(
+            &self.grid,
+            start,
+            target,
+            self.config.smooth,
+            self.config.snap_m,
+        )
     }
 }

@@ -87,9 +87,12 @@ fn harness_on_the_exact_field_of_two_rooms() {
     for pair in &report.pairs {
         let (s, g) = (Vec2::from(pair.start), Vec2::from(pair.goal));
         assert!((g - s).length() > 0.1 * (8.2f32.hypot(4.2)));
-        // Nothing beats the straight line; the geodesic (5 cm grid) is within a cell of it.
-        for p in pair.plans.iter().filter_map(|p| p.length_m) {
-            assert!(p >= (g - s).length() - 1e-4);
+        // Nothing beats the straight line to where the path ends (a goal may snap to a free
+        // cell), and the end is within the snapping distance of the goal.
+        for p in pair.plans.iter().filter(|p| p.length_m.is_some()) {
+            let end = *p.waypoints.last().unwrap();
+            assert!(p.length_m.unwrap() >= (end - s).length() - 1e-4);
+            assert!((end - g).length() <= config.snap_m + 1e-4);
         }
     }
     for r in &report.planners {

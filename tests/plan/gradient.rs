@@ -80,7 +80,7 @@ fn gradient_planner_moves_a_query_goal_towards_the_object() {
     let after = score(*plan.path.waypoints.last().unwrap());
     // The table is 1 m x 1 m at (6, 2); the final waypoint ends within 1 m of it.
     assert!(after >= before - 1e-3, "similarity {before} -> {after}");
-    assert!(-after < 1.0, "{} m from the table", -after);
+    assert!(-after.ln() < 1.0, "{} m from the table", -after.ln());
     assert!(
         physics
             .first_collision_along(&plan.path.as_arrays())

@@ -5,6 +5,7 @@ use usanet::math::{Vec2, Vec3};
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::plan::{
     BaselinePlanner, Goal, GridPlanner, GridPlannerConfig, GroundTruthField, PlanError, Planner,
+    SceneField,
 };
 use usanet::sensor::free_space_grid;
 
@@ -159,4 +160,48 @@ fn baseline_plans_on_an_occupancy_grid_and_has_no_semantics() {
             .plan(Vec2::new(1.0, 1.0), &Goal::Point(Vec2::new(8.05, 2.0)))
             .is_err()
     );
+}
+
+#[test]
+fn snapping_moves_occupied_starts_and_goals_to_the_nearest_free_cell() {
+    let (_, field, _) = setup();
+    let config = GridPlannerConfig {
+        snap_m: 0.7,
+        ..GridPlannerConfig::default()
+    };
+    let planner = GridPlanner::new(
+        &field,
+        Vec2::new(-0.1, -0.1),
+        Vec2::new(8.1, 4.1),
+        0.0,
+        config,
+    )
+    .unwrap();
+    // Start inside the door wall (x in [3.95, 4.05]); the nearest free cell centres are
+    // 0.05 + 0.33 = 0.38 m or more away, within 0.7 m.
+    let start = Vec2::new(4.0, 0.5);
+    let goal = Vec2::new(5.6, 2.0); // inside the table, 0.1 m from its edge: snaps too
+    let path = planner.plan(start, &Goal::Point(goal)).unwrap();
+    assert_eq!(path.waypoints[0], start);
+    let end = *path.waypoints.last().unwrap();
+    assert_eq!(path.goal, end);
+    let d = (end - goal).length();
+    assert!(d > 0.1 + 0.33 && d <= 0.7 + 1e-4, "goal moved {d} m");
+    assert!(field.sdf(&[Vec3::new(end.x, end.y, 0.35)])[0] >= 0.33);
+    // Too far to snap: a point 2 m inside nothing free stays an error.
+    let strict = GridPlanner::new(
+        &field,
+        Vec2::new(-0.1, -0.1),
+        Vec2::new(8.1, 4.1),
+        0.0,
+        GridPlannerConfig {
+            snap_m: 0.1,
+            ..GridPlannerConfig::default()
+        },
+    )
+    .unwrap();
+    assert!(matches!(
+        strict.plan(start, &Goal::Point(Vec2::new(1.0, 1.0))),
+        Err(PlanError::StartOccupied(_))
+    ));
 }

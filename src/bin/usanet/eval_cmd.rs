@@ -12,6 +12,7 @@ use usanet::eval::{HarnessConfig, HarnessInputs, baseline_grid, run_harness};
 use usanet::grid::OccupancyGrid;
 use usanet::map::{InMemoryData, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::plan::GroundTruthField;
 use usanet::scene::{Scene, load_scene};
 use usanet::sensor::{Intrinsics, NoiseConfig, OccupancyConfig};
 
@@ -52,25 +53,17 @@ pub fn map_scene(
 }
 
 /// The baseline's point-cloud occupancy grid: a fresh scan of `scene` (the capture `usanet
-/// train` makes: 120+ frames, 160x120, pitch -20 deg) with the map's noise (or `noise`).
+/// train` makes: 120+ frames, 160x120, pitch -20 deg) with `noise`.
 pub fn capture_baseline_grid(
     scene: &Scene,
     source: &Path,
-    map: &TrainedMap,
-    noise: Option<&str>,
+    noise: &NoiseConfig,
 ) -> anyhow::Result<OccupancyGrid> {
-    let noise = match noise {
-        Some(n) => NoiseConfig::preset(n)?,
-        None => map
-            .meta()
-            .noise
-            .unwrap_or(NoiseConfig::preset("realsense")?),
-    };
     let t = Instant::now();
     let data = InMemoryData::capture(
         Arc::new(scene.clone()),
         source.display().to_string(),
-        &noise,
+        noise,
         Intrinsics::d435(160, 120),
         120,
         (-20.0f32).to_radians(),
@@ -102,8 +95,12 @@ pub struct EvalArgs {
     #[arg(long)]
     name: Option<String>,
     /// Map folder written by `usanet train`.
-    #[arg(long)]
-    map: PathBuf,
+    #[arg(long, required_unless_present = "oracle")]
+    map: Option<PathBuf>,
+    /// Plan on the exact scene instead of a map (the grid and gradient planners get the true
+    /// SDF; similarity exp(-distance to the queried objects)): the planners' own quality.
+    #[arg(long, conflicts_with = "map")]
+    oracle: bool,
     /// Random start/goal pairs (Table I).
     #[arg(long)]
     pairs: Option<usize>,
@@ -155,26 +152,49 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             .map(String::from)
             .collect();
     }
-    let map = load_map(&args.map, args.encoder)?;
-    let (path, scene) = map_scene(&map, Some(&args.scene), args.name.as_deref())?;
-    let grid = capture_baseline_grid(&scene, &path, &map, args.noise.as_deref())?;
+    let scene = load_scene(&args.scene, args.name.as_deref())
+        .with_context(|| format!("loading the scene {}", args.scene.display()))?;
     let scene_name = args
         .name
         .clone()
         .or_else(|| {
-            path.file_name()
+            args.scene
+                .file_name()
                 .and_then(|f| f.to_str())
                 .map(|f| f.split('.').next().unwrap_or(f).to_string())
         })
         .unwrap_or_else(|| "scene".into());
-    let inputs = HarnessInputs {
-        scene_name,
-        scene: &scene,
-        map: &map,
-        baseline_grid: &grid,
-    };
+    // The baseline's capture noise: --noise, else the map's, else realsense.
+    let noise = NoiseConfig::preset(args.noise.as_deref().unwrap_or("realsense"))?;
     let t = Instant::now();
-    let report = run_harness(&inputs, &config, true)?;
+    let report = match &args.map {
+        Some(dir) => {
+            let map = load_map(dir, args.encoder)?;
+            let noise = match &args.noise {
+                Some(_) => noise,
+                None => map.meta().noise.unwrap_or(noise),
+            };
+            let grid = capture_baseline_grid(&scene, &args.scene, &noise)?;
+            let inputs = HarnessInputs {
+                scene_name,
+                scene: &scene,
+                map: &map,
+                baseline_grid: &grid,
+            };
+            run_harness(&inputs, &config, true)?
+        }
+        None => {
+            let field = GroundTruthField::new(&scene)?;
+            let grid = capture_baseline_grid(&scene, &args.scene, &noise)?;
+            let inputs = HarnessInputs {
+                scene_name: format!("{scene_name} (oracle: exact SDF)"),
+                scene: &scene,
+                map: &field,
+                baseline_grid: &grid,
+            };
+            run_harness(&inputs, &config, true)?
+        }
+    };
     let files = report.write_to(&args.out)?;
     eprintln!("evaluated in {:.1} s", t.elapsed().as_secs_f64());
     for f in files {

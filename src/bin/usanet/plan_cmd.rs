@@ -94,7 +94,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let t = Instant::now();
     let (name, result, grid) = match args.planner {
         PlannerKind::Baseline => {
-            let grid = capture_baseline_grid(&scene, &source, &map, None)?;
+            let noise = match map.meta().noise {
+                Some(n) => n,
+                None => usanet::sensor::NoiseConfig::preset("realsense")?,
+            };
+            let grid = capture_baseline_grid(&scene, &source, &noise)?;
             let planner = BaselinePlanner::new(grid);
             let t = Instant::now();
             let r = planner.plan(args.from, &goal);
