@@ -43,7 +43,10 @@ pub struct HarnessConfig {
     pub gradient: GradientPlannerConfig,
     /// Run the gradient planner [true].
     pub with_gradient: bool,
-    /// Occupancy settings of the baseline's grid, when the harness builds it [defaults].
+    /// Occupancy settings of the baseline's grid, when the harness builds it [defaults, but
+    /// `band_min_m` 0.15: with `realsense` depth noise, floor points 2-3 m away scatter
+    /// several cm up and at 0.05 m the baseline's rooms close off (91-98 of 100 pairs
+    /// failed on the shipped scenes)].
     pub occupancy: OccupancyConfig,
     /// Pairs drawn in the Table I picture [8].
     pub plotted_pairs: usize,
@@ -69,7 +72,10 @@ impl Default for HarnessConfig {
             grid: GridPlannerConfig::default(),
             gradient: GradientPlannerConfig::default(),
             with_gradient: true,
-            occupancy: OccupancyConfig::default(),
+            occupancy: OccupancyConfig {
+                band_min_m: 0.15,
+                ..OccupancyConfig::default()
+            },
             plotted_pairs: 8,
             plotted_queries: 4,
             plot_cell_m: 0.05,

@@ -46,8 +46,9 @@ pub struct GradientPlannerConfig {
     /// (least over the heights) is below `robot_radius_m + clearance_m` is undone for that
     /// waypoint, and its Adam moments reset [true]. Off gives the paper's plain Adam.
     pub revert_colliding_waypoints: bool,
-    /// Clearance the revert rule keeps beyond the radius, metres [0.03: the sample heights
-    /// miss low obstacle edges, and the robot moves between waypoints].
+    /// Clearance the revert rule keeps beyond the radius, metres [0.05, the grid planner's
+    /// buffer: the sample heights miss low obstacle edges, and the robot moves between
+    /// waypoints; 0.03 gave 2-4 % colliding paths on the shipped scenes].
     pub clearance_m: f32,
     /// Cell size of the grid planner that gives the initial path, metres [0.1].
     pub init_cell_m: f32,
@@ -76,7 +77,7 @@ impl Default for GradientPlannerConfig {
             buffer_m: grid.buffer_m,
             sample_heights_m: grid.sample_heights_m,
             revert_colliding_waypoints: true,
-            clearance_m: 0.03,
+            clearance_m: 0.05,
             init_cell_m: 0.1,
             snap_m: 0.0,
             length_moves_goal: false,

@@ -58,6 +58,7 @@ pub fn capture_baseline_grid(
     scene: &Scene,
     source: &Path,
     noise: &NoiseConfig,
+    occupancy: &OccupancyConfig,
 ) -> anyhow::Result<OccupancyGrid> {
     let t = Instant::now();
     let data = InMemoryData::capture(
@@ -75,7 +76,7 @@ pub fn capture_baseline_grid(
         lo.truncate(),
         hi.truncate(),
         physics.floor_z(),
-        OccupancyConfig::default(),
+        occupancy.clone(),
     );
     eprintln!(
         "baseline grid from {} captured frames in {:.1} s",
@@ -174,7 +175,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                 Some(_) => noise,
                 None => map.meta().noise.unwrap_or(noise),
             };
-            let grid = capture_baseline_grid(&scene, &args.scene, &noise)?;
+            let grid = capture_baseline_grid(&scene, &args.scene, &noise, &config.occupancy)?;
             let inputs = HarnessInputs {
                 scene_name,
                 scene: &scene,
@@ -185,7 +186,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         }
         None => {
             let field = GroundTruthField::new(&scene)?;
-            let grid = capture_baseline_grid(&scene, &args.scene, &noise)?;
+            let grid = capture_baseline_grid(&scene, &args.scene, &noise, &config.occupancy)?;
             let inputs = HarnessInputs {
                 scene_name: format!("{scene_name} (oracle: exact SDF)"),
                 scene: &scene,

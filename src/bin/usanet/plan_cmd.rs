@@ -47,6 +47,10 @@ pub struct PlanArgs {
     /// Grid cell size, metres (grid planner).
     #[arg(long, default_value_t = 0.1)]
     cell: f32,
+    /// Move a start or goal the planner's map calls occupied to the nearest free cell within
+    /// this distance, metres (as `usanet eval`).
+    #[arg(long, default_value_t = 0.5)]
+    snap: f32,
     /// The scene or dataset to capture for the baseline and to bound the grid (default: the
     /// map's training source).
     #[arg(long)]
@@ -98,8 +102,13 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
                 Some(n) => n,
                 None => usanet::sensor::NoiseConfig::preset("realsense")?,
             };
-            let grid = capture_baseline_grid(&scene, &source, &noise)?;
-            let planner = BaselinePlanner::new(grid);
+            let grid = capture_baseline_grid(
+                &scene,
+                &source,
+                &noise,
+                &usanet::eval::HarnessConfig::default().occupancy,
+            )?;
+            let planner = BaselinePlanner::new(grid).with_snap(args.snap);
             let t = Instant::now();
             let r = planner.plan(args.from, &goal);
             eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
@@ -108,6 +117,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         PlannerKind::Grid => {
             let config = GridPlannerConfig {
                 cell_m: args.cell,
+                snap_m: args.snap,
                 ..GridPlannerConfig::default()
             };
             let planner = GridPlanner::new(&map, lo, hi, floor_z, config)?;
@@ -117,8 +127,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             (planner.name(), r, planner.grid().clone())
         }
         PlannerKind::Gradient => {
-            let planner =
-                GradientPlanner::new(&map, lo, hi, floor_z, GradientPlannerConfig::default())?;
+            let config = GradientPlannerConfig {
+                snap_m: args.snap,
+                ..GradientPlannerConfig::default()
+            };
+            let planner = GradientPlanner::new(&map, lo, hi, floor_z, config)?;
             let t = Instant::now();
             let r = planner.plan(args.from, &goal);
             eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
