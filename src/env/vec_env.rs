@@ -9,7 +9,7 @@ use crate::embed::Embedder;
 
 use super::action::Action;
 use super::context::SceneContext;
-use super::encoder::default_encoder;
+use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::goal::ResetOptions;
 use super::nav_env::NavEnv;
@@ -99,8 +99,9 @@ impl VecEnv {
     /// As [`NavEnv::new`].
     pub fn new(spec: EnvSpec, n: usize) -> Result<Self> {
         spec.validate()?;
+        let encoder = encoder_for(&spec.id, &spec.encoder)?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(spec, ctx, default_encoder()?, n))
+        Ok(Self::with_context(spec, ctx, encoder, n))
     }
 
     /// `n` envs over a shared context and encoder.
@@ -142,17 +143,37 @@ impl VecEnv {
     /// # Errors
     /// The first env's reset error.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<VecStep> {
+        self.reset_with(seed, &ResetOptions::default())
+    }
+
+    /// Resets every env with `options` (a scene switch loads the scene once for all envs;
+    /// a goal text applies to every env).
+    ///
+    /// # Errors
+    /// Scene loading errors, the first env's reset error.
+    pub fn reset_with(&mut self, seed: Option<u64>, options: &ResetOptions) -> Result<VecStep> {
         let n = self.envs.len();
+        if let (Some(path), Some(first)) = (&options.scene, self.envs.first()) {
+            let spec = first.spec().clone();
+            let current = (spec.scene.path.clone(), spec.scene.name.clone());
+            if current != (Some(path.clone()), options.scene_name.clone()) {
+                let ctx = SceneContext::from_spec(
+                    &spec.with_scene(path.clone(), options.scene_name.clone()),
+                )?;
+                for env in &mut self.envs {
+                    env.switch_scene_with(
+                        path.clone(),
+                        options.scene_name.clone(),
+                        Some(ctx.clone()),
+                    )?;
+                }
+            }
+        }
         let results: Vec<Result<(Observation, StepInfo)>> = self
             .envs
             .par_iter_mut()
             .enumerate()
-            .map(|(i, env)| {
-                env.reset(
-                    seed.map(|s| s.wrapping_add(i as u64)),
-                    &ResetOptions::default(),
-                )
-            })
+            .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64)), options))
             .collect();
         let mut out = VecStep::with_capacity(n);
         for r in results {
@@ -178,14 +199,9 @@ impl VecEnv {
             .into());
         }
         for (i, (env, a)) in self.envs.iter().zip(actions).enumerate() {
-            let m = env.spec().motion;
             if !self.needs_reset[i] {
-                a.validate(
-                    env.spec().action_mode,
-                    m.max_linear_mps,
-                    m.max_angular_radps,
-                )
-                .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
+                env.check_action(a)
+                    .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
             }
         }
         let results: Vec<Result<EnvStep>> = self

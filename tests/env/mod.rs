@@ -543,3 +543,286 @@ fn rollout_from_a_spec_in_the_apartment() {
     assert_eq!(r.episodes, 2);
     assert!(r.success >= 0.5, "{r:?}");
 }
+
+#[test]
+fn observed_pose_carries_the_spec_pose_noise() {
+    let stats = |noise: &str| {
+        let mut spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+        spec.sensor.noise = noise.into();
+        let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+        let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+        let opts = ResetOptions {
+            goal: Some("go to the chest".into()),
+            ..Default::default()
+        };
+        let (o, info) = env.reset(Some(3), &opts).unwrap();
+        let mut errs = vec![(o.pose, info.true_pose)];
+        for _ in 0..300 {
+            let s = env.step(&LEFT).unwrap();
+            let p = env.pose().unwrap();
+            assert_eq!(s.info.true_pose, [p.x, p.y, p.yaw]);
+            assert_eq!(s.info.reported_pose, s.observation.pose);
+            errs.push((s.observation.pose, s.info.true_pose));
+        }
+        let n = errs.len() as f64;
+        let rms = |k: usize| {
+            (errs
+                .iter()
+                .map(|(o, t)| {
+                    let d = f64::from(usanet::physics::wrap_angle(o[k] - t[k]));
+                    d * d
+                })
+                .sum::<f64>()
+                / n)
+                .sqrt()
+        };
+        (rms(0), rms(1), rms(2))
+    };
+    // No noise: the observation is the true pose, exactly.
+    assert_eq!(stats("none"), (0.0, 0.0, 0.0));
+    // RealSense preset: 1 cm per axis, 0.5 degrees per rotation component, no drift.
+    let (x, y, yaw) = stats("realsense");
+    for v in [x, y] {
+        assert!((0.008..0.012).contains(&v), "translation rms {v}");
+    }
+    let deg = yaw.to_degrees();
+    assert!((0.4..0.6).contains(&deg), "yaw rms {deg} degrees");
+}
+
+#[test]
+fn reset_options_choose_the_scene_and_the_goal() {
+    let Some(room_glb) =
+        crate::common::real_scene("habitat-sim/data/test_assets/scenes/simple_room.glb")
+    else {
+        return;
+    };
+    let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
+    assert_eq!(env.context().labels(), vec!["chest".to_string()]);
+    let opts = ResetOptions {
+        scene: Some(room_glb.clone()),
+        goal: Some("go to the cube".into()),
+        ..Default::default()
+    };
+    let (o, info) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(env.context().labels(), vec!["cube".to_string()]);
+    assert_eq!(info.goal_text, "go to the cube");
+    assert_eq!(info.goal_label, "cube");
+    assert!(o.depth_m.iter().any(|d| *d > 0.0));
+    // The scene stays: a plain reset samples a goal of the new scene.
+    let (_, info) = env.reset(Some(1), &ResetOptions::default()).unwrap();
+    assert_eq!(info.goal_label, "cube");
+    // An unknown goal is a typed error naming the scene's labels; the env stays usable.
+    let bad = ResetOptions {
+        goal: Some("go to the piano".into()),
+        ..Default::default()
+    };
+    match env.reset(Some(0), &bad) {
+        Err(usanet::Error::Env(EnvError::UnknownGoal { goal, labels })) => {
+            assert_eq!(goal, "go to the piano");
+            assert_eq!(labels, "cube");
+        }
+        other => panic!("expected UnknownGoal, got {other:?}"),
+    }
+    // A named scene of a dataset (the shipped apartment, Habitat format).
+    let apartment =
+        EnvSpec::shipped_dir().join("../assets/apartment/apartment_1.scene_dataset_config.json");
+    let opts = ResetOptions {
+        scene: Some(apartment.clone()),
+        scene_name: Some("apartment_1".into()),
+        goal: Some("find the shoe rack".into()),
+        ..Default::default()
+    };
+    let (_, info) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(info.goal_label, "shoe rack");
+    assert!(env.context().labels().len() > 5);
+    // A scene that does not load is an error, not a panic.
+    let missing = ResetOptions {
+        scene: Some("/nonexistent/scene.glb".into()),
+        ..Default::default()
+    };
+    assert!(env.reset(Some(0), &missing).is_err());
+    // The vector env switches every env (scene loaded once); env i equals a single env.
+    let mut vec = VecEnv::with_context(
+        room_spec(ActionMode::Discrete, CollisionMode::Block),
+        SceneContext::from_scene(
+            room(),
+            &room_spec(ActionMode::Discrete, CollisionMode::Block),
+        )
+        .unwrap(),
+        usanet::env::default_encoder().unwrap(),
+        2,
+    );
+    let opts = ResetOptions {
+        scene: Some(room_glb),
+        ..Default::default()
+    };
+    let v = vec.reset_with(Some(7), &opts).unwrap();
+    assert!(v.infos.iter().all(|i| i.goal_label == "cube"));
+    let mut single = room_env(ActionMode::Discrete, CollisionMode::Block);
+    let (o, _) = single.reset(Some(8), &opts).unwrap();
+    assert_eq!(&v.rgb[o.rgb.len()..], &o.rgb[..]);
+}
+
+#[test]
+fn encoder_is_chosen_in_the_spec_file() {
+    let dir = std::env::temp_dir().join(format!("usanet-env-encoder-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let empty = dir.join("no-model");
+    std::fs::create_dir_all(&empty).unwrap();
+    let file = dir.join("Enc-v0.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "id = \"Enc-v0\"\n[scene]\npath = \"{}\"\nname = \"apartment_1\"\n[encoder]\ntype = \"minilm\"\nmodel_dir = \"{}\"\n",
+            EnvSpec::shipped_dir()
+                .join("../assets/apartment/apartment_1.scene_dataset_config.json")
+                .display(),
+            empty.display()
+        ),
+    )
+    .unwrap();
+    let spec = EnvSpec::from_file(&file).unwrap();
+    assert!(matches!(
+        spec.encoder,
+        usanet::embed::EncoderConfig::MiniLm(_)
+    ));
+    // No model files: a clear error that names the fetch command (and nothing is downloaded).
+    let e = NavEnv::new(spec).unwrap_err();
+    assert!(
+        matches!(e, usanet::Error::Env(EnvError::EncoderModelMissing { .. })),
+        "{e}"
+    );
+    assert!(e.to_string().contains("usanet models fetch"), "{e}");
+    // A bad encoder type names the field.
+    std::fs::write(&file, "id = \"Enc-v0\"\n[encoder]\ntype = \"bert\"\n").unwrap();
+    let e = EnvSpec::from_file(&file).unwrap_err().to_string();
+    assert!(e.contains("encoder") || e.contains("bert"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn minilm_goal_embedding_matches_golden() {
+    let files = usanet::embed::ModelFiles::locate().unwrap();
+    if !files.is_complete() {
+        // CI fetches the model and sets USANET_REQUIRE_MODEL: there the skip is a failure.
+        assert!(
+            std::env::var_os("USANET_REQUIRE_MODEL").is_none(),
+            "USANET_REQUIRE_MODEL is set but the MiniLM files are missing"
+        );
+        eprintln!("SKIPPED: MiniLM model files absent (run `usanet models fetch`)");
+        return;
+    }
+    let Some(shared) = crate::common::shared_dir() else {
+        return;
+    };
+    let golden: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("golden/minilm_embeddings.json")).unwrap(),
+    )
+    .unwrap();
+    let want: Vec<f32> = golden["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["text"] == "potted plant")
+        .unwrap()["embedding"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
+    let (mut spec, ctx) = apartment();
+    spec.encoder = usanet::embed::EncoderConfig::MiniLm(Default::default());
+    let enc = usanet::env::encoder_for(&spec.id, &spec.encoder).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, enc);
+    let opts = ResetOptions {
+        goal: Some("potted plant".into()),
+        ..Default::default()
+    };
+    let (o, _) = env.reset(Some(0), &opts).unwrap();
+    assert_eq!(o.goal_embedding.len(), 384);
+    let cos = usanet::embed::cosine_similarity(&o.goal_embedding, &want);
+    assert!(cos > 0.9999, "cosine to the golden vector {cos}");
+}
+
+fn waypoint(x_m: f32, y_m: f32) -> Action {
+    Action::Waypoint {
+        x_m,
+        y_m,
+        stop: false,
+    }
+}
+
+#[test]
+fn waypoint_actions_turn_then_drive_at_the_stretch_limits() {
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Slide);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    let s = env.step(&waypoint(0.0, 1.5)).unwrap();
+    let p = env.pose().unwrap();
+    assert!(p.x.abs() < 1e-3 && (p.y - 1.5).abs() < 1e-3, "{p:?}");
+    assert!((p.yaw - std::f32::consts::FRAC_PI_2).abs() < 1e-5, "{p:?}");
+    assert_eq!(s.info.step_contacts, 0);
+    assert!((s.info.path_length_m - 1.5).abs() < 1e-3);
+    // A quarter turn at 1.9 rad/s, then 1.5 m at 0.3 m/s.
+    let t = std::f32::consts::FRAC_PI_2 / 1.9 + 1.5 / 0.3;
+    assert!(
+        (s.info.sim_time_s - t).abs() < 1e-3,
+        "{} vs {t}",
+        s.info.sim_time_s
+    );
+    // Through the wall (x in [2, 2.2]): stops at the contact, even though the spec slides.
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    let s = env.step(&waypoint(3.0, 0.5)).unwrap();
+    let p = env.pose().unwrap();
+    assert!(s.info.step_contacts > 0, "{:?}", s.info);
+    let r = env.spec().robot.bounding_radius_m();
+    assert!(p.x < 2.0 && p.x > 2.0 - r - 0.2, "{p:?}");
+    // On the straight line to the target: no sliding along the wall.
+    assert!((p.y / p.x - 0.5 / 3.0).abs() < 1e-3, "{p:?}");
+    assert!(!env.context().physics().collides_at(p).unwrap());
+}
+
+#[test]
+fn bad_waypoints_are_typed_errors_and_change_nothing() {
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    env.set_pose(RobotPose::new(0.0, 0.0, 0.0)).unwrap();
+    for (a, what) in [
+        (waypoint(9.0, 0.0), "bounds"),
+        (waypoint(f32::NAN, 0.0), "finite"),
+        (waypoint(0.0, f32::INFINITY), "finite"),
+        (
+            Action::Velocity {
+                linear_mps: 0.1,
+                angular_radps: 0.0,
+                stop: false,
+            },
+            "waypoint action",
+        ),
+        (FWD, "waypoint action"),
+    ] {
+        match env.step(&a) {
+            Err(usanet::Error::Env(EnvError::InvalidAction(m))) => {
+                assert!(m.contains(what), "{a:?}: {m}")
+            }
+            other => panic!("{a:?}: expected InvalidAction, got {other:?}"),
+        }
+    }
+    let p = env.pose().unwrap();
+    assert_eq!((p.x, p.y, p.yaw), (0.0, 0.0, 0.0));
+    assert_eq!(env.info().unwrap().episode_step, 0);
+}
+
+#[test]
+fn expert_reaches_the_goal_with_waypoints() {
+    let bar = indicatif::ProgressBar::hidden();
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    let r = rollout_env(&mut env, RolloutPolicy::Expert, 3, 2, &bar).unwrap();
+    assert_eq!(r.success, 1.0, "{r:?}");
+    assert_eq!(r.collision_rate, 0.0, "{r:?}");
+    // A smoothed path has few corners: a handful of waypoint steps, not dozens of turns.
+    assert!(r.mean_steps < 8.0, "{r:?}");
+    let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
+    let r = rollout_env(&mut env, RolloutPolicy::Random, 2, 2, &bar).unwrap();
+    assert_eq!(r.success, 0.0);
+    let spec = EnvSpec::find("LangNavWaypoint-v0", &EnvSpec::shipped_dir()).unwrap();
+    assert_eq!(spec.action_mode, ActionMode::Waypoint);
+}

@@ -1,6 +1,7 @@
 //! The `usanet` command-line tool.
 
 mod capture_cmd;
+mod demo_cmd;
 mod embed_cmd;
 mod eval_cmd;
 mod map_cmd;
@@ -48,6 +49,8 @@ enum Command {
     Plan(plan_cmd::PlanArgs),
     /// Evaluate every planner on a scene and its map: Tables I and II, collisions, SPL.
     Eval(eval_cmd::EvalArgs),
+    /// One command from a scene to a report: capture, map, evaluation, planners, rollout.
+    Demo(demo_cmd::DemoArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -63,6 +66,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
         Command::Rollout(args) => rollout_cmd::run(args),
+        Command::Demo(args) => demo_cmd::run(args),
     }
 }
 
