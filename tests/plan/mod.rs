@@ -12,6 +12,7 @@ use usanet::sensor::free_space_grid;
 use crate::sensor::trajectory::two_rooms;
 
 mod gradient;
+mod trained;
 
 pub(crate) fn setup() -> (usanet::scene::Scene, GroundTruthField, PhysicsScene) {
     let scene = two_rooms();

@@ -1,0 +1,130 @@
+//! The planners' field interface on a small trained map: `DifferentiableField` delegates to
+//! the map's autodiff queries, and the gradient planner optimises through the network.
+
+use std::sync::Arc;
+
+use usanet::embed::{Embedder, HashedConfig};
+use usanet::map::{InMemoryData, MapConfig, ObjectInfo, PreparedFrame, TrainedMap, Trainer};
+use usanet::math::{Vec2, Vec3};
+use usanet::plan::{
+    DifferentiableField, GradientPlanner, GradientPlannerConfig, PlannedPath, SceneField,
+};
+use usanet::sensor::{Camera, Intrinsics, Renderer};
+
+fn hashed() -> Box<dyn Embedder> {
+    Box::new(
+        HashedConfig {
+            dim: 16,
+            ..HashedConfig::default()
+        }
+        .init()
+        .unwrap(),
+    )
+}
+
+/// A 4 m x 3 m room with a table, a few noise-free frames, 30 training steps.
+fn small_map(dir: &std::path::Path) -> TrainedMap {
+    let scene = crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(4.1, 3.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(4.1, 0.0, 2.0)),
+        ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(4.1, 3.1, 2.0)),
+        ("table", Vec3::new(2.8, 1.8, 0.0), Vec3::new(3.6, 2.6, 0.75)),
+    ]);
+    let scene = Arc::new(scene);
+    let renderer = Renderer::new(scene.clone());
+    let intr = Intrinsics::d435(48, 36);
+    let mut frames = Vec::new();
+    for k in 0..8 {
+        let cam = Camera::from_yaw_pitch(
+            intr,
+            Vec3::new(1.5, 1.5, 1.2),
+            k as f32 * std::f32::consts::FRAC_PI_4,
+            -0.4,
+        );
+        let f = renderer.render(&cam);
+        frames.push(PreparedFrame::from_frame(&f, &intr, &cam.world_from_camera));
+    }
+    let data = InMemoryData {
+        frames,
+        objects: scene
+            .objects
+            .iter()
+            .map(|o| ObjectInfo {
+                instance_id: o.instance_id,
+                label: o.label.clone(),
+                description: None,
+            })
+            .collect(),
+        noise: None,
+        source: "test room".into(),
+    };
+    let config = MapConfig {
+        hidden_width: 32,
+        layers: 2,
+        embedding_dim: 16,
+        samples_per_batch: 256,
+        contrastive_samples: 32,
+        frames_per_batch: 2,
+        points_per_frame: 256,
+        checkpoint_every: 0,
+        ..MapConfig::default()
+    };
+    let mut t = Trainer::new(config, &data, hashed().as_ref()).unwrap();
+    t.train(&data, 30, false, Some(dir)).unwrap();
+    TrainedMap::load(dir, hashed()).unwrap()
+}
+
+#[test]
+fn trained_map_field_delegates_and_the_gradient_planner_optimises_through_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = small_map(dir.path());
+    let pts: Vec<Vec3> = (0..10)
+        .map(|i| Vec3::new(0.5 + 0.3 * i as f32, 1.0, 0.6))
+        .collect();
+    let (v, g) = DifferentiableField::sdf_and_gradient(&map, &pts).unwrap();
+    let direct = SceneField::sdf(&map, &pts);
+    for (a, b) in v.iter().zip(&direct) {
+        assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{a} vs {b}");
+    }
+    assert_eq!(g.len(), pts.len());
+    let (s, _) = DifferentiableField::similarity_and_gradient(&map, &pts, "table").unwrap();
+    let direct = map.try_similarity(&pts, "table").unwrap();
+    for (a, b) in s.iter().zip(&direct) {
+        assert!((a - b).abs() <= 1e-5, "{a} vs {b}");
+    }
+    // A zig-zag between fixed ends straightens through the network's field.
+    let planner = GradientPlanner::new(
+        &map,
+        Vec2::new(-0.1, -0.1),
+        Vec2::new(4.1, 3.1),
+        0.0,
+        GradientPlannerConfig {
+            max_steps: 100,
+            revert_colliding_waypoints: false,
+            ..GradientPlannerConfig::default()
+        },
+    )
+    .unwrap();
+    let waypoints: Vec<Vec2> = (0..=10)
+        .map(|i| Vec2::new(0.8 + 0.2 * i as f32, if i % 2 == 1 { 1.3 } else { 1.1 }))
+        .collect();
+    let initial = PlannedPath {
+        goal: *waypoints.last().unwrap(),
+        waypoints: waypoints.clone(),
+    };
+    let plan = planner.optimise(initial, true, None).unwrap();
+    assert_eq!(plan.path.waypoints[0], waypoints[0]);
+    assert_eq!(plan.path.waypoints.last(), waypoints.last());
+    let first = plan.losses.first().unwrap().total;
+    let best = plan
+        .losses
+        .iter()
+        .map(|l| l.total)
+        .fold(f32::INFINITY, f32::min);
+    assert!(best < first, "loss {first} -> {best}");
+    assert!(plan.path.length_m() < plan.initial.length_m());
+}
