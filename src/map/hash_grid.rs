@@ -117,27 +117,53 @@ impl HashGrid {
         Self { table }
     }
 
-    /// Encodes `points` (`points_t` is the same points as a `[n, 3]` tensor; gradients reach
-    /// it when it requires them).
+    /// Encodes `points`. With `points_t` (the same points as a `[n, 3]` tensor) the weights
+    /// are tensor operations on it, so gradients reach it; without, they are computed here
+    /// and enter as constants (training: only the table needs gradients).
     ///
     /// # Shapes
     /// - `points_t`: `[n, 3]`
     /// - output: `[n, levels * features_per_level]`, level-major.
-    pub fn encode(&self, shape: &HashGridShape, points: &[Vec3], points_t: Tensor<2>) -> Tensor<2> {
+    pub fn encode(
+        &self,
+        shape: &HashGridShape,
+        points: &[Vec3],
+        points_t: Option<Tensor<2>>,
+        dev: &Device,
+    ) -> Tensor<2> {
         let n = points.len();
         let (l, f) = (shape.levels, shape.features_per_level);
-        let dev = points_t.device();
         let (rows, lower) = shape.corners(points);
-        let rows = Tensor::<1, Int>::from_data(TensorData::new(rows, [n * l * 8]), &dev);
-        let lower = Tensor::<3>::from_data(TensorData::new(lower, [n, l, 3]), &dev);
-        let scales = Tensor::<3>::from_data(TensorData::new(shape.scales(), [1, l, 1]), &dev);
+        let rows = Tensor::<1, Int>::from_data(TensorData::new(rows, [n * l * 8]), dev);
+        let Some(points_t) = points_t else {
+            let scales = shape.scales();
+            let mut w = Vec::with_capacity(n * l * 8);
+            for (p, low) in points.iter().zip(lower.chunks(3 * l)) {
+                for (s, c) in scales.iter().zip(low.chunks(3)) {
+                    let t = [p.x * s - c[0], p.y * s - c[1], p.z * s - c[2]];
+                    for k in 0..8 {
+                        let mut v = 1.0;
+                        for (axis, bits) in CORNER_BITS.iter().enumerate() {
+                            v *= if bits[k] == 1 { t[axis] } else { 1.0 - t[axis] };
+                        }
+                        w.push(v);
+                    }
+                }
+            }
+            let w = Tensor::<4>::from_data(TensorData::new(w, [n, l, 8, 1]), dev);
+            let feats = self.table.val().select(0, rows).reshape([n, l, 8, f]);
+            return (feats * w).sum_dim(2).reshape([n, l * f]);
+        };
+        let dev = &points_t.device();
+        let lower = Tensor::<3>::from_data(TensorData::new(lower, [n, l, 3]), dev);
+        let scales = Tensor::<3>::from_data(TensorData::new(shape.scales(), [1, l, 1]), dev);
         // Fractional position inside the cell, [n, l, 3].
         let frac = points_t.reshape([n, 1, 3]) * scales - lower;
         let mut weights: Option<Tensor<3>> = None;
         for (axis, bits) in CORNER_BITS.iter().enumerate() {
             let t = frac.clone().narrow(2, axis, 1);
             let pair = Tensor::cat(vec![t.clone().neg() + 1.0, t], 2);
-            let pick = Tensor::<1, Int>::from_data(TensorData::new(bits.to_vec(), [8]), &dev);
+            let pick = Tensor::<1, Int>::from_data(TensorData::new(bits.to_vec(), [8]), dev);
             let w = pair.select(2, pick);
             weights = Some(match weights {
                 Some(acc) => acc * w,
@@ -145,7 +171,7 @@ impl HashGrid {
             });
         }
         let Some(weights) = weights else {
-            return Tensor::zeros([n, l * f], &dev);
+            return Tensor::zeros([n, l * f], dev);
         };
         let feats = self.table.val().select(0, rows).reshape([n, l, 8, f]);
         (feats * weights.reshape([n, l, 8, 1]))

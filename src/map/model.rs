@@ -55,16 +55,12 @@ impl FieldNet {
         device: &Device,
     ) -> Tensor<2> {
         let n = points.len();
-        let as_tensor = || {
-            let flat: Vec<f32> = points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-            Tensor::<2>::from_data(TensorData::new(flat, [n, 3]), device)
-        };
         match (encoding, &self.grid) {
             (EncodingConfig::HashGrid { .. }, Some(grid)) => {
                 let Some(shape) = encoding.hash_grid_shape() else {
                     return Tensor::zeros([n, encoding.width()], device);
                 };
-                grid.encode(&shape, points, points_t.unwrap_or_else(as_tensor))
+                grid.encode(&shape, points, points_t, device)
             }
             (EncodingConfig::Positional { frequencies }, _) => match points_t {
                 Some(p) => encode_positional_tensor(p, *frequencies),

@@ -17,6 +17,7 @@ use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, Scene};
 use usanet::sensor::{Camera, Intrinsics, Renderer};
 
+mod determinism;
 mod gradient;
 
 fn scalar(t: Tensor<1>) -> f64 {
