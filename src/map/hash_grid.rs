@@ -222,10 +222,18 @@ mod tests {
             &dev,
         );
         let e = grid
-            .encode(&sh, &pts, pt)
+            .encode(&sh, &pts, Some(pt), &dev)
             .into_data()
             .try_to_vec::<f32>()
             .unwrap();
+        let constant = grid
+            .encode(&sh, &pts, None, &dev)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
+        for (a, b) in e.iter().zip(&constant) {
+            assert!((a - b).abs() <= 1e-9 + 1e-6 * a.abs(), "{a} {b}");
+        }
         assert_eq!(e.len(), 2 * 6);
         for k in 0..f {
             assert!(

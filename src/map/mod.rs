@@ -47,4 +47,4 @@ pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights}
 pub use self::model::FieldNet;
 pub use self::targets::{Batch, sample_batch};
 pub use self::trained::TrainedMap;
-pub use self::trainer::{StepStats, StepTimings, Trainer};
+pub use self::trainer::{MapDevice, StepStats, StepTimings, Trainer};

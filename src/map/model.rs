@@ -1,9 +1,11 @@
 //! [`FieldNet`]: the USA-Net MLP mapping an encoded point to `[sdf, embedding]`.
 
-use burn::module::Module;
-use burn::nn::{Linear, LinearConfig};
+use burn::module::{Module, Param};
+use burn::nn::Linear;
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use super::hash_grid::HashGrid;
 use super::{EncodingConfig, MapConfig, encode_positional, encode_positional_tensor};
@@ -21,8 +23,15 @@ pub struct FieldNet {
 }
 
 impl FieldNet {
-    /// A freshly initialised network (burn's default Linear init, drawn from `device`'s RNG).
+    /// A freshly initialised network: burn's default Linear init (weights and biases uniform
+    /// in `±1 / sqrt(fan_in)`) and the hash tables uniform in `±1e-4`, drawn from a ChaCha8
+    /// stream of `config.seed` (not from the device's shared RNG, so that concurrent trainers
+    /// in one process cannot disturb each other's draws).
     pub fn new(config: &MapConfig, device: &Device) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut uniform = |len: usize, bound: f32| -> Vec<f32> {
+            (0..len).map(|_| rng.random_range(-bound..=bound)).collect()
+        };
         let mut layers = Vec::with_capacity(config.layers);
         let mut width = config.encoding.width();
         for i in 0..config.layers {
@@ -31,13 +40,31 @@ impl FieldNet {
             } else {
                 config.hidden_width
             };
-            layers.push(LinearConfig::new(width, out).init(device));
+            let bound = 1.0 / (width as f32).sqrt();
+            let weight = Tensor::<2>::from_data(
+                TensorData::new(uniform(width * out, bound), [width, out]),
+                device,
+            );
+            let bias = Tensor::<1>::from_data(TensorData::new(uniform(out, bound), [out]), device);
+            layers.push(Linear {
+                weight: Param::from_tensor(weight),
+                bias: Some(Param::from_tensor(bias)),
+            });
             width = out;
         }
-        let grid = config
-            .encoding
-            .hash_grid_shape()
-            .map(|s| HashGrid::new(&s, device));
+        let grid = config.encoding.hash_grid_shape().map(|s| {
+            let rows = s.levels * s.table_size();
+            let table = Tensor::<2>::from_data(
+                TensorData::new(
+                    uniform(rows * s.features_per_level, 1e-4),
+                    [rows, s.features_per_level],
+                ),
+                device,
+            );
+            HashGrid {
+                table: Param::from_tensor(table),
+            }
+        });
         Self { layers, grid }
     }
 

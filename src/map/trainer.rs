@@ -55,6 +55,36 @@ impl StepTimings {
     }
 }
 
+/// Where training runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapDevice {
+    /// burn's flex CPU backend (measured faster here than the deprecated ndarray backend).
+    #[default]
+    Cpu,
+    /// burn's CUDA backend on GPU 0 (needs the crate feature `gpu`).
+    Gpu,
+}
+
+impl MapDevice {
+    /// The burn device (with autodiff) for training.
+    ///
+    /// # Errors
+    /// [`MapError::InvalidConfig`] for `Gpu` in a build without the `gpu` feature.
+    pub fn training_device(self) -> Result<Device, MapError> {
+        match self {
+            Self::Cpu => Ok(Device::flex().autodiff()),
+            #[cfg(feature = "gpu")]
+            Self::Gpu => Ok(Device::cuda(0).autodiff()),
+            #[cfg(not(feature = "gpu"))]
+            Self::Gpu => Err(MapError::config(
+                "device",
+                "gpu: this build has no GPU backend (rebuild with `--features gpu`)",
+            )),
+        }
+    }
+}
+
 /// Losses of one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepStats {
@@ -125,6 +155,19 @@ impl Trainer {
         data: &dyn TrainingData,
         embedder: &dyn Embedder,
     ) -> Result<Self, MapError> {
+        Self::new_on(config, data, embedder, MapDevice::Cpu)
+    }
+
+    /// [`Trainer::new`] on `device`.
+    ///
+    /// # Errors
+    /// As [`Trainer::new`], or a device this build cannot use.
+    pub fn new_on(
+        config: MapConfig,
+        data: &dyn TrainingData,
+        embedder: &dyn Embedder,
+        device: MapDevice,
+    ) -> Result<Self, MapError> {
         config.validate()?;
         if embedder.dim() != config.embedding_dim {
             return Err(MapError::config(
@@ -154,7 +197,7 @@ impl Trainer {
             .map(|(i, o)| (o.instance_id, i as u32))
             .collect::<HashMap<_, _>>();
         let bias = bias_table(&config, data.noise())?;
-        let device = Device::flex().autodiff();
+        let device = device.training_device()?;
         device.seed(config.seed);
         let model = FieldNet::new(&config, &device);
         let optim = AdamConfig::new().init();
@@ -207,8 +250,21 @@ impl Trainer {
         data: &dyn TrainingData,
         embedder: &dyn Embedder,
     ) -> Result<Self, MapError> {
+        Self::resume_on(dir, data, embedder, MapDevice::Cpu)
+    }
+
+    /// [`Trainer::resume`] on `device`.
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`], or a device this build cannot use.
+    pub fn resume_on(
+        dir: &Path,
+        data: &dyn TrainingData,
+        embedder: &dyn Embedder,
+        device: MapDevice,
+    ) -> Result<Self, MapError> {
         let meta = CheckpointMeta::load(dir)?;
-        let mut t = Self::new(meta.config.clone(), data, embedder)?;
+        let mut t = Self::new_on(meta.config.clone(), data, embedder, device)?;
         let weights = dir.join(CHECKPOINT_WEIGHTS);
         t.model = t
             .model
@@ -361,6 +417,22 @@ impl Trainer {
         progress: bool,
         checkpoint: Option<&Path>,
     ) -> Result<Vec<StepStats>, MapError> {
+        self.train_for(data, steps, None, progress, checkpoint)
+    }
+
+    /// [`Trainer::train`], stopping early (with its final checkpoint) once `max_seconds` of
+    /// wall time have passed in this call.
+    ///
+    /// # Errors
+    /// A failed step or checkpoint write.
+    pub fn train_for(
+        &mut self,
+        data: &dyn TrainingData,
+        steps: u64,
+        max_seconds: Option<f64>,
+        progress: bool,
+        checkpoint: Option<&Path>,
+    ) -> Result<Vec<StepStats>, MapError> {
         let bar = if progress {
             indicatif::ProgressBar::new(steps)
         } else {
@@ -377,6 +449,9 @@ impl Trainer {
         let first = self.step;
         let mut out = Vec::new();
         while self.step < steps {
+            if max_seconds.is_some_and(|m| start.elapsed().as_secs_f64() >= m) {
+                break;
+            }
             let s = self.step(data)?;
             out.push(s);
             let rate = (self.step - first) as f64 / start.elapsed().as_secs_f64().max(1e-9);

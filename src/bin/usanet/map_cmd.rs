@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::map::{
-    EvalConfig, InMemoryData, MapConfig, TrainedMap, Trainer, evaluate_with_uncorrected,
+    EvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_with_uncorrected,
     write_heat_png,
 };
 use usanet::math::Vec3;
@@ -33,6 +33,24 @@ fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
     Ok(Box::new(
         config.init_cached().context("loading the text encoder")?,
     ))
+}
+
+/// Training device.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum DeviceArg {
+    /// burn flex CPU backend.
+    Cpu,
+    /// burn CUDA backend (feature `gpu`).
+    Gpu,
+}
+
+impl From<DeviceArg> for MapDevice {
+    fn from(d: DeviceArg) -> Self {
+        match d {
+            DeviceArg::Cpu => MapDevice::Cpu,
+            DeviceArg::Gpu => MapDevice::Gpu,
+        }
+    }
 }
 
 /// Capture options shared by `train` and `map bench`.
@@ -103,9 +121,15 @@ pub struct TrainArgs {
     /// Map config JSON (defaults otherwise).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Stop after this many seconds of training (wall time; the checkpoint is written).
+    #[arg(long)]
+    time_limit_s: Option<f64>,
     /// Start from scratch even if `--out` holds a checkpoint.
     #[arg(long)]
     fresh: bool,
+    /// Where to train: cpu (burn flex) or gpu (burn CUDA; needs a build with `--features gpu`).
+    #[arg(long, value_enum, default_value = "cpu")]
+    device: DeviceArg,
     #[command(flatten)]
     capture: CaptureArgs,
 }
@@ -122,16 +146,16 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let data = capture(&args.scene, &args.capture)?;
     let enc = encoder(args.capture.encoder)?;
     let mut trainer = if !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists() {
-        let t = Trainer::resume(&args.out, &data, enc.as_ref())?;
+        let t = Trainer::resume_on(&args.out, &data, enc.as_ref(), args.device.into())?;
         eprintln!("resuming {} at step {}", args.out.display(), t.step_count());
         t
     } else {
-        Trainer::new(config.clone(), &data, enc.as_ref())?
+        Trainer::new_on(config.clone(), &data, enc.as_ref(), args.device.into())?
     };
     let steps = config.steps as u64;
     let t = Instant::now();
     let start = trainer.step_count();
-    let stats = trainer.train(&data, steps, true, Some(&args.out))?;
+    let stats = trainer.train_for(&data, steps, args.time_limit_s, true, Some(&args.out))?;
     let secs = t.elapsed().as_secs_f64();
     println!(
         "{}",
@@ -198,6 +222,9 @@ pub struct BenchArgs {
     /// Map config JSON.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Where to train.
+    #[arg(long, value_enum, default_value = "cpu")]
+    device: DeviceArg,
     #[command(flatten)]
     capture: CaptureArgs,
 }
@@ -272,7 +299,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
     };
     let data = capture(&args.scene, &args.capture)?;
     let enc = encoder(args.capture.encoder)?;
-    let mut trainer = Trainer::new(config.clone(), &data, enc.as_ref())?;
+    let mut trainer = Trainer::new_on(config.clone(), &data, enc.as_ref(), args.device.into())?;
     for _ in 0..args.warmup {
         trainer.step(&data)?;
     }
