@@ -62,7 +62,8 @@ pub enum MapDevice {
     /// burn's flex CPU backend (measured faster here than the deprecated ndarray backend).
     #[default]
     Cpu,
-    /// burn's CUDA backend on GPU 0 (needs the crate feature `gpu`).
+    /// burn's wgpu backend on the default adapter (needs the crate feature `gpu`; burn's
+    /// CUDA backend cannot build offline: its build script downloads LLVM).
     Gpu,
 }
 
@@ -75,7 +76,7 @@ impl MapDevice {
         match self {
             Self::Cpu => Ok(Device::flex().autodiff()),
             #[cfg(feature = "gpu")]
-            Self::Gpu => Ok(Device::cuda(0).autodiff()),
+            Self::Gpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice).autodiff()),
             #[cfg(not(feature = "gpu"))]
             Self::Gpu => Err(MapError::config(
                 "device",

@@ -40,7 +40,7 @@ fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
 pub enum DeviceArg {
     /// burn flex CPU backend.
     Cpu,
-    /// burn CUDA backend (feature `gpu`).
+    /// burn wgpu backend (feature `gpu`).
     Gpu,
 }
 
@@ -127,7 +127,7 @@ pub struct TrainArgs {
     /// Start from scratch even if `--out` holds a checkpoint.
     #[arg(long)]
     fresh: bool,
-    /// Where to train: cpu (burn flex) or gpu (burn CUDA; needs a build with `--features gpu`).
+    /// Where to train: cpu (burn flex) or gpu (burn wgpu; needs a build with `--features gpu`).
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceArg,
     #[command(flatten)]
