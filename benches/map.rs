@@ -12,9 +12,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usanet::embed::HashedConfig;
-use usanet::map::{
-    BiasTable, EncodingConfig, InMemoryData, KdTree, MapConfig, Trainer, sample_batch,
-};
+use usanet::map::{BiasTable, InMemoryData, KdTree, MapConfig, Trainer, sample_batch};
 use usanet::math::Vec3;
 use usanet::scene::load_scene;
 use usanet::sensor::{Intrinsics, NoiseConfig};
@@ -34,22 +32,6 @@ fn apartment() -> Option<InMemoryData> {
         (-20.0f32).to_radians(),
     )
     .ok()
-}
-
-/// The hash-grid network measured against the positional one.
-fn hash_grid_config() -> MapConfig {
-    MapConfig {
-        encoding: EncodingConfig::HashGrid {
-            levels: 12,
-            features_per_level: 2,
-            log2_table_size: 14,
-            coarsest_cell_m: 1.0,
-            finest_cell_m: 0.02,
-        },
-        hidden_width: 128,
-        layers: 3,
-        ..MapConfig::default()
-    }
 }
 
 fn bench_kd(c: &mut Criterion) {
@@ -95,8 +77,8 @@ fn bench_training(c: &mut Criterion) {
         })
     });
     for (name, config) in [
-        ("train_step_positional_4x256", MapConfig::default()),
-        ("train_step_hash_grid_3x128", hash_grid_config()),
+        ("train_step_positional_4x256", MapConfig::usa_net()),
+        ("train_step_hash_grid_3x128", MapConfig::default()),
     ] {
         let Ok(mut t) = Trainer::new(config, &data, &enc) else {
             eprintln!("SKIPPED: {name}: trainer failed");

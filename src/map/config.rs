@@ -18,14 +18,15 @@ pub enum EncodingConfig {
     /// Multiresolution hash grid (Instant-NGP / CLIP-Fields) in world coordinates: `levels`
     /// levels of `features_per_level` learned features, cell sizes geometric from
     /// `coarsest_cell_m` to `finest_cell_m`, each level a table of `2^log2_table_size` rows,
-    /// trilinear interpolation; `levels * features_per_level` inputs. Suggested values (what
-    /// [`EncodingConfig::hash_grid`] gives): 16 levels, 2 features, 2^16 rows, 1 m to 2 cm.
+    /// trilinear interpolation; `levels * features_per_level` inputs. Defaults (what
+    /// [`EncodingConfig::hash_grid`] gives, chosen by measurement, see BENCHMARKS.md): 12
+    /// levels, 2 features, 2^14 rows, 1 m to 2 cm.
     HashGrid {
-        /// Levels [16].
+        /// Levels [12].
         levels: usize,
         /// Features per level [2].
         features_per_level: usize,
-        /// log2 of the rows of each level's table [16].
+        /// log2 of the rows of each level's table [14].
         log2_table_size: u32,
         /// Cell edge of the coarsest level, metres [1.0].
         coarsest_cell_m: f32,
@@ -41,12 +42,12 @@ impl Default for EncodingConfig {
 }
 
 impl EncodingConfig {
-    /// The hash grid with its suggested values (see [`EncodingConfig::HashGrid`]).
+    /// The hash grid with its default values (see [`EncodingConfig::HashGrid`]).
     pub fn hash_grid() -> Self {
         Self::HashGrid {
-            levels: 16,
+            levels: 12,
             features_per_level: 2,
-            log2_table_size: 16,
+            log2_table_size: 14,
             coarsest_cell_m: 1.0,
             finest_cell_m: 0.02,
         }
@@ -168,16 +169,19 @@ pub enum BiasCorrection {
     Estimated,
 }
 
-/// Everything that defines a map and its training. Defaults in brackets; they follow the
-/// USA-Net implementation (4 linear layers of 256, Adam 3e-4, 16 frames per batch).
+/// Everything that defines a map and its training. Defaults in brackets: a hash-grid encoding
+/// with 3 linear layers of 128 and Adam 3e-3, chosen by measurement (in the same 5 minutes on
+/// the apartment it reached a lower SDF error and a higher navigable IoU than the USA-Net
+/// network; BENCHMARKS.md "Map training"). [`MapConfig::usa_net`] gives the USA-Net
+/// implementation's network (positional encoding, 4 linear layers of 256, Adam 3e-4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapConfig {
-    /// Input encoding [positional, 6 frequencies].
+    /// Input encoding [hash grid, see [`EncodingConfig::hash_grid`]].
     pub encoding: EncodingConfig,
-    /// Width of the hidden layers [256].
+    /// Width of the hidden layers [128].
     pub hidden_width: usize,
-    /// Number of linear layers, output layer included [4].
+    /// Number of linear layers, output layer included [3].
     pub layers: usize,
     /// Embedding dimension; must equal the text encoder's [384 = MiniLM].
     pub embedding_dim: usize,
@@ -208,7 +212,7 @@ pub struct MapConfig {
     pub points_per_frame: usize,
     /// Source of the SDF targets [batch].
     pub sdf_target: SdfTargetSource,
-    /// Adam learning rate [3e-4].
+    /// Adam learning rate [3e-3].
     pub learning_rate: f64,
     /// Training steps [3000].
     pub steps: usize,
@@ -223,9 +227,9 @@ pub struct MapConfig {
 impl Default for MapConfig {
     fn default() -> Self {
         Self {
-            encoding: EncodingConfig::default(),
-            hidden_width: 256,
-            layers: 4,
+            encoding: EncodingConfig::hash_grid(),
+            hidden_width: 128,
+            layers: 3,
             embedding_dim: 384,
             sdf_weight: 1.0,
             semantic_weight: 1.0,
@@ -239,7 +243,7 @@ impl Default for MapConfig {
             frames_per_batch: 16,
             points_per_frame: 4096,
             sdf_target: SdfTargetSource::Batch,
-            learning_rate: 3e-4,
+            learning_rate: 3e-3,
             steps: 3000,
             checkpoint_every: 500,
             seed: 0,
@@ -249,6 +253,18 @@ impl Default for MapConfig {
 }
 
 impl MapConfig {
+    /// The USA-Net implementation's network: NeRF positional encoding (6 frequencies), 4
+    /// linear layers of 256, Adam 3e-4 (the JAX anchor's network); other fields default.
+    pub fn usa_net() -> Self {
+        Self {
+            encoding: EncodingConfig::Positional { frequencies: 6 },
+            hidden_width: 256,
+            layers: 4,
+            learning_rate: 3e-4,
+            ..Self::default()
+        }
+    }
+
     /// Reads a config from a JSON file (missing fields take their defaults).
     ///
     /// # Errors
@@ -366,7 +382,8 @@ mod tests {
     fn defaults_round_trip_and_validate() {
         let c = MapConfig::default();
         c.validate().unwrap();
-        assert_eq!(c.encoding.width(), 39);
+        assert_eq!(c.encoding.width(), 24);
+        assert_eq!(MapConfig::usa_net().encoding.width(), 39);
         let j = serde_json::to_string(&c).unwrap();
         assert_eq!(serde_json::from_str::<MapConfig>(&j).unwrap(), c);
         let bad = MapConfig {

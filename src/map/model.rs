@@ -170,7 +170,7 @@ mod tests {
             hidden_width: 16,
             layers: 3,
             embedding_dim: 8,
-            ..MapConfig::default()
+            ..MapConfig::usa_net()
         };
         let dev = Device::flex();
         dev.seed(1);

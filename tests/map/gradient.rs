@@ -52,7 +52,10 @@ fn check(
 
 #[test]
 fn gradients_match_finite_differences() {
-    gradients_match_for(small_config(32));
+    gradients_match_for(MapConfig {
+        encoding: EncodingConfig::default(),
+        ..small_config(32)
+    });
 }
 
 #[test]
