@@ -413,13 +413,7 @@ impl NativeVecEnv {
         py: Python<'py>,
         actions: Vec<[f32; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.env.len();
-        let env = &mut self.env;
-        let v = guarded(py, || {
-            let a: Vec<Action> = actions.iter().map(|&a| waypoint(a)).collect();
-            env.step(&a)
-        })?;
-        batch(py, v, &self.spec, n)
+        self.step_all(py, || Ok(actions.iter().map(|&a| waypoint(a)).collect()))
     }
 
     fn step_discrete<'py>(
@@ -427,16 +421,7 @@ impl NativeVecEnv {
         py: Python<'py>,
         actions: Vec<i64>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let n = self.env.len();
-        let env = &mut self.env;
-        let v = guarded(py, || {
-            let a = actions
-                .iter()
-                .map(|&a| discrete(a))
-                .collect::<usanet::Result<Vec<_>>>()?;
-            env.step(&a)
-        })?;
-        batch(py, v, &self.spec, n)
+        self.step_all(py, || actions.iter().map(|&a| discrete(a)).collect())
     }
 
     fn step_velocity<'py>(
@@ -444,12 +429,20 @@ impl NativeVecEnv {
         py: Python<'py>,
         actions: Vec<[f32; 3]>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.step_all(py, || Ok(actions.iter().map(|&a| velocity(a)).collect()))
+    }
+}
+
+impl NativeVecEnv {
+    /// Converts the actions and steps every env with the GIL released.
+    fn step_all<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: impl FnOnce() -> usanet::Result<Vec<Action>> + Send,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
-        let v = guarded(py, || {
-            let a: Vec<Action> = actions.iter().map(|&a| velocity(a)).collect();
-            env.step(&a)
-        })?;
+        let v = guarded(py, || env.step(&actions()?))?;
         batch(py, v, &self.spec, n)
     }
 }

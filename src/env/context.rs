@@ -8,7 +8,7 @@ use crate::Result;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
-use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField};
+use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 
@@ -76,19 +76,7 @@ impl SceneContext {
         let field = GroundTruthField::new(&scene)?;
         let floor_z = physics.floor_z();
         let (lo, hi) = physics.bounds();
-        let planner = GridPlanner::new(
-            &field,
-            Vec2::new(lo.x, lo.y),
-            Vec2::new(hi.x, hi.y),
-            floor_z,
-            GridPlannerConfig {
-                cell_m: spec.task.grid_cell_m,
-                robot_radius_m: spec.robot.bounding_radius_m(),
-                buffer_m: 0.0,
-                ..GridPlannerConfig::default()
-            },
-        )?;
-        let grid = planner.grid().clone();
+        let grid = occupancy_of(&field, spec, lo, hi, floor_z)?;
         let excluded: Vec<String> = spec
             .task
             .excluded_labels
@@ -154,24 +142,13 @@ impl SceneContext {
             ExpertSource::Map => {
                 let encoder = encoder_for(&spec.id, &spec.encoder)?;
                 let (map, entry) = cached_map(&scene, &spec.expert, &spec.encoder, encoder)?;
-                let on_map = GridPlanner::new(
-                    &map,
-                    Vec2::new(lo.x, lo.y),
-                    Vec2::new(hi.x, hi.y),
-                    floor_z,
-                    GridPlannerConfig {
-                        cell_m: spec.task.grid_cell_m,
-                        robot_radius_m: spec.robot.bounding_radius_m(),
-                        buffer_m: 0.0,
-                        ..GridPlannerConfig::default()
-                    },
-                )?;
+                let on_map = occupancy_of(&map, spec, lo, hi, floor_z)?;
                 let name = format!(
                     "grid {:.0} cm over the USA-Net map {}",
                     spec.task.grid_cell_m * 100.0,
                     entry.key
                 );
-                (ExpertPlanner::new(on_map.grid().clone(), name), Some(entry))
+                (ExpertPlanner::new(on_map, name), Some(entry))
             }
         };
         Ok(Arc::new(Self {
@@ -384,4 +361,28 @@ fn region_cells(
         }
     }
     cells
+}
+
+/// The task's occupancy grid of `field` (the env's cell size and the robot's bounding radius, no
+/// extra buffer) over the floor rectangle of the physics bounds `lo..hi`.
+fn occupancy_of<F: SceneField>(
+    field: &F,
+    spec: &EnvSpec,
+    lo: Vec3,
+    hi: Vec3,
+    floor_z: f32,
+) -> Result<OccupancyGrid> {
+    let planner = GridPlanner::new(
+        field,
+        Vec2::new(lo.x, lo.y),
+        Vec2::new(hi.x, hi.y),
+        floor_z,
+        GridPlannerConfig {
+            cell_m: spec.task.grid_cell_m,
+            robot_radius_m: spec.robot.bounding_radius_m(),
+            buffer_m: 0.0,
+            ..GridPlannerConfig::default()
+        },
+    )?;
+    Ok(planner.grid().clone())
 }
