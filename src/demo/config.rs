@@ -75,8 +75,8 @@ pub fn demo_harness_config() -> HarnessConfig {
 pub struct DemoConfig {
     /// The noisy RGB-D scan [240 frames at 160x120, pitch -20 degrees, noise preset `realsense`].
     pub capture: CaptureConfig,
-    /// The USA-Net map and its training [MapConfig defaults with 700 steps at learning rate
-    /// 1e-3, no intermediate checkpoints].
+    /// The USA-Net map and its training [MapConfig defaults (hash-grid encoding, 3000 steps,
+    /// about 4-5 minutes on 2 cores), no intermediate checkpoints].
     pub map: MapConfig,
     /// The map's evaluation against the exact scene [EvalConfig defaults].
     pub map_eval: EvalConfig,
@@ -112,8 +112,6 @@ impl Default for DemoConfig {
                 ..CaptureConfig::default()
             },
             map: MapConfig {
-                steps: 700,
-                learning_rate: 1e-3,
                 checkpoint_every: 0,
                 ..MapConfig::default()
             },

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::embed::Embedder;
-use crate::map::{CheckpointMeta, InMemoryData, ObjectInfo, PreparedFrame, TrainedMap, Trainer};
+use crate::map::{CheckpointMeta, InMemoryData, TrainedMap, Trainer};
 use crate::math::{Vec2, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
@@ -181,16 +181,7 @@ fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<Sc
 
 fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, usize), String> {
     let reader = DatasetReader::open(dir).map_err(|e| e.to_string())?;
-    let mut frames = Vec::with_capacity(reader.len());
-    for i in 0..reader.len() {
-        let f = reader.frame(i).map_err(|e| e.to_string())?;
-        let intrinsics = reader.records[i].intrinsics;
-        frames.push(PreparedFrame::from_frame(
-            &f.frame,
-            &intrinsics,
-            &f.world_from_camera,
-        ));
-    }
+    let data = InMemoryData::from_reader(&reader, source.to_string()).map_err(|e| e.to_string())?;
     let poses: Vec<Vec2> = reader
         .records
         .iter()
@@ -201,30 +192,8 @@ fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, us
             )
         })
         .collect();
-    if poses.is_empty() {
-        return Err(format!("{}: the capture has no frames", dir.display()));
-    }
-    let points = frames.iter().map(|f| f.points.len()).sum();
-    let objects = reader
-        .manifest
-        .objects
-        .iter()
-        .map(|o| ObjectInfo {
-            instance_id: o.instance_id,
-            label: o.label.clone(),
-            description: o.description.clone(),
-        })
-        .collect();
-    Ok((
-        InMemoryData {
-            frames,
-            objects,
-            noise: Some(reader.manifest.noise),
-            source: source.to_string(),
-        },
-        poses,
-        points,
-    ))
+    let points = data.frames.iter().map(|f| f.points.len()).sum();
+    Ok((data, poses, points))
 }
 
 fn capture_stage(

@@ -1,13 +1,16 @@
 //! [`TrainingData`]: posed RGB-D frames with instance labels, the input of training.
-//! [`InMemoryData`] renders them from a scene; a dataset reader can implement the trait too.
+//! [`InMemoryData`] renders them from a scene ([`InMemoryData::capture`]) or reads a dataset
+//! written by `usanet capture` ([`InMemoryData::from_dataset`]).
 
+use std::path::Path;
 use std::sync::Arc;
 
 use crate::math::{Affine3A, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::scene::Scene;
 use crate::sensor::{
-    Camera, Frame, Intrinsics, NoiseConfig, NoiseModel, Renderer, ScanConfig, scan_trajectory,
+    Camera, DatasetReader, Frame, Intrinsics, NoiseConfig, NoiseModel, Renderer, ScanConfig,
+    scan_trajectory,
 };
 
 use super::MapError;
@@ -139,6 +142,56 @@ impl InMemoryData {
             objects,
             noise: Some(*noise),
             source: source.into(),
+        })
+    }
+}
+
+impl InMemoryData {
+    /// Reads every frame of a dataset written by `usanet capture` /
+    /// [`write_dataset`](crate::sensor::write_dataset): the reported (noisy) poses, the
+    /// manifest's objects and noise model; `source` names the dataset in checkpoints.
+    ///
+    /// # Errors
+    /// [`MapError::Dataset`] naming the file that is missing or malformed, or
+    /// [`MapError::Data`] when the dataset has no frames.
+    pub fn from_dataset(dir: &Path) -> Result<Self, MapError> {
+        Self::from_reader(&DatasetReader::open(dir)?, dir.display().to_string())
+    }
+
+    /// As [`InMemoryData::from_dataset`] for an already opened dataset.
+    ///
+    /// # Errors
+    /// As [`InMemoryData::from_dataset`].
+    pub fn from_reader(reader: &DatasetReader, source: String) -> Result<Self, MapError> {
+        if reader.is_empty() {
+            return Err(MapError::Data {
+                message: format!("{source}: the dataset has no frames"),
+            });
+        }
+        let mut frames = Vec::with_capacity(reader.len());
+        for (i, record) in reader.records.iter().enumerate() {
+            let f = reader.frame(i)?;
+            frames.push(PreparedFrame::from_frame(
+                &f.frame,
+                &record.intrinsics,
+                &f.world_from_camera,
+            ));
+        }
+        let objects = reader
+            .manifest
+            .objects
+            .iter()
+            .map(|o| ObjectInfo {
+                instance_id: o.instance_id,
+                label: o.label.clone(),
+                description: o.description.clone(),
+            })
+            .collect();
+        Ok(Self {
+            frames,
+            objects,
+            noise: Some(reader.manifest.noise),
+            source,
         })
     }
 }

@@ -55,6 +55,9 @@ pub enum MapError {
     /// A sensor operation failed.
     #[error(transparent)]
     Sensor(#[from] crate::sensor::SensorError),
+    /// A captured dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] crate::sensor::DatasetError),
     /// A scene operation failed.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),

@@ -30,6 +30,9 @@ use super::noise::NoiseConfig;
 /// The dataset format version this code writes and reads.
 pub const DATASET_VERSION: u32 = 1;
 
+/// The file that marks a folder as a dataset: `manifest.json`.
+pub const DATASET_MANIFEST: &str = "manifest.json";
+
 /// Why a dataset could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
@@ -234,7 +237,7 @@ pub fn write_dataset(
     };
     write_text("frames.jsonl", lines.join("\n") + "\n")?;
     write_text(
-        "manifest.json",
+        DATASET_MANIFEST,
         serde_json::to_string_pretty(manifest).map_err(|e| format_err(root, e.to_string()))?,
     )?;
     let staged = tmp.keep();
@@ -285,7 +288,7 @@ impl DatasetReader {
     /// Missing or malformed `manifest.json` / `frames.jsonl`, a version this code does not read,
     /// a frame count that disagrees, or a missing image file (each naming the file).
     pub fn open(dir: &Path) -> Result<Self, DatasetError> {
-        let mpath = dir.join("manifest.json");
+        let mpath = dir.join(DATASET_MANIFEST);
         let text = std::fs::read_to_string(&mpath).map_err(|e| io(&mpath, e))?;
         let manifest: Manifest =
             serde_json::from_str(&text).map_err(|e| format_err(&mpath, e.to_string()))?;

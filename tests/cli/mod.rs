@@ -59,3 +59,56 @@ fn scene_info_errors_exit_nonzero_with_the_file_named() {
     assert!(err.contains("/nonexistent/room.glb"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn train_reads_a_captured_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/kitchen/kitchen_2.scene_dataset_config.json"
+    );
+    let ds = dir.path().join("ds");
+    let out = usanet()
+        .args([
+            "capture", scene, "--frames", "4", "--width", "48", "--height", "36",
+        ])
+        .arg("--out")
+        .arg(&ds)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let config = dir.path().join("map.json");
+    std::fs::write(
+        &config,
+        r#"{"hidden_width": 32, "samples_per_batch": 256, "contrastive_samples": 64,
+            "frames_per_batch": 2, "points_per_frame": 256}"#,
+    )
+    .unwrap();
+    let map = dir.path().join("map");
+    let out = usanet()
+        .arg("train")
+        .arg(&ds)
+        .arg("--out")
+        .arg(&map)
+        .arg("--config")
+        .arg(&config)
+        .args(["--steps", "2", "--encoder", "hashed"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("read 4 frames from the dataset"),
+        "{stderr}"
+    );
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(map.join(usanet::map::CHECKPOINT_META)).unwrap())
+            .unwrap();
+    assert_eq!(meta["step"], 2, "{meta}");
+    // The checkpoint refers to the dataset it was trained from.
+    assert_eq!(meta["source"], ds.display().to_string(), "{meta}");
+}

@@ -312,3 +312,43 @@ fn noisy_clouds_underestimate_the_sdf_as_the_bias_model_predicts() {
         "measured {excess} vs model {predicted}"
     );
 }
+
+#[test]
+fn dataset_becomes_training_data_on_the_true_surfaces() {
+    let (scene, _, frames, config) = captured(6, NoiseConfig::none());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ds");
+    let pb = indicatif::ProgressBar::hidden();
+    write_dataset(
+        &out,
+        &manifest(&scene, &config, frames.len()),
+        &frames,
+        false,
+        &pb,
+    )
+    .unwrap();
+    let data = usanet::map::InMemoryData::from_dataset(&out).unwrap();
+    assert_eq!(data.frames.len(), 6);
+    assert_eq!(data.noise, Some(NoiseConfig::none()));
+    let ids: Vec<u32> = data.objects.iter().map(|o| o.instance_id).collect();
+    let truth_ids: Vec<u32> = scene.objects.iter().map(|o| o.instance_id).collect();
+    assert_eq!(ids, truth_ids);
+    // Every back-projected point lies on the surface of the object its pixel saw (depth is
+    // stored in millimetres, so a few millimetres of quantisation).
+    let truth = GroundTruth::new(&scene).unwrap();
+    let mut n = 0;
+    for f in &data.frames {
+        assert!(!f.points.is_empty());
+        for (p, id) in f.points.iter().zip(&f.instance_ids).step_by(7) {
+            let d = truth.distance(*p);
+            assert!(d.signed_distance_m.abs() < 4e-3, "{p:?}: {d:?}");
+            if *id != 0 && d.instance_id != 0 {
+                n += usize::from(d.instance_id == *id);
+            }
+        }
+    }
+    assert!(n > 100, "{n} points matched their object");
+    // A folder that is not a dataset names the file it lacks.
+    let err = usanet::map::InMemoryData::from_dataset(dir.path()).unwrap_err();
+    assert!(err.to_string().contains("manifest.json"), "{err}");
+}

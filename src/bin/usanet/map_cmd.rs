@@ -14,7 +14,7 @@ use usanet::map::{
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, load_scene};
-use usanet::sensor::{Intrinsics, NoiseConfig};
+use usanet::sensor::{DATASET_MANIFEST, Intrinsics, NoiseConfig};
 
 /// Which text encoder embeds the object labels.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -76,6 +76,20 @@ pub struct CaptureArgs {
     encoder: Encoder,
 }
 
+/// The frames of a `usanet capture` dataset folder, or a fresh scan of a scene.
+fn training_data(path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData> {
+    if !path.join(DATASET_MANIFEST).is_file() {
+        return capture(path, args);
+    }
+    let data = InMemoryData::from_dataset(path)?;
+    eprintln!(
+        "read {} frames from the dataset {}",
+        data.frames.len(),
+        path.display()
+    );
+    Ok(data)
+}
+
 fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData> {
     let scene = load_scene(scene_path, args.name.as_deref())
         .with_context(|| format!("loading scene {}", scene_path.display()))?;
@@ -110,7 +124,9 @@ fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
 /// `usanet train SCENE --out MAP`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// Scene (or dataset config) to capture and train from.
+    /// What to train from: a dataset folder written by `usanet capture` (its frames are used
+    /// as they are; the capture options are ignored), or a scene (glTF/GLB, Habitat dataset
+    /// config or scene instance) to scan first with the capture options.
     scene: PathBuf,
     /// Output map folder (checkpoints are written here; resumed when it exists).
     #[arg(long)]
@@ -143,7 +159,7 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     if let Some(s) = args.steps {
         config.steps = s;
     }
-    let data = capture(&args.scene, &args.capture)?;
+    let data = training_data(&args.scene, &args.capture)?;
     let enc = encoder(args.capture.encoder)?;
     let mut trainer = if !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists() {
         let t = Trainer::resume_on(&args.out, &data, enc.as_ref(), args.device.into())?;
@@ -297,7 +313,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         Some(p) => MapConfig::from_file(p)?,
         None => MapConfig::default(),
     };
-    let data = capture(&args.scene, &args.capture)?;
+    let data = training_data(&args.scene, &args.capture)?;
     let enc = encoder(args.capture.encoder)?;
     let mut trainer = Trainer::new_on(config.clone(), &data, enc.as_ref(), args.device.into())?;
     for _ in 0..args.warmup {
