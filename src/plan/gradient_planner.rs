@@ -40,7 +40,7 @@ pub struct GradientPlannerConfig {
     /// Clearance added to the radius: `d_min = robot_radius_m + buffer_m` in `L_o` [0.05].
     pub buffer_m: f32,
     /// Heights above the floor at which the field is sampled over each waypoint, metres [as
-    /// the grid planner: 0.35, 0.65, 0.95, 1.25].
+    /// the grid planner: 0.5, 0.8, 1.1, 1.35].
     pub sample_heights_m: Vec<f32>,
     /// Keep waypoints out of collision: a step that moves a waypoint to where the field's SDF
     /// (least over the heights) is below `robot_radius_m + clearance_m` is undone for that

@@ -23,8 +23,13 @@ pub struct GridPlannerConfig {
     /// any sample point is below `robot_radius_m + buffer_m`.
     pub buffer_m: f32,
     /// Heights above the floor at which the SDF is sampled (over the cell's centre and four
-    /// corners), metres [0.35, 0.65, 0.95, 1.25: spaced so that spheres of the threshold radius
-    /// cover the robot's body from the floor clearance to its 1.4 m top].
+    /// corners), metres [0.5, 0.8, 1.1, 1.35: spheres of the threshold radius (0.33 m) cover
+    /// the robot's body from 0.17 m to above its 1.4 m top]. The lowest sphere stays 0.17 m
+    /// clear of the floor on purpose: a learned map's floor distance is off by several
+    /// centimetres, and with the lowest sample at 0.35 m (2 cm of margin) the floor alone
+    /// marked most free cells of a trained map occupied (navigable IoU 0.34 against 0.86 on the
+    /// same map). Obstacles lower than ~0.17 m are not seen by this test; the evaluation's
+    /// rapier sweep still counts any collision with them.
     pub sample_heights_m: Vec<f32>,
     /// Shortcut the A* path by line of sight [true].
     pub smooth: bool,
@@ -39,7 +44,7 @@ impl Default for GridPlannerConfig {
             cell_m: 0.1,
             robot_radius_m: 0.28,
             buffer_m: 0.05,
-            sample_heights_m: vec![0.35, 0.65, 0.95, 1.25],
+            sample_heights_m: vec![0.5, 0.8, 1.1, 1.35],
             smooth: true,
             snap_m: 0.0,
         }
