@@ -222,16 +222,7 @@ fn capture_stage(
                 intrinsics: Intrinsics::d435(c.width, c.height),
                 frames: frames.len(),
                 depth_scale_m: 0.001,
-                objects: s
-                    .scene
-                    .objects
-                    .iter()
-                    .map(|o| ObjectEntry {
-                        instance_id: o.instance_id,
-                        label: o.label.clone(),
-                        description: o.description.clone(),
-                    })
-                    .collect(),
+                objects: s.scene.objects.iter().map(ObjectEntry::from).collect(),
                 seed: c.noise.seed,
             };
             ctx.bar().set_message("writing");

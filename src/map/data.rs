@@ -26,6 +26,26 @@ pub struct ObjectInfo {
     pub description: Option<String>,
 }
 
+impl From<&crate::scene::SceneObject> for ObjectInfo {
+    fn from(o: &crate::scene::SceneObject) -> Self {
+        Self {
+            instance_id: o.instance_id,
+            label: o.label.clone(),
+            description: o.description.clone(),
+        }
+    }
+}
+
+impl From<&crate::sensor::ObjectEntry> for ObjectInfo {
+    fn from(o: &crate::sensor::ObjectEntry) -> Self {
+        Self {
+            instance_id: o.instance_id,
+            label: o.label.clone(),
+            description: o.description.clone(),
+        }
+    }
+}
+
 impl ObjectInfo {
     /// The text that is embedded as this object's semantic target: the description when
     /// present, else the label.
@@ -128,15 +148,7 @@ impl InMemoryData {
             let reported = model.apply(&mut frame, &cam.world_from_camera);
             frames.push(PreparedFrame::from_frame(&frame, &intrinsics, &reported));
         }
-        let objects = scene
-            .objects
-            .iter()
-            .map(|o| ObjectInfo {
-                instance_id: o.instance_id,
-                label: o.label.clone(),
-                description: o.description.clone(),
-            })
-            .collect();
+        let objects = scene.objects.iter().map(ObjectInfo::from).collect();
         Ok(Self {
             frames,
             objects,
@@ -181,11 +193,7 @@ impl InMemoryData {
             .manifest
             .objects
             .iter()
-            .map(|o| ObjectInfo {
-                instance_id: o.instance_id,
-                label: o.label.clone(),
-                description: o.description.clone(),
-            })
+            .map(ObjectInfo::from)
             .collect();
         Ok(Self {
             frames,

@@ -83,6 +83,16 @@ pub struct ObjectEntry {
     pub description: Option<String>,
 }
 
+impl From<&crate::scene::SceneObject> for ObjectEntry {
+    fn from(o: &crate::scene::SceneObject) -> Self {
+        Self {
+            instance_id: o.instance_id,
+            label: o.label.clone(),
+            description: o.description.clone(),
+        }
+    }
+}
+
 /// `manifest.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -58,3 +58,42 @@ pub fn scene_of_boxes(
         .collect();
     usanet::scene::Scene::from_objects(objects)
 }
+
+/// Noise-free 48x36 training frames of `scene`: from each `(x, y)` at 1.2 m, eight headings
+/// 45 degrees apart, pitched 0.4 rad down; back-projected with the true pose.
+pub fn ring_frames(
+    scene: &usanet::scene::Scene,
+    positions: &[(f32, f32)],
+) -> usanet::map::InMemoryData {
+    use usanet::sensor::{Camera, Intrinsics, Renderer};
+    let scene = std::sync::Arc::new(scene.clone());
+    let renderer = Renderer::new(scene.clone());
+    let intr = Intrinsics::d435(48, 36);
+    let mut frames = Vec::new();
+    for &(x, y) in positions {
+        for k in 0..8 {
+            let cam = Camera::from_yaw_pitch(
+                intr,
+                usanet::math::Vec3::new(x, y, 1.2),
+                k as f32 * std::f32::consts::FRAC_PI_4,
+                -0.4,
+            );
+            let f = renderer.render(&cam);
+            frames.push(usanet::map::PreparedFrame::from_frame(
+                &f,
+                &intr,
+                &cam.world_from_camera,
+            ));
+        }
+    }
+    usanet::map::InMemoryData {
+        frames,
+        objects: scene
+            .objects
+            .iter()
+            .map(usanet::map::ObjectInfo::from)
+            .collect(),
+        noise: None,
+        source: "test room".into(),
+    }
+}

@@ -1,21 +1,17 @@
 //! USA-Net map: loss values, nearest-neighbour targets, checkpoints and resume, metrics, and a
 //! tiny training run measured against the exact scene.
 
-use std::sync::Arc;
-
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usanet::embed::{Hashed, HashedConfig};
 use usanet::map::{
-    BiasTable, EvalConfig, InMemoryData, KdTree, MapConfig, ObjectInfo, PreparedFrame, TrainedMap,
-    Trainer, TrainingData, contrastive_mask, evaluate, evaluate_ground_truth, map_loss,
-    sample_batch, sdf_softmax_weights,
+    BiasTable, EvalConfig, InMemoryData, KdTree, MapConfig, TrainedMap, Trainer, TrainingData,
+    contrastive_mask, evaluate, evaluate_ground_truth, map_loss, sample_batch, sdf_softmax_weights,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, Scene};
-use usanet::sensor::{Camera, Intrinsics, Renderer};
 
 mod determinism;
 mod gradient;
@@ -115,36 +111,7 @@ fn room() -> Scene {
 
 /// Noise-free frames of `scene` from a ring of poses in the room.
 fn frames(scene: &Scene) -> InMemoryData {
-    let scene = Arc::new(scene.clone());
-    let renderer = Renderer::new(scene.clone());
-    let intr = Intrinsics::d435(48, 36);
-    let mut frames = Vec::new();
-    for (x, y) in [(1.0, 1.0), (2.0, 1.5), (1.2, 2.2)] {
-        for k in 0..8 {
-            let cam = Camera::from_yaw_pitch(
-                intr,
-                Vec3::new(x, y, 1.2),
-                k as f32 * std::f32::consts::FRAC_PI_4,
-                -0.4,
-            );
-            let f = renderer.render(&cam);
-            frames.push(PreparedFrame::from_frame(&f, &intr, &cam.world_from_camera));
-        }
-    }
-    InMemoryData {
-        frames,
-        objects: scene
-            .objects
-            .iter()
-            .map(|o| ObjectInfo {
-                instance_id: o.instance_id,
-                label: o.label.clone(),
-                description: None,
-            })
-            .collect(),
-        noise: None,
-        source: "test room".into(),
-    }
+    crate::common::ring_frames(scene, &[(1.0, 1.0), (2.0, 1.5), (1.2, 2.2)])
 }
 
 fn small_config(dim: usize) -> MapConfig {

@@ -1,15 +1,12 @@
 //! The planners' field interface on a small trained map: `DifferentiableField` delegates to
 //! the map's autodiff queries, and the gradient planner optimises through the network.
 
-use std::sync::Arc;
-
 use usanet::embed::{Embedder, HashedConfig};
-use usanet::map::{InMemoryData, MapConfig, ObjectInfo, PreparedFrame, TrainedMap, Trainer};
+use usanet::map::{MapConfig, TrainedMap, Trainer};
 use usanet::math::{Vec2, Vec3};
 use usanet::plan::{
     DifferentiableField, GradientPlanner, GradientPlannerConfig, PlannedPath, SceneField,
 };
-use usanet::sensor::{Camera, Intrinsics, Renderer};
 
 fn hashed() -> Box<dyn Embedder> {
     Box::new(
@@ -34,34 +31,7 @@ fn small_map(dir: &std::path::Path) -> TrainedMap {
         ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(4.1, 3.1, 2.0)),
         ("table", Vec3::new(2.8, 1.8, 0.0), Vec3::new(3.6, 2.6, 0.75)),
     ]);
-    let scene = Arc::new(scene);
-    let renderer = Renderer::new(scene.clone());
-    let intr = Intrinsics::d435(48, 36);
-    let mut frames = Vec::new();
-    for k in 0..8 {
-        let cam = Camera::from_yaw_pitch(
-            intr,
-            Vec3::new(1.5, 1.5, 1.2),
-            k as f32 * std::f32::consts::FRAC_PI_4,
-            -0.4,
-        );
-        let f = renderer.render(&cam);
-        frames.push(PreparedFrame::from_frame(&f, &intr, &cam.world_from_camera));
-    }
-    let data = InMemoryData {
-        frames,
-        objects: scene
-            .objects
-            .iter()
-            .map(|o| ObjectInfo {
-                instance_id: o.instance_id,
-                label: o.label.clone(),
-                description: None,
-            })
-            .collect(),
-        noise: None,
-        source: "test room".into(),
-    };
+    let data = crate::common::ring_frames(&scene, &[(1.5, 1.5)]);
     let config = MapConfig {
         hidden_width: 32,
         layers: 2,

@@ -68,15 +68,7 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
         ..CaptureConfig::default()
     };
     config.scan.seed = args.seed;
-    let objects = scene
-        .objects
-        .iter()
-        .map(|o| ObjectEntry {
-            instance_id: o.instance_id,
-            label: o.label.clone(),
-            description: o.description.clone(),
-        })
-        .collect();
+    let objects = scene.objects.iter().map(ObjectEntry::from).collect();
     let scene = Arc::new(scene);
     let pb = bar(args.frames as u64, "render");
     let frames = capture(scene, &physics, &config, &pb)?;
