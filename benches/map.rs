@@ -15,21 +15,18 @@ use usanet::embed::HashedConfig;
 use usanet::map::{BiasTable, InMemoryData, KdTree, MapConfig, Trainer, sample_batch};
 use usanet::math::Vec3;
 use usanet::scene::load_scene;
-use usanet::sensor::{Intrinsics, NoiseConfig};
+use usanet::sensor::CaptureConfig;
 
 /// The apartment captured as `usanet train` does (160x120, pitch -20 deg, noise realsense).
 fn apartment() -> Option<InMemoryData> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("assets/apartment/apartment_1.scene_dataset_config.json");
     let scene = load_scene(&path, None).ok()?;
-    let noise = NoiseConfig::preset("realsense").ok()?;
     InMemoryData::capture(
         Arc::new(scene),
         path.display().to_string(),
-        &noise,
-        Intrinsics::d435(160, 120),
-        120,
-        (-20.0f32).to_radians(),
+        &CaptureConfig::default(),
+        &indicatif::ProgressBar::hidden(),
     )
     .ok()
 }

@@ -212,7 +212,7 @@ fn capture_stage(
         }
         None => {
             let frames =
-                crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.frames as u64))
+                crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.total_frames() as u64))
                     .map_err(|e| e.to_string())?;
             let manifest = Manifest {
                 version: DATASET_VERSION,

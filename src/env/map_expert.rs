@@ -12,7 +12,7 @@ use crate::Result;
 use crate::embed::{Embedder, EncoderConfig};
 use crate::map::{CHECKPOINT_META, InMemoryData, MapConfig, TrainedMap, Trainer};
 use crate::scene::Scene;
-use crate::sensor::{Intrinsics, NoiseConfig};
+use crate::sensor::{CaptureConfig, NoiseConfig};
 
 use super::error::EnvError;
 
@@ -36,7 +36,8 @@ pub struct ExpertSpec {
     pub source: ExpertSource,
     /// The map's training config [`MapConfig::default`] (3000 steps).
     pub map: MapConfig,
-    /// Frames of the simulated scan the map is trained on (at least) [60].
+    /// Downward frames of the simulated scan the map is trained on (look-up frames come on
+    /// top, see `capture_look_up_every`) [60].
     pub capture_frames: usize,
     /// Scan image width, pixels [96].
     pub capture_width: u32,
@@ -46,6 +47,9 @@ pub struct ExpertSpec {
     pub capture_noise: String,
     /// Camera pitch of the scan, degrees [-20].
     pub capture_pitch_deg: f32,
+    /// Every this many poses the scan also looks up (ceiling, tops of walls; 0 = never)
+    /// [3, as [`CaptureConfig::look_up_every`]].
+    pub capture_look_up_every: usize,
     /// Cache folder [`$XDG_CACHE_HOME/usanet/maps` or `~/.cache/usanet/maps`].
     pub cache_dir: Option<PathBuf>,
 }
@@ -60,8 +64,27 @@ impl Default for ExpertSpec {
             capture_height: 72,
             capture_noise: "realsense".into(),
             capture_pitch_deg: -20.0,
+            capture_look_up_every: 3,
             cache_dir: None,
         }
+    }
+}
+
+impl ExpertSpec {
+    /// The scan the map is trained on.
+    ///
+    /// # Errors
+    /// [`EnvError`] for an unknown noise preset.
+    pub fn capture_config(&self) -> Result<CaptureConfig> {
+        Ok(CaptureConfig {
+            frames: self.capture_frames,
+            width: self.capture_width,
+            height: self.capture_height,
+            pitch_deg: self.capture_pitch_deg,
+            look_up_every: self.capture_look_up_every,
+            noise: NoiseConfig::preset(&self.capture_noise)?,
+            ..CaptureConfig::default()
+        })
     }
 }
 
@@ -127,13 +150,7 @@ pub fn scene_content_hash(scene: &Scene) -> u64 {
 pub fn map_cache_key(scene: &Scene, spec: &ExpertSpec, encoder: &EncoderConfig) -> String {
     let mut h = Fnv::new();
     h.bytes(&scene_content_hash(scene).to_le_bytes());
-    let capture = (
-        spec.capture_frames,
-        spec.capture_width,
-        spec.capture_height,
-        &spec.capture_noise,
-        spec.capture_pitch_deg.to_bits(),
-    );
+    let capture = spec.capture_config().ok();
     for part in [
         serde_json::to_string(&capture).unwrap_or_default(),
         serde_json::to_string(&spec.map).unwrap_or_default(),
@@ -185,14 +202,11 @@ pub fn cached_map(
     let dir = root.join(&key);
     let reused = dir.join(CHECKPOINT_META).is_file();
     if !reused {
-        let noise = NoiseConfig::preset(&spec.capture_noise)?;
         let data = InMemoryData::capture(
             scene.clone(),
             format!("env expert scan {key}"),
-            &noise,
-            Intrinsics::d435(spec.capture_width, spec.capture_height),
-            spec.capture_frames,
-            spec.capture_pitch_deg.to_radians(),
+            &spec.capture_config()?,
+            &indicatif::ProgressBar::hidden(),
         )?;
         let mut trainer = Trainer::new(spec.map.clone(), &data, encoder.as_ref())?;
         let progress = std::io::stderr().is_terminal();

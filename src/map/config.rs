@@ -198,6 +198,12 @@ pub struct MapConfig {
     pub samples_per_batch: usize,
     /// How many of the batch's samples enter the contrastive loss [512].
     pub contrastive_samples: usize,
+    /// The contrastive samples lie on camera rays at most this far in front of the observed
+    /// surface, metres, where their semantic target (the nearest surface point's object) is
+    /// reliable and where the map is queried for semantics; they enter the SDF loss too.
+    /// 0 = drawn like the other samples, uniformly along the ray (the USA-Net
+    /// implementation) [0.05].
+    pub contrastive_band_m: f32,
     /// Fraction of samples placed behind the observed surface with negative targets [0.1].
     pub behind_fraction: f32,
     /// How far behind the surface those samples go, metres [0.1].
@@ -237,6 +243,7 @@ impl Default for MapConfig {
             sdf_weight_temperature_m: 0.1,
             samples_per_batch: 4096,
             contrastive_samples: 512,
+            contrastive_band_m: 0.05,
             behind_fraction: 0.1,
             behind_max_m: 0.1,
             min_depth_fraction: 0.1,
@@ -320,6 +327,7 @@ impl MapConfig {
             ("sdf_weight", self.sdf_weight),
             ("semantic_weight", self.semantic_weight),
             ("behind_max_m", self.behind_max_m),
+            ("contrastive_band_m", self.contrastive_band_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(MapError::config(

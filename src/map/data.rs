@@ -8,10 +8,7 @@ use std::sync::Arc;
 use crate::math::{Affine3A, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::scene::Scene;
-use crate::sensor::{
-    Camera, DatasetReader, Frame, Intrinsics, NoiseConfig, NoiseModel, Renderer, ScanConfig,
-    scan_trajectory,
-};
+use crate::sensor::{CaptureConfig, DatasetReader, Frame, Intrinsics, NoiseConfig, capture};
 
 use super::MapError;
 
@@ -121,38 +118,31 @@ pub struct InMemoryData {
 }
 
 impl InMemoryData {
-    /// Renders a scan of `scene`: the robot drives a [`scan_trajectory`] of at least
-    /// `min_frames` poses, the Stretch head camera (`intrinsics`, pitched `pitch_rad`) renders
-    /// each, and `noise` corrupts depth and reports a noisy pose.
+    /// Renders a scan of `scene` with [`capture`](crate::sensor::capture): the robot drives
+    /// a scan trajectory, the Stretch head camera renders `config.total_frames()` frames
+    /// (the downward view and the look-up frames), and `config.noise` corrupts depth and
+    /// reports a noisy pose; points are back-projected with the reported pose.
     ///
     /// # Errors
-    /// When the scan cannot be planned or the noise config is invalid.
+    /// When the physics world cannot be built, the scan cannot be planned or a capture
+    /// parameter is invalid.
     pub fn capture(
         scene: Arc<Scene>,
         source: impl Into<String>,
-        noise: &NoiseConfig,
-        intrinsics: Intrinsics,
-        min_frames: usize,
-        pitch_rad: f32,
+        config: &CaptureConfig,
+        progress: &indicatif::ProgressBar,
     ) -> Result<Self, MapError> {
         let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
-        let scan = scan_trajectory(&physics, min_frames, &ScanConfig::default())?;
-        let floor_z = scene.floor_z().unwrap_or(0.0);
-        let renderer = Renderer::new(scene.clone());
-        let mut model = NoiseModel::new(*noise)?;
-        let mut frames = Vec::with_capacity(scan.poses.len());
-        for pose in &scan.poses {
-            let cam =
-                Camera::stretch_head(intrinsics, pose.x, pose.y, floor_z, pose.yaw, pitch_rad);
-            let mut frame = renderer.render(&cam);
-            let reported = model.apply(&mut frame, &cam.world_from_camera);
-            frames.push(PreparedFrame::from_frame(&frame, &intrinsics, &reported));
-        }
         let objects = scene.objects.iter().map(ObjectInfo::from).collect();
+        let intrinsics = Intrinsics::d435(config.width, config.height);
+        let frames = capture(scene, &physics, config, progress)?
+            .iter()
+            .map(|f| PreparedFrame::from_frame(&f.frame, &intrinsics, &f.world_from_camera))
+            .collect();
         Ok(Self {
             frames,
             objects,
-            noise: Some(*noise),
+            noise: Some(config.noise),
             source: source.into(),
         })
     }

@@ -64,6 +64,9 @@ pub enum MapError {
     /// The scan trajectory could not be planned.
     #[error(transparent)]
     Trajectory(#[from] crate::sensor::TrajectoryError),
+    /// The simulated capture failed.
+    #[error(transparent)]
+    Capture(#[from] crate::sensor::CaptureError),
     /// The physics world could not be built.
     #[error(transparent)]
     Physics(#[from] crate::physics::PhysicsError),

@@ -62,6 +62,34 @@ impl KdTree {
         Some((self.index[best.0 as usize] as usize, best.1.sqrt()))
     }
 
+    /// Number of points within `radius_m` of `query` (inclusive).
+    pub fn count_within(&self, query: Vec3, radius_m: f32) -> usize {
+        if self.nodes.is_empty() {
+            return 0;
+        }
+        self.count(0, query, radius_m * radius_m)
+    }
+
+    fn count(&self, node: usize, q: Vec3, r2: f32) -> usize {
+        let n = self.nodes[node];
+        if n.axis == 3 {
+            return (n.start..n.end)
+                .filter(|&i| self.points[i as usize].distance_squared(q) <= r2)
+                .count();
+        }
+        let diff = q[n.axis as usize] - n.split;
+        let (near, far) = if diff < 0.0 {
+            (n.left, n.right)
+        } else {
+            (n.right, n.left)
+        };
+        let mut c = self.count(near as usize, q, r2);
+        if diff * diff <= r2 {
+            c += self.count(far as usize, q, r2);
+        }
+        c
+    }
+
     fn search(&self, node: usize, q: Vec3, best: &mut (u32, f32)) {
         let n = self.nodes[node];
         if n.axis == 3 {
@@ -165,5 +193,22 @@ mod tests {
         assert!(KdTree::new(&[]).nearest(Vec3::ZERO).is_none());
         let t = KdTree::new(&[Vec3::X, Vec3::Y * 3.0]);
         assert_eq!(t.nearest(Vec3::new(0.0, 2.5, 0.0)), Some((1, 0.5)));
+        assert_eq!(KdTree::new(&[]).count_within(Vec3::ZERO, 1.0), 0);
+    }
+
+    #[test]
+    fn count_within_matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let pts: Vec<Vec3> = (0..3000)
+            .map(|_| Vec3::new(rng.random(), rng.random(), rng.random()))
+            .collect();
+        let t = KdTree::new(&pts);
+        for _ in 0..50 {
+            let q = Vec3::new(rng.random(), rng.random(), rng.random());
+            let r = rng.random_range(0.0..0.3);
+            let want = pts.iter().filter(|p| p.distance_squared(q) <= r * r).count();
+            assert_eq!(t.count_within(q, r), want);
+        }
     }
 }

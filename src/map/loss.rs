@@ -20,9 +20,10 @@ pub fn sdf_softmax_weights(sdf_targets_m: &[f32], temperature_m: f32) -> Vec<f32
     exp.iter().map(|e| (e / sum) as f32).collect()
 }
 
-/// The additive logit mask (`n * n`, row-major): 0 on the diagonal and between different
-/// objects, a large negative value between two different samples of the same object (those
-/// are not negatives of each other).
+/// The additive logit mask (`n * n`, row-major) over the samples' target classes (the
+/// trainer passes the index of each sample's target text): 0 on the diagonal and between
+/// different classes, a large negative value between two different samples of the same class
+/// (those are not negatives of each other).
 pub fn contrastive_mask(objects: &[u32]) -> Vec<f32> {
     let n = objects.len();
     let mut m = vec![0.0; n * n];

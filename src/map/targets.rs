@@ -65,11 +65,15 @@ pub(crate) fn sample_points(data: &dyn TrainingData, config: &MapConfig, step: u
     let mut points = Vec::with_capacity(config.samples_per_batch);
     let mut behind = Vec::with_capacity(config.samples_per_batch);
     if !frames.is_empty() {
-        for _ in 0..config.samples_per_batch {
+        for i in 0..config.samples_per_batch {
             let fr = data.frame(frames[rng.random_range(0..frames.len())]);
             let s = fr.points[rng.random_range(0..fr.points.len())];
             let ray = s - fr.origin;
-            if rng.random::<f32>() < config.behind_fraction {
+            if i < config.contrastive_samples && config.contrastive_band_m > 0.0 {
+                let back = (rng.random::<f32>() * config.contrastive_band_m).min(ray.length());
+                points.push(s - ray.normalize_or_zero() * back);
+                behind.push(false);
+            } else if rng.random::<f32>() < config.behind_fraction {
                 let delta = rng.random::<f32>() * config.behind_max_m;
                 points.push(s + ray.normalize_or_zero() * delta);
                 behind.push(true);
@@ -116,7 +120,8 @@ pub(crate) fn batch_targets(
 
 /// Draws batch number `step`: `frames_per_batch` frames, then per sample a frame and a valid
 /// pixel of it, a point at a uniform fraction of the ray `[min_depth_fraction, 1]` (or, with
-/// probability `behind_fraction`, up to `behind_max_m` behind the surface), and its targets
+/// probability `behind_fraction`, up to `behind_max_m` behind the surface; the first
+/// `contrastive_samples` within `contrastive_band_m` in front of it), and its targets
 /// from the nearest point of the batch cloud (or of `global`, with its object indices).
 /// Deterministic in `(config.seed, step)`.
 pub fn sample_batch(

@@ -108,6 +108,10 @@ pub struct Trainer {
     step: u64,
     /// Target embedding per object index (last row: zeros, for unknown ids).
     embeddings: Vec<f32>,
+    /// Per object index (and the unknown row): the index of its target text among the
+    /// distinct texts, so that samples of two objects with the same text (five floors, three
+    /// nightstands) are not each other's negatives.
+    target_text: Vec<u32>,
     id_to_object: HashMap<u32, u32>,
     bias: BiasTable,
     global: Option<(KdTree, Vec<u32>)>,
@@ -189,6 +193,18 @@ impl Trainer {
         }
         let objects = data.objects();
         let texts: Vec<&str> = objects.iter().map(|o| o.text()).collect();
+        let mut distinct: Vec<&str> = Vec::new();
+        let mut target_text: Vec<u32> = texts
+            .iter()
+            .map(|t| {
+                let i = distinct.iter().position(|d| d == t).unwrap_or_else(|| {
+                    distinct.push(t);
+                    distinct.len() - 1
+                });
+                i as u32
+            })
+            .collect();
+        target_text.push(distinct.len() as u32);
         let vectors = embedder.embed_batch(&texts)?;
         let mut embeddings: Vec<f32> = vectors.into_iter().flatten().collect();
         embeddings.extend(std::iter::repeat_n(0.0, config.embedding_dim));
@@ -208,6 +224,7 @@ impl Trainer {
             optim,
             step: 0,
             embeddings,
+            target_text,
             id_to_object,
             bias,
             global: None,
@@ -344,7 +361,15 @@ impl Trainer {
         let target_sdf = Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev);
         let target_emb = Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev);
         let mask = Tensor::<2>::from_data(
-            TensorData::new(contrastive_mask(&batch.object[..m]), [m, m]),
+            TensorData::new(
+                contrastive_mask(
+                    &batch.object[..m]
+                        .iter()
+                        .map(|&o| self.target_text[o as usize])
+                        .collect::<Vec<_>>(),
+                ),
+                [m, m],
+            ),
             dev,
         );
         let weights = Tensor::<1>::from_data(

@@ -21,14 +21,24 @@ use super::trajectory::{ScanConfig, TrajectoryError, scan_trajectory};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CaptureConfig {
-    /// Number of frames [200].
+    /// Downward frames, one per scan pose (the look-up frames come on top) [240].
     pub frames: usize,
     /// Image width [160, the training resolution].
     pub width: u32,
     /// Image height [120].
     pub height: u32,
-    /// Camera pitch, degrees, positive up [-15: the head camera looks slightly down].
+    /// Camera pitch, degrees, positive up [-20: the head camera looks down at the floor and
+    /// furniture].
     pub pitch_deg: f32,
+    /// Every `look_up_every`-th pose (the first included) also takes a frame with the head
+    /// tilted up to `look_up_pitch_deg`, right after its downward frame: the downward view
+    /// never reaches the ceiling or the tops of the walls (at pitch -20 degrees the D435's
+    /// upper edge looks 9 degrees up, so a wall is seen above ~1.8 m only from beyond its
+    /// 3 m range). 0 = never [3].
+    pub look_up_every: usize,
+    /// Pitch of the look-up frames, degrees, positive up [30: the image spans 1 to 59
+    /// degrees up].
+    pub look_up_pitch_deg: f32,
     /// Noise applied to depth and the reported pose [the `realsense` preset].
     pub noise: NoiseConfig,
     /// How the scan trajectory is laid out.
@@ -38,10 +48,12 @@ pub struct CaptureConfig {
 impl Default for CaptureConfig {
     fn default() -> Self {
         Self {
-            frames: 200,
+            frames: 240,
             width: 160,
             height: 120,
-            pitch_deg: -15.0,
+            pitch_deg: -20.0,
+            look_up_every: 3,
+            look_up_pitch_deg: 30.0,
             noise: NoiseConfig::realsense(),
             scan: ScanConfig::default(),
         }
@@ -60,11 +72,31 @@ pub enum CaptureError {
     /// The frame count is zero.
     #[error("capture needs at least one frame")]
     NoFrames,
+    /// A capture parameter is out of range.
+    #[error("capture config `{field}`: {message}")]
+    Config {
+        /// The field.
+        field: &'static str,
+        /// What is expected.
+        message: String,
+    },
 }
 
-/// Captures `config.frames` frames of `scene` along a collision-free scan: poses are chosen
-/// evenly along the scan trajectory, rendered in parallel from the true poses, then corrupted
-/// in order by the noise model (so the result is the same for any thread count).
+impl CaptureConfig {
+    /// Frames a capture returns: `frames` plus one look-up frame every `look_up_every` poses.
+    pub fn total_frames(&self) -> usize {
+        if self.look_up_every == 0 {
+            self.frames
+        } else {
+            self.frames + self.frames.div_ceil(self.look_up_every)
+        }
+    }
+}
+
+/// Captures [`CaptureConfig::total_frames`] frames of `scene` along a collision-free scan:
+/// `config.frames` poses are chosen evenly along the scan trajectory (each with its look-up
+/// frame when due), rendered in parallel from the true poses, then corrupted in order by the
+/// noise model (so the result is the same for any thread count).
 ///
 /// # Errors
 /// [`CaptureError`] when no trajectory exists or a parameter is invalid.
@@ -76,6 +108,17 @@ pub fn capture(
 ) -> Result<Vec<CapturedFrame>, CaptureError> {
     if config.frames == 0 {
         return Err(CaptureError::NoFrames);
+    }
+    for (field, v) in [
+        ("pitch_deg", config.pitch_deg),
+        ("look_up_pitch_deg", config.look_up_pitch_deg),
+    ] {
+        if !(v.is_finite() && v.abs() < 90.0) {
+            return Err(CaptureError::Config {
+                field,
+                message: format!("must be finite and within (-90, 90) degrees, found {v}"),
+            });
+        }
     }
     let intrinsics = Intrinsics::d435(config.width, config.height);
     intrinsics.validate()?;
@@ -94,11 +137,16 @@ pub fn capture(
     let renderer = Renderer::new(scene);
     let floor_z = physics.floor_z();
     let pitch = config.pitch_deg.to_radians();
+    let up = config.look_up_pitch_deg.to_radians();
     let cameras: Vec<Camera> = picks
         .iter()
-        .map(|&i| {
+        .enumerate()
+        .flat_map(|(k, &i)| {
             let p = scan.poses[i];
-            Camera::stretch_head(intrinsics, p.x, p.y, floor_z, p.yaw, pitch)
+            let look_up = config.look_up_every > 0 && k % config.look_up_every == 0;
+            std::iter::once(pitch)
+                .chain(look_up.then_some(up))
+                .map(move |pitch| Camera::stretch_head(intrinsics, p.x, p.y, floor_z, p.yaw, pitch))
         })
         .collect();
     progress.set_length(cameras.len() as u64);

@@ -24,9 +24,13 @@ pub struct CaptureArgs {
     /// Scene name inside a dataset config.
     #[arg(long)]
     pub name: Option<String>,
-    /// Number of frames.
-    #[arg(long, default_value_t = 200)]
+    /// Downward frames of the scan (the look-up frames come on top).
+    #[arg(long, default_value_t = 240)]
     pub frames: usize,
+    /// Every this many poses the head also looks up at +30 degrees (ceiling, tops of walls);
+    /// 0 = never.
+    #[arg(long, default_value_t = 3)]
+    pub look_up_every: usize,
     /// Noise preset: none, realsense, realsense_bad_pose.
     #[arg(long, default_value = "realsense")]
     pub noise: String,
@@ -62,6 +66,7 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
     let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
     let mut config = CaptureConfig {
         frames: args.frames,
+        look_up_every: args.look_up_every,
         width: args.width,
         height: args.height,
         noise: NoiseConfig::preset(&args.noise)?.with_seed(args.seed),
@@ -70,7 +75,7 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
     config.scan.seed = args.seed;
     let objects = scene.objects.iter().map(ObjectEntry::from).collect();
     let scene = Arc::new(scene);
-    let pb = bar(args.frames as u64, "render");
+    let pb = bar(config.total_frames() as u64, "render");
     let frames = capture(scene, &physics, &config, &pb)?;
     pb.finish();
     let manifest = Manifest {

@@ -14,7 +14,7 @@ use usanet::map::{InMemoryData, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::plan::GroundTruthField;
 use usanet::scene::{Scene, load_scene};
-use usanet::sensor::{Intrinsics, NoiseConfig, OccupancyConfig};
+use usanet::sensor::{CaptureConfig, NoiseConfig, OccupancyConfig};
 
 /// Which text encoder the map was trained with.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -53,7 +53,7 @@ pub fn map_scene(
 }
 
 /// The baseline's point-cloud occupancy grid: a fresh scan of `scene` (the capture `usanet
-/// train` makes: 120+ frames, 160x120, pitch -20 deg) with `noise`.
+/// train` makes: [`CaptureConfig::default`]) with `noise`.
 pub fn capture_baseline_grid(
     scene: &Scene,
     source: &Path,
@@ -61,13 +61,15 @@ pub fn capture_baseline_grid(
     occupancy: &OccupancyConfig,
 ) -> anyhow::Result<OccupancyGrid> {
     let t = Instant::now();
+    let config = CaptureConfig {
+        noise: *noise,
+        ..CaptureConfig::default()
+    };
     let data = InMemoryData::capture(
         Arc::new(scene.clone()),
         source.display().to_string(),
-        noise,
-        Intrinsics::d435(160, 120),
-        120,
-        (-20.0f32).to_radians(),
+        &config,
+        &indicatif::ProgressBar::hidden(),
     )?;
     let physics = PhysicsScene::new(scene, RobotConfig::default())?;
     let (lo, hi) = physics.bounds();

@@ -14,7 +14,7 @@ use usanet::map::{
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, load_scene};
-use usanet::sensor::{DATASET_MANIFEST, Intrinsics, NoiseConfig};
+use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, NoiseConfig};
 
 /// Which text encoder embeds the object labels.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -59,8 +59,8 @@ pub struct CaptureArgs {
     /// Noise preset of the simulated capture: none, realsense, realsense_bad_pose.
     #[arg(long, default_value = "realsense")]
     noise: String,
-    /// Minimum number of frames of the scan.
-    #[arg(long, default_value_t = 120)]
+    /// Downward frames of the scan (the look-up frames come on top).
+    #[arg(long, default_value_t = 240)]
     frames: usize,
     /// Render resolution, WIDTHxHEIGHT.
     #[arg(long, default_value = "160x120")]
@@ -68,6 +68,10 @@ pub struct CaptureArgs {
     /// Camera pitch, degrees (negative looks down).
     #[arg(long, default_value_t = -20.0)]
     pitch_deg: f32,
+    /// Every this many poses the head also looks up at +30 degrees (ceiling, tops of walls);
+    /// 0 = never.
+    #[arg(long, default_value_t = 3)]
+    look_up_every: usize,
     /// Scene name inside a multi-scene dataset config.
     #[arg(long)]
     name: Option<String>,
@@ -103,15 +107,21 @@ fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
                 args.resolution
             )
         })?;
-    let noise = NoiseConfig::preset(&args.noise)?;
+    let config = CaptureConfig {
+        frames: args.frames,
+        width: w,
+        height: h,
+        pitch_deg: args.pitch_deg,
+        look_up_every: args.look_up_every,
+        noise: NoiseConfig::preset(&args.noise)?,
+        ..CaptureConfig::default()
+    };
     let t = Instant::now();
     let data = InMemoryData::capture(
         Arc::new(scene),
         scene_path.display().to_string(),
-        &noise,
-        Intrinsics::d435(w, h),
-        args.frames,
-        args.pitch_deg.to_radians(),
+        &config,
+        &indicatif::ProgressBar::hidden(),
     )?;
     eprintln!(
         "captured {} frames in {:.1} s",
