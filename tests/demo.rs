@@ -130,11 +130,12 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     let scene = r.scene.as_ref().unwrap();
     assert!(scene.labels.contains(&"refrigerator".to_string()));
     let cap = r.capture.as_ref().unwrap();
-    assert_eq!(cap.frames, 6);
+    // 6 downward frames and the look-up frames of poses 0 and 3.
+    assert_eq!(cap.frames, 8);
     assert!(!cap.cached);
     // At most every pixel is valid.
     assert!(
-        cap.points > 0 && cap.points <= 6 * 32 * 24,
+        cap.points > 0 && cap.points <= 8 * 32 * 24,
         "{}",
         cap.points
     );

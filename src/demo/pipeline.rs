@@ -211,9 +211,13 @@ fn capture_stage(
             (dir, true)
         }
         None => {
-            let frames =
-                crate::sensor::capture(s.scene.clone(), &s.physics, c, ctx.as_bar(c.total_frames() as u64))
-                    .map_err(|e| e.to_string())?;
+            let frames = crate::sensor::capture(
+                s.scene.clone(),
+                &s.physics,
+                c,
+                ctx.as_bar(c.total_frames() as u64),
+            )
+            .map_err(|e| e.to_string())?;
             let manifest = Manifest {
                 version: DATASET_VERSION,
                 scene: s.path.display().to_string(),

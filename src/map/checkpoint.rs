@@ -42,6 +42,10 @@ pub struct CheckpointMeta {
     pub objects: Vec<StoredObject>,
     /// Last loss seen.
     pub last_loss: Option<f32>,
+    /// The noise and density the `estimated` bias correction measured on the training data
+    /// (absent in checkpoints from before the measurement, which used the fixed estimate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_estimate: Option<crate::sensor::SurfaceCloudBias>,
 }
 
 impl CheckpointMeta {

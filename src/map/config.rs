@@ -141,6 +141,23 @@ impl EncodingConfig {
     }
 }
 
+/// What an object's semantic target embedding is made from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SemanticTarget {
+    /// The class label ("floor").
+    Label,
+    /// The description when the object has one ("the grey tile floor of the kitchen"), else
+    /// the label.
+    Description,
+    /// The normalised sum of the unit embeddings of the label and the description (the label
+    /// alone without a description): a point answers both its class name and its
+    /// description. With the description alone MiniLM puts "the grey tile floor of the
+    /// kitchen" nearer to "kitchen counter" than to "floor" [default].
+    #[default]
+    LabelAndDescription,
+}
+
 /// Which points the SDF targets are measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -163,8 +180,11 @@ pub enum BiasCorrection {
         /// Metres added.
         correction_m: f32,
     },
-    /// Add [`SdfBias::correction_m`](crate::sensor::SdfBias::correction_m) of the data's noise
-    /// model at each target distance (no correction when the data has no noise model).
+    /// Add the expected error of a nearest-point distance on a noisy surface cloud
+    /// ([`SurfaceCloudBias`](crate::sensor::SurfaceCloudBias)), with the point scatter of the
+    /// data's noise model at the data's median depth and the surface density measured on the
+    /// target clouds (stored in the checkpoint as `bias_estimate`), looked up at the observed
+    /// distance. No correction when the data has no noise model.
     #[default]
     Estimated,
 }
@@ -185,6 +205,8 @@ pub struct MapConfig {
     pub layers: usize,
     /// Embedding dimension; must equal the text encoder's [384 = MiniLM].
     pub embedding_dim: usize,
+    /// What each object's semantic target is embedded from [label and description].
+    pub semantic_target: SemanticTarget,
     /// Weight of the SDF mean squared error [1].
     pub sdf_weight: f32,
     /// Weight of the contrastive semantic loss [1].
@@ -218,8 +240,11 @@ pub struct MapConfig {
     pub points_per_frame: usize,
     /// Source of the SDF targets [batch].
     pub sdf_target: SdfTargetSource,
-    /// Adam learning rate [3e-3].
+    /// Adam learning rate at the first step [3e-3].
     pub learning_rate: f64,
+    /// The learning rate decays exponentially to `learning_rate * final_lr_fraction` at step
+    /// `steps` (and stays there beyond); 1 = constant (the USA-Net implementation) [0.1].
+    pub final_lr_fraction: f64,
     /// Training steps [3000].
     pub steps: usize,
     /// Write a checkpoint every this many steps (0 = only at the end) [500].
@@ -237,6 +262,7 @@ impl Default for MapConfig {
             hidden_width: 128,
             layers: 3,
             embedding_dim: 384,
+            semantic_target: SemanticTarget::LabelAndDescription,
             sdf_weight: 1.0,
             semantic_weight: 1.0,
             temperature: 0.1,
@@ -251,6 +277,7 @@ impl Default for MapConfig {
             points_per_frame: 4096,
             sdf_target: SdfTargetSource::Batch,
             learning_rate: 3e-3,
+            final_lr_fraction: 0.1,
             steps: 3000,
             checkpoint_every: 500,
             seed: 0,
@@ -261,13 +288,15 @@ impl Default for MapConfig {
 
 impl MapConfig {
     /// The USA-Net implementation's network: NeRF positional encoding (6 frequencies), 4
-    /// linear layers of 256, Adam 3e-4 (the JAX anchor's network); other fields default.
+    /// linear layers of 256, constant Adam 3e-4 (the JAX anchor's network); other fields
+    /// default.
     pub fn usa_net() -> Self {
         Self {
             encoding: EncodingConfig::Positional { frequencies: 6 },
             hidden_width: 256,
             layers: 4,
             learning_rate: 3e-4,
+            final_lr_fraction: 1.0,
             ..Self::default()
         }
     }
@@ -365,6 +394,15 @@ impl MapConfig {
                 format!("must be finite and > 0, found {}", self.learning_rate),
             ));
         }
+        if !(self.final_lr_fraction.is_finite()
+            && self.final_lr_fraction > 0.0
+            && self.final_lr_fraction <= 1.0)
+        {
+            return Err(MapError::config(
+                "final_lr_fraction",
+                format!("must be in (0, 1], found {}", self.final_lr_fraction),
+            ));
+        }
         if let BiasCorrection::Constant { correction_m } = self.bias_correction
             && !correction_m.is_finite()
         {
@@ -374,6 +412,13 @@ impl MapConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The learning rate of step `step` (0-based): [`MapConfig::learning_rate`] decayed
+    /// exponentially to `learning_rate * final_lr_fraction` at step `steps`.
+    pub fn learning_rate_at(&self, step: u64) -> f64 {
+        let t = (step as f64 / self.steps.max(1) as f64).min(1.0);
+        self.learning_rate * self.final_lr_fraction.powf(t)
     }
 
     /// The network's output width: one SDF value plus the embedding.
@@ -394,6 +439,13 @@ mod tests {
         assert_eq!(MapConfig::usa_net().encoding.width(), 39);
         let j = serde_json::to_string(&c).unwrap();
         assert_eq!(serde_json::from_str::<MapConfig>(&j).unwrap(), c);
+        assert_eq!(c.learning_rate_at(0), 3e-3);
+        assert!((c.learning_rate_at(c.steps as u64) - 3e-4).abs() < 1e-12);
+        assert!((c.learning_rate_at(c.steps as u64 / 2) - 3e-3 * 0.1f64.sqrt()).abs() < 1e-12);
+        assert_eq!(
+            c.learning_rate_at(10 * c.steps as u64),
+            c.learning_rate_at(c.steps as u64)
+        );
         let bad = MapConfig {
             layers: 1,
             ..MapConfig::default()

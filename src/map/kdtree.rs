@@ -58,7 +58,7 @@ impl KdTree {
             return None;
         }
         let mut best = (u32::MAX, f32::INFINITY);
-        self.search(0, query, &mut best);
+        self.search(0, query, [0.0; 3], 0.0, &mut best);
         Some((self.index[best.0 as usize] as usize, best.1.sqrt()))
     }
 
@@ -90,7 +90,17 @@ impl KdTree {
         c
     }
 
-    fn search(&self, node: usize, q: Vec3, best: &mut (u32, f32)) {
+    /// Visits `node`, whose region lies `offset[axis]` away from `q` along each axis (0 where
+    /// `q` is inside the slab), i.e. at squared distance `dist2 = |offset|^2`: the far child
+    /// is pruned against the full box distance, not only the split plane's.
+    fn search(
+        &self,
+        node: usize,
+        q: Vec3,
+        mut offset: [f32; 3],
+        dist2: f32,
+        best: &mut (u32, f32),
+    ) {
         let n = self.nodes[node];
         if n.axis == 3 {
             for i in n.start..n.end {
@@ -101,15 +111,19 @@ impl KdTree {
             }
             return;
         }
-        let diff = q[n.axis as usize] - n.split;
+        let axis = n.axis as usize;
+        let diff = q[axis] - n.split;
         let (near, far) = if diff < 0.0 {
             (n.left, n.right)
         } else {
             (n.right, n.left)
         };
-        self.search(near as usize, q, best);
-        if diff * diff < best.1 {
-            self.search(far as usize, q, best);
+        self.search(near as usize, q, offset, dist2, best);
+        let old = offset[axis];
+        let far_dist2 = dist2 - old * old + diff * diff;
+        if far_dist2 < best.1 {
+            offset[axis] = diff;
+            self.search(far as usize, q, offset, far_dist2, best);
         }
     }
 }
@@ -207,7 +221,10 @@ mod tests {
         for _ in 0..50 {
             let q = Vec3::new(rng.random(), rng.random(), rng.random());
             let r = rng.random_range(0.0..0.3);
-            let want = pts.iter().filter(|p| p.distance_squared(q) <= r * r).count();
+            let want = pts
+                .iter()
+                .filter(|p| p.distance_squared(q) <= r * r)
+                .count();
             assert_eq!(t.count_within(q, r), want);
         }
     }

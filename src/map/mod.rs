@@ -25,6 +25,7 @@ mod hash_grid;
 mod kdtree;
 mod loss;
 mod model;
+mod semantic_targets;
 mod targets;
 mod trained;
 mod trainer;
@@ -33,7 +34,9 @@ pub use self::bias::BiasTable;
 pub use self::checkpoint::{
     CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, StoredObject,
 };
-pub use self::config::{BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource};
+pub use self::config::{
+    BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource, SemanticTarget,
+};
 pub use self::data::{InMemoryData, ObjectInfo, PreparedFrame, TrainingData};
 pub use self::encoding::{encode_positional, encode_positional_tensor};
 pub use self::error::MapError;
@@ -45,6 +48,7 @@ pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
 pub use self::model::FieldNet;
+pub use self::semantic_targets::target_embeddings;
 pub use self::targets::{Batch, sample_batch};
 pub use self::trained::TrainedMap;
 pub use self::trainer::{MapDevice, StepStats, StepTimings, Trainer};

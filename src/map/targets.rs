@@ -57,11 +57,18 @@ pub(crate) struct Samples {
 pub(crate) fn sample_points(data: &dyn TrainingData, config: &MapConfig, step: u64) -> Samples {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(step);
-    let n_frames = data.frame_count();
-    let frames: Vec<usize> = (0..config.frames_per_batch)
-        .map(|_| rng.random_range(0..n_frames))
+    // Frames are drawn among those with a valid pixel (a look-up frame into a scene without
+    // a ceiling has none), so every batch has samples.
+    let valid: Vec<usize> = (0..data.frame_count())
         .filter(|&f| !data.frame(f).points.is_empty())
         .collect();
+    let frames: Vec<usize> = if valid.is_empty() {
+        Vec::new()
+    } else {
+        (0..config.frames_per_batch)
+            .map(|_| valid[rng.random_range(0..valid.len())])
+            .collect()
+    };
     let mut points = Vec::with_capacity(config.samples_per_batch);
     let mut behind = Vec::with_capacity(config.samples_per_batch);
     if !frames.is_empty() {

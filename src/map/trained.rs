@@ -62,7 +62,10 @@ impl TrainedMap {
                 path: path.clone(),
                 message: format!("{e:?}"),
             })?;
-        let bias = super::trainer::bias_table(&meta.config, meta.noise.as_ref())?;
+        let bias = match &meta.bias_estimate {
+            Some(estimate) => BiasTable::from_surface_cloud(estimate)?,
+            None => super::trainer::bias_table(&meta.config, meta.noise.as_ref())?,
+        };
         Ok(Self {
             config: meta.config.clone(),
             model,

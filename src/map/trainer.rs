@@ -14,7 +14,9 @@ use crate::embed::Embedder;
 use crate::math::Vec3;
 use crate::sensor::SdfBias;
 
+use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
+use super::semantic_targets::target_embeddings;
 use super::targets::{batch_targets, frame_cloud, sample_points};
 use super::{
     BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
@@ -22,10 +24,13 @@ use super::{
     sdf_softmax_weights,
 };
 
-/// Surface density assumed by the estimated bias correction, points per m^2 of surface.
+/// Surface density the estimated bias correction of old checkpoints (without a measured
+/// [`CheckpointMeta::bias_estimate`]) assumed, points per m^2 of surface.
 const BIAS_POINTS_PER_M2: f64 = 2000.0;
-/// Typical observation depth assumed by the estimated bias correction, metres.
+/// Typical observation depth old checkpoints' estimated bias correction assumed, metres.
 const BIAS_TYPICAL_DEPTH_M: f64 = 2.0;
+/// Batch clouds the density of batch targets is measured on.
+const BIAS_BATCH_CLOUDS: u64 = 4;
 
 /// Wall time spent in each part of the steps so far (seconds, summed over steps).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
@@ -114,6 +119,8 @@ pub struct Trainer {
     target_text: Vec<u32>,
     id_to_object: HashMap<u32, u32>,
     bias: BiasTable,
+    /// What the `estimated` correction measured on the data (stored in checkpoints).
+    bias_estimate: Option<crate::sensor::SurfaceCloudBias>,
     global: Option<(KdTree, Vec<u32>)>,
     /// Per frame: its strided surface points and their object indices (computed once).
     clouds: Vec<(Vec<Vec3>, Vec<u32>)>,
@@ -192,21 +199,13 @@ impl Trainer {
             });
         }
         let objects = data.objects();
-        let texts: Vec<&str> = objects.iter().map(|o| o.text()).collect();
-        let mut distinct: Vec<&str> = Vec::new();
-        let mut target_text: Vec<u32> = texts
+        let (vectors, mut target_text) =
+            target_embeddings(objects, config.semantic_target, embedder)?;
+        target_text.push(vectors.len() as u32);
+        let mut embeddings: Vec<f32> = target_text[..objects.len()]
             .iter()
-            .map(|t| {
-                let i = distinct.iter().position(|d| d == t).unwrap_or_else(|| {
-                    distinct.push(t);
-                    distinct.len() - 1
-                });
-                i as u32
-            })
+            .flat_map(|&t| vectors[t as usize].iter().copied())
             .collect();
-        target_text.push(distinct.len() as u32);
-        let vectors = embedder.embed_batch(&texts)?;
-        let mut embeddings: Vec<f32> = vectors.into_iter().flatten().collect();
         embeddings.extend(std::iter::repeat_n(0.0, config.embedding_dim));
         let id_to_object = objects
             .iter()
@@ -227,6 +226,7 @@ impl Trainer {
             target_text,
             id_to_object,
             bias,
+            bias_estimate: None,
             global: None,
             clouds: Vec::new(),
             timings: StepTimings::default(),
@@ -250,10 +250,24 @@ impl Trainer {
             .into_par_iter()
             .map(|f| frame_cloud(data, &[f], t.config.points_per_frame, &lookup))
             .collect();
+        let mut clouds: Vec<Vec<Vec3>> = Vec::new();
         if t.config.sdf_target == SdfTargetSource::Global {
             let cloud: Vec<Vec3> = t.clouds.iter().flat_map(|c| c.0.clone()).collect();
             let objs: Vec<u32> = t.clouds.iter().flat_map(|c| c.1.clone()).collect();
             t.global = Some((KdTree::new(&cloud), objs));
+            clouds.push(cloud);
+        } else {
+            for step in 0..BIAS_BATCH_CLOUDS {
+                let frames = sample_points(data, &t.config, step).frames;
+                clouds.push(frames.iter().flat_map(|&f| t.clouds[f].0.clone()).collect());
+            }
+        }
+        if let (BiasCorrection::Estimated, Some(noise)) = (&t.config.bias_correction, data.noise())
+        {
+            let refs: Vec<&[Vec3]> = clouds.iter().map(Vec::as_slice).collect();
+            let estimate = measure_surface_bias(noise, data, &refs)?;
+            t.bias = BiasTable::from_surface_cloud(&estimate)?;
+            t.bias_estimate = Some(estimate);
         }
         Ok(t)
     }
@@ -415,7 +429,7 @@ impl Trainer {
         };
         let grads = GradientsParams::from_grads(loss.total.backward(), &self.model);
         let t4 = Instant::now();
-        let lr = self.config.learning_rate;
+        let lr = self.config.learning_rate_at(self.step);
         self.model = self.optim.step(lr, self.model.clone(), grads);
         let t5 = Instant::now();
         let tm = &mut self.timings;
@@ -515,6 +529,7 @@ impl Trainer {
             noise: self.noise,
             objects: self.meta_objects.clone(),
             last_loss: self.last_loss,
+            bias_estimate: self.bias_estimate,
         };
         write_atomically(dir, |tmp| {
             let w = tmp.join(CHECKPOINT_WEIGHTS);

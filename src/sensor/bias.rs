@@ -138,6 +138,132 @@ pub fn monte_carlo_nearest_distance(
     (mean, (var / m).sqrt())
 }
 
+/// `E[u^2 ; a < u < b]` for `u ~ N(mu, sigma^2)`, `sigma > 0`.
+fn truncated_second_moment(mu: f64, sigma: f64, a: f64, b: f64) -> f64 {
+    let (alpha, beta) = ((a - mu) / sigma, (b - mu) / sigma);
+    let mass = normal_sf(alpha) - normal_sf(beta);
+    (mu * mu + sigma * sigma) * mass + sigma * (mu + a) * normal_pdf(alpha)
+        - sigma * (mu + b) * normal_pdf(beta)
+}
+
+/// `pi E[(r^2 - u^2)_+]`, `u ~ N(distance_m, sigma_m^2)`: the expected area of the surface
+/// whose points (scattered along the normal by `u`) lie within `r` of a query `distance_m`
+/// above it, square metres.
+fn covered_area(sigma_m: f64, distance_m: f64, r: f64) -> f64 {
+    let a = if sigma_m == 0.0 {
+        r * r - distance_m * distance_m
+    } else {
+        let inside = normal_sf((-r - distance_m) / sigma_m) - normal_sf((r - distance_m) / sigma_m);
+        r * r * inside - truncated_second_moment(distance_m, sigma_m, -r, r)
+    };
+    std::f64::consts::PI * a.max(0.0)
+}
+
+/// The surface density (points per square metre) of a cloud whose points have on average
+/// `mean_neighbours` other points within `radius_m`, each point scattered along the normal by
+/// `N(0, sigma_m^2)` (so two points differ by `N(0, 2 sigma_m^2)`).
+pub fn surface_density_from_neighbours(mean_neighbours: f64, radius_m: f64, sigma_m: f64) -> f64 {
+    mean_neighbours / covered_area(sigma_m * std::f64::consts::SQRT_2, 0.0, radius_m).max(1e-12)
+}
+
+/// Expected nearest distance (metres) from a query point `distance_m` above a surface to a
+/// cloud sampled from it: points scattered over the surface as a Poisson process of
+/// `points_per_m2` per square metre, each displaced along the normal by `N(0, sigma_m^2)`.
+///
+/// Unlike [`expected_nearest_distance`] (a fixed number of points at one location) this counts
+/// every point that could be nearest, at any lateral offset: a point at lateral offset `rho`
+/// and normal position `u` is within `r` when `rho^2 + u^2 <= r^2`, so
+/// `P(min > r) = exp(-points_per_m2 * pi * E[(r^2 - u^2)_+])`, `u ~ N(distance_m, sigma_m^2)`
+/// (closed form), and `E[min] = integral_0^inf P(min > r) dr` (Simpson). The result is below
+/// `distance_m` when noise dominates and above it when the cloud is sparse.
+///
+/// # Errors
+/// [`SensorError::InvalidParameter`] for a negative or non-finite value or a zero density.
+pub fn plane_nearest_distance(
+    sigma_m: f64,
+    distance_m: f64,
+    points_per_m2: f64,
+) -> Result<f64, SensorError> {
+    for (name, v) in [("sigma_m", sigma_m), ("distance_m", distance_m)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SensorError::invalid(name, v, "a finite value >= 0"));
+        }
+    }
+    if !(points_per_m2.is_finite() && points_per_m2 > 0.0) {
+        return Err(SensorError::invalid(
+            "points_per_m2",
+            points_per_m2,
+            "a finite density > 0",
+        ));
+    }
+    let rate = points_per_m2 * std::f64::consts::PI;
+    let survival = |r: f64| (-points_per_m2 * covered_area(sigma_m, distance_m, r)).exp();
+    // Beyond `hi` the survival is below e^-40: the covered area there exceeds 40 / rate.
+    let hi = (40.0 / rate + distance_m * distance_m + sigma_m * sigma_m).sqrt() + 8.0 * sigma_m;
+    let steps = 8000usize;
+    let h = hi / steps as f64;
+    let mut sum = survival(0.0) + survival(hi);
+    for i in 1..steps {
+        let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+        sum += w * survival(i as f64 * h);
+    }
+    Ok(sum * h / 3.0)
+}
+
+/// Monte Carlo estimate of [`plane_nearest_distance`]: `trials` clouds on a disc around the
+/// query's foot (radius large enough to hold every candidate), mean nearest distance and its
+/// standard error.
+pub fn monte_carlo_plane_nearest_distance(
+    sigma_m: f64,
+    distance_m: f64,
+    points_per_m2: f64,
+    trials: u32,
+    seed: u64,
+) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let radius = distance_m + 8.0 * sigma_m + 4.0 / (points_per_m2 * std::f64::consts::PI).sqrt();
+    let mean_count = points_per_m2 * std::f64::consts::PI * radius * radius;
+    let poisson = rand_distr::Poisson::new(mean_count).ok();
+    let mut samples = Vec::with_capacity(trials as usize);
+    for _ in 0..trials {
+        let count = poisson.map_or(0, |p| rng.sample(p) as u64);
+        let mut best = f64::INFINITY;
+        for _ in 0..count {
+            let rho = radius * rng.random::<f64>().sqrt();
+            let u: f64 = distance_m + sigma_m * rng.sample::<f64, _>(StandardNormal);
+            best = best.min((rho * rho + u * u).sqrt());
+        }
+        samples.push(best.min(radius));
+    }
+    let m = samples.len().max(1) as f64;
+    let mean = samples.iter().sum::<f64>() / m;
+    let var = samples.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (m - 1.0).max(1.0);
+    (mean, (var / m).sqrt())
+}
+
+/// The SDF bias of a noisy surface cloud under [`plane_nearest_distance`]'s model: what the
+/// map trainer's `estimated` correction uses, with the noise and density measured on its data.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceCloudBias {
+    /// Point scatter along the surface normal, metres.
+    pub sigma_m: f64,
+    /// Points per square metre of surface.
+    pub points_per_m2: f64,
+}
+
+impl SurfaceCloudBias {
+    /// The expected error of a nearest-point distance whose true value is `distance_m`, as the
+    /// correction to add (positive when noise makes distances short, negative when a sparse
+    /// cloud makes them long).
+    ///
+    /// # Errors
+    /// As [`plane_nearest_distance`].
+    pub fn correction_m(&self, distance_m: f64) -> Result<f64, SensorError> {
+        Ok(distance_m - plane_nearest_distance(self.sigma_m, distance_m, self.points_per_m2)?)
+    }
+}
+
 /// An SDF-bias estimate for one noise level and point density.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SdfBias {
@@ -263,6 +389,46 @@ mod tests {
         assert!((0.033..0.040).contains(&last), "{last}");
         assert!(expected_nearest_distance(0.0, 1.0, 1).is_err());
         assert!(expected_nearest_distance(0.01, 1.0, 0).is_err());
+    }
+
+    #[test]
+    fn plane_model_matches_monte_carlo() {
+        for (sigma, d, density, trials) in [
+            (0.04, 0.5, 4000.0, 400u32),
+            (0.04, 0.05, 4000.0, 2000),
+            (0.02, 1.0, 500.0, 400),
+            (0.0, 0.3, 200.0, 3000),
+        ] {
+            let model = plane_nearest_distance(sigma, d, density).unwrap();
+            let (mc, se) = monte_carlo_plane_nearest_distance(sigma, d, density, trials, 7);
+            assert!(
+                (model - mc).abs() < 4.0 * se + 1e-4,
+                "sigma {sigma} d {d} density {density}: model {model} vs MC {mc} +- {se}"
+            );
+        }
+        // A noise-free sparse cloud overestimates; a dense noisy one underestimates, more
+        // with more points.
+        assert!(plane_nearest_distance(0.0, 0.3, 200.0).unwrap() > 0.3);
+        let thin = SurfaceCloudBias {
+            sigma_m: 0.04,
+            points_per_m2: 1000.0,
+        };
+        let dense = SurfaceCloudBias {
+            sigma_m: 0.04,
+            points_per_m2: 8000.0,
+        };
+        let (a, b) = (
+            thin.correction_m(0.5).unwrap(),
+            dense.correction_m(0.5).unwrap(),
+        );
+        assert!(a > 0.0 && b > a, "{a} {b}");
+        assert!(plane_nearest_distance(0.01, 1.0, 0.0).is_err());
+        // Neighbour counts of a noise-free cloud: count / (pi r^2).
+        let d = surface_density_from_neighbours(100.0, 0.1, 0.0);
+        assert!((d - 100.0 / (std::f64::consts::PI * 0.01)).abs() < 1e-6);
+        // Noise moves neighbours out of the ball: the same count means a denser surface.
+        assert!(surface_density_from_neighbours(100.0, 0.1, 0.04) > d);
+        assert!(plane_nearest_distance(-0.01, 1.0, 10.0).is_err());
     }
 
     #[test]

@@ -102,7 +102,8 @@ fn train_reads_a_captured_dataset() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
-        stderr.contains("read 4 frames from the dataset"),
+        // 4 downward frames and the look-up frames of poses 0 and 3.
+        stderr.contains("read 6 frames from the dataset"),
         "{stderr}"
     );
     let meta: serde_json::Value =

@@ -13,8 +13,10 @@ use usanet::math::Vec3;
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, Scene};
 
+mod bias;
 mod determinism;
 mod gradient;
+mod semantics;
 
 fn scalar(t: Tensor<1>) -> f64 {
     f64::from(t.into_data().try_into_vec_as::<f32>().unwrap()[0])

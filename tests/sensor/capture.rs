@@ -25,6 +25,7 @@ fn captured(
     let config = CaptureConfig {
         frames,
         noise,
+        look_up_every: 0,
         ..CaptureConfig::default()
     };
     let pb = indicatif::ProgressBar::hidden();
@@ -351,4 +352,87 @@ fn dataset_becomes_training_data_on_the_true_surfaces() {
     // A folder that is not a dataset names the file it lacks.
     let err = usanet::map::InMemoryData::from_dataset(dir.path()).unwrap_err();
     assert!(err.to_string().contains("manifest.json"), "{err}");
+}
+
+#[test]
+fn look_up_frames_see_the_ceiling_that_the_downward_view_misses() {
+    let scene = Arc::new(crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(8.1, 4.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(8.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 4.0, 0.0), Vec3::new(8.1, 4.1, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.5)),
+        ("wall", Vec3::new(8.0, 0.0, 0.0), Vec3::new(8.1, 4.0, 2.5)),
+        (
+            "ceiling",
+            Vec3::new(-0.1, -0.1, 2.5),
+            Vec3::new(8.1, 4.1, 2.6),
+        ),
+    ]));
+    let ceiling = scene
+        .objects
+        .iter()
+        .find(|o| o.label == "ceiling")
+        .unwrap()
+        .instance_id;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
+    let config = CaptureConfig {
+        frames: 7,
+        width: 64,
+        height: 48,
+        noise: NoiseConfig::none(),
+        ..CaptureConfig::default()
+    };
+    assert_eq!((config.look_up_every, config.total_frames()), (3, 10));
+    let pb = indicatif::ProgressBar::hidden();
+    let frames = capture(scene.clone(), &physics, &config, &pb).unwrap();
+    assert_eq!(frames.len(), 10);
+    let ceiling_share = |f: &CapturedFrame| {
+        f.frame
+            .instance_id
+            .iter()
+            .filter(|&&i| i == ceiling)
+            .count() as f32
+            / f.frame.instance_id.len() as f32
+    };
+    // Poses 0, 3 and 6 are followed by their look-up frame: same position, tilted up.
+    // (A look-up frame facing a near wall may see none; on average they see plenty.)
+    let up = [1usize, 5, 9];
+    let mut up_share = 0.0;
+    for (i, f) in frames.iter().enumerate() {
+        let share = ceiling_share(f);
+        let forward_z = f.world_from_camera_true.matrix3.x_axis.z;
+        if up.contains(&i) {
+            assert_eq!(
+                f.world_from_camera_true.translation,
+                frames[i - 1].world_from_camera_true.translation
+            );
+            assert!((forward_z - 30f32.to_radians().sin()).abs() < 1e-4);
+            up_share += share / up.len() as f32;
+        } else {
+            assert!((forward_z + 20f32.to_radians().sin()).abs() < 1e-4);
+            assert!(share < 0.01, "downward frame {i}: ceiling share {share}");
+        }
+    }
+    assert!(
+        up_share > 0.15,
+        "look-up frames: mean ceiling share {up_share}"
+    );
+    let never = CaptureConfig {
+        look_up_every: 0,
+        ..config.clone()
+    };
+    assert_eq!(
+        capture(scene.clone(), &physics, &never, &pb).unwrap().len(),
+        7
+    );
+    let bad = CaptureConfig {
+        look_up_pitch_deg: f32::NAN,
+        ..config
+    };
+    let err = capture(scene, &physics, &bad, &pb).unwrap_err();
+    assert!(err.to_string().contains("look_up_pitch_deg"), "{err}");
 }
