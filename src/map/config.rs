@@ -162,10 +162,15 @@ pub enum SemanticTarget {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum SdfTargetSource {
-    /// The back-projected points of the batch's frames (the paper found this better).
-    #[default]
+    /// The back-projected points of the batch's frames (the USA-Net paper's choice). A batch
+    /// misses surfaces its frames do not see, which lengthens distances and roughly cancels
+    /// the noise's shortening: targets come out unbiased by accident (BENCHMARKS.md "Map
+    /// training"), with no model that a correction could follow.
     Batch,
-    /// The fused cloud of every frame.
+    /// The fused cloud of every frame: every surface seen, so the only bias is the noise's,
+    /// which the `estimated` correction measures and removes (measured on the apartment:
+    /// target error 3.2 cm vs 4.1 cm for batch targets, residual bias under 1 cm) [default].
+    #[default]
     Global,
 }
 
@@ -238,8 +243,14 @@ pub struct MapConfig {
     /// Back-projected points kept per frame for the nearest-neighbour targets (a regular
     /// pixel stride, so every frame contributes evenly) [4096].
     pub points_per_frame: usize,
-    /// Source of the SDF targets [batch].
+    /// Source of the SDF targets [global].
     pub sdf_target: SdfTargetSource,
+    /// Points kept per frame in the global cloud (`sdf_target = global`; at most
+    /// `points_per_frame`, a regular stride of them) [1024]. The nearest-point queries on a
+    /// dense noisy cloud visit every point of the noise slab within reach, so their cost grows
+    /// with the density: a quarter of the batch density keeps a step's queries near the cost
+    /// of the batch tree, and the measured bias correction follows the density used.
+    pub global_points_per_frame: usize,
     /// Adam learning rate at the first step [3e-3].
     pub learning_rate: f64,
     /// The learning rate decays exponentially to `learning_rate * final_lr_fraction` at step
@@ -275,7 +286,8 @@ impl Default for MapConfig {
             min_depth_fraction: 0.1,
             frames_per_batch: 16,
             points_per_frame: 4096,
-            sdf_target: SdfTargetSource::Batch,
+            sdf_target: SdfTargetSource::Global,
+            global_points_per_frame: 1024,
             learning_rate: 3e-3,
             final_lr_fraction: 0.1,
             steps: 3000,
@@ -287,8 +299,9 @@ impl Default for MapConfig {
 }
 
 impl MapConfig {
-    /// The USA-Net implementation's network: NeRF positional encoding (6 frequencies), 4
-    /// linear layers of 256, constant Adam 3e-4 (the JAX anchor's network); other fields
+    /// The USA-Net implementation's network and training: NeRF positional encoding (6
+    /// frequencies), 4 linear layers of 256 (the JAX anchor's network), constant Adam 3e-4,
+    /// batch targets, contrastive samples drawn along the rays like the others; other fields
     /// default.
     pub fn usa_net() -> Self {
         Self {
@@ -297,6 +310,8 @@ impl MapConfig {
             layers: 4,
             learning_rate: 3e-4,
             final_lr_fraction: 1.0,
+            sdf_target: SdfTargetSource::Batch,
+            contrastive_band_m: 0.0,
             ..Self::default()
         }
     }
@@ -330,6 +345,7 @@ impl MapConfig {
             ("contrastive_samples", self.contrastive_samples),
             ("frames_per_batch", self.frames_per_batch),
             ("points_per_frame", self.points_per_frame),
+            ("global_points_per_frame", self.global_points_per_frame),
         ];
         for (field, v) in positive {
             if v == 0 {

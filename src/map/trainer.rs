@@ -252,8 +252,20 @@ impl Trainer {
             .collect();
         let mut clouds: Vec<Vec<Vec3>> = Vec::new();
         if t.config.sdf_target == SdfTargetSource::Global {
-            let cloud: Vec<Vec3> = t.clouds.iter().flat_map(|c| c.0.clone()).collect();
-            let objs: Vec<u32> = t.clouds.iter().flat_map(|c| c.1.clone()).collect();
+            let keep = |c: &(Vec<Vec3>, Vec<u32>)| {
+                let stride = c.0.len().div_ceil(t.config.global_points_per_frame).max(1);
+                (0..c.0.len()).step_by(stride)
+            };
+            let cloud: Vec<Vec3> = t
+                .clouds
+                .iter()
+                .flat_map(|c| keep(c).map(|i| c.0[i]))
+                .collect();
+            let objs: Vec<u32> = t
+                .clouds
+                .iter()
+                .flat_map(|c| keep(c).map(|i| c.1[i]))
+                .collect();
             t.global = Some((KdTree::new(&cloud), objs));
             clouds.push(cloud);
         } else {

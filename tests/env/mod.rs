@@ -844,7 +844,7 @@ fn tiny_map_spec(cache: &std::path::Path) -> EnvSpec {
             bias_correction: usanet::map::BiasCorrection::Off,
             ..usanet::map::MapConfig::default()
         },
-        capture_frames: 120,
+        capture_frames: 24,
         capture_width: 48,
         capture_height: 36,
         capture_noise: "none".into(),

@@ -53,6 +53,7 @@ fn estimated_correction_matches_the_error_of_a_noisy_plane() {
     let config = MapConfig {
         sdf_target: SdfTargetSource::Global,
         points_per_frame: 20_000,
+        global_points_per_frame: 20_000,
         ..small_config(16)
     };
     let dir = tempfile::tempdir().unwrap();
@@ -83,4 +84,58 @@ fn estimated_correction_matches_the_error_of_a_noisy_plane() {
             "d {d}: actual underestimate {actual}, correction {applied}"
         );
     }
+}
+
+#[test]
+fn checkpoints_from_before_the_measured_estimate_still_load() {
+    // The metadata of a map saved by the previous release (session 2 demo map of the
+    // apartment): no `bias_estimate`, none of the newer config fields.
+    let old = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/map/fixtures/session2");
+    let meta = usanet::map::CheckpointMeta::load(&old).unwrap();
+    assert_eq!((meta.step, meta.objects.len()), (3000, 46));
+    assert!(meta.bias_estimate.is_none());
+    assert_eq!(meta.config.embedding_dim, 384);
+    // A whole checkpoint written that way: weights of today, metadata without the new
+    // fields. It loads, answers queries like the original, and falls back to the fixed
+    // estimate of its time.
+    let scene = super::room();
+    let data = InMemoryData {
+        noise: Some(NoiseConfig::realsense()),
+        ..super::frames(&scene)
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let config = MapConfig {
+        sdf_target: SdfTargetSource::Batch,
+        ..small_config(16)
+    };
+    Trainer::new(config, &data, &hashed(16))
+        .unwrap()
+        .save(dir.path())
+        .unwrap();
+    let new = TrainedMap::load(dir.path(), Box::new(hashed(16))).unwrap();
+    assert!(new.meta().bias_estimate.is_some());
+    let path = dir.path().join(usanet::map::CHECKPOINT_META);
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    json.as_object_mut().unwrap().remove("bias_estimate");
+    let c = json["config"].as_object_mut().unwrap();
+    for field in [
+        "semantic_target",
+        "contrastive_band_m",
+        "final_lr_fraction",
+        "global_points_per_frame",
+    ] {
+        assert!(c.remove(field).is_some(), "{field}");
+    }
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    let back = TrainedMap::load(dir.path(), Box::new(hashed(16))).unwrap();
+    assert!(back.meta().bias_estimate.is_none());
+    let pts: Vec<Vec3> = (0..20)
+        .map(|i| Vec3::new(0.2 * i as f32, 1.5, 0.5))
+        .collect();
+    use usanet::plan::SceneField;
+    assert_eq!(back.sdf(&pts), new.sdf(&pts));
+    let fixed = SdfBias::from_noise(&NoiseConfig::realsense(), 2.0, 2000.0).unwrap();
+    assert!(back.bias().correction(0.5) > 0.0);
+    assert!(fixed.correction_m(0.5).unwrap() > 0.0);
 }
