@@ -131,7 +131,7 @@ pub(crate) fn measure_surface_bias(
         .collect();
     depths.sort_by(f32::total_cmp);
     let depth = depths.get(depths.len() / 2).copied().unwrap_or(0.0);
-    if !(depth > 0.0) {
+    if depth.is_nan() || depth <= 0.0 {
         return Err(MapError::Data {
             message: format!("{}: no valid depth to estimate the SDF bias", data.source()),
         });

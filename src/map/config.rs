@@ -20,13 +20,15 @@ pub enum EncodingConfig {
     /// `coarsest_cell_m` to `finest_cell_m`, each level a table of `2^log2_table_size` rows,
     /// trilinear interpolation; `levels * features_per_level` inputs. Defaults (what
     /// [`EncodingConfig::hash_grid`] gives, chosen by measurement, see BENCHMARKS.md): 12
-    /// levels, 2 features, 2^14 rows, 1 m to 2 cm.
+    /// levels, 2 features, 2^17 rows, 1 m to 2 cm.
     HashGrid {
         /// Levels [12].
         levels: usize,
         /// Features per level [2].
         features_per_level: usize,
-        /// log2 of the rows of each level's table [14].
+        /// log2 of the rows of each level's table [17: in the apartment's 220 m^3 the levels
+        /// finer than ~12 cm then share rows less; 2^14 gave 4.4 cm SDF error where 2^17 gave
+        /// 3.8 cm at equal steps].
         log2_table_size: u32,
         /// Cell edge of the coarsest level, metres [1.0].
         coarsest_cell_m: f32,
@@ -47,7 +49,7 @@ impl EncodingConfig {
         Self::HashGrid {
             levels: 12,
             features_per_level: 2,
-            log2_table_size: 14,
+            log2_table_size: 17,
             coarsest_cell_m: 1.0,
             finest_cell_m: 0.02,
         }
@@ -194,11 +196,14 @@ pub enum BiasCorrection {
     Estimated,
 }
 
-/// Everything that defines a map and its training. Defaults in brackets: a hash-grid encoding
-/// with 3 linear layers of 128 and Adam 3e-3, chosen by measurement (in the same 5 minutes on
-/// the apartment it reached a lower SDF error and a higher navigable IoU than the USA-Net
-/// network; BENCHMARKS.md "Map training"). [`MapConfig::usa_net`] gives the USA-Net
-/// implementation's network (positional encoding, 4 linear layers of 256, Adam 3e-4).
+/// Everything that defines a map and its training. Defaults in brackets, each chosen by
+/// measurement (BENCHMARKS.md "Map training"): a hash-grid encoding with 3 linear layers of
+/// 128, Adam 3e-3 decaying to 3e-4, global targets with the measured bias correction,
+/// contrastive samples near surfaces, label-and-description semantic targets. On the noisy
+/// apartment scan it trains in 5 minutes on two CPU cores to 3.8 cm SDF error, navigable IoU
+/// 0.91 and semantic top-1 0.97. [`MapConfig::usa_net`] gives the USA-Net implementation's
+/// network and training (positional encoding, 4 linear layers of 256, constant Adam 3e-4,
+/// batch targets).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapConfig {

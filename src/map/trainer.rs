@@ -17,7 +17,7 @@ use crate::sensor::SdfBias;
 use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
 use super::semantic_targets::target_embeddings;
-use super::targets::{batch_targets, frame_cloud, sample_points};
+use super::targets::{Batch, batch_targets, frame_cloud, sample_points};
 use super::{
     BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
     KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask, map_loss,
@@ -37,10 +37,15 @@ const BIAS_BATCH_CLOUDS: u64 = 4;
 pub struct StepTimings {
     /// Steps timed.
     pub steps: u64,
-    /// Drawing frames and ray samples.
+    /// Drawing frames and ray samples (done beside the previous step's network pass, so
+    /// not part of the step's wall time unless waited for).
     pub sampling_s: f64,
-    /// Gathering the batch cloud, building its k-d tree, nearest-neighbour queries.
+    /// Gathering the batch cloud, building its k-d tree, nearest-neighbour queries (beside
+    /// the previous step's network pass, like `sampling_s`).
     pub targets_s: f64,
+    /// Waiting for the step's batch (the whole drawing when it was not prefetched: the first
+    /// step, or after a resume).
+    pub waiting_s: f64,
     /// Encoding, target embeddings, mask and weights, uploads to tensors.
     pub inputs_s: f64,
     /// Forward pass, loss, loss readback and backward pass.
@@ -50,13 +55,10 @@ pub struct StepTimings {
 }
 
 impl StepTimings {
-    /// Total of the parts, seconds.
+    /// Wall time of the steps, seconds (batch drawing overlaps the network pass; only the
+    /// wait for it counts).
     pub fn total_s(&self) -> f64 {
-        self.sampling_s
-            + self.targets_s
-            + self.inputs_s
-            + self.forward_backward_s
-            + self.optimizer_s
+        self.waiting_s + self.inputs_s + self.forward_backward_s + self.optimizer_s
     }
 }
 
@@ -122,6 +124,9 @@ pub struct Trainer {
     /// What the `estimated` correction measured on the data (stored in checkpoints).
     bias_estimate: Option<crate::sensor::SurfaceCloudBias>,
     global: Option<(KdTree, Vec<u32>)>,
+    /// The batch of the next step, drawn during this step's network pass, with its
+    /// (sampling, targets) seconds.
+    prefetched: Option<(u64, Batch, (f64, f64))>,
     /// Per frame: its strided surface points and their object indices (computed once).
     clouds: Vec<(Vec<Vec3>, Vec<u32>)>,
     timings: StepTimings,
@@ -137,6 +142,38 @@ impl std::fmt::Debug for Trainer {
             .field("step", &self.step)
             .field("source", &self.source)
             .finish()
+    }
+}
+
+/// What a batch is drawn from (shared with the prefetch beside the network pass).
+struct BatchSources<'a> {
+    config: &'a MapConfig,
+    global: Option<&'a (KdTree, Vec<u32>)>,
+    clouds: &'a [(Vec<Vec3>, Vec<u32>)],
+    bias: &'a BiasTable,
+}
+
+impl BatchSources<'_> {
+    /// Batch number `step` and its (sampling, targets) seconds.
+    fn batch(&self, data: &dyn TrainingData, step: u64) -> (Batch, (f64, f64)) {
+        let t0 = Instant::now();
+        let samples = sample_points(data, self.config, step);
+        let t1 = Instant::now();
+        let batch = match self.global {
+            Some((tree, objects)) => batch_targets(samples, tree, objects, self.bias),
+            None => {
+                let size: usize = samples.frames.iter().map(|&f| self.clouds[f].0.len()).sum();
+                let mut cloud = Vec::with_capacity(size);
+                let mut objects = Vec::with_capacity(size);
+                for &f in &samples.frames {
+                    cloud.extend_from_slice(&self.clouds[f].0);
+                    objects.extend_from_slice(&self.clouds[f].1);
+                }
+                batch_targets(samples, &KdTree::new(&cloud), &objects, self.bias)
+            }
+        };
+        let t2 = Instant::now();
+        (batch, ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()))
     }
 }
 
@@ -228,6 +265,7 @@ impl Trainer {
             bias,
             bias_estimate: None,
             global: None,
+            prefetched: None,
             clouds: Vec::new(),
             timings: StepTimings::default(),
             meta_objects: objects
@@ -327,6 +365,15 @@ impl Trainer {
         Ok(t)
     }
 
+    fn batch_sources(&self) -> BatchSources<'_> {
+        BatchSources {
+            config: &self.config,
+            global: self.global.as_ref(),
+            clouds: &self.clouds,
+            bias: &self.bias,
+        }
+    }
+
     /// Steps done so far.
     pub fn step_count(&self) -> u64 {
         self.step
@@ -357,23 +404,12 @@ impl Trainer {
     /// # Errors
     /// [`MapError::Readback`] when the loss cannot be read back.
     pub fn step(&mut self, data: &dyn TrainingData) -> Result<StepStats, MapError> {
-        let c = &self.config;
         let t0 = Instant::now();
-        let samples = sample_points(data, c, self.step);
-        let t1 = Instant::now();
-        let batch = match &self.global {
-            Some((tree, objects)) => batch_targets(samples, tree, objects, &self.bias),
-            None => {
-                let size: usize = samples.frames.iter().map(|&f| self.clouds[f].0.len()).sum();
-                let mut cloud = Vec::with_capacity(size);
-                let mut objects = Vec::with_capacity(size);
-                for &f in &samples.frames {
-                    cloud.extend_from_slice(&self.clouds[f].0);
-                    objects.extend_from_slice(&self.clouds[f].1);
-                }
-                batch_targets(samples, &KdTree::new(&cloud), &objects, &self.bias)
-            }
+        let (batch, split) = match self.prefetched.take() {
+            Some((step, batch, split)) if step == self.step => (batch, split),
+            _ => self.batch_sources().batch(data, self.step),
         };
+        let c = &self.config;
         let t2 = Instant::now();
         let n = batch.points.len();
         let m = c.contrastive_samples.min(n);
@@ -406,48 +442,60 @@ impl Trainer {
             dev,
         );
         let t3 = Instant::now();
-        let x = self
-            .model
-            .encode(&c.encoding, &batch.points, None, &self.device);
-        let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x, m);
-        let loss = map_loss(
-            pred_sdf,
-            target_sdf,
-            pred_emb,
-            target_emb,
-            mask,
-            weights,
-            c.temperature,
-            c.sdf_weight,
-            c.semantic_weight,
-        );
-        let scalar = |t: Tensor<1>| -> Result<f32, MapError> {
-            t.into_data()
-                .try_into_vec_as::<f32>()
-                .map_err(|e| MapError::Readback {
-                    message: format!("{e:?}"),
-                })?
-                .first()
-                .copied()
-                .ok_or_else(|| MapError::Readback {
-                    message: "empty loss".into(),
-                })
-        };
-        let stats = StepStats {
-            step: self.step,
-            loss: scalar(loss.total.clone())?,
-            sdf_loss: scalar(loss.sdf)?,
-            semantic_loss: scalar(loss.semantic)?,
-        };
-        let grads = GradientsParams::from_grads(loss.total.backward(), &self.model);
+        // The next step's batch (its samples and nearest-point targets depend only on the
+        // seed and the step) is drawn on the pool while this thread runs the network.
+        let sources = self.batch_sources();
+        let next_step = self.step + 1;
+        let mut next = None;
+        let network = rayon::in_place_scope(|scope| {
+            scope.spawn(|_| next = Some(sources.batch(data, next_step)));
+            let x = self
+                .model
+                .encode(&c.encoding, &batch.points, None, &self.device);
+            let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x, m);
+            let loss = map_loss(
+                pred_sdf,
+                target_sdf,
+                pred_emb,
+                target_emb,
+                mask,
+                weights,
+                c.temperature,
+                c.sdf_weight,
+                c.semantic_weight,
+            );
+            let scalar = |t: Tensor<1>| -> Result<f32, MapError> {
+                t.into_data()
+                    .try_into_vec_as::<f32>()
+                    .map_err(|e| MapError::Readback {
+                        message: format!("{e:?}"),
+                    })?
+                    .first()
+                    .copied()
+                    .ok_or_else(|| MapError::Readback {
+                        message: "empty loss".into(),
+                    })
+            };
+            let stats = StepStats {
+                step: self.step,
+                loss: scalar(loss.total.clone())?,
+                sdf_loss: scalar(loss.sdf)?,
+                semantic_loss: scalar(loss.semantic)?,
+            };
+            let grads = GradientsParams::from_grads(loss.total.backward(), &self.model);
+            Ok::<_, MapError>((stats, grads))
+        });
+        let (stats, grads) = network?;
+        self.prefetched = next.map(|(batch, split)| (next_step, batch, split));
         let t4 = Instant::now();
         let lr = self.config.learning_rate_at(self.step);
         self.model = self.optim.step(lr, self.model.clone(), grads);
         let t5 = Instant::now();
         let tm = &mut self.timings;
         tm.steps += 1;
-        tm.sampling_s += (t1 - t0).as_secs_f64();
-        tm.targets_s += (t2 - t1).as_secs_f64();
+        tm.sampling_s += split.0;
+        tm.targets_s += split.1;
+        tm.waiting_s += (t2 - t0).as_secs_f64();
         tm.inputs_s += (t3 - t2).as_secs_f64();
         tm.forward_backward_s += (t4 - t3).as_secs_f64();
         tm.optimizer_s += (t5 - t4).as_secs_f64();

@@ -343,6 +343,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         serde_json::json!({
             "sampling": t.sampling_s / k,
             "targets": t.targets_s / k,
+            "waiting_for_batch": t.waiting_s / k,
             "inputs": t.inputs_s / k,
             "forward_backward": t.forward_backward_s / k,
             "optimizer": t.optimizer_s / k,
