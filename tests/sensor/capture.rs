@@ -356,22 +356,14 @@ fn dataset_becomes_training_data_on_the_true_surfaces() {
 
 #[test]
 fn look_up_frames_see_the_ceiling_that_the_downward_view_misses() {
-    let scene = Arc::new(crate::common::scene_of_boxes(&[
-        (
-            "floor",
-            Vec3::new(-0.1, -0.1, -0.1),
-            Vec3::new(8.1, 4.1, 0.0),
-        ),
-        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(8.1, 0.0, 2.5)),
-        ("wall", Vec3::new(-0.1, 4.0, 0.0), Vec3::new(8.1, 4.1, 2.5)),
-        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.5)),
-        ("wall", Vec3::new(8.0, 0.0, 0.0), Vec3::new(8.1, 4.0, 2.5)),
-        (
-            "ceiling",
-            Vec3::new(-0.1, -0.1, 2.5),
-            Vec3::new(8.1, 4.1, 2.6),
-        ),
-    ]));
+    // The two rooms with a ceiling.
+    let mut boxes = super::trajectory::two_rooms_boxes();
+    boxes.push((
+        "ceiling",
+        Vec3::new(-0.1, -0.1, 2.5),
+        Vec3::new(8.1, 4.1, 2.6),
+    ));
+    let scene = Arc::new(crate::common::scene_of_boxes(&boxes));
     let ceiling = scene
         .objects
         .iter()

@@ -5,10 +5,9 @@ use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::scene::Scene;
 use usanet::sensor::{ScanConfig, scan_trajectory};
 
-/// Two 4 m x 4 m rooms side by side (x in [0,8], y in [0,4]) joined by a 1 m door at
-/// x = 4, y in [1.5, 2.5]; 2.5 m walls, 0.1 m thick; a box table in the right room.
-pub fn two_rooms() -> Scene {
-    crate::common::scene_of_boxes(&[
+/// The boxes of [`two_rooms`].
+pub fn two_rooms_boxes() -> Vec<(&'static str, Vec3, Vec3)> {
+    vec![
         (
             "floor",
             Vec3::new(-0.1, -0.1, -0.1),
@@ -21,7 +20,13 @@ pub fn two_rooms() -> Scene {
         ("wall", Vec3::new(3.95, 0.0, 0.0), Vec3::new(4.05, 1.5, 2.5)),
         ("wall", Vec3::new(3.95, 2.5, 0.0), Vec3::new(4.05, 4.0, 2.5)),
         ("table", Vec3::new(5.5, 1.5, 0.0), Vec3::new(6.5, 2.5, 0.75)),
-    ])
+    ]
+}
+
+/// Two 4 m x 4 m rooms side by side (x in [0,8], y in [0,4]) joined by a 1 m door at
+/// x = 4, y in [1.5, 2.5]; 2.5 m walls, 0.1 m thick; a box table in the right room.
+pub fn two_rooms() -> Scene {
+    crate::common::scene_of_boxes(&two_rooms_boxes())
 }
 
 #[test]
