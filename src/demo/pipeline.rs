@@ -17,8 +17,7 @@ use crate::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
 use crate::scene::generate::{GeneratorConfig, Preset};
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::{
-    DATASET_VERSION, DatasetReader, Intrinsics, LinePlot, Manifest, ObjectEntry, SdfBias, Series,
-    expected_nearest_distance,
+    DatasetReader, LinePlot, Manifest, SdfBias, Series, expected_nearest_distance,
 };
 
 use super::pictures::{
@@ -218,17 +217,13 @@ fn capture_stage(
                 ctx.as_bar(c.total_frames() as u64),
             )
             .map_err(|e| e.to_string())?;
-            let manifest = Manifest {
-                version: DATASET_VERSION,
-                scene: s.path.display().to_string(),
-                scene_name: s.name.clone(),
-                noise: c.noise,
-                intrinsics: Intrinsics::d435(c.width, c.height),
-                frames: frames.len(),
-                depth_scale_m: 0.001,
-                objects: s.scene.objects.iter().map(ObjectEntry::from).collect(),
-                seed: c.noise.seed,
-            };
+            let manifest = Manifest::for_capture(
+                s.path.display().to_string(),
+                s.name.clone(),
+                &s.scene,
+                c,
+                frames.len(),
+            );
             ctx.bar().set_message("writing");
             let dir = cache.publish("captures", &key, |tmp| {
                 crate::sensor::write_dataset(

@@ -134,7 +134,7 @@ impl InMemoryData {
     ) -> Result<Self, MapError> {
         let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
         let objects = scene.objects.iter().map(ObjectInfo::from).collect();
-        let intrinsics = Intrinsics::d435(config.width, config.height);
+        let intrinsics = config.intrinsics();
         let frames = capture(scene, &physics, config, progress)?
             .iter()
             .map(|f| PreparedFrame::from_frame(&f.frame, &intrinsics, &f.world_from_camera))

@@ -29,7 +29,7 @@ pub struct EvalConfig {
     pub surface_samples: usize,
     /// The free-space definition of the navigable area: exactly the grid planner's
     /// occupancy grid ([`GridPlannerConfig`] defaults: 0.1 m cells, SDF at the cell centre
-    /// and 4 corners at 0.35 / 0.65 / 0.95 / 1.25 m above the floor must reach robot radius
+    /// and 4 corners at 0.5 / 0.8 / 1.1 / 1.35 m above the floor must reach robot radius
     /// 0.28 m + buffer 0.05 m).
     pub planner: GridPlannerConfig,
     /// A label's best point is a hit within this distance of an object with the label [0.5].

@@ -249,7 +249,14 @@ impl Trainer {
             .enumerate()
             .map(|(i, o)| (o.instance_id, i as u32))
             .collect::<HashMap<_, _>>();
-        let bias = bias_table(&config, data.noise())?;
+        // The `estimated` correction is measured on the target clouds, once they exist below.
+        let estimating =
+            config.bias_correction == BiasCorrection::Estimated && data.noise().is_some();
+        let bias = if estimating {
+            BiasTable::none()
+        } else {
+            bias_table(&config, data.noise())?
+        };
         let device = device.training_device()?;
         device.seed(config.seed);
         let model = FieldNet::new(&config, &device);
@@ -306,14 +313,13 @@ impl Trainer {
                 .collect();
             t.global = Some((KdTree::new(&cloud), objs));
             clouds.push(cloud);
-        } else {
+        } else if estimating {
             for step in 0..BIAS_BATCH_CLOUDS {
                 let frames = sample_points(data, &t.config, step).frames;
                 clouds.push(frames.iter().flat_map(|&f| t.clouds[f].0.clone()).collect());
             }
         }
-        if let (BiasCorrection::Estimated, Some(noise)) = (&t.config.bias_correction, data.noise())
-        {
+        if let (true, Some(noise)) = (estimating, data.noise()) {
             let refs: Vec<&[Vec3]> = clouds.iter().map(Vec::as_slice).collect();
             let estimate = measure_surface_bias(noise, data, &refs)?;
             t.bias = BiasTable::from_surface_cloud(&estimate)?;

@@ -111,6 +111,14 @@ pub fn expected_nearest_distance(
     Ok(sigma_c_m * (lo + sum * h / 3.0))
 }
 
+/// Mean of `samples` and its standard error.
+fn mean_and_standard_error(samples: &[f64]) -> (f64, f64) {
+    let m = samples.len().max(1) as f64;
+    let mean = samples.iter().sum::<f64>() / m;
+    let var = samples.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (m - 1.0).max(1.0);
+    (mean, (var / m).sqrt())
+}
+
 /// Monte Carlo estimate of [`expected_nearest_distance`]: the mean over `trials` of the nearest
 /// of `n` sampled points, and its standard error.
 pub fn monte_carlo_nearest_distance(
@@ -132,10 +140,7 @@ pub fn monte_carlo_nearest_distance(
         }
         samples.push(best);
     }
-    let m = samples.len().max(1) as f64;
-    let mean = samples.iter().sum::<f64>() / m;
-    let var = samples.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (m - 1.0).max(1.0);
-    (mean, (var / m).sqrt())
+    mean_and_standard_error(&samples)
 }
 
 /// `E[u^2 ; a < u < b]` for `u ~ N(mu, sigma^2)`, `sigma > 0`.
@@ -235,10 +240,7 @@ pub fn monte_carlo_plane_nearest_distance(
         }
         samples.push(best.min(radius));
     }
-    let m = samples.len().max(1) as f64;
-    let mean = samples.iter().sum::<f64>() / m;
-    let var = samples.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (m - 1.0).max(1.0);
-    (mean, (var / m).sqrt())
+    mean_and_standard_error(&samples)
 }
 
 /// The SDF bias of a noisy surface cloud under [`plane_nearest_distance`]'s model: what the

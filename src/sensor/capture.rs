@@ -83,6 +83,11 @@ pub enum CaptureError {
 }
 
 impl CaptureConfig {
+    /// The camera: a D435 field of view at `width x height`.
+    pub fn intrinsics(&self) -> Intrinsics {
+        Intrinsics::d435(self.width, self.height)
+    }
+
     /// Frames a capture returns: `frames` plus one look-up frame every `look_up_every` poses.
     pub fn total_frames(&self) -> usize {
         if self.look_up_every == 0 {
@@ -120,7 +125,7 @@ pub fn capture(
             });
         }
     }
-    let intrinsics = Intrinsics::d435(config.width, config.height);
+    let intrinsics = config.intrinsics();
     intrinsics.validate()?;
     let mut noise = NoiseModel::new(config.noise)?;
     let scan = scan_trajectory(physics, config.frames, &config.scan)?;

@@ -8,10 +8,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::scene::load_scene;
-use usanet::sensor::{
-    CaptureConfig, DATASET_VERSION, Intrinsics, Manifest, NoiseConfig, ObjectEntry, capture,
-    write_dataset,
-};
+use usanet::sensor::{CaptureConfig, Manifest, NoiseConfig, capture, write_dataset};
 
 /// Arguments of `usanet capture`.
 #[derive(Args)]
@@ -73,22 +70,18 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
         ..CaptureConfig::default()
     };
     config.scan.seed = args.seed;
-    let objects = scene.objects.iter().map(ObjectEntry::from).collect();
     let scene = Arc::new(scene);
     let pb = bar(config.total_frames() as u64, "render");
-    let frames = capture(scene, &physics, &config, &pb)?;
+    let frames = capture(scene.clone(), &physics, &config, &pb)?;
     pb.finish();
-    let manifest = Manifest {
-        version: DATASET_VERSION,
-        scene: args.scene.display().to_string(),
-        scene_name: args.name.clone(),
-        noise: config.noise,
-        intrinsics: Intrinsics::d435(config.width, config.height),
-        frames: frames.len(),
-        depth_scale_m: 0.001,
-        objects,
-        seed: args.seed,
-    };
+    // The noise seed is `args.seed` (`with_seed` above): the manifest's capture seed.
+    let manifest = Manifest::for_capture(
+        args.scene.display().to_string(),
+        args.name.clone(),
+        &scene,
+        &config,
+        frames.len(),
+    );
     let pb = bar(frames.len() as u64, "write");
     write_dataset(&args.out, &manifest, &frames, args.force, &pb)?;
     pb.finish();
