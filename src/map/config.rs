@@ -269,6 +269,9 @@ pub struct MapConfig {
     pub seed: u64,
     /// Bias correction of the SDF targets [estimated].
     pub bias_correction: BiasCorrection,
+    /// The free space and obstacle evidence saved beside the map ([`ObservedSpaceConfig`]
+    /// defaults).
+    pub observed: super::ObservedSpaceConfig,
 }
 
 impl Default for MapConfig {
@@ -299,6 +302,7 @@ impl Default for MapConfig {
             checkpoint_every: 500,
             seed: 0,
             bias_correction: BiasCorrection::Estimated,
+            observed: super::ObservedSpaceConfig::default(),
         }
     }
 }
@@ -343,6 +347,7 @@ impl MapConfig {
     /// # Errors
     /// [`MapError::InvalidConfig`] naming the first bad field.
     pub fn validate(&self) -> Result<(), MapError> {
+        self.observed.validate()?;
         let positive = [
             ("hidden_width", self.hidden_width),
             ("embedding_dim", self.embedding_dim),

@@ -13,6 +13,8 @@
 //! - [`TrainedMap`]: batched `sdf` / `embedding` / `similarity` queries; a
 //!   [`SceneField`](crate::plan::SceneField).
 //! - [`evaluate`]: metrics against the exact ground truth.
+//! - [`ObservedSpace`]: free space carved along the scan's rays, obstacle points and the floor
+//!   height, saved beside the map so planners need no mesh.
 
 mod bias;
 mod checkpoint;
@@ -25,6 +27,7 @@ mod hash_grid;
 mod kdtree;
 mod loss;
 mod model;
+mod observed;
 mod semantic_targets;
 mod targets;
 mod trained;
@@ -48,6 +51,7 @@ pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
 pub use self::model::FieldNet;
+pub use self::observed::{OBSERVED_FILE, ObservedSpace, ObservedSpaceConfig};
 pub use self::semantic_targets::target_embeddings;
 pub use self::targets::{Batch, sample_batch};
 pub use self::trained::TrainedMap;

@@ -11,6 +11,7 @@ use crate::plan::{PlanError, SceneField};
 
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
+    ObservedSpace,
 };
 
 /// Points per forward pass of a query.
@@ -25,6 +26,7 @@ pub struct TrainedMap {
     embedder: Box<dyn Embedder>,
     meta: CheckpointMeta,
     bias: BiasTable,
+    observed: Option<ObservedSpace>,
 }
 
 impl std::fmt::Debug for TrainedMap {
@@ -66,6 +68,7 @@ impl TrainedMap {
             Some(estimate) => BiasTable::from_surface_cloud(estimate)?,
             None => super::trainer::bias_table(&meta.config, meta.noise.as_ref())?,
         };
+        let observed = ObservedSpace::load(dir)?;
         Ok(Self {
             config: meta.config.clone(),
             model,
@@ -73,6 +76,7 @@ impl TrainedMap {
             embedder,
             meta,
             bias,
+            observed,
         })
     }
 
@@ -89,6 +93,13 @@ impl TrainedMap {
     /// The objects of the training data.
     pub fn objects(&self) -> Vec<ObjectInfo> {
         self.meta.objects_info()
+    }
+
+    /// What the training scan saw of the floor plan (floor height, extent, carved free space,
+    /// obstacle points); `None` for maps saved before it was recorded or from data without a
+    /// visible floor.
+    pub fn observed(&self) -> Option<&ObservedSpace> {
+        self.observed.as_ref()
     }
 
     /// The text encoder.
@@ -266,5 +277,9 @@ impl SceneField for TrainedMap {
                 query: query.to_string(),
                 hint: format!("; map query failed: {e}"),
             })
+    }
+
+    fn observed(&self) -> Option<&ObservedSpace> {
+        self.observed.as_ref()
     }
 }

@@ -14,6 +14,7 @@ use crate::embed::Embedder;
 use crate::math::Vec3;
 use crate::sensor::SdfBias;
 
+use super::ObservedSpace;
 use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
 use super::semantic_targets::target_embeddings;
@@ -134,6 +135,8 @@ pub struct Trainer {
     source: String,
     noise: Option<crate::sensor::NoiseConfig>,
     last_loss: Option<f32>,
+    /// What the scan saw of the floor plan (`None` when the data shows no floor).
+    observed: Option<ObservedSpace>,
 }
 
 impl std::fmt::Debug for Trainer {
@@ -286,6 +289,11 @@ impl Trainer {
             source: data.source().to_string(),
             noise: data.noise().copied(),
             last_loss: None,
+            observed: match ObservedSpace::from_data(data, config.observed.clone()) {
+                Ok(space) => Some(space),
+                Err(MapError::Data { .. }) => None,
+                Err(e) => return Err(e),
+            },
             config,
         };
         let unknown = objects.len() as u32;
@@ -611,6 +619,9 @@ impl Trainer {
                 path: o.clone(),
                 message: format!("{e:?}"),
             })?;
+            if let Some(space) = &self.observed {
+                space.write(tmp)?;
+            }
             write_meta(tmp, &meta)
         })
     }

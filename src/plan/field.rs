@@ -16,6 +16,12 @@ pub trait SceneField: Sync {
     /// # Errors
     /// [`PlanError::UnknownQuery`] when the field cannot score the query.
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError>;
+
+    /// What the field's training scan observed of the floor plan (carved free space, obstacle
+    /// points, floor height), when it has one [none: the exact field needs no evidence].
+    fn observed(&self) -> Option<&crate::map::ObservedSpace> {
+        None
+    }
 }
 
 /// The exact scene as a field: SDF from the meshes; similarity of a point to a query is

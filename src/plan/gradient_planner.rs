@@ -203,6 +203,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             sample_heights_m: config.sample_heights_m.clone(),
             smooth: false,
             snap_m: config.snap_m,
+            ..GridPlannerConfig::default()
         };
         let init = GridPlanner::new(field, lo, hi, floor_z, grid)?;
         Ok(Self {

@@ -1,15 +1,20 @@
-//! The paper's grid planner: an occupancy grid from the map's SDF, A*, line-of-sight
-//! smoothing; text goals go to the reachable cell of highest similarity.
+//! The paper's grid planner: an occupancy grid read from the field's fine [`Traversability`]
+//! (SDF at every height the robot occupies, and what the scan observed), A*, line-of-sight
+//! smoothing; text goals go to the reachable cell nearest to where the similarity peaks near
+//! surfaces.
 
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{OccupancyGrid, reachable_from};
+use std::sync::Arc;
+
+use crate::grid::{Grid2, OccupancyGrid, reachable_from};
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
 use super::field::SceneField;
 use super::grid_search::{free_cell, search};
 use super::planner::{Goal, PlannedPath, Planner};
+use super::traversability::{Traversability, TraversabilityConfig};
 
 /// Grid planner settings. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -19,23 +24,24 @@ pub struct GridPlannerConfig {
     pub cell_m: f32,
     /// Robot radius, metres [0.28].
     pub robot_radius_m: f32,
-    /// Extra clearance added to the radius, metres [0.05]: a cell is occupied when the SDF at
-    /// any sample point is below `robot_radius_m + buffer_m`.
+    /// Extra clearance added to the radius, metres [0.05]: the robot's centre keeps
+    /// `robot_radius_m + buffer_m` from every obstacle.
     pub buffer_m: f32,
-    /// Heights above the floor at which the SDF is sampled (over the cell's centre and four
-    /// corners), metres [0.5, 0.8, 1.1, 1.35: spheres of the threshold radius (0.33 m) cover
-    /// the robot's body from 0.17 m to above its 1.4 m top]. The lowest sphere stays 0.17 m
-    /// clear of the floor on purpose: a learned map's floor distance is off by several
-    /// centimetres, and with the lowest sample at 0.35 m (2 cm of margin) the floor alone
-    /// marked most free cells of a trained map occupied (navigable IoU 0.34 against 0.86 on the
-    /// same map). Obstacles lower than ~0.17 m are not seen by this test; the evaluation's
-    /// rapier sweep still counts any collision with them.
+    /// Heights above the floor where the SDF test needs no floor awareness (spheres of the
+    /// threshold radius), and where text goals are scored on the path's end, metres [0.5, 0.8,
+    /// 1.1, 1.35, up to above the robot's 1.42 m top]. Lower obstacles are seen by the
+    /// floor-aware test of [`TraversabilityConfig::low_heights_m`].
     pub sample_heights_m: Vec<f32>,
+    /// The fine traversability grid the planner's cells are read from.
+    pub traversability: TraversabilityConfig,
     /// Shortcut the A* path by line of sight [true].
     pub smooth: bool,
     /// A start or goal in an occupied cell moves to the nearest free cell within this
     /// distance, metres [0: no snapping, such starts and goals are errors].
     pub snap_m: f32,
+    /// Text goals: the goal is the reachable free cell nearest to where the similarity peaks
+    /// near surfaces, among peaks with such a cell within this distance, metres [0.8].
+    pub goal_reach_m: f32,
 }
 
 impl Default for GridPlannerConfig {
@@ -45,8 +51,10 @@ impl Default for GridPlannerConfig {
             robot_radius_m: 0.28,
             buffer_m: 0.05,
             sample_heights_m: vec![0.5, 0.8, 1.1, 1.35],
+            traversability: TraversabilityConfig::default(),
             smooth: true,
             snap_m: 0.0,
+            goal_reach_m: 0.8,
         }
     }
 }
@@ -54,8 +62,8 @@ impl Default for GridPlannerConfig {
 /// A grid planner over a [`SceneField`].
 pub struct GridPlanner<'a, F: SceneField> {
     field: &'a F,
+    traversability: Arc<Traversability>,
     grid: OccupancyGrid,
-    floor_z: f32,
     config: GridPlannerConfig,
 }
 
@@ -70,10 +78,10 @@ impl<F: SceneField> std::fmt::Debug for GridPlanner<'_, F> {
 
 impl<'a, F: SceneField> GridPlanner<'a, F> {
     /// Builds the occupancy grid of `field` over the floor rectangle `lo..hi` (metres) for a
-    /// floor at `floor_z`.
+    /// floor at `floor_z` (its fine [`Traversability`] first).
     ///
     /// # Errors
-    /// [`PlanError::Invalid`] for a non-positive cell size or radius.
+    /// [`PlanError::Invalid`] for a non-positive cell size or radius, or a bad field.
     pub fn new(
         field: &'a F,
         lo: Vec2,
@@ -81,52 +89,60 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         floor_z: f32,
         config: GridPlannerConfig,
     ) -> Result<Self, PlanError> {
-        if !(config.cell_m.is_finite() && config.cell_m > 0.0) {
-            return Err(PlanError::Invalid(format!(
-                "cell_m must be positive, found {}",
-                config.cell_m
-            )));
-        }
-        if !(config.robot_radius_m.is_finite()
-            && config.robot_radius_m >= 0.0
-            && config.buffer_m.is_finite()
-            && config.snap_m.is_finite()
-            && config.snap_m >= 0.0)
-        {
-            return Err(PlanError::Invalid(
-                "robot_radius_m, buffer_m and snap_m must be finite (snap_m >= 0)".into(),
-            ));
-        }
+        validate(&config)?;
+        let traversability = Traversability::new(
+            field,
+            lo,
+            hi,
+            floor_z,
+            config.robot_radius_m + config.buffer_m,
+            &config.sample_heights_m,
+            &config.traversability,
+        )?;
+        Self::with_traversability(field, Arc::new(traversability), lo, hi, config)
+    }
+
+    /// A planner on an already built [`Traversability`] of `field` (built with this config's
+    /// radius, buffer and heights), so that planners of several cell sizes share it.
+    ///
+    /// # Errors
+    /// [`PlanError::Invalid`] for a bad config.
+    pub fn with_traversability(
+        field: &'a F,
+        traversability: Arc<Traversability>,
+        lo: Vec2,
+        hi: Vec2,
+        config: GridPlannerConfig,
+    ) -> Result<Self, PlanError> {
+        validate(&config)?;
         let mut grid = OccupancyGrid::covering(lo, hi, config.cell_m, false);
+        // A planner cell is occupied when the robot's centre anywhere in it (its centre and
+        // corners, and the fine cells inside larger cells) touches something.
+        let fine = traversability.grid().cell_m;
+        let steps = ((config.cell_m / fine).ceil() as usize).max(1);
         let half = 0.5 * config.cell_m;
-        let offsets = [
-            Vec2::ZERO,
-            Vec2::new(-half, -half),
-            Vec2::new(half, -half),
-            Vec2::new(-half, half),
-            Vec2::new(half, half),
-        ];
-        let per_cell = offsets.len() * config.sample_heights_m.len();
-        let mut points = Vec::with_capacity(grid.data.len() * per_cell);
         for i in 0..grid.data.len() {
             let c = grid.cell_center(grid.cell_of_index(i));
-            for h in &config.sample_heights_m {
-                for o in &offsets {
-                    points.push(Vec3::new(c.x + o.x, c.y + o.y, floor_z + h));
+            let mut occupied = false;
+            'cell: for a in 0..=steps {
+                for b in 0..=steps {
+                    let p = c + Vec2::new(
+                        -half + config.cell_m * a as f32 / steps as f32,
+                        -half + config.cell_m * b as f32 / steps as f32,
+                    );
+                    if traversability.blocked_at(p) {
+                        occupied = true;
+                        break 'cell;
+                    }
                 }
             }
-        }
-        let sdf = field.sdf(&points);
-        let threshold = config.robot_radius_m + config.buffer_m;
-        for (i, occupied) in grid.data.iter_mut().enumerate() {
-            *occupied = sdf[i * per_cell..(i + 1) * per_cell]
-                .iter()
-                .any(|&d| d < threshold);
+            occupied |= traversability.blocked_at(c);
+            grid.data[i] = occupied;
         }
         Ok(Self {
             field,
+            traversability,
             grid,
-            floor_z,
             config,
         })
     }
@@ -136,8 +152,16 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         &self.grid
     }
 
-    /// The reachable free cell (from `start`) of highest similarity to `query`, as a floor
-    /// point; similarity is the best over the sample heights above the cell centre.
+    /// The fine traversability grid its cells were read from.
+    pub fn traversability(&self) -> &Arc<Traversability> {
+        &self.traversability
+    }
+
+    /// The goal of a text query from `start`: where the field's similarity to `query` peaks
+    /// near surfaces (the best sample of each column, averaged with its neighbours within 0.15
+    /// m), the reachable free cell nearest to the best peak that has one within
+    /// `goal_reach_m`, as a floor point. Without surface samples (an empty field), the
+    /// reachable cell of highest similarity over the sample heights.
     ///
     /// # Errors
     /// Start errors, or [`PlanError::UnknownQuery`] from the field.
@@ -145,24 +169,30 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         let s = free_cell(&self.grid, start, true, self.config.snap_m)?;
         let reach = reachable_from(&self.grid, s);
         let cells: Vec<usize> = (0..reach.data.len()).filter(|&i| reach.data[i]).collect();
-        let heights = &self.config.sample_heights_m;
-        let points: Vec<Vec3> = cells
+        let centres: Vec<Vec2> = cells
             .iter()
-            .flat_map(|&i| {
-                let c = self.grid.cell_center(self.grid.cell_of_index(i));
+            .map(|&i| self.grid.cell_center(self.grid.cell_of_index(i)))
+            .collect();
+        let samples = self.traversability.surface_samples();
+        if let Some(goal) = self.surface_goal(&centres, samples, query)? {
+            return Ok(goal);
+        }
+        let floor_z = self.traversability.floor_z();
+        let heights = &self.config.sample_heights_m;
+        let points: Vec<Vec3> = centres
+            .iter()
+            .flat_map(|c| {
                 heights
                     .iter()
-                    .map(move |h| Vec3::new(c.x, c.y, self.floor_z + h))
+                    .map(move |h| Vec3::new(c.x, c.y, floor_z + h))
             })
             .collect();
         let sim = self.field.similarity(&points, query)?;
         let per = heights.len().max(1);
-        let best = cells
-            .iter()
-            .enumerate()
-            .map(|(k, &i)| {
+        let best = (0..centres.len())
+            .map(|k| {
                 (
-                    i,
+                    k,
                     sim[k * per..(k + 1) * per]
                         .iter()
                         .cloned()
@@ -171,10 +201,112 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             })
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)));
         match best {
-            Some((i, _)) => Ok(self.grid.cell_center(self.grid.cell_of_index(i))),
+            Some((k, _)) => Ok(centres[k]),
             None => Err(PlanError::StartOccupied(start)),
         }
     }
+
+    /// The goal from the similarity peaks near surfaces (see [`Self::query_goal`]); `None`
+    /// when there are no samples or no reachable cell.
+    fn surface_goal(
+        &self,
+        centres: &[Vec2],
+        samples: &[Vec3],
+        query: &str,
+    ) -> Result<Option<Vec2>, PlanError> {
+        if samples.is_empty() || centres.is_empty() {
+            return Ok(None);
+        }
+        let sim = self.field.similarity(samples, query)?;
+        // Best sample per column (columns on a 2-D grid of the samples' spacing).
+        let spacing = 2.0 * self.traversability.grid().cell_m;
+        let (lo, hi) = samples.iter().fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(p.truncate()), hi.max(p.truncate())),
+        );
+        let mut columns: Grid2<f32> = Grid2::covering(
+            lo - Vec2::splat(0.5 * spacing),
+            hi + Vec2::splat(0.5 * spacing),
+            spacing,
+            f32::NEG_INFINITY,
+        );
+        for (p, v) in samples.iter().zip(&sim) {
+            if let Some(c) = columns.cell_at(p.truncate()) {
+                let i = columns.index(c);
+                columns.data[i] = columns.data[i].max(*v);
+            }
+        }
+        // Peaks: each column's score averaged with its scored neighbours within 0.15 m, so a
+        // single stray sample does not win.
+        let r = (0.15 / spacing).round() as i64;
+        let (w, h) = (columns.width as i64, columns.height as i64);
+        let mut peaks: Vec<(f32, usize)> = Vec::new();
+        for (i, &v) in columns.data.iter().enumerate() {
+            if !v.is_finite() {
+                continue;
+            }
+            let (x, y) = ((i % columns.width) as i64, (i / columns.width) as i64);
+            let (mut sum, mut n) = (0.0f32, 0u32);
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let (cx, cy) = (x + dx, y + dy);
+                    if cx >= 0 && cy >= 0 && cx < w && cy < h {
+                        let u = columns.data[(cy * w + cx) as usize];
+                        if u.is_finite() {
+                            sum += u;
+                            n += 1;
+                        }
+                    }
+                }
+            }
+            peaks.push((sum / n.max(1) as f32, i));
+        }
+        peaks.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for &(_, i) in peaks.iter().take(64) {
+            let peak = columns.cell_center(columns.cell_of_index(i));
+            let nearest = centres
+                .iter()
+                .enumerate()
+                .map(|(k, c)| ((*c - peak).length(), k))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            if let Some((d, k)) = nearest
+                && d <= self.config.goal_reach_m
+            {
+                return Ok(Some(centres[k]));
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Checks a grid planner config.
+fn validate(config: &GridPlannerConfig) -> Result<(), PlanError> {
+    if !(config.cell_m.is_finite() && config.cell_m > 0.0) {
+        return Err(PlanError::Invalid(format!(
+            "cell_m must be positive, found {}",
+            config.cell_m
+        )));
+    }
+    if !(config.robot_radius_m.is_finite()
+        && config.robot_radius_m >= 0.0
+        && config.buffer_m.is_finite()
+        && config.snap_m.is_finite()
+        && config.snap_m >= 0.0
+        && config.goal_reach_m.is_finite()
+        && config.goal_reach_m >= 0.0)
+    {
+        return Err(PlanError::Invalid(
+            "robot_radius_m, buffer_m, snap_m and goal_reach_m must be finite (snap_m, \
+             goal_reach_m >= 0)"
+                .into(),
+        ));
+    }
+    if config.sample_heights_m.iter().any(|h| !h.is_finite()) {
+        return Err(PlanError::Invalid(
+            "sample_heights_m must be finite heights".into(),
+        ));
+    }
+    Ok(())
 }
 
 impl<F: SceneField> Planner for GridPlanner<'_, F> {

@@ -4,6 +4,8 @@
 //!   occupancy grid.
 //! - [`GridPlanner`]: an occupancy grid from a [`SceneField`]'s SDF (the USA-Net map, or the exact
 //!   [`GroundTruthField`]), A*, smoothing; text goals resolved by similarity.
+//! - [`Traversability`]: where the robot's centre may stand, from the SDF at every height the
+//!   robot occupies and the map's observed free space; what the grid planners read.
 //! - [`GradientPlanner`]: the grid path optimised with Adam through a [`DifferentiableField`]
 //!   (the paper's four losses).
 
@@ -16,6 +18,7 @@ mod grid_planner;
 mod grid_search;
 mod planner;
 mod trained_field;
+mod traversability;
 
 pub use self::baseline::BaselinePlanner;
 pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
@@ -26,3 +29,4 @@ pub use self::gradient_planner::{
 };
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub use self::planner::{Goal, PlannedPath, Planner};
+pub use self::traversability::{Traversability, TraversabilityConfig, TraversabilityStats};

@@ -13,6 +13,7 @@ use crate::sensor::trajectory::two_rooms;
 
 mod gradient;
 mod trained;
+mod traversability;
 
 pub(crate) fn setup() -> (usanet::scene::Scene, GroundTruthField, PhysicsScene) {
     let scene = two_rooms();

@@ -1,0 +1,425 @@
+//! [`Traversability`]: where the robot's centre may stand, on a fine grid over the floor, from
+//! a [`SceneField`]'s signed distance at every height the robot occupies and, for a learned
+//! map, from what its training scan observed ([`ObservedSpace`]).
+//!
+//! The SDF test sees obstacles from just above the floor to the robot's top without the
+//! floor closing free space: a sample at height `h` whose distance is below `h - margin(h)` is
+//! nearer to something than to the floor, so that something lies within `sdf` of the sample.
+//! The robot (a vertical cylinder of radius `R = robot_radius_m + buffer_m`) at cell `c` is
+//! blocked when `|c - c'| + sdf(c', h) < R` for any sample `(c', h)` that passes that test.
+//! `margin(h)` is measured on the field itself: the median and spread of `sdf - h` over the
+//! grid (the learned floor's offset and noise; 0 for the exact field).
+//!
+//! With an observed space (a learned map's scan), depth points inside the robot's height band
+//! block the disc of radius `R` around them, and a cell whose whole disc of radius `R` was
+//! crossed by the scan's rays (low and high bands) with no point in it is free whatever the
+//! map's SDF says there: map noise cannot close a passage the scan looked through, and it
+//! cannot open one the scan saw blocked.
+
+use serde::{Deserialize, Serialize};
+
+use crate::grid::{Grid2, OccupancyGrid};
+use crate::map::ObservedSpace;
+use crate::math::{Vec2, Vec3};
+
+use super::error::PlanError;
+use super::field::SceneField;
+
+/// Settings of the fine traversability grid. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TraversabilityConfig {
+    /// Cell size of the fine grid, metres [0.05].
+    pub cell_m: f32,
+    /// Heights above the floor sampled with the floor-aware test, metres [0.05, 0.09, 0.13,
+    /// 0.18, 0.24, 0.31, 0.39: spacing such that every obstacle point 3 cm or more above the
+    /// floor lies within ~3.5 cm of a sample; above them the planner's `sample_heights_m`].
+    pub low_heights_m: Vec<f32>,
+    /// Surfaces lower than this above the floor are drivable (rugs, thresholds), metres
+    /// [0.03]: a sample at height `h` counts an obstacle only when its SDF is below
+    /// `h - step_height_m - margin`.
+    pub step_height_m: f32,
+    /// Least margin of the floor-aware test on top of the step height, metres [0.01].
+    pub floor_margin_m: f32,
+    /// The margin also covers the field's measured floor error: `-median + sigmas x spread` of
+    /// `sdf - h` over the grid [3].
+    pub floor_error_sigmas: f32,
+    /// Use the field's observed space (carving and obstacle points) when it has one [true].
+    pub use_observed: bool,
+    /// Depth points a fine cell needs to count as an obstacle [3].
+    pub min_hits: u32,
+    /// Rays that must cross a fine cell in each band (with fewer than `min_hits` points in
+    /// it) for it to count as observed free [2].
+    pub min_free_rays: u32,
+}
+
+impl Default for TraversabilityConfig {
+    fn default() -> Self {
+        Self {
+            cell_m: 0.05,
+            low_heights_m: vec![0.05, 0.09, 0.13, 0.18, 0.24, 0.31, 0.39],
+            step_height_m: 0.03,
+            floor_margin_m: 0.01,
+            floor_error_sigmas: 3.0,
+            use_observed: true,
+            min_hits: 3,
+            min_free_rays: 2,
+        }
+    }
+}
+
+impl TraversabilityConfig {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`PlanError::Invalid`] naming the field.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if !(self.cell_m.is_finite() && self.cell_m > 0.0) {
+            return Err(PlanError::Invalid(format!(
+                "traversability `cell_m` must be positive, found {}",
+                self.cell_m
+            )));
+        }
+        if self
+            .low_heights_m
+            .iter()
+            .any(|h| !(h.is_finite() && *h > 0.0))
+        {
+            return Err(PlanError::Invalid(
+                "traversability `low_heights_m` must be positive heights".into(),
+            ));
+        }
+        for (name, v) in [
+            ("step_height_m", self.step_height_m),
+            ("floor_margin_m", self.floor_margin_m),
+            ("floor_error_sigmas", self.floor_error_sigmas),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PlanError::Invalid(format!(
+                    "traversability `{name}` must be finite and >= 0, found {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How each source of evidence decided the fine grid (cell counts), for reports and ablations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TraversabilityStats {
+    /// Fine cells.
+    pub cells: usize,
+    /// Cells the SDF test blocks.
+    pub sdf_blocked: usize,
+    /// Cells blocked by observed obstacle points.
+    pub hit_blocked: usize,
+    /// Cells the SDF test blocks but the scan carved free (opened).
+    pub carved_open: usize,
+    /// Cells blocked in the end.
+    pub blocked: usize,
+}
+
+/// The fine grid of robot-centre positions, `true` = the robot there touches something.
+#[derive(Clone, Debug)]
+pub struct Traversability {
+    blocked: OccupancyGrid,
+    floor_z: f32,
+    /// Per low height: the margin (step height included) its floor-aware test used, metres
+    /// (`None`: height skipped, the step and the field's floor error leave it no room).
+    margins_m: Vec<(f32, Option<f32>)>,
+    stats: TraversabilityStats,
+    /// Sample points near surfaces (|sdf| below 0.1 m, one fine cell in two along each axis),
+    /// for text goals.
+    surface_samples: Vec<Vec3>,
+}
+
+/// Distance from a sample to the surface it sees as nearer than the floor, per fine cell.
+fn obstacle_distance(
+    sdf: &[f32],
+    per_cell: usize,
+    heights: &[f32],
+    margins: &[Option<f32>],
+) -> Vec<f32> {
+    sdf.chunks(per_cell)
+        .map(|col| {
+            col.iter()
+                .zip(heights.iter().zip(margins))
+                .filter_map(|(&d, (&h, m))| {
+                    let m = (*m)?;
+                    (d < h - m).then_some(d.max(0.0))
+                })
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect()
+}
+
+/// Per fine cell: whether `min over c' within radius of |c - c'| + dist(c')` is below
+/// `radius` (the min-plus disc test).
+fn disc_blocked(grid: &Grid2<f32>, radius: f32) -> Vec<bool> {
+    let cell = grid.cell_m;
+    let r = (radius / cell).ceil() as i64;
+    let offsets: Vec<(i64, i64, f32)> = (-r..=r)
+        .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+        .map(|(dx, dy)| (dx, dy, ((dx * dx + dy * dy) as f32).sqrt() * cell))
+        .filter(|o| o.2 < radius)
+        .collect();
+    let (w, h) = (grid.width as i64, grid.height as i64);
+    let mut out = vec![false; grid.data.len()];
+    for (i, &d) in grid.data.iter().enumerate() {
+        if !d.is_finite() || d >= radius {
+            continue;
+        }
+        let (x, y) = ((i % grid.width) as i64, (i / grid.width) as i64);
+        for &(dx, dy, o) in &offsets {
+            let (cx, cy) = (x + dx, y + dy);
+            if cx >= 0 && cy >= 0 && cx < w && cy < h && o + d < radius {
+                out[(cy * w + cx) as usize] = true;
+            }
+        }
+    }
+    out
+}
+
+/// Median and robust spread (1.4826 MAD) of `values`.
+fn median_spread(mut values: Vec<f32>) -> Option<(f32, f32)> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f32::total_cmp);
+    let median = values[values.len() / 2];
+    let mut dev: Vec<f32> = values.iter().map(|v| (v - median).abs()).collect();
+    dev.sort_by(f32::total_cmp);
+    Some((median, 1.4826 * dev[dev.len() / 2]))
+}
+
+impl Traversability {
+    /// Builds the fine grid of `field` over the floor rectangle `lo..hi` for a floor at
+    /// `floor_z`, for a robot of radius `radius_m` (clearance included) whose body the
+    /// `sample_heights_m` (above the low heights) cover.
+    ///
+    /// # Errors
+    /// [`PlanError::Invalid`] for a bad config or a field that returns non-finite distances.
+    pub fn new<F: SceneField + ?Sized>(
+        field: &F,
+        lo: Vec2,
+        hi: Vec2,
+        floor_z: f32,
+        radius_m: f32,
+        sample_heights_m: &[f32],
+        config: &TraversabilityConfig,
+    ) -> Result<Self, PlanError> {
+        config.validate()?;
+        if !(radius_m.is_finite() && radius_m > 0.0) {
+            return Err(PlanError::Invalid(format!(
+                "the robot radius plus buffer must be positive, found {radius_m}"
+            )));
+        }
+        let mut grid: Grid2<f32> = Grid2::covering(lo, hi, config.cell_m, f32::INFINITY);
+        let low = config.low_heights_m.len();
+        let heights: Vec<f32> = config
+            .low_heights_m
+            .iter()
+            .chain(sample_heights_m)
+            .copied()
+            .collect();
+        let per_cell = heights.len();
+        let mut points = Vec::with_capacity(grid.data.len() * per_cell);
+        for i in 0..grid.data.len() {
+            let c = grid.cell_center(grid.cell_of_index(i));
+            points.extend(heights.iter().map(|h| Vec3::new(c.x, c.y, floor_z + h)));
+        }
+        let sdf = field.sdf(&points);
+        if sdf.len() != points.len() || sdf.iter().any(|d| !d.is_finite()) {
+            return Err(PlanError::Invalid(
+                "the field returned non-finite signed distances".into(),
+            ));
+        }
+        // The floor-aware margins, measured per low height; the sample heights above use the
+        // least margin (the floor is farther than the robot radius there).
+        // The floor error is measured over open columns: the 30 % whose first sample above
+        // the low heights sees the farthest surface (mostly the floor alone; a field that is
+        // off everywhere by the same amount still has them).
+        let first_high: Vec<f32> = sdf
+            .chunks(per_cell)
+            .filter_map(|c| c.get(low).copied())
+            .collect();
+        let open_from = {
+            let mut sorted = first_high.clone();
+            sorted.sort_by(f32::total_cmp);
+            sorted.get(sorted.len() * 7 / 10).copied()
+        };
+        let open: Vec<bool> = sdf
+            .chunks(per_cell)
+            .map(|col| match (col.get(low), open_from) {
+                (Some(v), Some(from)) => *v >= from,
+                _ => true,
+            })
+            .collect();
+        let mut margins = Vec::with_capacity(per_cell);
+        let mut margins_m = Vec::with_capacity(low);
+        for (k, &h) in heights.iter().enumerate() {
+            let m = if k < low {
+                let errors: Vec<f32> = sdf
+                    .chunks(per_cell)
+                    .zip(&open)
+                    .filter(|(_, o)| **o)
+                    .map(|(col, _)| col[k] - h)
+                    .collect();
+                let measured = median_spread(errors).map_or(0.0, |(med, spread)| {
+                    -med + config.floor_error_sigmas * spread
+                });
+                let m = config.step_height_m + measured.max(config.floor_margin_m);
+                // A margin that leaves less than a centimetre of detection range is useless.
+                let m = (m < h - 0.01).then_some(m);
+                margins_m.push((h, m));
+                m
+            } else {
+                Some(config.step_height_m + config.floor_margin_m)
+            };
+            margins.push(m);
+        }
+        grid.data = obstacle_distance(&sdf, per_cell, &heights, &margins);
+        let sdf_blocked = disc_blocked(&grid, radius_m);
+        let mut blocked: OccupancyGrid = grid.map(|_, _| false);
+        let mut stats = TraversabilityStats {
+            cells: blocked.data.len(),
+            sdf_blocked: sdf_blocked.iter().filter(|b| **b).count(),
+            ..TraversabilityStats::default()
+        };
+        match field.observed().filter(|_| config.use_observed) {
+            Some(observed) => {
+                let (hits, seen_free) = observed_cells(&blocked, observed, config);
+                let hit_blocked = hits.inflated_below(radius_m);
+                let carved = seen_free.map(|_, free| !free).inflated_below(radius_m);
+                for i in 0..blocked.data.len() {
+                    let hit = hit_blocked.data[i];
+                    let open = !carved.data[i];
+                    stats.hit_blocked += usize::from(hit);
+                    stats.carved_open += usize::from(sdf_blocked[i] && open && !hit);
+                    blocked.data[i] = hit || (sdf_blocked[i] && !open);
+                }
+            }
+            None => blocked.data = sdf_blocked,
+        }
+        stats.blocked = blocked.data.iter().filter(|b| **b).count();
+        let surface_samples = (0..blocked.data.len())
+            .filter(|&i| {
+                let (x, y) = blocked.cell_of_index(i);
+                x % 2 == 0 && y % 2 == 0
+            })
+            .flat_map(|i| {
+                let row = &sdf[i * per_cell..(i + 1) * per_cell];
+                let c = blocked.cell_center(blocked.cell_of_index(i));
+                heights
+                    .iter()
+                    .zip(row)
+                    .filter(|(_, d)| d.abs() < 0.1)
+                    .map(move |(h, _)| Vec3::new(c.x, c.y, floor_z + h))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        Ok(Self {
+            blocked,
+            floor_z,
+            margins_m,
+            stats,
+            surface_samples,
+        })
+    }
+
+    /// The fine grid, `true` = the robot's centre cannot be there.
+    pub fn grid(&self) -> &OccupancyGrid {
+        &self.blocked
+    }
+
+    /// The floor height it was built for, metres.
+    pub fn floor_z(&self) -> f32 {
+        self.floor_z
+    }
+
+    /// Per low height, the floor-aware margin it used (`None`: skipped).
+    pub fn margins_m(&self) -> &[(f32, Option<f32>)] {
+        &self.margins_m
+    }
+
+    /// Cell counts per source of evidence.
+    pub fn stats(&self) -> TraversabilityStats {
+        self.stats
+    }
+
+    /// Points near surfaces where text goals are scored.
+    pub fn surface_samples(&self) -> &[Vec3] {
+        &self.surface_samples
+    }
+
+    /// Whether the robot's centre at `p` touches something (outside the grid: yes).
+    pub fn blocked_at(&self, p: Vec2) -> bool {
+        self.blocked
+            .cell_at(p)
+            .is_none_or(|c| !self.blocked.is_free(c))
+    }
+}
+
+/// Per fine cell: whether it holds observed obstacle points, and whether it was observed free.
+fn observed_cells(
+    fine: &OccupancyGrid,
+    observed: &ObservedSpace,
+    config: &TraversabilityConfig,
+) -> (OccupancyGrid, Grid2<bool>) {
+    let hits = fine.map(|c, _| {
+        observed
+            .index_at(fine.cell_center(c))
+            .is_some_and(|i| observed.hits[i] >= config.min_hits.max(1))
+    });
+    let free = fine.map(|c, _| {
+        observed.index_at(fine.cell_center(c)).is_some_and(|i| {
+            observed.hits[i] < config.min_hits.max(1)
+                && observed.free_low[i] >= config.min_free_rays
+                && observed.free_high[i] >= config.min_free_rays
+        })
+    });
+    (hits, free)
+}
+
+/// Inflation by strictly less than a radius (the robot at distance `< r` from an obstacle
+/// cell's centre touches it).
+trait InflatedBelow {
+    fn inflated_below(&self, radius_m: f32) -> Self;
+}
+
+impl InflatedBelow for OccupancyGrid {
+    fn inflated_below(&self, radius_m: f32) -> Self {
+        let dist = self.map(|_, &b| if b { 0.0 } else { f32::INFINITY });
+        let blocked = disc_blocked(&dist, radius_m);
+        let mut out = self.clone();
+        out.data = blocked;
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_disc_test_blocks_exactly_within_the_radius() {
+        let mut g: Grid2<f32> = Grid2::filled(Vec2::ZERO, 0.1, 21, 21, f32::INFINITY);
+        // A surface 0.05 m from the centre cell's sample.
+        *g.get_mut((10, 10)).unwrap() = 0.05;
+        let b = disc_blocked(&g, 0.33);
+        let at = |x: usize, y: usize| b[y * 21 + x];
+        assert!(at(10, 10) && at(12, 10) && at(10, 12));
+        // 0.2 + 0.05 < 0.33; 0.3 + 0.05 > 0.33.
+        assert!(at(12, 10) && !at(13, 10));
+        // Diagonal 0.2 x sqrt(2) = 0.283 + 0.05 = 0.333 >= 0.33: free.
+        assert!(!at(12, 12));
+    }
+
+    #[test]
+    fn median_and_spread_of_a_known_sample() {
+        let (m, s) = median_spread(vec![1.0, 2.0, 3.0, 4.0, 100.0]).unwrap();
+        assert_eq!(m, 3.0);
+        assert!((s - 1.4826).abs() < 1e-5);
+        assert!(median_spread(Vec::new()).is_none());
+    }
+}

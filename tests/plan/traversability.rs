@@ -1,0 +1,182 @@
+//! The traversability grid against rapier: low obstacles are seen, drivable rugs are not, and a
+//! map's observed space keeps a noisy map's door open and its walls closed.
+
+use std::sync::Arc;
+
+use usanet::map::{InMemoryData, ObservedSpace, ObservedSpaceConfig};
+use usanet::math::{Vec2, Vec3};
+use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::plan::{
+    Goal, GridPlanner, GridPlannerConfig, GroundTruthField, PlanError, Planner, SceneField,
+};
+use usanet::sensor::{CaptureConfig, NoiseConfig};
+
+use crate::sensor::trajectory::two_rooms;
+
+/// A 6 m x 2.6 m corridor with a 8 cm high box in its middle and a 1.5 cm rug across it.
+fn corridor_with_a_low_box() -> usanet::scene::Scene {
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(6.1, 2.7, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(6.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 2.6, 0.0), Vec3::new(6.1, 2.7, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 2.6, 2.5)),
+        ("wall", Vec3::new(6.0, 0.0, 0.0), Vec3::new(6.1, 2.6, 2.5)),
+        (
+            "basket",
+            Vec3::new(2.9, 1.2, 0.0),
+            Vec3::new(3.1, 1.4, 0.08),
+        ),
+        ("rug", Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.0, 2.6, 0.015)),
+    ])
+}
+
+#[test]
+fn the_oracle_grid_avoids_a_low_box_and_drives_over_a_rug() {
+    let scene = corridor_with_a_low_box();
+    let field = GroundTruthField::new(&scene).unwrap();
+    let physics = PhysicsScene::new(&scene, RobotConfig::cylinder(0.28)).unwrap();
+    let (start, goal) = (Vec2::new(0.7, 1.3), Vec2::new(5.3, 1.3));
+    // The straight line hits the box (a sanity check of the scene).
+    assert!(
+        physics
+            .first_collision_along(&[start.to_array(), goal.to_array()])
+            .unwrap()
+            .is_some()
+    );
+    for cell in [0.1, 0.2] {
+        let planner = GridPlanner::new(
+            &field,
+            Vec2::new(-0.1, -0.1),
+            Vec2::new(6.1, 2.7),
+            0.0,
+            GridPlannerConfig {
+                cell_m: cell,
+                ..GridPlannerConfig::default()
+            },
+        )
+        .unwrap();
+        let grid = planner.grid();
+        // The box blocks its cell; the rug does not block the corridor.
+        assert!(!grid.is_free(grid.cell_at(Vec2::new(3.0, 1.3)).unwrap()));
+        assert!(grid.is_free(grid.cell_at(Vec2::new(1.5, 1.3)).unwrap()));
+        assert!(grid.is_free(grid.cell_at(Vec2::new(1.5, 0.5)).unwrap()));
+        let path = planner.plan(start, &Goal::Point(goal)).unwrap();
+        let hit = physics.first_collision_along(&path.as_arrays()).unwrap();
+        assert!(hit.is_none(), "{cell} m path touches the box: {hit:?}");
+    }
+}
+
+/// The exact field with its SDF shifted by `offset_m`, optionally with an observed space: a
+/// stand-in for a learned map that is too pessimistic (negative offset: closes doors) or too
+/// optimistic (positive: thins walls).
+struct ShiftedField {
+    exact: GroundTruthField,
+    offset_m: f32,
+    observed: Option<ObservedSpace>,
+}
+
+impl SceneField for ShiftedField {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.exact
+            .sdf(points)
+            .into_iter()
+            .map(|d| d + self.offset_m)
+            .collect()
+    }
+
+    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
+        self.exact.similarity(points, query)
+    }
+
+    fn observed(&self) -> Option<&ObservedSpace> {
+        self.observed.as_ref()
+    }
+}
+
+/// A realsense-noise scan of the two rooms, as the map trainer sees it.
+fn scanned_two_rooms() -> (usanet::scene::Scene, ObservedSpace) {
+    let scene = two_rooms();
+    let config = CaptureConfig {
+        frames: 60,
+        width: 64,
+        height: 48,
+        noise: NoiseConfig::realsense(),
+        ..CaptureConfig::default()
+    };
+    let data = InMemoryData::capture(
+        Arc::new(scene.clone()),
+        "two rooms",
+        &config,
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap();
+    let observed = ObservedSpace::from_data(&data, ObservedSpaceConfig::default()).unwrap();
+    (scene, observed)
+}
+
+fn door_crossing_y(path: &[Vec2]) -> f32 {
+    let w = path
+        .windows(2)
+        .find(|w| (w[0].x - 4.0) * (w[1].x - 4.0) <= 0.0)
+        .expect("the path crosses x = 4");
+    let t = (4.0 - w[0].x) / (w[1].x - w[0].x);
+    w[0].y + t * (w[1].y - w[0].y)
+}
+
+#[test]
+fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed() {
+    let (scene, observed) = scanned_two_rooms();
+    assert!(observed.floor_z.abs() < 0.02, "floor {}", observed.floor_z);
+    let physics = PhysicsScene::new(&scene, RobotConfig::cylinder(0.28)).unwrap();
+    let (lo, hi) = (Vec2::new(-0.1, -0.1), Vec2::new(8.1, 4.1));
+    // Both ends below the door, so the path turns around the door frame.
+    let (start, goal) = (Vec2::new(2.0, 0.6), Vec2::new(6.0, 0.6));
+    let plan = |offset_m: f32, observed: Option<ObservedSpace>| {
+        let field = ShiftedField {
+            exact: GroundTruthField::new(&scene).unwrap(),
+            offset_m,
+            observed,
+        };
+        let planner = GridPlanner::new(&field, lo, hi, 0.0, GridPlannerConfig::default())?;
+        planner.plan(start, &Goal::Point(goal))
+    };
+    // 15 cm too pessimistic: the 1 m door (0.34 m of room for the 0.66 m robot) closes.
+    let closed = plan(-0.15, None);
+    assert!(
+        matches!(closed, Err(PlanError::Unreachable { .. })),
+        "{closed:?}"
+    );
+    // With the scan's carving it is open again, and the path touches nothing.
+    let path = plan(-0.15, Some(observed.clone())).unwrap();
+    assert!(
+        physics
+            .first_collision_along(&path.as_arrays())
+            .unwrap()
+            .is_none()
+    );
+    let y = door_crossing_y(&path.waypoints);
+    assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
+    // 25 cm too optimistic: the SDF alone lets the robot graze the door frame.
+    let optimistic = plan(0.25, None).unwrap();
+    assert!(
+        physics
+            .first_collision_along(&optimistic.as_arrays())
+            .unwrap()
+            .is_some(),
+        "an optimistic SDF alone should cut the door frame's corner"
+    );
+    // The scan's obstacle points keep the walls closed: through the door, no contact.
+    let path = plan(0.25, Some(observed)).unwrap();
+    assert!(
+        physics
+            .first_collision_along(&path.as_arrays())
+            .unwrap()
+            .is_none()
+    );
+    let y = door_crossing_y(&path.waypoints);
+    assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
+}
