@@ -25,7 +25,7 @@ pub const OBSERVED_FILE: &str = "observed.json";
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservedSpaceConfig {
-    /// Cell size of the grid, metres [0.05].
+    /// Cell size of the grid, metres [0.025: obstacle points are placed to within 1.8 cm].
     pub cell_m: f32,
     /// Obstacles lower than this above the floor are drivable (rugs, thresholds), metres
     /// [0.03].
@@ -47,7 +47,7 @@ pub struct ObservedSpaceConfig {
 impl Default for ObservedSpaceConfig {
     fn default() -> Self {
         Self {
-            cell_m: 0.05,
+            cell_m: 0.025,
             step_height_m: 0.03,
             robot_top_m: 1.45,
             low_band_top_m: 0.3,

@@ -95,7 +95,8 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             lo,
             hi,
             floor_z,
-            config.robot_radius_m + config.buffer_m,
+            config.robot_radius_m,
+            config.buffer_m,
             &config.sample_heights_m,
             &config.traversability,
         )?;

@@ -46,10 +46,13 @@ pub struct TraversabilityConfig {
     pub floor_error_sigmas: f32,
     /// Use the field's observed space (carving and obstacle points) when it has one [true].
     pub use_observed: bool,
-    /// Depth points a fine cell needs to count as an obstacle [3].
+    /// Depth points a cell of the observed space needs to count as an obstacle [2].
     pub min_hits: u32,
-    /// Rays that must cross a fine cell in each band (with fewer than `min_hits` points in
-    /// it) for it to count as observed free [2].
+    /// Clearance kept from observed obstacle points beyond the robot radius, metres [0.03: the
+    /// capture's pose noise and the observed space's 2.5 cm cells].
+    pub hit_buffer_m: f32,
+    /// Rays that must cross a cell of the observed space in each band (with fewer than
+    /// `min_hits` points in it) for it to count as observed free [2].
     pub min_free_rays: u32,
 }
 
@@ -62,7 +65,8 @@ impl Default for TraversabilityConfig {
             floor_margin_m: 0.01,
             floor_error_sigmas: 3.0,
             use_observed: true,
-            min_hits: 3,
+            min_hits: 2,
+            hit_buffer_m: 0.03,
             min_free_rays: 2,
         }
     }
@@ -91,6 +95,7 @@ impl TraversabilityConfig {
         }
         for (name, v) in [
             ("step_height_m", self.step_height_m),
+            ("hit_buffer_m", self.hit_buffer_m),
             ("floor_margin_m", self.floor_margin_m),
             ("floor_error_sigmas", self.floor_error_sigmas),
         ] {
@@ -119,10 +124,25 @@ pub struct TraversabilityStats {
     pub blocked: usize,
 }
 
+/// Why a fine cell is free or blocked ([`Traversability::evidence`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellEvidence {
+    /// Free: nothing seen within the robot's radius.
+    Free,
+    /// Blocked by the field's SDF (not carved free by the scan).
+    Sdf,
+    /// Blocked by the scan's obstacle points.
+    Hits,
+    /// The SDF blocks it, but the scan saw the robot's whole disc free: free.
+    CarvedOpen,
+}
+
 /// The fine grid of robot-centre positions, `true` = the robot there touches something.
 #[derive(Clone, Debug)]
 pub struct Traversability {
     blocked: OccupancyGrid,
+    evidence: Grid2<CellEvidence>,
     floor_z: f32,
     /// Per low height: the margin (step height included) its floor-aware test used, metres
     /// (`None`: height skipped, the step and the field's floor error leave it no room).
@@ -194,7 +214,8 @@ fn median_spread(mut values: Vec<f32>) -> Option<(f32, f32)> {
 
 impl Traversability {
     /// Builds the fine grid of `field` over the floor rectangle `lo..hi` for a floor at
-    /// `floor_z`, for a robot of radius `radius_m` (clearance included) whose body the
+    /// `floor_z`, for a robot of radius `robot_radius_m` keeping `buffer_m` of clearance from
+    /// what the SDF shows (and [`TraversabilityConfig::hit_buffer_m`] from observed points), whose body the
     /// `sample_heights_m` (above the low heights) cover.
     ///
     /// # Errors
@@ -204,12 +225,14 @@ impl Traversability {
         lo: Vec2,
         hi: Vec2,
         floor_z: f32,
-        radius_m: f32,
+        robot_radius_m: f32,
+        buffer_m: f32,
         sample_heights_m: &[f32],
         config: &TraversabilityConfig,
     ) -> Result<Self, PlanError> {
         config.validate()?;
-        if !(radius_m.is_finite() && radius_m > 0.0) {
+        let radius_m = robot_radius_m + buffer_m;
+        if !(radius_m.is_finite() && radius_m > 0.0 && robot_radius_m >= 0.0) {
             return Err(PlanError::Invalid(format!(
                 "the robot radius plus buffer must be positive, found {radius_m}"
             )));
@@ -281,6 +304,7 @@ impl Traversability {
         grid.data = obstacle_distance(&sdf, per_cell, &heights, &margins);
         let sdf_blocked = disc_blocked(&grid, radius_m);
         let mut blocked: OccupancyGrid = grid.map(|_, _| false);
+        let mut evidence = grid.map(|_, _| CellEvidence::Free);
         let mut stats = TraversabilityStats {
             cells: blocked.data.len(),
             sdf_blocked: sdf_blocked.iter().filter(|b| **b).count(),
@@ -288,18 +312,36 @@ impl Traversability {
         };
         match field.observed().filter(|_| config.use_observed) {
             Some(observed) => {
-                let (hits, seen_free) = observed_cells(&blocked, observed, config);
-                let hit_blocked = hits.inflated_below(radius_m);
-                let carved = seen_free.map(|_, free| !free).inflated_below(radius_m);
+                let (hit_blocked, seen_open) = observed_layers(
+                    observed,
+                    config,
+                    robot_radius_m + config.hit_buffer_m,
+                    radius_m,
+                );
+                let at = |g: &OccupancyGrid, p: Vec2| g.cell_at(p).map(|c| g.data[g.index(c)]);
                 for i in 0..blocked.data.len() {
-                    let hit = hit_blocked.data[i];
-                    let open = !carved.data[i];
+                    let p = blocked.cell_center(blocked.cell_of_index(i));
+                    let hit = at(&hit_blocked, p).unwrap_or(false);
+                    let open = at(&seen_open, p).unwrap_or(false);
                     stats.hit_blocked += usize::from(hit);
                     stats.carved_open += usize::from(sdf_blocked[i] && open && !hit);
                     blocked.data[i] = hit || (sdf_blocked[i] && !open);
+                    evidence.data[i] = match (hit, sdf_blocked[i], open) {
+                        (true, _, _) => CellEvidence::Hits,
+                        (false, true, true) => CellEvidence::CarvedOpen,
+                        (false, true, false) => CellEvidence::Sdf,
+                        (false, false, _) => CellEvidence::Free,
+                    };
                 }
             }
-            None => blocked.data = sdf_blocked,
+            None => {
+                for (e, &b) in evidence.data.iter_mut().zip(&sdf_blocked) {
+                    if b {
+                        *e = CellEvidence::Sdf;
+                    }
+                }
+                blocked.data = sdf_blocked;
+            }
         }
         stats.blocked = blocked.data.iter().filter(|b| **b).count();
         let surface_samples = (0..blocked.data.len())
@@ -320,6 +362,7 @@ impl Traversability {
             .collect();
         Ok(Self {
             blocked,
+            evidence,
             floor_z,
             margins_m,
             stats,
@@ -330,6 +373,11 @@ impl Traversability {
     /// The fine grid, `true` = the robot's centre cannot be there.
     pub fn grid(&self) -> &OccupancyGrid {
         &self.blocked
+    }
+
+    /// Per fine cell, which evidence decided it.
+    pub fn evidence(&self) -> &Grid2<CellEvidence> {
+        &self.evidence
     }
 
     /// The floor height it was built for, metres.
@@ -360,41 +408,43 @@ impl Traversability {
     }
 }
 
-/// Per fine cell: whether it holds observed obstacle points, and whether it was observed free.
-fn observed_cells(
-    fine: &OccupancyGrid,
+/// The observed space's two layers on its own grid: where the robot's centre is within
+/// `hit_radius_m` of a cell with `min_hits` points (blocked), and where its whole disc of
+/// `carve_radius_m` was seen free (open).
+fn observed_layers(
     observed: &ObservedSpace,
     config: &TraversabilityConfig,
-) -> (OccupancyGrid, Grid2<bool>) {
-    let hits = fine.map(|c, _| {
-        observed
-            .index_at(fine.cell_center(c))
-            .is_some_and(|i| observed.hits[i] >= config.min_hits.max(1))
+    hit_radius_m: f32,
+    carve_radius_m: f32,
+) -> (OccupancyGrid, OccupancyGrid) {
+    let cell = observed.cell_m();
+    let origin = Vec2::from(observed.origin);
+    let min_hits = config.min_hits.max(1);
+    let layer = |value: &dyn Fn(usize) -> bool| {
+        let mut g: Grid2<f32> =
+            Grid2::filled(origin, cell, observed.width, observed.height, f32::INFINITY);
+        for (i, d) in g.data.iter_mut().enumerate() {
+            if value(i) {
+                *d = 0.0;
+            }
+        }
+        g
+    };
+    let hits = layer(&|i| observed.hits[i] >= min_hits);
+    let unseen = layer(&|i| {
+        !(observed.hits[i] < min_hits
+            && observed.free_low[i] >= config.min_free_rays
+            && observed.free_high[i] >= config.min_free_rays)
     });
-    let free = fine.map(|c, _| {
-        observed.index_at(fine.cell_center(c)).is_some_and(|i| {
-            observed.hits[i] < config.min_hits.max(1)
-                && observed.free_low[i] >= config.min_free_rays
-                && observed.free_high[i] >= config.min_free_rays
-        })
-    });
-    (hits, free)
-}
-
-/// Inflation by strictly less than a radius (the robot at distance `< r` from an obstacle
-/// cell's centre touches it).
-trait InflatedBelow {
-    fn inflated_below(&self, radius_m: f32) -> Self;
-}
-
-impl InflatedBelow for OccupancyGrid {
-    fn inflated_below(&self, radius_m: f32) -> Self {
-        let dist = self.map(|_, &b| if b { 0.0 } else { f32::INFINITY });
-        let blocked = disc_blocked(&dist, radius_m);
-        let mut out = self.clone();
-        out.data = blocked;
-        out
-    }
+    let mut hit_blocked: OccupancyGrid =
+        Grid2::filled(origin, cell, observed.width, observed.height, false);
+    hit_blocked.data = disc_blocked(&hits, hit_radius_m);
+    let mut open = hit_blocked.clone();
+    open.data = disc_blocked(&unseen, carve_radius_m)
+        .into_iter()
+        .map(|b| !b)
+        .collect();
+    (hit_blocked, open)
 }
 
 #[cfg(test)]

@@ -61,6 +61,16 @@ pub struct PlanArgs {
     /// Text encoder the map was trained with.
     #[arg(long, value_enum, default_value = "minilm")]
     encoder: MapEncoder,
+    /// Grid planner config JSON (see `usanet::plan::GridPlannerConfig`: radius, heights,
+    /// traversability); `--cell` and `--snap` override it.
+    #[arg(long)]
+    grid_config: Option<PathBuf>,
+    /// Draw the grid planner's fine traversability grid into this PNG, one colour per
+    /// evidence: white free, grey blocked by the SDF, red by the scan's obstacle points, blue
+    /// blocked by the SDF but carved free by the scan; darker where the true scene blocks the
+    /// robot (grid planner; needs the scene).
+    #[arg(long)]
+    evidence_png: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -81,6 +91,44 @@ fn parse_point(s: &str) -> Result<Vec2, String> {
             .ok_or_else(|| format!("expected X,Y (metres), found {s:?}"))
     };
     Ok(Vec2::new(p(x)?, p(y)?))
+}
+
+/// The fine traversability grid as a picture (north up), one colour per evidence.
+fn write_evidence_png(
+    file: &std::path::Path,
+    evidence: &usanet::grid::Grid2<usanet::plan::CellEvidence>,
+    truth: &usanet::grid::OccupancyGrid,
+) -> anyhow::Result<()> {
+    use usanet::plan::CellEvidence;
+    let (w, h) = (evidence.width as u32, evidence.height as u32);
+    let image = image::RgbImage::from_fn(w, h, |x, y| {
+        let cell = (x as usize, (h - 1 - y) as usize);
+        let rgb: [u8; 3] = match evidence.get(cell) {
+            Some(CellEvidence::Free) => [255, 255, 255],
+            Some(CellEvidence::Sdf) => [150, 150, 150],
+            Some(CellEvidence::Hits) => [230, 60, 60],
+            Some(CellEvidence::CarvedOpen) => [80, 130, 240],
+            None => [0, 0, 0],
+        };
+        // Darker where the true scene blocks the robot.
+        let p = evidence.cell_center(cell);
+        let blocked = truth.cell_at(p).is_none_or(|c| !truth.is_free(c));
+        image::Rgb(if blocked { rgb.map(|v| v / 3) } else { rgb })
+    });
+    image
+        .save(file)
+        .with_context(|| format!("writing {}", file.display()))
+}
+
+/// The grid planner config of `--grid-config`, or the default.
+fn grid_config(path: Option<&std::path::Path>) -> anyhow::Result<GridPlannerConfig> {
+    let Some(path) = path else {
+        return Ok(GridPlannerConfig::default());
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a grid planner config", path.display()))
 }
 
 /// Runs `usanet plan`.
@@ -118,9 +166,18 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             let config = GridPlannerConfig {
                 cell_m: args.cell,
                 snap_m: args.snap,
-                ..GridPlannerConfig::default()
+                ..grid_config(args.grid_config.as_deref())?
             };
+            let radius = config.robot_radius_m;
             let planner = GridPlanner::new(&map, lo, hi, floor_z, config)?;
+            if let Some(file) = &args.evidence_png {
+                let truth = usanet::sensor::free_space_grid(
+                    &PhysicsScene::new(&scene, RobotConfig::cylinder(radius))?,
+                    planner.traversability().grid().cell_m,
+                    0.0,
+                )?;
+                write_evidence_png(file, planner.traversability().evidence(), &truth)?;
+            }
             let t = Instant::now();
             let r = planner.plan(args.from, &goal);
             eprintln!("planned in {:.3} s", t.elapsed().as_secs_f64());
@@ -139,12 +196,14 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         }
     };
     let seconds = t.elapsed().as_secs_f64();
+    if let Some(file) = &args.png {
+        // The grid is drawn even when planning failed: it shows why.
+        let free = grid.map(|_, &occupied| !occupied);
+        let drawn = result.as_ref().map(|p| p.waypoints.clone()).unwrap_or_default();
+        write_paths_png(file, &free, std::slice::from_ref(&drawn))?;
+    }
     let path = result.with_context(|| format!("the {name} planner"))?;
     let collision = physics.first_collision_along(&path.as_arrays())?;
-    if let Some(file) = &args.png {
-        let free = grid.map(|_, &occupied| !occupied);
-        write_paths_png(file, &free, std::slice::from_ref(&path.waypoints))?;
-    }
     if args.json {
         println!(
             "{}",
