@@ -2,10 +2,12 @@
 //! no scene mesh: the floor height and extent, free space carved along the depth rays (space
 //! carving), and obstacle points inside the robot's height band.
 //!
-//! Counts are per cell of a 2-D grid over the floor: how many rays crossed the cell's column
-//! in the low band (just above the floor to [`ObservedSpaceConfig::low_band_top_m`]) and in the
-//! high band (from there to the robot's top) before reaching their depth point (less a noise
-//! margin), and how many depth points landed in the column within the robot's height band.
+//! Counts are per voxel of a grid over the floor (columns of [`ObservedSpaceConfig::cell_m`],
+//! height bins of [`ObservedSpaceConfig::bin_m`] from the step height to the robot's top), as
+//! in an occupancy map: a *hit* where a depth point landed, a *miss* where a ray passed on its
+//! way to its point. A voxel is occupied when its hits are a large enough share of its hits and
+//! misses: depth noise scatters a few points in front of a surface, but the rays to the surface
+//! pass there too, so those voxels stay free and the obstacle stays where the surface is.
 
 use std::path::Path;
 
@@ -25,33 +27,33 @@ pub const OBSERVED_FILE: &str = "observed.json";
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservedSpaceConfig {
-    /// Cell size of the grid, metres [0.025: obstacle points are placed to within 1.8 cm].
+    /// Column size of the grid, metres [0.05].
     pub cell_m: f32,
+    /// Height of a voxel, metres [0.1].
+    pub bin_m: f32,
     /// Obstacles lower than this above the floor are drivable (rugs, thresholds), metres
-    /// [0.03].
+    /// [0.03]: the voxels start here.
     pub step_height_m: f32,
     /// Top of the robot's body above the floor, metres [1.45: Stretch's 1.4 m mast 2 cm above
-    /// the floor, and a few centimetres to spare].
+    /// the floor, and a few centimetres to spare]: the voxels end here.
     pub robot_top_m: f32,
-    /// Upper end of the low carving band above the floor, metres [0.3].
+    /// Voxels below this height above the floor form the low band, the rest the high band
+    /// (a column counts as seen free when rays crossed both), metres [0.3].
     pub low_band_top_m: f32,
-    /// Carving stops this far short of each depth point, on top of the noise margin, metres
-    /// [0.05].
-    pub carve_margin_m: f32,
-    /// Noise margins are this many standard deviations: of the depth noise at the point's
-    /// range (from the capture's noise model) for carving, and of that and the measured floor
-    /// spread for the obstacle threshold [3].
+    /// A depth point is a hit only when it lies above the step height by more than this many
+    /// standard deviations of its depth noise (from the capture's noise model) and of the
+    /// measured floor spread [3].
     pub noise_sigmas: f32,
 }
 
 impl Default for ObservedSpaceConfig {
     fn default() -> Self {
         Self {
-            cell_m: 0.025,
+            cell_m: 0.05,
+            bin_m: 0.1,
             step_height_m: 0.03,
             robot_top_m: 1.45,
             low_band_top_m: 0.3,
-            carve_margin_m: 0.05,
             noise_sigmas: 3.0,
         }
     }
@@ -61,10 +63,11 @@ impl ObservedSpaceConfig {
     /// Checks every field.
     ///
     /// # Errors
-    /// [`MapError::Config`] naming the field.
+    /// [`MapError::InvalidConfig`] naming the field.
     pub fn validate(&self) -> Result<(), MapError> {
         for (name, v) in [
             ("observed.cell_m", self.cell_m),
+            ("observed.bin_m", self.bin_m),
             ("observed.robot_top_m", self.robot_top_m),
             ("observed.low_band_top_m", self.low_band_top_m),
         ] {
@@ -77,7 +80,6 @@ impl ObservedSpaceConfig {
         }
         for (name, v) in [
             ("observed.step_height_m", self.step_height_m),
-            ("observed.carve_margin_m", self.carve_margin_m),
             ("observed.noise_sigmas", self.noise_sigmas),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -94,6 +96,11 @@ impl ObservedSpaceConfig {
             ));
         }
         Ok(())
+    }
+
+    /// Height bins per column.
+    pub fn bins(&self) -> usize {
+        (((self.robot_top_m - self.step_height_m) / self.bin_m).ceil() as usize).max(1)
     }
 }
 
@@ -115,36 +122,31 @@ pub struct ObservedSpace {
     pub width: usize,
     /// Cells along y.
     pub height: usize,
-    /// Per cell (row-major, y outer): rays that crossed the low band before their point.
-    pub free_low: Vec<u32>,
-    /// Per cell: rays that crossed the high band before their point.
-    pub free_high: Vec<u32>,
-    /// Per cell: depth points inside the robot's height band (above the step height plus the
-    /// noise margin, below the robot's top).
+    /// Per voxel (column-major: `column * bins + bin`, columns row-major with y outer): depth
+    /// points that landed in it (above the step height plus the noise margin).
     pub hits: Vec<u32>,
+    /// Per voxel: rays that passed through it on the way to their point.
+    pub misses: Vec<u32>,
 }
 
 /// Counts of one pass over the rays.
 struct Counts {
-    free_low: Vec<u32>,
-    free_high: Vec<u32>,
     hits: Vec<u32>,
+    misses: Vec<u32>,
 }
 
 impl Counts {
     fn zeros(n: usize) -> Self {
         Self {
-            free_low: vec![0; n],
-            free_high: vec![0; n],
             hits: vec![0; n],
+            misses: vec![0; n],
         }
     }
 
     fn add(mut self, other: Self) -> Self {
         for (a, b) in [
-            (&mut self.free_low, &other.free_low),
-            (&mut self.free_high, &other.free_high),
             (&mut self.hits, &other.hits),
+            (&mut self.misses, &other.misses),
         ] {
             for (x, y) in a.iter_mut().zip(b) {
                 *x = x.saturating_add(*y);
@@ -191,12 +193,11 @@ impl ObservedSpace {
             origin: lo.to_array(),
             width,
             height,
-            free_low: Vec::new(),
-            free_high: Vec::new(),
             hits: Vec::new(),
+            misses: Vec::new(),
         };
         let noise = data.noise().copied();
-        let n = width * height;
+        let n = width * height * space.config.bins();
         let counts = frames
             .par_iter()
             .fold(
@@ -209,9 +210,8 @@ impl ObservedSpace {
                 },
             )
             .reduce(|| Counts::zeros(n), Counts::add);
-        space.free_low = counts.free_low;
-        space.free_high = counts.free_high;
         space.hits = counts.hits;
+        space.misses = counts.misses;
         Ok(space)
     }
 
@@ -220,42 +220,83 @@ impl ObservedSpace {
         noise.map_or(0.0, |n| n.depth.sigma_m(r_m))
     }
 
-    /// Counts one ray from `origin` to the depth point `point`.
+    /// The height bin of a height above the floor, if inside the voxels.
+    fn bin_of(&self, h: f32) -> Option<usize> {
+        let c = &self.config;
+        let k = ((h - c.step_height_m) / c.bin_m).floor();
+        (k >= 0.0 && h < c.robot_top_m && (k as usize) < c.bins()).then_some(k as usize)
+    }
+
+    /// Counts one ray from `origin` to the depth point `point`: a hit in the point's voxel (when
+    /// it is clear of the floor's noise), a miss in every voxel the ray crossed before it.
     fn count_ray(&self, acc: &mut Counts, origin: Vec3, point: Vec3, noise: Option<&NoiseConfig>) {
         let c = &self.config;
+        let bins = c.bins();
         let range = (point - origin).length();
         if !(range.is_finite() && range > 0.0) {
             return;
         }
         let sigma = Self::depth_sigma(noise, range);
-        // The hit: inside the robot's band, above the floor by more than the noise can explain.
         let h = point.z - self.floor_z;
         let floor_noise = (sigma * sigma + self.floor_sigma_m * self.floor_sigma_m).sqrt();
+        let end_cell = self.index_at(point.truncate());
+        let end_bin = self.bin_of(h);
         if h > c.step_height_m + c.noise_sigmas * floor_noise
-            && h < c.robot_top_m
-            && let Some(i) = self.index_at(point.truncate())
+            && let (Some(i), Some(b)) = (end_cell, end_bin)
         {
-            acc.hits[i] = acc.hits[i].saturating_add(1);
+            acc.hits[i * bins + b] = acc.hits[i * bins + b].saturating_add(1);
         }
-        // Carving: the ray up to the point, less the margins.
-        let carve = range - c.carve_margin_m - c.noise_sigmas * sigma;
-        if carve <= 0.0 {
-            return;
-        }
-        let end = origin + (point - origin) * (carve / range);
-        let z = |t: f32| origin.z + (end.z - origin.z) * t - self.floor_z;
-        let low = (c.step_height_m, c.low_band_top_m);
-        let high = (c.low_band_top_m, c.robot_top_m);
-        self.traverse(origin.truncate(), end.truncate(), |i, t0, t1| {
+        let z = |t: f32| origin.z + (point.z - origin.z) * t - self.floor_z;
+        self.traverse(origin.truncate(), point.truncate(), |i, t0, t1| {
             let (za, zb) = (z(t0), z(t1));
-            let (zmin, zmax) = (za.min(zb), za.max(zb));
-            if zmax > low.0 && zmin < low.1 {
-                acc.free_low[i] = acc.free_low[i].saturating_add(1);
-            }
-            if zmax > high.0 && zmin < high.1 {
-                acc.free_high[i] = acc.free_high[i].saturating_add(1);
+            let (Some(lo), Some(hi)) = (
+                self.bin_of(za.min(zb).max(c.step_height_m)),
+                self.bin_of(za.max(zb).min(c.robot_top_m - 1e-4)),
+            ) else {
+                return;
+            };
+            for b in lo..=hi {
+                if Some(i) == end_cell && Some(b) == end_bin {
+                    continue;
+                }
+                acc.misses[i * bins + b] = acc.misses[i * bins + b].saturating_add(1);
             }
         });
+    }
+
+    /// Whether column `i` holds an occupied voxel: at least `min_hits` hits, and hits at least
+    /// `occupied_ratio` of its hits and misses.
+    pub fn column_occupied(&self, i: usize, min_hits: u32, occupied_ratio: f32) -> bool {
+        let bins = self.config.bins();
+        (0..bins).any(|b| {
+            let (h, m) = (self.hits[i * bins + b], self.misses[i * bins + b]);
+            h >= min_hits.max(1) && h as f32 >= occupied_ratio * (h + m) as f32
+        })
+    }
+
+    /// Whether column `i` was seen free: no occupied voxel, and at least `min_misses` misses in
+    /// the low band and in the high band.
+    pub fn column_seen_free(
+        &self,
+        i: usize,
+        min_misses: u32,
+        min_hits: u32,
+        occupied_ratio: f32,
+    ) -> bool {
+        let c = &self.config;
+        let bins = c.bins();
+        let (mut low, mut high) = (0u32, 0u32);
+        for b in 0..bins {
+            let m = self.misses[i * bins + b];
+            if c.step_height_m + b as f32 * c.bin_m < c.low_band_top_m {
+                low = low.saturating_add(m);
+            } else {
+                high = high.saturating_add(m);
+            }
+        }
+        low >= min_misses
+            && high >= min_misses
+            && !self.column_occupied(i, min_hits, occupied_ratio)
     }
 
     /// Calls `visit(cell index, t0, t1)` for every cell the segment `a..b` crosses, with the
@@ -343,17 +384,13 @@ impl ObservedSpace {
 
     /// Checks that the arrays match the grid's size.
     fn check(&self, path: &Path) -> Result<(), MapError> {
-        let n = self.width * self.height;
-        for (name, v) in [
-            ("free_low", &self.free_low),
-            ("free_high", &self.free_high),
-            ("hits", &self.hits),
-        ] {
+        let n = self.width * self.height * self.config.bins();
+        for (name, v) in [("hits", &self.hits), ("misses", &self.misses)] {
             if v.len() != n {
                 return Err(MapError::Json {
                     path: path.to_path_buf(),
                     message: format!(
-                        "`{name}` has {} entries, expected width x height = {n}",
+                        "`{name}` has {} entries, expected width x height x bins = {n}",
                         v.len()
                     ),
                 });
@@ -461,8 +498,22 @@ mod tests {
         }
     }
 
+    /// Misses of column `i` below / above the low band's top.
+    fn misses(space: &ObservedSpace, i: usize) -> (u32, u32) {
+        let c = &space.config;
+        let bins = c.bins();
+        (0..bins).fold((0, 0), |(lo, hi), b| {
+            let m = space.misses[i * bins + b];
+            if c.step_height_m + b as f32 * c.bin_m < c.low_band_top_m {
+                (lo + m, hi)
+            } else {
+                (lo, hi + m)
+            }
+        })
+    }
+
     #[test]
-    fn a_ray_to_the_floor_carves_its_column_and_a_box_top_is_a_hit() {
+    fn a_ray_to_the_floor_misses_its_column_and_a_box_top_is_a_hit() {
         // Camera at 1.3 m above a floor at z = 0.2; points on the floor along +x, and one on a
         // box top 0.5 m high at x = 2.
         let origin = Vec3::new(0.0, 0.0, 1.5);
@@ -483,24 +534,58 @@ mod tests {
             space.floor_z
         );
         let at = |x: f32, y: f32| space.index_at(Vec2::new(x, y)).unwrap();
-        // The box-top point is a hit; floor points are not.
-        assert_eq!(space.hits[at(2.0, 0.5)], 1);
+        // The box-top point is a hit in the bin of 0.5 m; floor points are not hits.
+        let bins = space.config.bins();
+        assert_eq!(space.hits[at(2.0, 0.5) * bins + 4], 1);
         assert_eq!(space.hits.iter().sum::<u32>(), 1);
-        // Near the camera the rays pass high above the floor: high band crossed, low not.
-        let near = at(0.52, 0.0);
-        assert!(space.free_high[near] > 0 && space.free_low[near] == 0);
-        // Near the far end the rays are low: the low band is crossed (by the longest rays).
-        let far = at(2.8, 0.0);
-        assert!(space.free_low[far] > 0, "low band at x = 2.8");
-        // Beyond the last point nothing is carved.
-        assert_eq!(
-            space.free_low[at(3.1, 0.0)] + space.free_high[at(3.1, 0.0)],
-            0
-        );
-        // Never beyond a point less the margin: the column of the last floor point is not
-        // carved in the low band by its own ray only (other rays end before it).
+        assert!(space.column_occupied(at(2.0, 0.5), 1, 0.5));
+        assert!(!space.column_occupied(at(1.0, 0.0), 1, 0.5));
+        // Near the camera the rays to far points pass high above the floor: high band crossed.
+        assert!(misses(&space, at(0.52, 0.0)).1 > 0);
+        // Near the far end the rays are low: the low band is crossed.
+        assert!(misses(&space, at(2.8, 0.0)).0 > 0, "low band at x = 2.8");
+        // Beyond the last point nothing is crossed.
+        assert_eq!(misses(&space, at(3.1, 0.0)), (0, 0));
         let (lo, hi) = space.bounds();
         assert!(lo.x <= 0.0 && hi.x >= 3.0);
+    }
+
+    #[test]
+    fn points_scattered_in_front_of_a_wall_do_not_move_it() {
+        // Rays from x = 0 to a wall at x = 3 (points 0.8 m high), depth errors of up to 7 cm
+        // either way; floor points so that the floor is found.
+        let errors = [
+            -0.07, -0.03, -0.02, -0.01, 0.0, 0.001, 0.01, 0.02, 0.03, 0.07,
+        ];
+        let frames = (0..20)
+            .map(|k| {
+                let y = 0.1 * k as f32;
+                let origin = Vec3::new(0.0, y, 1.3);
+                let mut points: Vec<Vec3> =
+                    errors.iter().map(|e| Vec3::new(3.0 + e, y, 0.8)).collect();
+                points.extend((10..20).map(|i| Vec3::new(0.1 * i as f32, y, 0.0)));
+                PreparedFrame {
+                    origin,
+                    instance_ids: vec![0; points.len()],
+                    points,
+                }
+            })
+            .collect();
+        let space =
+            ObservedSpace::from_data(&data(frames), ObservedSpaceConfig::default()).unwrap();
+        let at = |x: f32| space.index_at(Vec2::new(x, 1.0)).unwrap();
+        // 7 cm in front: one point in ten lands there, nine rays pass: free.
+        assert!(!space.column_occupied(at(2.925), 2, 0.35));
+        // The wall's voxels: occupied.
+        assert!(space.column_occupied(at(3.025), 2, 0.35));
+        // A plain count of points would have blocked the column in front.
+        let bins = space.config.bins();
+        assert!(
+            space.hits[at(2.925) * bins..(at(2.925) + 1) * bins]
+                .iter()
+                .sum::<u32>()
+                >= 1
+        );
     }
 
     #[test]

@@ -29,4 +29,6 @@ pub use self::gradient_planner::{
 };
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub use self::planner::{Goal, PlannedPath, Planner};
-pub use self::traversability::{CellEvidence, Traversability, TraversabilityConfig, TraversabilityStats};
+pub use self::traversability::{
+    CellEvidence, Traversability, TraversabilityConfig, TraversabilityStats,
+};

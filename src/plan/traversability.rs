@@ -46,13 +46,16 @@ pub struct TraversabilityConfig {
     pub floor_error_sigmas: f32,
     /// Use the field's observed space (carving and obstacle points) when it has one [true].
     pub use_observed: bool,
-    /// Depth points a cell of the observed space needs to count as an obstacle [2].
+    /// Depth points a voxel of the observed space needs to count as occupied [2].
     pub min_hits: u32,
-    /// Clearance kept from observed obstacle points beyond the robot radius, metres [0.03: the
-    /// capture's pose noise and the observed space's 2.5 cm cells].
+    /// ... and the share of its hits among its hits and misses [0.35: depth noise scatters a
+    /// few points in front of a surface, where most rays pass].
+    pub occupied_ratio: f32,
+    /// Clearance kept from occupied voxels' centres beyond the robot radius, metres [0.04: half
+    /// a 5 cm column, and the capture's pose noise].
     pub hit_buffer_m: f32,
-    /// Rays that must cross a cell of the observed space in each band (with fewer than
-    /// `min_hits` points in it) for it to count as observed free [2].
+    /// Rays that must cross a column of the observed space in its low and in its high band
+    /// (with no occupied voxel) for it to count as seen free [2].
     pub min_free_rays: u32,
 }
 
@@ -66,7 +69,8 @@ impl Default for TraversabilityConfig {
             floor_error_sigmas: 3.0,
             use_observed: true,
             min_hits: 2,
-            hit_buffer_m: 0.03,
+            occupied_ratio: 0.35,
+            hit_buffer_m: 0.04,
             min_free_rays: 2,
         }
     }
@@ -96,6 +100,7 @@ impl TraversabilityConfig {
         for (name, v) in [
             ("step_height_m", self.step_height_m),
             ("hit_buffer_m", self.hit_buffer_m),
+            ("occupied_ratio", self.occupied_ratio),
             ("floor_margin_m", self.floor_margin_m),
             ("floor_error_sigmas", self.floor_error_sigmas),
         ] {
@@ -430,12 +435,9 @@ fn observed_layers(
         }
         g
     };
-    let hits = layer(&|i| observed.hits[i] >= min_hits);
-    let unseen = layer(&|i| {
-        !(observed.hits[i] < min_hits
-            && observed.free_low[i] >= config.min_free_rays
-            && observed.free_high[i] >= config.min_free_rays)
-    });
+    let ratio = config.occupied_ratio;
+    let hits = layer(&|i| observed.column_occupied(i, min_hits, ratio));
+    let unseen = layer(&|i| !observed.column_seen_free(i, config.min_free_rays, min_hits, ratio));
     let mut hit_blocked: OccupancyGrid =
         Grid2::filled(origin, cell, observed.width, observed.height, false);
     hit_blocked.data = disc_blocked(&hits, hit_radius_m);

@@ -199,7 +199,10 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     if let Some(file) = &args.png {
         // The grid is drawn even when planning failed: it shows why.
         let free = grid.map(|_, &occupied| !occupied);
-        let drawn = result.as_ref().map(|p| p.waypoints.clone()).unwrap_or_default();
+        let drawn = result
+            .as_ref()
+            .map(|p| p.waypoints.clone())
+            .unwrap_or_default();
         write_paths_png(file, &free, std::slice::from_ref(&drawn))?;
     }
     let path = result.with_context(|| format!("the {name} planner"))?;
