@@ -6,6 +6,7 @@ use crate::plan::{GradientPlannerConfig, GridPlannerConfig};
 use crate::sensor::OccupancyConfig;
 
 use super::error::EvalError;
+use super::queries::QuerySpec;
 
 /// Harness settings. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -17,9 +18,13 @@ pub struct HarnessConfig {
     pub seed: u64,
     /// A goal is at least this fraction of the scene's floor diagonal from its start [0.1].
     pub min_goal_fraction: f32,
-    /// Queries of Table II; each names the objects whose label it contains. Empty: one query
-    /// per non-structural label of the scene ("the <label>") [empty].
-    pub queries: Vec<String>,
+    /// Queries of Table II: plain strings, whose targets are the objects whose label they
+    /// contain, or `{"text": ..., "labels": [...]}` with the targets' labels (paraphrases name
+    /// none). Empty: one query per non-structural label of the scene ("the <label>") [empty].
+    pub queries: Vec<QuerySpec>,
+    /// Also evaluate every shipped paraphrase (`assets/queries/paraphrases.jsonl`) whose
+    /// labels the scene has, on top of `queries` [false].
+    pub paraphrases: bool,
     /// Starts per query (random free positions) [3].
     pub starts_per_query: usize,
     /// ObjectNav success radius: the final waypoint within this distance of the surface of an
@@ -63,6 +68,7 @@ impl Default for HarnessConfig {
             seed: 0,
             min_goal_fraction: 0.1,
             queries: Vec::new(),
+            paraphrases: false,
             starts_per_query: 3,
             success_radius_m: 1.0,
             start_margin_m: 0.15,
@@ -123,13 +129,51 @@ impl HarnessConfig {
                 message: format!("expected 0 <= f < 1, found {}", self.min_goal_fraction),
             });
         }
-        if self.queries.iter().any(|q| q.trim().is_empty()) {
+        if let Some((i, p)) = self
+            .queries
+            .iter()
+            .enumerate()
+            .find_map(|(i, q)| q.problem().map(|p| (i, p)))
+        {
             return Err(EvalError::Config {
                 field: "queries",
-                message: "a query is empty".into(),
+                message: format!("query {i}: {p}"),
             });
         }
         self.gradient.validate()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn queries_load_as_strings_or_objects() {
+        let c: HarnessConfig = serde_json::from_str(
+            r#"{"queries": ["the sofa", {"text": "where I sleep", "labels": ["bed"]}],
+                "paraphrases": true}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            c.queries,
+            [
+                QuerySpec::new("the sofa"),
+                QuerySpec::with_labels("where I sleep", ["bed"])
+            ]
+        );
+        assert!(c.paraphrases);
+        c.validate().unwrap();
+        let bad = HarnessConfig {
+            queries: vec![QuerySpec::with_labels("x", Vec::<String>::new())],
+            ..HarnessConfig::default()
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("`queries`") && e.contains("at least one label"), "{e}");
+        let e = serde_json::from_str::<HarnessConfig>(r#"{"queries": [{"labels": ["bed"]}]}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("expected a query") && e.contains("text"), "{e}");
     }
 }

@@ -30,6 +30,16 @@ pub enum EvalError {
     /// The physics world of the true scene failed.
     #[error(transparent)]
     Physics(#[from] PhysicsError),
+    /// A queries file is unreadable or malformed, or names labels the scene lacks.
+    #[error("{}: {message}", location(path, *line))]
+    Queries {
+        /// The file.
+        path: PathBuf,
+        /// The line, from 1 (0: the file as a whole).
+        line: usize,
+        /// What was expected.
+        message: String,
+    },
     /// A file could not be written.
     #[error("writing {path}: {message}")]
     Write {
@@ -38,6 +48,15 @@ pub enum EvalError {
         /// The cause.
         message: String,
     },
+}
+
+/// `path line N`, or `path` for line 0.
+fn location(path: &std::path::Path, line: usize) -> String {
+    if line == 0 {
+        path.display().to_string()
+    } else {
+        format!("{} line {line}", path.display())
+    }
 }
 
 impl EvalError {

@@ -7,7 +7,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::env::STRUCTURAL_LABELS;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::math::{Vec2, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig, RobotPose};
@@ -22,6 +21,7 @@ use super::config::HarnessConfig;
 use super::error::EvalError;
 use super::metrics::{path_collisions, spl};
 use super::plot::{PlotData, QueryPlot};
+use super::queries::resolve_queries;
 use super::report::{HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord};
 
 /// Length of the pieces paths are swept in, metres.
@@ -39,19 +39,12 @@ pub struct HarnessInputs<'a, F: DifferentiableField> {
     pub baseline_grid: &'a OccupancyGrid,
 }
 
-/// Whether `label` names structure rather than an object.
-fn is_structural(label: &str) -> bool {
-    let l = label.to_lowercase();
-    STRUCTURAL_LABELS.contains(&l.as_str())
-        || ["floor", "wall", "ceiling", "stage"]
-            .iter()
-            .any(|p| l.starts_with(&format!("{p}_")))
-}
-
 /// One text goal with its ground truth.
 struct QueryTarget {
     text: String,
     labels: Vec<String>,
+    /// Whether the text names none of `labels`.
+    paraphrase: bool,
     truth: GroundTruth,
     /// Free cells of the geodesic grid from which the goal counts as reached.
     success_cells: Vec<Cell>,
@@ -134,7 +127,7 @@ pub fn run_harness<F: DifferentiableField>(
     let semantic: Vec<bool> = (0..planners.len()).map(|i| i > 0).collect();
 
     // Queries and their ground truth.
-    let queries = query_targets(inputs.scene, config, &geo, floor_z).map_err(&scene_error)?;
+    let queries = query_targets(inputs.scene, &inputs.scene_name, config, &geo, floor_z)?;
 
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let total = config.pairs + queries.len() * config.starts_per_query;
@@ -260,6 +253,7 @@ pub fn run_harness<F: DifferentiableField>(
             query_records.push(QueryRecord {
                 query: q.text.clone(),
                 labels: q.labels.clone(),
+                paraphrase: q.paraphrase,
                 start: start.to_array(),
                 geodesic_m: geodesic_m.is_finite().then_some(geodesic_m),
                 plans,
@@ -311,37 +305,18 @@ fn draw_pair(
     None
 }
 
-/// The queries with their targets: the configured ones, or "the <label>" per object label.
+/// The queries with their targets (see [`resolve_queries`]): the objects with the query's
+/// labels, and the free cells within the success radius of them.
 fn query_targets(
     scene: &Scene,
+    scene_name: &str,
     config: &HarnessConfig,
     geo: &OccupancyGrid,
     floor_z: f32,
-) -> Result<Vec<QueryTarget>, String> {
-    let labels: Vec<String> = scene
-        .labels()
-        .into_iter()
-        .filter(|l| !is_structural(l))
-        .collect();
-    let texts: Vec<String> = if config.queries.is_empty() {
-        labels.iter().map(|l| format!("the {l}")).collect()
-    } else {
-        config.queries.clone()
-    };
+) -> Result<Vec<QueryTarget>, EvalError> {
     let mut out = Vec::new();
-    for text in texts {
-        let lower = text.to_lowercase();
-        let matched: Vec<String> = labels
-            .iter()
-            .filter(|l| lower.contains(&l.to_lowercase()))
-            .cloned()
-            .collect();
-        if matched.is_empty() {
-            return Err(format!(
-                "query `{text}` names no object label of the scene (labels: {})",
-                labels.join(", ")
-            ));
-        }
+    for q in resolve_queries(scene, scene_name, config)? {
+        let matched = q.labels;
         let objects: Vec<_> = scene
             .objects
             .iter()
@@ -349,7 +324,11 @@ fn query_targets(
             .cloned()
             .collect();
         let bounds = Scene::from_objects(objects.clone()).bounds();
-        let truth = GroundTruth::new(&Scene::from_objects(objects)).map_err(|e| e.to_string())?;
+        let truth =
+            GroundTruth::new(&Scene::from_objects(objects)).map_err(|e| EvalError::Scene {
+                scene: scene_name.to_string(),
+                message: format!("query `{}`: {e}", q.text),
+            })?;
         let mut success_cells = Vec::new();
         if let Some((blo, bhi)) = bounds {
             let r = config.success_radius_m;
@@ -374,8 +353,9 @@ fn query_targets(
             }
         }
         out.push(QueryTarget {
-            text,
+            text: q.text,
             labels: matched,
+            paraphrase: q.paraphrase,
             truth,
             success_cells,
         });
@@ -415,6 +395,8 @@ fn summarise(
         let mut sem = Vec::new();
         let mut failed_queries = 0;
         let mut episodes = Vec::new();
+        let mut label_episodes = Vec::new();
+        let mut paraphrase_episodes = Vec::new();
         for q in queries {
             if !semantic[i] {
                 continue;
@@ -435,6 +417,11 @@ fn summarise(
                 let success = q.successes[i].unwrap_or(false);
                 let p = q.plans[i].length_m.unwrap_or(f32::INFINITY);
                 episodes.push((success, l, p));
+                if q.paraphrase {
+                    paraphrase_episodes.push((success, l, p));
+                } else {
+                    label_episodes.push((success, l, p));
+                }
             }
         }
         // Collisions and times over every plan this planner made.
@@ -449,8 +436,9 @@ fn summarise(
         let metres: f32 = made.iter().filter_map(|p| p.length_m).sum();
         let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
         let times: Vec<f64> = all.iter().map(|p| p.seconds).collect();
-        let success = (!episodes.is_empty())
-            .then(|| episodes.iter().filter(|e| e.0).count() as f64 / episodes.len() as f64);
+        let success_rate = |e: &[(bool, f32, f32)]| {
+            (!e.is_empty()).then(|| e.iter().filter(|e| e.0).count() as f64 / e.len() as f64)
+        };
         rows.push(PlannerRow {
             name: names[i].clone(),
             length_ratio: mean(&ratios),
@@ -468,8 +456,12 @@ fn summarise(
             } else {
                 0.0
             },
-            success,
+            success: success_rate(&episodes),
             spl: spl(&episodes),
+            label_success: success_rate(&label_episodes),
+            label_spl: spl(&label_episodes),
+            paraphrase_success: success_rate(&paraphrase_episodes),
+            paraphrase_spl: spl(&paraphrase_episodes),
             plan_time_s: mean(&times).unwrap_or(0.0),
             max_plan_time_s: times.iter().cloned().fold(0.0, f64::max),
             build_time_s: build_times.get(i).copied().unwrap_or(0.0),
@@ -571,9 +563,10 @@ mod tests {
             },
         ];
         // One query: scores A 0.8, B 0.4; A succeeds with a 6 m path on a 3 m geodesic.
-        let queries = vec![QueryRecord {
+        let mut queries = vec![QueryRecord {
             query: "the sofa".into(),
             labels: vec!["sofa".into()],
+            paraphrase: false,
             start: [0.0, 0.0],
             geodesic_m: Some(3.0),
             plans: vec![plan(Some(6.0), 0), plan(Some(2.0), 0)],
@@ -601,5 +594,37 @@ mod tests {
         assert_eq!(a.collision_rate, 0.0);
         assert_eq!(a.plans, 4);
         assert!((a.plan_time_s - 0.5).abs() < 1e-9);
+        // Only a label query: the paraphrase split is empty.
+        assert_eq!((a.label_success, a.label_spl), (a.success, a.spl));
+        assert_eq!((a.paraphrase_success, a.paraphrase_spl), (None, None));
+
+        // A paraphrase that A misses and B reaches on a 2 m path along a 2 m geodesic.
+        queries.push(QueryRecord {
+            query: "somewhere to sit".into(),
+            labels: vec!["sofa".into()],
+            paraphrase: true,
+            start: [0.0, 0.0],
+            geodesic_m: Some(2.0),
+            plans: vec![plan(None, 0), plan(Some(2.0), 0)],
+            scores: vec![None, Some(0.9)],
+            successes: vec![None, Some(true)],
+        });
+        let rows = summarise(
+            &["A".into(), "B".into()],
+            &[true, true],
+            &[0.0, 0.0],
+            &pairs,
+            &queries,
+        );
+        let (a, b) = (&rows[0], &rows[1]);
+        assert_eq!((a.success, b.success), (Some(0.5), Some(0.5)));
+        assert_eq!((a.label_success, b.label_success), (Some(1.0), Some(0.0)));
+        assert_eq!(
+            (a.paraphrase_success, b.paraphrase_success),
+            (Some(0.0), Some(1.0))
+        );
+        assert!((a.label_spl.unwrap() - 0.5).abs() < 1e-6);
+        assert_eq!((a.paraphrase_spl, b.paraphrase_spl), (Some(0.0), Some(1.0)));
+        assert!((a.spl.unwrap() - 0.25).abs() < 1e-6);
     }
 }

@@ -4,7 +4,10 @@
 //!
 //! Entry points: [`run_harness`] with [`HarnessInputs`] and a [`HarnessConfig`], giving a
 //! [`HarnessReport`] ([`HarnessReport::markdown`], [`HarnessReport::write_to`]);
-//! [`baseline_grid`] builds the baseline's occupancy grid from captured frames.
+//! [`baseline_grid`] builds the baseline's occupancy grid from captured frames. Queries:
+//! [`QuerySpec`] (label queries and paraphrases with their target labels), queries files
+//! ([`read_queries`]), the shipped paraphrases ([`shipped_paraphrases`]) and a scene's query
+//! set ([`resolve_queries`]).
 
 mod baseline_grid;
 mod config;
@@ -12,6 +15,7 @@ mod error;
 mod harness;
 mod metrics;
 mod plot;
+mod queries;
 mod report;
 
 pub use self::baseline_grid::baseline_grid;
@@ -20,4 +24,8 @@ pub use self::error::EvalError;
 pub use self::harness::{HarnessInputs, run_harness};
 pub use self::metrics::{PathCollisions, path_collisions, spl};
 pub use self::plot::write_paths_png;
+pub use self::queries::{
+    PARAPHRASES_PATH, QueryLine, QuerySpec, ResolvedQuery, is_paraphrase, object_labels,
+    parse_queries, read_queries, resolve_queries, shipped_paraphrases,
+};
 pub use self::report::{HarnessReport, PairRecord, PlannerRow, QueryRecord};

@@ -45,8 +45,11 @@ pub struct PairRecord {
 pub struct QueryRecord {
     /// The query text.
     pub query: String,
-    /// Scene labels it names (the success targets).
+    /// Scene labels of its targets (given with the query, or those its text contains).
     pub labels: Vec<String>,
+    /// Whether its text names none of `labels` (a paraphrase, "a place to take a nap") rather
+    /// than one of them (a label query, "the bed").
+    pub paraphrase: bool,
     /// Start `(x, y)`, metres.
     pub start: [f32; 2],
     /// Geodesic distance to the nearest success position, metres.
@@ -83,6 +86,14 @@ pub struct PlannerRow {
     pub success: Option<f64>,
     /// SPL on the queries.
     pub spl: Option<f64>,
+    /// Success rate on the label queries (their text names a target label).
+    pub label_success: Option<f64>,
+    /// SPL on the label queries.
+    pub label_spl: Option<f64>,
+    /// Success rate on the paraphrases (their text names no target label).
+    pub paraphrase_success: Option<f64>,
+    /// SPL on the paraphrases.
+    pub paraphrase_spl: Option<f64>,
     /// Mean planning time, seconds.
     pub plan_time_s: f64,
     /// Longest planning time, seconds.
@@ -180,6 +191,26 @@ impl HarnessReport {
                 r.plan_time_s,
                 r.max_plan_time_s,
                 r.build_time_s
+            );
+        }
+        let paraphrases = self.queries.iter().filter(|q| q.paraphrase).count();
+        s += "\n## Open vocabulary: label queries and paraphrases\n\n";
+        s += &format!(
+            "Success and SPL as above, split into {} label-query episodes (the text names a \
+             target label, \"the bed\") and {} paraphrase episodes (it names none, \"a place \
+             to take a nap\").\n\n",
+            self.queries.len() - paraphrases,
+            paraphrases
+        );
+        s += "| planner | label success | label SPL | paraphrase success | paraphrase SPL |\n|---|---|---|---|---|\n";
+        for r in self.planners.iter().filter(|r| r.success.is_some()) {
+            s += &format!(
+                "| {} | {} | {} | {} | {} |\n",
+                r.name,
+                fmt_opt(r.label_success, 3),
+                fmt_opt(r.label_spl, 3),
+                fmt_opt(r.paraphrase_success, 3),
+                fmt_opt(r.paraphrase_spl, 3)
             );
         }
         s += "\n## Pictures\n\n- `pairs.png`: the first pairs, every planner's path on the true free space.\n";

@@ -1,5 +1,7 @@
 //! [`SceneField`]: what planners query — signed distance and text similarity at points.
 
+use std::collections::HashMap;
+
 use crate::math::Vec3;
 use crate::scene::{GroundTruth, Scene};
 
@@ -20,11 +22,15 @@ pub trait SceneField: Sync {
 
 /// The exact scene as a field: SDF from the meshes; similarity of a point to a query is
 /// `exp(-d)`, `d` its distance to the nearest object whose label the query contains (1 on
-/// such an object, falling towards 0 away from it, like a cosine score's useful range).
+/// such an object, falling towards 0 away from it, like a cosine score's useful range), or,
+/// for a query told its labels ([`Self::with_query_labels`]: a paraphrase names none), whose
+/// label is one of those.
 pub struct GroundTruthField {
     truth: GroundTruth,
     /// Per object: (label, description, truth of that object alone).
     objects: Vec<(String, Option<String>, GroundTruth)>,
+    /// Lower-cased, trimmed query text -> lower-cased target labels.
+    query_labels: HashMap<String, Vec<String>>,
 }
 
 impl std::fmt::Debug for GroundTruthField {
@@ -54,7 +60,30 @@ impl GroundTruthField {
                 GroundTruth::new(&single)?,
             ));
         }
-        Ok(Self { truth, objects })
+        Ok(Self {
+            truth,
+            objects,
+            query_labels: HashMap::new(),
+        })
+    }
+
+    /// Tells the field the target labels of the query `text` (case-insensitive): it then
+    /// matches the objects whose label is one of `labels` instead of those whose label the
+    /// text contains, so that it can score a paraphrase ("a place to take a nap" -> `bed`).
+    /// A later call for the same text replaces the labels.
+    pub fn with_query_labels(
+        mut self,
+        text: &str,
+        labels: impl IntoIterator<Item = impl AsRef<str>>,
+    ) -> Self {
+        self.query_labels.insert(
+            text.trim().to_lowercase(),
+            labels
+                .into_iter()
+                .map(|l| l.as_ref().trim().to_lowercase())
+                .collect(),
+        );
+        self
     }
 
     /// The exact ground truth.
@@ -62,13 +91,21 @@ impl GroundTruthField {
         &self.truth
     }
 
-    /// The objects matching `query`: those whose label is contained in the query ("go to the
-    /// refrigerator" matches "refrigerator") or equals it.
+    /// The objects matching `query`: for a query told its labels
+    /// ([`Self::with_query_labels`]), those with one of them; otherwise those whose label is
+    /// contained in the query ("go to the refrigerator" matches "refrigerator") or equals it.
     fn matching(&self, query: &str) -> Vec<&GroundTruth> {
         let q = query.to_lowercase();
+        let told = self.query_labels.get(q.trim());
         self.objects
             .iter()
-            .filter(|(label, _, _)| !label.is_empty() && q.contains(&label.to_lowercase()))
+            .filter(|(label, _, _)| {
+                let l = label.to_lowercase();
+                match told {
+                    Some(labels) => !l.is_empty() && labels.contains(&l),
+                    None => !l.is_empty() && q.contains(&l),
+                }
+            })
             .map(|(_, _, t)| t)
             .collect()
     }

@@ -8,7 +8,10 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use usanet::embed::{Embedder, EncoderConfig, HashedConfig, MiniLmConfig};
-use usanet::eval::{HarnessConfig, HarnessInputs, baseline_grid, run_harness};
+use usanet::eval::{
+    HarnessConfig, HarnessInputs, baseline_grid, object_labels, read_queries, resolve_queries,
+    run_harness,
+};
 use usanet::grid::OccupancyGrid;
 use usanet::map::{InMemoryData, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
@@ -107,10 +110,18 @@ pub struct EvalArgs {
     /// Random start/goal pairs (Table I).
     #[arg(long)]
     pairs: Option<usize>,
-    /// Queries, one per line (each must contain an object label of the scene); default: "the
-    /// <label>" for every label.
+    /// Queries file, one query a line: plain text containing an object label of the scene
+    /// ("go to the sofa"), or a JSON object with the target labels, for paraphrases that name
+    /// none: {"text": "a place to take a nap", "labels": ["bed"]}. Blank lines and `#`
+    /// comments are skipped. Default: "the <label>" for every label of the scene.
     #[arg(long)]
     queries: Option<PathBuf>,
+    /// Also evaluate the shipped open-vocabulary paraphrases (assets/queries/paraphrases.jsonl,
+    /// built in: at least two per furniture label, none naming its label) whose labels the
+    /// scene has, on top of the queries ("the <label>" by default); the report splits success
+    /// and SPL into label queries and paraphrases.
+    #[arg(long)]
+    paraphrases: bool,
     /// Seed of the pairs and query starts.
     #[arg(long)]
     seed: Option<u64>,
@@ -145,18 +156,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     if let Some(s) = args.seed {
         config.seed = s;
     }
-    if let Some(q) = &args.queries {
-        let text =
-            std::fs::read_to_string(q).with_context(|| format!("reading {}", q.display()))?;
-        config.queries = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.starts_with('#'))
-            .map(String::from)
-            .collect();
+    if args.paraphrases {
+        config.paraphrases = true;
     }
     let scene = load_scene(&args.scene, args.name.as_deref())
         .with_context(|| format!("loading the scene {}", args.scene.display()))?;
+    if let Some(q) = &args.queries {
+        config.queries = read_queries(q, &object_labels(&scene))?;
+    }
     let scene_name = args
         .name
         .clone()
@@ -167,6 +174,13 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                 .map(|f| f.split('.').next().unwrap_or(f).to_string())
         })
         .unwrap_or_else(|| "scene".into());
+    // The queries and their targets, checked before the slow parts.
+    let queries = resolve_queries(&scene, &scene_name, &config)?;
+    eprintln!(
+        "{} queries ({} paraphrases)",
+        queries.len(),
+        queries.iter().filter(|q| q.paraphrase).count()
+    );
     // The baseline's capture noise: --noise, else the map's, else realsense.
     let noise = NoiseConfig::preset(args.noise.as_deref().unwrap_or("realsense"))?;
     let t = Instant::now();
@@ -187,7 +201,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             run_harness(&inputs, &config, true)?
         }
         None => {
-            let field = GroundTruthField::new(&scene)?;
+            // The oracle scores each query by its target labels (a paraphrase names none).
+            let mut field = GroundTruthField::new(&scene)?;
+            for q in &queries {
+                field = field.with_query_labels(&q.text, &q.labels);
+            }
             let grid = capture_baseline_grid(&scene, &args.scene, &noise, &config.occupancy)?;
             let inputs = HarnessInputs {
                 scene_name: format!("{scene_name} (oracle: exact SDF)"),

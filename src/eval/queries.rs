@@ -1,0 +1,424 @@
+//! The text goals of Table II: [`QuerySpec`] (a text and, optionally, the labels of the objects
+//! that satisfy it), queries files ([`parse_queries`], [`read_queries`]), the shipped
+//! open-vocabulary paraphrases ([`shipped_paraphrases`]) and a scene's resolved query set
+//! ([`resolve_queries`]).
+//!
+//! A queries file has one query a line: plain text naming a label ("go to the sofa", whose
+//! targets are the scene's labels contained in the text) or a JSON object
+//! `{"text": "a place to take a nap", "labels": ["bed"]}`. Blank lines and lines starting with
+//! `#` are skipped.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::STRUCTURAL_LABELS;
+use crate::scene::Scene;
+
+use super::config::HarnessConfig;
+use super::error::EvalError;
+
+/// Where the shipped paraphrases live in the repository (named in their errors).
+pub const PARAPHRASES_PATH: &str = "assets/queries/paraphrases.jsonl";
+
+/// The shipped paraphrases, built into the binary.
+const PARAPHRASES: &str = include_str!("../../assets/queries/paraphrases.jsonl");
+
+/// One text goal. In a JSON config either a plain string (`"the sofa"`: its targets are the
+/// scene's labels contained in the text) or an object `{"text": ..., "labels": [...]}`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct QuerySpec {
+    /// The text the planners are given.
+    pub text: String,
+    /// Labels of the objects that satisfy it [none: the scene's labels the text contains].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labels: Option<Vec<String>>,
+}
+
+/// The object form of a [`QuerySpec`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct QuerySpecObject {
+    text: String,
+    #[serde(default)]
+    labels: Option<Vec<String>>,
+}
+
+/// A string or an object (serde's untagged choice, with a message saying what was expected).
+impl<'de> Deserialize<'de> for QuerySpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let value = serde_json::Value::deserialize(deserializer)?;
+        match value {
+            serde_json::Value::String(text) => Ok(Self { text, labels: None }),
+            other => serde_json::from_value::<QuerySpecObject>(other)
+                .map(|o| Self {
+                    text: o.text,
+                    labels: o.labels,
+                })
+                .map_err(|e| {
+                    serde::de::Error::custom(format!(
+                        "expected a query: a string or {{\"text\": \"...\", \"labels\": \
+                         [\"...\"]}}: {e}"
+                    ))
+                }),
+        }
+    }
+}
+
+impl From<&str> for QuerySpec {
+    fn from(text: &str) -> Self {
+        Self::new(text)
+    }
+}
+
+impl From<String> for QuerySpec {
+    fn from(text: String) -> Self {
+        Self::new(text)
+    }
+}
+
+impl QuerySpec {
+    /// A query whose targets are the scene's labels contained in `text`.
+    pub fn new(text: impl Into<String>) -> Self {
+        Self {
+            text: text.into(),
+            labels: None,
+        }
+    }
+
+    /// A query whose targets are the objects labelled `labels` (a paraphrase names none).
+    pub fn with_labels(
+        text: impl Into<String>,
+        labels: impl IntoIterator<Item = impl Into<String>>,
+    ) -> Self {
+        Self {
+            text: text.into(),
+            labels: Some(labels.into_iter().map(Into::into).collect()),
+        }
+    }
+
+    /// What is wrong with it, if anything: an empty text, an empty label list or label.
+    pub fn problem(&self) -> Option<String> {
+        if self.text.trim().is_empty() {
+            return Some("expected a non-empty query text".into());
+        }
+        match &self.labels {
+            Some(l) if l.is_empty() => Some(format!(
+                "query `{}`: expected at least one label in `labels`",
+                self.text
+            )),
+            Some(l) if l.iter().any(|l| l.trim().is_empty()) => Some(format!(
+                "query `{}`: expected non-empty labels, found an empty one",
+                self.text
+            )),
+            _ => None,
+        }
+    }
+
+    /// Its target labels among `scene_labels` (spelled as the scene spells them): the given
+    /// labels, each of which must be in the scene, or the scene labels the text contains.
+    ///
+    /// # Errors
+    /// A message naming the query and listing `scene_labels` when a given label is not in the
+    /// scene or the text names none.
+    pub fn resolve(&self, scene_labels: &[String]) -> Result<Vec<String>, String> {
+        if let Some(p) = self.problem() {
+            return Err(p);
+        }
+        let listing = || scene_labels.join(", ");
+        match &self.labels {
+            Some(given) => {
+                let mut out: Vec<String> = Vec::with_capacity(given.len());
+                for g in given {
+                    let found = scene_labels
+                        .iter()
+                        .find(|l| l.eq_ignore_ascii_case(g.trim()))
+                        .ok_or_else(|| {
+                            format!(
+                                "query `{}`: label `{g}` is not in the scene (labels: {})",
+                                self.text,
+                                listing()
+                            )
+                        })?;
+                    if !out.contains(found) {
+                        out.push(found.clone());
+                    }
+                }
+                Ok(out)
+            }
+            None => {
+                let out = labels_in_text(&self.text, scene_labels);
+                if out.is_empty() {
+                    Err(format!(
+                        "query `{}` names no object label of the scene (labels: {}); give its \
+                         labels as {{\"text\": ..., \"labels\": [...]}}",
+                        self.text,
+                        listing()
+                    ))
+                } else {
+                    Ok(out)
+                }
+            }
+        }
+    }
+}
+
+/// The labels of `labels` that `text` contains (case-insensitive).
+fn labels_in_text(text: &str, labels: &[String]) -> Vec<String> {
+    let lower = text.to_lowercase();
+    labels
+        .iter()
+        .filter(|l| !l.is_empty() && lower.contains(&l.to_lowercase()))
+        .cloned()
+        .collect()
+}
+
+/// Whether a query with target `labels` is a paraphrase: its text contains none of them
+/// (otherwise it is a label query, "the sofa").
+pub fn is_paraphrase(text: &str, labels: &[String]) -> bool {
+    labels_in_text(text, labels).is_empty()
+}
+
+/// Whether `label` names structure rather than an object (`wall`, `floor_kitchen`, ...).
+pub(crate) fn is_structural(label: &str) -> bool {
+    let l = label.to_lowercase();
+    STRUCTURAL_LABELS.contains(&l.as_str())
+        || ["floor", "wall", "ceiling", "stage"]
+            .iter()
+            .any(|p| l.starts_with(&format!("{p}_")))
+}
+
+/// The labels queries can target in `scene`: its distinct non-structural labels, sorted.
+pub fn object_labels(scene: &Scene) -> Vec<String> {
+    scene
+        .labels()
+        .into_iter()
+        .filter(|l| !is_structural(l))
+        .collect()
+}
+
+/// One query of a queries file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct QueryLine {
+    /// Its line number, from 1.
+    pub line: usize,
+    /// The query.
+    pub spec: QuerySpec,
+}
+
+/// Parses a queries file's `text` (see the module docs); `path` names the file in errors.
+///
+/// # Errors
+/// [`EvalError::Queries`] naming the file, the line and what was expected: a JSON line that is
+/// not `{"text": string, "labels": [string, ...]}`, an empty text or label list.
+pub fn parse_queries(text: &str, path: &Path) -> Result<Vec<QueryLine>, EvalError> {
+    let mut out = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let error = |message: String| EvalError::Queries {
+            path: path.to_path_buf(),
+            line,
+            message,
+        };
+        let trimmed = raw.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let spec = if trimmed.starts_with('{') {
+            let o: QuerySpecObject = serde_json::from_str(trimmed).map_err(|e| {
+                error(format!(
+                    "expected a JSON object {{\"text\": \"...\", \"labels\": [\"...\"]}} \
+                     (labels optional): {e}"
+                ))
+            })?;
+            QuerySpec {
+                text: o.text.trim().to_string(),
+                labels: o.labels,
+            }
+        } else {
+            QuerySpec::new(trimmed)
+        };
+        if let Some(p) = spec.problem() {
+            return Err(error(p));
+        }
+        out.push(QueryLine { line, spec });
+    }
+    Ok(out)
+}
+
+/// Reads the queries file `path` and checks every query against `scene_labels` (see
+/// [`object_labels`]).
+///
+/// # Errors
+/// [`EvalError::Queries`] naming the file and the line: unreadable, malformed (see
+/// [`parse_queries`]), a label not in the scene or a plain line naming none (listing the
+/// scene's labels), or no query at all.
+pub fn read_queries(path: &Path, scene_labels: &[String]) -> Result<Vec<QuerySpec>, EvalError> {
+    let text = std::fs::read_to_string(path).map_err(|e| EvalError::Queries {
+        path: path.to_path_buf(),
+        line: 0,
+        message: format!("cannot read it: {e}"),
+    })?;
+    let lines = parse_queries(&text, path)?;
+    if lines.is_empty() {
+        return Err(EvalError::Queries {
+            path: path.to_path_buf(),
+            line: 0,
+            message: "expected at least one query".into(),
+        });
+    }
+    lines
+        .into_iter()
+        .map(|q| {
+            q.spec
+                .resolve(scene_labels)
+                .map_err(|message| EvalError::Queries {
+                    path: path.to_path_buf(),
+                    line: q.line,
+                    message,
+                })?;
+            Ok(q.spec)
+        })
+        .collect()
+}
+
+/// The shipped paraphrases (`assets/queries/paraphrases.jsonl`, built in) that fit a scene
+/// with `scene_labels`: those with at least one label in the scene, keeping only those labels.
+///
+/// # Errors
+/// [`EvalError::Queries`] when the built-in file is malformed (a test guards it).
+pub fn shipped_paraphrases(scene_labels: &[String]) -> Result<Vec<QuerySpec>, EvalError> {
+    let lines = parse_queries(PARAPHRASES, &PathBuf::from(PARAPHRASES_PATH))?;
+    Ok(lines
+        .into_iter()
+        .filter_map(|q| {
+            let labels: Vec<String> = q
+                .spec
+                .labels
+                .unwrap_or_default()
+                .iter()
+                .filter_map(|l| scene_labels.iter().find(|s| s.eq_ignore_ascii_case(l)))
+                .cloned()
+                .collect();
+            (!labels.is_empty()).then(|| QuerySpec::with_labels(q.spec.text, labels))
+        })
+        .collect())
+}
+
+/// A query with its targets in a scene.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ResolvedQuery {
+    /// The text the planners are given.
+    pub text: String,
+    /// Scene labels of its target objects.
+    pub labels: Vec<String>,
+    /// Whether the text names none of them (see [`is_paraphrase`]).
+    pub paraphrase: bool,
+}
+
+/// The queries `config` evaluates on `scene`, with their target labels: `config.queries`, or
+/// "the <label>" for every object label when empty; then, with `config.paraphrases`, every
+/// shipped paraphrase whose labels the scene has (see [`shipped_paraphrases`]) whose text is
+/// not already among them. Give an oracle ([`crate::plan::GroundTruthField::with_query_labels`])
+/// these labels so that it can score paraphrases.
+///
+/// # Errors
+/// [`EvalError::Scene`] when a query's label is not in the scene or a plain query names none
+/// (listing the scene's labels), or the scene has no object labels; [`EvalError::Queries`]
+/// when the built-in paraphrases are malformed.
+pub fn resolve_queries(
+    scene: &Scene,
+    scene_name: &str,
+    config: &HarnessConfig,
+) -> Result<Vec<ResolvedQuery>, EvalError> {
+    let scene_error = |message: String| EvalError::Scene {
+        scene: scene_name.to_string(),
+        message,
+    };
+    let labels = object_labels(scene);
+    if labels.is_empty() {
+        return Err(scene_error("no object labels to query".into()));
+    }
+    let mut specs: Vec<QuerySpec> = if config.queries.is_empty() {
+        labels
+            .iter()
+            .map(|l| QuerySpec::new(format!("the {l}")))
+            .collect()
+    } else {
+        config.queries.clone()
+    };
+    if config.paraphrases {
+        for p in shipped_paraphrases(&labels)? {
+            let known = specs
+                .iter()
+                .any(|s| s.text.trim().eq_ignore_ascii_case(p.text.trim()));
+            if !known {
+                specs.push(p);
+            }
+        }
+    }
+    specs
+        .into_iter()
+        .map(|s| {
+            let targets = s.resolve(&labels).map_err(&scene_error)?;
+            Ok(ResolvedQuery {
+                paraphrase: is_paraphrase(&s.text, &targets),
+                text: s.text,
+                labels: targets,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(l: &[&str]) -> Vec<String> {
+        l.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn specs_load_from_strings_and_objects_and_round_trip() {
+        let v: Vec<QuerySpec> = serde_json::from_str(
+            r#"["the sofa", {"text": "a place to take a nap", "labels": ["bed"]},
+                {"text": "the bed"}]"#,
+        )
+        .unwrap();
+        assert_eq!(
+            v,
+            [
+                QuerySpec::new("the sofa"),
+                QuerySpec::with_labels("a place to take a nap", ["bed"]),
+                QuerySpec::new("the bed"),
+            ]
+        );
+        let back: Vec<QuerySpec> =
+            serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+        assert_eq!(back, v);
+        assert!(serde_json::from_str::<QuerySpec>(r#"{"text": "x", "label": ["bed"]}"#).is_err());
+    }
+
+    #[test]
+    fn resolving_uses_given_labels_or_those_in_the_text() {
+        let scene = labels(&["bed", "chair", "office chair"]);
+        assert_eq!(
+            QuerySpec::new("the office chair").resolve(&scene).unwrap(),
+            ["chair", "office chair"]
+        );
+        assert_eq!(
+            QuerySpec::with_labels("a nap", ["Bed", "bed"])
+                .resolve(&scene)
+                .unwrap(),
+            ["bed"]
+        );
+        let e = QuerySpec::with_labels("a nap", ["sofa"])
+            .resolve(&scene)
+            .unwrap_err();
+        assert!(e.contains("`sofa`") && e.contains("bed, chair, office chair"), "{e}");
+        let e = QuerySpec::new("a nap").resolve(&scene).unwrap_err();
+        assert!(e.contains("names no object label"), "{e}");
+        assert!(is_paraphrase("a nap", &labels(&["bed"])));
+        assert!(!is_paraphrase("The Bed", &labels(&["bed"])));
+    }
+}
