@@ -170,7 +170,10 @@ mod tests {
             ..HarnessConfig::default()
         };
         let e = bad.validate().unwrap_err().to_string();
-        assert!(e.contains("`queries`") && e.contains("at least one label"), "{e}");
+        assert!(
+            e.contains("`queries`") && e.contains("at least one label"),
+            "{e}"
+        );
         let e = serde_json::from_str::<HarnessConfig>(r#"{"queries": [{"labels": ["bed"]}]}"#)
             .unwrap_err()
             .to_string();

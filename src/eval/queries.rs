@@ -415,7 +415,10 @@ mod tests {
         let e = QuerySpec::with_labels("a nap", ["sofa"])
             .resolve(&scene)
             .unwrap_err();
-        assert!(e.contains("`sofa`") && e.contains("bed, chair, office chair"), "{e}");
+        assert!(
+            e.contains("`sofa`") && e.contains("bed, chair, office chair"),
+            "{e}"
+        );
         let e = QuerySpec::new("a nap").resolve(&scene).unwrap_err();
         assert!(e.contains("names no object label"), "{e}");
         assert!(is_paraphrase("a nap", &labels(&["bed"])));

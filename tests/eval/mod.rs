@@ -1,13 +1,22 @@
-//! The evaluation harness: collision sweeps against known obstacles, and a whole run on the
-//! exact field of a box scene.
+//! The evaluation harness: collision sweeps against known obstacles, a whole run on the exact
+//! field of a box scene, and open-vocabulary queries (queries files, the shipped paraphrases, a
+//! paraphrase reached by the oracle).
 
-use usanet::eval::{HarnessConfig, HarnessInputs, path_collisions, run_harness};
+use std::path::Path;
+
+use usanet::eval::{
+    EvalError, HarnessConfig, HarnessInputs, QuerySpec, object_labels, parse_queries,
+    path_collisions, read_queries, resolve_queries, run_harness, shipped_paraphrases,
+};
 use usanet::math::{Vec2, Vec3};
 use usanet::physics::{PhysicsScene, RobotConfig};
-use usanet::plan::{GradientPlannerConfig, GroundTruthField};
+use usanet::plan::{
+    GradientPlannerConfig, GridPlannerConfig, GroundTruthField, PlanError, SceneField,
+};
+use usanet::scene::generate::FurnitureKind;
 use usanet::sensor::free_space_grid;
 
-use crate::sensor::trajectory::two_rooms;
+use crate::sensor::trajectory::{two_rooms, two_rooms_boxes};
 
 #[test]
 fn collision_sweep_counts_known_obstacles() {
@@ -138,5 +147,310 @@ fn harness_on_the_exact_field_of_two_rooms() {
     assert!(
         md.contains("Table I") && md.contains("| gradient |"),
         "{md}"
+    );
+}
+
+/// [`two_rooms`] with a bed in the left room (x in [0.5, 2.0], y in [0.5, 2.5]).
+fn two_rooms_with_a_bed() -> usanet::scene::Scene {
+    let mut boxes = two_rooms_boxes();
+    boxes.push(("bed", Vec3::new(0.5, 0.5, 0.0), Vec3::new(2.0, 2.5, 0.5)));
+    crate::common::scene_of_boxes(&boxes)
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn queries_files_mix_json_lines_and_plain_lines() {
+    let text = "# open vocabulary\n\
+                \n\
+                go to the table\n\
+                {\"text\": \"a place to take a nap\", \"labels\": [\"bed\"]}\n\
+                   {\"text\": \"the bed\"}  \n";
+    let path = Path::new("q.jsonl");
+    let lines = parse_queries(text, path).unwrap();
+    let got: Vec<(usize, QuerySpec)> = lines.into_iter().map(|l| (l.line, l.spec)).collect();
+    assert_eq!(
+        got,
+        [
+            (3, QuerySpec::new("go to the table")),
+            (4, QuerySpec::with_labels("a place to take a nap", ["bed"])),
+            (5, QuerySpec::new("the bed")),
+        ]
+    );
+    // Read from a file and checked against the scene's labels.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("queries.jsonl");
+    std::fs::write(&file, text).unwrap();
+    let scene_labels = object_labels(&two_rooms_with_a_bed());
+    assert_eq!(scene_labels, strings(&["bed", "table"]));
+    let specs = read_queries(&file, &scene_labels).unwrap();
+    assert_eq!(specs.len(), 3);
+    assert_eq!(specs[1].labels, Some(strings(&["bed"])));
+}
+
+#[test]
+fn a_malformed_queries_line_is_an_error_naming_the_file_and_the_line() {
+    let path = Path::new("/data/queries.jsonl");
+    for (text, line, expected) in [
+        (
+            "the table\n{\"text\": \"a nap\", \"labels\": [\"bed\"]\n",
+            2,
+            "expected a JSON object",
+        ),
+        (
+            "# c\n\n{\"labels\": [\"bed\"]}\n",
+            3,
+            "missing field `text`",
+        ),
+        (
+            "{\"text\": \"a nap\", \"labels\": \"bed\"}\n",
+            1,
+            "expected a JSON object",
+        ),
+        (
+            "{\"text\": \"a nap\", \"label\": [\"bed\"]}\n",
+            1,
+            "unknown field `label`",
+        ),
+        (
+            "{\"text\": \"a nap\", \"labels\": []}\n",
+            1,
+            "at least one label",
+        ),
+        (
+            "{\"text\": \"  \", \"labels\": [\"bed\"]}\n",
+            1,
+            "non-empty query text",
+        ),
+    ] {
+        let e = parse_queries(text, path).unwrap_err();
+        assert!(
+            matches!(&e, EvalError::Queries { line: l, .. } if *l == line),
+            "{text:?}: {e:?}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("/data/queries.jsonl line {line}")) && msg.contains(expected),
+            "{text:?}: {msg}"
+        );
+    }
+}
+
+#[test]
+fn a_query_label_missing_from_the_scene_is_an_error_listing_the_scene_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_labels = object_labels(&two_rooms_with_a_bed());
+    for (text, expected) in [
+        (
+            "the table\n{\"text\": \"the couch\", \"labels\": [\"sofa\"]}\n",
+            "label `sofa` is not in the scene",
+        ),
+        ("the table\nthe couch\n", "names no object label"),
+    ] {
+        let file = dir.path().join("queries.jsonl");
+        std::fs::write(&file, text).unwrap();
+        let msg = read_queries(&file, &scene_labels).unwrap_err().to_string();
+        assert!(
+            msg.contains(&format!("{} line 2", file.display()))
+                && msg.contains(expected)
+                && msg.contains("labels: bed, table"),
+            "{msg}"
+        );
+    }
+    // The harness checks a config's queries too.
+    let config = HarnessConfig {
+        queries: vec![QuerySpec::with_labels("the couch", ["sofa"])],
+        ..HarnessConfig::default()
+    };
+    let msg = resolve_queries(&two_rooms_with_a_bed(), "two_rooms", &config)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("`sofa`") && msg.contains("bed, table"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn shipped_paraphrases_name_no_label_and_cover_every_furniture_label() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/queries/paraphrases.jsonl"
+    ))
+    .unwrap();
+    let lines = parse_queries(&text, Path::new("paraphrases.jsonl")).unwrap();
+    let furniture: Vec<&str> = FurnitureKind::ALL.iter().map(|k| k.label()).collect();
+    for l in &lines {
+        let labels = l
+            .spec
+            .labels
+            .as_ref()
+            .expect("every paraphrase gives its labels");
+        for label in labels {
+            assert!(
+                furniture.contains(&label.as_str()),
+                "line {}: `{label}`",
+                l.line
+            );
+        }
+        let lower = l.spec.text.to_lowercase();
+        for f in &furniture {
+            assert!(
+                !lower.contains(f),
+                "line {}: `{}` names `{f}`",
+                l.line,
+                l.spec.text
+            );
+        }
+    }
+    for f in &furniture {
+        let n = lines
+            .iter()
+            .filter(|l| {
+                l.spec
+                    .labels
+                    .as_ref()
+                    .is_some_and(|v| v.iter().any(|x| x == f))
+            })
+            .count();
+        assert!(n >= 2, "`{f}`: {n} paraphrases");
+    }
+    // For a scene: the paraphrases of its labels, multi-label ones cut to the scene's labels.
+    let scene_labels = strings(&["bed", "chair", "table"]);
+    let fit = shipped_paraphrases(&scene_labels).unwrap();
+    assert!(
+        fit.iter()
+            .any(|q| q == &QuerySpec::with_labels("a place to take a nap", ["bed"]))
+    );
+    assert!(
+        fit.iter()
+            .any(|q| q == &QuerySpec::with_labels("somewhere to sit down", ["chair"]))
+    );
+    assert!(fit.iter().all(|q| {
+        q.labels
+            .as_ref()
+            .is_some_and(|l| l.iter().all(|x| scene_labels.contains(x)))
+    }));
+    assert_eq!(
+        fit.len(),
+        lines
+            .iter()
+            .filter(|l| {
+                l.spec
+                    .labels
+                    .as_ref()
+                    .is_some_and(|v| v.iter().any(|x| x == "bed" || x == "chair"))
+            })
+            .count()
+    );
+    // `paraphrases: true` adds them to the default "the <label>" queries.
+    let config = HarnessConfig {
+        paraphrases: true,
+        ..HarnessConfig::default()
+    };
+    let q = resolve_queries(&two_rooms_with_a_bed(), "two_rooms", &config).unwrap();
+    assert_eq!(q[0].text, "the bed");
+    assert_eq!(q[1].text, "the table");
+    assert!(q[..2].iter().all(|q| !q.paraphrase));
+    assert!(q.len() >= 4, "{q:?}");
+    assert!(q[2..].iter().all(|q| q.paraphrase && q.labels == ["bed"]));
+}
+
+#[test]
+fn the_oracle_reaches_a_paraphrase_told_its_labels_and_the_report_splits_success() {
+    let scene = two_rooms_with_a_bed();
+    let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
+    let baseline = free_space_grid(&physics, 0.1, 0.05).unwrap();
+    let config = HarnessConfig {
+        pairs: 0,
+        starts_per_query: 2,
+        seed: 5,
+        queries: vec![
+            QuerySpec::new("the table"),
+            QuerySpec::with_labels("a place to take a nap", ["bed"]),
+        ],
+        grid_cells_m: vec![0.1],
+        grid: GridPlannerConfig::default(),
+        with_gradient: false,
+        ..HarnessConfig::default()
+    };
+    // Without its labels the oracle cannot score a paraphrase.
+    let plain = GroundTruthField::new(&scene).unwrap();
+    let nap = [Vec3::new(1.0, 1.0, 0.6)];
+    assert!(matches!(
+        plain.similarity(&nap, "a place to take a nap"),
+        Err(PlanError::UnknownQuery { .. })
+    ));
+    let queries = resolve_queries(&scene, "two_rooms", &config).unwrap();
+    assert_eq!(
+        queries.iter().map(|q| q.paraphrase).collect::<Vec<_>>(),
+        [false, true]
+    );
+    let mut field = GroundTruthField::new(&scene).unwrap();
+    for q in &queries {
+        field = field.with_query_labels(&q.text, &q.labels);
+    }
+    // Told, it scores the bed (1 on it) and not the table; other queries still fail.
+    let on_bed = field.similarity(&nap, "A place to take a nap ").unwrap()[0];
+    assert!(on_bed > 0.9, "{on_bed}");
+    let far = field
+        .similarity(&[Vec3::new(6.0, 2.0, 0.75)], "a place to take a nap")
+        .unwrap()[0];
+    assert!(far < 0.05, "{far}");
+    assert!(matches!(
+        field.similarity(&nap, "somewhere to cook"),
+        Err(PlanError::UnknownQuery { .. })
+    ));
+    let inputs = HarnessInputs {
+        scene_name: "two_rooms_with_a_bed".into(),
+        scene: &scene,
+        map: &field,
+        baseline_grid: &baseline,
+    };
+    let report = run_harness(&inputs, &config, false).unwrap();
+    assert_eq!(report.queries.len(), 4);
+    for q in &report.queries {
+        let expected = if q.paraphrase { ["bed"] } else { ["table"] };
+        assert_eq!(q.labels, expected, "{}", q.query);
+        assert_eq!(q.paraphrase, q.query == "a place to take a nap");
+    }
+    let grid = report.row("grid 10 cm").unwrap();
+    assert_eq!(grid.success, Some(1.0));
+    assert_eq!(grid.label_success, Some(1.0));
+    assert_eq!(grid.paraphrase_success, Some(1.0), "{:?}", report.queries);
+    assert!(grid.paraphrase_spl.unwrap() > 0.3, "{grid:?}");
+    // The paraphrase's paths end by the bed.
+    for q in report.queries.iter().filter(|q| q.paraphrase) {
+        let end = *q.plans[1].waypoints.last().unwrap();
+        assert!(end.x < 3.2 && end.y < 3.7, "{end:?}");
+    }
+    let baseline_row = report.row("baseline 10 cm").unwrap();
+    assert_eq!(
+        (baseline_row.label_success, baseline_row.paraphrase_success),
+        (None, None)
+    );
+    let md = report.markdown();
+    assert!(
+        md.contains("label success | label SPL | paraphrase success | paraphrase SPL")
+            && md.contains("2 label-query episodes")
+            && md.contains("2 paraphrase episodes")
+            && md.contains("| grid 10 cm | 1.000 |"),
+        "{md}"
+    );
+    let json = serde_json::to_value(&report).unwrap();
+    for key in [
+        "label_success",
+        "label_spl",
+        "paraphrase_success",
+        "paraphrase_spl",
+    ] {
+        assert!(json["planners"][1].get(key).is_some(), "{key}");
+    }
+    assert_eq!(json["queries"][2]["paraphrase"], true);
+    assert_eq!(
+        json["config"]["queries"][1],
+        serde_json::json!({"text": "a place to take a nap", "labels": ["bed"]})
     );
 }
