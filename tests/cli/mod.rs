@@ -1,4 +1,4 @@
-//! The `usanet` binary: `scene info` JSON and error exits.
+//! The `usanet` binary: `scene info` JSON, error exits, and `eval` with open-vocabulary queries.
 
 use std::process::Command;
 
@@ -112,4 +112,113 @@ fn train_reads_a_captured_dataset() {
     assert_eq!(meta["step"], 2, "{meta}");
     // The checkpoint refers to the dataset it was trained from.
     assert_eq!(meta["source"], ds.display().to_string(), "{meta}");
+}
+
+const KITCHEN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/kitchen/kitchen_2.scene_dataset_config.json"
+);
+
+#[test]
+fn eval_queries_errors_name_the_file_the_line_and_the_scene_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    for (text, expected) in [
+        (
+            "# mine\nthe refrigerator\n{\"text\": \"a nap\", \"labels\": [\"bed\"\n",
+            "line 3: expected a JSON object",
+        ),
+        (
+            "{\"text\": \"a place to take a nap\", \"labels\": [\"bed\"]}\n",
+            "line 1: query `a place to take a nap`: label `bed` is not in the scene",
+        ),
+    ] {
+        let queries = dir.path().join("queries.jsonl");
+        std::fs::write(&queries, text).unwrap();
+        let out = usanet()
+            .args(["eval", "--scene", KITCHEN, "--oracle", "--queries"])
+            .arg(&queries)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&queries.display().to_string()) && err.contains(expected),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        if text.contains("bed\"]}") {
+            assert!(
+                err.contains("refrigerator") && err.contains("stove"),
+                "{err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn eval_oracle_with_paraphrases_reports_label_queries_and_paraphrases() {
+    let help = usanet().args(["eval", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        help.contains("--paraphrases") && help.contains("\"labels\""),
+        "{help}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("harness.json");
+    std::fs::write(
+        &config,
+        r#"{"pairs": 1, "starts_per_query": 1, "grid_cells_m": [0.2], "with_gradient": false,
+            "plotted_pairs": 1, "plotted_queries": 1}"#,
+    )
+    .unwrap();
+    let queries = dir.path().join("queries.jsonl");
+    std::fs::write(
+        &queries,
+        "the refrigerator\n{\"text\": \"where the dishes get washed\", \"labels\": [\"sink\"]}\n",
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let out = usanet()
+        .args([
+            "eval",
+            "--scene",
+            KITCHEN,
+            "--oracle",
+            "--paraphrases",
+            "--config",
+        ])
+        .arg(&config)
+        .arg("--queries")
+        .arg(&queries)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("report.json")).unwrap()).unwrap();
+    let records = report["queries"].as_array().unwrap();
+    // The file's two queries, then the shipped paraphrases of the kitchen's labels.
+    assert_eq!(records[0]["query"], "the refrigerator");
+    assert_eq!(records[0]["paraphrase"], false);
+    assert_eq!(records[1]["query"], "where the dishes get washed");
+    assert_eq!(records[1]["paraphrase"], true);
+    assert!(
+        records
+            .iter()
+            .any(|q| q["query"] == "where the groceries stay cold"
+                && q["labels"] == serde_json::json!(["refrigerator"]))
+    );
+    assert!(records.len() > 20, "{}", records.len());
+    // The oracle scores every paraphrase (no unknown query).
+    let grid = &report["planners"][1];
+    assert_eq!(grid["name"], "grid 20 cm");
+    assert_eq!(grid["failed_queries"], 0, "{grid}");
+    assert!(grid["paraphrase_success"].is_number(), "{grid}");
+    assert!(grid["label_success"].is_number(), "{grid}");
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(md.contains("paraphrase success"), "{md}");
 }
