@@ -112,8 +112,11 @@ def main():
                 in_range(f"planners[{name}].semantic_ratio", row["semantic_ratio"], -1e6, 1e6)
     ro = r.get("rollout")
     if ro is not None:
-        for k in ["success", "spl", "collision_rate"]:
-            in_range(f"rollout.{k}", ro.get(k), 0, 1)
+        check("map" in ro and "oracle" in ro, "rollout: expected a map-based and an oracle rollout")
+        for which in ["map", "oracle"]:
+            for k in ["success", "spl", "collision_rate", "contact_episode_rate"]:
+                in_range(f"rollout.{which}.{k}", (ro.get(which) or {}).get(k), 0, 1)
+        check("planning on the USA-Net map" in md, "report.md: summary lacks the map-based rollout")
 
     for s in MD_SECTIONS:
         check(s in md, f"report.md: section {s!r} missing")

@@ -678,6 +678,7 @@ fn planner_eval_stage(
 
 fn rollout_stage(
     s: &SceneStage,
+    map: Option<&TrainedMap>,
     config: &DemoConfig,
     ctx: &mut super::StageContext,
 ) -> Result<serde_json::Value, String> {
@@ -685,27 +686,70 @@ fn rollout_stage(
     let spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())
         .map_err(|e| e.to_string())?
         .with_scene(s.path.clone(), s.name.clone());
-    ctx.bar().set_message("building the env");
-    let mut env = crate::env::NavEnv::new(spec).map_err(|e| e.to_string())?;
-    ctx.bar().set_message(format!("{} episodes", r.episodes));
-    let report = crate::env::rollout_env(
-        &mut env,
-        crate::env::RolloutPolicy::Expert,
-        r.episodes,
-        r.seed,
-        ctx.as_bar(r.episodes as u64),
-    )
-    .map_err(|e| e.to_string())?;
-    ctx.note(format!(
-        "{} episodes of {} following {}: success {:.2}, SPL {:.2}, collision rate {:.3}",
+    let encoder = crate::env::encoder_for(&spec.id, &spec.encoder).map_err(|e| e.to_string())?;
+    let run = |scene_ctx: std::sync::Arc<crate::env::SceneContext>,
+               ctx: &mut super::StageContext|
+     -> Result<crate::env::RolloutReport, String> {
+        let mut env = crate::env::NavEnv::with_context(spec.clone(), scene_ctx, encoder.clone());
+        crate::env::rollout_env(
+            &mut env,
+            crate::env::RolloutPolicy::Expert,
+            r.episodes,
+            r.seed,
+            ctx.as_bar(r.episodes as u64),
+        )
+        .map_err(|e| e.to_string())
+    };
+    let mut out = serde_json::Map::new();
+    // On the demo's map first (what the product does), then on the exact scene (the oracle).
+    if let Some(m) = map {
+        ctx.bar().set_message("building the env on the map");
+        let scene_ctx = crate::env::SceneContext::from_scene_with_map(
+            (*s.scene).clone(),
+            &spec,
+            m,
+            "of the demo",
+        )
+        .map_err(|e| e.to_string())?;
+        let report = run(scene_ctx, ctx)?;
+        ctx.note(rollout_note("the map", &report));
+        out.insert(
+            "map".into(),
+            serde_json::to_value(&report).map_err(|e| e.to_string())?,
+        );
+    }
+    ctx.bar().set_message("building the env on the exact scene");
+    let oracle_spec = crate::env::EnvSpec {
+        expert: crate::env::ExpertSpec {
+            source: crate::env::ExpertSource::GroundTruth,
+            ..spec.expert.clone()
+        },
+        ..spec.clone()
+    };
+    let scene_ctx = crate::env::SceneContext::from_scene((*s.scene).clone(), &oracle_spec)
+        .map_err(|e| e.to_string())?;
+    let report = run(scene_ctx, ctx)?;
+    ctx.note(rollout_note("the exact scene (oracle)", &report));
+    out.insert(
+        "oracle".into(),
+        serde_json::to_value(&report).map_err(|e| e.to_string())?,
+    );
+    Ok(serde_json::Value::Object(out))
+}
+
+/// One line on a rollout.
+fn rollout_note(on: &str, report: &crate::env::RolloutReport) -> String {
+    format!(
+        "{} episodes of {} planning on {on} ({}): success {:.2}, SPL {:.2}, episodes with a \
+         contact {:.2}, contact steps {:.3}",
         report.episodes,
         report.env,
         report.planner,
         report.success,
         report.spl,
+        report.contact_episode_rate,
         report.collision_rate
-    ));
-    serde_json::to_value(&report).map_err(|e| e.to_string())
+    )
 }
 
 /// Runs the whole demo and writes `report.md`, `report.html`, `report.json` and the pictures
@@ -815,7 +859,7 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         }
     };
     let rollout = match &scene {
-        Some(s) => runner.run("rollout", |ctx| rollout_stage(s, config, ctx)),
+        Some(s) => runner.run("rollout", |ctx| rollout_stage(s, map.as_ref(), config, ctx)),
         None => {
             runner.skip("rollout", "needs the scene");
             None

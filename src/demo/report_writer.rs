@@ -89,6 +89,34 @@ fn sections(r: &DemoReport) -> Vec<Section> {
         r.cache.dir,
         if r.cache.reuse { "" } else { " (not reused)" }
     ));
+    if let Some(ro) = &r.rollout {
+        let line = |key: &str, what: &str| {
+            ro.get(key).map(|v| {
+                let num = |k: &str| {
+                    v.get(k)
+                        .and_then(serde_json::Value::as_f64)
+                        .map(|x| f(x, 2))
+                        .unwrap_or_else(|| "n/a".into())
+                };
+                format!(
+                    "{what}: success {}, SPL {}, episodes with a contact {}",
+                    num("success"),
+                    num("spl"),
+                    num("contact_episode_rate")
+                )
+            })
+        };
+        let parts: Vec<String> = [
+            line("map", "planning on the USA-Net map"),
+            line("oracle", "on the exact scene (oracle)"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if !parts.is_empty() {
+            summary.push(format!("Expert rollout {}.", parts.join("; ")));
+        }
+    }
     out.push(Section {
         title: "Summary".into(),
         blocks: summary.into_iter().map(Block::Text).collect(),
@@ -320,6 +348,20 @@ fn sections(r: &DemoReport) -> Vec<Section> {
 }
 
 fn rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
+    let mut blocks = Vec::new();
+    for (key, title) in [
+        ("map", "Planning on the USA-Net map of this demo"),
+        ("oracle", "Planning on the exact scene (oracle)"),
+    ] {
+        if let Some(one) = v.get(key) {
+            blocks.push(Block::Text(format!("**{title}**")));
+            blocks.extend(one_rollout_blocks(one));
+        }
+    }
+    blocks
+}
+
+fn one_rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
     let num = |v: &serde_json::Value, k: &str| {
         v.get(k)
             .and_then(serde_json::Value::as_f64)
@@ -344,8 +386,14 @@ fn rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
         )),
         Block::Table(
             ["metric", "value"].map(String::from).to_vec(),
-            ["success", "spl", "collision_rate", "mean_steps"]
-                .iter()
+            [
+                "success",
+                "spl",
+                "contact_episode_rate",
+                "collision_rate",
+                "mean_steps",
+            ]
+            .iter()
                 .map(|k| vec![(*k).to_string(), num(v, k)])
                 .collect(),
         ),

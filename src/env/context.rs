@@ -2,13 +2,14 @@
 //! navigation grid, goal classes); built once, shared by `Arc` between the envs of a
 //! [`super::VecEnv`].
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::Result;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
 use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
+use crate::map::TrainedMap;
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 
@@ -37,8 +38,13 @@ pub struct SceneContext {
     object_truth: Vec<(u32, GroundTruth)>,
     classes: Vec<GoalClass>,
     success_distance_m: f32,
-    expert: ExpertPlanner,
-    map_cache: Option<MapCacheEntry>,
+    /// What the expert is built from, on first use.
+    spec: EnvSpec,
+    /// The expert's planner, built on first use ([`SceneContext::expert_planner`]).
+    expert: OnceLock<ExpertPlanner>,
+    /// Held while the expert is built, so concurrent envs train one map.
+    expert_build: Mutex<()>,
+    map_cache: OnceLock<MapCacheEntry>,
 }
 
 impl std::fmt::Debug for SceneContext {
@@ -128,29 +134,6 @@ impl SceneContext {
             })
             .collect();
         let renderer = Renderer::new(scene.clone());
-        let (expert, map_cache) = match spec.expert.source {
-            ExpertSource::GroundTruth => (
-                ExpertPlanner::new(
-                    grid.clone(),
-                    format!(
-                        "grid {:.0} cm over the exact scene field",
-                        spec.task.grid_cell_m * 100.0
-                    ),
-                ),
-                None,
-            ),
-            ExpertSource::Map => {
-                let encoder = encoder_for(&spec.id, &spec.encoder)?;
-                let (map, entry) = cached_map(&scene, &spec.expert, &spec.encoder, encoder)?;
-                let on_map = occupancy_of(&map, spec, lo, hi, floor_z)?;
-                let name = format!(
-                    "grid {:.0} cm over the USA-Net map {}",
-                    spec.task.grid_cell_m * 100.0,
-                    entry.key
-                );
-                (ExpertPlanner::new(on_map, name), Some(entry))
-            }
-        };
         Ok(Arc::new(Self {
             scene,
             renderer,
@@ -161,9 +144,83 @@ impl SceneContext {
             object_truth,
             classes,
             success_distance_m: success,
-            expert,
-            map_cache,
+            spec: spec.clone(),
+            expert: OnceLock::new(),
+            expert_build: Mutex::new(()),
+            map_cache: OnceLock::new(),
         }))
+    }
+
+    /// As [`SceneContext::from_scene`], with the expert planning on `map` (a USA-Net map of
+    /// this scene trained elsewhere, e.g. by the demo), called `name` in reports.
+    ///
+    /// # Errors
+    /// As [`SceneContext::from_scene`], or a map that gives no occupancy grid.
+    pub fn from_scene_with_map(
+        scene: Scene,
+        spec: &EnvSpec,
+        map: &TrainedMap,
+        name: &str,
+    ) -> Result<Arc<Self>> {
+        let ctx = Self::from_scene(scene, spec)?;
+        let grid = ctx.map_occupancy(map)?;
+        let planner = ExpertPlanner::new(
+            grid,
+            format!(
+                "grid {:.0} cm over the USA-Net map {name}",
+                spec.task.grid_cell_m * 100.0
+            ),
+        );
+        // Freshly built, not shared yet: the cell is empty.
+        let _ = ctx.expert.set(planner);
+        Ok(ctx)
+    }
+
+    /// The occupancy grid of the expert on a USA-Net map: the grid planner over the map (its
+    /// SDF and observed space) at the spec's cell, the robot's bounding radius and the
+    /// planner's default buffer.
+    fn map_occupancy(&self, map: &TrainedMap) -> Result<OccupancyGrid> {
+        let (lo, hi) = self.physics.bounds();
+        let planner = GridPlanner::new(
+            map,
+            Vec2::new(lo.x, lo.y),
+            Vec2::new(hi.x, hi.y),
+            self.floor_z,
+            GridPlannerConfig {
+                cell_m: self.spec.task.grid_cell_m,
+                robot_radius_m: self.spec.robot.bounding_radius_m(),
+                ..GridPlannerConfig::default()
+            },
+        )?;
+        Ok(planner.grid().clone())
+    }
+
+    /// Builds the expert's planner for the spec's source: the env grid over the exact field
+    /// (`ground_truth`), or the grid over the scene's USA-Net map (`map`: trained once and
+    /// cached, see [`cached_map`]).
+    fn build_expert(&self) -> Result<ExpertPlanner> {
+        let spec = &self.spec;
+        Ok(match spec.expert.source {
+            ExpertSource::GroundTruth => ExpertPlanner::new(
+                self.grid.clone(),
+                format!(
+                    "grid {:.0} cm over the exact scene field (oracle)",
+                    spec.task.grid_cell_m * 100.0
+                ),
+            ),
+            ExpertSource::Map => {
+                let encoder = encoder_for(&spec.id, &spec.encoder)?;
+                let (map, entry) = cached_map(&self.scene, &spec.expert, &spec.encoder, encoder)?;
+                let grid = self.map_occupancy(&map)?;
+                let name = format!(
+                    "grid {:.0} cm over the USA-Net map {}",
+                    spec.task.grid_cell_m * 100.0,
+                    entry.key
+                );
+                let _ = self.map_cache.set(entry);
+                ExpertPlanner::new(grid, name)
+            }
+        })
     }
 
     /// The scene.
@@ -283,15 +340,45 @@ impl SceneContext {
         )?)
     }
 
-    /// The planner the expert follows ([`super::NavEnv::expert_plan`]).
-    pub fn expert_planner(&self) -> &ExpertPlanner {
-        &self.expert
+    /// The planner the expert follows ([`super::NavEnv::expert_plan`]), built on first use:
+    /// for a `map` source this captures and trains the scene's USA-Net map unless it is cached.
+    ///
+    /// # Errors
+    /// Map capture, training, cache and planner errors (the next call tries again).
+    pub fn expert_planner(&self) -> Result<&ExpertPlanner> {
+        if let Some(e) = self.expert.get() {
+            return Ok(e);
+        }
+        let _guard = self
+            .expert_build
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(e) = self.expert.get() {
+            return Ok(e);
+        }
+        let built = self.build_expert()?;
+        Ok(self.expert.get_or_init(|| built))
     }
 
-    /// The map cache entry of a map-based expert (`None` for the ground-truth expert): its
-    /// key, folder and whether it was reused.
+    /// The expert's planner name without building it.
+    pub fn expert_planner_name(&self) -> String {
+        match (self.expert.get(), self.spec.expert.source) {
+            (Some(e), _) => crate::plan::Planner::name(e),
+            (None, ExpertSource::GroundTruth) => format!(
+                "grid {:.0} cm over the exact scene field (oracle)",
+                self.spec.task.grid_cell_m * 100.0
+            ),
+            (None, ExpertSource::Map) => format!(
+                "grid {:.0} cm over the USA-Net map (built on first use)",
+                self.spec.task.grid_cell_m * 100.0
+            ),
+        }
+    }
+
+    /// The map cache entry of a map-based expert once built (`None` for the ground-truth
+    /// expert, or before the expert's first use): its key, folder and whether it was reused.
     pub fn map_cache(&self) -> Option<&MapCacheEntry> {
-        self.map_cache.as_ref()
+        self.map_cache.get()
     }
 
     /// The goal labels.

@@ -561,12 +561,12 @@ impl NavEnv {
     /// # Errors
     /// As [`NavEnv::plan`].
     pub fn expert_plan(&self) -> Result<PlannedPath> {
-        self.plan(self.ctx.expert_planner())
+        self.plan(self.ctx.expert_planner()?)
     }
 
-    /// The name of the expert's planner (for reports).
+    /// The name of the expert's planner (for reports; does not build it).
     pub fn expert_planner_name(&self) -> String {
-        self.ctx.expert_planner().name()
+        self.ctx.expert_planner_name()
     }
 }
 

@@ -84,6 +84,8 @@ pub struct RolloutReport {
     pub spl: f64,
     /// Steps with a contact / all steps.
     pub collision_rate: f64,
+    /// Episodes with at least one contact / all episodes.
+    pub contact_episode_rate: f64,
     /// Mean steps per episode.
     pub mean_steps: f64,
     /// Episodes in which the expert found no plan and stopped.
@@ -219,6 +221,7 @@ pub fn rollout_env(
         } else {
             0.0
         },
+        contact_episode_rate: rows.iter().filter(|r| r.collisions > 0).count() as f64 / n,
         mean_steps: steps as f64 / n,
         expert_gave_up: rows.iter().filter(|r| r.expert_gave_up).count(),
         map_cache: env.context().map_cache().cloned(),

@@ -859,17 +859,22 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
     let cache = tempfile::tempdir().unwrap();
     let spec = tiny_map_spec(cache.path());
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();
+    // The map is trained on the expert's first use, not when the env is built.
+    assert!(ctx.map_cache().is_none());
+    assert!(ctx.expert_planner_name().contains("USA-Net map"));
+    ctx.expert_planner().unwrap();
     let entry = ctx.map_cache().unwrap().clone();
     assert!(!entry.reused);
     assert_eq!(entry.key.len(), 16);
     assert!(entry.dir.starts_with(cache.path()) && entry.dir.join("map.json").is_file());
     // Same scene content and configs: the entry is reused, and it is the same map.
     let again = SceneContext::from_scene(room(), &spec).unwrap();
+    again.expert_planner().unwrap();
     assert!(again.map_cache().unwrap().reused);
     assert_eq!(again.map_cache().unwrap().key, entry.key);
     assert_eq!(
-        again.expert_planner().grid().data,
-        ctx.expert_planner().grid().data
+        again.expert_planner().unwrap().grid().data,
+        ctx.expert_planner().unwrap().grid().data
     );
     // The key follows the map config and the scene content.
     let mut other = spec.clone();
@@ -888,7 +893,7 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
     // Inside the scanned room (x < 2 m, the wall's near side), the map's occupancy grid
     // agrees with the exact one on most cells.
     let g = ctx.grid();
-    let on_map = ctx.expert_planner().grid();
+    let on_map = ctx.expert_planner().unwrap().grid();
     assert_eq!(g.data.len(), on_map.data.len());
     let (mut agree, mut total, mut false_free, mut false_occ) = (0usize, 0usize, 0usize, 0usize);
     for i in 0..g.data.len() {
