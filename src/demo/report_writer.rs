@@ -394,8 +394,8 @@ fn one_rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
                 "mean_steps",
             ]
             .iter()
-                .map(|k| vec![(*k).to_string(), num(v, k)])
-                .collect(),
+            .map(|k| vec![(*k).to_string(), num(v, k)])
+            .collect(),
         ),
     ];
     if let Some(rows) = v.get("rows").and_then(serde_json::Value::as_array) {

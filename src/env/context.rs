@@ -6,10 +6,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::Result;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
+use crate::map::TrainedMap;
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
 use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
-use crate::map::TrainedMap;
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 

@@ -20,10 +20,11 @@ use super::error::EnvError;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ExpertSource {
-    /// A grid over the exact scene field (an oracle) [default].
-    #[default]
+    /// A grid over the exact scene field (an oracle).
     GroundTruth,
-    /// A grid over the USA-Net map of the scene (trained once, cached).
+    /// A grid over the USA-Net map of the scene (trained on the expert's first use from a
+    /// simulated scan, cached) [default: what a robot has].
+    #[default]
     Map,
 }
 
@@ -32,16 +33,16 @@ pub enum ExpertSource {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExpertSpec {
-    /// `ground_truth` or `map` [ground_truth].
+    /// `map` or `ground_truth` (the oracle) [map].
     pub source: ExpertSource,
     /// The map's training config [`MapConfig::default`] (3000 steps).
     pub map: MapConfig,
     /// Downward frames of the simulated scan the map is trained on (look-up frames come on
-    /// top, see `capture_look_up_every`) [60].
+    /// top, see `capture_look_up_every`) [240, as `usanet train` and the demo].
     pub capture_frames: usize,
-    /// Scan image width, pixels [96].
+    /// Scan image width, pixels [160].
     pub capture_width: u32,
-    /// Scan image height, pixels [72].
+    /// Scan image height, pixels [120].
     pub capture_height: u32,
     /// Noise preset of the scan (`none`, `realsense`, `realsense_bad_pose`) [realsense].
     pub capture_noise: String,
@@ -57,11 +58,11 @@ pub struct ExpertSpec {
 impl Default for ExpertSpec {
     fn default() -> Self {
         Self {
-            source: ExpertSource::GroundTruth,
+            source: ExpertSource::Map,
             map: MapConfig::default(),
-            capture_frames: 60,
-            capture_width: 96,
-            capture_height: 72,
+            capture_frames: 240,
+            capture_width: 160,
+            capture_height: 120,
             capture_noise: "realsense".into(),
             capture_pitch_deg: -20.0,
             capture_look_up_every: 3,

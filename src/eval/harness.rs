@@ -1,6 +1,7 @@
 //! [`run_harness`]: every planner on random start/goal pairs (Table I) and on text queries
 //! (Table II), each path checked against the true scene.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -12,7 +13,7 @@ use crate::math::{Vec2, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig, RobotPose};
 use crate::plan::{
     BaselinePlanner, DifferentiableField, Goal, GradientPlanner, GridPlanner, GridPlannerConfig,
-    Planner,
+    Planner, Traversability,
 };
 use crate::scene::{GroundTruth, Scene};
 use crate::sensor::free_space_grid;
@@ -89,6 +90,19 @@ pub fn run_harness<F: DifferentiableField>(
     let baseline = BaselinePlanner::new(inputs.baseline_grid.clone()).with_snap(config.snap_m);
     let mut build_times = vec![0.0f64];
     let mut grids = Vec::new();
+    // One fine traversability grid for every cell size (and one similarity per query).
+    let t = Instant::now();
+    let traversability = Arc::new(Traversability::new(
+        inputs.map,
+        lo,
+        hi,
+        floor_z,
+        config.grid.robot_radius_m,
+        config.grid.buffer_m,
+        &config.grid.sample_heights_m,
+        &config.grid.traversability,
+    )?);
+    let shared_build_s = t.elapsed().as_secs_f64();
     for &cell in &config.grid_cells_m {
         let t = Instant::now();
         let grid_config = GridPlannerConfig {
@@ -96,8 +110,14 @@ pub fn run_harness<F: DifferentiableField>(
             snap_m: config.snap_m,
             ..config.grid.clone()
         };
-        grids.push(GridPlanner::new(inputs.map, lo, hi, floor_z, grid_config)?);
-        build_times.push(t.elapsed().as_secs_f64());
+        grids.push(GridPlanner::with_traversability(
+            inputs.map,
+            traversability.clone(),
+            lo,
+            hi,
+            grid_config,
+        )?);
+        build_times.push(shared_build_s + t.elapsed().as_secs_f64());
     }
     let gradient = if config.with_gradient {
         let t = Instant::now();

@@ -218,7 +218,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         if samples.is_empty() || centres.is_empty() {
             return Ok(None);
         }
-        let sim = self.field.similarity(samples, query)?;
+        let sim = self.traversability.surface_similarity(self.field, query)?;
         // Best sample per column (columns on a 2-D grid of the samples' spacing).
         let spacing = 2.0 * self.traversability.grid().cell_m;
         let (lo, hi) = samples.iter().fold(
@@ -231,7 +231,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             spacing,
             f32::NEG_INFINITY,
         );
-        for (p, v) in samples.iter().zip(&sim) {
+        for (p, v) in samples.iter().zip(sim.iter()) {
             if let Some(c) = columns.cell_at(p.truncate()) {
                 let i = columns.index(c);
                 columns.data[i] = columns.data[i].max(*v);

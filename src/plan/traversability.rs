@@ -16,6 +16,9 @@
 //! map's SDF says there: map noise cannot close a passage the scan looked through, and it
 //! cannot open one the scan saw blocked.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
 use serde::{Deserialize, Serialize};
 
 use crate::grid::{Grid2, OccupancyGrid};
@@ -144,7 +147,7 @@ pub enum CellEvidence {
 }
 
 /// The fine grid of robot-centre positions, `true` = the robot there touches something.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Traversability {
     blocked: OccupancyGrid,
     evidence: Grid2<CellEvidence>,
@@ -156,6 +159,9 @@ pub struct Traversability {
     /// Sample points near surfaces (|sdf| below 0.1 m, one fine cell in two along each axis),
     /// for text goals.
     surface_samples: Vec<Vec3>,
+    /// Similarity of the surface samples per query text (planners sharing this grid score a
+    /// query once).
+    similarity_cache: Mutex<HashMap<String, Arc<Vec<f32>>>>,
 }
 
 /// Distance from a sample to the surface it sees as nearer than the floor, per fine cell.
@@ -372,6 +378,7 @@ impl Traversability {
             margins_m,
             stats,
             surface_samples,
+            similarity_cache: Mutex::new(HashMap::new()),
         })
     }
 
@@ -403,6 +410,33 @@ impl Traversability {
     /// Points near surfaces where text goals are scored.
     pub fn surface_samples(&self) -> &[Vec3] {
         &self.surface_samples
+    }
+
+    /// The similarity of `field` to `query` at [`Self::surface_samples`], computed once per
+    /// query text (the field must be the one this grid was built from).
+    ///
+    /// # Errors
+    /// The field's similarity errors ([`PlanError::UnknownQuery`]).
+    pub fn surface_similarity<F: SceneField + ?Sized>(
+        &self,
+        field: &F,
+        query: &str,
+    ) -> Result<Arc<Vec<f32>>, PlanError> {
+        let cached = |c: &Mutex<HashMap<String, Arc<Vec<f32>>>>| {
+            c.lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .get(query)
+                .cloned()
+        };
+        if let Some(v) = cached(&self.similarity_cache) {
+            return Ok(v);
+        }
+        let v = Arc::new(field.similarity(&self.surface_samples, query)?);
+        self.similarity_cache
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .insert(query.to_string(), v.clone());
+        Ok(v)
     }
 
     /// Whether the robot's centre at `p` touches something (outside the grid: yes).

@@ -4,4 +4,4 @@
 mod cli;
 mod fetch;
 mod golden;
-mod support;
+pub(crate) mod support;

@@ -59,6 +59,9 @@ fn room_spec(mode: ActionMode, collision: CollisionMode) -> EnvSpec {
         id: "Room-test".into(),
         ..EnvSpec::default()
     };
+    // The env's mechanics are tested against the exact expert (the map expert has its own
+    // tests below).
+    spec.expert.source = usanet::env::ExpertSource::GroundTruth;
     spec.sensor.width = 16;
     spec.sensor.height = 16;
     spec.action_mode = mode;

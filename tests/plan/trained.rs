@@ -98,3 +98,71 @@ fn trained_map_field_delegates_and_the_gradient_planner_optimises_through_it() {
     assert!(best < first, "loss {first} -> {best}");
     assert!(plan.path.length_m() < plan.initial.length_m());
 }
+
+/// A 6 m x 4 m room with a bed in one corner and a refrigerator in the other, scanned
+/// noise-free from three places.
+fn bed_and_fridge_room() -> usanet::scene::Scene {
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(6.1, 4.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(6.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 4.0, 0.0), Vec3::new(6.1, 4.1, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 4.0, 2.5)),
+        ("wall", Vec3::new(6.0, 0.0, 0.0), Vec3::new(6.1, 4.0, 2.5)),
+        ("bed", Vec3::new(0.1, 0.1, 0.0), Vec3::new(2.1, 1.7, 0.6)),
+        (
+            "refrigerator",
+            Vec3::new(5.2, 3.2, 0.0),
+            Vec3::new(5.9, 3.9, 1.8),
+        ),
+    ])
+}
+
+#[test]
+fn a_paraphrase_goal_on_a_trained_map_ends_at_the_bed() {
+    use usanet::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
+    let Some(minilm) = crate::embed::support::minilm() else {
+        return;
+    };
+    let scene = bed_and_fridge_room();
+    let data = crate::common::ring_frames(&scene, &[(3.0, 2.0), (1.5, 2.8), (4.3, 1.2)]);
+    let config = MapConfig {
+        hidden_width: 64,
+        layers: 3,
+        checkpoint_every: 0,
+        ..MapConfig::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = Trainer::new(config, &data, minilm).unwrap();
+    t.train(&data, 400, false, Some(dir.path())).unwrap();
+    let encoder = usanet::embed::EncoderConfig::MiniLm(usanet::embed::MiniLmConfig::default())
+        .init_cached()
+        .unwrap();
+    let map = TrainedMap::load(dir.path(), Box::new(encoder)).unwrap();
+    let observed = map.observed().expect("the map records its scan").clone();
+    let (lo, hi) = observed.bounds();
+    let planner =
+        GridPlanner::new(&map, lo, hi, observed.floor_z, GridPlannerConfig::default()).unwrap();
+    let bed = usanet::scene::GroundTruth::new(&usanet::scene::Scene::from_objects(
+        scene
+            .objects
+            .iter()
+            .filter(|o| o.label == "bed")
+            .cloned()
+            .collect(),
+    ))
+    .unwrap();
+    let start = Vec2::new(4.0, 2.0);
+    for query in ["a place to take a nap", "the bed"] {
+        let path = planner.plan(start, &Goal::Query(query.into())).unwrap();
+        let end = *path.waypoints.last().unwrap();
+        let d = [0.3f32, 0.6]
+            .iter()
+            .map(|h| bed.distance(Vec3::new(end.x, end.y, *h)).distance_m())
+            .fold(f32::INFINITY, f32::min);
+        assert!(d < 1.0, "{query:?} ends {d:.2} m from the bed at {end:?}");
+    }
+}

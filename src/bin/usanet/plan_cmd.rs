@@ -51,8 +51,9 @@ pub struct PlanArgs {
     /// this distance, metres (as `usanet eval`).
     #[arg(long, default_value_t = 0.5)]
     snap: f32,
-    /// The scene or dataset to capture for the baseline and to bound the grid (default: the
-    /// map's training source).
+    /// The true scene: re-captured for the baseline, and the path is checked against it
+    /// (default: the map's training source when it loads; grid and gradient planners need only
+    /// the map folder).
     #[arg(long)]
     dataset: Option<PathBuf>,
     /// Scene name inside a multi-scene dataset config.
@@ -97,7 +98,7 @@ fn parse_point(s: &str) -> Result<Vec2, String> {
 fn write_evidence_png(
     file: &std::path::Path,
     evidence: &usanet::grid::Grid2<usanet::plan::CellEvidence>,
-    truth: &usanet::grid::OccupancyGrid,
+    truth: Option<&usanet::grid::OccupancyGrid>,
 ) -> anyhow::Result<()> {
     use usanet::plan::CellEvidence;
     let (w, h) = (evidence.width as u32, evidence.height as u32);
@@ -112,7 +113,7 @@ fn write_evidence_png(
         };
         // Darker where the true scene blocks the robot.
         let p = evidence.cell_center(cell);
-        let blocked = truth.cell_at(p).is_none_or(|c| !truth.is_free(c));
+        let blocked = truth.is_some_and(|t| t.cell_at(p).is_none_or(|c| !t.is_free(c)));
         image::Rgb(if blocked { rgb.map(|v| v / 3) } else { rgb })
     });
     image
@@ -139,20 +140,48 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         _ => bail!("give exactly one of --to X,Y or --query TEXT"),
     };
     let map = load_map(&args.map, args.encoder)?;
-    let (source, scene) = map_scene(&map, args.dataset.as_deref(), args.name.as_deref())?;
-    let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
-    let (lo3, hi3) = physics.bounds();
-    let (lo, hi, floor_z) = (lo3.truncate(), hi3.truncate(), physics.floor_z());
+    // The map folder alone is enough: bounds and floor from what its scan observed. The scene
+    // (given, or the map's training source when it still loads) only scores the path against
+    // the truth and feeds the baseline.
+    let scene = match (&args.dataset, map.observed()) {
+        (None, Some(_)) => map_scene(&map, None, args.name.as_deref()).ok(),
+        _ => Some(map_scene(
+            &map,
+            args.dataset.as_deref(),
+            args.name.as_deref(),
+        )?),
+    };
+    let physics = match &scene {
+        Some((_, s)) => Some(PhysicsScene::new(s, RobotConfig::default())?),
+        None => None,
+    };
+    let (lo, hi, floor_z) = match (map.observed(), &physics) {
+        (Some(o), _) => {
+            let (lo, hi) = o.bounds();
+            (lo, hi, o.floor_z)
+        }
+        (None, Some(p)) => {
+            let (lo3, hi3) = p.bounds();
+            (lo3.truncate(), hi3.truncate(), p.floor_z())
+        }
+        (None, None) => bail!(
+            "{}: the map records no observed space (bounds, floor): give --dataset SCENE",
+            args.map.display()
+        ),
+    };
     let t = Instant::now();
     let (name, result, grid) = match args.planner {
         PlannerKind::Baseline => {
+            let Some((source, scene)) = &scene else {
+                bail!("the baseline re-captures the scene: give --dataset SCENE");
+            };
             let noise = match map.meta().noise {
                 Some(n) => n,
                 None => usanet::sensor::NoiseConfig::preset("realsense")?,
             };
             let grid = capture_baseline_grid(
-                &scene,
-                &source,
+                scene,
+                source,
                 &noise,
                 &usanet::eval::HarnessConfig::default().occupancy,
             )?;
@@ -171,12 +200,15 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             let radius = config.robot_radius_m;
             let planner = GridPlanner::new(&map, lo, hi, floor_z, config)?;
             if let Some(file) = &args.evidence_png {
-                let truth = usanet::sensor::free_space_grid(
-                    &PhysicsScene::new(&scene, RobotConfig::cylinder(radius))?,
-                    planner.traversability().grid().cell_m,
-                    0.0,
-                )?;
-                write_evidence_png(file, planner.traversability().evidence(), &truth)?;
+                let truth = match &scene {
+                    Some((_, s)) => Some(usanet::sensor::free_space_grid(
+                        &PhysicsScene::new(s, RobotConfig::cylinder(radius))?,
+                        planner.traversability().grid().cell_m,
+                        0.0,
+                    )?),
+                    None => None,
+                };
+                write_evidence_png(file, planner.traversability().evidence(), truth.as_ref())?;
             }
             let t = Instant::now();
             let r = planner.plan(args.from, &goal);
@@ -206,7 +238,10 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         write_paths_png(file, &free, std::slice::from_ref(&drawn))?;
     }
     let path = result.with_context(|| format!("the {name} planner"))?;
-    let collision = physics.first_collision_along(&path.as_arrays())?;
+    let collision = match &physics {
+        Some(p) => Some(p.first_collision_along(&path.as_arrays())?.is_some()),
+        None => None,
+    };
     if args.json {
         println!(
             "{}",
@@ -216,7 +251,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
                 "goal": [path.goal.x, path.goal.y],
                 "length_m": path.length_m(),
                 "seconds": seconds,
-                "collides_in_true_scene": collision.is_some(),
+                "collides_in_true_scene": collision,
             }))?
         );
     } else {
@@ -226,10 +261,10 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             path.length_m(),
             path.goal.x,
             path.goal.y,
-            if collision.is_some() {
-                " (collides in the true scene)"
-            } else {
-                ""
+            match collision {
+                Some(true) => " (collides in the true scene)",
+                Some(false) => " (touches nothing in the true scene)",
+                None => " (no scene to check it against)",
             }
         );
         for p in &path.waypoints {

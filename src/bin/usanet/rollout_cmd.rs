@@ -41,6 +41,10 @@ pub struct RolloutArgs {
     /// Scene name inside a dataset (with --scene).
     #[arg(long)]
     scene_name: Option<String>,
+    /// The expert plans on the exact scene (the oracle) instead of the spec's source (by
+    /// default the scene's USA-Net map).
+    #[arg(long)]
+    oracle: bool,
     /// Print the JSON report only, with per-episode rows.
     #[arg(long)]
     json: bool,
@@ -53,18 +57,12 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     if let Some(scene) = &args.scene {
         spec = spec.with_scene(scene.clone(), args.scene_name.clone());
     }
+    if args.oracle {
+        spec.expert.source = usanet::env::ExpertSource::GroundTruth;
+    }
     let mut env = NavEnv::new(spec).context("building the env")?;
-    if let Some(entry) = env.context().map_cache() {
-        eprintln!(
-            "{} the USA-Net map {} ({})",
-            if entry.reused {
-                "reusing cached"
-            } else {
-                "trained and cached"
-            },
-            entry.key,
-            entry.dir.display()
-        );
+    if !args.json && matches!(args.policy, Policy::Expert) {
+        eprintln!("expert: {}", env.expert_planner_name());
     }
     let bar = if args.json {
         ProgressBar::hidden()
@@ -80,6 +78,18 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     };
     let mut report = rollout_env(&mut env, policy, args.episodes, args.seed, &bar)?;
     bar.finish_and_clear();
+    if let (false, Some(entry)) = (args.json, env.context().map_cache()) {
+        eprintln!(
+            "{} the USA-Net map {} ({})",
+            if entry.reused {
+                "reused the cached"
+            } else {
+                "trained and cached"
+            },
+            entry.key,
+            entry.dir.display()
+        );
+    }
     if !args.json {
         // The summary only: rows are in the --json output.
         report.rows.clear();
