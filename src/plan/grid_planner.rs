@@ -117,27 +117,31 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     ) -> Result<Self, PlanError> {
         validate(&config)?;
         let mut grid = OccupancyGrid::covering(lo, hi, config.cell_m, false);
-        // A planner cell is occupied when the robot's centre anywhere in it (its centre and
-        // corners, and the fine cells inside larger cells) touches something.
-        let fine = traversability.grid().cell_m;
-        let steps = ((config.cell_m / fine).ceil() as usize).max(1);
-        let half = 0.5 * config.cell_m;
+        // A planner cell is occupied when the robot's centre anywhere within half a cell of
+        // its centre touches something (every fine cell there): the discs of two neighbours
+        // cover the segment between their centres, so 8-connected moves (diagonals need both
+        // side cells free) stay on free fine cells.
+        let fine = traversability.grid();
+        let r = 0.5 * config.cell_m;
+        let reach = (r / fine.cell_m).ceil() as i64 + 1;
         for i in 0..grid.data.len() {
             let c = grid.cell_center(grid.cell_of_index(i));
-            let mut occupied = false;
-            'cell: for a in 0..=steps {
-                for b in 0..=steps {
-                    let p = c + Vec2::new(
-                        -half + config.cell_m * a as f32 / steps as f32,
-                        -half + config.cell_m * b as f32 / steps as f32,
-                    );
-                    if traversability.blocked_at(p) {
-                        occupied = true;
-                        break 'cell;
+            let mut occupied = traversability.blocked_at(c);
+            if let (false, Some((fx, fy))) = (occupied, fine.cell_at(c)) {
+                'disc: for dy in -reach..=reach {
+                    for dx in -reach..=reach {
+                        let (x, y) = (fx as i64 + dx, fy as i64 + dy);
+                        if x < 0 || y < 0 {
+                            continue;
+                        }
+                        let cell = (x as usize, y as usize);
+                        if (fine.cell_center(cell) - c).length() <= r && !fine.is_free(cell) {
+                            occupied = true;
+                            break 'disc;
+                        }
                     }
                 }
             }
-            occupied |= traversability.blocked_at(c);
             grid.data[i] = occupied;
         }
         Ok(Self {

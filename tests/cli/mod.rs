@@ -222,3 +222,77 @@ fn eval_oracle_with_paraphrases_reports_label_queries_and_paraphrases() {
     let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
     assert!(md.contains("paraphrase success"), "{md}");
 }
+
+#[test]
+fn plan_works_from_a_map_folder_alone() {
+    use usanet::map::{MapConfig, Trainer};
+    use usanet::math::Vec3;
+    // A map trained from frames whose source is no loadable scene: `plan` must take the
+    // bounds and the floor from the map folder.
+    let scene = crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(5.1, 3.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(5.1, 0.0, 2.0)),
+        ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(5.1, 3.1, 2.0)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 3.0, 2.0)),
+        ("wall", Vec3::new(5.0, 0.0, 0.0), Vec3::new(5.1, 3.0, 2.0)),
+        ("box", Vec3::new(2.2, 1.0, 0.0), Vec3::new(2.8, 2.0, 0.7)),
+    ]);
+    let data = crate::common::ring_frames(&scene, &[(1.0, 1.5), (4.0, 1.5)]);
+    let encoder = usanet::embed::HashedConfig::default().init().unwrap();
+    let config = MapConfig {
+        hidden_width: 32,
+        layers: 2,
+        samples_per_batch: 512,
+        checkpoint_every: 0,
+        ..MapConfig::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = Trainer::new(config, &data, &encoder).unwrap();
+    t.train(&data, 20, false, Some(dir.path())).unwrap();
+    let map = dir.path().to_str().unwrap();
+    let out = usanet()
+        .args([
+            "plan",
+            map,
+            "--from",
+            "0.6,1.5",
+            "--to",
+            "4.4,1.5",
+            "--encoder",
+            "hashed",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["length_m"].as_f64().unwrap() >= 3.8);
+    // No scene to check against: said, not guessed.
+    assert!(v["collides_in_true_scene"].is_null(), "{v}");
+    // The baseline needs the scene, and says so.
+    let out = usanet()
+        .args([
+            "plan",
+            map,
+            "--from",
+            "0.6,1.5",
+            "--to",
+            "4.4,1.5",
+            "--encoder",
+            "hashed",
+            "--planner",
+            "baseline",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--dataset"));
+}
