@@ -1,6 +1,13 @@
-//! Line of sight on an occupancy grid (Bresenham) and path shortcutting.
+//! Line of sight on an occupancy grid (Bresenham between cells, exact for segments between
+//! arbitrary points) and path shortcutting.
+
+use crate::math::Vec2;
 
 use super::grid2::{Cell, OccupancyGrid};
+
+/// How close, in cells, a segment may pass a cell's square and still count as touching it in
+/// [`segment_is_free`]: a little float slack on the conservative side.
+const TOUCH_EPS_CELLS: f64 = 1e-4;
 
 /// The cells of the Bresenham line from `a` to `b`, both included.
 pub fn bresenham(a: Cell, b: Cell) -> Vec<Cell> {
@@ -37,6 +44,65 @@ pub fn line_of_sight(grid: &OccupancyGrid, a: Cell, b: Cell) -> bool {
         return false;
     }
     cells.windows(2).all(|w| grid.can_step(w[0], w[1]))
+}
+
+/// Whether the straight segment between the world points `a` and `b` (metres, anywhere, not
+/// only cell centres) passes only free cells: every cell whose closed square the segment
+/// touches lies inside the grid and is free.
+///
+/// Exact (an enumeration of the touched cells column by column, not sampling). A segment
+/// through a cell corner touches all four cells there, so it never squeezes diagonally between
+/// two blocked cells; one along a cell edge touches the cells on both sides. Touching is judged
+/// with 1e-4 cells of slack, conservatively. For the 8-connected moves between cell centres
+/// this agrees with [`OccupancyGrid::can_step`]. Non-finite points are never free.
+pub fn segment_is_free(grid: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
+    if !(a.is_finite() && b.is_finite() && grid.cell_m.is_finite() && grid.cell_m > 0.0) {
+        return false;
+    }
+    let cell = f64::from(grid.cell_m);
+    let to_grid = |p: Vec2| {
+        (
+            (f64::from(p.x) - f64::from(grid.origin.x)) / cell,
+            (f64::from(p.y) - f64::from(grid.origin.y)) / cell,
+        )
+    };
+    let (ax, ay) = to_grid(a);
+    let (bx, by) = to_grid(b);
+    let eps = TOUCH_EPS_CELLS;
+    let (xmin, xmax) = (ax.min(bx), ax.max(bx));
+    let (ymin, ymax) = (ay.min(by), ay.max(by));
+    // The closed square [i, i + 1] touches [lo, hi] (with slack) for i in this range.
+    let span = |lo: f64, hi: f64| ((lo - eps - 1.0).ceil(), (hi + eps).floor());
+    let (i0, i1) = span(xmin, xmax);
+    let (j0, j1) = span(ymin, ymax);
+    if i0 < 0.0 || j0 < 0.0 || i1 >= grid.width as f64 || j1 >= grid.height as f64 {
+        return false;
+    }
+    let dx = bx - ax;
+    let y_at = |x: f64| {
+        if dx.abs() < 1e-12 {
+            ay
+        } else {
+            (ay + (x - ax) * (by - ay) / dx).clamp(ymin, ymax)
+        }
+    };
+    for i in i0 as usize..=i1 as usize {
+        // The part of the segment over column i (widened by the slack).
+        let (y0, y1) = if dx.abs() < 1e-12 {
+            (ymin, ymax)
+        } else {
+            let xa = (i as f64 - eps).max(xmin);
+            let xb = (i as f64 + 1.0 + eps).min(xmax);
+            let (p, q) = (y_at(xa), y_at(xb));
+            (p.min(q), p.max(q))
+        };
+        let (r0, r1) = span(y0, y1);
+        let (r0, r1) = (r0.max(j0) as usize, r1.min(j1) as usize);
+        if (r0..=r1).any(|j| !grid.is_free((i, j))) {
+            return false;
+        }
+    }
+    true
 }
 
 /// Shortcuts a cell path: from each kept waypoint, jump to the farthest later waypoint still in
@@ -82,6 +148,70 @@ mod tests {
             let n = a.0.abs_diff(b.0).max(a.1.abs_diff(b.1)) + 1;
             assert_eq!(line.len(), n, "one cell per step of the major axis");
         }
+    }
+
+    #[test]
+    fn segments_between_arbitrary_points_touch_only_free_cells() {
+        // Cells of 0.5 m from (-1, -1); blocked: (4, 4) and the pair (2, 6), (3, 7).
+        let mut g = Grid2::filled(Vec2::new(-1.0, -1.0), 0.5, 10, 10, false);
+        for c in [(4, 4), (2, 6), (3, 7)] {
+            *g.get_mut(c).unwrap() = true;
+        }
+        let world = |x: f32, y: f32| Vec2::new(-1.0 + 0.5 * x, -1.0 + 0.5 * y); // cell units
+        assert!(segment_is_free(&g, world(0.2, 0.3), world(9.7, 0.9)));
+        assert!(segment_is_free(&g, world(1.3, 1.3), world(1.3, 1.3)));
+        // Through the blocked cell, and clipping only a sliver of its corner.
+        assert!(!segment_is_free(&g, world(3.5, 4.5), world(5.5, 4.5)));
+        assert!(!segment_is_free(&g, world(3.5, 4.7), world(4.7, 3.5)));
+        assert!(segment_is_free(&g, world(3.3, 4.5), world(4.5, 3.3)));
+        assert!(segment_is_free(&g, world(3.0, 5.1), world(4.2, 6.0)));
+        // Diagonal squeeze through the corner (3, 7) between the two blocked cells: refused,
+        // as `can_step` refuses the diagonal move (2, 7) -> (3, 6); slightly off the corner it
+        // enters a blocked cell anyway.
+        assert!(!g.can_step((2, 7), (3, 6)));
+        assert!(!segment_is_free(&g, world(2.5, 7.5), world(3.5, 6.5)));
+        assert!(!segment_is_free(&g, world(2.5, 7.5), world(3.5, 6.55)));
+        assert!(segment_is_free(&g, world(2.5, 7.5), world(2.5, 8.5)));
+        // Along a cell edge next to a blocked cell, and leaving the grid.
+        assert!(!segment_is_free(&g, world(4.2, 5.0), world(4.8, 5.0)));
+        assert!(segment_is_free(&g, world(4.2, 5.05), world(4.8, 5.05)));
+        assert!(!segment_is_free(&g, world(9.5, 9.5), world(10.5, 9.5)));
+        assert!(!segment_is_free(&g, world(0.5, 0.5), Vec2::new(f32::NAN, 0.0)));
+        // Agrees with `can_step` on every move between cell centres.
+        for y in 0..10 {
+            for x in 0..10 {
+                for (n, _) in g.neighbours8((x, y)) {
+                    if g.is_free((x, y)) {
+                        assert_eq!(
+                            segment_is_free(&g, g.cell_center((x, y)), g.cell_center(n)),
+                            g.can_step((x, y), n),
+                            "{:?} -> {n:?}",
+                            (x, y)
+                        );
+                    }
+                }
+            }
+        }
+        // Sound against dense sampling on many pseudo-random segments: whenever a sample lies
+        // in a blocked cell (or outside), the segment is not free.
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) as f32 / (1u64 << 31) as f32) * 10.4 - 0.2
+        };
+        let mut blocked = 0;
+        for _ in 0..2000 {
+            let (a, b) = (world(next(), next()), world(next(), next()));
+            let hits = (0..=2000).any(|k| {
+                let p = a + (b - a) * (k as f32 / 2000.0);
+                g.cell_at(p).is_none_or(|c| !g.is_free(c))
+            });
+            if hits {
+                blocked += 1;
+                assert!(!segment_is_free(&g, a, b), "{a:?} -> {b:?}");
+            }
+        }
+        assert!(blocked > 100, "{blocked} blocked segments sampled");
     }
 
     #[test]
