@@ -3,15 +3,23 @@
 //! `lambda_o L_o + lambda_n L_n + lambda_s L_s + lambda_d L_d` through burn autodiff; the field's
 //! values enter the graph with their gradients w.r.t. the points
 //! (`value + (w - w.detach()) . grad`), so any [`DifferentiableField`] works.
+//!
+//! It never makes the grid path worse: a step that would move a waypoint into the field's
+//! obstacle margin, or make a segment next to it cross an occupied cell of the initial grid
+//! ([`segment_is_free`]), is refused for that waypoint; the result is checked segment by
+//! segment (falling back to the initial path), shortcut by line of sight on the same grid,
+//! and for point goals replaced by the smoothed grid path when that is shorter.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
+use crate::grid::{OccupancyGrid, reachable_from, segment_is_free};
 use crate::math::{Vec2, Vec3};
 
 use super::differentiable::DifferentiableField;
 use super::error::PlanError;
 use super::grid_planner::{GridPlanner, GridPlannerConfig};
+use super::grid_search::{free_cell, search};
 use super::planner::{Goal, PlannedPath, Planner};
 
 /// Gradient planner settings. Defaults in brackets (the paper's where it gives them).
@@ -42,9 +50,11 @@ pub struct GradientPlannerConfig {
     /// Heights above the floor at which the field is sampled over each waypoint, metres [as
     /// the grid planner: 0.5, 0.8, 1.1, 1.35].
     pub sample_heights_m: Vec<f32>,
-    /// Keep waypoints out of collision: a step that moves a waypoint to where the field's SDF
-    /// (least over the heights) is below `robot_radius_m + clearance_m` is undone for that
-    /// waypoint, and its Adam moments reset [true]. Off gives the paper's plain Adam.
+    /// Keep waypoints and segments out of collision: a step that moves a waypoint to where the
+    /// field's SDF (least over the heights) is below `robot_radius_m + clearance_m`, or so that
+    /// a segment next to it touches an occupied cell of the initial grid, is undone for that
+    /// waypoint, and its Adam moments reset [true]. Off gives the paper's plain Adam; either
+    /// way the result is the lowest-loss state that passes both tests (or the initial path).
     pub revert_colliding_waypoints: bool,
     /// Clearance the revert rule keeps beyond the radius, metres [0.05, the grid planner's
     /// buffer: the sample heights miss low obstacle edges, and the robot moves between
@@ -143,10 +153,25 @@ pub struct GradientLoss {
     pub total: f32,
 }
 
+/// Where the path of a [`GradientPlan`] comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum PathSource {
+    /// The optimised waypoints (the lowest-loss state that passed every check), shortcut by
+    /// line of sight.
+    Optimised,
+    /// The initial path, shortcut by line of sight: nothing to optimise, or the optimised
+    /// path failed the final check (the fallback).
+    Initial,
+    /// The line-of-sight-smoothed grid path on the same grid (point goals only), shorter than
+    /// the optimised one.
+    SmoothedGrid,
+}
+
 /// A gradient plan with its optimisation trace.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GradientPlan {
-    /// The optimised path.
+    /// The optimised path: every segment between consecutive waypoints crosses only free
+    /// cells of the initial grid (or is a segment of the initial path).
     pub path: PlannedPath,
     /// The initial path (the grid planner's, every cell a waypoint).
     pub initial: PlannedPath,
@@ -154,8 +179,11 @@ pub struct GradientPlan {
     pub losses: Vec<GradientLoss>,
     /// Steps taken.
     pub steps: usize,
-    /// Waypoint moves undone because they ran into an obstacle.
+    /// Waypoint moves undone because they ran into an obstacle: into the field's margin, or
+    /// with a neighbouring segment over an occupied cell.
     pub reverted_moves: usize,
+    /// Where `path` comes from.
+    pub source: PathSource,
 }
 
 /// The gradient planner over a [`DifferentiableField`].
@@ -180,6 +208,112 @@ struct Adam {
     m: Vec<f32>,
     v: Vec<f32>,
     t: i32,
+}
+
+/// The optimisation's tests on the initial planner's grid.
+struct Checks<'g> {
+    grid: &'g OccupancyGrid,
+    /// The initial waypoints: a segment left as it was there always passes.
+    initial: &'g [Vec2],
+    /// Each waypoint's index among the free ones (`None`: fixed).
+    slot: &'g [Option<usize>],
+}
+
+impl Checks<'_> {
+    /// Whether segment `i` (`points[i] -> points[i + 1]`) passes: it crosses only free cells,
+    /// or it is the initial path's segment `i`.
+    fn segment_ok(&self, points: &[Vec2], i: usize) -> bool {
+        let (a, b) = (points[i], points[i + 1]);
+        (a == self.initial[i] && b == self.initial[i + 1]) || segment_is_free(self.grid, a, b)
+    }
+
+    /// Whether every segment passes and every free waypoint is clear (`clear`, per free
+    /// waypoint) or where it started.
+    fn path_passes(&self, points: &[Vec2], free: &[usize], clear: &[bool]) -> bool {
+        free.iter()
+            .enumerate()
+            .all(|(k, &i)| clear[k] || points[i] == self.initial[i])
+            && (0..points.len() - 1).all(|i| self.segment_ok(points, i))
+    }
+
+    /// Moves waypoint `i` back to `safe[i]` when it is free and moved, resetting its Adam
+    /// moments and freezing it for this step; the number of moves undone (0 or 1).
+    fn undo(
+        &self,
+        i: usize,
+        points: &mut [Vec2],
+        safe: &[Vec2],
+        adam: &mut Adam,
+        frozen: &mut [bool],
+    ) -> usize {
+        let Some(k) = self.slot[i] else {
+            return 0;
+        };
+        if points[i] == safe[i] {
+            return 0;
+        }
+        points[i] = safe[i];
+        adam.m[2 * k..2 * k + 2].fill(0.0);
+        adam.v[2 * k..2 * k + 2].fill(0.0);
+        frozen[k] = true;
+        1
+    }
+
+    /// Checks the segments `work` (indices `i` of `points[i] -> points[i + 1]`) that have a
+    /// moved end (not at `safe`); a failing one has its moved ends undone, and the segments
+    /// next to those are checked in turn. Returns the moves undone. Every segment passes
+    /// afterwards when every segment of `safe`, and every one outside `work` with an end
+    /// moved, did: work in the number of moved waypoints, not the path's length.
+    fn settle(
+        &self,
+        mut work: Vec<usize>,
+        points: &mut [Vec2],
+        safe: &[Vec2],
+        adam: &mut Adam,
+        frozen: &mut [bool],
+    ) -> usize {
+        let n = points.len();
+        let mut undone = 0;
+        while let Some(i) = work.pop() {
+            if i + 1 >= n
+                || (points[i] == safe[i] && points[i + 1] == safe[i + 1])
+                || self.segment_ok(points, i)
+            {
+                continue;
+            }
+            for j in [i, i + 1] {
+                if self.undo(j, points, safe, adam, frozen) == 1 {
+                    undone += 1;
+                    if j > 0 {
+                        work.push(j - 1);
+                    }
+                    work.push(j);
+                }
+            }
+        }
+        undone
+    }
+}
+
+/// Shortcuts `points` by line of sight on `grid`: from each kept waypoint, jumps to the
+/// farthest later one joined to it by a segment over free cells ([`segment_is_free`]);
+/// consecutive waypoints stay joined as they are. Keeps the first and last waypoints, never
+/// lengthens the path.
+fn shortcut(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
+    let Some(&first) = points.first() else {
+        return Vec::new();
+    };
+    let mut out = vec![first];
+    let mut i = 0;
+    while i + 1 < points.len() {
+        let mut j = points.len() - 1;
+        while j > i + 1 && !segment_is_free(grid, points[i], points[j]) {
+            j -= 1;
+        }
+        out.push(points[j]);
+        i = j;
+    }
+    out
 }
 
 impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
@@ -226,20 +360,77 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
 
     /// Plans from `start` to `goal`, returning the optimisation trace too.
     ///
+    /// Never worse than the grid path it starts from: every segment of the result crosses only
+    /// free cells of the initial grid (or is a segment of the initial path, for a snapped start
+    /// or goal). For a point goal the result is no longer than the 10 cm grid planner's
+    /// smoothed path on the same grid, which it becomes when that is shorter; for a text goal
+    /// the last waypoint ends in a free cell reachable from the start.
+    ///
     /// # Errors
     /// The initial planner's errors, or field failures.
     pub fn plan_with_trace(&self, start: Vec2, goal: &Goal) -> Result<GradientPlan, PlanError> {
         let initial = self.init.plan(start, goal)?;
-        let fixed_end = matches!(goal, Goal::Point(_));
-        let query = match goal {
-            Goal::Query(q) => Some(q.as_str()),
-            Goal::Point(_) => None,
+        let grid = self.init.grid();
+        match goal {
+            Goal::Point(g) => {
+                let mut plan = self.optimise(initial, true, None)?;
+                let smoothed = search(grid, start, *g, true, self.config.snap_m)?;
+                if smoothed.length_m() < plan.path.length_m()
+                    && self.smoothed_is_feasible(&smoothed, &plan.initial)
+                {
+                    plan.path = smoothed;
+                    plan.source = PathSource::SmoothedGrid;
+                }
+                Ok(plan)
+            }
+            Goal::Query(q) => {
+                let mut plan = self.optimise(initial, false, Some(q.as_str()))?;
+                let s = free_cell(grid, start, true, self.config.snap_m)?;
+                let reach = reachable_from(grid, s);
+                let end = plan.path.waypoints.last().copied().unwrap_or(plan.path.goal);
+                let reachable = grid
+                    .cell_at(end)
+                    .is_some_and(|c| reach.get(c) == Some(&true));
+                if !reachable {
+                    let waypoints =
+                        shortcut(grid, &plan.initial.waypoints);
+                    plan.path = PlannedPath {
+                        waypoints,
+                        goal: plan.initial.goal,
+                    };
+                    plan.source = PathSource::Initial;
+                }
+                Ok(plan)
+            }
+        }
+    }
+
+    /// Whether the smoothed grid path `smoothed` passes the segment test everywhere, its
+    /// segments from a snapped start or to a snapped goal (points in occupied cells, which no
+    /// segment from them can pass) excepted: those are the grid planner's own.
+    fn smoothed_is_feasible(&self, smoothed: &PlannedPath, initial: &PlannedPath) -> bool {
+        let grid = self.init.grid();
+        let occupied = |p: Option<&Vec2>| {
+            p.is_some_and(|p| grid.cell_at(*p).is_none_or(|c| !grid.is_free(c)))
         };
-        self.optimise(initial, fixed_end, query)
+        let snapped_start = occupied(initial.waypoints.first());
+        let snapped_end = occupied(initial.waypoints.last());
+        let n = smoothed.waypoints.len();
+        smoothed.waypoints.windows(2).enumerate().all(|(k, w)| {
+            (k == 0 && snapped_start)
+                || (k + 2 == n && snapped_end)
+                || segment_is_free(grid, w[0], w[1])
+        })
     }
 
     /// Optimises `initial` (its first waypoint stays fixed; its last too when `fixed_end`),
     /// pulling the last waypoint towards `query` when given.
+    ///
+    /// Moves are checked against the field (SDF at the waypoint) and against the initial
+    /// planner's grid (every segment next to a moved waypoint must cross only free cells; a
+    /// segment of `initial` left as it was is always accepted). The result is the lowest-loss
+    /// state that passed both (checked again, segment by segment; else `initial`), shortcut
+    /// by line of sight on the same grid.
     ///
     /// # Errors
     /// Field failures, or [`PlanError::Invalid`] for a path of fewer than two waypoints.
@@ -255,20 +446,36 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 "the initial path needs at least two finite waypoints, found {n}"
             )));
         }
+        let grid = self.init.grid();
         let free_end = if fixed_end { n - 1 } else { n };
         let free: Vec<usize> = (1..free_end).collect();
+        // slot[i]: the index of waypoint i among the free ones.
+        let mut slot = vec![None; n];
+        for (k, &i) in free.iter().enumerate() {
+            slot[i] = Some(k);
+        }
         let mut points: Vec<Vec2> = initial.waypoints.clone();
         let mut losses = Vec::new();
         if free.is_empty() {
             losses.push(self.loss_only(&points, query)?);
             return Ok(GradientPlan {
-                path: initial.clone(),
+                path: PlannedPath {
+                    waypoints: shortcut(grid, &initial.waypoints),
+                    goal: initial.goal,
+                },
                 initial,
                 losses,
                 steps: 0,
                 reverted_moves: 0,
+                source: PathSource::Initial,
             });
         }
+        let checks = Checks {
+            grid,
+            initial: &initial.waypoints,
+            slot: &slot,
+        };
+        // The last accepted position of every waypoint: a state that passes every check.
         let mut safe = points.clone();
         let mut adam = Adam {
             m: vec![0.0; 2 * free.len()],
@@ -279,34 +486,38 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
         let mut since_best = 0usize;
         let mut reverted_moves = 0usize;
         let mut steps = 0usize;
+        let revert = self.config.revert_colliding_waypoints;
         loop {
             let (loss, grad, clear) = self.evaluate(&points, &free, query)?;
             losses.push(loss);
-            // A candidate result: every free waypoint clear, or still where it started.
-            let candidate = free
-                .iter()
-                .enumerate()
-                .all(|(k, &i)| clear[k] || points[i] == initial.waypoints[i]);
-            if candidate && loss.total < best.0 - self.config.tolerance * best.0.abs().max(1e-6) {
+            let mut frozen = vec![false; free.len()];
+            // Whether the evaluated state passes every check (then it may be the result).
+            let feasible = if revert {
+                // Undo moves into the field's margin, then the neighbours' moves whose
+                // segments no longer pass (the other segments passed before the evaluation).
+                let mut work = Vec::new();
+                let mut undone = 0usize;
+                for (k, &i) in free.iter().enumerate() {
+                    if !clear[k] && points[i] != safe[i] {
+                        undone += checks.undo(i, &mut points, &safe, &mut adam, &mut frozen);
+                        work.extend([i - 1, i]);
+                    }
+                }
+                undone += checks.settle(work, &mut points, &safe, &mut adam, &mut frozen);
+                reverted_moves += undone;
+                safe.clone_from(&points);
+                undone == 0
+            } else {
+                checks.path_passes(&points, &free, &clear)
+            };
+            // (The first feasible state always counts: `inf - inf` would be NaN.)
+            let improves = !best.0.is_finite()
+                || loss.total < best.0 - self.config.tolerance * best.0.abs().max(1e-6);
+            if feasible && improves {
                 best = (loss.total, points.clone());
                 since_best = 0;
             } else {
                 since_best += 1;
-            }
-            // Undo moves into collision.
-            let mut frozen = vec![false; free.len()];
-            if self.config.revert_colliding_waypoints {
-                for (k, &i) in free.iter().enumerate() {
-                    if clear[k] {
-                        safe[i] = points[i];
-                    } else if points[i] != safe[i] {
-                        points[i] = safe[i];
-                        adam.m[2 * k..2 * k + 2].fill(0.0);
-                        adam.v[2 * k..2 * k + 2].fill(0.0);
-                        frozen[k] = true;
-                        reverted_moves += 1;
-                    }
-                }
             }
             if steps >= self.config.max_steps || since_best >= self.config.patience.max(1) {
                 break;
@@ -331,11 +542,28 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 }
                 points[i] = Vec2::new(p[0], p[1]);
             }
+            if revert {
+                // Refuse moves whose segments would cross an occupied cell: only the segments
+                // next to moved waypoints can have changed.
+                let work: Vec<usize> = free
+                    .iter()
+                    .filter(|&&i| points[i] != safe[i])
+                    .flat_map(|&i| [i - 1, i])
+                    .collect();
+                let mut frozen = vec![false; free.len()];
+                reverted_moves += checks.settle(work, &mut points, &safe, &mut adam, &mut frozen);
+            }
             steps += 1;
         }
-        // The best collision-checked state (the state where the loss was lowest among those
-        // whose waypoints were all clear or reverted to clear positions).
-        let waypoints = if best.0.is_finite() { best.1 } else { points };
+        // The best state that passed every check; verified once more, segment by segment (and
+        // the field at its moved waypoints), else the initial path.
+        let (waypoints, source) = if best.0.is_finite() && self.passes_final_check(&checks, &best.1)?
+        {
+            (best.1, PathSource::Optimised)
+        } else {
+            (initial.waypoints.clone(), PathSource::Initial)
+        };
+        let waypoints = shortcut(grid, &waypoints);
         let goal = waypoints.last().copied().unwrap_or(initial.goal);
         Ok(GradientPlan {
             path: PlannedPath { waypoints, goal },
@@ -343,7 +571,29 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             losses,
             steps,
             reverted_moves,
+            source,
         })
+    }
+
+    /// Whether `points` (a state of the optimisation) passes every check: each segment (see
+    /// [`Checks::segment_ok`]) and the field's clearance at every moved waypoint.
+    fn passes_final_check(&self, checks: &Checks<'_>, points: &[Vec2]) -> Result<bool, PlanError> {
+        if points.len() != checks.initial.len()
+            || !(0..points.len() - 1).all(|i| checks.segment_ok(points, i))
+        {
+            return Ok(false);
+        }
+        let moved: Vec<Vec2> = points
+            .iter()
+            .zip(checks.initial)
+            .filter(|(p, q)| p != q)
+            .map(|(p, _)| *p)
+            .collect();
+        if moved.is_empty() {
+            return Ok(true);
+        }
+        let d_min = self.config.robot_radius_m + self.config.clearance_m;
+        Ok(self.field.sdf(&self.samples(&moved)).iter().all(|&d| d >= d_min))
     }
 
     /// The field samples over each of `points`: for every point, one sample per height.

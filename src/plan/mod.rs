@@ -22,7 +22,7 @@ pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
 pub use self::error::PlanError;
 pub use self::field::{GroundTruthField, SceneField};
 pub use self::gradient_planner::{
-    GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig,
+    GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig, PathSource,
 };
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub use self::planner::{Goal, PlannedPath, Planner};
