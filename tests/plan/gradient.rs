@@ -196,10 +196,9 @@ fn gradient_path_bends_around_the_door_jamb_without_cutting_it() {
     let grid = smoothed_grid(&field).plan(start, &Goal::Point(goal)).unwrap();
     assert!(
         plan.path.length_m() <= grid.length_m() + 1e-4,
-        "gradient {} vs smoothed grid {} ({:?})",
+        "gradient {} vs smoothed grid {}",
         plan.path.length_m(),
         grid.length_m(),
-        plan.source
     );
     assert!(plan.path.length_m() < plan.initial.length_m());
 }
