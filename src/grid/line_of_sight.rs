@@ -176,7 +176,11 @@ mod tests {
         assert!(!segment_is_free(&g, world(4.2, 5.0), world(4.8, 5.0)));
         assert!(segment_is_free(&g, world(4.2, 5.05), world(4.8, 5.05)));
         assert!(!segment_is_free(&g, world(9.5, 9.5), world(10.5, 9.5)));
-        assert!(!segment_is_free(&g, world(0.5, 0.5), Vec2::new(f32::NAN, 0.0)));
+        assert!(!segment_is_free(
+            &g,
+            world(0.5, 0.5),
+            Vec2::new(f32::NAN, 0.0)
+        ));
         // Agrees with `can_step` on every move between cell centres.
         for y in 0..10 {
             for x in 0..10 {
@@ -196,7 +200,9 @@ mod tests {
         // in a blocked cell (or outside), the segment is not free.
         let mut state = 12345u64;
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 33) as f32 / (1u64 << 31) as f32) * 10.4 - 0.2
         };
         let mut blocked = 0;

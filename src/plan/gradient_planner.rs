@@ -171,7 +171,8 @@ pub enum PathSource {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GradientPlan {
     /// The optimised path: every segment between consecutive waypoints crosses only free
-    /// cells of the initial grid (or is a segment of the initial path).
+    /// cells of the initial grid, except a segment of the initial path kept as it was, or one
+    /// of the grid planner's own from a snapped start or to a snapped goal.
     pub path: PlannedPath,
     /// The initial path (the grid planner's, every cell a waypoint).
     pub initial: PlannedPath,
@@ -387,13 +388,17 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 let mut plan = self.optimise(initial, false, Some(q.as_str()))?;
                 let s = free_cell(grid, start, true, self.config.snap_m)?;
                 let reach = reachable_from(grid, s);
-                let end = plan.path.waypoints.last().copied().unwrap_or(plan.path.goal);
+                let end = plan
+                    .path
+                    .waypoints
+                    .last()
+                    .copied()
+                    .unwrap_or(plan.path.goal);
                 let reachable = grid
                     .cell_at(end)
                     .is_some_and(|c| reach.get(c) == Some(&true));
                 if !reachable {
-                    let waypoints =
-                        shortcut(grid, &plan.initial.waypoints);
+                    let waypoints = shortcut(grid, &plan.initial.waypoints);
                     plan.path = PlannedPath {
                         waypoints,
                         goal: plan.initial.goal,
@@ -410,9 +415,8 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     /// segment from them can pass) excepted: those are the grid planner's own.
     fn smoothed_is_feasible(&self, smoothed: &PlannedPath, initial: &PlannedPath) -> bool {
         let grid = self.init.grid();
-        let occupied = |p: Option<&Vec2>| {
-            p.is_some_and(|p| grid.cell_at(*p).is_none_or(|c| !grid.is_free(c)))
-        };
+        let occupied =
+            |p: Option<&Vec2>| p.is_some_and(|p| grid.cell_at(*p).is_none_or(|c| !grid.is_free(c)));
         let snapped_start = occupied(initial.waypoints.first());
         let snapped_end = occupied(initial.waypoints.last());
         let n = smoothed.waypoints.len();
@@ -557,12 +561,12 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
         }
         // The best state that passed every check; verified once more, segment by segment (and
         // the field at its moved waypoints), else the initial path.
-        let (waypoints, source) = if best.0.is_finite() && self.passes_final_check(&checks, &best.1)?
-        {
-            (best.1, PathSource::Optimised)
-        } else {
-            (initial.waypoints.clone(), PathSource::Initial)
-        };
+        let (waypoints, source) =
+            if best.0.is_finite() && self.passes_final_check(&checks, &best.1)? {
+                (best.1, PathSource::Optimised)
+            } else {
+                (initial.waypoints.clone(), PathSource::Initial)
+            };
         let waypoints = shortcut(grid, &waypoints);
         let goal = waypoints.last().copied().unwrap_or(initial.goal);
         Ok(GradientPlan {
@@ -593,7 +597,11 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             return Ok(true);
         }
         let d_min = self.config.robot_radius_m + self.config.clearance_m;
-        Ok(self.field.sdf(&self.samples(&moved)).iter().all(|&d| d >= d_min))
+        Ok(self
+            .field
+            .sdf(&self.samples(&moved))
+            .iter()
+            .all(|&d| d >= d_min))
     }
 
     /// The field samples over each of `points`: for every point, one sample per height.

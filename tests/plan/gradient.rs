@@ -5,8 +5,8 @@ use usanet::grid::segment_is_free;
 use usanet::math::{Vec2, Vec3};
 use usanet::physics::PhysicsScene;
 use usanet::plan::{
-    Goal, GradientPlanner, GradientPlannerConfig, GridPlanner, GridPlannerConfig,
-    GroundTruthField, PlanError, PlannedPath, Planner, SceneField,
+    Goal, GradientPlanner, GradientPlannerConfig, GridPlanner, GridPlannerConfig, GroundTruthField,
+    PlanError, PlannedPath, Planner, SceneField,
 };
 
 use super::setup;
@@ -193,7 +193,9 @@ fn gradient_path_bends_around_the_door_jamb_without_cutting_it() {
     assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
     // Never longer than the smoothed 10 cm grid path on the same pair, and shorter than the
     // unsmoothed one it started from.
-    let grid = smoothed_grid(&field).plan(start, &Goal::Point(goal)).unwrap();
+    let grid = smoothed_grid(&field)
+        .plan(start, &Goal::Point(goal))
+        .unwrap();
     assert!(
         plan.path.length_m() <= grid.length_m() + 1e-4,
         "gradient {} vs smoothed grid {}",
@@ -289,6 +291,9 @@ fn random_pairs_are_feasible_and_never_longer_than_the_grid_path() {
             grid.length_m()
         );
         // Deterministic: the same plan again.
-        assert_eq!(planner.plan_with_trace(start, &Goal::Point(goal)).unwrap(), plan);
+        assert_eq!(
+            planner.plan_with_trace(start, &Goal::Point(goal)).unwrap(),
+            plan
+        );
     }
 }
