@@ -30,10 +30,12 @@ pub struct GradientPlannerConfig {
     pub learning_rate: f32,
     /// Most optimisation steps [1000].
     pub max_steps: usize,
-    /// Early stop: stop when the loss has not improved by more than `tolerance` (relative)
-    /// for `patience` steps [50].
+    /// Early stop: stop when the loss of the states that pass every check has not improved
+    /// by more than `tolerance` (relative) for `patience` steps [20; with 50 and a tolerance
+    /// of 1e-4 plans took 2.3x the steps (up to 1.5 s on the apartment's trained map) for the
+    /// same length, semantic and SPL figures on the apartment and office evaluations].
     pub patience: usize,
-    /// Relative improvement that counts, see `patience` [1e-4].
+    /// Relative improvement that counts, see `patience` [1e-3].
     pub tolerance: f32,
     /// Weight of the obstacle loss `L_o` (eq. 6) [1].
     pub lambda_o: f32,
@@ -77,8 +79,8 @@ impl Default for GradientPlannerConfig {
         Self {
             learning_rate: 1e-2,
             max_steps: 1000,
-            patience: 50,
-            tolerance: 1e-4,
+            patience: 20,
+            tolerance: 1e-3,
             lambda_o: 1.0,
             lambda_n: 1.0,
             lambda_s: 15.0,
