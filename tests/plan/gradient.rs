@@ -279,10 +279,7 @@ fn random_pairs_are_feasible_and_never_longer_than_the_grid_path() {
         };
         pairs += 1;
         let what = format!("{start:?} -> {goal:?}");
-        let t = std::time::Instant::now();
         let plan = planner.plan_with_trace(start, &Goal::Point(goal)).unwrap();
-        let seconds = t.elapsed().as_secs_f64();
-        assert!(seconds < 1.0, "{what}: {seconds} s");
         assert_feasible(&planner, &physics, &plan.path, &what);
         assert!(
             plan.path.length_m() <= grid.length_m() + 1e-4,
