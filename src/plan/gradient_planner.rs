@@ -13,13 +13,13 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{OccupancyGrid, reachable_from, segment_is_free};
+use crate::grid::{OccupancyGrid, reachable_from, segment_is_free, shortcut_points};
 use crate::math::{Vec2, Vec3};
 
 use super::differentiable::DifferentiableField;
 use super::error::PlanError;
 use super::grid_planner::{GridPlanner, GridPlannerConfig};
-use super::grid_search::{free_cell, search};
+use super::grid_search::free_cell;
 use super::planner::{Goal, PlannedPath, Planner};
 
 /// Gradient planner settings. Defaults in brackets (the paper's where it gives them).
@@ -298,27 +298,6 @@ impl Checks<'_> {
     }
 }
 
-/// Shortcuts `points` by line of sight on `grid`: from each kept waypoint, jumps to the
-/// farthest later one joined to it by a segment over free cells ([`segment_is_free`]);
-/// consecutive waypoints stay joined as they are. Keeps the first and last waypoints, never
-/// lengthens the path.
-fn shortcut(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
-    let Some(&first) = points.first() else {
-        return Vec::new();
-    };
-    let mut out = vec![first];
-    let mut i = 0;
-    while i + 1 < points.len() {
-        let mut j = points.len() - 1;
-        while j > i + 1 && !segment_is_free(grid, points[i], points[j]) {
-            j -= 1;
-        }
-        out.push(points[j]);
-        i = j;
-    }
-    out
-}
-
 impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     /// A planner on `field` over the floor rectangle `lo..hi` for a floor at `floor_z`; builds
     /// the initial grid planner (`init_cell_m`, no smoothing).
@@ -376,9 +355,9 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
         let initial = self.init.plan(start, goal)?;
         let grid = self.init.grid();
         match goal {
-            Goal::Point(g) => {
+            Goal::Point(_) => {
+                let smoothed = self.init.smoothed(&initial);
                 let mut plan = self.optimise(initial, true, None)?;
-                let smoothed = search(grid, start, *g, true, self.config.snap_m)?;
                 if smoothed.length_m() < plan.path.length_m()
                     && self.smoothed_is_feasible(&smoothed, &plan.initial)
                 {
@@ -401,7 +380,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                     .cell_at(end)
                     .is_some_and(|c| reach.get(c) == Some(&true));
                 if !reachable {
-                    let waypoints = shortcut(grid, &plan.initial.waypoints);
+                    let waypoints = shortcut_points(grid, &plan.initial.waypoints);
                     plan.path = PlannedPath {
                         waypoints,
                         goal: plan.initial.goal,
@@ -417,7 +396,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     /// segments from a snapped start or to a snapped goal (points in occupied cells, which no
     /// segment from them can pass) excepted: those are the grid planner's own.
     fn smoothed_is_feasible(&self, smoothed: &PlannedPath, initial: &PlannedPath) -> bool {
-        let grid = self.init.grid();
+        let grid = self.init.traversability().grid();
         let occupied =
             |p: Option<&Vec2>| p.is_some_and(|p| grid.cell_at(*p).is_none_or(|c| !grid.is_free(c)));
         let snapped_start = occupied(initial.waypoints.first());
@@ -453,7 +432,8 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 "the initial path needs at least two finite waypoints, found {n}"
             )));
         }
-        let grid = self.init.grid();
+        // Segments are checked on the fine traversability grid the initial grid was read from.
+        let grid = self.init.traversability().grid();
         let free_end = if fixed_end { n - 1 } else { n };
         let free: Vec<usize> = (1..free_end).collect();
         // slot[i]: the index of waypoint i among the free ones.
@@ -467,7 +447,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             losses.push(self.loss_only(&points, query)?);
             return Ok(GradientPlan {
                 path: PlannedPath {
-                    waypoints: shortcut(grid, &initial.waypoints),
+                    waypoints: shortcut_points(grid, &initial.waypoints),
                     goal: initial.goal,
                 },
                 initial,
@@ -570,7 +550,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             } else {
                 (initial.waypoints.clone(), PathSource::Initial)
             };
-        let waypoints = shortcut(grid, &waypoints);
+        let waypoints = shortcut_points(grid, &waypoints);
         let goal = waypoints.last().copied().unwrap_or(initial.goal);
         Ok(GradientPlan {
             path: PlannedPath { waypoints, goal },

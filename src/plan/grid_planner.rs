@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-use crate::grid::{Grid2, OccupancyGrid, reachable_from};
+use crate::grid::{Grid2, OccupancyGrid, reachable_from, shortcut_points};
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
@@ -155,6 +155,16 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     /// The occupancy grid it plans on.
     pub fn grid(&self) -> &OccupancyGrid {
         &self.grid
+    }
+
+    /// `path` shortcut by line of sight on the fine traversability grid: a shortcut is taken
+    /// only when its whole segment crosses free fine cells, so smoothing never cuts a corner
+    /// the fine grid sees (the coarse cells alone would allow more).
+    pub fn smoothed(&self, path: &PlannedPath) -> PlannedPath {
+        PlannedPath {
+            waypoints: shortcut_points(self.traversability.grid(), &path.waypoints),
+            goal: path.goal,
+        }
     }
 
     /// The fine traversability grid its cells were read from.
@@ -324,12 +334,11 @@ impl<F: SceneField> Planner for GridPlanner<'_, F> {
             Goal::Point(g) => *g,
             Goal::Query(q) => self.query_goal(start, q)?,
         };
-        search(
-            &self.grid,
-            start,
-            target,
-            self.config.smooth,
-            self.config.snap_m,
-        )
+        let path = search(&self.grid, start, target, false, self.config.snap_m)?;
+        Ok(if self.config.smooth {
+            self.smoothed(&path)
+        } else {
+            path
+        })
     }
 }
