@@ -189,15 +189,23 @@ def test_waypoint_env_drives_to_the_target():
     assert obs["rgb"].shape == (2, 32, 32, 3)
 
 
-def test_expert_plan_followed_with_waypoints_reaches_the_goal():
-    env = make("usanet/LangNavWaypoint-v0")
+def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypatch):
+    # The shipped specs' expert plans on the scene's USA-Net map (trained on first use; its own
+    # Rust tests and `usanet rollout` cover it): this test of the plan() API uses the oracle.
+    root = APARTMENT.parent.parent.parent
+    text = (root / "envs" / "LangNavWaypoint-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{root}/assets/')
+    text = text.replace('id = "LangNavWaypoint-v0"', 'id = "OracleWaypoint-v0"')
+    (tmp_path / "OracleWaypoint-v0.toml").write_text(text + '\n[expert]\nsource = "ground_truth"\n')
+    monkeypatch.setenv("USANET_ENVS_DIR", str(tmp_path))
+    env = usanet.LangNavEnv("OracleWaypoint-v0", **HERE_SIZE)
     with pytest.raises(usanet.ResetNeededError):
-        usanet.LangNavEnv("LangNavWaypoint-v0", **HERE_SIZE).plan()
+        usanet.LangNavEnv("OracleWaypoint-v0", **HERE_SIZE).plan()
     obs, info = env.reset(seed=3)
     for _ in range(30):
         if info["distance_to_goal"] <= 1.0:
             break
-        path = env.unwrapped.plan()
+        path = env.plan()
         assert path.dtype == np.float32 and path.ndim == 2 and path.shape[1] == 2
         np.testing.assert_allclose(path[0], info["true_pose"][:2], atol=0.15)
         obs, reward, term, trunc, info = env.step(np.array([path[1][0], path[1][1], 0.0], np.float32))

@@ -274,14 +274,16 @@ impl ObservedSpace {
         })
     }
 
-    /// Whether column `i` was seen free: no occupied voxel, and at least `min_misses` misses in
-    /// the low band and in the high band.
+    /// Whether column `i` was seen free: every voxel has fewer than `min_hits` hits or at most
+    /// `free_ratio` of its hits and misses (stricter than the occupied test: a voxel in
+    /// between, such as a thin table top that rays graze just above, is neither), and at least
+    /// `min_misses` misses in the low band and in the high band.
     pub fn column_seen_free(
         &self,
         i: usize,
         min_misses: u32,
         min_hits: u32,
-        occupied_ratio: f32,
+        free_ratio: f32,
     ) -> bool {
         let c = &self.config;
         let bins = c.bins();
@@ -294,9 +296,11 @@ impl ObservedSpace {
                 high = high.saturating_add(m);
             }
         }
-        low >= min_misses
-            && high >= min_misses
-            && !self.column_occupied(i, min_hits, occupied_ratio)
+        let voxels_free = (0..bins).all(|b| {
+            let (h, m) = (self.hits[i * bins + b], self.misses[i * bins + b]);
+            h < min_hits.max(1) || h as f32 <= free_ratio * (h + m) as f32
+        });
+        low >= min_misses && high >= min_misses && voxels_free
     }
 
     /// Calls `visit(cell index, t0, t1)` for every cell the segment `a..b` crosses, with the

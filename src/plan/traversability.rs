@@ -54,6 +54,10 @@ pub struct TraversabilityConfig {
     /// ... and the share of its hits among its hits and misses [0.35: depth noise scatters a
     /// few points in front of a surface, where most rays pass].
     pub occupied_ratio: f32,
+    /// A voxel counts as seen free with fewer than `min_hits` hits or at most this share of
+    /// hits [0.05]; between `free_ratio` and `occupied_ratio` it is unknown and the SDF decides
+    /// (thin table tops grazed by the rays above them, noise in front of walls).
+    pub free_ratio: f32,
     /// Clearance kept from occupied voxels' centres beyond the robot radius, metres [0.04: half
     /// a 5 cm column, and the capture's pose noise].
     pub hit_buffer_m: f32,
@@ -73,6 +77,7 @@ impl Default for TraversabilityConfig {
             use_observed: true,
             min_hits: 2,
             occupied_ratio: 0.35,
+            free_ratio: 0.05,
             hit_buffer_m: 0.04,
             min_free_rays: 2,
         }
@@ -104,6 +109,7 @@ impl TraversabilityConfig {
             ("step_height_m", self.step_height_m),
             ("hit_buffer_m", self.hit_buffer_m),
             ("occupied_ratio", self.occupied_ratio),
+            ("free_ratio", self.free_ratio),
             ("floor_margin_m", self.floor_margin_m),
             ("floor_error_sigmas", self.floor_error_sigmas),
         ] {
@@ -471,7 +477,9 @@ fn observed_layers(
     };
     let ratio = config.occupied_ratio;
     let hits = layer(&|i| observed.column_occupied(i, min_hits, ratio));
-    let unseen = layer(&|i| !observed.column_seen_free(i, config.min_free_rays, min_hits, ratio));
+    let unseen = layer(&|i| {
+        !observed.column_seen_free(i, config.min_free_rays, min_hits, config.free_ratio)
+    });
     let mut hit_blocked: OccupancyGrid =
         Grid2::filled(origin, cell, observed.width, observed.height, false);
     hit_blocked.data = disc_blocked(&hits, hit_radius_m);

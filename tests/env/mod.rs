@@ -539,6 +539,10 @@ fn rollout_expert_succeeds_and_random_truncates() {
 #[test]
 fn rollout_from_a_spec_in_the_apartment() {
     let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+    // The shipped spec's expert plans on the scene's map by default; this test of the
+    // rollout from a spec uses the oracle (the map expert has its own test).
+    assert_eq!(spec.expert.source, usanet::env::ExpertSource::Map);
+    spec.expert.source = usanet::env::ExpertSource::GroundTruth;
     spec.sensor.width = 16;
     spec.sensor.height = 16;
     let r = usanet::env::rollout(&spec, RolloutPolicy::Expert, 2, 0).unwrap();
