@@ -111,12 +111,28 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
         assert!(st.is_ok() || st.reason().is_some(), "{name}: {st:?}");
     }
     if status(&r, "rollout").is_ok() {
-        let ro = r.rollout.as_ref().unwrap();
-        for k in ["success", "spl", "collision_rate"] {
-            let v = ro[k].as_f64().unwrap();
-            assert!((0.0..=1.0).contains(&v), "rollout {k} = {v}");
+        // Planning on the demo's map and, beside it, on the exact scene (the oracle).
+        let all = r.rollout.as_ref().unwrap();
+        for which in ["map", "oracle"] {
+            let ro = &all[which];
+            for k in ["success", "spl", "collision_rate", "contact_episode_rate"] {
+                let v = ro[k].as_f64().unwrap();
+                assert!((0.0..=1.0).contains(&v), "rollout {which} {k} = {v}");
+            }
+            assert_eq!(ro["episodes"], 1);
         }
-        assert_eq!(ro["episodes"], 1);
+        assert!(
+            all["map"]["planner"]
+                .as_str()
+                .unwrap()
+                .contains("USA-Net map")
+        );
+        assert!(
+            all["oracle"]["planner"]
+                .as_str()
+                .unwrap()
+                .contains("oracle")
+        );
     }
     assert_eq!(r.stages.len(), usanet::demo::STAGES.len());
     if status(&r, "planner eval").is_ok() {

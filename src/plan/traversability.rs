@@ -58,6 +58,10 @@ pub struct TraversabilityConfig {
     /// hits [0.05]; between `free_ratio` and `occupied_ratio` it is unknown and the SDF decides
     /// (thin table tops grazed by the rays above them, noise in front of walls).
     pub free_ratio: f32,
+    /// Cells within this distance of a camera position of the scan are free whatever the SDF
+    /// says (the scanning robot stood there; observed obstacle voxels still block), metres
+    /// [0.1; 0 = off].
+    pub trajectory_free_radius_m: f32,
     /// Clearance kept from occupied voxels' centres beyond the robot radius, metres [0.04: half
     /// a 5 cm column, and the capture's pose noise].
     pub hit_buffer_m: f32,
@@ -79,6 +83,7 @@ impl Default for TraversabilityConfig {
             occupied_ratio: 0.35,
             free_ratio: 0.05,
             hit_buffer_m: 0.04,
+            trajectory_free_radius_m: 0.1,
             min_free_rays: 2,
         }
     }
@@ -108,6 +113,7 @@ impl TraversabilityConfig {
         for (name, v) in [
             ("step_height_m", self.step_height_m),
             ("hit_buffer_m", self.hit_buffer_m),
+            ("trajectory_free_radius_m", self.trajectory_free_radius_m),
             ("occupied_ratio", self.occupied_ratio),
             ("free_ratio", self.free_ratio),
             ("floor_margin_m", self.floor_margin_m),
@@ -336,10 +342,12 @@ impl Traversability {
                     radius_m,
                 );
                 let at = |g: &OccupancyGrid, p: Vec2| g.cell_at(p).map(|c| g.data[g.index(c)]);
+                let travelled =
+                    travelled_cells(&blocked, observed, config.trajectory_free_radius_m);
                 for i in 0..blocked.data.len() {
                     let p = blocked.cell_center(blocked.cell_of_index(i));
                     let hit = at(&hit_blocked, p).unwrap_or(false);
-                    let open = at(&seen_open, p).unwrap_or(false);
+                    let open = at(&seen_open, p).unwrap_or(false) || travelled[i];
                     stats.hit_blocked += usize::from(hit);
                     stats.carved_open += usize::from(sdf_blocked[i] && open && !hit);
                     blocked.data[i] = hit || (sdf_blocked[i] && !open);
@@ -451,6 +459,34 @@ impl Traversability {
             .cell_at(p)
             .is_none_or(|c| !self.blocked.is_free(c))
     }
+}
+
+/// Per fine cell: whether it lies within `radius_m` of a camera position of the scan.
+fn travelled_cells(fine: &OccupancyGrid, observed: &ObservedSpace, radius_m: f32) -> Vec<bool> {
+    let mut out = vec![false; fine.data.len()];
+    if radius_m <= 0.0 {
+        return out;
+    }
+    let reach = (radius_m / fine.cell_m).ceil() as i64;
+    for xy in &observed.camera_xy {
+        let p = Vec2::from(*xy);
+        let Some((cx, cy)) = fine.cell_at(p) else {
+            continue;
+        };
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let (x, y) = (cx as i64 + dx, cy as i64 + dy);
+                if x < 0 || y < 0 || x as usize >= fine.width || y as usize >= fine.height {
+                    continue;
+                }
+                let cell = (x as usize, y as usize);
+                if (fine.cell_center(cell) - p).length() <= radius_m {
+                    out[fine.index(cell)] = true;
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The observed space's two layers on its own grid: where the robot's centre is within

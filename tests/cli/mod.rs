@@ -241,7 +241,17 @@ fn plan_works_from_a_map_folder_alone() {
         ("wall", Vec3::new(5.0, 0.0, 0.0), Vec3::new(5.1, 3.0, 2.0)),
         ("box", Vec3::new(2.2, 1.0, 0.0), Vec3::new(2.8, 2.0, 0.7)),
     ]);
-    let data = crate::common::ring_frames(&scene, &[(1.0, 1.5), (4.0, 1.5)]);
+    let data = crate::common::ring_frames(
+        &scene,
+        &[
+            (1.0, 0.7),
+            (1.0, 2.3),
+            (2.5, 0.5),
+            (2.5, 2.5),
+            (4.0, 0.7),
+            (4.0, 2.3),
+        ],
+    );
     let encoder = usanet::embed::HashedConfig::default().init().unwrap();
     let config = MapConfig {
         hidden_width: 32,
@@ -252,16 +262,16 @@ fn plan_works_from_a_map_folder_alone() {
     };
     let dir = tempfile::tempdir().unwrap();
     let mut t = Trainer::new(config, &data, &encoder).unwrap();
-    t.train(&data, 20, false, Some(dir.path())).unwrap();
+    t.train(&data, 300, false, Some(dir.path())).unwrap();
     let map = dir.path().to_str().unwrap();
     let out = usanet()
         .args([
             "plan",
             map,
             "--from",
-            "0.6,1.5",
+            "1.0,0.7",
             "--to",
-            "4.4,1.5",
+            "4.0,0.7",
             "--encoder",
             "hashed",
             "--json",
@@ -274,7 +284,7 @@ fn plan_works_from_a_map_folder_alone() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["length_m"].as_f64().unwrap() >= 3.8);
+    assert!(v["length_m"].as_f64().unwrap() >= 3.0);
     // No scene to check against: said, not guessed.
     assert!(v["collides_in_true_scene"].is_null(), "{v}");
     // The baseline needs the scene, and says so.
@@ -283,9 +293,9 @@ fn plan_works_from_a_map_folder_alone() {
             "plan",
             map,
             "--from",
-            "0.6,1.5",
+            "1.0,0.7",
             "--to",
-            "4.4,1.5",
+            "4.0,0.7",
             "--encoder",
             "hashed",
             "--planner",

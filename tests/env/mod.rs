@@ -898,14 +898,39 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
         usanet::env::scene_content_hash(&scene)
     );
     // Inside the scanned room (x < 2 m, the wall's near side), the map's occupancy grid
-    // agrees with the exact one on most cells.
-    let g = ctx.grid();
+    // agrees with the exact one at the same clearance (the map expert keeps the grid
+    // planner's 5 cm buffer, the env grid none) on most cells.
+    let (lo, hi) = ctx.physics().bounds();
+    let exact = usanet::plan::GridPlanner::new(
+        ctx.field(),
+        usanet::math::Vec2::new(lo.x, lo.y),
+        usanet::math::Vec2::new(hi.x, hi.y),
+        ctx.floor_z(),
+        usanet::plan::GridPlannerConfig {
+            cell_m: spec.task.grid_cell_m,
+            robot_radius_m: spec.robot.bounding_radius_m(),
+            ..usanet::plan::GridPlannerConfig::default()
+        },
+    )
+    .unwrap();
+    let g = exact.grid();
     let on_map = ctx.expert_planner().unwrap().grid();
     assert_eq!(g.data.len(), on_map.data.len());
+    // Cells the scan saw (some voxel of their column hit or crossed by a ray): the rest of the
+    // open 8 m floor is unknown to the map, and planned as blocked.
+    let observed = usanet::map::ObservedSpace::load(&entry.dir)
+        .unwrap()
+        .unwrap();
+    let seen = |c: usanet::math::Vec2| {
+        let bins = observed.config.bins();
+        observed.index_at(c).is_some_and(|k| {
+            (0..bins).any(|b| observed.hits[k * bins + b] + observed.misses[k * bins + b] > 0)
+        })
+    };
     let (mut agree, mut total, mut false_free, mut false_occ) = (0usize, 0usize, 0usize, 0usize);
     for i in 0..g.data.len() {
         let c = g.cell_center(g.cell_of_index(i));
-        if c.x >= 2.0 {
+        if c.x >= 2.0 || !seen(c) {
             continue;
         }
         total += 1;
@@ -917,11 +942,13 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
     }
     let frac = agree as f64 / total as f64;
     eprintln!(
-        "map grid agrees with the exact grid on {:.1}% of {total} room cells \
+        "map grid agrees with the exact grid on {:.1}% of {total} observed room cells \
          ({false_free} falsely free, {false_occ} falsely occupied)",
         100.0 * frac
     );
-    assert!(frac > 0.8, "{frac}");
+    // A 600-step map of a 24-frame 48x36 scan: where its SDF is unsure and the scan did not
+    // look, the expert stays off (falsely occupied), never on (falsely free).
+    assert!(frac > 0.75, "{frac}");
     // Safety: cells the map calls free that an obstacle blocks are rare.
     assert!(false_free * 100 < total, "{false_free} falsely free cells");
     // The map expert drives to the chest.

@@ -48,15 +48,15 @@ fn smoothed_grid(field: &GroundTruthField) -> GridPlanner<'_, GroundTruthField> 
     .unwrap()
 }
 
-/// Every segment of `path` crosses only free cells of the planner's grid, and rapier's swept
-/// robot touches nothing along it.
+/// Every segment of `path` crosses only free cells of the planner's fine traversability grid
+/// (what its segments are checked on), and rapier's swept robot touches nothing along it.
 fn assert_feasible(
     planner: &GradientPlanner<'_, GroundTruthField>,
     physics: &PhysicsScene,
     path: &PlannedPath,
     what: &str,
 ) {
-    let grid = planner.initial_planner().grid();
+    let grid = planner.initial_planner().traversability().grid();
     for (i, w) in path.waypoints.windows(2).enumerate() {
         assert!(
             segment_is_free(grid, w[0], w[1]),
