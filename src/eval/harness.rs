@@ -97,10 +97,7 @@ pub fn run_harness<F: DifferentiableField>(
         lo,
         hi,
         floor_z,
-        config.grid.robot_radius_m,
-        config.grid.buffer_m,
-        &config.grid.sample_heights_m,
-        &config.grid.traversability,
+        &config.grid,
     )?);
     let shared_build_s = t.elapsed().as_secs_f64();
     for &cell in &config.grid_cells_m {

@@ -124,6 +124,26 @@ pub fn smooth_path(grid: &OccupancyGrid, path: &[Cell]) -> Vec<Cell> {
     out
 }
 
+/// Shortcuts a path of points: from each kept point, jump to the farthest later point that
+/// [`segment_is_free`] connects to it on `grid` (the next point when none does). Keeps the
+/// first and last points.
+pub fn shortcut_points(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
+    let Some(&first) = points.first() else {
+        return Vec::new();
+    };
+    let mut out = vec![first];
+    let mut i = 0;
+    while i + 1 < points.len() {
+        let mut j = points.len() - 1;
+        while j > i + 1 && !segment_is_free(grid, points[i], points[j]) {
+            j -= 1;
+        }
+        out.push(points[j]);
+        i = j;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -241,24 +261,4 @@ mod tests {
             assert!(line_of_sight(&g, w[0], w[1]));
         }
     }
-}
-
-/// Shortcuts a path of points: from each kept point, jump to the farthest later point that
-/// [`segment_is_free`] connects to it on `grid` (the next point when none does). Keeps the
-/// first and last points.
-pub fn shortcut_points(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
-    let Some(&first) = points.first() else {
-        return Vec::new();
-    };
-    let mut out = vec![first];
-    let mut i = 0;
-    while i + 1 < points.len() {
-        let mut j = points.len() - 1;
-        while j > i + 1 && !segment_is_free(grid, points[i], points[j]) {
-            j -= 1;
-        }
-        out.push(points[j]);
-        i = j;
-    }
-    out
 }

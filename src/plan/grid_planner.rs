@@ -90,16 +90,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         config: GridPlannerConfig,
     ) -> Result<Self, PlanError> {
         validate(&config)?;
-        let traversability = Traversability::new(
-            field,
-            lo,
-            hi,
-            floor_z,
-            config.robot_radius_m,
-            config.buffer_m,
-            &config.sample_heights_m,
-            &config.traversability,
-        )?;
+        let traversability = Traversability::new(field, lo, hi, floor_z, &config)?;
         Self::with_traversability(field, Arc::new(traversability), lo, hi, config)
     }
 

@@ -27,6 +27,7 @@ use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
 use super::field::SceneField;
+use super::grid_planner::GridPlannerConfig;
 
 /// Settings of the fine traversability grid. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -237,9 +238,10 @@ fn median_spread(mut values: Vec<f32>) -> Option<(f32, f32)> {
 
 impl Traversability {
     /// Builds the fine grid of `field` over the floor rectangle `lo..hi` for a floor at
-    /// `floor_z`, for a robot of radius `robot_radius_m` keeping `buffer_m` of clearance from
-    /// what the SDF shows (and [`TraversabilityConfig::hit_buffer_m`] from observed points), whose body the
-    /// `sample_heights_m` (above the low heights) cover.
+    /// `floor_z`, with the planner's robot: radius `robot_radius_m` keeping `buffer_m` of
+    /// clearance from what the SDF shows (and [`TraversabilityConfig::hit_buffer_m`] from
+    /// observed voxels), its body covered by `sample_heights_m` above the low heights, and the
+    /// planner's [`TraversabilityConfig`].
     ///
     /// # Errors
     /// [`PlanError::Invalid`] for a bad config or a field that returns non-finite distances.
@@ -248,13 +250,13 @@ impl Traversability {
         lo: Vec2,
         hi: Vec2,
         floor_z: f32,
-        robot_radius_m: f32,
-        buffer_m: f32,
-        sample_heights_m: &[f32],
-        config: &TraversabilityConfig,
+        planner: &GridPlannerConfig,
     ) -> Result<Self, PlanError> {
+        let config = &planner.traversability;
+        let (robot_radius_m, sample_heights_m) =
+            (planner.robot_radius_m, &planner.sample_heights_m);
         config.validate()?;
-        let radius_m = robot_radius_m + buffer_m;
+        let radius_m = robot_radius_m + planner.buffer_m;
         if !(radius_m.is_finite() && radius_m > 0.0 && robot_radius_m >= 0.0) {
             return Err(PlanError::Invalid(format!(
                 "the robot radius plus buffer must be positive, found {radius_m}"
