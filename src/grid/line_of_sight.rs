@@ -105,43 +105,36 @@ pub fn segment_is_free(grid: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
     true
 }
 
-/// Shortcuts a cell path: from each kept waypoint, jump to the farthest later waypoint still in
-/// line of sight (the paper's smoothing). Keeps the first and last cells.
-pub fn smooth_path(grid: &OccupancyGrid, path: &[Cell]) -> Vec<Cell> {
-    let Some(&first) = path.first() else {
+/// Greedy shortcutting: from each kept item, jump to the farthest later item that `connects`
+/// to it (the next item when none does). Keeps the first and last items.
+fn shortcut<T: Copy>(items: &[T], connects: impl Fn(T, T) -> bool) -> Vec<T> {
+    let Some(&first) = items.first() else {
         return Vec::new();
     };
     let mut out = vec![first];
     let mut i = 0;
-    while i + 1 < path.len() {
-        let mut j = path.len() - 1;
-        while j > i + 1 && !line_of_sight(grid, path[i], path[j]) {
+    while i + 1 < items.len() {
+        let mut j = items.len() - 1;
+        while j > i + 1 && !connects(items[i], items[j]) {
             j -= 1;
         }
-        out.push(path[j]);
+        out.push(items[j]);
         i = j;
     }
     out
+}
+
+/// Shortcuts a cell path: from each kept waypoint, jump to the farthest later waypoint still in
+/// line of sight (the paper's smoothing). Keeps the first and last cells.
+pub fn smooth_path(grid: &OccupancyGrid, path: &[Cell]) -> Vec<Cell> {
+    shortcut(path, |a, b| line_of_sight(grid, a, b))
 }
 
 /// Shortcuts a path of points: from each kept point, jump to the farthest later point that
 /// [`segment_is_free`] connects to it on `grid` (the next point when none does). Keeps the
 /// first and last points.
 pub fn shortcut_points(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
-    let Some(&first) = points.first() else {
-        return Vec::new();
-    };
-    let mut out = vec![first];
-    let mut i = 0;
-    while i + 1 < points.len() {
-        let mut j = points.len() - 1;
-        while j > i + 1 && !segment_is_free(grid, points[i], points[j]) {
-            j -= 1;
-        }
-        out.push(points[j]);
-        i = j;
-    }
-    out
+    shortcut(points, |a, b| segment_is_free(grid, a, b))
 }
 
 #[cfg(test)]
