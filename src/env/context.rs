@@ -238,7 +238,7 @@ impl SceneContext {
         &self.physics
     }
 
-    /// The exact scene field (what the expert's planner uses until the USA-Net map lands).
+    /// The exact scene field (the env grid's and the oracle expert's source).
     pub fn field(&self) -> &GroundTruthField {
         &self.field
     }
@@ -320,7 +320,7 @@ impl SceneContext {
     }
 
     /// A [`GridPlanner`] over the exact scene field (robot bounding radius, no buffer: the env grid,
-    /// the spec's grid cell): the planner the expert uses until the USA-Net map lands.
+    /// the spec's grid cell): the oracle's planner.
     ///
     /// # Errors
     /// [`crate::plan::PlanError`] for an invalid config.

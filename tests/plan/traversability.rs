@@ -127,6 +127,14 @@ fn door_crossing_y(path: &[Vec2]) -> f32 {
     w[0].y + t * (w[1].y - w[0].y)
 }
 
+/// The path touches nothing (rapier) and crosses the wall at x = 4 inside the door.
+fn assert_through_the_door_untouched(physics: &PhysicsScene, path: &usanet::plan::PlannedPath) {
+    let hit = physics.first_collision_along(&path.as_arrays()).unwrap();
+    assert!(hit.is_none(), "{hit:?}");
+    let y = door_crossing_y(&path.waypoints);
+    assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
+}
+
 #[test]
 fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed() {
     let (scene, observed) = scanned_two_rooms();
@@ -152,14 +160,7 @@ fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed
     );
     // With the scan's carving it is open again, and the path touches nothing.
     let path = plan(-0.15, Some(observed.clone())).unwrap();
-    assert!(
-        physics
-            .first_collision_along(&path.as_arrays())
-            .unwrap()
-            .is_none()
-    );
-    let y = door_crossing_y(&path.waypoints);
-    assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
+    assert_through_the_door_untouched(&physics, &path);
     // 25 cm too optimistic: the SDF alone lets the robot graze the door frame.
     let optimistic = plan(0.25, None).unwrap();
     assert!(
@@ -171,12 +172,5 @@ fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed
     );
     // The scan's obstacle points keep the walls closed: through the door, no contact.
     let path = plan(0.25, Some(observed)).unwrap();
-    assert!(
-        physics
-            .first_collision_along(&path.as_arrays())
-            .unwrap()
-            .is_none()
-    );
-    let y = door_crossing_y(&path.waypoints);
-    assert!(y > 1.5 + 0.28 && y < 2.5 - 0.28, "door crossing at y = {y}");
+    assert_through_the_door_untouched(&physics, &path);
 }
