@@ -155,9 +155,15 @@ pub enum SemanticTarget {
     /// The normalised sum of the unit embeddings of the label and the description (the label
     /// alone without a description): a point answers both its class name and its
     /// description. With the description alone MiniLM puts "the grey tile floor of the
-    /// kitchen" nearer to "kitchen counter" than to "floor" [default].
-    #[default]
+    /// kitchen" nearer to "kitchen counter" than to "floor".
     LabelAndDescription,
+    /// As [`Self::LabelAndDescription`], plus the unit embeddings of every text the shipped
+    /// [`super::AffordanceLexicon`] gives for the label (aliases such as "fridge", uses such
+    /// as "keeps food and drinks cold"), each counted once. Goals phrased by use reach the
+    /// object: on three apartments the text-only ceiling for paraphrase queries rises from
+    /// 0.58-0.69 to 0.90-0.93, held-out ones included (BENCHMARKS.md) [default].
+    #[default]
+    LabelDescriptionAndAffordances,
 }
 
 /// Which points the SDF targets are measured against.
@@ -281,7 +287,7 @@ impl Default for MapConfig {
             hidden_width: 128,
             layers: 3,
             embedding_dim: 384,
-            semantic_target: SemanticTarget::LabelAndDescription,
+            semantic_target: SemanticTarget::LabelDescriptionAndAffordances,
             sdf_weight: 1.0,
             semantic_weight: 1.0,
             temperature: 0.1,

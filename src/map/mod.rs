@@ -25,6 +25,7 @@ mod error;
 mod eval;
 mod hash_grid;
 mod kdtree;
+mod lexicon;
 mod loss;
 mod model;
 mod observed;
@@ -49,6 +50,7 @@ pub use self::eval::{
 };
 pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
+pub use self::lexicon::AffordanceLexicon;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
 pub use self::model::FieldNet;
 pub use self::observed::{OBSERVED_FILE, ObservedSpace, ObservedSpaceConfig};

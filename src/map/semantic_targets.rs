@@ -2,11 +2,14 @@
 
 use crate::embed::Embedder;
 
-use super::{MapError, ObjectInfo, SemanticTarget};
+use super::{AffordanceLexicon, MapError, ObjectInfo, SemanticTarget};
 
 /// The distinct unit target embeddings of `objects` under `target` and, per object, the index
 /// of its target among them (objects with the same texts share one, and are not each other's
-/// contrastive negatives).
+/// contrastive negatives). A target is the normalised sum of the unit embeddings of its
+/// texts: the label, the description, and with
+/// [`SemanticTarget::LabelDescriptionAndAffordances`] the shipped [`AffordanceLexicon`]'s
+/// texts of the label.
 ///
 /// # Errors
 /// The encoder's.
@@ -15,14 +18,25 @@ pub fn target_embeddings(
     target: SemanticTarget,
     embedder: &dyn Embedder,
 ) -> Result<(Vec<Vec<f32>>, Vec<u32>), MapError> {
-    let texts = |o: &ObjectInfo| -> (String, Option<String>) {
+    let lexicon = match target {
+        SemanticTarget::LabelDescriptionAndAffordances => AffordanceLexicon::shipped()?,
+        _ => AffordanceLexicon::default(),
+    };
+    let texts = |o: &ObjectInfo| -> Vec<String> {
+        let label = o.label.clone();
         match (target, &o.description) {
-            (SemanticTarget::Label, _) | (_, None) => (o.label.clone(), None),
-            (SemanticTarget::Description, Some(d)) => (d.clone(), None),
-            (SemanticTarget::LabelAndDescription, Some(d)) => (o.label.clone(), Some(d.clone())),
+            (SemanticTarget::Label, _) | (SemanticTarget::Description, None) => vec![label],
+            (SemanticTarget::Description, Some(d)) => vec![d.clone()],
+            (SemanticTarget::LabelAndDescription, d) => {
+                std::iter::once(label).chain(d.clone()).collect()
+            }
+            (SemanticTarget::LabelDescriptionAndAffordances, d) => std::iter::once(label)
+                .chain(d.clone())
+                .chain(lexicon.texts(&o.label).iter().cloned())
+                .collect(),
         }
     };
-    let mut distinct: Vec<(String, Option<String>)> = Vec::new();
+    let mut distinct: Vec<Vec<String>> = Vec::new();
     let index: Vec<u32> = objects
         .iter()
         .map(|o| {
@@ -34,25 +48,32 @@ pub fn target_embeddings(
             i as u32
         })
         .collect();
-    let firsts: Vec<&str> = distinct.iter().map(|d| d.0.as_str()).collect();
-    let seconds: Vec<&str> = distinct.iter().filter_map(|d| d.1.as_deref()).collect();
-    let mut first = embedder.embed_batch(&firsts)?.into_iter();
-    let mut second = embedder.embed_batch(&seconds)?.into_iter();
-    let unit = |v: Vec<f32>| {
+    let mut all: Vec<&str> = distinct.iter().flatten().map(String::as_str).collect();
+    all.sort_unstable();
+    all.dedup();
+    let embedded = embedder.embed_batch(&all)?;
+    let unit = |v: &[f32]| {
         let n = v.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
-        v.into_iter().map(|x| x / n).collect::<Vec<f32>>()
+        v.iter().map(|x| x / n).collect::<Vec<f32>>()
     };
-    let mut vectors = Vec::with_capacity(distinct.len());
-    for d in &distinct {
-        let a = unit(first.next().unwrap_or_default());
-        let v = match d.1 {
-            Some(_) => {
-                let b = unit(second.next().unwrap_or_default());
-                unit(a.iter().zip(&b).map(|(x, y)| x + y).collect())
+    let unit_of: std::collections::HashMap<&str, Vec<f32>> = all
+        .iter()
+        .zip(&embedded)
+        .map(|(t, v)| (*t, unit(v)))
+        .collect();
+    let vectors = distinct
+        .iter()
+        .map(|texts| {
+            let mut sum: Vec<f32> = Vec::new();
+            for v in texts.iter().filter_map(|t| unit_of.get(t.as_str())) {
+                if sum.is_empty() {
+                    sum = v.clone();
+                } else {
+                    sum.iter_mut().zip(v).for_each(|(s, x)| *s += x);
+                }
             }
-            None => a,
-        };
-        vectors.push(v);
-    }
+            unit(&sum)
+        })
+        .collect();
     Ok((vectors, index))
 }

@@ -282,4 +282,23 @@ impl SceneField for TrainedMap {
     fn observed(&self) -> Option<&ObservedSpace> {
         self.observed.as_ref()
     }
+
+    fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
+        Some(
+            self.embedding(points)
+                .map(|e| e.into_iter().flatten().collect())
+                .map_err(|e| PlanError::Invalid(format!("map embedding readback: {e}"))),
+        )
+    }
+
+    fn query_embedding(&self, query: &str) -> Option<Result<Vec<f32>, PlanError>> {
+        Some(
+            self.embedder
+                .embed(query)
+                .map_err(|e| PlanError::UnknownQuery {
+                    query: query.to_string(),
+                    hint: format!("; text encoder: {e}"),
+                }),
+        )
+    }
 }

@@ -24,6 +24,26 @@ pub trait SceneField: Sync {
     fn observed(&self) -> Option<&crate::map::ObservedSpace> {
         None
     }
+
+    /// The field's unit embeddings at `points`, row-major (a multiple of `points.len()`
+    /// values), when similarity is a cosine against a text embedding [none]: planners that
+    /// score many queries at the same points compute them once and score each query with
+    /// [`Self::query_embedding`].
+    ///
+    /// # Errors
+    /// The field's.
+    fn embeddings(&self, _points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
+        None
+    }
+
+    /// The embedding of `query` that [`Self::embeddings`] are compared with (any norm; the
+    /// similarity is the cosine) [none].
+    ///
+    /// # Errors
+    /// The encoder's.
+    fn query_embedding(&self, _query: &str) -> Option<Result<Vec<f32>, PlanError>> {
+        None
+    }
 }
 
 /// The exact scene as a field: SDF from the meshes; similarity of a point to a query is

@@ -69,6 +69,9 @@ pub struct TraversabilityConfig {
     /// Rays that must cross a column of the observed space in its low and in its high band
     /// (with no occupied voxel) for it to count as seen free [2].
     pub min_free_rays: u32,
+    /// Heights above the floor where text goals are also scored, above the robot's body,
+    /// metres [1.6, 1.9: wall cabinets, the tops of wardrobes and shelves].
+    pub goal_heights_m: Vec<f32>,
 }
 
 impl Default for TraversabilityConfig {
@@ -86,6 +89,7 @@ impl Default for TraversabilityConfig {
             hit_buffer_m: 0.04,
             trajectory_free_radius_m: 0.1,
             min_free_rays: 2,
+            goal_heights_m: vec![1.6, 1.9],
         }
     }
 }
@@ -109,6 +113,15 @@ impl TraversabilityConfig {
         {
             return Err(PlanError::Invalid(
                 "traversability `low_heights_m` must be positive heights".into(),
+            ));
+        }
+        if self
+            .goal_heights_m
+            .iter()
+            .any(|h| !(h.is_finite() && *h > 0.0))
+        {
+            return Err(PlanError::Invalid(
+                "traversability `goal_heights_m` must be positive heights".into(),
             ));
         }
         for (name, v) in [
@@ -172,6 +185,10 @@ pub struct Traversability {
     /// Sample points near surfaces (|sdf| below 0.1 m, one fine cell in two along each axis),
     /// for text goals.
     surface_samples: Vec<Vec3>,
+    /// The field's unit embeddings at the surface samples, row-major, when it has them
+    /// ([`SceneField::embeddings`]): a text query then costs one text embedding and a dot
+    /// product per sample.
+    surface_embeddings: Option<Vec<f32>>,
     /// Similarity of the surface samples per query text (planners sharing this grid score a
     /// query once).
     similarity_cache: Mutex<HashMap<String, Arc<Vec<f32>>>>,
@@ -371,22 +388,11 @@ impl Traversability {
             }
         }
         stats.blocked = blocked.data.iter().filter(|b| **b).count();
-        let surface_samples = (0..blocked.data.len())
-            .filter(|&i| {
-                let (x, y) = blocked.cell_of_index(i);
-                x % 2 == 0 && y % 2 == 0
-            })
-            .flat_map(|i| {
-                let row = &sdf[i * per_cell..(i + 1) * per_cell];
-                let c = blocked.cell_center(blocked.cell_of_index(i));
-                heights
-                    .iter()
-                    .zip(row)
-                    .filter(|(_, d)| d.abs() < 0.1)
-                    .map(move |(h, _)| Vec3::new(c.x, c.y, floor_z + h))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+        let surface_samples = surface_samples(field, &blocked, &heights, &sdf, floor_z, config);
+        let surface_embeddings = field
+            .embeddings(&surface_samples)
+            .transpose()?
+            .filter(|e| !surface_samples.is_empty() && e.len() % surface_samples.len() == 0);
         Ok(Self {
             blocked,
             evidence,
@@ -394,6 +400,7 @@ impl Traversability {
             margins_m,
             stats,
             surface_samples,
+            surface_embeddings,
             similarity_cache: Mutex::new(HashMap::new()),
         })
     }
@@ -447,7 +454,22 @@ impl Traversability {
         if let Some(v) = cached(&self.similarity_cache) {
             return Ok(v);
         }
-        let v = Arc::new(field.similarity(&self.surface_samples, query)?);
+        let indexed = match (&self.surface_embeddings, field.query_embedding(query)) {
+            (Some(e), Some(q)) => {
+                let q = q?;
+                let n = q.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
+                (q.len() * self.surface_samples.len() == e.len()).then(|| {
+                    e.chunks(q.len())
+                        .map(|r| r.iter().zip(&q).map(|(a, b)| a * b).sum::<f32>() / n)
+                        .collect()
+                })
+            }
+            _ => None,
+        };
+        let v = Arc::new(match indexed {
+            Some(v) => v,
+            None => field.similarity(&self.surface_samples, query)?,
+        });
         self.similarity_cache
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -461,6 +483,59 @@ impl Traversability {
             .cell_at(p)
             .is_none_or(|c| !self.blocked.is_free(c))
     }
+}
+
+/// Points near surfaces (|sdf| below 0.1 m) where text goals are scored: one fine cell in two
+/// along each axis, at the grid's `heights` (whose distances `sdf` holds, `heights.len()` per
+/// cell) and at `config.goal_heights_m` above them.
+fn surface_samples<F: SceneField + ?Sized>(
+    field: &F,
+    grid: &OccupancyGrid,
+    heights: &[f32],
+    sdf: &[f32],
+    floor_z: f32,
+    config: &TraversabilityConfig,
+) -> Vec<Vec3> {
+    let per_cell = heights.len();
+    let cells: Vec<usize> = (0..grid.data.len())
+        .filter(|&i| {
+            let (x, y) = grid.cell_of_index(i);
+            x % 2 == 0 && y % 2 == 0
+        })
+        .collect();
+    let at = |i: usize, h: f32| {
+        let c = grid.cell_center(grid.cell_of_index(i));
+        Vec3::new(c.x, c.y, floor_z + h)
+    };
+    let high: Vec<Vec3> = cells
+        .iter()
+        .flat_map(|&i| config.goal_heights_m.iter().map(move |&h| at(i, h)))
+        .collect();
+    let high_sdf = field.sdf(&high);
+    let per_high = config.goal_heights_m.len();
+    let mut out = Vec::new();
+    for (k, &i) in cells.iter().enumerate() {
+        let row = &sdf[i * per_cell..(i + 1) * per_cell];
+        out.extend(
+            heights
+                .iter()
+                .zip(row)
+                .filter(|(_, d)| d.abs() < 0.1)
+                .map(|(&h, _)| at(i, h)),
+        );
+        let high_row = high_sdf
+            .get(k * per_high..(k + 1) * per_high)
+            .unwrap_or(&[]);
+        out.extend(
+            config
+                .goal_heights_m
+                .iter()
+                .zip(high_row)
+                .filter(|(_, d)| d.abs() < 0.1)
+                .map(|(&h, _)| at(i, h)),
+        );
+    }
+    out
 }
 
 /// Per fine cell: whether it lies within `radius_m` of a camera position of the scan.

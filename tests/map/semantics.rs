@@ -97,3 +97,121 @@ fn contrastive_samples_lie_in_the_band_in_front_of_surfaces() {
     assert!(bad.validate().is_err());
     assert!(data.frame_count() > 0);
 }
+
+#[test]
+fn affordance_targets_add_the_lexicon_texts_of_known_labels_only() {
+    let enc = hashed(64);
+    let objects = [
+        object(1, "refrigerator", Some("a tall white refrigerator")),
+        object(2, "espresso machine", None),
+    ];
+    let (v, i) = target_embeddings(
+        &objects,
+        SemanticTarget::LabelDescriptionAndAffordances,
+        &enc,
+    )
+    .unwrap();
+    assert_eq!(i, vec![0, 1]);
+    let lexicon = usanet::map::AffordanceLexicon::shipped().unwrap();
+    let texts = lexicon.texts("refrigerator");
+    assert!(texts.len() >= 4);
+    let e = |t: &str| unit(&enc.embed(t).unwrap());
+    let mut sum = vec![0.0f32; 64];
+    for t in ["refrigerator", "a tall white refrigerator"]
+        .into_iter()
+        .chain(texts.iter().map(String::as_str))
+    {
+        sum.iter_mut().zip(e(t)).for_each(|(s, x)| *s += x);
+    }
+    let want = unit(&sum);
+    assert!(v[0].iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-5));
+    // A label the lexicon does not know keeps its label (and description) alone.
+    let plain = e("espresso machine");
+    assert!(v[1].iter().zip(&plain).all(|(a, b)| (a - b).abs() < 1e-5));
+}
+
+/// The share of `queries` (JSON lines with `text` and `labels`) whose best-matching target
+/// among one object per label has one of the query's labels.
+fn text_ceiling(labels: &[&str], queries: &str, target: SemanticTarget, enc: &dyn Embedder) -> f32 {
+    let objects: Vec<ObjectInfo> = labels
+        .iter()
+        .enumerate()
+        .map(|(i, l)| object(i as u32 + 1, l, None))
+        .collect();
+    let (vectors, index) = target_embeddings(&objects, target, enc).unwrap();
+    let (mut hits, mut total) = (0, 0);
+    for line in queries.lines().filter(|l| l.starts_with('{')) {
+        let q: serde_json::Value = serde_json::from_str(line).unwrap();
+        let e = unit(&enc.embed(q["text"].as_str().unwrap()).unwrap());
+        let best = (0..objects.len())
+            .max_by(|&a, &b| {
+                let s = |k: usize| -> f32 {
+                    vectors[index[k] as usize]
+                        .iter()
+                        .zip(&e)
+                        .map(|(x, y)| x * y)
+                        .sum()
+                };
+                s(a).total_cmp(&s(b))
+            })
+            .unwrap();
+        let want = q["labels"].as_array().unwrap();
+        hits += usize::from(want.iter().any(|l| l == objects[best].label.as_str()));
+        total += 1;
+    }
+    hits as f32 / total as f32
+}
+
+#[test]
+fn affordance_targets_answer_held_out_paraphrases_that_labels_alone_miss() {
+    let Some(minilm) = crate::embed::support::minilm() else {
+        return;
+    };
+    // Every label of the generated apartments; the queries were written without the lexicon.
+    let labels = [
+        "armchair",
+        "bathtub",
+        "bed",
+        "bicycle",
+        "bookshelf",
+        "cabinet",
+        "closet",
+        "coffee table",
+        "computer",
+        "desk",
+        "dresser",
+        "jacket",
+        "kitchen counter",
+        "lamp",
+        "laundry basket",
+        "microwave",
+        "nightstand",
+        "office chair",
+        "ottoman",
+        "potted plant",
+        "refrigerator",
+        "rug",
+        "shoe rack",
+        "side table",
+        "sink",
+        "sofa",
+        "stove",
+        "television",
+        "toilet",
+        "trash can",
+        "tv stand",
+        "wardrobe",
+        "washbasin",
+        "washing machine",
+    ];
+    let queries = include_str!("../../assets/queries/paraphrases-heldout.jsonl");
+    let with = text_ceiling(
+        &labels,
+        queries,
+        SemanticTarget::LabelDescriptionAndAffordances,
+        minilm,
+    );
+    let without = text_ceiling(&labels, queries, SemanticTarget::Label, minilm);
+    assert!(with >= 0.85, "with affordances {with:.3}");
+    assert!(without < 0.75, "labels alone {without:.3}");
+}

@@ -174,3 +174,143 @@ fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed
     let path = plan(0.25, Some(observed)).unwrap();
     assert_through_the_door_untouched(&physics, &path);
 }
+
+/// A 4 m x 3 m room with a wall cabinet 1.5-2.0 m above the floor, nothing below it.
+fn room_with_a_wall_cabinet() -> usanet::scene::Scene {
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(4.1, 3.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(4.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(4.1, 3.1, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 3.0, 2.5)),
+        ("wall", Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.1, 3.0, 2.5)),
+        (
+            "cabinet",
+            Vec3::new(3.0, 2.6, 1.5),
+            Vec3::new(3.8, 3.0, 2.0),
+        ),
+    ])
+}
+
+/// The exact SDF with a learned map's kind of semantics: unit embeddings in two dimensions,
+/// `[1, 0]` within 0.1 m of the cabinet and `[0, 1]` elsewhere; queries naming the cabinet
+/// embed to `[1, 0]`, others to `[0, 1]`. With `indexed`, it offers the embeddings to planners
+/// ([`SceneField::embeddings`]); `similarity_calls` counts the one-by-one scorings.
+struct EmbeddedField {
+    exact: GroundTruthField,
+    cabinet: usanet::scene::GroundTruth,
+    indexed: bool,
+    similarity_calls: std::sync::atomic::AtomicUsize,
+}
+
+impl EmbeddedField {
+    fn new(scene: &usanet::scene::Scene, indexed: bool) -> Self {
+        let cabinet = scene.objects.iter().find(|o| o.label == "cabinet").unwrap();
+        Self {
+            exact: GroundTruthField::new(scene).unwrap(),
+            cabinet: usanet::scene::GroundTruth::new(&usanet::scene::Scene::from_objects(vec![
+                cabinet.clone(),
+            ]))
+            .unwrap(),
+            indexed,
+            similarity_calls: 0.into(),
+        }
+    }
+
+    fn embedding(&self, p: Vec3) -> [f32; 2] {
+        if self.cabinet.distance(p).distance_m() < 0.1 {
+            [1.0, 0.0]
+        } else {
+            [0.0, 1.0]
+        }
+    }
+
+    fn text(query: &str) -> [f32; 2] {
+        if query.contains("cabinet") || query.contains("cupboard") {
+            [2.0, 0.0]
+        } else {
+            [0.0, 2.0]
+        }
+    }
+}
+
+impl SceneField for EmbeddedField {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.exact.sdf(points)
+    }
+
+    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
+        self.similarity_calls
+            .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let q = Self::text(query);
+        Ok(points
+            .iter()
+            .map(|p| {
+                let e = self.embedding(*p);
+                (e[0] * q[0] + e[1] * q[1]) / 2.0
+            })
+            .collect())
+    }
+
+    fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
+        self.indexed
+            .then(|| Ok(points.iter().flat_map(|p| self.embedding(*p)).collect()))
+    }
+
+    fn query_embedding(&self, query: &str) -> Option<Result<Vec<f32>, PlanError>> {
+        self.indexed.then(|| Ok(Self::text(query).to_vec()))
+    }
+}
+
+#[test]
+fn a_wall_cabinet_above_the_robot_is_a_text_goal_scored_from_the_embedding_index() {
+    let scene = room_with_a_wall_cabinet();
+    let physics = PhysicsScene::new(&scene, RobotConfig::cylinder(0.28)).unwrap();
+    let start = Vec2::new(0.6, 0.6);
+    let mut goals = Vec::new();
+    for indexed in [true, false] {
+        let field = EmbeddedField::new(&scene, indexed);
+        let planner = GridPlanner::new(
+            &field,
+            Vec2::new(-0.1, -0.1),
+            Vec2::new(4.1, 3.1),
+            0.0,
+            GridPlannerConfig::default(),
+        )
+        .unwrap();
+        let calls = field
+            .similarity_calls
+            .load(std::sync::atomic::Ordering::SeqCst);
+        for query in ["the cabinet", "the cupboard"] {
+            let path = planner.plan(start, &Goal::Query(query.into())).unwrap();
+            let end = path.waypoints.last().copied().unwrap();
+            // The cabinet hangs above the robot's sample heights (to 1.35 m): only the goal
+            // heights see it. ObjectNav success: within 1 m of it on the floor plan.
+            let below = field.cabinet.distance(Vec3::new(end.x, end.y, 1.75));
+            assert!(
+                below.distance_m() < 1.0,
+                "{query}: goal {end:?} is {} m from the cabinet",
+                below.distance_m()
+            );
+            assert!(
+                physics
+                    .first_collision_along(&path.as_arrays())
+                    .unwrap()
+                    .is_none()
+            );
+            goals.push(end);
+        }
+        let scored = field
+            .similarity_calls
+            .load(std::sync::atomic::Ordering::SeqCst)
+            - calls;
+        // With the index, no query is scored one by one; without it, each text once.
+        assert_eq!(scored, if indexed { 0 } else { 2 }, "indexed: {indexed}");
+    }
+    // The index gives the same goals as scoring one by one.
+    assert_eq!(goals[0], goals[2]);
+    assert_eq!(goals[1], goals[3]);
+}
