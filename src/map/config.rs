@@ -155,14 +155,16 @@ pub enum SemanticTarget {
     /// The normalised sum of the unit embeddings of the label and the description (the label
     /// alone without a description): a point answers both its class name and its
     /// description. With the description alone MiniLM puts "the grey tile floor of the
-    /// kitchen" nearer to "kitchen counter" than to "floor".
+    /// kitchen" nearer to "kitchen counter" than to "floor" [default: the map's targets stay
+    /// far apart; queries reach the affordance lexicon when they are decoded
+    /// ([`super::QueryDecoding::Vocabulary`])].
+    #[default]
     LabelAndDescription,
     /// As [`Self::LabelAndDescription`], plus the unit embeddings of every text the shipped
     /// [`super::AffordanceLexicon`] gives for the label (aliases such as "fridge", uses such
-    /// as "keeps food and drinks cold"), each counted once. Goals phrased by use reach the
-    /// object: on three apartments the text-only ceiling for paraphrase queries rises from
-    /// 0.58-0.69 to 0.90-0.93, held-out ones included (BENCHMARKS.md) [default].
-    #[default]
+    /// as "keeps food and drinks cold"), each counted once. Trained towards these, the map
+    /// learnt some small objects worse (apartment_1: label-query success 0.89 against 1.0,
+    /// BENCHMARKS.md): the lexicon's shared phrasing brings targets closer together.
     LabelDescriptionAndAffordances,
 }
 
@@ -242,6 +244,12 @@ pub struct MapConfig {
     /// 0 = drawn like the other samples, uniformly along the ray (the USA-Net
     /// implementation) [0.05].
     pub contrastive_band_m: f32,
+    /// How the contrastive samples' pixels are drawn among the objects visible in the batch's
+    /// frames: an object is chosen with probability proportional to its pixel count to this
+    /// power, then one of its pixels [0.5: a nightstand seen in 4 k pixels of a scan no longer
+    /// loses to the bed beside it seen in 60 k; 1 = every pixel alike, the USA-Net
+    /// implementation; 0 = every object alike].
+    pub contrastive_balance: f32,
     /// Fraction of samples placed behind the observed surface with negative targets [0.1].
     pub behind_fraction: f32,
     /// How far behind the surface those samples go, metres [0.1].
@@ -287,7 +295,7 @@ impl Default for MapConfig {
             hidden_width: 128,
             layers: 3,
             embedding_dim: 384,
-            semantic_target: SemanticTarget::LabelDescriptionAndAffordances,
+            semantic_target: SemanticTarget::LabelAndDescription,
             sdf_weight: 1.0,
             semantic_weight: 1.0,
             temperature: 0.1,
@@ -295,6 +303,7 @@ impl Default for MapConfig {
             samples_per_batch: 4096,
             contrastive_samples: 512,
             contrastive_band_m: 0.05,
+            contrastive_balance: 0.5,
             behind_fraction: 0.1,
             behind_max_m: 0.1,
             min_depth_fraction: 0.1,
@@ -327,6 +336,7 @@ impl MapConfig {
             final_lr_fraction: 1.0,
             sdf_target: SdfTargetSource::Batch,
             contrastive_band_m: 0.0,
+            contrastive_balance: 1.0,
             ..Self::default()
         }
     }
@@ -381,6 +391,12 @@ impl MapConfig {
                     "must be at most samples_per_batch = {}, found {}",
                     self.samples_per_batch, self.contrastive_samples
                 ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.contrastive_balance) {
+            return Err(MapError::config(
+                "contrastive_balance",
+                format!("must be in [0, 1], found {}", self.contrastive_balance),
             ));
         }
         self.encoding.validate()?;

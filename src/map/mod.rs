@@ -56,5 +56,5 @@ pub use self::model::FieldNet;
 pub use self::observed::{OBSERVED_FILE, ObservedSpace, ObservedSpaceConfig};
 pub use self::semantic_targets::target_embeddings;
 pub use self::targets::{Batch, sample_batch};
-pub use self::trained::TrainedMap;
+pub use self::trained::{QueryDecoding, TrainedMap};
 pub use self::trainer::{MapDevice, StepStats, StepTimings, Trainer};

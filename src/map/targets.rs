@@ -71,12 +71,26 @@ pub(crate) fn sample_points(data: &dyn TrainingData, config: &MapConfig, step: u
     };
     let mut points = Vec::with_capacity(config.samples_per_batch);
     let mut behind = Vec::with_capacity(config.samples_per_batch);
+    let balanced = (config.contrastive_balance < 1.0 && !frames.is_empty())
+        .then(|| ObjectPixels::new(data, &frames, config.contrastive_balance));
     if !frames.is_empty() {
         for i in 0..config.samples_per_batch {
-            let fr = data.frame(frames[rng.random_range(0..frames.len())]);
-            let s = fr.points[rng.random_range(0..fr.points.len())];
+            let contrastive = i < config.contrastive_samples;
+            let (fr, s) = match (&balanced, contrastive) {
+                (Some(pixels), true) => {
+                    let (f, k) = pixels.draw(&mut rng);
+                    let fr = data.frame(f);
+                    let s = fr.points[k];
+                    (fr, s)
+                }
+                _ => {
+                    let fr = data.frame(frames[rng.random_range(0..frames.len())]);
+                    let s = fr.points[rng.random_range(0..fr.points.len())];
+                    (fr, s)
+                }
+            };
             let ray = s - fr.origin;
-            if i < config.contrastive_samples && config.contrastive_band_m > 0.0 {
+            if contrastive && config.contrastive_band_m > 0.0 {
                 let back = (rng.random::<f32>() * config.contrastive_band_m).min(ray.length());
                 points.push(s - ray.normalize_or_zero() * back);
                 behind.push(false);
@@ -96,6 +110,53 @@ pub(crate) fn sample_points(data: &dyn TrainingData, config: &MapConfig, step: u
         frames,
         points,
         behind,
+    }
+}
+
+/// The valid pixels of a batch's frames grouped by object, with the cumulative weights of
+/// drawing each object (pixel count to the power `balance`).
+struct ObjectPixels {
+    /// Per object (in instance-id order): its `(frame, pixel)` pairs.
+    pixels: Vec<Vec<(usize, usize)>>,
+    /// Cumulative draw weights, same order.
+    cumulative: Vec<f64>,
+}
+
+impl ObjectPixels {
+    fn new(data: &dyn TrainingData, frames: &[usize], balance: f32) -> Self {
+        let mut by_object: std::collections::BTreeMap<u32, Vec<(usize, usize)>> =
+            std::collections::BTreeMap::new();
+        let mut distinct = frames.to_vec();
+        distinct.sort_unstable();
+        distinct.dedup();
+        for f in distinct {
+            let fr = data.frame(f);
+            for (k, id) in fr.instance_ids.iter().enumerate().take(fr.points.len()) {
+                by_object.entry(*id).or_default().push((f, k));
+            }
+        }
+        let pixels: Vec<Vec<(usize, usize)>> = by_object.into_values().collect();
+        let mut total = 0.0;
+        let cumulative = pixels
+            .iter()
+            .map(|p| {
+                total += (p.len() as f64).powf(f64::from(balance));
+                total
+            })
+            .collect();
+        Self { pixels, cumulative }
+    }
+
+    /// A `(frame, pixel)`: an object by weight, then one of its pixels uniformly.
+    fn draw(&self, rng: &mut ChaCha8Rng) -> (usize, usize) {
+        let total = self.cumulative.last().copied().unwrap_or(0.0);
+        let u = rng.random::<f64>() * total;
+        let o = self
+            .cumulative
+            .partition_point(|&c| c <= u)
+            .min(self.pixels.len().saturating_sub(1));
+        let p = &self.pixels[o];
+        p[rng.random_range(0..p.len())]
     }
 }
 

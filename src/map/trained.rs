@@ -1,21 +1,39 @@
 //! [`TrainedMap`]: a trained network answering batched queries; a [`SceneField`].
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
 
 use crate::embed::{Embedder, cosine_similarity};
 use crate::math::Vec3;
-use crate::plan::{PlanError, SceneField};
+use crate::plan::{PlanError, SceneField, Vocabulary};
 
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
-    ObservedSpace,
+    ObservedSpace, SemanticTarget,
 };
 
 /// Points per forward pass of a query.
 const QUERY_CHUNK: usize = 16384;
+
+/// How a [`TrainedMap`] turns a query text into the vector its embeddings are compared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QueryDecoding {
+    /// The text's own embedding (the USA-Net paper's cosine similarity).
+    Raw,
+    /// The map's training target most similar to the text's embedding: the map can only
+    /// reproduce the targets it was trained towards (its objects' label, description and
+    /// affordance embeddings, [`super::target_embeddings`]), so a query is decoded into that
+    /// vocabulary first and the map's points are scored against the chosen target. Any text
+    /// still works ("a place to take a nap" picks the bed's target), and a query no longer
+    /// peaks on a point whose embedding is merely half-way between two targets [default].
+    #[default]
+    Vocabulary,
+}
 
 /// A trained USA-Net map on the flex CPU backend (no autodiff) with the text encoder that
 /// embeds queries.
@@ -27,6 +45,9 @@ pub struct TrainedMap {
     meta: CheckpointMeta,
     bias: BiasTable,
     observed: Option<ObservedSpace>,
+    decoding: QueryDecoding,
+    /// The distinct unit training targets, computed on first use.
+    vocabulary: OnceLock<Result<Vocabulary, String>>,
 }
 
 impl std::fmt::Debug for TrainedMap {
@@ -77,6 +98,69 @@ impl TrainedMap {
             meta,
             bias,
             observed,
+            decoding: QueryDecoding::default(),
+            vocabulary: OnceLock::new(),
+        })
+    }
+
+    /// The same map decoding queries with `decoding`.
+    pub fn with_query_decoding(mut self, decoding: QueryDecoding) -> Self {
+        self.decoding = decoding;
+        self
+    }
+
+    /// How queries are decoded.
+    pub fn query_decoding(&self) -> QueryDecoding {
+        self.decoding
+    }
+
+    /// The distinct unit training targets of the map's objects with their labels (embedded
+    /// once).
+    ///
+    /// # Errors
+    /// [`MapError::Data`] with the encoder's message.
+    pub fn vocabulary(&self) -> Result<&Vocabulary, MapError> {
+        self.vocabulary
+            .get_or_init(|| {
+                let objects = self.objects();
+                let targets = |t| {
+                    super::target_embeddings(&objects, t, self.embedder.as_ref())
+                        .map_err(|e| e.to_string())
+                };
+                let (vectors, index) = targets(self.config.semantic_target)?;
+                let (with_lexicon, lexicon_index) =
+                    targets(SemanticTarget::LabelDescriptionAndAffordances)?;
+                let mut labels = vec![String::new(); vectors.len()];
+                let mut keys = vec![Vec::new(); vectors.len()];
+                for ((o, &k), &l) in objects.iter().zip(&index).zip(&lexicon_index).rev() {
+                    labels[k as usize] = o.label.clone();
+                    keys[k as usize] = with_lexicon[l as usize].clone();
+                }
+                Ok(Vocabulary {
+                    labels,
+                    vectors,
+                    keys,
+                })
+            })
+            .as_ref()
+            .map_err(|message| MapError::Data {
+                message: format!("the map's training targets: {message}"),
+            })
+    }
+
+    /// The vector the map's embeddings are compared with for `text` (see [`QueryDecoding`]).
+    ///
+    /// # Errors
+    /// Encoder failures.
+    pub fn query_vector(&self, text: &str) -> Result<Vec<f32>, MapError> {
+        let q = self.embedder.embed(text)?;
+        if self.decoding == QueryDecoding::Raw {
+            return Ok(q);
+        }
+        let vocabulary = self.vocabulary()?;
+        Ok(match vocabulary.decode_index(&q) {
+            Some(k) => vocabulary.vectors[k].clone(),
+            None => q,
         })
     }
 
@@ -163,7 +247,7 @@ impl TrainedMap {
     /// # Errors
     /// Encoder or readback failures.
     pub fn try_similarity(&self, points: &[Vec3], text: &str) -> Result<Vec<f32>, MapError> {
-        let q = self.embedder.embed(text)?;
+        let q = self.query_vector(text)?;
         Ok(self
             .embedding(points)?
             .iter()
@@ -232,7 +316,7 @@ impl TrainedMap {
         points: &[Vec3],
         text: &str,
     ) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
-        let q = self.embedder.embed(text)?;
+        let q = self.query_vector(text)?;
         let e = self.config.embedding_dim;
         if q.len() != e {
             return Err(MapError::config(
@@ -283,6 +367,15 @@ impl SceneField for TrainedMap {
         self.observed.as_ref()
     }
 
+    /// With [`QueryDecoding::Vocabulary`] only.
+    fn vocabulary(&self) -> Option<Result<Vocabulary, PlanError>> {
+        (self.decoding == QueryDecoding::Vocabulary).then(|| {
+            self.vocabulary()
+                .cloned()
+                .map_err(|e| PlanError::Invalid(e.to_string()))
+        })
+    }
+
     fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
         Some(
             self.embedding(points)
@@ -291,13 +384,14 @@ impl SceneField for TrainedMap {
         )
     }
 
+    /// The text's own embedding (the grid decodes it with [`SceneField::vocabulary`]).
     fn query_embedding(&self, query: &str) -> Option<Result<Vec<f32>, PlanError>> {
         Some(
             self.embedder
                 .embed(query)
                 .map_err(|e| PlanError::UnknownQuery {
                     query: query.to_string(),
-                    hint: format!("; text encoder: {e}"),
+                    hint: format!("; map query failed: {e}"),
                 }),
         )
     }

@@ -44,6 +44,84 @@ pub trait SceneField: Sync {
     fn query_embedding(&self, _query: &str) -> Option<Result<Vec<f32>, PlanError>> {
         None
     }
+
+    /// The targets the field's embeddings were trained towards, when it decodes queries into
+    /// them [none]: text goals then go where the points are classified as the label whose
+    /// target is nearest the query (see [`Vocabulary`]).
+    ///
+    /// # Errors
+    /// The encoder's.
+    fn vocabulary(&self) -> Option<Result<Vocabulary, PlanError>> {
+        None
+    }
+}
+
+/// A field's semantic vocabulary: the unit target embeddings its points were trained
+/// towards, with the label each stands for (several targets may share a label: objects with
+/// different descriptions) and the unit key a query is matched against (the target's texts
+/// and the [`AffordanceLexicon`](crate::map::AffordanceLexicon)'s texts of its label, so
+/// that "somewhere to nap" finds the bed's target).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vocabulary {
+    /// Per target, its label.
+    pub labels: Vec<String>,
+    /// Per target, its unit embedding.
+    pub vectors: Vec<Vec<f32>>,
+    /// Per target, the unit embedding queries are compared with.
+    pub keys: Vec<Vec<f32>>,
+}
+
+impl Vocabulary {
+    /// The label whose key is nearest (cosine) to `query_embedding`; `None` for an empty
+    /// vocabulary.
+    pub fn decode(&self, query_embedding: &[f32]) -> Option<&str> {
+        self.decode_index(query_embedding)
+            .map(|k| self.labels[k].as_str())
+    }
+
+    /// The target whose key is nearest (cosine) to `query_embedding`.
+    pub fn decode_index(&self, query_embedding: &[f32]) -> Option<usize> {
+        let n = query_embedding
+            .iter()
+            .map(|x| x * x)
+            .sum::<f32>()
+            .sqrt()
+            .max(1e-12);
+        self.keys
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                let dot: f32 = t.iter().zip(query_embedding).map(|(a, b)| a * b).sum();
+                (dot / n, k)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
+            .map(|(_, k)| k)
+    }
+
+    /// Per point of `scores` (row-major, one score per target), how much better its best
+    /// target of `label` scores than its best target of any other label: positive where the
+    /// point is classified as `label`.
+    pub fn margins(&self, scores: &[f32], label: &str) -> Vec<f32> {
+        let v = self.vectors.len().max(1);
+        scores
+            .chunks(v)
+            .map(|row| {
+                let (mut inside, mut outside) = (f32::NEG_INFINITY, f32::NEG_INFINITY);
+                for (s, l) in row.iter().zip(&self.labels) {
+                    if l == label {
+                        inside = inside.max(*s);
+                    } else {
+                        outside = outside.max(*s);
+                    }
+                }
+                if outside.is_finite() {
+                    inside - outside
+                } else {
+                    inside
+                }
+            })
+            .collect()
+    }
 }
 
 /// The exact scene as a field: SDF from the meshes; similarity of a point to a query is
@@ -174,5 +252,56 @@ impl SceneField for GroundTruthField {
                 .exp()
             })
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Vocabulary;
+
+    /// Two bed targets (different descriptions), a nightstand; keys differ from the vectors.
+    fn vocabulary() -> Vocabulary {
+        Vocabulary {
+            labels: vec!["bed".into(), "bed".into(), "nightstand".into()],
+            vectors: vec![
+                vec![1.0, 0.0, 0.0],
+                vec![0.8, 0.6, 0.0],
+                vec![0.0, 0.0, 1.0],
+            ],
+            keys: vec![
+                vec![0.0, 1.0, 0.0],
+                vec![0.0, 1.0, 0.0],
+                vec![1.0, 0.0, 0.0],
+            ],
+        }
+    }
+
+    #[test]
+    fn queries_decode_by_key_and_points_score_by_label_margin() {
+        let v = vocabulary();
+        // Keys, not vectors, decide: [1, 0, 0] is the nightstand's key (and the bed's vector).
+        assert_eq!(v.decode(&[2.0, 0.1, 0.0]), Some("nightstand"));
+        assert_eq!(v.decode(&[0.0, 3.0, 0.0]), Some("bed"));
+        // Scores per point against the three targets: a bed point, a nightstand point, a
+        // point between them.
+        let scores = [
+            0.2, 0.9, 0.1, /**/ 0.3, 0.2, 0.8, /**/ 0.5, 0.4, 0.45,
+        ];
+        let bed = v.margins(&scores, "bed");
+        let expected = [0.9 - 0.1, 0.3 - 0.8, 0.5 - 0.45];
+        for (m, e) in bed.iter().zip(expected) {
+            assert!((m - e).abs() < 1e-6, "{bed:?}");
+        }
+        let nightstand = v.margins(&scores, "nightstand");
+        assert!(nightstand[1] > 0.0 && nightstand[0] < 0.0 && nightstand[2] < 0.0);
+        assert_eq!(
+            Vocabulary {
+                labels: vec![],
+                vectors: vec![],
+                keys: vec![]
+            }
+            .decode(&[1.0]),
+            None
+        );
     }
 }

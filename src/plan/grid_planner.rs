@@ -223,7 +223,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         if samples.is_empty() || centres.is_empty() {
             return Ok(None);
         }
-        let sim = self.traversability.surface_similarity(self.field, query)?;
+        let sim = self.traversability.surface_scores(self.field, query)?;
         // Best sample per column (columns on a 2-D grid of the samples' spacing).
         let spacing = 2.0 * self.traversability.grid().cell_m;
         let (lo, hi) = samples.iter().fold(

@@ -23,7 +23,7 @@ mod traversability;
 pub use self::baseline::BaselinePlanner;
 pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
 pub use self::error::PlanError;
-pub use self::field::{GroundTruthField, SceneField};
+pub use self::field::{GroundTruthField, SceneField, Vocabulary};
 pub use self::gradient_planner::{
     GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig, PathSource,
 };

@@ -26,7 +26,7 @@ use crate::map::ObservedSpace;
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
-use super::field::SceneField;
+use super::field::{SceneField, Vocabulary};
 use super::grid_planner::GridPlannerConfig;
 
 /// Settings of the fine traversability grid. Defaults in brackets.
@@ -35,12 +35,19 @@ use super::grid_planner::GridPlannerConfig;
 pub struct TraversabilityConfig {
     /// Cell size of the fine grid, metres [0.05].
     pub cell_m: f32,
-    /// Heights above the floor sampled with the floor-aware test, metres [0.05, 0.09, 0.13,
-    /// 0.18, 0.24, 0.31, 0.39: spacing such that every obstacle point 3 cm or more above the
-    /// floor lies within ~3.5 cm of a sample; above them the planner's `sample_heights_m`].
+    /// Heights above the floor sampled with the floor-aware test, metres [0.03, 0.05, 0.09,
+    /// 0.13, 0.18, 0.24, 0.31, 0.39: spacing such that every obstacle point 2 cm or more above
+    /// the floor lies within ~3.5 cm of a sample, and one just above the drivable height so
+    /// that a 2 cm plate is found within 1 cm (the disc test reads the vertical gap as
+    /// horizontal distance; the gradient planner's waypoints lie anywhere in a fine cell);
+    /// above them the planner's `sample_heights_m`].
     pub low_heights_m: Vec<f32>,
-    /// Surfaces lower than this above the floor are drivable (rugs, thresholds), metres
-    /// [0.03]: a sample at height `h` counts an obstacle only when its SDF is below
+    /// Surfaces lower than this plus the margin above the floor are drivable (rugs,
+    /// thresholds), metres [0.008: with the least margin 1.8 cm, 2 mm below the robot's 2 cm
+    /// ground clearance ([`crate::physics::RobotConfig::ground_clearance_m`]); with 3 cm the
+    /// exact field drove onto a floor plate of the webxr garage 2.05 cm high, which rapier
+    /// counts as a contact]: a
+    /// sample at height `h` counts an obstacle only when its SDF is below
     /// `h - step_height_m - margin`.
     pub step_height_m: f32,
     /// Least margin of the floor-aware test on top of the step height, metres [0.01].
@@ -78,8 +85,8 @@ impl Default for TraversabilityConfig {
     fn default() -> Self {
         Self {
             cell_m: 0.05,
-            low_heights_m: vec![0.05, 0.09, 0.13, 0.18, 0.24, 0.31, 0.39],
-            step_height_m: 0.03,
+            low_heights_m: vec![0.03, 0.05, 0.09, 0.13, 0.18, 0.24, 0.31, 0.39],
+            step_height_m: 0.008,
             floor_margin_m: 0.01,
             floor_error_sigmas: 3.0,
             use_observed: true,
@@ -185,10 +192,8 @@ pub struct Traversability {
     /// Sample points near surfaces (|sdf| below 0.1 m, one fine cell in two along each axis),
     /// for text goals.
     surface_samples: Vec<Vec3>,
-    /// The field's unit embeddings at the surface samples, row-major, when it has them
-    /// ([`SceneField::embeddings`]): a text query then costs one text embedding and a dot
-    /// product per sample.
-    surface_embeddings: Option<Vec<f32>>,
+    /// What the grid keeps of the field's semantics at the surface samples.
+    semantics: SurfaceSemantics,
     /// Similarity of the surface samples per query text (planners sharing this grid score a
     /// query once).
     similarity_cache: Mutex<HashMap<String, Arc<Vec<f32>>>>,
@@ -389,10 +394,7 @@ impl Traversability {
         }
         stats.blocked = blocked.data.iter().filter(|b| **b).count();
         let surface_samples = surface_samples(field, &blocked, &heights, &sdf, floor_z, config);
-        let surface_embeddings = field
-            .embeddings(&surface_samples)
-            .transpose()?
-            .filter(|e| !surface_samples.is_empty() && e.len() % surface_samples.len() == 0);
+        let semantics = SurfaceSemantics::new(field, &surface_samples)?;
         Ok(Self {
             blocked,
             evidence,
@@ -400,7 +402,7 @@ impl Traversability {
             margins_m,
             stats,
             surface_samples,
-            surface_embeddings,
+            semantics,
             similarity_cache: Mutex::new(HashMap::new()),
         })
     }
@@ -435,12 +437,15 @@ impl Traversability {
         &self.surface_samples
     }
 
-    /// The similarity of `field` to `query` at [`Self::surface_samples`], computed once per
-    /// query text (the field must be the one this grid was built from).
+    /// The goal scores of `query` at [`Self::surface_samples`], computed once per query text
+    /// (the field must be the one this grid was built from): for a field with a
+    /// [`SceneField::vocabulary`], the classification margin of the label the query decodes
+    /// to ([`Vocabulary::margins`]); else the field's similarity, from its embeddings when it
+    /// has them.
     ///
     /// # Errors
     /// The field's similarity errors ([`PlanError::UnknownQuery`]).
-    pub fn surface_similarity<F: SceneField + ?Sized>(
+    pub fn surface_scores<F: SceneField + ?Sized>(
         &self,
         field: &F,
         query: &str,
@@ -454,22 +459,7 @@ impl Traversability {
         if let Some(v) = cached(&self.similarity_cache) {
             return Ok(v);
         }
-        let indexed = match (&self.surface_embeddings, field.query_embedding(query)) {
-            (Some(e), Some(q)) => {
-                let q = q?;
-                let n = q.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
-                (q.len() * self.surface_samples.len() == e.len()).then(|| {
-                    e.chunks(q.len())
-                        .map(|r| r.iter().zip(&q).map(|(a, b)| a * b).sum::<f32>() / n)
-                        .collect()
-                })
-            }
-            _ => None,
-        };
-        let v = Arc::new(match indexed {
-            Some(v) => v,
-            None => field.similarity(&self.surface_samples, query)?,
-        });
+        let v = Arc::new(self.semantics.scores(field, &self.surface_samples, query)?);
         self.similarity_cache
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -482,6 +472,80 @@ impl Traversability {
         self.blocked
             .cell_at(p)
             .is_none_or(|c| !self.blocked.is_free(c))
+    }
+}
+
+/// The field's semantics at the surface samples, kept so that a text query costs one text
+/// embedding and a pass over the samples.
+#[derive(Debug)]
+enum SurfaceSemantics {
+    /// Nothing kept: each query is scored by [`SceneField::similarity`].
+    Field,
+    /// The field's unit embeddings, row-major: a query is scored by cosine.
+    Embeddings(Vec<f32>),
+    /// Each sample's score against every target of the field's vocabulary, row-major.
+    Classified {
+        vocabulary: Vocabulary,
+        scores: Vec<f32>,
+    },
+}
+
+impl SurfaceSemantics {
+    fn new<F: SceneField + ?Sized>(field: &F, samples: &[Vec3]) -> Result<Self, PlanError> {
+        let Some(embeddings) = field.embeddings(samples).transpose()? else {
+            return Ok(Self::Field);
+        };
+        if samples.is_empty() || embeddings.len() % samples.len() != 0 {
+            return Ok(Self::Field);
+        }
+        let dim = embeddings.len() / samples.len();
+        match field.vocabulary().transpose()? {
+            Some(vocabulary) if vocabulary.vectors.iter().all(|t| t.len() == dim) => {
+                let scores = embeddings
+                    .chunks(dim)
+                    .flat_map(|e| {
+                        vocabulary
+                            .vectors
+                            .iter()
+                            .map(|t| t.iter().zip(e).map(|(a, b)| a * b).sum::<f32>())
+                            .collect::<Vec<f32>>()
+                    })
+                    .collect();
+                Ok(Self::Classified { vocabulary, scores })
+            }
+            _ => Ok(Self::Embeddings(embeddings)),
+        }
+    }
+
+    fn scores<F: SceneField + ?Sized>(
+        &self,
+        field: &F,
+        samples: &[Vec3],
+        query: &str,
+    ) -> Result<Vec<f32>, PlanError> {
+        let query_embedding = || field.query_embedding(query).transpose();
+        match self {
+            Self::Field => field.similarity(samples, query),
+            Self::Embeddings(e) => match query_embedding()? {
+                Some(q) if e.len() == q.len() * samples.len() => {
+                    let n = q.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
+                    Ok(e.chunks(q.len())
+                        .map(|r| r.iter().zip(&q).map(|(a, b)| a * b).sum::<f32>() / n)
+                        .collect())
+                }
+                _ => field.similarity(samples, query),
+            },
+            Self::Classified { vocabulary, scores } => {
+                let label = query_embedding()?
+                    .as_deref()
+                    .and_then(|q| vocabulary.decode(q))
+                    .map(str::to_string);
+                match label {
+                    Some(label) => Ok(vocabulary.margins(scores, &label)),
+                    None => field.similarity(samples, query),
+                }
+            }
+        }
     }
 }
 

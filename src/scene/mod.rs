@@ -4,6 +4,7 @@
 //! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
 
 mod error;
+mod floor;
 pub mod generate;
 mod glb_writer;
 mod gltf_loader;
@@ -16,6 +17,7 @@ mod model;
 mod object;
 
 pub use self::error::SceneError;
+pub use self::floor::FloorProfile;
 pub use self::glb_writer::{GlbNode, glb_bytes, vertex_normals, write_glb, y_up_from_z_up};
 pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf, read_gltf_bytes};
 pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};

@@ -63,8 +63,11 @@ fn contrastive_samples_lie_in_the_band_in_front_of_surfaces() {
     let data = frames(&scene);
     let truth = GroundTruth::new(&scene).unwrap();
     let id = |id: u32| id - 1;
+    // Pixels drawn alike (balanced draws favour objects seen in few pixels, whose strided
+    // batch cloud is sparse: their targets are tested below).
     let banded = MapConfig {
         contrastive_band_m: 0.05,
+        contrastive_balance: 1.0,
         bias_correction: usanet::map::BiasCorrection::Off,
         ..small_config(16)
     };
@@ -214,4 +217,61 @@ fn affordance_targets_answer_held_out_paraphrases_that_labels_alone_miss() {
     let without = text_ceiling(&labels, queries, SemanticTarget::Label, minilm);
     assert!(with >= 0.85, "with affordances {with:.3}");
     assert!(without < 0.75, "labels alone {without:.3}");
+}
+
+#[test]
+fn balanced_contrastive_samples_give_small_objects_their_share() {
+    let scene = room();
+    let data = frames(&scene);
+    let id = |id: u32| id - 1;
+    let table = 5; // object index of id 6
+    // The table's share of the scan's valid pixels.
+    let (mut table_pixels, mut all) = (0usize, 0usize);
+    for f in 0..data.frame_count() {
+        let fr = data.frame(f);
+        all += fr.points.len();
+        table_pixels += fr.instance_ids[..fr.points.len()]
+            .iter()
+            .filter(|&&i| i == 6)
+            .count();
+    }
+    let pixel_share = table_pixels as f32 / all as f32;
+    let share = |balance: f32| {
+        let config = MapConfig {
+            contrastive_balance: balance,
+            bias_correction: usanet::map::BiasCorrection::Off,
+            ..small_config(16)
+        };
+        let m = config.contrastive_samples;
+        let (mut hits, mut n) = (0, 0);
+        let mut targets = Vec::new();
+        for step in 0..40 {
+            let b = sample_batch(&data, &config, step, &BiasTable::none(), &id, None);
+            hits += b.object[..m].iter().filter(|&&o| o == table).count();
+            targets.extend_from_slice(&b.sdf_m[..m]);
+            n += m;
+        }
+        // However drawn, contrastive samples stay near surfaces.
+        targets.sort_by(f32::total_cmp);
+        assert!(targets[n / 2] < 0.1, "median target {}", targets[n / 2]);
+        hits as f32 / n as f32
+    };
+    let (uniform_pixels, sqrt, uniform_objects) = (share(1.0), share(0.5), share(0.0));
+    assert!(
+        (uniform_pixels - pixel_share).abs() < 0.5 * pixel_share,
+        "pixels alike: {uniform_pixels} against the scan's {pixel_share}"
+    );
+    assert!(
+        uniform_pixels < sqrt && sqrt < uniform_objects,
+        "{uniform_pixels} {sqrt} {uniform_objects}"
+    );
+    // Six objects at most in view: every object alike gives the table about a sixth or more.
+    assert!(uniform_objects > 0.12, "{uniform_objects}");
+    // The setting is checked.
+    let bad = MapConfig {
+        contrastive_balance: 1.5,
+        ..small_config(16)
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("contrastive_balance"), "{e}");
 }

@@ -28,6 +28,24 @@ pub enum MapEncoder {
     Hashed,
 }
 
+/// [`QueryDecoding`](usanet::map::QueryDecoding) on the command line.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum QueryDecodingArg {
+    /// The training target nearest the query text.
+    Vocabulary,
+    /// The query text's own embedding.
+    Raw,
+}
+
+impl From<QueryDecodingArg> for usanet::map::QueryDecoding {
+    fn from(a: QueryDecodingArg) -> Self {
+        match a {
+            QueryDecodingArg::Vocabulary => Self::Vocabulary,
+            QueryDecodingArg::Raw => Self::Raw,
+        }
+    }
+}
+
 /// Loads the map folder with the given text encoder.
 pub fn load_map(dir: &Path, encoder: MapEncoder) -> anyhow::Result<TrainedMap> {
     let config = match encoder {
@@ -134,6 +152,10 @@ pub struct EvalArgs {
     /// Text encoder the map was trained with.
     #[arg(long, value_enum, default_value = "minilm")]
     encoder: MapEncoder,
+    /// How the map decodes a query: into its training vocabulary (the target nearest the
+    /// text), or the text's raw embedding (the paper's cosine).
+    #[arg(long, value_enum, default_value = "vocabulary")]
+    query_decoding: QueryDecodingArg,
     /// Output folder (report.md, report.json, PNGs).
     #[arg(long)]
     out: PathBuf,
@@ -186,7 +208,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let t = Instant::now();
     let report = match &args.map {
         Some(dir) => {
-            let map = load_map(dir, args.encoder)?;
+            let map = load_map(dir, args.encoder)?.with_query_decoding(args.query_decoding.into());
             let noise = match &args.noise {
                 Some(_) => noise,
                 None => map.meta().noise.unwrap_or(noise),

@@ -56,6 +56,8 @@ struct SceneInfo {
     bbox_min: [f32; 3],
     bbox_max: [f32; 3],
     floor_z: Option<f32>,
+    /// Floor area by height within 2 cm (the robot's ground clearance).
+    floor: Option<usanet::scene::FloorProfile>,
 }
 
 fn describe(scene: &Scene, source: String) -> SceneInfo {
@@ -82,6 +84,12 @@ fn describe(scene: &Scene, source: String) -> SceneInfo {
         bbox_min: lo.to_array(),
         bbox_max: hi.to_array(),
         floor_z: scene.floor_z(),
+        floor: scene.floor_profile(
+            std::env::var("TOL")
+                .ok()
+                .and_then(|t| t.parse().ok())
+                .unwrap_or(0.02),
+        ),
     }
 }
 
@@ -119,5 +127,18 @@ fn info(args: InfoArgs) -> anyhow::Result<()> {
         info.floor_z
             .map_or("unknown".into(), |z| format!("{z:.3} m"))
     );
+    if let Some(f) = info.floor {
+        println!(
+            "floor: {:.1} m² within {:.0} cm of its height, {:.1} m² up to {:.0} cm above it \
+             (highest {:.3} m), {:.1} m² below it: {:.1} % off the floor height",
+            f.flat_m2,
+            f.tolerance_m * 100.0,
+            f.raised_m2,
+            usanet::scene::FloorProfile::BAND_M * 100.0,
+            f.max_rise_m,
+            f.sunk_m2,
+            f.uneven_share() * 100.0
+        );
+    }
     Ok(())
 }
