@@ -84,12 +84,7 @@ fn describe(scene: &Scene, source: String) -> SceneInfo {
         bbox_min: lo.to_array(),
         bbox_max: hi.to_array(),
         floor_z: scene.floor_z(),
-        floor: scene.floor_profile(
-            std::env::var("TOL")
-                .ok()
-                .and_then(|t| t.parse().ok())
-                .unwrap_or(0.02),
-        ),
+        floor: scene.floor_profile(0.02),
     }
 }
 
