@@ -246,9 +246,10 @@ pub struct MapConfig {
     pub contrastive_band_m: f32,
     /// How the contrastive samples' pixels are drawn among the objects visible in the batch's
     /// frames: an object is chosen with probability proportional to its pixel count to this
-    /// power, then one of its pixels [0.5: a nightstand seen in 4 k pixels of a scan no longer
-    /// loses to the bed beside it seen in 60 k; 1 = every pixel alike, the USA-Net
-    /// implementation; 0 = every object alike].
+    /// power, then one of its pixels [1: every pixel alike, the USA-Net implementation; 0 =
+    /// every object alike. 0.5 did not help small objects: label-query success 0.96 / 0.85 /
+    /// 0.86 on three apartments against 1.0 / 0.85 / 0.86 with 1, paraphrases 0.76-0.88
+    /// against 0.83-0.90 (BENCHMARKS.md)].
     pub contrastive_balance: f32,
     /// Fraction of samples placed behind the observed surface with negative targets [0.1].
     pub behind_fraction: f32,
@@ -303,7 +304,7 @@ impl Default for MapConfig {
             samples_per_batch: 4096,
             contrastive_samples: 512,
             contrastive_band_m: 0.05,
-            contrastive_balance: 0.5,
+            contrastive_balance: 1.0,
             behind_fraction: 0.1,
             behind_max_m: 0.1,
             min_depth_fraction: 0.1,

@@ -42,6 +42,11 @@ pub struct GridPlannerConfig {
     /// Text goals: the goal is the reachable free cell nearest to where the similarity peaks
     /// near surfaces, among peaks with such a cell within this distance, metres [0.8].
     pub goal_reach_m: f32,
+    /// ... or farther: a peak whose nearest reachable cell lies `d > goal_reach_m` away
+    /// competes with its score lowered by this much per metre of `d - goal_reach_m` [0.2: a
+    /// nightstand in a tight gap beside the bed still wins over a stray peak elsewhere, and
+    /// the robot gets as close as it can].
+    pub goal_reach_penalty_per_m: f32,
 }
 
 impl Default for GridPlannerConfig {
@@ -55,6 +60,7 @@ impl Default for GridPlannerConfig {
             smooth: true,
             snap_m: 0.0,
             goal_reach_m: 0.8,
+            goal_reach_penalty_per_m: 0.2,
         }
     }
 }
@@ -165,8 +171,9 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
 
     /// The goal of a text query from `start`: where the field's similarity to `query` peaks
     /// near surfaces (the best sample of each column, averaged with its neighbours within 0.15
-    /// m), the reachable free cell nearest to the best peak that has one within
-    /// `goal_reach_m`, as a floor point. Without surface samples (an empty field), the
+    /// m), the reachable free cell nearest to the best peak, as a floor point; a peak whose
+    /// nearest reachable cell lies beyond `goal_reach_m` counts `goal_reach_penalty_per_m`
+    /// lower per metre beyond. Without surface samples (an empty field), the
     /// reachable cell of highest similarity over the sample heights.
     ///
     /// # Errors
@@ -268,20 +275,23 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             peaks.push((sum / n.max(1) as f32, i));
         }
         peaks.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        for &(_, i) in peaks.iter().take(64) {
+        let mut best: Option<(f32, usize)> = None;
+        for &(score, i) in peaks.iter().take(64) {
             let peak = columns.cell_center(columns.cell_of_index(i));
             let nearest = centres
                 .iter()
                 .enumerate()
                 .map(|(k, c)| ((*c - peak).length(), k))
                 .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            if let Some((d, k)) = nearest
-                && d <= self.config.goal_reach_m
-            {
-                return Ok(Some(centres[k]));
+            if let Some((d, k)) = nearest {
+                let beyond = (d - self.config.goal_reach_m).max(0.0);
+                let value = score - self.config.goal_reach_penalty_per_m * beyond;
+                if best.is_none_or(|(v, _)| value > v) {
+                    best = Some((value, k));
+                }
             }
         }
-        Ok(None)
+        Ok(best.map(|(_, k)| centres[k]))
     }
 }
 
@@ -299,11 +309,13 @@ fn validate(config: &GridPlannerConfig) -> Result<(), PlanError> {
         && config.snap_m.is_finite()
         && config.snap_m >= 0.0
         && config.goal_reach_m.is_finite()
-        && config.goal_reach_m >= 0.0)
+        && config.goal_reach_m >= 0.0
+        && config.goal_reach_penalty_per_m.is_finite()
+        && config.goal_reach_penalty_per_m >= 0.0)
     {
         return Err(PlanError::Invalid(
-            "robot_radius_m, buffer_m, snap_m and goal_reach_m must be finite (snap_m, \
-             goal_reach_m >= 0)"
+            "robot_radius_m, buffer_m, snap_m, goal_reach_m and goal_reach_penalty_per_m must \
+             be finite (snap_m, goal_reach_m, goal_reach_penalty_per_m >= 0)"
                 .into(),
         ));
     }
