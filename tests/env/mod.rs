@@ -947,8 +947,10 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
         100.0 * frac
     );
     // A 600-step map of a 24-frame 48x36 scan: where its SDF is unsure and the scan did not
-    // look, the expert stays off (falsely occupied), never on (falsely free).
-    assert!(frac > 0.75, "{frac}");
+    // look, the expert stays off (falsely occupied), never on (falsely free). Measured: 74 %
+    // (7 falsely free, 1162 falsely occupied of 4519) since surfaces from 1.8 cm up block the
+    // robot (its ground clearance is 2 cm; with 3 cm it was 78 %).
+    assert!(frac > 0.7, "{frac}");
     // Safety: cells the map calls free that an obstacle blocks are rare.
     assert!(false_free * 100 < total, "{false_free} falsely free cells");
     // The map expert drives to the chest.

@@ -314,3 +314,90 @@ fn a_wall_cabinet_above_the_robot_is_a_text_goal_scored_from_the_embedding_index
     assert_eq!(goals[0], goals[2]);
     assert_eq!(goals[1], goals[3]);
 }
+
+/// The exact SDF; similarity 1 within 0.1 m of the box labelled "shelf", 0.5 near the box
+/// labelled "stool", 0 elsewhere.
+struct TwoPeaks {
+    exact: GroundTruthField,
+    shelf: usanet::scene::GroundTruth,
+    stool: usanet::scene::GroundTruth,
+}
+
+impl SceneField for TwoPeaks {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.exact.sdf(points)
+    }
+
+    fn similarity(&self, points: &[Vec3], _query: &str) -> Result<Vec<f32>, PlanError> {
+        Ok(points
+            .iter()
+            .map(|p| {
+                if self.shelf.distance(*p).distance_m() < 0.1 {
+                    1.0
+                } else if self.stool.distance(*p).distance_m() < 0.1 {
+                    0.5
+                } else {
+                    0.0
+                }
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn a_text_goal_in_an_alcove_too_narrow_for_the_robot_goes_as_close_as_it_can() {
+    // A 6 m x 3 m room; a shelf at the end of a 0.5 m wide, 1.4 m deep alcove (the robot
+    // needs 0.66 m), a weaker match (a stool) in the open.
+    let scene = crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(6.1, 3.1, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(6.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 3.0, 0.0), Vec3::new(6.1, 3.1, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 3.0, 2.5)),
+        ("wall", Vec3::new(6.0, 0.0, 0.0), Vec3::new(6.1, 3.0, 2.5)),
+        ("wall", Vec3::new(0.9, 1.6, 0.0), Vec3::new(1.0, 3.0, 2.5)),
+        ("wall", Vec3::new(1.5, 1.6, 0.0), Vec3::new(1.6, 3.0, 2.5)),
+        ("shelf", Vec3::new(1.0, 2.8, 0.0), Vec3::new(1.5, 3.0, 0.5)),
+        ("stool", Vec3::new(4.0, 0.0, 0.0), Vec3::new(4.4, 0.3, 0.45)),
+    ]);
+    let single = |label: &str| {
+        usanet::scene::GroundTruth::new(&usanet::scene::Scene::from_objects(
+            scene
+                .objects
+                .iter()
+                .filter(|o| o.label == label)
+                .cloned()
+                .collect(),
+        ))
+        .unwrap()
+    };
+    let field = TwoPeaks {
+        exact: GroundTruthField::new(&scene).unwrap(),
+        shelf: single("shelf"),
+        stool: single("stool"),
+    };
+    let planner = GridPlanner::new(
+        &field,
+        Vec2::new(-0.1, -0.1),
+        Vec2::new(6.1, 3.1),
+        0.0,
+        GridPlannerConfig::default(),
+    )
+    .unwrap();
+    let goal = planner
+        .query_goal(Vec2::new(3.0, 1.0), "the shelf")
+        .unwrap();
+    let to =
+        |g: &usanet::scene::GroundTruth| g.distance(Vec3::new(goal.x, goal.y, 0.3)).distance_m();
+    // The nearest reachable cell to the shelf is ~1.1 m from it, beyond the 0.8 m reach: the
+    // goal still goes there (the stool scores half as much), at the alcove's mouth.
+    assert!(
+        to(&field.shelf) < 1.3,
+        "goal {goal:?}: {} m from the shelf",
+        to(&field.shelf)
+    );
+    assert!(to(&field.stool) > 2.0, "goal {goal:?} went to the stool");
+}
