@@ -61,7 +61,7 @@ impl Scene {
                     let [a, b, c] = mesh.triangle(i);
                     let n = (b - a).cross(c - a);
                     let len = n.length();
-                    if !(len > 0.0) || n.z / len < 0.9 {
+                    if len.is_nan() || len <= 0.0 || n.z / len < 0.9 {
                         continue;
                     }
                     let area = f64::from(0.5 * len);
