@@ -561,13 +561,90 @@ impl NavEnv {
     /// # Errors
     /// As [`NavEnv::plan`].
     pub fn expert_plan(&self) -> Result<PlannedPath> {
-        self.plan(self.ctx.expert_planner()?)
+        let planner = self.ctx.expert_planner()?;
+        let grid = planner.grid();
+        let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+        let p = Vec2::new(pose.x, pose.y);
+        // The robot may stand where the expert's (conservative) grid is occupied: start from
+        // that grid's nearest free cell, and the path at the robot.
+        let start = nearest_free(grid, p, 0.5).ok_or(EnvError::NoStart { tries: 0 })?;
+        let goal = self.goal_point()?;
+        let mut path = match planner.plan(start, &Goal::Point(goal)) {
+            Ok(path) => path,
+            // That grid closes the goal region's nearest point (a map near the object): go to
+            // the goal-region cell it reaches by the shortest way.
+            Err(
+                crate::plan::PlanError::GoalOccupied(_)
+                | crate::plan::PlanError::Unreachable { .. },
+            ) => planner.plan(start, &Goal::Point(self.reachable_goal_cell(grid, start)?))?,
+            Err(e) => return Err(e.into()),
+        };
+        if start != p {
+            path.waypoints.insert(0, p);
+        }
+        Ok(path)
+    }
+
+    /// The centre of the cell of `grid` that `grid` reaches from `start` by the shortest way
+    /// among those whose centre lies in the goal region (of the env's grid).
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before the first reset; [`EnvError::NoStart`] when `grid`
+    /// reaches no cell of the goal region.
+    fn reachable_goal_cell(&self, grid: &crate::grid::OccupancyGrid, start: Vec2) -> Result<Vec2> {
+        let e = self
+            .episode
+            .as_ref()
+            .ok_or(EnvError::NeedsReset("before reset"))?;
+        let env_grid = self.ctx.grid();
+        let start = grid.cell_at(start).ok_or(EnvError::NoStart { tries: 0 })?;
+        let dist = crate::grid::distance_field(grid, &[start]);
+        // Cells of `grid` reached from the start whose centre lies in the goal region.
+        let mut best: Option<(Vec2, f32)> = None;
+        for (k, &d) in dist.data.iter().enumerate() {
+            if !d.is_finite() || best.is_some_and(|b| d >= b.1) {
+                continue;
+            }
+            let c = grid.cell_center(grid.cell_of_index(k));
+            let in_goal = env_grid
+                .cell_at(c)
+                .is_some_and(|g| e.goal.field.data[env_grid.index(g)] == 0.0);
+            if in_goal {
+                best = Some((c, d));
+            }
+        }
+        Ok(best.map(|b| b.0).ok_or(EnvError::NoStart { tries: 0 })?)
     }
 
     /// The name of the expert's planner (for reports; does not build it).
     pub fn expert_planner_name(&self) -> String {
         self.ctx.expert_planner_name()
     }
+}
+
+/// `p` when its cell of `grid` is free, else the centre of the nearest free cell within
+/// `radius_m`.
+fn nearest_free(grid: &crate::grid::OccupancyGrid, p: Vec2, radius_m: f32) -> Option<Vec2> {
+    let c = grid.cell_at(p)?;
+    if grid.is_free(c) {
+        return Some(p);
+    }
+    let r = (radius_m / grid.cell_m).ceil() as i64;
+    let mut best: Option<(Cell, f32)> = None;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+            if x < 0 || y < 0 {
+                continue;
+            }
+            let n = (x as usize, y as usize);
+            let d = (grid.cell_center(n) - p).length();
+            if d <= radius_m && grid.get(n).is_some_and(|b| !*b) && best.is_none_or(|b| d < b.1) {
+                best = Some((n, d));
+            }
+        }
+    }
+    best.map(|(n, _)| grid.cell_center(n))
 }
 
 /// The robot pose `[x, y, yaw]` that goes with the reported (noisy) camera pose: the true
