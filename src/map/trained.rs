@@ -25,12 +25,14 @@ const QUERY_CHUNK: usize = 16384;
 pub enum QueryDecoding {
     /// The text's own embedding (the USA-Net paper's cosine similarity).
     Raw,
-    /// The map's training target most similar to the text's embedding: the map can only
-    /// reproduce the targets it was trained towards (its objects' label, description and
-    /// affordance embeddings, [`super::target_embeddings`]), so a query is decoded into that
-    /// vocabulary first and the map's points are scored against the chosen target. Any text
-    /// still works ("a place to take a nap" picks the bed's target), and a query no longer
-    /// peaks on a point whose embedding is merely half-way between two targets [default].
+    /// The map's training target whose key is most similar to the text's embedding: the map
+    /// can only reproduce the targets it was trained towards ([`super::target_embeddings`]),
+    /// so a query is decoded into that vocabulary first, matched against each target's key
+    /// (its texts plus the [`super::AffordanceLexicon`]'s texts of its label, see
+    /// [`Vocabulary`]). Any text still works ("a place to take a nap" picks the bed's
+    /// target); planners send the goal where points are classified as the decoded label,
+    /// and [`TrainedMap::similarity`](SceneField::similarity) scores against the chosen
+    /// target [default].
     #[default]
     Vocabulary,
 }
@@ -46,7 +48,7 @@ pub struct TrainedMap {
     bias: BiasTable,
     observed: Option<ObservedSpace>,
     decoding: QueryDecoding,
-    /// The distinct unit training targets, computed on first use.
+    /// The distinct unit training targets with their labels and keys, computed on first use.
     vocabulary: OnceLock<Result<Vocabulary, String>>,
 }
 
