@@ -567,7 +567,11 @@ impl NavEnv {
         let p = Vec2::new(pose.x, pose.y);
         // The robot may stand where the expert's (conservative) grid is occupied: start from
         // that grid's nearest free cell, and the path at the robot.
-        let start = nearest_free(grid, p, 0.5).ok_or(EnvError::NoStart { tries: 0 })?;
+        let start = match crate::plan::free_cell(grid, p, true, 0.5) {
+            Ok(c) if grid.cell_at(p) == Some(c) => p,
+            Ok(c) => grid.cell_center(c),
+            Err(_) => return Err(EnvError::NoStart { tries: 0 }.into()),
+        };
         let goal = self.goal_point()?;
         let mut path = match planner.plan(start, &Goal::Point(goal)) {
             Ok(path) => path,
@@ -620,31 +624,6 @@ impl NavEnv {
     pub fn expert_planner_name(&self) -> String {
         self.ctx.expert_planner_name()
     }
-}
-
-/// `p` when its cell of `grid` is free, else the centre of the nearest free cell within
-/// `radius_m`.
-fn nearest_free(grid: &crate::grid::OccupancyGrid, p: Vec2, radius_m: f32) -> Option<Vec2> {
-    let c = grid.cell_at(p)?;
-    if grid.is_free(c) {
-        return Some(p);
-    }
-    let r = (radius_m / grid.cell_m).ceil() as i64;
-    let mut best: Option<(Cell, f32)> = None;
-    for dy in -r..=r {
-        for dx in -r..=r {
-            let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
-            if x < 0 || y < 0 {
-                continue;
-            }
-            let n = (x as usize, y as usize);
-            let d = (grid.cell_center(n) - p).length();
-            if d <= radius_m && grid.get(n).is_some_and(|b| !*b) && best.is_none_or(|b| d < b.1) {
-                best = Some((n, d));
-            }
-        }
-    }
-    best.map(|(n, _)| grid.cell_center(n))
 }
 
 /// The robot pose `[x, y, yaw]` that goes with the reported (noisy) camera pose: the true

@@ -232,16 +232,24 @@ impl TrainedMap {
     /// # Errors
     /// [`MapError::Readback`].
     pub fn embedding(&self, points: &[Vec3]) -> Result<Vec<Vec<f32>>, MapError> {
-        let w = self.config.output_width();
+        let e = self.config.embedding_dim;
         Ok(self
-            .outputs(points)?
-            .chunks(w)
-            .map(|r| {
-                let e = &r[1..];
-                let n = e.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
-                e.iter().map(|v| v / n).collect()
-            })
+            .unit_embeddings(points)?
+            .chunks(e)
+            .map(<[f32]>::to_vec)
             .collect())
+    }
+
+    /// [`Self::embedding`] row-major, `[n, embedding_dim]`.
+    fn unit_embeddings(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
+        let w = self.config.output_width();
+        let mut out = Vec::with_capacity(points.len() * (w - 1));
+        for r in self.outputs(points)?.chunks(w) {
+            let e = &r[1..];
+            let n = e.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
+            out.extend(e.iter().map(|v| v / n));
+        }
+        Ok(out)
     }
 
     /// Cosine similarity of each point's embedding to the embedding of `text`.
@@ -380,8 +388,7 @@ impl SceneField for TrainedMap {
 
     fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
         Some(
-            self.embedding(points)
-                .map(|e| e.into_iter().flatten().collect())
+            self.unit_embeddings(points)
                 .map_err(|e| PlanError::Invalid(format!("map embedding readback: {e}"))),
         )
     }

@@ -28,6 +28,7 @@ pub use self::gradient_planner::{
     GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig, PathSource,
 };
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
+pub(crate) use self::grid_search::free_cell;
 pub use self::planner::{Goal, PlannedPath, Planner};
 pub use self::traversability::{
     CellEvidence, Traversability, TraversabilityConfig, TraversabilityStats,

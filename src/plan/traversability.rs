@@ -113,23 +113,15 @@ impl TraversabilityConfig {
                 self.cell_m
             )));
         }
-        if self
-            .low_heights_m
-            .iter()
-            .any(|h| !(h.is_finite() && *h > 0.0))
-        {
-            return Err(PlanError::Invalid(
-                "traversability `low_heights_m` must be positive heights".into(),
-            ));
-        }
-        if self
-            .goal_heights_m
-            .iter()
-            .any(|h| !(h.is_finite() && *h > 0.0))
-        {
-            return Err(PlanError::Invalid(
-                "traversability `goal_heights_m` must be positive heights".into(),
-            ));
+        for (name, heights) in [
+            ("low_heights_m", &self.low_heights_m),
+            ("goal_heights_m", &self.goal_heights_m),
+        ] {
+            if heights.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+                return Err(PlanError::Invalid(format!(
+                    "traversability `{name}` must be positive heights"
+                )));
+            }
         }
         for (name, v) in [
             ("step_height_m", self.step_height_m),
@@ -501,16 +493,15 @@ impl SurfaceSemantics {
         let dim = embeddings.len() / samples.len();
         match field.vocabulary().transpose()? {
             Some(vocabulary) if vocabulary.vectors.iter().all(|t| t.len() == dim) => {
-                let scores = embeddings
-                    .chunks(dim)
-                    .flat_map(|e| {
+                let mut scores = Vec::with_capacity(samples.len() * vocabulary.vectors.len());
+                for e in embeddings.chunks(dim) {
+                    scores.extend(
                         vocabulary
                             .vectors
                             .iter()
-                            .map(|t| t.iter().zip(e).map(|(a, b)| a * b).sum::<f32>())
-                            .collect::<Vec<f32>>()
-                    })
-                    .collect();
+                            .map(|t| t.iter().zip(e).map(|(a, b)| a * b).sum::<f32>()),
+                    );
+                }
                 Ok(Self::Classified { vocabulary, scores })
             }
             _ => Ok(Self::Embeddings(embeddings)),

@@ -56,24 +56,16 @@ impl Scene {
         };
         for object in &self.objects {
             let (mut flat, mut raised, mut sunk, mut rise) = (0.0f64, 0.0f64, 0.0f64, 0.0f32);
-            for mesh in &object.meshes {
-                for i in 0..mesh.triangles.len() {
-                    let [a, b, c] = mesh.triangle(i);
-                    let n = (b - a).cross(c - a);
-                    let len = n.length();
-                    if len.is_nan() || len <= 0.0 || n.z / len < 0.9 {
-                        continue;
-                    }
-                    let area = f64::from(0.5 * len);
-                    let dz = (a.z + b.z + c.z) / 3.0 - floor_z;
-                    if dz.abs() <= tolerance_m {
-                        flat += area;
-                    } else if dz > tolerance_m && dz <= FloorProfile::BAND_M {
-                        raised += area;
-                        rise = rise.max(a.z.max(b.z).max(c.z) - floor_z);
-                    } else if dz < -tolerance_m && dz >= -FloorProfile::BAND_M {
-                        sunk += area;
-                    }
+            for ([a, b, c], area) in object.meshes.iter().flat_map(|m| m.upward_triangles()) {
+                let area = f64::from(area);
+                let dz = (a.z + b.z + c.z) / 3.0 - floor_z;
+                if dz.abs() <= tolerance_m {
+                    flat += area;
+                } else if dz > tolerance_m && dz <= FloorProfile::BAND_M {
+                    raised += area;
+                    rise = rise.max(a.z.max(b.z).max(c.z) - floor_z);
+                } else if dz < -tolerance_m && dz >= -FloorProfile::BAND_M {
+                    sunk += area;
                 }
             }
             if flat > 0.0 {

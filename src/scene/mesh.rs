@@ -129,6 +129,17 @@ impl Mesh {
         ]
     }
 
+    /// The triangles facing up (normal within ~25 degrees of +Z, degenerate ones skipped)
+    /// with their areas, m²: the floor and other surfaces one could stand things on.
+    pub(crate) fn upward_triangles(&self) -> impl Iterator<Item = ([Vec3; 3], f32)> + '_ {
+        (0..self.triangles.len()).filter_map(|i| {
+            let [a, b, c] = self.triangle(i);
+            let n = (b - a).cross(c - a);
+            let len = n.length();
+            (!len.is_nan() && len > 0.0 && n.z / len >= 0.9).then_some(([a, b, c], 0.5 * len))
+        })
+    }
+
     /// Axis-aligned bounds `(min, max)` of the referenced vertices, or `None` when empty.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut it = self.positions.iter();

@@ -64,15 +64,9 @@ impl Scene {
         const BIN_MM: i64 = 20;
         let mut area_by_mm: BTreeMap<i64, f64> = BTreeMap::new();
         for mesh in self.objects.iter().flat_map(|o| &o.meshes) {
-            for i in 0..mesh.triangles.len() {
-                let [a, b, c] = mesh.triangle(i);
-                let n = (b - a).cross(c - a);
-                let len = n.length();
-                if len.is_nan() || len <= 0.0 || n.z / len < 0.9 {
-                    continue;
-                }
+            for ([a, b, c], area) in mesh.upward_triangles() {
                 let z_mm = ((a.z + b.z + c.z) / 3.0 * 1000.0).round() as i64;
-                *area_by_mm.entry(z_mm).or_insert(0.0) += f64::from(0.5 * len);
+                *area_by_mm.entry(z_mm).or_insert(0.0) += f64::from(area);
             }
         }
         let mut bins: BTreeMap<i64, f64> = BTreeMap::new();
