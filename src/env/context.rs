@@ -163,23 +163,44 @@ impl SceneContext {
         name: &str,
     ) -> Result<Arc<Self>> {
         let ctx = Self::from_scene(scene, spec)?;
-        let grid = ctx.map_occupancy(map)?;
-        let planner = ExpertPlanner::new(
-            grid,
+        let planner = ctx.map_expert(
+            map,
             format!(
                 "grid {:.0} cm over the USA-Net map {name}",
                 spec.task.grid_cell_m * 100.0
             ),
-        );
+        )?;
         // Freshly built, not shared yet: the cell is empty.
         let _ = ctx.expert.set(planner);
         Ok(ctx)
     }
 
-    /// The occupancy grid of the expert on a USA-Net map: the grid planner over the map (its
-    /// SDF and observed space) at the spec's cell, the robot's bounding radius and the
-    /// planner's default buffer.
-    fn map_occupancy(&self, map: &TrainedMap) -> Result<OccupancyGrid> {
+    /// As [`SceneContext::from_scene`], with the expert following `expert` (grids of the
+    /// user's own, e.g. from another mapper; planned on in world coordinates).
+    ///
+    /// # Errors
+    /// As [`SceneContext::from_scene`].
+    pub fn from_scene_with_expert(
+        scene: Scene,
+        spec: &EnvSpec,
+        expert: ExpertPlanner,
+    ) -> Result<Arc<Self>> {
+        let ctx = Self::from_scene(scene, spec)?;
+        let _ = ctx.expert.set(expert);
+        Ok(ctx)
+    }
+
+    /// The expert on a USA-Net map: the grid of [`Self::map_occupancy`] with the planner's
+    /// default buffer, and the same with no buffer as its fallback.
+    fn map_expert(&self, map: &TrainedMap, name: String) -> Result<ExpertPlanner> {
+        let buffered = self.map_occupancy(map, GridPlannerConfig::default().buffer_m)?;
+        let tight = self.map_occupancy(map, 0.0)?;
+        Ok(ExpertPlanner::new(buffered, name).with_fallback(tight))
+    }
+
+    /// An occupancy grid over a USA-Net map: the grid planner over the map (its SDF and
+    /// observed space) at the spec's cell, the robot's bounding radius and `buffer_m`.
+    fn map_occupancy(&self, map: &TrainedMap, buffer_m: f32) -> Result<OccupancyGrid> {
         let (lo, hi) = self.physics.bounds();
         let planner = GridPlanner::new(
             map,
@@ -189,6 +210,7 @@ impl SceneContext {
             GridPlannerConfig {
                 cell_m: self.spec.task.grid_cell_m,
                 robot_radius_m: self.spec.robot.bounding_radius_m(),
+                buffer_m,
                 ..GridPlannerConfig::default()
             },
         )?;
@@ -211,14 +233,14 @@ impl SceneContext {
             ExpertSource::Map => {
                 let encoder = encoder_for(&spec.id, &spec.encoder)?;
                 let (map, entry) = cached_map(&self.scene, &spec.expert, &spec.encoder, encoder)?;
-                let grid = self.map_occupancy(&map)?;
                 let name = format!(
                     "grid {:.0} cm over the USA-Net map {}",
                     spec.task.grid_cell_m * 100.0,
                     entry.key
                 );
+                let expert = self.map_expert(&map, name)?;
                 let _ = self.map_cache.set(entry);
-                ExpertPlanner::new(grid, name)
+                expert
             }
         })
     }

@@ -6,10 +6,12 @@ use crate::math::Vec2;
 use crate::plan::{BaselinePlanner, Goal, PlanError, PlannedPath, Planner};
 
 /// A* with line-of-sight smoothing on a fixed occupancy grid (the grid a
-/// [`crate::plan::GridPlanner`] builds from a field's SDF), named after its source.
+/// [`crate::plan::GridPlanner`] builds from a field's SDF), named after its source; on a map,
+/// with a tight fallback grid (no clearance buffer) for goals the first grid closes off.
 #[derive(Clone, Debug)]
 pub struct ExpertPlanner {
     inner: BaselinePlanner,
+    fallback: Option<BaselinePlanner>,
     name: String,
 }
 
@@ -18,13 +20,32 @@ impl ExpertPlanner {
     pub fn new(grid: OccupancyGrid, name: impl Into<String>) -> Self {
         Self {
             inner: BaselinePlanner::new(grid),
+            fallback: None,
             name: name.into(),
         }
+    }
+
+    /// The same planner with a fallback grid: a map's grid with no clearance buffer (the
+    /// robot's radius only, as the env's own grid), for goals behind a passage the buffered
+    /// grid closes (a gap between furniture a few centimetres wider than the robot).
+    pub fn with_fallback(mut self, grid: OccupancyGrid) -> Self {
+        self.fallback = Some(BaselinePlanner::new(grid));
+        self
     }
 
     /// The grid it plans on.
     pub fn grid(&self) -> &OccupancyGrid {
         self.inner.grid()
+    }
+
+    /// The planner on its grid.
+    pub fn primary(&self) -> &BaselinePlanner {
+        &self.inner
+    }
+
+    /// The planner on the fallback grid, when there is one.
+    pub fn fallback(&self) -> Option<&BaselinePlanner> {
+        self.fallback.as_ref()
     }
 }
 

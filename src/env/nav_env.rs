@@ -556,17 +556,34 @@ impl NavEnv {
     }
 
     /// Plans with the expert's planner (the spec's expert source, see
-    /// [`SceneContext::expert_planner`]) from the robot to the goal region.
+    /// [`SceneContext::expert_planner`]) from the robot to the goal region: on its grid, or,
+    /// when that grid reaches no cell of the goal region, on its fallback grid (a map's grid
+    /// without the clearance buffer).
     ///
     /// # Errors
-    /// As [`NavEnv::plan`].
+    /// As [`NavEnv::plan`]; [`EnvError::NoStart`] when no grid has a free cell near the robot
+    /// or reaches the goal region.
     pub fn expert_plan(&self) -> Result<PlannedPath> {
-        let planner = self.ctx.expert_planner()?;
+        let expert = self.ctx.expert_planner()?;
+        let first = self.expert_plan_on(expert.primary());
+        match (first, expert.fallback()) {
+            (
+                Err(crate::Error::Plan(_) | crate::Error::Env(EnvError::NoStart { .. })),
+                Some(fallback),
+            ) => self.expert_plan_on(fallback),
+            (r, _) => r,
+        }
+    }
+
+    /// A* with line-of-sight smoothing on `planner`'s grid from the robot to the goal region.
+    /// The robot may stand where the (conservative) grid is occupied: the path starts at the
+    /// grid's nearest free cell (and then at the robot). When the grid closes the goal
+    /// region's nearest point (a map near the object), it goes to the goal-region cell it
+    /// reaches by the shortest way.
+    fn expert_plan_on(&self, planner: &crate::plan::BaselinePlanner) -> Result<PlannedPath> {
         let grid = planner.grid();
         let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
         let p = Vec2::new(pose.x, pose.y);
-        // The robot may stand where the expert's (conservative) grid is occupied: start from
-        // that grid's nearest free cell, and the path at the robot.
         let start = match crate::plan::free_cell(grid, p, true, 0.5) {
             Ok(c) if grid.cell_at(p) == Some(c) => p,
             Ok(c) => grid.cell_center(c),
@@ -575,8 +592,6 @@ impl NavEnv {
         let goal = self.goal_point()?;
         let mut path = match planner.plan(start, &Goal::Point(goal)) {
             Ok(path) => path,
-            // That grid closes the goal region's nearest point (a map near the object): go to
-            // the goal-region cell it reaches by the shortest way.
             Err(
                 crate::plan::PlanError::GoalOccupied(_)
                 | crate::plan::PlanError::Unreachable { .. },

@@ -137,6 +137,63 @@ pub fn shortcut_points(grid: &OccupancyGrid, points: &[Vec2]) -> Vec<Vec2> {
     shortcut(points, |a, b| segment_is_free(grid, a, b))
 }
 
+/// A path of points pulled taut on `grid`: shortcut by [`shortcut_points`], then each corner
+/// cut as deep as a free segment allows (the corner `w` between `a` and `c` becomes
+/// `w + s (a - w) / |a - w|` and `w + s (c - w) / |c - w|` for the largest free `s` up to half
+/// the shorter edge, found by bisection), shortcut again, for `rounds` rounds. Every segment
+/// of the result lies on a segment of the input or is tested free, so it is never longer
+/// than the shortcut path and crosses no cell the input's segments did not allow. Grid
+/// paths cornering at cell centres lose the up to half a cell they keep off each corner.
+pub fn taut_points(grid: &OccupancyGrid, points: &[Vec2], rounds: usize) -> Vec<Vec2> {
+    let mut path = shortcut_points(grid, points);
+    for _ in 0..rounds {
+        if path.len() < 3 {
+            break;
+        }
+        let mut out = vec![path[0]];
+        let mut cut_any = false;
+        for i in 1..path.len() - 1 {
+            // `a` is the last point kept (a cut of the previous corner lies on the edge a-w).
+            let (a, w, c) = (out[out.len() - 1], path[i], path[i + 1]);
+            let (to_a, to_c) = (a - w, c - w);
+            let (la, lc) = (to_a.length(), to_c.length());
+            let limit = 0.5 * la.min(lc);
+            if limit.is_nan() || limit <= 1e-4 {
+                out.push(w);
+                continue;
+            }
+            let (ua, uc) = (to_a / la, to_c / lc);
+            let free = |s: f32| segment_is_free(grid, w + ua * s, w + uc * s);
+            let (mut lo, mut hi) = (0.0f32, limit);
+            if free(hi) {
+                lo = hi;
+            } else {
+                for _ in 0..12 {
+                    let mid = 0.5 * (lo + hi);
+                    if free(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+            }
+            if lo > 1e-3 {
+                out.push(w + ua * lo);
+                out.push(w + uc * lo);
+                cut_any = true;
+            } else {
+                out.push(w);
+            }
+        }
+        out.push(path[path.len() - 1]);
+        path = shortcut_points(grid, &out);
+        if !cut_any {
+            break;
+        }
+    }
+    path
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,5 +310,38 @@ mod tests {
         for w in smooth.windows(2) {
             assert!(line_of_sight(&g, w[0], w[1]));
         }
+    }
+
+    #[test]
+    fn taut_paths_cut_corners_on_free_cells_only() {
+        // 0.1 m cells; a wall block occupies x in [1.0, 2.0), y in [0.0, 1.0).
+        let mut g = Grid2::filled(Vec2::ZERO, 0.1, 40, 30, false);
+        for x in 10..20 {
+            for y in 0..10 {
+                *g.get_mut((x, y)).unwrap() = true;
+            }
+        }
+        // Round the block's top corners through cell centres, half a cell off the wall.
+        let path = [
+            Vec2::new(0.55, 0.55),
+            Vec2::new(0.95, 1.05),
+            Vec2::new(2.05, 1.05),
+            Vec2::new(2.45, 0.55),
+        ];
+        let length = |p: &[Vec2]| p.windows(2).map(|w| (w[1] - w[0]).length()).sum::<f32>();
+        let shortcut = shortcut_points(&g, &path);
+        let taut = taut_points(&g, &path, 4);
+        assert!(length(&taut) < length(&shortcut) - 0.01, "{taut:?}");
+        assert_eq!(taut.first(), path.first());
+        assert_eq!(taut.last(), path.last());
+        for w in taut.windows(2) {
+            assert!(segment_is_free(&g, w[0], w[1]), "{w:?}");
+        }
+        // It never goes below the wall's top (y = 1.0) between the corners.
+        assert!(taut.iter().all(|p| p.y >= 0.5), "{taut:?}");
+        assert_eq!(
+            taut_points(&g, &path[..2], 4),
+            shortcut_points(&g, &path[..2])
+        );
     }
 }

@@ -13,5 +13,5 @@ pub use self::astar::{astar, distance_field, octile, path_length_m};
 pub use self::components::{largest_free_region, reachable_from};
 pub use self::grid2::{Cell, Grid2, OccupancyGrid};
 pub use self::line_of_sight::{
-    bresenham, line_of_sight, segment_is_free, shortcut_points, smooth_path,
+    bresenham, line_of_sight, segment_is_free, shortcut_points, smooth_path, taut_points,
 };

@@ -13,12 +13,12 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{OccupancyGrid, reachable_from, segment_is_free, shortcut_points};
+use crate::grid::{OccupancyGrid, reachable_from, segment_is_free, shortcut_points, taut_points};
 use crate::math::{Vec2, Vec3};
 
 use super::differentiable::DifferentiableField;
 use super::error::PlanError;
-use super::grid_planner::{GridPlanner, GridPlannerConfig};
+use super::grid_planner::{GridPlanner, GridPlannerConfig, TAUT_ROUNDS};
 use super::grid_search::free_cell;
 use super::planner::{Goal, PlannedPath, Planner};
 
@@ -64,6 +64,12 @@ pub struct GradientPlannerConfig {
     pub clearance_m: f32,
     /// Cell size of the grid planner that gives the initial path, metres [0.1].
     pub init_cell_m: f32,
+    /// Longest segment of the initial path after thinning, metres [0.3]: the grid path has a
+    /// waypoint per cell (10-14 cm apart); waypoints are dropped while the segment that
+    /// replaces them stays this short and crosses only free cells of the fine grid. Each
+    /// optimisation step evaluates the network at every waypoint, so plan time falls with the
+    /// count (2.5x fewer at 0.3 m; 0 keeps every cell).
+    pub waypoint_spacing_m: f32,
     /// Snapping of the initial grid planner ([`GridPlannerConfig::snap_m`]), metres [0].
     pub snap_m: f32,
     /// Let the length loss move a free (query) goal [false]: with the paper's weights the
@@ -91,6 +97,7 @@ impl Default for GradientPlannerConfig {
             revert_colliding_waypoints: true,
             clearance_m: 0.05,
             init_cell_m: 0.1,
+            waypoint_spacing_m: 0.3,
             snap_m: 0.0,
             length_moves_goal: false,
         }
@@ -121,6 +128,7 @@ impl GradientPlannerConfig {
             ("clearance_m", self.clearance_m),
             ("snap_m", self.snap_m),
             ("tolerance", self.tolerance),
+            ("waypoint_spacing_m", self.waypoint_spacing_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name, v, "a finite number >= 0");
@@ -352,11 +360,13 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     /// # Errors
     /// The initial planner's errors, or field failures.
     pub fn plan_with_trace(&self, start: Vec2, goal: &Goal) -> Result<GradientPlan, PlanError> {
-        let initial = self.init.plan(start, goal)?;
+        let cells = self.init.plan(start, goal)?;
+        // The grid planner's own result (smoothed from every cell), the bound for point goals.
+        let smoothed = self.init.smoothed(&cells);
+        let initial = self.thinned(cells);
         let grid = self.init.grid();
         match goal {
             Goal::Point(_) => {
-                let smoothed = self.init.smoothed(&initial);
                 let mut plan = self.optimise(initial, true, None)?;
                 if smoothed.length_m() < plan.path.length_m()
                     && self.smoothed_is_feasible(&smoothed, &plan.initial)
@@ -389,6 +399,33 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 }
                 Ok(plan)
             }
+        }
+    }
+
+    /// `path` with waypoints dropped while the segment that replaces them is at most
+    /// `waypoint_spacing_m` long and crosses only free cells of the fine grid (so a segment
+    /// from a snapped start or to a snapped goal, which no free test passes, stays as it was).
+    fn thinned(&self, path: PlannedPath) -> PlannedPath {
+        let spacing = self.config.waypoint_spacing_m;
+        let n = path.waypoints.len();
+        if n < 3 || spacing <= 0.0 {
+            return path;
+        }
+        let grid = self.init.traversability().grid();
+        let w = &path.waypoints;
+        let mut out = vec![w[0]];
+        for i in 1..n - 1 {
+            let last = out[out.len() - 1];
+            let droppable =
+                (w[i + 1] - last).length() <= spacing && segment_is_free(grid, last, w[i + 1]);
+            if !droppable {
+                out.push(w[i]);
+            }
+        }
+        out.push(w[n - 1]);
+        PlannedPath {
+            waypoints: out,
+            goal: path.goal,
         }
     }
 
@@ -550,7 +587,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             } else {
                 (initial.waypoints.clone(), PathSource::Initial)
             };
-        let waypoints = shortcut_points(grid, &waypoints);
+        let waypoints = taut_points(grid, &waypoints, TAUT_ROUNDS);
         let goal = waypoints.last().copied().unwrap_or(initial.goal);
         Ok(GradientPlan {
             path: PlannedPath { waypoints, goal },

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-use crate::grid::{Grid2, OccupancyGrid, reachable_from, shortcut_points};
+use crate::grid::{Grid2, OccupancyGrid, reachable_from, taut_points};
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
@@ -15,6 +15,9 @@ use super::field::SceneField;
 use super::grid_search::{free_cell, search};
 use super::planner::{Goal, PlannedPath, Planner};
 use super::traversability::{Traversability, TraversabilityConfig};
+
+/// Rounds of corner cutting in [`GridPlanner::smoothed`] (each halves what is left to cut).
+pub(crate) const TAUT_ROUNDS: usize = 4;
 
 /// Grid planner settings. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -154,12 +157,14 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         &self.grid
     }
 
-    /// `path` shortcut by line of sight on the fine traversability grid: a shortcut is taken
-    /// only when its whole segment crosses free fine cells, so smoothing never cuts a corner
-    /// the fine grid sees (the coarse cells alone would allow more).
+    /// `path` shortcut by line of sight on the fine traversability grid and pulled taut there
+    /// ([`taut_points`]): a shortcut or corner cut is taken only when its whole segment crosses
+    /// free fine cells, so smoothing never cuts a corner the fine grid sees (the coarse cells
+    /// alone would allow more). Pulling taut shortens Table I paths by 0.5-1 % over
+    /// shortcutting alone (the cell-centre corners keep half a cell off each obstacle).
     pub fn smoothed(&self, path: &PlannedPath) -> PlannedPath {
         PlannedPath {
-            waypoints: shortcut_points(self.traversability.grid(), &path.waypoints),
+            waypoints: taut_points(self.traversability.grid(), &path.waypoints, TAUT_ROUNDS),
             goal: path.goal,
         }
     }

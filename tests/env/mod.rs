@@ -970,3 +970,103 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
     assert!(r.planner.contains("USA-Net map"), "{}", r.planner);
     assert!(r.success >= 2.0 / 3.0, "{r:?}");
 }
+
+/// The room with its wall opened by a door `width_m` wide around y = 0 and the chest behind it.
+fn room_with_door(width_m: f32) -> Scene {
+    let mut scene = room();
+    let half = 0.5 * width_m;
+    let wall = |y0: f32, y1: f32| box_mesh(Vec3::new(2.0, y0, 0.0), Vec3::new(2.2, y1, 2.0));
+    scene.objects[1].meshes = vec![wall(-4.0, -half), wall(half, 4.0)];
+    scene.objects[2].meshes = vec![box_mesh(
+        Vec3::new(3.2, -0.25, 0.0),
+        Vec3::new(3.7, 0.25, 0.8),
+    )];
+    Scene::from_objects(scene.objects)
+}
+
+#[test]
+fn expert_falls_back_to_the_tight_grid_through_a_narrow_door() {
+    // Waypoint actions drive the path's straight segments (discrete 30-degree headings would
+    // graze a door with centimetres to spare on each side).
+    let spec = room_spec(ActionMode::Waypoint, CollisionMode::Block);
+    let grids = |scene: Scene| {
+        let probe = SceneContext::from_scene(scene, &spec).unwrap();
+        let (lo, hi) = probe.physics().bounds();
+        let grid_with = |buffer_m: f32| {
+            usanet::plan::GridPlanner::new(
+                probe.field(),
+                usanet::math::Vec2::new(lo.x, lo.y),
+                usanet::math::Vec2::new(hi.x, hi.y),
+                probe.floor_z(),
+                usanet::plan::GridPlannerConfig {
+                    cell_m: spec.task.grid_cell_m,
+                    robot_radius_m: spec.robot.bounding_radius_m(),
+                    buffer_m,
+                    ..usanet::plan::GridPlannerConfig::default()
+                },
+            )
+            .unwrap()
+            .grid()
+            .clone()
+        };
+        (grid_with(0.05), grid_with(0.0))
+    };
+    // Whether a grid connects the two sides of the wall.
+    let connects = |g: &usanet::grid::OccupancyGrid| {
+        let near = g.cell_at(usanet::math::Vec2::new(1.0, 0.0)).unwrap();
+        let far = g.cell_at(usanet::math::Vec2::new(3.0, 1.5)).unwrap();
+        g.is_free(near) && usanet::grid::reachable_from(g, near).get(far) == Some(&true)
+    };
+    // The narrowest door (2 cm steps from the robot's 0.56 m) that the robot passes but the
+    // planners' 5 cm buffer closes.
+    let (width, buffered, tight) = (0..10)
+        .map(|k| 0.58 + 0.02 * k as f32)
+        .find_map(|w| {
+            let (b, t) = grids(room_with_door(w));
+            (!connects(&b) && connects(&t)).then_some((w, b, t))
+        })
+        .expect("a door width that the buffer closes and the robot fits");
+    eprintln!("door {width:.2} m");
+    let run = |expert: usanet::env::ExpertPlanner| {
+        let ctx =
+            SceneContext::from_scene_with_expert(room_with_door(width), &spec, expert).unwrap();
+        let mut env =
+            NavEnv::with_context(spec.clone(), ctx, usanet::env::default_encoder().unwrap());
+        let mut rows = Vec::new();
+        for seed in 0..12u64 {
+            env.reset(Some(seed), &ResetOptions::default()).unwrap();
+            let start_x = env.pose().unwrap().x;
+            let r = rollout_env(
+                &mut env,
+                RolloutPolicy::Expert,
+                1,
+                seed,
+                &indicatif::ProgressBar::hidden(),
+            )
+            .unwrap();
+            rows.push((start_x, r));
+        }
+        rows
+    };
+    let only_buffered = run(usanet::env::ExpertPlanner::new(
+        buffered.clone(),
+        "buffered",
+    ));
+    let with_fallback =
+        run(usanet::env::ExpertPlanner::new(buffered, "buffered").with_fallback(tight));
+    let behind_the_door = only_buffered.iter().filter(|(x, _)| *x < 2.0).count();
+    assert!(
+        behind_the_door >= 3,
+        "{behind_the_door} starts before the door"
+    );
+    for ((x, a), (_, b)) in only_buffered.iter().zip(&with_fallback) {
+        if *x < 2.0 {
+            // The buffered grid alone cannot pass the door: the expert gives up.
+            assert_eq!(a.expert_gave_up, 1, "start x {x}: {a:?}");
+            assert_eq!(a.success, 0.0);
+        }
+        // With the tight grid behind it, every episode gets through without a contact.
+        assert_eq!(b.success, 1.0, "start x {x}: {b:?}");
+        assert_eq!(b.contact_episode_rate, 0.0, "start x {x}: {b:?}");
+    }
+}
