@@ -83,6 +83,25 @@ fn gradient_planner_shortens_the_grid_path_keeps_the_ends_and_never_collides() {
     assert_eq!(plan.path.waypoints.last(), Some(&goal));
     // Shortcut by line of sight: no more waypoints than the initial path.
     assert!(plan.path.waypoints.len() <= plan.initial.waypoints.len());
+    // The initial path is the grid path thinned to segments of at most `waypoint_spacing_m`
+    // (0.3 m) on free cells: at most half its cells (10-14 cm apart), every segment still
+    // free.
+    let spacing = planner.config().waypoint_spacing_m;
+    let cells = planner
+        .initial_planner()
+        .plan(start, &Goal::Point(goal))
+        .unwrap();
+    assert!(
+        2 * plan.initial.waypoints.len() <= cells.waypoints.len() + 2,
+        "{} waypoints of {} cells",
+        plan.initial.waypoints.len(),
+        cells.waypoints.len()
+    );
+    let fine = planner.initial_planner().traversability().grid();
+    for w in plan.initial.waypoints.windows(2) {
+        assert!((w[1] - w[0]).length() <= spacing + 1e-5, "{w:?}");
+        assert!(segment_is_free(fine, w[0], w[1]), "{w:?}");
+    }
     // The loss goes down, mostly by the length.
     // The loss goes down; the straight line start-goal passes the door with clearance (y = 2.15
     // at x = 4, door free for y in [1.83, 2.17]), so the optimum is close to it.
