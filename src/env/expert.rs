@@ -22,6 +22,24 @@ pub fn expert_action(
     path: &PlannedPath,
     at_goal: bool,
 ) -> Action {
+    expert_action_checked(mode, motion, pose, path, at_goal, &|_, _| true)
+}
+
+/// As [`expert_action`], with discrete forward steps checked by `step_is_free(from, to)`
+/// (e.g. [`crate::grid::segment_is_free`] on the expert's grid): of the two headings within a
+/// turn of the target (the current one and the next towards the target), the better aligned
+/// whose step is free is taken — driving forward on the current one, turning towards the
+/// other; when neither step is free, the better aligned anyway. So in a tight corridor the
+/// robot turns back onto the path instead of drifting into a wall by the 30-degree heading
+/// grid, and a blocked heading never makes it swing between two turns.
+pub fn expert_action_checked(
+    mode: ActionMode,
+    motion: &MotionConfig,
+    pose: RobotPose,
+    path: &PlannedPath,
+    at_goal: bool,
+    step_is_free: &dyn Fn(Vec2, Vec2) -> bool,
+) -> Action {
     let stop = match mode {
         ActionMode::Discrete => Action::Discrete(DiscreteAction::Stop),
         ActionMode::Continuous => Action::Velocity {
@@ -66,13 +84,29 @@ pub fn expert_action(
             stop: false,
         },
         ActionMode::Discrete => {
-            let half = 0.5 * motion.turn_deg.to_radians();
-            Action::Discrete(if off > half {
+            let turn = motion.turn_deg.to_radians();
+            let toward = if off >= 0.0 {
                 DiscreteAction::TurnLeft
-            } else if off < -half {
-                DiscreteAction::TurnRight
             } else {
-                DiscreteAction::MoveForward
+                DiscreteAction::TurnRight
+            };
+            if off.abs() >= turn {
+                return Action::Discrete(toward);
+            }
+            // The current heading and the next one towards the target, better aligned first.
+            let step_free =
+                |yaw: f32| step_is_free(p, p + Vec2::new(yaw.cos(), yaw.sin()) * motion.forward_m);
+            let next_yaw = pose.yaw + turn * off.signum();
+            let current_first = off.abs() <= 0.5 * turn;
+            let (first, second) = if current_first {
+                ((DiscreteAction::MoveForward, pose.yaw), (toward, next_yaw))
+            } else {
+                ((toward, next_yaw), (DiscreteAction::MoveForward, pose.yaw))
+            };
+            Action::Discrete(if step_free(first.1) || !step_free(second.1) {
+                first.0
+            } else {
+                second.0
             })
         }
         ActionMode::Continuous => {
@@ -172,5 +206,53 @@ mod tests {
         };
         let a = expert_action(ActionMode::Discrete, &motion, pose, &path, false);
         assert_eq!(a, Action::Discrete(DiscreteAction::MoveForward));
+    }
+
+    #[test]
+    fn discrete_expert_turns_back_onto_the_path_when_its_step_is_blocked() {
+        // A corridor along +x whose free band is y in [-0.08, 0.05]: the robot at y = 0
+        // heading 14 degrees left of it would drift 6 cm out.
+        let motion = MotionConfig::default();
+        let pose = RobotPose {
+            x: 0.0,
+            y: 0.0,
+            yaw: 14f32.to_radians(),
+        };
+        let path = PlannedPath {
+            waypoints: vec![Vec2::ZERO, Vec2::new(3.0, 0.0)],
+            goal: Vec2::new(3.0, 0.0),
+        };
+        let corridor = |_: Vec2, b: Vec2| (-0.08..=0.05).contains(&b.y);
+        let act = |pose: RobotPose, free: &dyn Fn(Vec2, Vec2) -> bool| {
+            expert_action_checked(ActionMode::Discrete, &motion, pose, &path, false, free)
+        };
+        // Unchecked: forward (within half a turn). Checked: turn right, onto -16 degrees.
+        assert_eq!(
+            act(pose, &|_, _| true),
+            Action::Discrete(DiscreteAction::MoveForward)
+        );
+        assert_eq!(
+            act(pose, &corridor),
+            Action::Discrete(DiscreteAction::TurnRight)
+        );
+        // There, -16 degrees is the worse aligned heading but the free one: forward, no
+        // turning back.
+        let turned = RobotPose {
+            yaw: -16f32.to_radians(),
+            ..pose
+        };
+        assert_eq!(
+            act(turned, &corridor),
+            Action::Discrete(DiscreteAction::MoveForward)
+        );
+        // Both blocked: the better aligned heading anyway.
+        assert_eq!(
+            act(pose, &|_, _| false),
+            Action::Discrete(DiscreteAction::MoveForward)
+        );
+        assert_eq!(
+            act(turned, &|_, _| false),
+            Action::Discrete(DiscreteAction::TurnLeft)
+        );
     }
 }

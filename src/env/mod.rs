@@ -28,7 +28,7 @@ pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::context::SceneContext;
 pub use self::encoder::{default_encoder, encoder_for};
 pub use self::error::EnvError;
-pub use self::expert::expert_action;
+pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
 pub use self::map_expert::{

@@ -601,6 +601,7 @@ impl NavEnv {
         if start != p {
             path.waypoints.insert(0, p);
         }
+        extend_into_goal(grid, &mut path, GOAL_EXTENSION_M);
         Ok(path)
     }
 
@@ -641,6 +642,35 @@ impl NavEnv {
     }
 }
 
+/// How far the expert's path goes on past the goal region's nearest point, metres: success
+/// is judged by the distance to the object from the robot's exact position, so the cell centre
+/// the path ends at can leave the robot a few centimetres short, and a discrete step aimed at an
+/// end closer than a step overshoots it in whatever direction the robot faces.
+const GOAL_EXTENSION_M: f32 = 0.3;
+
+/// Appends to `path` a point up to `length_m` further along its last segment, as far as that
+/// extension crosses only free cells of `grid` (in thirds of `length_m`; none when no part
+/// is free).
+fn extend_into_goal(grid: &crate::grid::OccupancyGrid, path: &mut PlannedPath, length_m: f32) {
+    let n = path.waypoints.len();
+    if n < 2 {
+        return;
+    }
+    let (a, b) = (path.waypoints[n - 2], path.waypoints[n - 1]);
+    let d = b - a;
+    let len = d.length();
+    if len.is_nan() || len <= 1e-6 {
+        return;
+    }
+    for k in (1..=3).rev() {
+        let end = b + d * (length_m * k as f32 / 3.0 / len);
+        if crate::grid::segment_is_free(grid, b, end) {
+            path.waypoints.push(end);
+            return;
+        }
+    }
+}
+
 /// The robot pose `[x, y, yaw]` that goes with the reported (noisy) camera pose: the true
 /// pose moved by the camera's position error (x, y) and rotated by the yaw of its rotation
 /// error (about world Z).
@@ -649,4 +679,39 @@ fn reported_robot_pose(truth: RobotPose, camera_true: &Affine3A, reported: &Affi
     let dr = reported.matrix3 * camera_true.matrix3.transpose();
     let dyaw = dr.x_axis.y.atan2(dr.x_axis.x);
     [truth.x + dt.x, truth.y + dt.y, wrap_angle(truth.yaw + dyaw)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid2;
+
+    #[test]
+    fn the_expert_path_goes_on_into_the_goal_as_far_as_the_grid_is_free() {
+        // 0.1 m cells; column x = 1.2 m blocked.
+        let mut g = Grid2::filled(Vec2::ZERO, 0.1, 20, 10, false);
+        for y in 0..10 {
+            *g.get_mut((12, y)).unwrap() = true;
+        }
+        let path = |end_x: f32| PlannedPath {
+            waypoints: vec![Vec2::new(0.05, 0.55), Vec2::new(end_x, 0.55)],
+            goal: Vec2::new(end_x, 0.55),
+        };
+        // Free ahead: the full 0.3 m.
+        let mut p = path(0.45);
+        extend_into_goal(&g, &mut p, 0.3);
+        assert_eq!(p.waypoints.len(), 3);
+        assert!((p.waypoints[2] - Vec2::new(0.75, 0.55)).length() < 1e-5);
+        // The blocked column (from 1.2 m) 0.25 m ahead: the longest free third (0.2 m).
+        let mut p = path(0.95);
+        extend_into_goal(&g, &mut p, 0.3);
+        assert!(
+            (p.waypoints[2] - Vec2::new(1.15, 0.55)).length() < 1e-5,
+            "{p:?}"
+        );
+        // Right before it: no extension.
+        let mut p = path(1.15);
+        extend_into_goal(&g, &mut p, 0.3);
+        assert_eq!(p.waypoints.len(), 2);
+    }
 }

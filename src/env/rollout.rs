@@ -12,7 +12,7 @@ use crate::plan::PlannedPath;
 
 use super::action::{Action, ActionMode, DiscreteAction};
 use super::error::EnvError;
-use super::expert::expert_action;
+use super::expert::{expert_action, expert_action_checked};
 use super::goal::ResetOptions;
 use super::nav_env::NavEnv;
 use super::spec::EnvSpec;
@@ -65,6 +65,12 @@ pub struct EpisodeRow {
     pub total_reward: f64,
     /// The expert found no plan and stopped.
     pub expert_gave_up: bool,
+    /// Why the expert gave up (the planning error), when it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert_error: Option<String>,
+    /// The true start pose `[x, y, yaw]` (metres, radians).
+    #[serde(default)]
+    pub start_pose: [f32; 3],
 }
 
 /// The result of a [`rollout`].
@@ -133,6 +139,11 @@ pub fn rollout_env(
         env.reset(Some(ep_seed), &ResetOptions::default())?;
         let mut total_reward = 0.0f64;
         let mut gave_up = false;
+        let mut expert_error = None;
+        let start_pose = env
+            .info()
+            .ok_or(EnvError::NeedsReset("before reset"))?
+            .true_pose;
         let info = loop {
             let info = env.info().ok_or(EnvError::NeedsReset("before reset"))?;
             let at_goal = info.distance_to_goal_m <= success_m;
@@ -147,13 +158,20 @@ pub fn rollout_env(
                         expert_action(mode, &motion, pose, &none, true)
                     } else {
                         match env.expert_plan() {
-                            Ok(path) => expert_action(mode, &motion, pose, &path, false),
+                            Ok(path) => {
+                                let grid = env.context().expert_planner()?.primary().grid();
+                                let free =
+                                    |a: Vec2, b: Vec2| crate::grid::segment_is_free(grid, a, b);
+                                expert_action_checked(mode, &motion, pose, &path, false, &free)
+                            }
                             // No plan on the expert's grid (a map may close a passage): the
                             // expert gives up and stops (a failed episode).
                             Err(
-                                crate::Error::Plan(_) | crate::Error::Env(EnvError::NoStart { .. }),
+                                e @ (crate::Error::Plan(_)
+                                | crate::Error::Env(EnvError::NoStart { .. })),
                             ) => {
                                 gave_up = true;
+                                expert_error = Some(e.to_string());
                                 expert_action(mode, &motion, pose, &none, true)
                             }
                             Err(e) => return Err(e),
@@ -200,6 +218,8 @@ pub fn rollout_env(
             path_length_m: info.path_length_m,
             total_reward,
             expert_gave_up: gave_up,
+            expert_error,
+            start_pose,
         });
         bar.inc(1);
     }
