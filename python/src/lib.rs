@@ -3,6 +3,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::create_exception;
@@ -78,9 +79,43 @@ fn to_py(e: usanet::Error) -> PyErr {
     }
 }
 
-/// Runs `f` without the GIL, turning errors and panics into Python exceptions.
+/// This process's rayon pool and the id of the process that built it.
+///
+/// rayon's global pool is not fork-safe: a child forked after the parent used it (gymnasium's
+/// `AsyncVectorEnv` with the default `fork` context) inherits the pool's state but none of its
+/// threads, so the first parallel loop in the child waits forever. Every native call runs in
+/// this pool instead, rebuilt on first use in each new process. The lock is only taken with
+/// the GIL held, so a fork (which holds the GIL) never copies it locked.
+static POOL: Mutex<Option<(u32, Arc<rayon::ThreadPool>)>> = Mutex::new(None);
+
+/// The rayon pool of the current process (see [`POOL`]); `RAYON_NUM_THREADS` sets its size.
+fn pool(_py: Python<'_>) -> PyResult<Arc<rayon::ThreadPool>> {
+    let pid = std::process::id();
+    let mut slot = POOL.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some((owner, pool)) = slot.as_ref()
+        && *owner == pid
+    {
+        return Ok(pool.clone());
+    }
+    // A pool inherited through fork has no threads here: dropping it would signal them, so
+    // it is leaked instead.
+    if let Some(inherited) = slot.take() {
+        std::mem::forget(inherited);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .thread_name(|i| format!("usanet-{i}"))
+        .build()
+        .map(Arc::new)
+        .map_err(|e| InternalError::new_err(format!("cannot start the rayon thread pool: {e}")))?;
+    *slot = Some((pid, pool.clone()));
+    Ok(pool)
+}
+
+/// Runs `f` without the GIL in this process's rayon pool, turning errors and panics into
+/// Python exceptions.
 fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send) -> PyResult<T> {
-    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
+    let pool = pool(py)?;
+    py.detach(|| pool.install(|| catch_unwind(AssertUnwindSafe(f))))
         .map_err(|p| {
             let what = p
                 .downcast_ref::<String>()
@@ -447,12 +482,6 @@ impl NativeVecEnv {
     }
 }
 
-/// The directory of the env specs compiled into this build.
-#[pyfunction]
-fn shipped_envs_dir() -> PathBuf {
-    EnvSpec::shipped_dir()
-}
-
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -473,7 +502,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add_class::<NativeEnv>()?;
     m.add_class::<NativeVecEnv>()?;
-    m.add_function(wrap_pyfunction!(shipped_envs_dir, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

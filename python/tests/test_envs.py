@@ -2,6 +2,7 @@
 
 import json
 import os
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,11 +13,11 @@ from gymnasium.utils.env_checker import check_env
 import usanet
 
 HERE_SIZE = {"width": 32, "height": 32}
+# The checkout (for ../shared); the package itself is the installed one.
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def make(env_id, **kw):
-    if env_id.endswith("LangNavCustom-v0"):
-        kw.setdefault("scene", str(usanet.envs_dir().parent / "assets/kitchen/kitchen_2.scene_dataset_config.json"))
     return gym.make(env_id, **HERE_SIZE, **kw)
 
 
@@ -35,10 +36,96 @@ def test_rust_panic_is_an_exception():
 
 @pytest.mark.parametrize("env_id", sorted(usanet.ENV_IDS))
 def test_check_env(env_id):
-    env = make(env_id)
-    check_env(env.unwrapped, skip_render_check=False)
+    # Without a single warning: gymnasium's checker reports most problems as warnings.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = make(env_id)
+        check_env(env.unwrapped, skip_render_check=False)
+        env.close()
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", sorted(usanet.ENV_IDS))
+def test_every_id_makes_with_defaults_and_finite_bounds(env_id):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(env_id)
+        obs, info = env.reset(seed=0)
+        obs, *_ = env.step(env.action_space.sample())
+    for key, space in env.observation_space.spaces.items():
+        assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)), key
+        assert space.contains(obs[key]), key
+    if isinstance(env.action_space, gym.spaces.Box):
+        assert np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
+    assert obs["rgb"].shape == (128, 128, 3)
     env.close()
-    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["usanet/LangNavContinuous-v0", "usanet/LangNavWaypoint-v0"])
+def test_normalized_and_physical_actions_agree(env_id):
+    norm = make(env_id)
+    phys = make(env_id, action_scale="physical")
+    assert not np.all(phys.action_space.high == 1)
+    norm.action_space.seed(5)
+    o1, _ = norm.reset(seed=2)
+    o2, _ = phys.reset(seed=2)
+    for _ in range(6):
+        a = norm.action_space.sample()
+        a[2] = -1.0  # keep going
+        p = norm.unwrapped.to_physical_action(a)
+        assert phys.action_space.contains(p), (a, p)
+        np.testing.assert_allclose(norm.unwrapped.from_physical_action(p), a, atol=1e-5)
+        r1, r2 = norm.step(a), phys.step(p)
+        for k in r1[0]:
+            np.testing.assert_array_equal(r1[0][k], r2[0][k])
+        assert r1[1:4] == r2[1:4]
+    # s > 0 stops, 0 keeps going.
+    _, _, term, _, _ = norm.step(np.array([0.0, 0.0, 0.0], np.float32))
+    assert not term
+    _, _, term, _, _ = norm.step(np.array([0.0, 0.0, 0.5], np.float32))
+    assert term
+
+
+def test_custom_env_defaults_to_the_shipped_kitchen_and_takes_a_scene():
+    env = gym.make("usanet/LangNavCustom-v0", **HERE_SIZE)
+    _, info = env.reset(seed=0)
+    assert info["goal_label"]
+    scene, name = usanet.shipped_scene("apartment")
+    env = gym.make("usanet/LangNavCustom-v0", scene=str(scene), scene_name=name, **HERE_SIZE)
+    env.reset(seed=0, options={"goal": "find the shoe rack"})
+
+
+def test_package_data_is_in_the_installed_package():
+    pkg = Path(usanet.__file__).resolve().parent
+    assert usanet.shipped_envs_dir().resolve().is_relative_to(pkg)
+    ids = {p.stem for p in usanet.shipped_envs_dir().glob("*.toml")}
+    assert {i.removeprefix("usanet/") for i in usanet.ENV_IDS} >= ids
+    for name in ("apartment", "kitchen"):
+        scene, _ = usanet.shipped_scene(name)
+        assert scene.is_file()
+    with pytest.raises(usanet.SpecError, match="shipped"):
+        usanet.shipped_scene("castle")
+
+
+def test_user_specs_from_a_path_a_folder_and_the_env_var(tmp_path, monkeypatch):
+    text = (usanet.shipped_envs_dir() / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.shipped_assets_dir()}/')
+    (tmp_path / "Mine-v0.toml").write_text(text.replace('id = "LangNav-v0"', 'id = "Mine-v0"'))
+    env = usanet.LangNavEnv(str(tmp_path / "Mine-v0.toml"), **HERE_SIZE)
+    env.reset(seed=0)
+    assert usanet.register_envs(tmp_path) == ["usanet/Mine-v0"]
+    assert usanet.register_envs(tmp_path) == []
+    gym.make("usanet/Mine-v0", **HERE_SIZE).reset(seed=0)
+    monkeypatch.setenv("USANET_ENVS_DIR", str(tmp_path))
+    assert usanet.spec_path("Mine-v0") == tmp_path / "Mine-v0.toml"
+    assert usanet.spec_path("LangNav-v0").parent == usanet.shipped_envs_dir()
+    with pytest.raises(usanet.SpecError, match="known ids: Mine-v0, LangNav"):
+        usanet.spec_path("Nope-v0")
+    with pytest.raises(usanet.SpecError, match="does not exist"):
+        usanet.LangNavEnv(str(tmp_path / "absent.toml"))
+    monkeypatch.setenv("USANET_ENVS_DIR", str(tmp_path / "no-such-folder"))
+    with pytest.raises(usanet.SpecError, match="USANET_ENVS_DIR"):
+        usanet.spec_path("LangNav-v0")
 
 
 @pytest.mark.parametrize("env_id", sorted(usanet.ENV_IDS))
@@ -91,9 +178,18 @@ def test_vector_env_equals_single_envs(env_id):
 def test_bad_actions_raise():
     env = make("usanet/LangNavContinuous-v0")
     env.reset(seed=0)
-    for bad in ([np.nan, 0, 0], [0.5, 0, 0], [0, -3.0, 0], [0.1, 0.1], [[0.1, 0.1, 0]]):
+    for bad in ([np.nan, 0, 0], [1.5, 0, 0], [0, -3.0, 0], [0, 0, 1.01], [0.1, 0.1], [[0.1, 0.1, 0]]):
         with pytest.raises(usanet.InvalidActionError):
             env.unwrapped.step(np.array(bad, dtype=np.float32))
+    with pytest.raises(usanet.InvalidActionError):
+        env.unwrapped.step("forward")
+    phys = make("usanet/LangNavContinuous-v0", action_scale="physical")
+    phys.reset(seed=0)
+    for bad in ([np.nan, 0, 0], [0.5, 0, 0], [0, -3.0, 0], [0, 0, 2.0]):
+        with pytest.raises(usanet.InvalidActionError):
+            phys.unwrapped.step(np.array(bad, dtype=np.float32))
+    with pytest.raises(usanet.SpecError, match="action_scale"):
+        make("usanet/LangNavContinuous-v0", action_scale="metric")
     d = make("usanet/LangNav-v0")
     d.reset(seed=0)
     for bad in (7, -1, 1.5, [1, 2]):
@@ -105,7 +201,7 @@ def test_bad_actions_raise():
     with pytest.raises(usanet.ResetNeededError):
         fresh.step(1)
     with pytest.raises(usanet.SceneError):
-        usanet.LangNavEnv("LangNavCustom-v0")
+        usanet.LangNavEnv("LangNavCustom-v0", scene="/nonexistent/scene.glb")
     with pytest.raises(usanet.SpecError):
         usanet.LangNavEnv("NoSuchEnv-v0")
 
@@ -120,10 +216,10 @@ def test_fresh_arrays_and_goal_text_in_info():
     assert env.render().shape == (32, 32, 3)
 
 
-REAL_SCENES = usanet.envs_dir().parent.parent / "shared" / "real-scenes"
+REAL_SCENES = ROOT.parent / "shared" / "real-scenes"
 SIMPLE_ROOM = REAL_SCENES / "habitat-sim/data/test_assets/scenes/simple_room.glb"
-GOLDEN = usanet.envs_dir().parent.parent / "shared" / "golden" / "minilm_embeddings.json"
-APARTMENT = usanet.envs_dir().parent / "assets/apartment/apartment_1.scene_dataset_config.json"
+GOLDEN = ROOT.parent / "shared" / "golden" / "minilm_embeddings.json"
+APARTMENT = usanet.shipped_scene("apartment")[0]
 
 
 def test_reset_options_choose_scene_and_goal():
@@ -152,7 +248,8 @@ def test_reset_options_choose_scene_and_goal():
 
 
 def test_observed_pose_is_noisy_and_true_pose_in_info():
-    env = make("usanet/LangNavContinuous-v0")  # realsense preset: 1 cm / 0.5 degree pose noise
+    # realsense preset: 1 cm / 0.5 degree pose noise
+    env = make("usanet/LangNavContinuous-v0", action_scale="physical")
     obs, info = env.reset(seed=0)
     errs = []
     for _ in range(40):
@@ -173,7 +270,7 @@ def test_waypoint_env_drives_to_the_target():
     obs, info = env.reset(seed=0)
     x, y, yaw = info["true_pose"]
     target = np.array([x + 0.3 * np.cos(yaw), y + 0.3 * np.sin(yaw), 0.0], dtype=np.float32)
-    obs, reward, term, trunc, info = env.step(target)
+    obs, reward, term, trunc, info = env.step(env.unwrapped.from_physical_action(target))
     if info["step_contacts"] == 0:
         np.testing.assert_allclose(info["true_pose"][:2], target[:2], atol=2e-3)
         assert abs(info["sim_time"] - 0.3 / 0.3) < 0.05
@@ -192,9 +289,8 @@ def test_waypoint_env_drives_to_the_target():
 def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypatch):
     # The shipped specs' expert plans on the scene's USA-Net map (trained on first use; its own
     # Rust tests and `usanet rollout` cover it): this test of the plan() API uses the oracle.
-    root = APARTMENT.parent.parent.parent
-    text = (root / "envs" / "LangNavWaypoint-v0.toml").read_text()
-    text = text.replace('path = "../assets/', f'path = "{root}/assets/')
+    text = (usanet.shipped_envs_dir() / "LangNavWaypoint-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.shipped_assets_dir()}/')
     text = text.replace('id = "LangNavWaypoint-v0"', 'id = "OracleWaypoint-v0"')
     (tmp_path / "OracleWaypoint-v0.toml").write_text(text + '\n[expert]\nsource = "ground_truth"\n')
     monkeypatch.setenv("USANET_ENVS_DIR", str(tmp_path))
@@ -208,14 +304,14 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypa
         path = env.plan()
         assert path.dtype == np.float32 and path.ndim == 2 and path.shape[1] == 2
         np.testing.assert_allclose(path[0], info["true_pose"][:2], atol=0.15)
-        obs, reward, term, trunc, info = env.step(np.array([path[1][0], path[1][1], 0.0], np.float32))
+        obs, reward, term, trunc, info = env.step(env.from_physical_action([path[1][0], path[1][1], 0.0]))
     obs, reward, term, trunc, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
     assert term and info["success"]
 
 
 def _encoder_spec(tmp_path, encoder_table):
-    text = (APARTMENT.parent.parent.parent / "envs" / "LangNav-v0.toml").read_text()
-    text = text.replace('path = "../assets/', f'path = "{APARTMENT.parent.parent.parent}/assets/')
+    text = (usanet.shipped_envs_dir() / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.shipped_assets_dir()}/')
     text = text.split("[encoder]")[0].replace('id = "LangNav-v0"', 'id = "EncTest-v0"') + encoder_table
     (tmp_path / "EncTest-v0.toml").write_text(text)
     return tmp_path

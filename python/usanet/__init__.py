@@ -1,8 +1,10 @@
 """usanet: gymnasium environments for language-goal robot navigation, simulated in Rust.
 
-Importing the package registers ``usanet/LangNav-v0``, ``usanet/LangNavContinuous-v0`` and
-``usanet/LangNavCustom-v0`` (pass ``scene="path"``) with gymnasium, each with a
-``vector_entry_point`` backed by the Rust vector env.
+Importing the package registers every shipped spec (``usanet/LangNav-v0``,
+``usanet/LangNavContinuous-v0``, ``usanet/LangNavWaypoint-v0``, ``usanet/LangNavCustom-v0``:
+the shipped kitchen unless given ``scene="path"``) and those of ``$USANET_ENVS_DIR`` with
+gymnasium, each with a ``vector_entry_point`` backed by the Rust vector env. The specs and
+their scenes are package data (:func:`shipped_envs_dir`, :func:`shipped_assets_dir`).
 """
 
 from usanet._native import (
@@ -15,13 +17,22 @@ from usanet._native import (
     UsanetError,
     __version__,
 )
-from usanet.env import LangNavEnv, envs_dir, spec_path
+from usanet.env import ActionScaler, LangNavEnv
+from usanet.specs import (
+    envs_dir,
+    envs_dirs,
+    shipped_assets_dir,
+    shipped_envs_dir,
+    shipped_scene,
+    spec_path,
+)
 from usanet.vector import LangNavVectorEnv
 from usanet.registration import ENV_IDS, register_envs
 
 register_envs()
 
 __all__ = [
+    "ActionScaler",
     "ENV_IDS",
     "GoalError",
     "InternalError",
@@ -34,6 +45,10 @@ __all__ = [
     "UsanetError",
     "__version__",
     "envs_dir",
+    "envs_dirs",
     "register_envs",
+    "shipped_assets_dir",
+    "shipped_envs_dir",
+    "shipped_scene",
     "spec_path",
 ]

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import re
-from pathlib import Path
+import warnings
 from typing import Any, Optional
 
 import gymnasium as gym
@@ -13,62 +11,117 @@ from gymnasium import spaces
 
 from usanet import _native
 from usanet._native import InvalidActionError
+from usanet.specs import envs_dirs, spec_files, spec_path
 
 
-def envs_dir() -> Path:
-    """The directory of the env specs: ``$USANET_ENVS_DIR`` or the repository's ``envs/``."""
-    return Path(os.environ.get("USANET_ENVS_DIR", _native.shipped_envs_dir()))
+#: Bound of the pose observation's x and y, metres: the world frame within +-1 km, the same
+#: for every scene (so that a scene switched in ``reset`` keeps the space).
+POSE_LIMIT_M = 1000.0
 
-
-def spec_path(env_id: str) -> Path:
-    """The spec file declaring ``env_id`` (with or without the ``usanet/`` prefix)."""
-    env_id = env_id[len("usanet/"):] if env_id.startswith("usanet/") else env_id
-    for path, (found, _) in _spec_files():
-        if found == env_id:
-            return path
-    raise _native.SpecError(f"no env spec with id `{env_id}` in {envs_dir()}")
-
-
-def _spec_files() -> list[tuple[Path, tuple[str, int]]]:
-    out = []
-    for path in sorted(envs_dir().glob("*.toml")):
-        text = path.read_text()
-        m = re.search(r'^id\s*=\s*"([^"]+)"', text, re.M)
-        s = re.search(r"^max_episode_steps\s*=\s*(\d+)", text, re.M)
-        if m:
-            out.append((path, (m.group(1), int(s.group(1)) if s else 500)))
-    return out
+#: Action parameterisations: ``"normalized"`` (every component in [-1, 1], the default of
+#: the registered ids) or ``"physical"`` (SI units, as the Rust env takes them).
+ACTION_SCALES = ("normalized", "physical")
 
 
 def read_spec_ids() -> list[tuple[str, int]]:
-    """``(id, max_episode_steps)`` of every spec."""
-    return [ids for _, ids in _spec_files()]
+    """``(id, max_episode_steps)`` of every spec in :func:`usanet.envs_dirs` (first wins)."""
+    seen: dict[str, int] = {}
+    for folder in envs_dirs():
+        for _, env_id, steps in spec_files(folder):
+            seen.setdefault(env_id, steps)
+    return list(seen.items())
 
 
-def make_spaces(cfg: dict) -> tuple[spaces.Space, spaces.Dict]:
-    """The action and observation spaces of an env config from ``_native``."""
-    h, w, d = cfg["height"], cfg["width"], cfg["embedding_dim"]
+def pose_space() -> spaces.Box:
+    """The pose observation's space: x and y within :data:`POSE_LIMIT_M`, yaw in [-pi, pi]."""
+    lim = POSE_LIMIT_M
+    return spaces.Box(
+        low=np.array([-lim, -lim, -np.pi], dtype=np.float32),
+        high=np.array([lim, lim, np.pi], dtype=np.float32),
+        dtype=np.float32,
+    )
+
+
+def physical_action_space(cfg: dict) -> spaces.Space:
+    """The action space in physical units (see :class:`LangNavEnv`)."""
     if cfg["action_mode"] == "discrete":
-        action_space: spaces.Space = spaces.Discrete(4)
-    elif cfg["action_mode"] == "waypoint":
+        return spaces.Discrete(4)
+    if cfg["action_mode"] == "waypoint":
         xlo, ylo, xhi, yhi = cfg["bounds"]
-        action_space = spaces.Box(
-            low=np.array([xlo, ylo, 0.0], dtype=np.float32),
-            high=np.array([xhi, yhi, 1.0], dtype=np.float32),
-            dtype=np.float32,
-        )
+        lo, hi = [xlo, ylo, 0.0], [xhi, yhi, 1.0]
     else:
-        lo = np.array([-cfg["max_linear"], -cfg["max_angular"], 0.0], dtype=np.float32)
-        action_space = spaces.Box(low=lo, high=-lo + np.array([0, 0, 1], np.float32), dtype=np.float32)
+        lo = [-cfg["max_linear"], -cfg["max_angular"], 0.0]
+        hi = [cfg["max_linear"], cfg["max_angular"], 1.0]
+    return spaces.Box(low=np.array(lo, np.float32), high=np.array(hi, np.float32), dtype=np.float32)
+
+
+def make_spaces(cfg: dict, action_scale: str = "normalized") -> tuple[spaces.Space, spaces.Dict]:
+    """The action and observation spaces of an env config from ``_native``: a continuous or
+    waypoint action space is ``Box(-1, 1, (3,))`` when ``action_scale`` is ``"normalized"``,
+    :func:`physical_action_space` when ``"physical"``."""
+    if action_scale not in ACTION_SCALES:
+        raise _native.SpecError(f"action_scale {action_scale!r}: expected one of {list(ACTION_SCALES)}")
+    h, w, d = cfg["height"], cfg["width"], cfg["embedding_dim"]
+    action_space = physical_action_space(cfg)
+    if isinstance(action_space, spaces.Box) and action_scale == "normalized":
+        action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
     obs = spaces.Dict(
         {
             "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
             "depth": spaces.Box(0.0, np.float32(cfg["max_depth"]), (h, w, 1), np.float32),
-            "pose": spaces.Box(-np.inf, np.inf, (3,), np.float32),
+            "pose": pose_space(),
             "goal": spaces.Box(-1.0, 1.0, (d,), np.float32),
         }
     )
     return action_space, obs
+
+
+class ActionScaler:
+    """Maps normalised continuous/waypoint actions to physical ones and back.
+
+    Normalised actions are ``[u, v, s]`` in [-1, 1]: for velocity control linear =
+    ``u * max_linear_mps``, angular = ``v * max_angular_radps``; for waypoints ``u, v`` span
+    the scene's floor bounds (-1 the low edge, 1 the high edge); ``s > 0`` stops (so an
+    all-zero action keeps going). Physical actions are ``[linear_mps, angular_radps, stop]``
+    or ``[x_m, y_m, stop]`` with stop >= 0.5.
+    """
+
+    def __init__(self, physical: spaces.Box) -> None:
+        self.low = physical.low.astype(np.float64)
+        self.high = physical.high.astype(np.float64)
+        self._centred = bool(np.all(self.low[:2] == -self.high[:2]))
+
+    def to_physical(self, action: np.ndarray) -> np.ndarray:
+        """A valid normalised action (float, shape (3,)) as a physical float32 action."""
+        a = np.asarray(action, dtype=np.float64)
+        if self._centred:
+            xy = a[:2] * self.high[:2]
+        else:
+            xy = self.low[:2] + (a[:2] + 1.0) * 0.5 * (self.high[:2] - self.low[:2])
+        # Only rounding can leave the bounds here: keep the physical value inside them.
+        xy = np.clip(xy.astype(np.float32), self.low[:2].astype(np.float32), self.high[:2].astype(np.float32))
+        return np.array([xy[0], xy[1], 1.0 if a[2] > 0.0 else 0.0], dtype=np.float32)
+
+    def from_physical(self, action: np.ndarray) -> np.ndarray:
+        """A physical action as a normalised float32 one (stop as 1 or -1)."""
+        a = np.asarray(action, dtype=np.float64)
+        if self._centred:
+            uv = a[:2] / self.high[:2]
+        else:
+            uv = 2.0 * (a[:2] - self.low[:2]) / (self.high[:2] - self.low[:2]) - 1.0
+        return np.array([uv[0], uv[1], 1.0 if a[2] >= 0.5 else -1.0], dtype=np.float32)
+
+
+def warn_if_outside(cfg: dict) -> None:
+    """Warns when a scene switched in ``reset`` reaches beyond the pose bounds."""
+    xlo, ylo, xhi, yhi = cfg["bounds"]
+    if max(-xlo, -ylo, xhi, yhi) > POSE_LIMIT_M:
+        warnings.warn(
+            f"the scene switched in reset has floor bounds {cfg['bounds']} beyond the pose "
+            f"observation's bounds (+-{POSE_LIMIT_M} m): poses there are outside the space",
+            UserWarning,
+            stacklevel=3,
+        )
 
 
 RESET_OPTIONS = ("scene", "scene_name", "goal")
@@ -93,8 +146,10 @@ def reset_kwargs(options: Optional[dict], default_goal: Optional[str] = None) ->
 
 
 def check_action(action_space: spaces.Space, action: Any) -> Any:
-    """Validates an action's type and shape (values are checked in Rust): returns the plain
-    Python value to hand to ``_native``; raises :class:`usanet.InvalidActionError`."""
+    """Validates an action's type, shape and range against ``action_space``: returns the
+    plain Python value (an ``int``, or a float32 array of shape (3,)); raises
+    :class:`usanet.InvalidActionError` (values are never clamped; the Rust env checks the
+    physical values again)."""
     if isinstance(action_space, spaces.Discrete):
         a = np.asarray(action)
         if a.shape != () or not np.issubdtype(a.dtype, np.integer):
@@ -102,17 +157,25 @@ def check_action(action_space: spaces.Space, action: Any) -> Any:
                 f"discrete action must be an integer scalar in 0..4, got {action!r}"
             )
         return int(a)
-    a = np.asarray(action, dtype=np.float64)
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise InvalidActionError(f"action must be 3 numbers, got {action!r}") from e
     if a.shape != (3,):
         raise InvalidActionError(
-            f"continuous and waypoint actions must have shape (3,) [linear_mps, angular_radps, stop] "
-            f"or [x_m, y_m, stop], got shape {a.shape}"
+            f"continuous and waypoint actions must have shape (3,), got shape {a.shape}"
         )
     if not np.all(np.isfinite(a)):
-        raise InvalidActionError(f"continuous action must be finite, got {a.tolist()}")
-    if not (0.0 <= a[2] <= 1.0):
-        raise InvalidActionError(f"stop component must be in [0, 1], got {a[2]}")
-    return [float(x) for x in a.astype(np.float32)]
+        raise InvalidActionError(f"action must be finite, got {a.tolist()}")
+    lo, hi = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
+    # Physical velocities and waypoints are range-checked in Rust (a stopping waypoint may lie
+    # anywhere); the normalised box and every stop component are checked here.
+    checked = slice(None) if np.all(lo == -1.0) and np.all(hi == 1.0) else slice(2, 3)
+    if np.any(a[checked] < lo[checked]) or np.any(a[checked] > hi[checked]):
+        raise InvalidActionError(
+            f"action {a.tolist()} is outside the action space [{lo.tolist()}, {hi.tolist()}]"
+        )
+    return a.astype(np.float32)
 
 
 class LangNavEnv(gym.Env):
@@ -120,19 +183,23 @@ class LangNavEnv(gym.Env):
 
     ## Action space
     ``Discrete(4)``: 0 stop, 1 forward 0.25 m, 2 turn left 30°, 3 turn right 30° (Habitat
-    ObjectNav); for continuous envs ``Box([-0.3, -1.9, 0], [0.3, 1.9, 1], float32)``:
-    linear m/s, angular rad/s, stop (>= 0.5 ends the episode); for waypoint envs
-    (``LangNavWaypoint-v0``) ``Box([xmin, ymin, 0], [xmax, ymax, 1], float32)``: a target
-    point in the world frame (within the scene's floor bounds) and stop — the robot turns in
-    place towards it, then drives straight to it at the Stretch limits, stopping at the
-    first contact (e.g. the next waypoint of a planner's path). Out-of-range or
-    NaN actions raise :class:`usanet.InvalidActionError` (never clamped).
+    ObjectNav). Continuous and waypoint envs take ``Box(-1, 1, (3,), float32)`` by default
+    (``action_scale="normalized"``, see :class:`ActionScaler`): ``[u, v, s]`` with ``s > 0``
+    stopping; velocity control maps ``u, v`` to ``u * 0.3`` m/s and ``v * 1.9`` rad/s (the
+    spec's limits), waypoint control (``LangNavWaypoint-v0``) to a target point spanning the
+    scene's floor bounds — the robot turns in place towards it, then drives straight to it at
+    the Stretch limits, stopping at the first contact. With ``action_scale="physical"`` the
+    box is in SI units: ``Box([-0.3, -1.9, 0], [0.3, 1.9, 1])`` (linear m/s, angular rad/s,
+    stop >= 0.5) or ``Box([xmin, ymin, 0], [xmax, ymax, 1])`` (a world-frame target point
+    and stop); :meth:`to_physical_action` / :meth:`from_physical_action` convert (e.g. to
+    step to an expert waypoint). Out-of-range or NaN actions raise
+    :class:`usanet.InvalidActionError` (never clamped).
 
     ## Observation space
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
     invalid, pose: float32 (3,) [x, y, yaw] the reported pose (with the spec's pose noise;
-    the true pose is ``info["true_pose"]``), goal: float32 (D,) goal text embedding, D = 384
-    for both encoders ``hashed`` and ``minilm`` chosen in the env file)``.
+    the true pose is ``info["true_pose"]``), x and y within +-1000 m, yaw in [-pi, pi], goal: float32 (D,) goal text embedding, D = 384 for both encoders
+    ``hashed`` and ``minilm`` chosen in the env file)``. Every bound is finite.
 
     ## Rewards
     Geodesic progress towards the goal region (metres), +2.5 on success, -0.01 per step, -0.01
@@ -143,8 +210,11 @@ class LangNavEnv(gym.Env):
     truncated after ``max_episode_steps``.
 
     ## Arguments
-    ``env_id`` (spec id), ``scene`` / ``scene_name`` (a scene for ``LangNavCustom-v0``),
-    ``width`` / ``height``, ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``).
+    ``env_id`` (a spec id looked up in :func:`usanet.envs_dirs`, or the path of a spec
+    ``.toml`` file), ``scene`` / ``scene_name`` (another scene, e.g. for
+    ``LangNavCustom-v0``, which defaults to the shipped kitchen), ``width`` / ``height``,
+    ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``), ``action_scale``
+    (``"normalized"`` or ``"physical"``).
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
     (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
@@ -169,6 +239,7 @@ class LangNavEnv(gym.Env):
         height: Optional[int] = None,
         goal: Optional[str] = None,
         render_mode: Optional[str] = None,
+        action_scale: str = "normalized",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _native.SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
@@ -182,24 +253,45 @@ class LangNavEnv(gym.Env):
         )
         self._cfg = self._native.config()
         self._goal = goal
-        self.action_space, self.observation_space = make_spaces(self._cfg)
+        self.action_space, self.observation_space = make_spaces(self._cfg, action_scale)
+        physical = physical_action_space(self._cfg)
+        self._scaler = (
+            ActionScaler(physical)
+            if isinstance(physical, spaces.Box) and action_scale == "normalized"
+            else None
+        )
         self._last_rgb: Optional[np.ndarray] = None
         self._closed = False
+
+    def to_physical_action(self, action: Any) -> Any:
+        """The physical action (SI units, as the Rust env takes it) of a valid action of
+        :attr:`action_space`; discrete and physical actions are returned unchanged."""
+        a = check_action(self.action_space, action)
+        return a if self._scaler is None or isinstance(a, int) else self._scaler.to_physical(a)
+
+    def from_physical_action(self, action: Any) -> Any:
+        """The action of :attr:`action_space` for a physical one (e.g. ``[x_m, y_m, 0]`` to
+        drive to a waypoint of :meth:`plan`)."""
+        if self._scaler is None:
+            return action
+        return self._scaler.from_physical(np.asarray(action, np.float64))
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
         obs, info = self._native.reset(seed=seed, **reset_kwargs(options, self._goal))
+        if options and options.get("scene") is not None:
+            warn_if_outside(self._native.config())
         self._last_rgb = obs["rgb"]
         return obs, info
 
     def step(self, action):
-        a = check_action(self.action_space, action)
+        a = self.to_physical_action(action)
         if isinstance(a, int):
             out = self._native.step_discrete(a)
         elif self._cfg["action_mode"] == "waypoint":
-            out = self._native.step_waypoint(a)
+            out = self._native.step_waypoint(a.tolist())
         else:
-            out = self._native.step_velocity(a)
+            out = self._native.step_velocity(a.tolist())
         obs, reward, terminated, truncated, info = out
         self._last_rgb = obs["rgb"]
         return obs, float(reward), bool(terminated), bool(truncated), info

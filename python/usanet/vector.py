@@ -5,12 +5,21 @@ from __future__ import annotations
 from typing import Optional
 
 import numpy as np
+from gymnasium.spaces import Box
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from usanet import _native
 from usanet._native import InvalidActionError
-from usanet.env import check_action, make_spaces, reset_kwargs, spec_path
+from usanet.env import (
+    ActionScaler,
+    check_action,
+    make_spaces,
+    physical_action_space,
+    reset_kwargs,
+    warn_if_outside,
+)
+from usanet.specs import spec_path
 
 _INFO_KEYS = (
     "goal_text",
@@ -35,7 +44,8 @@ class LangNavVectorEnv(VectorEnv):
     batched buffer per observation key, autoreset ``NEXT_STEP``; env ``i`` is seeded
     ``seed + i``, so it equals a ``SyncVectorEnv`` of single envs. ``reset(options=...)``
     takes the options of :meth:`usanet.LangNavEnv.reset` (a scene is loaded once for all
-    envs; a goal applies to every env)."""
+    envs; a goal applies to every env). ``action_scale`` is that of
+    :class:`usanet.LangNavEnv` (``"normalized"`` by default)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -49,6 +59,7 @@ class LangNavVectorEnv(VectorEnv):
         height: Optional[int] = None,
         render_mode: Optional[str] = None,
         max_episode_steps: Optional[int] = None,
+        action_scale: str = "normalized",
         **_: object,
     ) -> None:
         self.num_envs = num_envs
@@ -63,7 +74,13 @@ class LangNavVectorEnv(VectorEnv):
             max_episode_steps=max_episode_steps,
         )
         cfg = self._native.config()
-        self.single_action_space, self.single_observation_space = make_spaces(cfg)
+        self.single_action_space, self.single_observation_space = make_spaces(cfg, action_scale)
+        physical = physical_action_space(cfg)
+        self._scaler = (
+            ActionScaler(physical)
+            if isinstance(physical, Box) and action_scale == "normalized"
+            else None
+        )
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._discrete = cfg["action_mode"] == "discrete"
@@ -83,6 +100,8 @@ class LangNavVectorEnv(VectorEnv):
             seed = seed[0]
         super().reset(seed=seed)
         obs, _, _, _, infos = self._native.reset(seed=seed, **reset_kwargs(options))
+        if options and options.get("scene") is not None:
+            warn_if_outside(self._native.config())
         return obs, self._infos(infos)
 
     def step(self, actions):
@@ -98,6 +117,9 @@ class LangNavVectorEnv(VectorEnv):
             if a.shape != (self.num_envs, 3):
                 raise InvalidActionError(f"expected actions of shape ({self.num_envs}, 3), got {a.shape}")
             checked = [check_action(self.single_action_space, x) for x in a]
+            if self._scaler is not None:
+                checked = [self._scaler.to_physical(x) for x in checked]
+            checked = [x.tolist() for x in checked]
             step = self._native.step_waypoint if self._waypoint else self._native.step_velocity
             out = step(checked)
         obs, rewards, terminated, truncated, infos = out

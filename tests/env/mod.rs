@@ -416,8 +416,17 @@ fn every_shipped_spec_loads() {
             assert!(p.exists(), "{}: scene {} missing", s.id, p.display());
         }
     }
-    let custom = EnvSpec::find("usanet/LangNavCustom-v0", &EnvSpec::shipped_dir()).unwrap();
-    assert!(custom.scene.path.is_none());
+    // The custom-scene env defaults to the shipped kitchen; without any scene it is a typed
+    // error.
+    let mut custom = EnvSpec::find("usanet/LangNavCustom-v0", &EnvSpec::shipped_dir()).unwrap();
+    assert!(
+        custom
+            .scene
+            .path
+            .as_ref()
+            .is_some_and(|p| p.ends_with("kitchen_2.scene_dataset_config.json"))
+    );
+    custom.scene.path = None;
     assert!(matches!(
         NavEnv::new(custom),
         Err(usanet::Error::Env(EnvError::MissingScene { .. }))
