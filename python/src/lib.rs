@@ -176,6 +176,8 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("contacts", i.contacts)?;
     d.set_item("step_contacts", i.step_contacts)?;
     d.set_item("success", i.success)?;
+    d.set_item("spl", f64::from(i.spl))?;
+    d.set_item("soft_spl", f64::from(i.soft_spl))?;
     d.set_item("episode_step", i.episode_step)?;
     d.set_item("path_length", f64::from(i.path_length_m))?;
     d.set_item("sim_time", f64::from(i.sim_time_s))?;

@@ -307,6 +307,35 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypa
         obs, reward, term, trunc, info = env.step(env.from_physical_action([path[1][0], path[1][1], 0.0]))
     obs, reward, term, trunc, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
     assert term and info["success"]
+    # Habitat-Lab's measures of the finished episode.
+    l, p = info["start_geodesic_distance"], info["path_length"]
+    assert info["spl"] == pytest.approx(l / max(l, p), rel=1e-5) and 0 < info["spl"] <= 1
+    d = info["geodesic_distance"]
+    assert info["soft_spl"] == pytest.approx(max(0.0, 1 - d / l) * l / max(l, p), rel=1e-5, abs=1e-6)
+
+
+@pytest.mark.parametrize("env_id", ["usanet/LangNav-v0", "usanet/LangNavContinuous-v0"])
+def test_habitat_metrics_in_info_every_step(env_id):
+    env = make(env_id)
+    env.action_space.seed(4)
+    _, info = env.reset(seed=4)
+    assert info["spl"] == 0.0 and info["soft_spl"] == 0.0
+    for _ in range(30):
+        a = env.action_space.sample()
+        if env_id.endswith("LangNav-v0"):
+            a = np.int64(1 + a % 3)  # never stop
+        else:
+            a[2] = -1.0
+        _, _, term, trunc, info = env.step(a)
+        assert not term
+        assert info["spl"] == 0.0  # no success without a stop
+        l, p, d = info["start_geodesic_distance"], info["path_length"], info["geodesic_distance"]
+        want = max(0.0, 1 - d / l) * l / max(l, p)
+        assert info["soft_spl"] == pytest.approx(want, rel=1e-5, abs=1e-6)
+        assert 0.0 <= info["soft_spl"] <= 1.0
+    vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **HERE_SIZE)
+    _, infos = vec.reset(seed=0)
+    assert infos["spl"].shape == (2,) and infos["soft_spl"].shape == (2,)
 
 
 def _encoder_spec(tmp_path, encoder_table):

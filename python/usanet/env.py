@@ -218,8 +218,15 @@ class LangNavEnv(gym.Env):
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
     (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
-    ``episode_step``, ``path_length``, ``sim_time`` (seconds driven at the Stretch limits),
-    ``true_pose`` and ``reported_pose`` (float32 ``[x, y, yaw]``).
+    ``spl``, ``soft_spl``, ``episode_step``, ``path_length``, ``sim_time`` (seconds driven at
+    the Stretch limits), ``true_pose`` and ``reported_pose`` (float32 ``[x, y, yaw]``).
+    Habitat-Lab's measures map as: its ``distance_to_goal`` (geodesic, to the goal's view
+    points) is ``geodesic_distance`` (geodesic, to the goal region: the free space within the
+    success distance of the goal object); ``distance_to_goal`` here is the straight-line
+    distance to the object's surface that ``success`` is judged by; ``spl`` =
+    ``success * l / max(l, p)`` and ``soft_spl`` = ``max(0, 1 - d / l) * l / max(l, p)`` with
+    ``l`` = ``start_geodesic_distance``, ``p`` = ``path_length``, ``d`` =
+    ``geodesic_distance`` (computed in Rust, as ``usanet rollout`` reports them).
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and

@@ -31,6 +31,8 @@ _INFO_KEYS = (
     "contacts",
     "step_contacts",
     "success",
+    "spl",
+    "soft_spl",
     "episode_step",
     "path_length",
     "sim_time",

@@ -3,7 +3,7 @@
 //! Entry points: [`EnvSpec`] (declarative config, `envs/*.toml`), [`NavEnv`] (`reset` /
 //! `step`), [`VecEnv`] (N envs stepped in parallel, auto-reset, batched buffers), [`Action`],
 //! [`expert_action`] (follows a grid plan), [`rollout`] (success, SPL, collision rate of a
-//! policy).
+//! policy), [`spl`] / [`soft_spl`] (Habitat-Lab's measures, in every [`StepInfo`]).
 //!
 //! Planner access: [`NavEnv::plan`] with any planner; [`NavEnv::expert_plan`] with the
 //! expert's [`ExpertPlanner`], a grid over the exact [`crate::plan::GroundTruthField`] or over
@@ -17,6 +17,7 @@ mod expert;
 mod expert_planner;
 mod goal;
 mod map_expert;
+mod metrics;
 mod motion;
 mod nav_env;
 mod observation;
@@ -35,6 +36,7 @@ pub use self::map_expert::{
     ExpertSource, ExpertSpec, MapCacheEntry, cached_map, default_map_cache_dir, map_cache_key,
     scene_content_hash,
 };
+pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
 pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};

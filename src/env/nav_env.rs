@@ -20,6 +20,7 @@ use super::context::SceneContext;
 use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::goal::{GoalClass, ResetOptions};
+use super::metrics::{soft_spl, spl};
 use super::motion::apply_motion;
 use super::observation::{Observation, StepInfo};
 use super::spec::EnvSpec;
@@ -406,6 +407,16 @@ impl NavEnv {
             e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
         }
         e.info.episode_step += 1;
+        e.info.spl = spl(
+            e.info.success,
+            e.info.start_geodesic_m,
+            e.info.path_length_m,
+        );
+        e.info.soft_spl = soft_spl(
+            e.info.geodesic_distance_m,
+            e.info.start_geodesic_m,
+            e.info.path_length_m,
+        );
         let truncated = !terminated && e.info.episode_step >= max_steps;
         e.done = terminated || truncated;
         let observation = self.observe()?;

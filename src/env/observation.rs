@@ -50,6 +50,10 @@ pub struct StepInfo {
     pub step_contacts: u32,
     /// Whether the episode ended with a successful stop.
     pub success: bool,
+    /// SPL so far ([`super::spl`]: 0 until a successful stop).
+    pub spl: f32,
+    /// Soft SPL so far ([`super::soft_spl`]: geodesic progress over path efficiency).
+    pub soft_spl: f32,
     /// Steps taken in the episode.
     pub episode_step: u32,
     /// Length of the path driven so far, metres (`p` of SPL).

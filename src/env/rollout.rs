@@ -49,8 +49,11 @@ pub struct EpisodeRow {
     pub goal_text: String,
     /// Whether it ended with a successful stop.
     pub success: bool,
-    /// SPL of the episode: `success * l / max(p, l)`.
+    /// SPL of the episode: `success * l / max(p, l)` ([`super::spl`]).
     pub spl: f64,
+    /// Soft SPL of the episode ([`super::soft_spl`]).
+    #[serde(default)]
+    pub soft_spl: f64,
     /// Steps taken.
     pub steps: u32,
     /// Steps with a contact.
@@ -82,6 +85,9 @@ pub struct RolloutReport {
     pub success: f64,
     /// Success weighted by path length (Anderson et al. 2018), mean over episodes.
     pub spl: f64,
+    /// Habitat-Lab's soft SPL (progress weighted by path length), mean over episodes.
+    #[serde(default)]
+    pub soft_spl: f64,
     /// Steps with a contact / all steps.
     pub collision_rate: f64,
     /// Episodes with at least one contact / all episodes.
@@ -179,20 +185,12 @@ pub fn rollout_env(
                 break s.info;
             }
         };
-        let l = f64::from(info.start_geodesic_m);
-        let p = f64::from(info.path_length_m);
-        let spl = if !info.success {
-            0.0
-        } else if p.max(l) > 0.0 {
-            l / p.max(l)
-        } else {
-            1.0
-        };
         rows.push(EpisodeRow {
             seed: ep_seed,
             goal_text: info.goal_text.clone(),
             success: info.success,
-            spl,
+            spl: f64::from(info.spl),
+            soft_spl: f64::from(info.soft_spl),
             steps: info.episode_step,
             collisions: info.collisions,
             contacts: info.contacts,
@@ -216,6 +214,7 @@ pub fn rollout_env(
         episodes,
         success: rows.iter().filter(|r| r.success).count() as f64 / n,
         spl: rows.iter().map(|r| r.spl).sum::<f64>() / n,
+        soft_spl: rows.iter().map(|r| r.soft_spl).sum::<f64>() / n,
         collision_rate: if steps > 0 {
             collision_steps as f64 / steps as f64
         } else {
