@@ -77,6 +77,13 @@ pub struct GradientPlannerConfig {
     /// back along the path, so by default `L_d` sees the last waypoint detached and only
     /// `L_s`, `L_o` and `L_n` move it.
     pub length_moves_goal: bool,
+    /// Let the optimisation move the last waypoint of a text goal (the paper's `L_s` pull
+    /// towards the similarity peak) [false]: the grid planner already ends at the reachable
+    /// cell nearest the peak with its clearance, and pulling the end closer to the object
+    /// lowered success and touched chairs in the true scene (office_1 map, session 6: success
+    /// 0.927 -> 0.885, collision rate 0 -> 0.026, Table II semantic ratio +0.005). Off, a text
+    /// goal's path keeps the grid planner's end and only its interior is optimised.
+    pub query_goal_moves: bool,
 }
 
 impl Default for GradientPlannerConfig {
@@ -100,6 +107,7 @@ impl Default for GradientPlannerConfig {
             waypoint_spacing_m: 0.3,
             snap_m: 0.0,
             length_moves_goal: false,
+            query_goal_moves: false,
         }
     }
 }
@@ -377,7 +385,8 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
                 Ok(plan)
             }
             Goal::Query(q) => {
-                let mut plan = self.optimise(initial, false, Some(q.as_str()))?;
+                let fixed_end = !self.config.query_goal_moves;
+                let mut plan = self.optimise(initial, fixed_end, Some(q.as_str()))?;
                 let s = free_cell(grid, start, true, self.config.snap_m)?;
                 let reach = reachable_from(grid, s);
                 let end = plan

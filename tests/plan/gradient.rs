@@ -135,8 +135,25 @@ fn gradient_planner_shortens_the_grid_path_keeps_the_ends_and_never_collides() {
 #[test]
 fn gradient_planner_moves_a_query_goal_towards_the_object() {
     let (_, field, physics) = setup();
-    let planner = planner(&field);
     let start = Vec2::new(1.0, 1.0);
+    // By default a text goal keeps the grid planner's end; only the interior moves.
+    let fixed = planner(&field)
+        .plan_with_trace(start, &Goal::Query("the table".into()))
+        .unwrap();
+    assert_eq!(
+        fixed.path.waypoints.last(),
+        fixed.initial.waypoints.last(),
+        "the default keeps the grid planner's goal"
+    );
+    assert_feasible(&planner(&field), &physics, &fixed.path, "query, fixed end");
+    // With `query_goal_moves` the paper's L_s pulls it towards the object.
+    let planner = planner_with(
+        &field,
+        GradientPlannerConfig {
+            query_goal_moves: true,
+            ..GradientPlannerConfig::default()
+        },
+    );
     let plan = planner
         .plan_with_trace(start, &Goal::Query("the table".into()))
         .unwrap();
