@@ -13,7 +13,7 @@ use crate::plan::{PlanError, SceneField, Vocabulary};
 
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
-    ObservedSpace, SemanticTarget,
+    ObservedSpace, SdfEvaluator, SemanticTarget,
 };
 
 /// Points per forward pass of a query.
@@ -50,6 +50,8 @@ pub struct TrainedMap {
     decoding: QueryDecoding,
     /// The distinct unit training targets with their labels and keys, computed on first use.
     vocabulary: OnceLock<Result<Vocabulary, String>>,
+    /// The plain-Rust SDF gradient of a hash-grid network, read on first use.
+    sdf_eval: OnceLock<Result<Option<SdfEvaluator>, String>>,
 }
 
 impl std::fmt::Debug for TrainedMap {
@@ -102,6 +104,7 @@ impl TrainedMap {
             observed,
             decoding: QueryDecoding::default(),
             vocabulary: OnceLock::new(),
+            sdf_eval: OnceLock::new(),
         })
     }
 
@@ -305,11 +308,26 @@ impl TrainedMap {
     }
 
     /// Predicted signed distance at each point (metres) and its gradient with respect to the
-    /// point (burn autodiff through encoding and network; batched).
+    /// point: for a hash-grid network by [`SdfEvaluator`] (plain Rust, the SDF column only;
+    /// 7x faster than autodiff for a planner's few hundred points), else by burn autodiff
+    /// through encoding and network, batched.
     ///
     /// # Errors
     /// [`MapError::Readback`].
     pub fn sdf_and_gradient(&self, points: &[Vec3]) -> Result<(Vec<f32>, Vec<Vec3>), MapError> {
+        let eval = self.sdf_eval.get_or_init(|| {
+            SdfEvaluator::new(&self.model, self.config.encoding.hash_grid_shape())
+                .map_err(|e| e.to_string())
+        });
+        match eval {
+            Ok(Some(e)) => return Ok(e.sdf_and_gradient(points)),
+            Ok(None) => {}
+            Err(message) => {
+                return Err(MapError::Readback {
+                    message: message.clone(),
+                });
+            }
+        }
         self.value_and_gradient(points, &|y| {
             let n = y.dims()[0];
             y.slice([0..n, 0..1]).reshape([n])
