@@ -97,7 +97,7 @@ pub struct HashGrid {
 }
 
 /// Which corner bit each of the 8 corners has on each axis.
-const CORNER_BITS: [[i64; 8]; 3] = [
+pub(super) const CORNER_BITS: [[i64; 8]; 3] = [
     [0, 1, 0, 1, 0, 1, 0, 1],
     [0, 0, 1, 1, 0, 0, 1, 1],
     [0, 0, 0, 0, 1, 1, 1, 1],

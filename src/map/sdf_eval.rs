@@ -8,12 +8,11 @@
 //! forward pass reads the SDF column only and the backward pass is written out: the
 //! trilinear weights' derivatives, the ReLU masks and the transposed weights.
 
-use burn::module::Param;
 use burn::nn::Linear;
 use burn::tensor::Tensor;
 
 use super::error::MapError;
-use super::hash_grid::HashGridShape;
+use super::hash_grid::{CORNER_BITS, HashGridShape};
 use super::model::FieldNet;
 use crate::math::Vec3;
 
@@ -43,25 +42,12 @@ pub struct SdfEvaluator {
     sdf_bias: f32,
 }
 
-fn read(t: Tensor<2>) -> Result<Vec<f32>, MapError> {
+fn read<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, MapError> {
     t.into_data()
         .try_into_vec_as::<f32>()
         .map_err(|e| MapError::Readback {
             message: format!("{e:?}"),
         })
-}
-
-fn read_bias(b: &Option<Param<Tensor<1>>>, outputs: usize) -> Result<Vec<f32>, MapError> {
-    match b {
-        Some(b) => b
-            .val()
-            .into_data()
-            .try_into_vec_as::<f32>()
-            .map_err(|e| MapError::Readback {
-                message: format!("{e:?}"),
-            }),
-        None => Ok(vec![0.0; outputs]),
-    }
 }
 
 fn dense(l: &Linear) -> Result<Dense, MapError> {
@@ -76,7 +62,10 @@ fn dense(l: &Linear) -> Result<Dense, MapError> {
     Ok(Dense {
         weight,
         weight_t,
-        bias: read_bias(&l.bias, outputs)?,
+        bias: match &l.bias {
+            Some(b) => read(b.val())?,
+            None => vec![0.0; outputs],
+        },
         inputs,
         outputs,
     })
@@ -120,6 +109,8 @@ impl SdfEvaluator {
         // d enc / d point, `[width, 3]`.
         let mut d_enc = vec![[0.0f32; 3]; width];
         let mut acts: Vec<Vec<f32>> = self.hidden.iter().map(|d| vec![0.0; d.outputs]).collect();
+        // Backward buffers, reused across points.
+        let (mut g, mut gi) = (Vec::new(), Vec::new());
         for (k, p) in points.iter().enumerate() {
             enc.fill(0.0);
             d_enc.iter_mut().for_each(|d| *d = [0.0; 3]);
@@ -127,7 +118,7 @@ impl SdfEvaluator {
                 let low = &lower[(k * levels + l) * 3..][..3];
                 let t = [p.x * s - low[0], p.y * s - low[1], p.z * s - low[2]];
                 for c in 0..8usize {
-                    let bits = [c & 1, (c >> 1) & 1, c >> 2];
+                    let bits = [CORNER_BITS[0][c], CORNER_BITS[1][c], CORNER_BITS[2][c]];
                     let factor = |a: usize| if bits[a] == 1 { t[a] } else { 1.0 - t[a] };
                     let sign = |a: usize| if bits[a] == 1 { *s } else { -*s };
                     let (fx, fy, fz) = (factor(0), factor(1), factor(2));
@@ -167,7 +158,7 @@ impl SdfEvaluator {
                     .sum::<f32>();
             values.push(sdf);
             // Backward: d sdf / d (each layer's output), through the ReLU masks.
-            let mut g: Vec<f32> = self.sdf_weight.clone();
+            g.clone_from(&self.sdf_weight);
             for (li, d) in self.hidden.iter().enumerate().rev() {
                 let out = &acts[li];
                 for (gv, &a) in g.iter_mut().zip(out) {
@@ -175,7 +166,8 @@ impl SdfEvaluator {
                         *gv = 0.0;
                     }
                 }
-                let mut gi = vec![0.0f32; d.inputs];
+                gi.clear();
+                gi.resize(d.inputs, 0.0f32);
                 for (o, &go) in g.iter().enumerate() {
                     if go != 0.0 {
                         let w = &d.weight_t[o * d.inputs..(o + 1) * d.inputs];
@@ -184,7 +176,7 @@ impl SdfEvaluator {
                         }
                     }
                 }
-                g = gi;
+                std::mem::swap(&mut g, &mut gi);
             }
             let mut dp = [0.0f32; 3];
             for (gv, de) in g.iter().zip(&d_enc) {
@@ -202,6 +194,7 @@ impl SdfEvaluator {
 mod tests {
     use super::*;
     use crate::map::{EncodingConfig, MapConfig};
+    use burn::module::Param;
     use burn::tensor::{Device, TensorData};
 
     #[test]

@@ -369,12 +369,12 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
     /// The initial planner's errors, or field failures.
     pub fn plan_with_trace(&self, start: Vec2, goal: &Goal) -> Result<GradientPlan, PlanError> {
         let cells = self.init.plan(start, goal)?;
-        // The grid planner's own result (smoothed from every cell), the bound for point goals.
-        let smoothed = self.init.smoothed(&cells);
-        let initial = self.thinned(cells);
         let grid = self.init.grid();
         match goal {
             Goal::Point(_) => {
+                // The grid planner's own result (smoothed from every cell): the bound.
+                let smoothed = self.init.smoothed(&cells);
+                let initial = self.thinned(cells);
                 let mut plan = self.optimise(initial, true, None)?;
                 if smoothed.length_m() < plan.path.length_m()
                     && self.smoothed_is_feasible(&smoothed, &plan.initial)
@@ -386,7 +386,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
             }
             Goal::Query(q) => {
                 let fixed_end = !self.config.query_goal_moves;
-                let mut plan = self.optimise(initial, fixed_end, Some(q.as_str()))?;
+                let mut plan = self.optimise(self.thinned(cells), fixed_end, Some(q.as_str()))?;
                 let s = free_cell(grid, start, true, self.config.snap_m)?;
                 let reach = reachable_from(grid, s);
                 let end = plan
