@@ -293,9 +293,13 @@ pub fn run_harness<F: DifferentiableField>(
         floor_z,
         &pairs,
         &query_records,
+        grids.first().map(|g| g.grid()),
     );
+    let agreement = plot.free_space_agreement();
     Ok(HarnessReport {
         scene: inputs.scene_name.clone(),
+        free_space_closed: agreement.map(|a| a.0),
+        free_space_opened: agreement.map(|a| a.1),
         config: config.clone(),
         free_cells: candidates.len(),
         planners: rows,
@@ -499,12 +503,18 @@ fn plot_data<F: DifferentiableField>(
     floor_z: f32,
     pairs: &[PairRecord],
     records: &[QueryRecord],
+    map_grid: Option<&OccupancyGrid>,
 ) -> PlotData {
-    let mut free: Grid2<bool> = Grid2::covering(lo, hi, config.plot_cell_m, false);
-    for i in 0..free.data.len() {
-        let c = free.cell_center(free.cell_of_index(i));
-        free.data[i] = geo.cell_at(c).is_some_and(|g| geo.is_free(g));
-    }
+    let sample = |grid: &OccupancyGrid| {
+        let mut free: Grid2<bool> = Grid2::covering(lo, hi, config.plot_cell_m, false);
+        for i in 0..free.data.len() {
+            let c = free.cell_center(free.cell_of_index(i));
+            free.data[i] = grid.cell_at(c).is_some_and(|g| grid.is_free(g));
+        }
+        free
+    };
+    let free = sample(geo);
+    let map_free = map_grid.map(sample);
     let heights = &config.grid.sample_heights_m;
     let mid = heights.get(heights.len() / 2).copied().unwrap_or(0.65);
     let mut query_plots = Vec::new();
@@ -539,6 +549,7 @@ fn plot_data<F: DifferentiableField>(
         free,
         pair_paths,
         query_plots,
+        map_free,
     }
 }
 

@@ -47,6 +47,32 @@ pub(crate) struct PlotData {
     /// Per pair, per planner: the path.
     pub pair_paths: Vec<Vec<Vec<Vec2>>>,
     pub query_plots: Vec<QueryPlot>,
+    /// Free space of the first grid planner on the map (`true` = free), on `free`'s cells;
+    /// `None` without a grid planner.
+    pub map_free: Option<Grid2<bool>>,
+}
+
+impl PlotData {
+    /// The map's free space against the truth's: the fractions of the true free cells the map
+    /// blocks, and of the true blocked cells it calls free; `None` without a map grid.
+    pub fn free_space_agreement(&self) -> Option<(f64, f64)> {
+        let map = self.map_free.as_ref()?;
+        let (mut free, mut closed, mut blocked, mut opened) = (0usize, 0usize, 0usize, 0usize);
+        for (t, m) in self.free.data.iter().zip(&map.data) {
+            match (t, m) {
+                (true, m) => {
+                    free += 1;
+                    closed += usize::from(!m);
+                }
+                (false, m) => {
+                    blocked += 1;
+                    opened += usize::from(*m);
+                }
+            }
+        }
+        let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+        Some((ratio(closed, free), ratio(opened, blocked)))
+    }
 }
 
 struct Canvas<'a> {
@@ -133,7 +159,35 @@ fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a
     Canvas { img, grid: free }
 }
 
-/// Writes `pairs.png` and `query_<i>.png` into `dir`; returns the files.
+/// Colours of the map-against-truth picture: free in both, blocked in both, free in truth
+/// but blocked on the map (closed by the map), blocked in truth but free on the map (opened).
+const AGREEMENT_COLOURS: [[u8; 3]; 4] =
+    [[255, 255, 255], [70, 70, 70], [230, 40, 40], [40, 90, 230]];
+
+/// The map's free space against the true one (see [`AGREEMENT_COLOURS`]).
+fn agreement_canvas<'a>(truth: &'a Grid2<bool>, map: &Grid2<bool>) -> Canvas<'a> {
+    let mut img = RgbImage::new(truth.width as u32 * SCALE, truth.height as u32 * SCALE);
+    for i in 0..truth.data.len() {
+        let (cx, cy) = truth.cell_of_index(i);
+        let on_map = map.data.get(i).copied().unwrap_or(false);
+        let c = match (truth.data[i], on_map) {
+            (true, true) => AGREEMENT_COLOURS[0],
+            (false, false) => AGREEMENT_COLOURS[1],
+            (true, false) => AGREEMENT_COLOURS[2],
+            (false, true) => AGREEMENT_COLOURS[3],
+        };
+        let y0 = (truth.height - 1 - cy) as u32 * SCALE;
+        for dy in 0..SCALE {
+            for dx in 0..SCALE {
+                img.put_pixel(cx as u32 * SCALE + dx, y0 + dy, Rgb(c));
+            }
+        }
+    }
+    Canvas { img, grid: truth }
+}
+
+/// Writes `pairs.png`, `query_<i>.png` and (with a map grid) `free_space.png` into `dir`;
+/// returns the files.
 pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
     if plot.free.data.is_empty() {
         return Ok(Vec::new());
@@ -159,6 +213,20 @@ pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>
             }
         }
         let file = dir.join(format!("query_{k}.png"));
+        canvas
+            .img
+            .save(&file)
+            .map_err(|e| EvalError::write(&file, e))?;
+        files.push(file);
+    }
+    if let Some(map) = &plot.map_free {
+        let mut canvas = agreement_canvas(&plot.free, map);
+        for pair in &plot.pair_paths {
+            if let Some(path) = pair.get(1) {
+                canvas.path(path, COLOURS[1].0);
+            }
+        }
+        let file = dir.join("free_space.png");
         canvas
             .img
             .save(&file)

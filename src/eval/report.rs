@@ -117,6 +117,12 @@ pub struct HarnessReport {
     pub pairs: Vec<PairRecord>,
     /// Table II records.
     pub queries: Vec<QueryRecord>,
+    /// The fraction of the true free area (robot centres, `plot_cell_m` cells) the first grid
+    /// planner's grid blocks: passages and room space the map closes. `None` without a grid
+    /// planner.
+    pub free_space_closed: Option<f64>,
+    /// The fraction of the truly blocked area the first grid planner's grid calls free.
+    pub free_space_opened: Option<f64>,
     /// What the pictures are drawn from.
     #[serde(skip)]
     pub(crate) plot: PlotData,
@@ -218,6 +224,16 @@ impl HarnessReport {
             s += &format!(
                 "- `query_{i}.png`: \"{}\", the map's similarity heat map (blue low, red high) with every planner's paths.\n",
                 q.query
+            );
+        }
+        if let Some((closed, opened)) = self.plot.free_space_agreement() {
+            s += &format!(
+                "- `free_space.png`: the {} planner's free space (robot centres) against the truth's: white free in both, dark grey blocked in both, red free in truth but closed on the map ({:.1} % of the true free area), blue blocked in truth but open on the map ({:.1} %); the first pairs' paths of that planner on top.\n",
+                self.planners
+                    .get(1)
+                    .map_or("first grid", |r| r.name.as_str()),
+                100.0 * closed,
+                100.0 * opened
             );
         }
         s += "\nColours: ";

@@ -43,6 +43,31 @@ pub fn octile(a: Cell, b: Cell) -> f32 {
 /// is optimal). Returns the cells from `start` to `goal` inclusive, or `None` when either is
 /// blocked or the goal is unreachable.
 pub fn astar(grid: &OccupancyGrid, start: Cell, goal: Cell) -> Option<Vec<Cell>> {
+    search(grid, None, start, goal)
+}
+
+/// [`astar`] with a cost per cell: a step between two cells costs its length times the mean
+/// of their `weights` (one per cell, each at least 1, so the octile heuristic stays
+/// admissible and the path is the cheapest). `None` also when `weights` does not have one
+/// value per cell.
+pub fn astar_weighted(
+    grid: &OccupancyGrid,
+    weights: &[f32],
+    start: Cell,
+    goal: Cell,
+) -> Option<Vec<Cell>> {
+    if weights.len() != grid.data.len() {
+        return None;
+    }
+    search(grid, Some(weights), start, goal)
+}
+
+fn search(
+    grid: &OccupancyGrid,
+    weights: Option<&[f32]>,
+    start: Cell,
+    goal: Cell,
+) -> Option<Vec<Cell>> {
     if !grid.is_free(start) || !grid.is_free(goal) {
         return None;
     }
@@ -80,7 +105,8 @@ pub fn astar(grid: &OccupancyGrid, start: Cell, goal: Cell) -> Option<Vec<Cell>>
                 continue;
             }
             let j = grid.index(next);
-            let ng = gi + cost;
+            let weight = weights.map_or(1.0, |w| 0.5 * (w[index] + w[j]).max(2.0));
+            let ng = gi + cost * weight;
             if ng < g[j] {
                 g[j] = ng;
                 parent[j] = index;

@@ -9,7 +9,7 @@ mod components;
 mod grid2;
 mod line_of_sight;
 
-pub use self::astar::{astar, distance_field, octile, path_length_m};
+pub use self::astar::{astar, astar_weighted, distance_field, octile, path_length_m};
 pub use self::components::{largest_free_region, reachable_from};
 pub use self::grid2::{Cell, Grid2, OccupancyGrid};
 pub use self::line_of_sight::{

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-use crate::grid::{Grid2, OccupancyGrid, reachable_from, taut_points};
+use crate::grid::{Grid2, OccupancyGrid, astar_weighted, reachable_from, taut_points};
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
@@ -50,6 +50,16 @@ pub struct GridPlannerConfig {
     /// nightstand in a tight gap beside the bed still wins over a stray peak elsewhere, and
     /// the robot gets as close as it can].
     pub goal_reach_penalty_per_m: f32,
+    /// Passages the buffer closes (a door barely wider than the robot, a gap between a bed and
+    /// a plant): when start and goal are not connected on the planner's cells, it searches the
+    /// fine traversability grid where the robot's centre keeps only `robot_radius_m +
+    /// narrow_buffer_m` from obstacles, metres [Some(0.02)]; text goals reach objects behind
+    /// such passages. `None` (or a value not below `buffer_m`): no such search, start and goal
+    /// must connect with the full buffer.
+    pub narrow_buffer_m: Option<f32>,
+    /// In that search, a metre where the full buffer does not fit costs as much as this many
+    /// metres of open floor [4.0; at least 1], so the path squeezes only where it must.
+    pub narrow_cost: f32,
 }
 
 impl Default for GridPlannerConfig {
@@ -64,6 +74,8 @@ impl Default for GridPlannerConfig {
             snap_m: 0.0,
             goal_reach_m: 0.8,
             goal_reach_penalty_per_m: 0.2,
+            narrow_buffer_m: Some(0.02),
+            narrow_cost: 4.0,
         }
     }
 }
@@ -174,19 +186,93 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         &self.traversability
     }
 
+    /// The path from `start` to `goal` on the fine narrow grid
+    /// ([`Traversability::narrow_grid`]), fine cells where the full buffer does not fit
+    /// costing [`GridPlannerConfig::narrow_cost`] times their length; `None` without a narrow
+    /// grid, or when the two do not connect there either.
+    ///
+    /// # Errors
+    /// Non-finite points, or a start or goal outside the grid.
+    fn narrow_path(&self, start: Vec2, goal: Vec2) -> Result<Option<PlannedPath>, PlanError> {
+        let Some(narrow) = self.traversability.narrow_grid() else {
+            return Ok(None);
+        };
+        let (Ok(s), Ok(g)) = (
+            free_cell(narrow, start, true, self.config.snap_m),
+            free_cell(narrow, goal, false, self.config.snap_m),
+        ) else {
+            return Ok(None);
+        };
+        let buffered = self.traversability.grid();
+        let weights: Vec<f32> = buffered
+            .data
+            .iter()
+            .map(|&b| if b { self.config.narrow_cost } else { 1.0 })
+            .collect();
+        let Some(cells) = astar_weighted(narrow, &weights, s, g) else {
+            return Ok(None);
+        };
+        let end = if narrow.cell_at(goal) == Some(g) {
+            goal
+        } else {
+            narrow.cell_center(g)
+        };
+        let mut waypoints: Vec<Vec2> = cells.iter().map(|&c| narrow.cell_center(c)).collect();
+        if let Some(first) = waypoints.first_mut() {
+            *first = start;
+        }
+        if let Some(last) = waypoints.last_mut() {
+            *last = end;
+        }
+        if waypoints.len() == 1 {
+            waypoints.push(end);
+        }
+        // Fine-cell steps: smoothing (on the buffered grid) straightens them where the full
+        // buffer fits and keeps them in the passage.
+        Ok(Some(PlannedPath {
+            waypoints,
+            goal: end,
+        }))
+    }
+
+    /// Per planner cell, whether a path from `start` reaches it: on the planner's cells, and,
+    /// with a narrow grid, through passages only it opens (a free planner cell whose centre's
+    /// fine cell the narrow grid connects to the start).
+    ///
+    /// # Errors
+    /// The start's errors on the planner's cells when neither grid has it free.
+    fn reachable_cells(&self, start: Vec2) -> Result<Vec<bool>, PlanError> {
+        let on_cells = free_cell(&self.grid, start, true, self.config.snap_m)
+            .map(|s| reachable_from(&self.grid, s).data);
+        let Some(narrow) = self.traversability.narrow_grid() else {
+            return on_cells;
+        };
+        let Ok(s) = free_cell(narrow, start, true, self.config.snap_m) else {
+            return on_cells;
+        };
+        let fine = reachable_from(narrow, s);
+        let mut reach = on_cells.unwrap_or_else(|_| vec![false; self.grid.data.len()]);
+        for (i, r) in reach.iter_mut().enumerate() {
+            if !*r && !self.grid.data[i] {
+                let c = self.grid.cell_center(self.grid.cell_of_index(i));
+                *r = fine.cell_at(c).is_some_and(|f| fine.data[fine.index(f)]);
+            }
+        }
+        Ok(reach)
+    }
+
     /// The goal of a text query from `start`: where the field's similarity to `query` peaks
-    /// near surfaces (the best sample of each column, averaged with its neighbours within 0.15
-    /// m), the reachable free cell nearest to the best peak, as a floor point; a peak whose
-    /// nearest reachable cell lies beyond `goal_reach_m` counts `goal_reach_penalty_per_m`
+    /// near surfaces (the best sample of each column; a column's peak score is the mean of
+    /// the two best columns within 0.15 m, rounded to whole columns), the reachable free cell
+    /// nearest to the best peak, as a floor point; a peak whose nearest reachable cell lies beyond `goal_reach_m` counts `goal_reach_penalty_per_m`
     /// lower per metre beyond. Without surface samples (an empty field), the
     /// reachable cell of highest similarity over the sample heights.
     ///
     /// # Errors
     /// Start errors, or [`PlanError::UnknownQuery`] from the field.
     pub fn query_goal(&self, start: Vec2, query: &str) -> Result<Vec2, PlanError> {
-        let s = free_cell(&self.grid, start, true, self.config.snap_m)?;
-        let reach = reachable_from(&self.grid, s);
-        let cells: Vec<usize> = (0..reach.data.len()).filter(|&i| reach.data[i]).collect();
+        let reach = self.reachable_cells(start)?;
+        let cells: Vec<usize> = (0..reach.len()).filter(|&i| reach[i]).collect();
         let centres: Vec<Vec2> = cells
             .iter()
             .map(|&i| self.grid.cell_center(self.grid.cell_of_index(i)))
@@ -254,8 +340,10 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
                 columns.data[i] = columns.data[i].max(*v);
             }
         }
-        // Peaks: each column's score averaged with its scored neighbours within 0.15 m, so a
-        // single stray sample does not win.
+        // Peaks: each column scored by the mean of the two best columns within 0.15 m of it,
+        // so a single stray sample does not win, while a small object (a bicycle's thin
+        // frame, a nightstand beside the bed) with two neighbouring samples still does: an
+        // average over the whole window lets its low neighbours (floor, wall) drown it.
         let r = (0.15 / spacing).round() as i64;
         let (w, h) = (columns.width as i64, columns.height as i64);
         let mut peaks: Vec<(f32, usize)> = Vec::new();
@@ -264,20 +352,25 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
                 continue;
             }
             let (x, y) = ((i % columns.width) as i64, (i / columns.width) as i64);
-            let (mut sum, mut n) = (0.0f32, 0u32);
+            let (mut best, mut second) = (f32::NEG_INFINITY, f32::NEG_INFINITY);
             for dy in -r..=r {
                 for dx in -r..=r {
                     let (cx, cy) = (x + dx, y + dy);
                     if cx >= 0 && cy >= 0 && cx < w && cy < h {
                         let u = columns.data[(cy * w + cx) as usize];
-                        if u.is_finite() {
-                            sum += u;
-                            n += 1;
+                        if u > best {
+                            second = best;
+                            best = u;
+                        } else if u > second {
+                            second = u;
                         }
                     }
                 }
             }
-            peaks.push((sum / n.max(1) as f32, i));
+            // The column's own score is finite, so `best` is; `second` is not when it has
+            // no scored neighbour: it counts as its own second.
+            let second = if second.is_finite() { second } else { best };
+            peaks.push((0.5 * (best + second), i));
         }
         peaks.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let mut best: Option<(f32, usize)> = None;
@@ -324,6 +417,21 @@ fn validate(config: &GridPlannerConfig) -> Result<(), PlanError> {
                 .into(),
         ));
     }
+    if config
+        .narrow_buffer_m
+        .is_some_and(|b| !(b.is_finite() && b >= 0.0))
+    {
+        return Err(PlanError::Invalid(format!(
+            "narrow_buffer_m must be a finite clearance >= 0, found {:?}",
+            config.narrow_buffer_m
+        )));
+    }
+    if !(config.narrow_cost.is_finite() && config.narrow_cost >= 1.0) {
+        return Err(PlanError::Invalid(format!(
+            "narrow_cost must be finite and at least 1, found {}",
+            config.narrow_cost
+        )));
+    }
     if config.sample_heights_m.iter().any(|h| !h.is_finite()) {
         return Err(PlanError::Invalid(
             "sample_heights_m must be finite heights".into(),
@@ -342,7 +450,18 @@ impl<F: SceneField> Planner for GridPlanner<'_, F> {
             Goal::Point(g) => *g,
             Goal::Query(q) => self.query_goal(start, q)?,
         };
-        let path = search(&self.grid, start, target, false, self.config.snap_m)?;
+        let path = match search(&self.grid, start, target, false, self.config.snap_m) {
+            Ok(path) => path,
+            Err(
+                e @ (PlanError::Unreachable { .. }
+                | PlanError::StartOccupied(_)
+                | PlanError::GoalOccupied(_)),
+            ) => match self.narrow_path(start, target)? {
+                Some(path) => path,
+                None => return Err(e),
+            },
+            Err(e) => return Err(e),
+        };
         Ok(if self.config.smooth {
             self.smoothed(&path)
         } else {

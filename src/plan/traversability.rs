@@ -180,6 +180,8 @@ pub struct Traversability {
     /// Per low height: the margin (step height included) its floor-aware test used, metres
     /// (`None`: height skipped, the step and the field's floor error leave it no room).
     margins_m: Vec<(f32, Option<f32>)>,
+    /// [`Self::narrow_grid`].
+    narrow: Option<OccupancyGrid>,
     stats: TraversabilityStats,
     /// Sample points near surfaces (|sdf| below 0.1 m, one fine cell in two along each axis),
     /// for text goals.
@@ -341,54 +343,25 @@ impl Traversability {
             margins.push(m);
         }
         grid.data = obstacle_distance(&sdf, per_cell, &heights, &margins);
-        let sdf_blocked = disc_blocked(&grid, radius_m);
-        let mut blocked: OccupancyGrid = grid.map(|_, _| false);
-        let mut evidence = grid.map(|_, _| CellEvidence::Free);
-        let mut stats = TraversabilityStats {
-            cells: blocked.data.len(),
-            sdf_blocked: sdf_blocked.iter().filter(|b| **b).count(),
-            ..TraversabilityStats::default()
+        let observed = field.observed().filter(|_| config.use_observed);
+        let hit_radius_m = robot_radius_m + config.hit_buffer_m;
+        let (blocked, evidence, stats) =
+            blocked_cells(&grid, observed, config, hit_radius_m, radius_m);
+        // The same with the narrow clearance: passages the full buffer closes.
+        let narrow = match planner.narrow_buffer_m {
+            Some(b) if b < planner.buffer_m => {
+                let hit_radius_m = robot_radius_m + config.hit_buffer_m.min(b);
+                let (narrow, _, _) =
+                    blocked_cells(&grid, observed, config, hit_radius_m, robot_radius_m + b);
+                Some(narrow)
+            }
+            _ => None,
         };
-        match field.observed().filter(|_| config.use_observed) {
-            Some(observed) => {
-                let (hit_blocked, seen_open) = observed_layers(
-                    observed,
-                    config,
-                    robot_radius_m + config.hit_buffer_m,
-                    radius_m,
-                );
-                let at = |g: &OccupancyGrid, p: Vec2| g.cell_at(p).map(|c| g.data[g.index(c)]);
-                let travelled =
-                    travelled_cells(&blocked, observed, config.trajectory_free_radius_m);
-                for i in 0..blocked.data.len() {
-                    let p = blocked.cell_center(blocked.cell_of_index(i));
-                    let hit = at(&hit_blocked, p).unwrap_or(false);
-                    let open = at(&seen_open, p).unwrap_or(false) || travelled[i];
-                    stats.hit_blocked += usize::from(hit);
-                    stats.carved_open += usize::from(sdf_blocked[i] && open && !hit);
-                    blocked.data[i] = hit || (sdf_blocked[i] && !open);
-                    evidence.data[i] = match (hit, sdf_blocked[i], open) {
-                        (true, _, _) => CellEvidence::Hits,
-                        (false, true, true) => CellEvidence::CarvedOpen,
-                        (false, true, false) => CellEvidence::Sdf,
-                        (false, false, _) => CellEvidence::Free,
-                    };
-                }
-            }
-            None => {
-                for (e, &b) in evidence.data.iter_mut().zip(&sdf_blocked) {
-                    if b {
-                        *e = CellEvidence::Sdf;
-                    }
-                }
-                blocked.data = sdf_blocked;
-            }
-        }
-        stats.blocked = blocked.data.iter().filter(|b| **b).count();
         let surface_samples = surface_samples(field, &blocked, &heights, &sdf, floor_z, config);
         let semantics = SurfaceSemantics::new(field, &surface_samples)?;
         Ok(Self {
             blocked,
+            narrow,
             evidence,
             floor_z,
             margins_m,
@@ -402,6 +375,13 @@ impl Traversability {
     /// The fine grid, `true` = the robot's centre cannot be there.
     pub fn grid(&self) -> &OccupancyGrid {
         &self.blocked
+    }
+
+    /// The fine grid with the planner's narrow clearance
+    /// ([`GridPlannerConfig::narrow_buffer_m`]) instead of its buffer: where the robot's
+    /// centre can be in a passage the buffer closes. `None` without a narrow clearance.
+    pub fn narrow_grid(&self) -> Option<&OccupancyGrid> {
+        self.narrow.as_ref()
     }
 
     /// Per fine cell, which evidence decided it.
@@ -619,6 +599,59 @@ fn travelled_cells(fine: &OccupancyGrid, observed: &ObservedSpace, radius_m: f32
         }
     }
     out
+}
+
+/// Where the robot's centre cannot be, per fine cell of `distances` (each cell's distance to
+/// the nearest obstacle the SDF test found): within `radius_m` of an SDF obstacle unless the
+/// scan saw the disc open, or within `hit_radius_m` of observed depth points; with which
+/// evidence decided each cell, and the counts.
+fn blocked_cells(
+    distances: &Grid2<f32>,
+    observed: Option<&ObservedSpace>,
+    config: &TraversabilityConfig,
+    hit_radius_m: f32,
+    radius_m: f32,
+) -> (OccupancyGrid, Grid2<CellEvidence>, TraversabilityStats) {
+    let sdf_blocked = disc_blocked(distances, radius_m);
+    let mut blocked: OccupancyGrid = distances.map(|_, _| false);
+    let mut evidence = distances.map(|_, _| CellEvidence::Free);
+    let mut stats = TraversabilityStats {
+        cells: blocked.data.len(),
+        sdf_blocked: sdf_blocked.iter().filter(|b| **b).count(),
+        ..TraversabilityStats::default()
+    };
+    match observed {
+        Some(observed) => {
+            let (hit_blocked, seen_open) =
+                observed_layers(observed, config, hit_radius_m, radius_m);
+            let at = |g: &OccupancyGrid, p: Vec2| g.cell_at(p).map(|c| g.data[g.index(c)]);
+            let travelled = travelled_cells(&blocked, observed, config.trajectory_free_radius_m);
+            for i in 0..blocked.data.len() {
+                let p = blocked.cell_center(blocked.cell_of_index(i));
+                let hit = at(&hit_blocked, p).unwrap_or(false);
+                let open = at(&seen_open, p).unwrap_or(false) || travelled[i];
+                stats.hit_blocked += usize::from(hit);
+                stats.carved_open += usize::from(sdf_blocked[i] && open && !hit);
+                blocked.data[i] = hit || (sdf_blocked[i] && !open);
+                evidence.data[i] = match (hit, sdf_blocked[i], open) {
+                    (true, _, _) => CellEvidence::Hits,
+                    (false, true, true) => CellEvidence::CarvedOpen,
+                    (false, true, false) => CellEvidence::Sdf,
+                    (false, false, _) => CellEvidence::Free,
+                };
+            }
+        }
+        None => {
+            for (e, &b) in evidence.data.iter_mut().zip(&sdf_blocked) {
+                if b {
+                    *e = CellEvidence::Sdf;
+                }
+            }
+            blocked.data = sdf_blocked;
+        }
+    }
+    stats.blocked = blocked.data.iter().filter(|b| **b).count();
+    (blocked, evidence, stats)
 }
 
 /// The observed space's two layers on its own grid: where the robot's centre is within

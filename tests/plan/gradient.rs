@@ -56,7 +56,23 @@ fn assert_feasible(
     path: &PlannedPath,
     what: &str,
 ) {
-    let grid = planner.initial_planner().traversability().grid();
+    assert_feasible_on(planner, physics, path, what, false);
+}
+
+/// [`assert_feasible`]; with `squeezed` (the grid path it started from goes where the full
+/// buffer does not fit), on the narrow grid's free cells instead.
+fn assert_feasible_on(
+    planner: &GradientPlanner<'_, GroundTruthField>,
+    physics: &PhysicsScene,
+    path: &PlannedPath,
+    what: &str,
+    squeezed: bool,
+) {
+    let fine = planner.initial_planner().traversability();
+    let grid = match (squeezed, fine.narrow_grid()) {
+        (true, Some(narrow)) => narrow,
+        _ => fine.grid(),
+    };
     for (i, w) in path.waypoints.windows(2).enumerate() {
         assert!(
             segment_is_free(grid, w[0], w[1]),
@@ -316,7 +332,14 @@ fn random_pairs_are_feasible_and_never_longer_than_the_grid_path() {
         pairs += 1;
         let what = format!("{start:?} -> {goal:?}");
         let plan = planner.plan_with_trace(start, &Goal::Point(goal)).unwrap();
-        assert_feasible(&planner, &physics, &plan.path, &what);
+        // Ends within the buffer of a wall: the grid path squeezes (the narrow grid's
+        // clearance) there.
+        let buffered = grid_planner.traversability().grid();
+        let squeezed = grid
+            .waypoints
+            .windows(2)
+            .any(|w| !segment_is_free(buffered, w[0], w[1]));
+        assert_feasible_on(&planner, &physics, &plan.path, &what, squeezed);
         assert!(
             plan.path.length_m() <= grid.length_m() + 1e-4,
             "{what}: gradient {} vs smoothed grid {}",

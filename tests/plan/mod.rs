@@ -12,6 +12,7 @@ use usanet::sensor::free_space_grid;
 use crate::sensor::trajectory::two_rooms;
 
 mod gradient;
+mod passages;
 mod trained;
 mod traversability;
 

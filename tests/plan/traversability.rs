@@ -149,7 +149,13 @@ fn a_scan_keeps_a_pessimistic_maps_door_open_and_an_optimistic_maps_walls_closed
             offset_m,
             observed,
         };
-        let planner = GridPlanner::new(&field, lo, hi, 0.0, GridPlannerConfig::default())?;
+        // The buffer in full: this is about what the SDF and the scan decide (the narrow
+        // search would squeeze through the pessimistic door).
+        let config = GridPlannerConfig {
+            narrow_buffer_m: None,
+            ..GridPlannerConfig::default()
+        };
+        let planner = GridPlanner::new(&field, lo, hi, 0.0, config)?;
         planner.plan(start, &Goal::Point(goal))
     };
     // 15 cm too pessimistic: the 1 m door (0.34 m of room for the 0.66 m robot) closes.
