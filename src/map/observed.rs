@@ -272,6 +272,34 @@ impl ObservedSpace {
         });
     }
 
+    /// Per column, whether the scan's rays reached or crossed it as often as the room
+    /// around it: its hits and misses together at least `min_share` of the median over the
+    /// columns with any. `false` behind walls and outside the building, where only the odd
+    /// noisy depth point reaches (a few rays against hundreds in the room) and a map's
+    /// semantics were never supervised.
+    pub fn columns_observed(&self, min_share: f32) -> Vec<bool> {
+        let bins = self.config.bins();
+        let n = self.width * self.height;
+        let totals: Vec<u64> = (0..n)
+            .map(|i| {
+                let r = i * bins..(i + 1) * bins;
+                let sum = |v: &[u32]| {
+                    v.get(r.clone())
+                        .map_or(0u64, |r| r.iter().map(|&x| u64::from(x)).sum())
+                };
+                sum(&self.hits) + sum(&self.misses)
+            })
+            .collect();
+        let mut any: Vec<u64> = totals.iter().copied().filter(|&t| t > 0).collect();
+        if any.is_empty() {
+            return vec![false; n];
+        }
+        let mid = any.len() / 2;
+        let median = *any.select_nth_unstable(mid).1;
+        let least = (f64::from(min_share.max(0.0)) * median as f64).max(1.0);
+        totals.iter().map(|&t| t as f64 >= least).collect()
+    }
+
     /// Whether column `i` holds an occupied voxel: at least `min_hits` hits, and hits at least
     /// `occupied_ratio` of its hits and misses.
     pub fn column_occupied(&self, i: usize, min_hits: u32, occupied_ratio: f32) -> bool {

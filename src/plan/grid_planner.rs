@@ -236,15 +236,15 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     }
 
     /// Per planner cell, whether a path from `start` reaches it: on the planner's cells, and,
-    /// with a narrow grid, through passages only it opens (a free planner cell whose centre's
-    /// fine cell the narrow grid connects to the start).
+    /// `through_narrow` with a narrow grid, also through passages only it opens (a free
+    /// planner cell whose centre's fine cell the narrow grid connects to the start).
     ///
     /// # Errors
     /// The start's errors on the planner's cells when neither grid has it free.
-    fn reachable_cells(&self, start: Vec2) -> Result<Vec<bool>, PlanError> {
+    fn reachable_cells(&self, start: Vec2, through_narrow: bool) -> Result<Vec<bool>, PlanError> {
         let on_cells = free_cell(&self.grid, start, true, self.config.snap_m)
             .map(|s| reachable_from(&self.grid, s).data);
-        let Some(narrow) = self.traversability.narrow_grid() else {
+        let Some(narrow) = self.traversability.narrow_grid().filter(|_| through_narrow) else {
             return on_cells;
         };
         let Ok(s) = free_cell(narrow, start, true, self.config.snap_m) else {
@@ -271,15 +271,38 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     /// # Errors
     /// Start errors, or [`PlanError::UnknownQuery`] from the field.
     pub fn query_goal(&self, start: Vec2, query: &str) -> Result<Vec2, PlanError> {
-        let reach = self.reachable_cells(start)?;
-        let cells: Vec<usize> = (0..reach.len()).filter(|&i| reach[i]).collect();
-        let centres: Vec<Vec2> = cells
-            .iter()
-            .map(|&i| self.grid.cell_center(self.grid.cell_of_index(i)))
-            .collect();
         let samples = self.traversability.surface_samples();
-        if let Some(goal) = self.surface_goal(&centres, samples, query)? {
-            return Ok(goal);
+        let centres_of = |reach: &[bool]| -> Vec<Vec2> {
+            (0..reach.len())
+                .filter(|&i| reach[i])
+                .map(|i| self.grid.cell_center(self.grid.cell_of_index(i)))
+                .collect()
+        };
+        // On the planner's cells first; through passages only the narrow grid opens when the
+        // best peak is out of reach there and the narrow grid does better.
+        let on_cells = self.reachable_cells(start, false);
+        let mut best = match &on_cells {
+            Ok(reach) => self.surface_goal(&centres_of(reach), samples, query)?,
+            Err(_) => None,
+        };
+        let narrow = self.traversability.narrow_grid().is_some();
+        let mut centres = match &on_cells {
+            Ok(reach) => centres_of(reach),
+            Err(_) => Vec::new(),
+        };
+        if narrow && best.is_none_or(|b| !b.within_reach) {
+            let reach = self.reachable_cells(start, true)?;
+            centres = centres_of(&reach);
+            if let Some(g) = self.surface_goal(&centres, samples, query)?
+                && best.is_none_or(|b| g.value > b.value)
+            {
+                best = Some(g);
+            }
+        } else if let Err(e) = on_cells {
+            return Err(e);
+        }
+        if let Some(goal) = best {
+            return Ok(goal.goal);
         }
         let floor_z = self.traversability.floor_z();
         let heights = &self.config.sample_heights_m;
@@ -317,7 +340,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         centres: &[Vec2],
         samples: &[Vec3],
         query: &str,
-    ) -> Result<Option<Vec2>, PlanError> {
+    ) -> Result<Option<SurfaceGoal>, PlanError> {
         if samples.is_empty() || centres.is_empty() {
             return Ok(None);
         }
@@ -373,7 +396,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             peaks.push((0.5 * (best + second), i));
         }
         peaks.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        let mut best: Option<(f32, usize)> = None;
+        let mut best: Option<SurfaceGoal> = None;
         for &(score, i) in peaks.iter().take(64) {
             let peak = columns.cell_center(columns.cell_of_index(i));
             let nearest = centres
@@ -384,13 +407,26 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             if let Some((d, k)) = nearest {
                 let beyond = (d - self.config.goal_reach_m).max(0.0);
                 let value = score - self.config.goal_reach_penalty_per_m * beyond;
-                if best.is_none_or(|(v, _)| value > v) {
-                    best = Some((value, k));
+                if best.is_none_or(|b| value > b.value) {
+                    best = Some(SurfaceGoal {
+                        value,
+                        goal: centres[k],
+                        within_reach: beyond == 0.0,
+                    });
                 }
             }
         }
-        Ok(best.map(|(_, k)| centres[k]))
+        Ok(best)
     }
+}
+
+/// A text goal from the surface peaks: its score (the peak's, less the reach penalty), the
+/// cell, and whether the peak lies within `goal_reach_m` of it.
+#[derive(Clone, Copy, Debug)]
+struct SurfaceGoal {
+    value: f32,
+    goal: Vec2,
+    within_reach: bool,
 }
 
 /// Checks a grid planner config.

@@ -79,6 +79,11 @@ pub struct TraversabilityConfig {
     /// Heights above the floor where text goals are also scored, above the robot's body,
     /// metres [1.6, 1.9: wall cabinets, the tops of wardrobes and shelves].
     pub goal_heights_m: Vec<f32>,
+    /// With a scan, text goals are scored only in columns its rays reached or crossed at
+    /// least this share as often as the median column [0.1: behind walls and outside the
+    /// building, where a map's embeddings are untrained, only a few noisy depth points land,
+    /// against hundreds of rays in a room].
+    pub goal_min_ray_share: f32,
 }
 
 impl Default for TraversabilityConfig {
@@ -97,6 +102,7 @@ impl Default for TraversabilityConfig {
             trajectory_free_radius_m: 0.1,
             min_free_rays: 2,
             goal_heights_m: vec![1.6, 1.9],
+            goal_min_ray_share: 0.1,
         }
     }
 }
@@ -131,6 +137,7 @@ impl TraversabilityConfig {
             ("free_ratio", self.free_ratio),
             ("floor_margin_m", self.floor_margin_m),
             ("floor_error_sigmas", self.floor_error_sigmas),
+            ("goal_min_ray_share", self.goal_min_ray_share),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(PlanError::Invalid(format!(
@@ -522,7 +529,9 @@ impl SurfaceSemantics {
 
 /// Points near surfaces (|sdf| below 0.1 m) where text goals are scored: one fine cell in two
 /// along each axis, at the grid's `heights` (whose distances `sdf` holds, `heights.len()` per
-/// cell) and at `config.goal_heights_m` above them.
+/// cell) and at `config.goal_heights_m` above them; with the field's observed space, only in
+/// columns the scan observed ([`ObservedSpace::columns_observed`] with
+/// [`TraversabilityConfig::goal_min_ray_share`]).
 fn surface_samples<F: SceneField + ?Sized>(
     field: &F,
     grid: &OccupancyGrid,
@@ -548,8 +557,21 @@ fn surface_samples<F: SceneField + ?Sized>(
         .collect();
     let high_sdf = field.sdf(&high);
     let per_high = config.goal_heights_m.len();
+    // With a scan: only where it saw into from where it stood (a map's embeddings behind
+    // walls and outside the building are untrained and must not win a text goal).
+    let observed = field.observed().filter(|_| config.use_observed);
+    let seen_columns = observed.map(|o| o.columns_observed(config.goal_min_ray_share));
+    let seen = |i: usize| match (observed, &seen_columns) {
+        (Some(o), Some(columns)) => o
+            .index_at(grid.cell_center(grid.cell_of_index(i)))
+            .is_some_and(|c| columns[c]),
+        _ => true,
+    };
     let mut out = Vec::new();
     for (k, &i) in cells.iter().enumerate() {
+        if !seen(i) {
+            continue;
+        }
         let row = &sdf[i * per_cell..(i + 1) * per_cell];
         out.extend(
             heights

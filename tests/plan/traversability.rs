@@ -407,3 +407,84 @@ fn a_text_goal_in_an_alcove_too_narrow_for_the_robot_goes_as_close_as_it_can() {
     );
     assert!(to(&field.stool) > 2.0, "goal {goal:?} went to the stool");
 }
+
+/// More than 5 cm (one cell of the observed space) outside the two rooms' outer walls.
+fn beyond_the_walls(p: &Vec3) -> bool {
+    p.x < -0.15 || p.y < -0.15 || p.x > 8.15 || p.y > 4.15
+}
+
+/// The exact field with the scan of the two rooms; similarity 0.9 outside the building
+/// (behind its outer walls, where a learned map's embeddings are untrained), 0.3 near the
+/// table, -0.5 elsewhere.
+struct DecoyBehindTheWalls {
+    exact: GroundTruthField,
+    table: usanet::scene::GroundTruth,
+    observed: ObservedSpace,
+}
+
+impl SceneField for DecoyBehindTheWalls {
+    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+        self.exact.sdf(points)
+    }
+
+    fn similarity(&self, points: &[Vec3], _query: &str) -> Result<Vec<f32>, PlanError> {
+        Ok(points
+            .iter()
+            .map(|p| {
+                if beyond_the_walls(p) {
+                    0.9
+                } else if self.table.distance(*p).distance_m() < 0.1 {
+                    0.3
+                } else {
+                    -0.5
+                }
+            })
+            .collect())
+    }
+
+    fn observed(&self) -> Option<&ObservedSpace> {
+        Some(&self.observed)
+    }
+}
+
+#[test]
+fn text_goals_ignore_what_the_scan_never_saw_behind_the_walls() {
+    let (scene, observed) = scanned_two_rooms();
+    let table = scene
+        .objects
+        .iter()
+        .find(|o| o.label == "table")
+        .cloned()
+        .unwrap();
+    let table =
+        usanet::scene::GroundTruth::new(&usanet::scene::Scene::from_objects(vec![table])).unwrap();
+    let field = DecoyBehindTheWalls {
+        exact: GroundTruthField::new(&scene).unwrap(),
+        table,
+        observed,
+    };
+    // The planner's rectangle reaches 0.5 m beyond the outer walls.
+    let planner = GridPlanner::new(
+        &field,
+        Vec2::new(-0.6, -0.6),
+        Vec2::new(8.6, 4.6),
+        0.0,
+        GridPlannerConfig::default(),
+    )
+    .unwrap();
+    let outside = planner
+        .traversability()
+        .surface_samples()
+        .iter()
+        .filter(|p| beyond_the_walls(p))
+        .count();
+    assert_eq!(outside, 0, "surface samples behind the outer walls");
+    let goal = planner
+        .query_goal(Vec2::new(1.0, 1.0), "the table")
+        .unwrap();
+    let d = field
+        .table
+        .distance(Vec3::new(goal.x, goal.y, 0.5))
+        .distance_m();
+    assert!(d < 1.0, "goal {goal:?} is {d} m from the table");
+}
