@@ -298,8 +298,8 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             {
                 best = Some(g);
             }
-        } else if let Err(e) = on_cells {
-            return Err(e);
+        } else {
+            on_cells?;
         }
         if let Some(goal) = best {
             return Ok(goal.goal);
