@@ -294,6 +294,30 @@ impl NativeEnv {
         step_tuple(py, s)
     }
 
+    /// Renders `frames` frames of the env's current camera with the env's renderer and nothing
+    /// else (the renderer-alone figure of `python/examples/bench.py`): all channels, or with
+    /// `depth_only` the first hit of every pixel only. The GIL is released meanwhile.
+    #[pyo3(signature = (frames, depth_only=false))]
+    fn render_frames(&self, py: Python<'_>, frames: usize, depth_only: bool) -> PyResult<()> {
+        let env = &self.env;
+        guarded(py, || {
+            let camera = env
+                .camera()
+                .ok_or(EnvError::NeedsReset("render_frames before reset"))?;
+            let renderer = env.context().renderer();
+            let mut hits = vec![(0.0f32, 0u32); camera.intrinsics.pixel_count()];
+            for _ in 0..frames {
+                if depth_only {
+                    renderer.render_depth_into(&camera, &mut hits);
+                    std::hint::black_box(&hits);
+                } else {
+                    std::hint::black_box(renderer.render(&camera));
+                }
+            }
+            Ok(())
+        })
+    }
+
     /// The expert's plan from the robot to the goal region: `(N, 2)` float32 waypoints
     /// (world frame, metres) on the spec's expert grid (exact field or USA-Net map).
     fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -4,6 +4,8 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
+use parry3d::shape::CompositeShapeRef;
+
 use crate::Result;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::map::TrainedMap;
@@ -287,12 +289,16 @@ impl SceneContext {
 
     /// Distance from the robot at floor position `p` to the nearest surface of the objects
     /// `ids`, metres: the smallest over points at [`PROBE_HEIGHTS_M`] above `p`.
+    ///
+    /// Exact (the unsigned distance of [`GroundTruth::distance`]); each probe's search is
+    /// bounded by the best distance found so far, so far objects and heights cost little.
     pub fn distance_to_objects(&self, p: Vec2, ids: &[u32]) -> f32 {
         self.object_truth
             .iter()
             .filter(|(id, _)| ids.contains(id))
-            .map(|(_, t)| probe_distance(t, p, self.floor_z))
-            .fold(f32::INFINITY, f32::min)
+            .fold(f32::INFINITY, |best, (_, t)| {
+                probe_distance(t, p, self.floor_z, best)
+            })
     }
 
     /// The goal class for a goal text: the union of every class whose label occurs in the text
@@ -433,15 +439,18 @@ impl SceneContext {
     }
 }
 
-fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32) -> f32 {
-    PROBE_HEIGHTS_M
-        .iter()
-        .map(|h| {
-            truth
-                .distance(Vec3::new(p.x, p.y, floor_z + h))
-                .distance_m()
-        })
-        .fold(f32::INFINITY, f32::min)
+/// The smaller of `best` and the unsigned distance from the points at [`PROBE_HEIGHTS_M`] above
+/// `p` to `truth`'s surfaces.
+fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32, mut best: f32) -> f32 {
+    let mesh = CompositeShapeRef(truth.trimesh());
+    for h in PROBE_HEIGHTS_M {
+        let q = Vec3::new(p.x, p.y, floor_z + h);
+        // Only surfaces nearer than `best` can lower it (the search prunes the rest).
+        if let Some((_, proj)) = mesh.project_local_point(q, best.min(f32::MAX), false) {
+            best = best.min((proj.point - q).length());
+        }
+    }
+    best
 }
 
 fn region_cells(
@@ -465,7 +474,7 @@ fn region_cells(
         if p.x < lo.x - pad || p.x > hi.x + pad || p.y < lo.y - pad || p.y > hi.y + pad {
             continue;
         }
-        if probe_distance(truth, p, floor_z) <= success_m {
+        if probe_distance(truth, p, floor_z, f32::INFINITY) <= success_m {
             cells.push(c);
         }
     }

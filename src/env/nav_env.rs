@@ -77,6 +77,8 @@ pub struct NavEnv {
     episode: Option<Episode>,
     /// Recently used scenes, most recent last.
     scenes: Vec<CachedScene>,
+    /// Whether a frame's tile rows are rendered in parallel (else on the calling thread).
+    parallel_render: bool,
 }
 
 impl std::fmt::Debug for NavEnv {
@@ -114,6 +116,7 @@ impl NavEnv {
             rng,
             episode: None,
             scenes: Vec::new(),
+            parallel_render: true,
         }
     }
 
@@ -125,6 +128,31 @@ impl NavEnv {
     /// The shared scene context.
     pub fn context(&self) -> &Arc<SceneContext> {
         &self.ctx
+    }
+
+    /// Whether [`NavEnv::step`] renders a frame's tile rows in parallel (the default) or on the
+    /// calling thread (a [`super::VecEnv`] hands whole frames to its threads instead). The
+    /// frames are the same either way, bit for bit.
+    pub fn set_parallel_render(&mut self, parallel: bool) {
+        self.parallel_render = parallel;
+    }
+
+    /// The head camera at the robot's true pose (`None` before the first reset): what the next
+    /// observation renders.
+    pub fn camera(&self) -> Option<Camera> {
+        let e = self.episode.as_ref()?;
+        Some(self.camera_at(e.pose))
+    }
+
+    fn camera_at(&self, pose: RobotPose) -> Camera {
+        Camera::stretch_head(
+            self.intrinsics,
+            pose.x,
+            pose.y,
+            self.ctx.floor_z(),
+            pose.yaw,
+            self.spec.sensor.pitch_deg.to_radians(),
+        )
     }
 
     /// The goal embedding dimension.
@@ -435,21 +463,18 @@ impl NavEnv {
     }
 
     fn observe(&mut self) -> Result<Observation, EnvError> {
-        let ctx = self.ctx.clone();
+        let camera = self.camera().ok_or(EnvError::NeedsReset("before reset"))?;
+        let renderer = self.ctx.renderer();
+        let mut frame = if self.parallel_render {
+            renderer.render(&camera)
+        } else {
+            renderer.render_serial(&camera)
+        };
         let s = &self.spec.sensor;
         let e = self
             .episode
             .as_mut()
             .ok_or(EnvError::NeedsReset("before reset"))?;
-        let camera = Camera::stretch_head(
-            self.intrinsics,
-            e.pose.x,
-            e.pose.y,
-            ctx.floor_z(),
-            e.pose.yaw,
-            s.pitch_deg.to_radians(),
-        );
-        let mut frame = ctx.renderer().render(&camera);
         // The `none` preset changes nothing: skip its per-pixel random draws.
         let reported = if e.noise_active {
             e.noise.apply(&mut frame, &camera.world_from_camera)

@@ -1,4 +1,5 @@
-//! [`VecEnv`]: N environments over one shared scene, stepped in parallel with rayon.
+//! [`VecEnv`]: N environments over one shared scene, stepped in parallel with rayon (whole
+//! frames per thread when there are at least as many envs as threads).
 
 use std::sync::Arc;
 
@@ -45,13 +46,19 @@ pub struct VecStep {
 }
 
 impl VecStep {
-    fn with_capacity(n: usize) -> Self {
+    /// Room for `n` envs whose first observation is `first` (each buffer is filled once, no
+    /// reallocation).
+    fn with_capacity(n: usize, first: Option<&Observation>) -> Self {
+        let len = |f: fn(&Observation) -> usize| first.map_or(0, |o| n * f(o));
         Self {
+            rgb: Vec::with_capacity(len(|o| o.rgb.len())),
+            depth_m: Vec::with_capacity(len(|o| o.depth_m.len())),
+            pose: Vec::with_capacity(3 * n),
+            goal_embedding: Vec::with_capacity(len(|o| o.goal_embedding.len())),
             reward: Vec::with_capacity(n),
             terminated: Vec::with_capacity(n),
             truncated: Vec::with_capacity(n),
             infos: Vec::with_capacity(n),
-            ..Self::default()
         }
     }
 
@@ -138,6 +145,16 @@ impl VecEnv {
         &self.envs
     }
 
+    /// Whole frames per thread when there are at least as many envs as threads (every thread
+    /// renders frames of its own envs, no barrier per frame), tile rows in parallel otherwise.
+    /// Either way every frame is the same, bit for bit.
+    fn set_frame_parallelism(&mut self) {
+        let parallel = self.envs.len() < rayon::current_num_threads();
+        for env in &mut self.envs {
+            env.set_parallel_render(parallel);
+        }
+    }
+
     /// Resets every env (env `i` with `seed + i` when a seed is given).
     ///
     /// # Errors
@@ -169,13 +186,15 @@ impl VecEnv {
                 }
             }
         }
+        self.set_frame_parallelism();
         let results: Vec<Result<(Observation, StepInfo)>> = self
             .envs
             .par_iter_mut()
             .enumerate()
             .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64)), options))
             .collect();
-        let mut out = VecStep::with_capacity(n);
+        let first = results.iter().find_map(|r| r.as_ref().ok().map(|(o, _)| o));
+        let mut out = VecStep::with_capacity(n, first);
         for r in results {
             let (o, info) = r?;
             out.push(o, 0.0, false, false, info);
@@ -204,6 +223,7 @@ impl VecEnv {
                     .map_err(|e| EnvError::InvalidAction(format!("env {i}: {e}")))?;
             }
         }
+        self.set_frame_parallelism();
         let results: Vec<Result<EnvStep>> = self
             .envs
             .par_iter_mut()
@@ -219,7 +239,8 @@ impl VecEnv {
                 }
             })
             .collect();
-        let mut out = VecStep::with_capacity(n);
+        let first = results.iter().find_map(|r| r.as_ref().ok().map(|s| &s.0));
+        let mut out = VecStep::with_capacity(n, first);
         for (i, r) in results.into_iter().enumerate() {
             let (o, reward, term, trunc, info) = r?;
             self.needs_reset[i] = term || trunc;

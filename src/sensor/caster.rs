@@ -266,6 +266,14 @@ impl RayCaster {
         Vec3::new(n.x, n.y, n.z)
     }
 
+    /// The object (index in `scene.objects`) and mesh (index in its `meshes`) of BVH slot
+    /// `slot`.
+    #[inline]
+    pub(crate) fn object_mesh(&self, slot: u32) -> (u32, u32) {
+        let r = self.refs[slot as usize];
+        (r.object, r.mesh)
+    }
+
     /// The global triangle index of BVH slot `slot`.
     #[inline]
     pub(crate) fn global_triangle(&self, slot: u32) -> u32 {

@@ -19,6 +19,7 @@ mod packet;
 mod plot;
 mod ray;
 mod renderer;
+mod surface;
 mod trajectory;
 
 pub use self::anchor_poses::AnchorPose;

@@ -275,10 +275,12 @@ impl PacketBvh {
         let mut stack = [(0u32, 0.0f32); STACK];
         stack[0] = (0, near);
         let mut sp = 1usize;
+        // The farthest closest hit over the lanes: only leaves change it.
+        let mut far = Self::far(p);
         while sp > 0 {
             sp -= 1;
             let (ni, tnear) = stack[sp];
-            if tnear > Self::far(p) {
+            if tnear > far {
                 continue;
             }
             let node = &nodes[ni as usize];
@@ -290,6 +292,7 @@ impl PacketBvh {
                 {
                     Self::hit_tri(tri, (first + k) as u32, p);
                 }
+                far = Self::far(p);
                 continue;
             }
             let l = node.first;

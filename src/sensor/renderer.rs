@@ -13,6 +13,7 @@ use super::caster::{RayCaster, RayCasterConfig, TileHits};
 use super::frame::Frame;
 use super::packet::{LANES, TILE_H, TILE_W};
 use super::ray::RayHit;
+use super::surface::{SurfaceTable, lambert};
 
 /// Shading and output options of a [`Renderer`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,23 +44,17 @@ impl Default for RenderConfig {
     }
 }
 
-/// What one pixel sees before it is split into channels.
-#[derive(Clone, Copy, Default)]
-struct Sample {
-    depth_m: f32,
-    rgb: [u8; 3],
-    instance_id: u32,
-    normal: Vec3,
-}
-
 /// Renders frames of one scene; owns the scene's [`RayCaster`].
 ///
-/// Rendering is parallel over image rows (rayon) and deterministic: every pixel is computed
-/// independently, so the output does not depend on the thread count.
+/// Rendering is parallel over bands of image rows (rayon) and deterministic: every pixel is
+/// computed independently, so the output does not depend on the thread count. Per-pixel
+/// shading reads a table gathered once per scene (unit normal, mesh colour, instance id per BVH
+/// slot); only meshes with vertex colours or textures interpolate per pixel.
 #[derive(Debug)]
 pub struct Renderer {
     scene: Arc<Scene>,
     caster: RayCaster,
+    surfaces: SurfaceTable,
     config: RenderConfig,
 }
 
@@ -72,9 +67,11 @@ impl Renderer {
     /// Builds the BVH of `scene` with `config`.
     pub fn with_config(scene: Arc<Scene>, config: RenderConfig) -> Self {
         let caster = RayCaster::with_config(&scene, config.caster);
+        let surfaces = SurfaceTable::new(&scene, &caster);
         Self {
             scene,
             caster,
+            surfaces,
             config,
         }
     }
@@ -94,40 +91,95 @@ impl Renderer {
         &self.config
     }
 
-    /// Renders all channels of one frame.
+    /// Renders all channels of one frame, its tile rows in parallel (rayon).
     pub fn render(&self, camera: &Camera) -> Frame {
+        self.render_with(camera, true)
+    }
+
+    /// Renders all channels of one frame on the calling thread only: for callers that already
+    /// render several frames in parallel (a [`crate::env::VecEnv`] hands whole frames to its
+    /// threads). The same frame as [`Renderer::render`], bit for bit.
+    pub fn render_serial(&self, camera: &Camera) -> Frame {
+        self.render_with(camera, false)
+    }
+
+    fn render_with(&self, camera: &Camera, parallel: bool) -> Frame {
+        let w = camera.intrinsics.width as usize;
         let n = camera.intrinsics.pixel_count();
-        let mut samples = vec![Sample::default(); n];
-        let background = self.config.background_rgb;
-        self.for_each_tile_row(camera, &mut samples, |s, dir, hits, l| {
-            let (t, slot) = (hits.t[l], hits.slot[l]);
-            *s = if slot == u32::MAX {
-                Sample {
-                    rgb: background,
-                    ..Sample::default()
-                }
-            } else {
-                let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
-                let hit = self.caster.hit_record(t, slot, bary);
-                let (rgb, normal) = self.shade(&hit, self.caster.face_normal(slot), dir);
-                Sample {
-                    depth_m: t,
-                    rgb,
-                    instance_id: hit.instance_id,
-                    normal,
-                }
-            };
-        });
-        Frame {
+        let mut frame = Frame {
             width: camera.intrinsics.width,
             height: camera.intrinsics.height,
-            depth_m: samples.iter().map(|s| s.depth_m).collect(),
-            rgb: samples.iter().map(|s| s.rgb).collect(),
-            instance_id: samples.iter().map(|s| s.instance_id).collect(),
-            normals: self
-                .config
-                .with_normals
-                .then(|| samples.iter().map(|s| s.normal).collect()),
+            depth_m: vec![0.0; n],
+            rgb: vec![self.config.background_rgb; n],
+            instance_id: vec![0; n],
+            normals: self.config.with_normals.then(|| vec![Vec3::ZERO; n]),
+        };
+        if n == 0 {
+            return frame;
+        }
+        let rows = TILE_H * w;
+        let mut normals = frame.normals.as_deref_mut().map(|v| v.chunks_mut(rows));
+        let bands: Vec<Band<'_>> = frame
+            .depth_m
+            .chunks_mut(rows)
+            .zip(frame.rgb.chunks_mut(rows))
+            .zip(frame.instance_id.chunks_mut(rows))
+            .map(|((depth_m, rgb), instance_id)| Band {
+                depth_m,
+                rgb,
+                instance_id,
+                normals: normals.as_mut().and_then(Iterator::next),
+            })
+            .collect();
+        let shade_band = |(k, band): (usize, Band<'_>)| self.render_band(camera, k * TILE_H, band);
+        if parallel {
+            bands.into_par_iter().enumerate().for_each(shade_band);
+        } else {
+            bands.into_iter().enumerate().for_each(shade_band);
+        }
+        frame
+    }
+
+    /// Casts and shades the [`TILE_H`] image rows from row `v0` into `band` (pixels without a
+    /// hit keep the band's background values).
+    fn render_band(&self, camera: &Camera, v0: usize, band: Band<'_>) {
+        let w = camera.intrinsics.width as usize;
+        let rows_here = band.depth_m.len() / w;
+        let origin = camera.position();
+        let (ambient, headlight) = (self.config.ambient, self.config.headlight);
+        let Band {
+            depth_m,
+            rgb,
+            instance_id,
+            mut normals,
+        } = band;
+        for u0 in (0..w).step_by(TILE_W) {
+            let dirs = tile_directions(camera, u0, v0, rows_here);
+            let hits = self.caster.cast_tile(origin, &dirs);
+            for (l, &dir) in dirs.iter().enumerate() {
+                let (du, dv) = (l % TILE_W, l / TILE_W);
+                let slot = hits.slot[l];
+                if u0 + du >= w || dv >= rows_here || slot == u32::MAX {
+                    continue;
+                }
+                let i = dv * w + u0 + du;
+                let surface = self.surfaces.slots[slot as usize];
+                let mesh = self.surfaces.meshes[surface.mesh as usize];
+                let face_normal = Vec3::from_array(surface.normal);
+                let (color, normal) = if mesh.flat {
+                    lambert(mesh.base_color, face_normal, dir, ambient, headlight)
+                } else {
+                    let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
+                    let hit = self.caster.hit_record(hits.t[l], slot, bary);
+                    self.shade(&hit, face_normal, dir)
+                };
+                depth_m[i] = hits.t[l];
+                rgb[i] = color;
+                instance_id[i] = mesh.instance_id;
+                if let Some(n) = normals.as_deref_mut() {
+                    n[i] = normal;
+                }
+            }
         }
     }
 
@@ -163,13 +215,7 @@ impl Renderer {
                 let v0 = tile_row * TILE_H;
                 let rows_here = rows.len() / w;
                 for u0 in (0..w).step_by(TILE_W) {
-                    let mut dirs = [Vec3::ZERO; LANES];
-                    for (l, d) in dirs.iter_mut().enumerate() {
-                        // Lanes outside the image repeat the last pixel (results ignored).
-                        let u = (u0 + l % TILE_W).min(w - 1);
-                        let v = (v0 + l / TILE_W).min(v0 + rows_here - 1);
-                        *d = camera.pixel_direction(u as u32, v as u32);
-                    }
+                    let dirs = tile_directions(camera, u0, v0, rows_here);
                     let hits = self.caster.cast_tile(origin, &dirs);
                     for (l, dir) in dirs.iter().enumerate() {
                         let (du, dv) = (l % TILE_W, l / TILE_W);
@@ -201,16 +247,36 @@ impl Renderer {
                 color *= tex.sample_bilinear(bw * i + bu * j + bv * k);
             }
         }
-        let mut normal = face_normal;
-        if normal.dot(dir) > 0.0 {
-            normal = -normal;
-        }
-        let cos = (-normal.dot(dir.normalize_or_zero())).max(0.0);
-        let light = self.config.ambient + self.config.headlight * cos;
-        let rgb =
-            [color.x, color.y, color.z].map(|x| ((x * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
-        (rgb, normal)
+        lambert(
+            color,
+            face_normal,
+            dir,
+            self.config.ambient,
+            self.config.headlight,
+        )
     }
+}
+
+/// Mutable views of one band of [`TILE_H`] image rows of every channel of a [`Frame`].
+struct Band<'a> {
+    depth_m: &'a mut [f32],
+    rgb: &'a mut [[u8; 3]],
+    instance_id: &'a mut [u32],
+    normals: Option<&'a mut [Vec3]>,
+}
+
+/// The pixel rays of the tile at column `u0`, row `v0` of a band of `rows_here` rows; lanes
+/// outside the image repeat the last pixel (their results are ignored).
+#[inline]
+fn tile_directions(camera: &Camera, u0: usize, v0: usize, rows_here: usize) -> [Vec3; LANES] {
+    let w = camera.intrinsics.width as usize;
+    let mut dirs = [Vec3::ZERO; LANES];
+    for (l, d) in dirs.iter_mut().enumerate() {
+        let u = (u0 + l % TILE_W).min(w - 1);
+        let v = (v0 + l / TILE_W).min(v0 + rows_here - 1);
+        *d = camera.pixel_direction(u as u32, v as u32);
+    }
+    dirs
 }
 
 #[cfg(test)]
@@ -428,5 +494,25 @@ mod tests {
         let mut d = vec![(0.0, 0); intr.pixel_count()];
         r.render_depth_into(&cam, &mut d);
         assert_eq!(d.iter().map(|x| x.0).collect::<Vec<_>>(), one.depth_m);
+        // One thread per frame (a vector env) gives the same frame.
+        assert_eq!(r.render_serial(&cam), one);
+        // An image whose last tile row and column are partial, with normals.
+        let r = Renderer::with_config(
+            scene(),
+            RenderConfig {
+                with_normals: true,
+                ..Default::default()
+            },
+        );
+        let cam = Camera::from_yaw_pitch(Intrinsics::d435(37, 23), Vec3::ZERO, 0.1, 0.05);
+        let f = r.render(&cam);
+        assert_eq!(r.render_serial(&cam), f);
+        let mut d = vec![(0.0, 0); 37 * 23];
+        r.render_depth_into(&cam, &mut d);
+        assert_eq!(d.iter().map(|x| x.0).collect::<Vec<_>>(), f.depth_m);
+        assert!(
+            f.depth_m.iter().all(|&t| t > 0.0),
+            "every pixel sees the wall"
+        );
     }
 }

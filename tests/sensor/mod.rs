@@ -2,5 +2,6 @@
 //! the bias command.
 
 mod capture;
+mod golden;
 mod render;
 pub mod trajectory;
