@@ -13,7 +13,7 @@ use super::caster::{RayCaster, RayCasterConfig, TileHits};
 use super::frame::Frame;
 use super::packet::{LANES, TILE_H, TILE_W};
 use super::ray::RayHit;
-use super::surface::{SurfaceTable, lambert};
+use super::surface::{SurfaceTable, lambert, lambert_lanes};
 
 /// Shading and output options of a [`Renderer`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -156,28 +156,53 @@ impl Renderer {
         for u0 in (0..w).step_by(TILE_W) {
             let dirs = tile_directions(camera, u0, v0, rows_here);
             let hits = self.caster.cast_tile(origin, &dirs);
-            for (l, &dir) in dirs.iter().enumerate() {
+            // Gather the hit surfaces (misses keep zeros, their results are not written), then
+            // shade every lane as a flat surface at once.
+            let mut normal = [[0.0f32; LANES]; 3];
+            let mut color = [[0.0f32; LANES]; 3];
+            let mut dir = [[0.0f32; LANES]; 3];
+            let mut ids = [0u32; LANES];
+            let mut flat = [true; LANES];
+            for (l, d) in dirs.iter().enumerate() {
+                (dir[0][l], dir[1][l], dir[2][l]) = (d.x, d.y, d.z);
+                let slot = hits.slot[l];
+                if slot == u32::MAX {
+                    continue;
+                }
+                let surface = self.surfaces.slots[slot as usize];
+                let mesh = self.surfaces.meshes[surface.mesh as usize];
+                for k in 0..3 {
+                    normal[k][l] = surface.normal[k];
+                    color[k][l] = mesh.base_color[k];
+                }
+                ids[l] = mesh.instance_id;
+                flat[l] = mesh.flat;
+            }
+            let face_normal = normal;
+            let lit = lambert_lanes(&color, &mut normal, &dir, ambient, headlight);
+            for (l, &d) in dirs.iter().enumerate() {
                 let (du, dv) = (l % TILE_W, l / TILE_W);
                 let slot = hits.slot[l];
                 if u0 + du >= w || dv >= rows_here || slot == u32::MAX {
                     continue;
                 }
                 let i = dv * w + u0 + du;
-                let surface = self.surfaces.slots[slot as usize];
-                let mesh = self.surfaces.meshes[surface.mesh as usize];
-                let face_normal = Vec3::from_array(surface.normal);
-                let (color, normal) = if mesh.flat {
-                    lambert(mesh.base_color, face_normal, dir, ambient, headlight)
+                let (c, n) = if flat[l] {
+                    (
+                        [lit[0][l], lit[1][l], lit[2][l]],
+                        Vec3::new(normal[0][l], normal[1][l], normal[2][l]),
+                    )
                 } else {
                     let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
                     let hit = self.caster.hit_record(hits.t[l], slot, bary);
-                    self.shade(&hit, face_normal, dir)
+                    let face = Vec3::new(face_normal[0][l], face_normal[1][l], face_normal[2][l]);
+                    self.shade(&hit, face, d)
                 };
                 depth_m[i] = hits.t[l];
-                rgb[i] = color;
-                instance_id[i] = mesh.instance_id;
-                if let Some(n) = normals.as_deref_mut() {
-                    n[i] = normal;
+                rgb[i] = c;
+                instance_id[i] = ids[l];
+                if let Some(out) = normals.as_deref_mut() {
+                    out[i] = n;
                 }
             }
         }

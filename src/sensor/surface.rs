@@ -6,6 +6,7 @@ use crate::math::{Vec3, Vec4};
 use crate::scene::Scene;
 
 use super::caster::RayCaster;
+use super::packet::LANES;
 
 /// A mesh's shading data.
 #[derive(Clone, Copy, Debug)]
@@ -88,4 +89,45 @@ pub(crate) fn lambert(
     let rgb =
         [color.x, color.y, color.z].map(|x| ((x * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
     (rgb, normal)
+}
+
+/// [`lambert`] for [`LANES`] pixels at once, structure-of-arrays, with the same arithmetic in
+/// the same order (so bit for bit the same colours and normals), branch-free so that it
+/// vectorises. `normal` holds the unit face normals on entry and the normals turned towards the
+/// camera on return.
+///
+/// # Shapes
+/// `color`, `normal`, `dir`: `[x, y, z][lane]`; the result is `[r, g, b][lane]`.
+#[inline(always)]
+pub(crate) fn lambert_lanes(
+    color: &[[f32; LANES]; 3],
+    normal: &mut [[f32; LANES]; 3],
+    dir: &[[f32; LANES]; 3],
+    ambient: f32,
+    headlight: f32,
+) -> [[u8; LANES]; 3] {
+    let mut rgb = [[0u8; LANES]; 3];
+    for l in 0..LANES {
+        let (dx, dy, dz) = (dir[0][l], dir[1][l], dir[2][l]);
+        let (mut nx, mut ny, mut nz) = (normal[0][l], normal[1][l], normal[2][l]);
+        let facing = (nx * dx) + (ny * dy) + (nz * dz);
+        if facing > 0.0 {
+            (nx, ny, nz) = (-nx, -ny, -nz);
+        }
+        // `dir.normalize_or_zero()`, as glam computes it.
+        let rcp = 1.0 / ((dx * dx) + (dy * dy) + (dz * dz)).sqrt();
+        let keep = rcp.is_finite() && rcp > 0.0;
+        let (ux, uy, uz) = if keep {
+            (dx * rcp, dy * rcp, dz * rcp)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let cos = (-((nx * ux) + (ny * uy) + (nz * uz))).max(0.0);
+        let light = ambient + headlight * cos;
+        for k in 0..3 {
+            rgb[k][l] = ((color[k][l] * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        }
+        (normal[0][l], normal[1][l], normal[2][l]) = (nx, ny, nz);
+    }
+    rgb
 }
