@@ -1,5 +1,5 @@
 //! [`VecEnv`]: N environments over one shared scene, stepped in parallel with rayon (whole
-//! frames per thread when there are at least as many envs as threads).
+//! frames per thread when the envs share out evenly over the threads).
 
 use std::sync::Arc;
 
@@ -145,11 +145,14 @@ impl VecEnv {
         &self.envs
     }
 
-    /// Whole frames per thread when there are at least as many envs as threads (every thread
-    /// renders frames of its own envs, no barrier per frame), tile rows in parallel otherwise.
-    /// Either way every frame is the same, bit for bit.
+    /// Whole frames per thread when the envs share out evenly over the threads, or there are
+    /// many of them (every thread renders frames of its own envs, no barrier per frame); tile
+    /// rows in parallel otherwise (fewer envs than threads, or an uneven share that would leave
+    /// threads idle). Either way every frame is the same, bit for bit.
     fn set_frame_parallelism(&mut self) {
-        let parallel = self.envs.len() < rayon::current_num_threads();
+        let (n, threads) = (self.envs.len(), rayon::current_num_threads().max(1));
+        let whole_frames = n >= threads && (n % threads == 0 || n >= 4 * threads);
+        let parallel = !whole_frames;
         for env in &mut self.envs {
             env.set_parallel_render(parallel);
         }
