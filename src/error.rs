@@ -4,6 +4,7 @@ use crate::demo::DemoError;
 use crate::embed::EmbedError;
 use crate::env::EnvError;
 use crate::eval::EvalError;
+use crate::import::ImportError;
 use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -38,6 +39,9 @@ pub enum Error {
     /// A USA-Net map could not be trained, saved, loaded or evaluated.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// A scan could not be imported or exported.
+    #[error(transparent)]
+    Import(#[from] ImportError),
     /// A planner evaluation could not be run or written.
     #[error(transparent)]
     Eval(#[from] EvalError),

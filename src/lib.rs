@@ -16,6 +16,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod grid;
+pub mod import;
 pub mod map;
 pub mod math;
 pub mod physics;

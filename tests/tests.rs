@@ -8,6 +8,7 @@ mod embed;
 mod env;
 mod eval;
 mod grid;
+mod import;
 mod map;
 mod physics;
 mod plan;

@@ -185,10 +185,8 @@ fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, us
         .records
         .iter()
         .map(|r| {
-            Vec2::new(
-                r.world_from_camera_true[0][3],
-                r.world_from_camera_true[1][3],
-            )
+            let rows = r.world_from_camera_true.unwrap_or(r.world_from_camera);
+            Vec2::new(rows[0][3], rows[1][3])
         })
         .collect();
     let points = data.frames.iter().map(|f| f.points.len()).sum();

@@ -8,7 +8,9 @@ use std::sync::Arc;
 use crate::math::{Affine3A, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::scene::Scene;
-use crate::sensor::{CaptureConfig, DatasetReader, Frame, Intrinsics, NoiseConfig, capture};
+use crate::sensor::{
+    CaptureConfig, DatasetReader, Frame, ImportRecord, Intrinsics, NoiseConfig, capture,
+};
 
 use super::MapError;
 
@@ -150,8 +152,11 @@ impl InMemoryData {
 
 impl InMemoryData {
     /// Reads every frame of a dataset written by `usanet capture` /
-    /// [`write_dataset`](crate::sensor::write_dataset): the reported (noisy) poses, the
-    /// manifest's objects and noise model; `source` names the dataset in checkpoints.
+    /// [`write_dataset`](crate::sensor::write_dataset) or `usanet import`: the reported (noisy)
+    /// poses (true poses are never read), the manifest's objects and noise model; `source`
+    /// names the dataset in checkpoints. An imported scan has no noise model: its point
+    /// scatter is estimated from the data ([`noise_estimated_from_import`]), which the
+    /// `estimated` bias correction and the observed space use.
     ///
     /// # Errors
     /// [`MapError::Dataset`] naming the file that is missing or malformed, or
@@ -188,10 +193,31 @@ impl InMemoryData {
         Ok(Self {
             frames,
             objects,
-            noise: Some(reader.manifest.noise),
+            noise: reader.manifest.noise.or_else(|| {
+                reader
+                    .manifest
+                    .import
+                    .as_ref()
+                    .and_then(noise_estimated_from_import)
+            }),
             source,
         })
     }
+}
+
+/// The noise of an imported scan as far as the data tells it: the importer's reprojection
+/// check measured the median absolute depth difference `m` between overlapping frames (depth
+/// noise of both and their relative pose error together). For two independent Gaussian
+/// measurements of scatter `sigma`, `m = 0.954 sigma`; the result is a depth noise of that
+/// constant `sigma` (at least 1 mm), no pose noise. `None` when the check compared no frames.
+pub fn noise_estimated_from_import(record: &ImportRecord) -> Option<NoiseConfig> {
+    let m = record.reprojection_median_error_m?;
+    if !(m.is_finite() && m >= 0.0) {
+        return None;
+    }
+    let mut noise = NoiseConfig::none();
+    noise.depth.sigma0_m = (m / 0.954).max(0.001);
+    Some(noise)
 }
 
 impl TrainingData for InMemoryData {

@@ -12,7 +12,8 @@
 //! - [`Trainer`]: burn autodiff training with checkpoints and resume.
 //! - [`TrainedMap`]: batched `sdf` / `embedding` / `similarity` queries; a
 //!   [`SceneField`](crate::plan::SceneField).
-//! - [`evaluate`]: metrics against the exact ground truth.
+//! - [`evaluate`]: metrics against the exact ground truth; [`evaluate_on_frames`]: without a
+//!   mesh, the depth the map predicts for held-out frames of a real scan.
 //! - [`ObservedSpace`]: free space carved along the scan's rays, obstacle points and the floor
 //!   height, saved beside the map so planners need no mesh.
 
@@ -23,6 +24,7 @@ mod data;
 mod encoding;
 mod error;
 mod eval;
+mod frame_eval;
 mod hash_grid;
 mod kdtree;
 mod lexicon;
@@ -42,13 +44,16 @@ pub use self::checkpoint::{
 pub use self::config::{
     BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource, SemanticTarget,
 };
-pub use self::data::{InMemoryData, ObjectInfo, PreparedFrame, TrainingData};
+pub use self::data::{
+    InMemoryData, ObjectInfo, PreparedFrame, TrainingData, noise_estimated_from_import,
+};
 pub use self::encoding::{encode_positional, encode_positional_tensor};
 pub use self::error::MapError;
 pub use self::eval::{
     EvalConfig, EvalReport, evaluate, evaluate_ground_truth, evaluate_with_uncorrected,
     write_heat_png,
 };
+pub use self::frame_eval::{FrameEval, FrameEvalConfig, evaluate_on_frames};
 pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
 pub use self::lexicon::AffordanceLexicon;

@@ -171,7 +171,7 @@ pub fn capture(
             CapturedFrame {
                 frame,
                 world_from_camera: reported,
-                world_from_camera_true: camera.world_from_camera,
+                world_from_camera_true: Some(camera.world_from_camera),
             }
         })
         .collect())
@@ -187,14 +187,17 @@ pub struct CloudPoint {
 }
 
 /// Back-projects the valid pixels of one frame with `intrinsics`, using the reported pose (what
-/// a robot knows) or, with `true_pose`, the pose it was rendered from.
+/// a robot knows) or, with `true_pose`, the pose it was rendered from (the reported one when the
+/// true pose is unknown, as in an imported scan).
 pub fn frame_points(
     frame: &CapturedFrame,
     intrinsics: &Intrinsics,
     true_pose: bool,
 ) -> Vec<CloudPoint> {
     let pose = if true_pose {
-        frame.world_from_camera_true
+        frame
+            .world_from_camera_true
+            .unwrap_or(frame.world_from_camera)
     } else {
         frame.world_from_camera
     };

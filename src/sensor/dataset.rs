@@ -3,11 +3,13 @@
 //! Layout of a dataset folder:
 //!
 //! ```text
-//! manifest.json          format version, scene reference, noise config, intrinsics, frame count,
-//!                        object table [{instance_id, label, description}], depth scale
+//! manifest.json          format version, scene reference, noise config (absent for a real scan),
+//!                        intrinsics, frame count, object table [{instance_id, label,
+//!                        description}], depth scale, and for an imported scan `import`: the
+//!                        format, the pose convention assumed and how well it checked out
 //! frames.jsonl           one JSON object per frame: index, file names, intrinsics,
-//!                        world_from_camera (reported, noisy) and world_from_camera_true, as
-//!                        row-major 4x4 matrices
+//!                        world_from_camera (reported, noisy) and world_from_camera_true (only
+//!                        when known: a simulated capture), as row-major 4x4 matrices
 //! rgb/NNNNNN.png         8-bit RGB
 //! depth/NNNNNN.png       16-bit grey, millimetres along the optical axis; 0 = invalid
 //! semantic/NNNNNN.png    16-bit grey, instance id of the object seen; 0 = none
@@ -103,8 +105,9 @@ pub struct Manifest {
     pub scene: String,
     /// Scene name inside a dataset config, if any.
     pub scene_name: Option<String>,
-    /// The noise model applied.
-    pub noise: NoiseConfig,
+    /// The noise model applied; `None` for a real scan (imported), whose noise is unknown.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseConfig>,
     /// Camera intrinsics (all frames share them).
     pub intrinsics: Intrinsics,
     /// Number of frames.
@@ -115,8 +118,31 @@ pub struct Manifest {
     pub objects: Vec<ObjectEntry>,
     /// Capture seed.
     pub seed: u64,
+    /// Where an imported scan came from and which conventions were assumed; `None` for a
+    /// simulated capture.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub import: Option<ImportRecord>,
 }
 
+/// How an imported dataset was made: `manifest.json`'s `import`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImportRecord {
+    /// The input format (`r3d`, `tum`, `isdf`).
+    pub format: String,
+    /// The input file or folder, as given.
+    pub input: String,
+    /// The camera and world conventions the importer assumed, in words.
+    pub pose_convention: String,
+    /// Where the semantic images came from (`none`: geometry only; `masks`: user masks and a
+    /// label table).
+    pub semantics: String,
+    /// Median absolute difference between the depth of consecutive frames reprojected into each
+    /// other and the depth measured there, metres (the check of the pose convention).
+    pub reprojection_median_error_m: Option<f32>,
+    /// Share of reprojected points whose depth agrees within 5 cm + 5 %.
+    pub reprojection_agreement: Option<f32>,
+}
 impl Manifest {
     /// The manifest of `frames` frames captured from `scene` (read from the file `scene_path`,
     /// scene `scene_name` inside it) with `config`: millimetre depth, the noise seed as the
@@ -132,12 +158,13 @@ impl Manifest {
             version: DATASET_VERSION,
             scene: scene_path,
             scene_name,
-            noise: config.noise,
+            noise: Some(config.noise),
             intrinsics: config.intrinsics(),
             frames,
             depth_scale_m: 0.001,
             objects: scene.objects.iter().map(ObjectEntry::from).collect(),
             seed: config.noise.seed,
+            import: None,
         }
     }
 }
@@ -158,8 +185,9 @@ pub struct FrameRecord {
     pub intrinsics: Intrinsics,
     /// The reported (noisy) camera pose, row-major 4x4.
     pub world_from_camera: [[f32; 4]; 4],
-    /// The true camera pose the frame was rendered from, row-major 4x4.
-    pub world_from_camera_true: [[f32; 4]; 4],
+    /// The true camera pose the frame was rendered from, row-major 4x4; absent for a real scan.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world_from_camera_true: Option<[[f32; 4]; 4]>,
 }
 
 /// A frame with its poses, as captured or read back.
@@ -169,8 +197,8 @@ pub struct CapturedFrame {
     pub frame: Frame,
     /// The reported (noisy) pose.
     pub world_from_camera: Affine3A,
-    /// The true pose.
-    pub world_from_camera_true: Affine3A,
+    /// The true pose, when known (a simulated capture; `None` for a real scan).
+    pub world_from_camera_true: Option<Affine3A>,
 }
 
 fn to_rows(a: &Affine3A) -> [[f32; 4]; 4] {
@@ -200,9 +228,6 @@ pub fn write_dataset(
     force: bool,
     progress: &indicatif::ProgressBar,
 ) -> Result<(), DatasetError> {
-    if dir.exists() && !force {
-        return Err(DatasetError::Exists(dir.to_path_buf()));
-    }
     if manifest.frames != frames.len() {
         return Err(format_err(
             dir,
@@ -213,30 +238,89 @@ pub fn write_dataset(
             ),
         ));
     }
-    let parent = dir
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or_else(|| Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| io(parent, e))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".usanet-dataset-")
-        .tempdir_in(parent)
-        .map_err(|e| io(parent, e))?;
-    let root = tmp.path();
-    for sub in ["rgb", "depth", "semantic"] {
-        std::fs::create_dir(root.join(sub)).map_err(|e| io(&root.join(sub), e))?;
+    let mut writer = DatasetWriter::new(dir, force)?;
+    for f in frames {
+        writer.push(f, &manifest.intrinsics, manifest.depth_scale_m)?;
+        progress.inc(1);
     }
-    let mut lines = Vec::with_capacity(frames.len());
-    for (i, f) in frames.iter().enumerate() {
+    writer.finish(manifest)
+}
+
+/// A dataset written one frame at a time (what [`write_dataset`] does for frames in memory;
+/// importers stream long scans through it): the folder is staged under a temporary name
+/// beside `dir` and renamed into place by [`DatasetWriter::finish`], so a dataset is either
+/// complete or absent (dropping the writer removes the staged folder).
+#[derive(Debug)]
+pub struct DatasetWriter {
+    dir: PathBuf,
+    parent: PathBuf,
+    tmp: tempfile::TempDir,
+    lines: Vec<String>,
+}
+
+impl DatasetWriter {
+    /// Starts a dataset at `dir`; with `force` an existing one is replaced when finished.
+    ///
+    /// # Errors
+    /// [`DatasetError::Exists`] without `force`; I/O errors naming the folder.
+    pub fn new(dir: &Path, force: bool) -> Result<Self, DatasetError> {
+        if dir.exists() && !force {
+            return Err(DatasetError::Exists(dir.to_path_buf()));
+        }
+        let parent = dir
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or_else(|| Path::new("."))
+            .to_path_buf();
+        std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
+        let tmp = tempfile::Builder::new()
+            .prefix(".usanet-dataset-")
+            .tempdir_in(&parent)
+            .map_err(|e| io(&parent, e))?;
+        for sub in ["rgb", "depth", "semantic"] {
+            let p = tmp.path().join(sub);
+            std::fs::create_dir(&p).map_err(|e| io(&p, e))?;
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            parent,
+            tmp,
+            lines: Vec::new(),
+        })
+    }
+
+    /// Frames written so far.
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// Whether no frame was written yet.
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// Writes the next frame, seen with `intrinsics`, depth stored in units of
+    /// `depth_scale_m` metres.
+    ///
+    /// # Errors
+    /// A frame whose buffers do not match its size, or I/O errors naming the file.
+    pub fn push(
+        &mut self,
+        f: &CapturedFrame,
+        intrinsics: &Intrinsics,
+        depth_scale_m: f32,
+    ) -> Result<(), DatasetError> {
+        let root = self.tmp.path();
+        let i = self.lines.len();
         let (w, h) = (f.frame.width, f.frame.height);
         let record = FrameRecord {
             index: i,
             rgb: format!("rgb/{i:06}.png"),
             depth: format!("depth/{i:06}.png"),
             semantic: format!("semantic/{i:06}.png"),
-            intrinsics: manifest.intrinsics,
+            intrinsics: *intrinsics,
             world_from_camera: to_rows(&f.world_from_camera),
-            world_from_camera_true: to_rows(&f.world_from_camera_true),
+            world_from_camera_true: f.world_from_camera_true.as_ref().map(to_rows),
         };
         let rgb: Vec<u8> = f.frame.rgb.iter().flatten().copied().collect();
         save(
@@ -247,11 +331,7 @@ pub fn write_dataset(
             .frame
             .depth_m
             .iter()
-            .map(|&d| {
-                (d / manifest.depth_scale_m)
-                    .round()
-                    .clamp(0.0, f32::from(u16::MAX)) as u16
-            })
+            .map(|&d| (d / depth_scale_m).round().clamp(0.0, f32::from(u16::MAX)) as u16)
             .collect();
         save16(&root.join(&record.depth), w, h, depth)?;
         let ids: Vec<u16> = f
@@ -261,35 +341,55 @@ pub fn write_dataset(
             .map(|&id| id.min(u32::from(u16::MAX)) as u16)
             .collect();
         save16(&root.join(&record.semantic), w, h, ids)?;
-        lines.push(serde_json::to_string(&record).map_err(|e| format_err(root, e.to_string()))?);
-        progress.inc(1);
+        self.lines
+            .push(serde_json::to_string(&record).map_err(|e| format_err(root, e.to_string()))?);
+        Ok(())
     }
-    let write_text = |name: &str, text: String| -> Result<(), DatasetError> {
-        let p = root.join(name);
-        let mut file = std::fs::File::create(&p).map_err(|e| io(&p, e))?;
-        file.write_all(text.as_bytes()).map_err(|e| io(&p, e))?;
-        file.sync_all().map_err(|e| io(&p, e))
-    };
-    write_text("frames.jsonl", lines.join("\n") + "\n")?;
-    write_text(
-        DATASET_MANIFEST,
-        serde_json::to_string_pretty(manifest).map_err(|e| format_err(root, e.to_string()))?,
-    )?;
-    let staged = tmp.keep();
-    if dir.exists() {
-        let old = parent.join(format!(
-            ".usanet-old-{}",
-            dir.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        ));
-        std::fs::rename(dir, &old).map_err(|e| io(dir, e))?;
-        std::fs::rename(&staged, dir).map_err(|e| io(dir, e))?;
-        std::fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
-    } else {
-        std::fs::rename(&staged, dir).map_err(|e| io(dir, e))?;
+
+    /// Writes `frames.jsonl` and `manifest` and renames the folder into place.
+    ///
+    /// # Errors
+    /// A manifest whose frame count disagrees with the frames written, or I/O errors.
+    pub fn finish(self, manifest: &Manifest) -> Result<(), DatasetError> {
+        let root = self.tmp.path();
+        if manifest.frames != self.lines.len() {
+            return Err(format_err(
+                &self.dir,
+                format!(
+                    "manifest says {} frames, {} written",
+                    manifest.frames,
+                    self.lines.len()
+                ),
+            ));
+        }
+        let write_text = |name: &str, text: String| -> Result<(), DatasetError> {
+            let p = root.join(name);
+            let mut file = std::fs::File::create(&p).map_err(|e| io(&p, e))?;
+            file.write_all(text.as_bytes()).map_err(|e| io(&p, e))?;
+            file.sync_all().map_err(|e| io(&p, e))
+        };
+        write_text("frames.jsonl", self.lines.join("\n") + "\n")?;
+        write_text(
+            DATASET_MANIFEST,
+            serde_json::to_string_pretty(manifest).map_err(|e| format_err(root, e.to_string()))?,
+        )?;
+        let (dir, parent) = (self.dir, self.parent);
+        let staged = self.tmp.keep();
+        if dir.exists() {
+            let old = parent.join(format!(
+                ".usanet-old-{}",
+                dir.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            ));
+            std::fs::rename(&dir, &old).map_err(|e| io(&dir, e))?;
+            std::fs::rename(&staged, &dir).map_err(|e| io(&dir, e))?;
+            std::fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
+        } else {
+            std::fs::rename(&staged, &dir).map_err(|e| io(&dir, e))?;
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 fn save(path: &Path, img: Option<image::RgbImage>) -> Result<(), DatasetError> {
@@ -440,11 +540,11 @@ impl DatasetReader {
         Ok(CapturedFrame {
             frame,
             world_from_camera: from_rows(&r.world_from_camera, &fpath, "world_from_camera")?,
-            world_from_camera_true: from_rows(
-                &r.world_from_camera_true,
-                &fpath,
-                "world_from_camera_true",
-            )?,
+            world_from_camera_true: r
+                .world_from_camera_true
+                .as_ref()
+                .map(|rows| from_rows(rows, &fpath, "world_from_camera_true"))
+                .transpose()?,
         })
     }
 }

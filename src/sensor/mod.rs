@@ -32,8 +32,8 @@ pub use self::capture::{
 };
 pub use self::caster::{BvhLayout, BvhQuality, RayCaster, RayCasterConfig};
 pub use self::dataset::{
-    CapturedFrame, DATASET_MANIFEST, DATASET_VERSION, DatasetError, DatasetReader, FrameRecord,
-    Manifest, ObjectEntry, write_dataset,
+    CapturedFrame, DATASET_MANIFEST, DATASET_VERSION, DatasetError, DatasetReader, DatasetWriter,
+    FrameRecord, ImportRecord, Manifest, ObjectEntry, write_dataset,
 };
 pub use self::error::SensorError;
 pub use self::frame::Frame;

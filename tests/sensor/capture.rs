@@ -38,7 +38,7 @@ fn manifest(scene: &Scene, config: &CaptureConfig, frames: usize) -> Manifest {
         version: DATASET_VERSION,
         scene: "two_rooms".into(),
         scene_name: None,
-        noise: config.noise,
+        noise: Some(config.noise),
         intrinsics: Intrinsics::d435(config.width, config.height),
         frames,
         depth_scale_m: 0.001,
@@ -52,6 +52,7 @@ fn manifest(scene: &Scene, config: &CaptureConfig, frames: usize) -> Manifest {
             })
             .collect(),
         seed: 0,
+        import: None,
     }
 }
 
@@ -79,7 +80,8 @@ fn dataset_round_trip_and_atomic_replacement() {
         assert_eq!(back.world_from_camera, f.world_from_camera);
         assert_eq!(back.world_from_camera_true, f.world_from_camera_true);
         assert_ne!(
-            f.world_from_camera, f.world_from_camera_true,
+            Some(f.world_from_camera),
+            f.world_from_camera_true,
             "realsense reports a noisy pose"
         );
     }
@@ -396,11 +398,11 @@ fn look_up_frames_see_the_ceiling_that_the_downward_view_misses() {
     let mut up_share = 0.0;
     for (i, f) in frames.iter().enumerate() {
         let share = ceiling_share(f);
-        let forward_z = f.world_from_camera_true.matrix3.x_axis.z;
+        let forward_z = f.world_from_camera_true.unwrap().matrix3.x_axis.z;
         if up.contains(&i) {
             assert_eq!(
-                f.world_from_camera_true.translation,
-                frames[i - 1].world_from_camera_true.translation
+                f.world_from_camera_true.unwrap().translation,
+                frames[i - 1].world_from_camera_true.unwrap().translation
             );
             assert!((forward_z - 30f32.to_radians().sin()).abs() < 1e-4);
             up_share += share / up.len() as f32;

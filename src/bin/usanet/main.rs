@@ -4,6 +4,7 @@ mod capture_cmd;
 mod demo_cmd;
 mod embed_cmd;
 mod eval_cmd;
+mod import_cmd;
 mod map_cmd;
 mod plan_cmd;
 mod rollout_cmd;
@@ -29,6 +30,11 @@ enum Command {
     Scene(scene_cmd::SceneCommand),
     /// Scan a scene and write an RGB-D + semantic dataset.
     Capture(capture_cmd::CaptureArgs),
+    /// Import a real scan (Record3D, TUM RGB-D, iSDF / Replica) as a dataset.
+    #[command(subcommand)]
+    Import(import_cmd::ImportCommand),
+    /// Write a dataset as a Record3D, TUM RGB-D or iSDF scan.
+    Export(import_cmd::ExportArgs),
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
@@ -57,6 +63,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scene(c) => scene_cmd::run(c),
         Command::Capture(args) => capture_cmd::run(args),
+        Command::Import(cmd) => import_cmd::run_import(cmd),
+        Command::Export(args) => import_cmd::run_export(args),
         Command::Bench(cmd) => sensor_cmd::run_bench(cmd),
         Command::Bias(args) => sensor_cmd::run_bias(args),
         Command::Embed(args) => embed_cmd::run_embed(args),

@@ -8,13 +8,13 @@ use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::map::{
-    EvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_with_uncorrected,
-    write_heat_png,
+    EvalConfig, FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer,
+    evaluate_on_frames, evaluate_with_uncorrected, write_heat_png,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, load_scene};
-use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, NoiseConfig};
+use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, DatasetReader, NoiseConfig};
 
 /// Which text encoder embeds the object labels.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -85,12 +85,25 @@ fn training_data(path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
     if !path.join(DATASET_MANIFEST).is_file() {
         return capture(path, args);
     }
-    let data = InMemoryData::from_dataset(path)?;
+    let reader = DatasetReader::open(path)?;
+    let data = InMemoryData::from_reader(&reader, path.display().to_string())?;
     eprintln!(
         "read {} frames from the dataset {}",
         data.frames.len(),
         path.display()
     );
+    if data.objects.is_empty() {
+        eprintln!(
+            "no labelled objects (geometry only): the semantic head trains on nothing, so text \
+             queries on this map mean nothing"
+        );
+    }
+    if let (None, Some(n)) = (reader.manifest.noise, data.noise) {
+        eprintln!(
+            "no noise model (a real scan): point scatter {:.3} m estimated from the data",
+            n.depth.sigma0_m
+        );
+    }
     Ok(data)
 }
 
@@ -153,6 +166,10 @@ pub struct TrainArgs {
     /// Start from scratch even if `--out` holds a checkpoint.
     #[arg(long)]
     fresh: bool,
+    /// Dataset only: leave every K-th frame (K-1, 2K-1, ...) out of training and record them
+    /// in the map folder (`held_out.json`) for `usanet map eval` without a mesh.
+    #[arg(long)]
+    hold_out_every: Option<usize>,
     /// Where to train: cpu (burn flex) or gpu (burn wgpu; needs a build with `--features gpu`).
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceArg,
@@ -169,7 +186,24 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     if let Some(s) = args.steps {
         config.steps = s;
     }
-    let data = training_data(&args.scene, &args.capture)?;
+    let mut data = training_data(&args.scene, &args.capture)?;
+    let held_out: Vec<usize> = match args.hold_out_every {
+        Some(k) if k >= 2 => {
+            if !args.scene.join(DATASET_MANIFEST).is_file() {
+                anyhow::bail!("--hold-out-every needs a dataset folder to train from");
+            }
+            let held: Vec<usize> = (0..data.frames.len()).filter(|i| i % k == k - 1).collect();
+            let mut i = 0;
+            data.frames.retain(|_| {
+                i += 1;
+                (i - 1) % k != k - 1
+            });
+            eprintln!("holding out {} frames for evaluation", held.len());
+            held
+        }
+        Some(k) => anyhow::bail!("--hold-out-every {k}: expected at least 2"),
+        None => Vec::new(),
+    };
     let enc = encoder(args.capture.encoder)?;
     let mut trainer = if !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists() {
         let t = Trainer::resume_on(&args.out, &data, enc.as_ref(), args.device.into())?;
@@ -182,6 +216,15 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let t = Instant::now();
     let start = trainer.step_count();
     let stats = trainer.train_for(&data, steps, args.time_limit_s, true, Some(&args.out))?;
+    if !held_out.is_empty() {
+        let file = args.out.join(HELD_OUT_FILE);
+        std::fs::write(
+            &file,
+            serde_json::json!({"dataset": args.scene.display().to_string(), "frames": held_out})
+                .to_string(),
+        )
+        .with_context(|| format!("writing {}", file.display()))?;
+    }
     let secs = t.elapsed().as_secs_f64();
     println!(
         "{}",
@@ -210,9 +253,15 @@ pub enum MapCommand {
 pub struct EvalArgs {
     /// Map folder written by `usanet train`.
     map: PathBuf,
-    /// The scene the map was trained on.
+    /// The scene the map was trained on. Without it (a real scan has no mesh) the map is
+    /// measured against held-out frames of its dataset instead: depth reprojection error and
+    /// coverage.
     #[arg(long)]
-    scene: PathBuf,
+    scene: Option<PathBuf>,
+    /// Without --scene: the dataset whose frames to compare (default: the map's training
+    /// source).
+    #[arg(long)]
+    dataset: Option<PathBuf>,
     /// Scene name inside a multi-scene dataset config.
     #[arg(long)]
     name: Option<String>,
@@ -263,9 +312,110 @@ pub fn run_map(cmd: MapCommand) -> anyhow::Result<()> {
     }
 }
 
+/// The frames `usanet train --hold-out-every K` left out, in the map folder.
+const HELD_OUT_FILE: &str = "held_out.json";
+
+fn run_eval_without_mesh(args: &EvalArgs) -> anyhow::Result<()> {
+    let map = TrainedMap::load(&args.map, encoder(args.encoder)?)?;
+    let dataset = args
+        .dataset
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&map.meta().source));
+    if !dataset.join(DATASET_MANIFEST).is_file() {
+        anyhow::bail!(
+            "{}: no scene given and the map's source {} is no dataset: pass --scene SCENE or \
+             --dataset DIR",
+            args.map.display(),
+            dataset.display()
+        );
+    }
+    let reader = DatasetReader::open(&dataset)?;
+    let held_out: Option<Vec<usize>> = match std::fs::read(args.map.join(HELD_OUT_FILE)) {
+        Ok(bytes) => Some(
+            serde_json::from_slice::<serde_json::Value>(&bytes)?["frames"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|v| v.as_u64())
+                        .map(|v| v as usize)
+                        .collect()
+                })
+                .unwrap_or_default(),
+        ),
+        Err(_) => None,
+    };
+    let (frames_idx, which) = match held_out {
+        Some(f) if !f.is_empty() => (f, "held-out frames"),
+        _ => (
+            (0..reader.len()).collect(),
+            "training frames (train with --hold-out-every K to hold some out)",
+        ),
+    };
+    let frames = frames_idx
+        .iter()
+        .map(|&i| reader.frame(i))
+        .collect::<Result<Vec<_>, _>>()?;
+    let report = evaluate_on_frames(
+        &map,
+        &frames,
+        &reader.manifest.intrinsics,
+        &FrameEvalConfig::default(),
+    )?;
+    if let (Some(dir), Some(o)) = (&args.pictures, map.observed()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let (lo, hi) = o.bounds();
+        let cell = 0.05f32;
+        let (w, h) = (
+            ((hi.x - lo.x) / cell).ceil() as u32,
+            ((hi.y - lo.y) / cell).ceil() as u32,
+        );
+        let z = o.floor_z + 0.5;
+        let pts: Vec<Vec3> = (0..h)
+            .flat_map(|j| {
+                (0..w).map(move |i| {
+                    Vec3::new(
+                        lo.x + (i as f32 + 0.5) * cell,
+                        lo.y + (j as f32 + 0.5) * cell,
+                        z,
+                    )
+                })
+            })
+            .collect();
+        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+    }
+    if args.json {
+        let mut v = serde_json::to_value(&report)?;
+        v["compared"] = serde_json::json!(which);
+        v["dataset"] = serde_json::json!(dataset.display().to_string());
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "no mesh: the map against {} {} of {}",
+            report.frames,
+            which,
+            dataset.display()
+        );
+        println!("depth MAE                 {:.4} m", report.depth_mae_m);
+        println!("depth median error        {:.4} m", report.depth_median_m);
+        println!(
+            "depth agreement           {:.3} (within 5 cm + 5 %)",
+            report.depth_agreement
+        );
+        println!("rays missing the surface  {:.3}", report.missed);
+        match report.observed_area_m2 {
+            Some(a) => println!("observed floor area       {a:.1} m^2"),
+            None => println!("observed floor area       n/a (the map keeps no observed space)"),
+        }
+    }
+    Ok(())
+}
+
 fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
-    let scene = load_scene(&args.scene, args.name.as_deref())
-        .with_context(|| format!("loading scene {}", args.scene.display()))?;
+    let Some(scene_path) = args.scene.clone() else {
+        return run_eval_without_mesh(&args);
+    };
+    let scene = load_scene(&scene_path, args.name.as_deref())
+        .with_context(|| format!("loading scene {}", scene_path.display()))?;
     let map = TrainedMap::load(&args.map, encoder(args.encoder)?)?;
     let raw = match &args.uncorrected {
         Some(p) => Some(TrainedMap::load(p, encoder(args.encoder)?)?),
