@@ -128,7 +128,7 @@ pub fn estimate_up(poses: &[Affine3A]) -> Vec3 {
 /// intrinsics makes the depth of frame `i`, moved into frame `j`, disagree with `j`'s own.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConventionCheck {
-    /// Frame pairs compared.
+    /// Frame pairs compared (that overlap).
     pub pairs: usize,
     /// Points compared (those landing inside the other frame on a valid depth).
     pub points: usize,
@@ -136,6 +136,11 @@ pub struct ConventionCheck {
     pub median_error_m: f32,
     /// Share of points agreeing within 5 cm + 5 % of the depth.
     pub agreement: f32,
+    /// The point scatter this implies: the median difference of the agreeing points divided
+    /// by 0.954 (the median of `|x - y|` for independent `x, y ~ N(0, sigma^2)` is
+    /// `0.954 sigma`), metres; depth noise and relative pose error together, with occlusions
+    /// and mismatches left out.
+    pub scatter_m: f32,
 }
 
 impl ConventionCheck {
@@ -149,8 +154,8 @@ impl ConventionCheck {
 }
 
 /// Reprojects frame `a` (pose `pose_a`) into frame `b` and collects absolute depth differences
-/// of every 4th pixel in each direction that lands on a valid depth in `b`, each with the depth
-/// measured in `b`.
+/// of about 64 x 48 pixels of `a` spread over the image (every pixel of a smaller one) that
+/// land on a valid depth in `b`, each with the depth measured in `b`.
 pub fn reprojection_errors(
     a: &Frame,
     pose_a: &Affine3A,
@@ -160,8 +165,9 @@ pub fn reprojection_errors(
 ) -> Vec<(f32, f32)> {
     let b_from_a = pose_b.inverse() * *pose_a;
     let mut out = Vec::new();
-    for v in (0..a.height).step_by(4) {
-        for u in (0..a.width).step_by(4) {
+    let stride = (a.width / 64).min(a.height / 48).max(1) as usize;
+    for v in (0..a.height).step_by(stride) {
+        for u in (0..a.width).step_by(stride) {
             let d = a.depth_m[a.index(u, v)];
             if d <= 0.0 {
                 continue;
@@ -188,20 +194,23 @@ pub fn reprojection_errors(
 
 /// Summarises the `(error, depth)` pairs of [`reprojection_errors`] over `pairs` frame pairs.
 pub fn summarise(pairs: usize, errors: &[(f32, f32)]) -> ConventionCheck {
-    let agree = errors
+    let mut inliers: Vec<f32> = errors
         .iter()
         .filter(|(e, d)| *e <= 0.05 + 0.05 * *d)
-        .count();
-    let mut errors: Vec<f32> = errors.iter().map(|(e, _)| *e).collect();
-    errors.sort_by(f32::total_cmp);
+        .map(|(e, _)| *e)
+        .collect();
+    inliers.sort_by(f32::total_cmp);
+    let mut all: Vec<f32> = errors.iter().map(|(e, _)| *e).collect();
+    all.sort_by(f32::total_cmp);
     ConventionCheck {
         pairs,
-        points: errors.len(),
-        median_error_m: errors.get(errors.len() / 2).copied().unwrap_or(0.0),
-        agreement: if errors.is_empty() {
+        points: all.len(),
+        median_error_m: all.get(all.len() / 2).copied().unwrap_or(0.0),
+        agreement: if all.is_empty() {
             0.0
         } else {
-            agree as f32 / errors.len() as f32
+            inliers.len() as f32 / all.len() as f32
         },
+        scatter_m: inliers.get(inliers.len() / 2).copied().unwrap_or(0.0) / 0.954,
     }
 }

@@ -114,6 +114,8 @@ pub(crate) trait ScanSource {
 /// Minimum motion between two frames compared by the convention check.
 const CHECK_MIN_MOVE_M: f32 = 0.05;
 const CHECK_MIN_TURN_RAD: f32 = 0.087;
+/// Each frame is compared with up to this many earlier ones.
+const CHECK_RECENT: usize = 4;
 /// At most this many depth differences are kept for the check.
 const CHECK_MAX_POINTS: usize = 2_000_000;
 
@@ -164,23 +166,27 @@ pub(crate) fn import_scan(
     let known: HashMap<u32, ()> = objects.iter().map(|o| (o.instance_id, ())).collect();
     let mut writer = DatasetWriter::new(out, options.force)?;
     let depth_scale_m = 0.001;
-    let mut reference: Option<(Frame, Affine3A)> = None;
+    // The last few frames that moved apart from each other: each new frame is compared with
+    // those it moved away from.
+    let mut recent: std::collections::VecDeque<(Frame, Affine3A)> = Default::default();
     let (mut pairs, mut errors) = (0usize, Vec::new());
     for (k, (&i, pose)) in picks.iter().zip(&poses).enumerate() {
         let mut frame = src.load(i)?;
         if let Some(dir) = masks {
             frame.instance_id = read_mask(dir, &src.frame_name(i), k, &frame, &known)?;
         }
-        match &reference {
-            Some((rf, rp)) if moved(rp, pose) => {
+        if recent.back().is_none_or(|(_, rp)| moved(rp, pose)) {
+            for (rf, rp) in recent.iter().filter(|(_, rp)| moved(rp, pose)) {
                 if errors.len() < CHECK_MAX_POINTS {
-                    errors.extend(reprojection_errors(rf, rp, &frame, pose, &intrinsics));
-                    pairs += 1;
+                    let e = reprojection_errors(rf, rp, &frame, pose, &intrinsics);
+                    pairs += usize::from(!e.is_empty());
+                    errors.extend(e);
                 }
-                reference = Some((frame.clone(), *pose));
             }
-            None => reference = Some((frame.clone(), *pose)),
-            Some(_) => {}
+            if recent.len() == CHECK_RECENT {
+                recent.pop_front();
+            }
+            recent.push_back((frame.clone(), *pose));
         }
         writer.push(
             &CapturedFrame {
@@ -215,6 +221,7 @@ pub(crate) fn import_scan(
             semantics: if masks.is_some() { "masks" } else { "none" }.to_string(),
             reprojection_median_error_m: (pairs > 0).then_some(check.median_error_m),
             reprojection_agreement: (pairs > 0).then_some(check.agreement),
+            point_scatter_m: (check.points > 0 && check.scatter_m > 0.0).then_some(check.scatter_m),
         }),
     };
     let frames = writer.len();

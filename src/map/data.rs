@@ -206,17 +206,17 @@ impl InMemoryData {
 }
 
 /// The noise of an imported scan as far as the data tells it: the importer's reprojection
-/// check measured the median absolute depth difference `m` between overlapping frames (depth
-/// noise of both and their relative pose error together). For two independent Gaussian
-/// measurements of scatter `sigma`, `m = 0.954 sigma`; the result is a depth noise of that
-/// constant `sigma` (at least 1 mm), no pose noise. `None` when the check compared no frames.
+/// check measured the scatter of overlapping frames' depth where they agree
+/// ([`ImportRecord::point_scatter_m`]: depth noise and relative pose error together). The
+/// result is a depth noise of that constant sigma (at least 1 mm) and no pose noise; `None`
+/// when the check compared no frames.
 pub fn noise_estimated_from_import(record: &ImportRecord) -> Option<NoiseConfig> {
-    let m = record.reprojection_median_error_m?;
-    if !(m.is_finite() && m >= 0.0) {
+    let sigma = record.point_scatter_m?;
+    if !(sigma.is_finite() && sigma >= 0.0) {
         return None;
     }
     let mut noise = NoiseConfig::none();
-    noise.depth.sigma0_m = (m / 0.954).max(0.001);
+    noise.depth.sigma0_m = sigma.max(0.001);
     Some(noise)
 }
 

@@ -142,6 +142,10 @@ pub struct ImportRecord {
     pub reprojection_median_error_m: Option<f32>,
     /// Share of reprojected points whose depth agrees within 5 cm + 5 %.
     pub reprojection_agreement: Option<f32>,
+    /// The point scatter (depth noise and relative pose error) those agreeing points imply,
+    /// metres: what the `estimated` bias correction uses for a scan without a noise model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_scatter_m: Option<f32>,
 }
 impl Manifest {
     /// The manifest of `frames` frames captured from `scene` (read from the file `scene_path`,

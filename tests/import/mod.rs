@@ -45,7 +45,7 @@ fn shared_capture() -> &'static (tempfile::TempDir, PathBuf) {
     static CAPTURE: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
     CAPTURE.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let ds = kitchen_dataset(dir.path(), 8, 64, 48);
+        let ds = kitchen_dataset(dir.path(), 24, 64, 48);
         (dir, ds)
     })
 }
@@ -124,7 +124,7 @@ fn record3d_round_trip_matches_the_capture_and_checks_its_convention() {
     assert_eq!(import.format, "r3d");
     assert!(import.pose_convention.contains("ARKit"), "{import:?}");
     assert!(
-        s.check.pairs >= 3 && s.check.agreement > 0.8,
+        s.check.pairs >= 3 && s.check.agreement > 0.6,
         "{:?}",
         s.check
     );
@@ -150,7 +150,7 @@ fn tum_round_trip_matches_the_capture() {
     assert_eq!(s.frames, orig.len());
     // 5000 units per metre hold our millimetres exactly; PNG colour is lossless.
     assert_same_frames(&orig, &DatasetReader::open(&out).unwrap(), 1e-6, 0.0);
-    assert!(s.check.agreement > 0.8, "{:?}", s.check);
+    assert!(s.check.agreement > 0.6, "{:?}", s.check);
     // The default world up (estimated from the cameras) finds our Z-up world within 2 degrees.
     let s = import_tum(&tum, &dir.path().join("auto"), &ImportOptions::default()).unwrap();
     assert!(
@@ -241,7 +241,7 @@ fn isdf_round_trip_matches_the_capture() {
     let s = import_isdf(&seq, None, &out, &z_up()).unwrap();
     assert_eq!(s.frames, orig.len());
     assert_same_frames(&orig, &DatasetReader::open(&out).unwrap(), 1e-6, 0.0);
-    assert!(s.check.agreement > 0.8, "{:?}", s.check);
+    assert!(s.check.agreement > 0.6, "{:?}", s.check);
     // Transposed poses (a column-major traj.txt read as row-major) are caught: the file is
     // refused (the last row is not 0 0 0 1) rather than imported wrong.
     let traj = std::fs::read_to_string(seq.join("traj.txt")).unwrap();

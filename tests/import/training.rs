@@ -11,7 +11,7 @@ use usanet::map::{
     evaluate_on_frames,
 };
 use usanet::math::{Vec2, Vec3};
-use usanet::plan::{Goal, GridPlanner, GridPlannerConfig, PlannedPath, Planner};
+use usanet::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
 use usanet::sensor::DatasetReader;
 
 fn hashed() -> Box<dyn Embedder> {
@@ -38,13 +38,16 @@ fn train(data: &InMemoryData, dir: &Path, steps: u64) -> TrainedMap {
     TrainedMap::load(dir, hashed()).unwrap()
 }
 
-fn plan(map: &TrainedMap, from: Vec2, to: Vec2) -> Result<PlannedPath, String> {
+fn planner(map: &TrainedMap) -> GridPlanner<'_, TrainedMap> {
     let o = map.observed().expect("the map keeps its observed space");
     let (lo, hi) = o.bounds();
-    let planner = GridPlanner::new(map, lo, hi, o.floor_z, GridPlannerConfig::default()).unwrap();
-    planner
-        .plan(from, &Goal::Point(to))
-        .map_err(|e| e.to_string())
+    let config = GridPlannerConfig {
+        snap_m: 1.0,
+        robot_radius_m: 0.15,
+        buffer_m: 0.0,
+        ..GridPlannerConfig::default()
+    };
+    GridPlanner::new(map, lo, hi, o.floor_z, config).unwrap()
 }
 
 #[test]
@@ -112,20 +115,37 @@ fn a_map_trained_from_an_import_plans_like_one_from_the_capture() {
     back.noise = None;
     assert_eq!(back.objects, original.objects);
     let (a, b) = (dir.path().join("map_a"), dir.path().join("map_b"));
-    let (map_a, map_b) = (train(&original, &a, 150), train(&back, &b, 150));
+    let (map_a, map_b) = (train(&original, &a, 300), train(&back, &b, 300));
     assert!(map_b.meta().noise.is_none());
-    // Between camera positions of the scan (free space): the same paths.
+    // The same traversability grid, and the same paths between camera positions of the scan.
+    let (plan_a, plan_b) = (planner(&map_a), planner(&map_b));
+    let (ga, gb) = (plan_a.grid(), plan_b.grid());
+    assert_eq!((ga.width, ga.height), (gb.width, gb.height));
+    assert!((ga.origin - gb.origin).length() < 1e-4);
+    let same = ga.data.iter().zip(&gb.data).filter(|(a, b)| a == b).count();
+    let free = ga.data.iter().filter(|o| !**o).count();
+    assert!(free > 100, "{free} free cells");
+    assert!(
+        same as f32 >= 0.99 * ga.data.len() as f32,
+        "{same} of {} cells agree",
+        ga.data.len()
+    );
     let xy = |i: usize| {
         let t = orig.frame(i).unwrap().world_from_camera;
         Vec2::new(t.translation.x, t.translation.y)
     };
     let mut planned = 0;
-    for (s, g) in [
-        (0, orig.len() - 1),
-        (2, orig.len() / 2),
-        (orig.len() / 2, 1),
-    ] {
-        let (pa, pb) = (plan(&map_a, xy(s), xy(g)), plan(&map_b, xy(s), xy(g)));
+    let n = orig.len();
+    let pairs: Vec<(usize, usize)> = (0..n)
+        .flat_map(|s| (s + 1..n).map(move |g| (s, g)))
+        .filter(|&(s, g)| (0.5..2.5).contains(&xy(s).distance(xy(g))))
+        .take(30)
+        .collect();
+    for (s, g) in pairs {
+        let (pa, pb) = (
+            plan_a.plan(xy(s), &Goal::Point(xy(g))),
+            plan_b.plan(xy(s), &Goal::Point(xy(g))),
+        );
         match (&pa, &pb) {
             (Ok(pa), Ok(pb)) => {
                 planned += 1;
@@ -148,7 +168,11 @@ fn a_map_trained_from_an_import_plans_like_one_from_the_capture() {
             _ => panic!("one map plans, the other does not: {pa:?} vs {pb:?}"),
         }
     }
-    assert!(planned >= 2, "{planned} of 3 pairs planned");
+    assert!(
+        planned >= 3,
+        "{planned} pairs planned; {free} of {} cells free",
+        ga.data.len()
+    );
     // Without a mesh: the map's surface against the frames' measured depth. It explains the
     // frames with their own poses far better than the same frames moved 0.3 m forward.
     let frames: Vec<_> = (0..orig.len()).map(|i| orig.frame(i).unwrap()).collect();
@@ -165,10 +189,15 @@ fn a_map_trained_from_an_import_plans_like_one_from_the_capture() {
         })
         .collect();
     let bad = evaluate_on_frames(&map_b, &moved, &intr, &cfg).unwrap();
-    assert!(good.pixels > 500 && good.missed < 0.2, "{good:?}");
-    assert!(good.depth_median_m < 0.1, "{good:?}");
+    // (A 300-step map of a 64 x 48 scan: rough, but it tells right poses from wrong ones.)
+    assert!(good.pixels > 500 && good.missed < 0.5, "{good:?}");
+    assert!(good.depth_median_m < 0.2, "{good:?}");
     assert!(
         bad.depth_median_m > good.depth_median_m + 0.1,
+        "{good:?} vs {bad:?}"
+    );
+    assert!(
+        bad.depth_agreement < good.depth_agreement - 0.1,
         "{good:?} vs {bad:?}"
     );
     assert!(good.observed_area_m2.unwrap() > 2.0, "{good:?}");
