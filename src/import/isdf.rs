@@ -107,7 +107,7 @@ impl IsdfSource {
         };
         let size = |keys: &[&str]| -> Result<u32, ImportError> {
             let v = get_number(cam, keys, &jpath, block)?;
-            if !(v >= 1.0 && v <= 16384.0 && v.fract() == 0.0) {
+            if !((1.0..=16384.0).contains(&v) && v.fract() == 0.0) {
                 return Err(ImportError::field(
                     &jpath,
                     format!("{block}.{}", keys[0]),

@@ -73,7 +73,7 @@ fn number(meta: &Value, path: &Path, field: &str) -> Result<f64, ImportError> {
 
 fn size(meta: &Value, path: &Path, field: &str) -> Result<u32, ImportError> {
     let v = number(meta, path, field)?;
-    if !(v >= 1.0 && v <= 16384.0 && v.fract() == 0.0) {
+    if !((1.0..=16384.0).contains(&v) && v.fract() == 0.0) {
         return Err(ImportError::field(
             path,
             format!("metadata.{field}"),

@@ -232,6 +232,9 @@ pub fn write_dataset(
     force: bool,
     progress: &indicatif::ProgressBar,
 ) -> Result<(), DatasetError> {
+    if dir.exists() && !force {
+        return Err(DatasetError::Exists(dir.to_path_buf()));
+    }
     if manifest.frames != frames.len() {
         return Err(format_err(
             dir,
