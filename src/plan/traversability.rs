@@ -80,9 +80,11 @@ pub struct TraversabilityConfig {
     /// metres [1.6, 1.9: wall cabinets, the tops of wardrobes and shelves].
     pub goal_heights_m: Vec<f32>,
     /// With a scan, text goals are scored only in columns its rays reached or crossed at
-    /// least this share as often as the median column [0.1: behind walls and outside the
-    /// building, where a map's embeddings are untrained, only a few noisy depth points land,
-    /// against hundreds of rays in a room].
+    /// least this share as often as the median column, and at least once [0: only columns no
+    /// ray reached are skipped. 0.1 drops the samples behind walls and outside the building,
+    /// where a map's embeddings are untrained and only a few noisy depth points land, but on
+    /// office_1 it also dropped the microwave on the counter (2-5 rays per column against a
+    /// median of 3,839) and, on two generated apartments, nightstands beside the bed].
     pub goal_min_ray_share: f32,
 }
 
@@ -102,7 +104,7 @@ impl Default for TraversabilityConfig {
             trajectory_free_radius_m: 0.1,
             min_free_rays: 2,
             goal_heights_m: vec![1.6, 1.9],
-            goal_min_ray_share: 0.1,
+            goal_min_ray_share: 0.0,
         }
     }
 }

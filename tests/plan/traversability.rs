@@ -463,13 +463,21 @@ fn text_goals_ignore_what_the_scan_never_saw_behind_the_walls() {
         table,
         observed,
     };
-    // The planner's rectangle reaches 0.5 m beyond the outer walls.
+    // The planner's rectangle reaches 0.5 m beyond the outer walls; samples count where the
+    // scan's rays reached a tenth as often as the median column (off by default).
+    let config = GridPlannerConfig {
+        traversability: usanet::plan::TraversabilityConfig {
+            goal_min_ray_share: 0.1,
+            ..Default::default()
+        },
+        ..GridPlannerConfig::default()
+    };
     let planner = GridPlanner::new(
         &field,
         Vec2::new(-0.6, -0.6),
         Vec2::new(8.6, 4.6),
         0.0,
-        GridPlannerConfig::default(),
+        config,
     )
     .unwrap();
     let outside = planner
