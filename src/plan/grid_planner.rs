@@ -189,10 +189,8 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
     /// The path from `start` to `goal` on the fine narrow grid
     /// ([`Traversability::narrow_grid`]), fine cells where the full buffer does not fit
     /// costing [`GridPlannerConfig::narrow_cost`] times their length; `None` without a narrow
-    /// grid, or when the two do not connect there either.
-    ///
-    /// # Errors
-    /// Non-finite points, or a start or goal outside the grid.
+    /// grid, when start or goal is not free there (within `snap_m`), or when the two do not
+    /// connect there either. It does not fail: the caller reports the search on the cells.
     fn narrow_path(&self, start: Vec2, goal: Vec2) -> Result<Option<PlannedPath>, PlanError> {
         let Some(narrow) = self.traversability.narrow_grid() else {
             return Ok(None);
