@@ -168,6 +168,20 @@ pub enum SemanticTarget {
     LabelDescriptionAndAffordances,
 }
 
+/// What the contrastive loss contrasts each sample's embedding with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ContrastiveNegatives {
+    /// The targets of the batch's other contrastive samples (the USA-Net implementation): a
+    /// class is a negative only in the batches that happen to sample it.
+    Batch,
+    /// Every distinct target of the training data, in every batch: each sample is told apart
+    /// from every class of the scene, rare small objects included, at `k` columns instead of
+    /// `contrastive_samples` [default].
+    #[default]
+    Vocabulary,
+}
+
 /// Which points the SDF targets are measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -251,6 +265,9 @@ pub struct MapConfig {
     /// 0.86 on three apartments against 1.0 / 0.85 / 0.86 with 1, paraphrases 0.76-0.88
     /// against 0.83-0.90 (BENCHMARKS.md)].
     pub contrastive_balance: f32,
+    /// What each contrastive sample is told apart from [vocabulary: every target of the
+    /// data].
+    pub contrastive_negatives: ContrastiveNegatives,
     /// Fraction of samples placed behind the observed surface with negative targets [0.1].
     pub behind_fraction: f32,
     /// How far behind the surface those samples go, metres [0.1].
@@ -305,6 +322,7 @@ impl Default for MapConfig {
             contrastive_samples: 512,
             contrastive_band_m: 0.05,
             contrastive_balance: 1.0,
+            contrastive_negatives: ContrastiveNegatives::Vocabulary,
             behind_fraction: 0.1,
             behind_max_m: 0.1,
             min_depth_fraction: 0.1,
@@ -338,6 +356,7 @@ impl MapConfig {
             sdf_target: SdfTargetSource::Batch,
             contrastive_band_m: 0.0,
             contrastive_balance: 1.0,
+            contrastive_negatives: ContrastiveNegatives::Batch,
             ..Self::default()
         }
     }

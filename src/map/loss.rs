@@ -1,5 +1,6 @@
 //! [`map_loss`]: SDF mean squared error plus a per-sample contrastive loss weighted by a
-//! softmax of the SDF targets, with same-object negatives masked out.
+//! softmax of the SDF targets, against the batch's targets (same-object negatives masked out)
+//! or against every target of the training data.
 
 use burn::tensor::Tensor;
 use burn::tensor::activation::log_softmax;
@@ -48,15 +49,30 @@ pub struct LossParts {
     pub semantic: Tensor<1>,
 }
 
+/// The one-hot rows (`m * k`, row-major) that put sample `i`'s positive at column
+/// `target[i]`: the `positives` of [`map_loss`] when its targets are the `k` distinct targets
+/// of the training data rather than the batch's own.
+pub fn one_hot(target: &[u32], k: usize) -> Vec<f32> {
+    let mut m = vec![0.0; target.len() * k];
+    for (i, &t) in target.iter().enumerate() {
+        if let Some(v) = m.get_mut(i * k + t as usize) {
+            *v = 1.0;
+        }
+    }
+    m
+}
+
 /// The USA-Net loss.
 ///
-/// `semantic = sum_i w_i * CE_i`, `CE_i = -log softmax_j(cos(p_i, t_j) / temperature + mask_ij)`
-/// at `j = i`, where `p_i` is predicted embedding `i` and `t_j` target embedding `j`
-/// (normalised here); `sdf = mean (pred - target)^2`.
+/// `semantic = sum_i w_i * CE_i`, `CE_i = -sum_j P_ij log softmax_j(cos(p_i, t_j) / temperature
+/// + mask_ij)`, where `p_i` is predicted embedding `i`, `t_j` target embedding `j`
+/// (normalised here) and `P` the positives (the identity when the targets are the batch's own,
+/// the paper's in-batch contrastive loss; one-hot rows of each sample's target among all
+/// targets otherwise); `sdf = mean (pred - target)^2`.
 ///
 /// # Shapes
 /// - `pred_sdf`, `target_sdf`: `[n]`
-/// - `pred_embedding`: `[m, e]`, `target_embedding`: `[m, e]`, `mask`: `[m, m]`,
+/// - `pred_embedding`: `[m, e]`, `target_embedding`: `[k, e]`, `mask`, `positives`: `[m, k]`,
 ///   `weights`: `[m]`
 #[allow(clippy::too_many_arguments)]
 pub fn map_loss(
@@ -65,6 +81,7 @@ pub fn map_loss(
     pred_embedding: Tensor<2>,
     target_embedding: Tensor<2>,
     mask: Tensor<2>,
+    positives: Tensor<2>,
     weights: Tensor<1>,
     temperature: f32,
     sdf_weight: f32,
@@ -80,8 +97,7 @@ pub fn map_loss(
     let [m, _] = p.dims();
     let logits = p.matmul(t.transpose()) / temperature + mask;
     let logp = log_softmax(logits, 1);
-    let eye = Tensor::<2>::eye(m, &logp.device());
-    let diag = (logp * eye).sum_dim(1).reshape([m]);
+    let diag = (logp * positives).sum_dim(1).reshape([m]);
     let semantic = (diag * weights).sum().neg();
     let total = sdf.clone() * sdf_weight + semantic.clone() * semantic_weight;
     LossParts {

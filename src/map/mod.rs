@@ -42,7 +42,8 @@ pub use self::checkpoint::{
     CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, StoredObject,
 };
 pub use self::config::{
-    BiasCorrection, EncodingConfig, MapConfig, SdfTargetSource, SemanticTarget,
+    BiasCorrection, ContrastiveNegatives, EncodingConfig, MapConfig, SdfTargetSource,
+    SemanticTarget,
 };
 pub use self::data::{
     InMemoryData, ObjectInfo, PreparedFrame, TrainingData, noise_estimated_from_import,
@@ -57,7 +58,7 @@ pub use self::frame_eval::{FrameEval, FrameEvalConfig, evaluate_on_frames};
 pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
 pub use self::lexicon::AffordanceLexicon;
-pub use self::loss::{LossParts, contrastive_mask, map_loss, sdf_softmax_weights};
+pub use self::loss::{LossParts, contrastive_mask, map_loss, one_hot, sdf_softmax_weights};
 pub use self::model::FieldNet;
 pub use self::observed::{OBSERVED_FILE, ObservedSpace, ObservedSpaceConfig};
 pub use self::sdf_eval::SdfEvaluator;

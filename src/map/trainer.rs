@@ -20,9 +20,9 @@ use super::checkpoint::{StoredObject, write_atomically, write_meta};
 use super::semantic_targets::target_embeddings;
 use super::targets::{Batch, batch_targets, frame_cloud, sample_points};
 use super::{
-    BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet,
-    KdTree, MapConfig, MapError, SdfTargetSource, TrainingData, contrastive_mask, map_loss,
-    sdf_softmax_weights,
+    BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta,
+    ContrastiveNegatives, FieldNet, KdTree, MapConfig, MapError, SdfTargetSource, TrainingData,
+    contrastive_mask, map_loss, one_hot, sdf_softmax_weights,
 };
 
 /// Surface density the estimated bias correction of old checkpoints (without a measured
@@ -120,6 +120,9 @@ pub struct Trainer {
     /// distinct texts, so that samples of two objects with the same text (five floors, three
     /// nightstands) are not each other's negatives.
     target_text: Vec<u32>,
+    /// The distinct unit targets, row-major, then a row of zeros for unknown ids: the
+    /// negatives of [`ContrastiveNegatives::Vocabulary`].
+    distinct_targets: Vec<f32>,
     id_to_object: HashMap<u32, u32>,
     bias: BiasTable,
     /// What the `estimated` correction measured on the data (stored in checkpoints).
@@ -242,6 +245,8 @@ impl Trainer {
         let (vectors, mut target_text) =
             target_embeddings(objects, config.semantic_target, embedder)?;
         target_text.push(vectors.len() as u32);
+        let mut distinct_targets: Vec<f32> = vectors.iter().flatten().copied().collect();
+        distinct_targets.extend(std::iter::repeat_n(0.0, config.embedding_dim));
         let mut embeddings: Vec<f32> = target_text[..objects.len()]
             .iter()
             .flat_map(|&t| vectors[t as usize].iter().copied())
@@ -271,6 +276,7 @@ impl Trainer {
             step: 0,
             embeddings,
             target_text,
+            distinct_targets,
             id_to_object,
             bias,
             bias_estimate: None,
@@ -435,19 +441,28 @@ impl Trainer {
         }
         let dev = &self.device;
         let target_sdf = Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev);
-        let target_emb = Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev);
-        let mask = Tensor::<2>::from_data(
-            TensorData::new(
-                contrastive_mask(
-                    &batch.object[..m]
-                        .iter()
-                        .map(|&o| self.target_text[o as usize])
-                        .collect::<Vec<_>>(),
-                ),
-                [m, m],
+        let classes: Vec<u32> = batch.object[..m]
+            .iter()
+            .map(|&o| self.target_text[o as usize])
+            .collect();
+        let (target_emb, mask, positives) = match c.contrastive_negatives {
+            ContrastiveNegatives::Batch => (
+                Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
+                Tensor::<2>::from_data(TensorData::new(contrastive_mask(&classes), [m, m]), dev),
+                Tensor::<2>::eye(m, dev),
             ),
-            dev,
-        );
+            ContrastiveNegatives::Vocabulary => {
+                let k = self.distinct_targets.len() / e;
+                (
+                    Tensor::<2>::from_data(
+                        TensorData::new(self.distinct_targets.clone(), [k, e]),
+                        dev,
+                    ),
+                    Tensor::<2>::zeros([m, k], dev),
+                    Tensor::<2>::from_data(TensorData::new(one_hot(&classes, k), [m, k]), dev),
+                )
+            }
+        };
         let weights = Tensor::<1>::from_data(
             TensorData::new(
                 sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
@@ -473,6 +488,7 @@ impl Trainer {
                 pred_emb,
                 target_emb,
                 mask,
+                positives,
                 weights,
                 c.temperature,
                 c.sdf_weight,

@@ -7,7 +7,8 @@ use rand_chacha::ChaCha8Rng;
 use usanet::embed::{Hashed, HashedConfig};
 use usanet::map::{
     BiasTable, EvalConfig, InMemoryData, KdTree, MapConfig, TrainedMap, Trainer, TrainingData,
-    contrastive_mask, evaluate, evaluate_ground_truth, map_loss, sample_batch, sdf_softmax_weights,
+    contrastive_mask, evaluate, evaluate_ground_truth, map_loss, one_hot, sample_batch,
+    sdf_softmax_weights,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
@@ -49,6 +50,7 @@ fn loss_on_tiny_inputs_matches_hand_computation() {
             t2(vec![3.0, 3.0, 0.0, 2.0], 2),
             t2(vec![1.0, 0.0, 0.0, 1.0], 2),
             t2(contrastive_mask(&objects), 2),
+            Tensor::<2>::eye(2, &dev),
             t1(w.clone()),
             1.0,
             sdf_w,
@@ -70,6 +72,55 @@ fn loss_on_tiny_inputs_matches_hand_computation() {
     assert!((scalar(same.total) - 0.05).abs() < 1e-6);
     assert_eq!(contrastive_mask(&[1, 2, 1])[2], -1.0e9);
     assert_eq!(contrastive_mask(&[1, 2, 1])[1], 0.0);
+}
+
+#[test]
+fn vocabulary_negatives_tell_a_sample_from_classes_the_batch_did_not_draw() {
+    let dev = Device::flex();
+    let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v.clone(), [v.len()]), &dev);
+    let t2 = |v: Vec<f32>, r: usize| {
+        let c = v.len() / r;
+        Tensor::<2>::from_data(TensorData::new(v, [r, c]), &dev)
+    };
+    // Two samples of class 0, p = (1, 1) / sqrt2 each; the vocabulary holds t0 = (1, 0),
+    // t1 = (0, 1) and t2 = (-1, 0). Temperature 0.5, weights (0.5, 0.5).
+    let pred = || t2(vec![1.0, 1.0, 1.0, 1.0], 2);
+    let w = || t1(vec![0.5, 0.5]);
+    let c = std::f64::consts::FRAC_1_SQRT_2 / 0.5;
+    // Against the batch (the paper's loss) the batch holds one class: nothing to contrast.
+    let batch = map_loss(
+        t1(vec![0.0, 0.0]),
+        t1(vec![0.0, 0.0]),
+        pred(),
+        t2(vec![1.0, 0.0, 1.0, 0.0], 2),
+        t2(contrastive_mask(&[0, 0]), 2),
+        Tensor::<2>::eye(2, &dev),
+        w(),
+        0.5,
+        1.0,
+        1.0,
+    );
+    assert!(scalar(batch.semantic).abs() < 1e-6);
+    // Against the vocabulary: CE = -log(e^c / (e^c + e^c + e^-c)) per row.
+    let positives = one_hot(&[0, 0], 3);
+    assert_eq!(positives, vec![1.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+    let vocab = map_loss(
+        t1(vec![0.0, 0.0]),
+        t1(vec![0.0, 0.0]),
+        pred(),
+        t2(vec![1.0, 0.0, 0.0, 1.0, -1.0, 0.0], 3),
+        t2(vec![0.0; 6], 2),
+        t2(positives, 2),
+        w(),
+        0.5,
+        1.0,
+        1.0,
+    );
+    let want = -(c - (2.0 * c.exp() + (-c).exp()).ln());
+    let got = scalar(vocab.semantic);
+    assert!((got - want).abs() < 1e-5, "{got} against {want}");
+    // A target index past the vocabulary selects nothing instead of writing out of bounds.
+    assert_eq!(one_hot(&[5], 2), vec![0.0, 0.0]);
 }
 
 #[test]
