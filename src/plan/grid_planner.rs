@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-use crate::grid::{Grid2, OccupancyGrid, astar_weighted, reachable_from, taut_points};
+use crate::grid::{
+    Grid2, OccupancyGrid, astar_weighted, reachable_from, segment_is_free, taut_points,
+};
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
@@ -179,6 +181,22 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
             waypoints: taut_points(self.traversability.grid(), &path.waypoints, TAUT_ROUNDS),
             goal: path.goal,
         }
+    }
+
+    /// `path` with `target` appended when the search snapped the goal to another cell's
+    /// centre (a coarse cell that the fine grid does not call wholly free) although the fine
+    /// grid calls `target` free and the segment to it clear: a 40 cm grid then ends where it
+    /// was asked to, like a 10 cm one, instead of up to half a cell short.
+    fn reach_snapped_goal(&self, mut path: PlannedPath, target: Vec2) -> PlannedPath {
+        let fine = self.traversability.grid();
+        let reachable = path.goal != target
+            && fine.cell_at(target).is_some_and(|c| fine.is_free(c))
+            && segment_is_free(fine, path.goal, target);
+        if reachable {
+            path.waypoints.push(target);
+            path.goal = target;
+        }
+        path
     }
 
     /// The fine traversability grid its cells were read from.
@@ -496,6 +514,7 @@ impl<F: SceneField> Planner for GridPlanner<'_, F> {
             },
             Err(e) => return Err(e),
         };
+        let path = self.reach_snapped_goal(path, target);
         Ok(if self.config.smooth {
             self.smoothed(&path)
         } else {

@@ -184,3 +184,55 @@ fn a_thin_object_against_a_wall_wins_over_a_broad_weak_match() {
         .distance_m();
     assert!(d < 1.0, "goal {goal:?} is {d} m from the pole");
 }
+
+#[test]
+fn a_coarse_grid_ends_at_the_goal_it_was_asked_for() {
+    let scene = rooms_with_door(1.2);
+    let field = GroundTruthField::new(&scene).unwrap();
+    let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
+    // 0.40 m from the top wall: free for the robot (radius 0.28 m + buffer 0.05 m), but the
+    // 40 cm cell holding it reaches to 0.10 m from the wall and is blocked, so the search
+    // snaps the goal to the next cell's centre, 0.30 m short.
+    let (start, goal) = (Vec2::new(1.0, 1.0), Vec2::new(2.1, 3.6));
+    for cell_m in [0.1, 0.2, 0.4] {
+        let planner = GridPlanner::new(
+            &field,
+            Vec2::new(-0.1, -0.1),
+            Vec2::new(8.1, 4.1),
+            0.0,
+            GridPlannerConfig {
+                cell_m,
+                snap_m: 0.5,
+                ..GridPlannerConfig::default()
+            },
+        )
+        .unwrap();
+        let path = planner.plan(start, &Goal::Point(goal)).unwrap();
+        assert_eq!(path.waypoints.last(), Some(&goal), "{cell_m} m cells");
+        assert_eq!(path.goal, goal);
+        assert!(
+            physics
+                .first_collision_along(&path.as_arrays())
+                .unwrap()
+                .is_none(),
+            "{cell_m} m cells: the path to the goal collides"
+        );
+    }
+    // A goal the robot does not fit at (0.2 m from the wall) is still snapped, not reached.
+    let planner = GridPlanner::new(
+        &field,
+        Vec2::new(-0.1, -0.1),
+        Vec2::new(8.1, 4.1),
+        0.0,
+        GridPlannerConfig {
+            cell_m: 0.4,
+            snap_m: 0.5,
+            ..GridPlannerConfig::default()
+        },
+    )
+    .unwrap();
+    let near_wall = Vec2::new(2.1, 3.8);
+    let path = planner.plan(start, &Goal::Point(near_wall)).unwrap();
+    assert_ne!(path.goal, near_wall);
+    assert!(path.goal.y < 3.67, "{:?}", path.goal);
+}
