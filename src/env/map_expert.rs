@@ -53,6 +53,10 @@ pub struct ExpertSpec {
     pub capture_look_up_every: usize,
     /// Cache folder [`$XDG_CACHE_HOME/usanet/maps` or `~/.cache/usanet/maps`].
     pub cache_dir: Option<PathBuf>,
+    /// A map folder of this scene written by `usanet train` (or the demo) to plan on instead
+    /// of training one; relative to the spec file's directory. The capture and map fields
+    /// above are then unused [none].
+    pub map_dir: Option<PathBuf>,
 }
 
 impl Default for ExpertSpec {
@@ -67,6 +71,7 @@ impl Default for ExpertSpec {
             capture_pitch_deg: -20.0,
             capture_look_up_every: 3,
             cache_dir: None,
+            map_dir: None,
         }
     }
 }
@@ -183,9 +188,10 @@ pub fn default_map_cache_dir() -> Result<PathBuf, EnvError> {
     Ok(base.join("usanet").join("maps"))
 }
 
-/// The map of `scene` for `spec`: loaded from the cache when its entry exists, else
-/// captured (a simulated scan with the spec's noise), trained (`spec.map.steps` steps, a
-/// progress bar on a terminal) and saved atomically into the cache.
+/// The map of `scene` for `spec`: the spec's `map_dir` when it names one (its key is
+/// `"map_dir"`), else loaded from the cache when its entry exists, else captured (a simulated
+/// scan with the spec's noise), trained (`spec.map.steps` steps, a progress bar on a terminal)
+/// and saved atomically into the cache.
 ///
 /// # Errors
 /// Capture, training, save and load errors; [`EnvError::MapCache`].
@@ -195,6 +201,15 @@ pub fn cached_map(
     encoder_config: &EncoderConfig,
     encoder: Arc<dyn Embedder>,
 ) -> Result<(TrainedMap, MapCacheEntry)> {
+    if let Some(dir) = &spec.map_dir {
+        let map = TrainedMap::load(dir, Box::new(encoder))?;
+        let entry = MapCacheEntry {
+            key: "map_dir".into(),
+            dir: dir.clone(),
+            reused: true,
+        };
+        return Ok((map, entry));
+    }
     let key = map_cache_key(scene, spec, encoder_config);
     let root = match &spec.cache_dir {
         Some(d) => d.clone(),

@@ -188,6 +188,11 @@ impl EnvSpec {
         {
             spec.scene.path = Some(dir.join(p));
         }
+        if let (Some(p), Some(dir)) = (&spec.expert.map_dir, path.parent())
+            && p.is_relative()
+        {
+            spec.expert.map_dir = Some(dir.join(p));
+        }
         spec.validate()?;
         Ok(spec)
     }

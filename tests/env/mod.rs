@@ -892,6 +892,26 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
         again.expert_planner().unwrap().grid().data,
         ctx.expert_planner().unwrap().grid().data
     );
+    // A map folder named in the spec is planned on as it is: no training, the same grid.
+    let mut named = spec.clone();
+    named.expert.map_dir = Some(entry.dir.clone());
+    named.expert.cache_dir = Some(cache.path().join("unused"));
+    let from_dir = SceneContext::from_scene(room(), &named).unwrap();
+    assert_eq!(
+        from_dir.expert_planner().unwrap().grid().data,
+        ctx.expert_planner().unwrap().grid().data
+    );
+    assert_eq!(from_dir.map_cache().unwrap().key, "map_dir");
+    assert!(!cache.path().join("unused").exists());
+    // A folder that holds no map is an error that names it, not a training run.
+    named.expert.map_dir = Some(cache.path().join("no-such-map"));
+    let e = SceneContext::from_scene(room(), &named)
+        .unwrap()
+        .expert_planner()
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("no-such-map"), "{e}");
     // The key follows the map config and the scene content.
     let mut other = spec.clone();
     other.expert.map.seed = 1;
@@ -1078,4 +1098,31 @@ fn expert_falls_back_to_the_tight_grid_through_a_narrow_door() {
         assert_eq!(b.success, 1.0, "start x {x}: {b:?}");
         assert_eq!(b.contact_episode_rate, 0.0, "start x {x}: {b:?}");
     }
+}
+
+#[test]
+fn a_spec_file_names_its_map_folder_relative_to_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("Mine-v0.toml");
+    std::fs::write(
+        &file,
+        "id = \"Mine-v0\"\n[expert]\nsource = \"map\"\nmap_dir = \"maps/apartment\"\n",
+    )
+    .unwrap();
+    let spec = EnvSpec::from_file(&file).unwrap();
+    assert_eq!(
+        spec.expert.map_dir,
+        Some(dir.path().join("maps").join("apartment"))
+    );
+    // Absolute paths stay as they are.
+    std::fs::write(
+        &file,
+        "id = \"Mine-v0\"\n[expert]\nmap_dir = \"/srv/maps/apartment\"\n",
+    )
+    .unwrap();
+    let spec = EnvSpec::from_file(&file).unwrap();
+    assert_eq!(
+        spec.expert.map_dir.as_deref(),
+        Some(std::path::Path::new("/srv/maps/apartment"))
+    );
 }

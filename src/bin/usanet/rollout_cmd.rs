@@ -45,6 +45,10 @@ pub struct RolloutArgs {
     /// default the scene's USA-Net map).
     #[arg(long)]
     oracle: bool,
+    /// The expert plans on this map folder (`usanet train`'s, of the env's scene) instead of
+    /// training and caching one.
+    #[arg(long, conflicts_with = "oracle")]
+    map: Option<PathBuf>,
     /// Print the JSON report only, with per-episode rows.
     #[arg(long)]
     json: bool,
@@ -59,6 +63,10 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     }
     if args.oracle {
         spec.expert.source = usanet::env::ExpertSource::GroundTruth;
+    }
+    if let Some(map) = &args.map {
+        spec.expert.source = usanet::env::ExpertSource::Map;
+        spec.expert.map_dir = Some(map.clone());
     }
     let mut env = NavEnv::new(spec).context("building the env")?;
     if !args.json && matches!(args.policy, Policy::Expert) {
@@ -81,7 +89,9 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     if let (false, Some(entry)) = (args.json, env.context().map_cache()) {
         eprintln!(
             "{} the USA-Net map {} ({})",
-            if entry.reused {
+            if args.map.is_some() {
+                "planned on"
+            } else if entry.reused {
                 "reused the cached"
             } else {
                 "trained and cached"
