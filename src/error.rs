@@ -11,6 +11,7 @@ use crate::plan::PlanError;
 use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
+use crate::store::StoreError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +49,9 @@ pub enum Error {
     /// The demo could not start or write its report.
     #[error(transparent)]
     Demo(#[from] DemoError),
+    /// A file or folder could not be written or published atomically.
+    #[error(transparent)]
+    Store(#[from] StoreError),
 }
 
 /// `Result` with the crate [`Error`].

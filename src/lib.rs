@@ -23,5 +23,6 @@ pub mod physics;
 pub mod plan;
 pub mod scene;
 pub mod sensor;
+pub mod store;
 
 pub use error::{Error, Result};

@@ -1,0 +1,16 @@
+//! Low-level storage helpers shared by every stage that writes to disk; imports nothing else
+//! from the crate.
+//!
+//! Entry points: [`write_file`] / [`write_file_with`] (a file replaced atomically),
+//! [`StagedDir`] and [`publish_dir`] (a folder built beside its target and renamed into place),
+//! [`cache_root`] (`$XDG_CACHE_HOME/usanet`, else `$HOME/.cache/usanet`).
+
+mod atomic;
+mod cache_root;
+mod error;
+
+pub use self::atomic::{
+    OnExisting, Published, StagedDir, publish_dir, write_file, write_file_with,
+};
+pub use self::cache_root::{cache_root, cache_root_from};
+pub use self::error::StoreError;
