@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{CacheKey, DemoError};
+use crate::store::{OnExisting, StagedDir, cache_root};
 
 /// The demo's cache folder (default `$XDG_CACHE_HOME/usanet/demo`, else
 /// `~/.cache/usanet/demo`), or a scratch folder that is never reused (`--no-cache`).
@@ -21,14 +22,7 @@ impl DemoCache {
     /// # Errors
     /// [`DemoError::NoCacheDir`] when neither `$XDG_CACHE_HOME` nor `$HOME` is set.
     pub fn default_dir() -> Result<PathBuf, DemoError> {
-        let base = match std::env::var_os("XDG_CACHE_HOME").filter(|v| !v.is_empty()) {
-            Some(x) => PathBuf::from(x),
-            None => std::env::var_os("HOME")
-                .filter(|v| !v.is_empty())
-                .map(|h| PathBuf::from(h).join(".cache"))
-                .ok_or(DemoError::NoCacheDir)?,
-        };
-        Ok(base.join("usanet").join("demo"))
+        Ok(cache_root().ok_or(DemoError::NoCacheDir)?.join("demo"))
     }
 
     /// A cache at `root` (created on first write).
@@ -92,52 +86,16 @@ impl DemoCache {
         fill: impl FnOnce(&Path) -> Result<(), String>,
     ) -> Result<PathBuf, String> {
         let target = self.path(kind, key);
-        let parent = target
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| self.root.clone());
-        std::fs::create_dir_all(&parent).map_err(|e| format!("{}: {e}", parent.display()))?;
-        let tmp = parent.join(format!(
-            ".{}.partial-{}-{:x}",
-            key.short(),
-            std::process::id(),
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_nanos())
-                .unwrap_or(0)
-        ));
-        let cleanup = |p: &Path| {
-            if p.exists() {
-                let _ = std::fs::remove_dir_all(p);
-            }
+        let staged = StagedDir::unmade(&target).map_err(|e| e.to_string())?;
+        fill(staged.path())?;
+        // With reuse on, an entry published by a concurrent run with the same inputs is kept.
+        let on_existing = if self.reuse {
+            OnExisting::Keep
+        } else {
+            OnExisting::Replace
         };
-        if let Err(e) = fill(&tmp) {
-            cleanup(&tmp);
-            return Err(e);
-        }
-        if target.is_dir() {
-            if self.reuse {
-                // Published by a concurrent run with the same inputs: keep that one.
-                cleanup(&tmp);
-                return Ok(target);
-            }
-            cleanup(&target);
-        }
-        match std::fs::rename(&tmp, &target) {
-            Ok(()) => Ok(target),
-            Err(e) => {
-                cleanup(&tmp);
-                if target.is_dir() {
-                    Ok(target)
-                } else {
-                    Err(format!(
-                        "renaming {} to {}: {e}",
-                        tmp.display(),
-                        target.display()
-                    ))
-                }
-            }
-        }
+        staged.publish(on_existing).map_err(|e| e.to_string())?;
+        Ok(target)
     }
 }
 

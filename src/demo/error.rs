@@ -43,3 +43,12 @@ impl DemoError {
         move |source| Self::Io { path, source }
     }
 }
+
+impl From<crate::store::StoreError> for DemoError {
+    fn from(e: crate::store::StoreError) -> Self {
+        Self::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}

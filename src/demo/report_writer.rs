@@ -554,19 +554,6 @@ pub fn render_html(report: &DemoReport) -> String {
     s
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DemoError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(DemoError::io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        DemoError::io(path)(e)
-    })
-}
-
 /// Writes `report.md`, `report.html` and `report.json` into `dir` (created if needed), each
 /// atomically. Returns the files written.
 ///
@@ -586,7 +573,7 @@ pub fn write_report(dir: &Path, report: &DemoReport) -> Result<Vec<PathBuf>, Dem
     ];
     let mut out = Vec::new();
     for (p, text) in files {
-        write_atomic(&p, text.as_bytes())?;
+        crate::store::write_file(&p, text.as_bytes())?;
         out.push(p);
     }
     Ok(out)

@@ -133,3 +133,12 @@ impl EmbedError {
         move |source| Self::Io { path, source }
     }
 }
+
+impl From<crate::store::StoreError> for EmbedError {
+    fn from(e: crate::store::StoreError) -> Self {
+        Self::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}

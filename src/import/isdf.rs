@@ -292,5 +292,5 @@ pub fn export_isdf(dataset: &DatasetReader, out: &Path) -> Result<(), ImportErro
         })
         .to_string(),
     )?;
-    publish_dir(tmp, out)
+    publish_dir(tmp)
 }

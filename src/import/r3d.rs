@@ -299,71 +299,63 @@ pub fn export_r3d(dataset: &DatasetReader, out: &Path) -> Result<(), ImportError
     let i0 = dataset.manifest.intrinsics;
     let y_up_from_z_up = Mat3::from_mat4(crate::math::z_up_from_y_up()).transpose();
     let mut poses = Vec::with_capacity(dataset.len());
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or_else(|| Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".usanet-r3d-")
-        .tempfile_in(parent)
-        .map_err(|e| ImportError::io(parent, e))?;
-    let mut zip = zip::ZipWriter::new(tmp.reopen().map_err(|e| ImportError::io(tmp.path(), e))?);
-    let stored =
-        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
-    let zerr = |e: zip::result::ZipError| ImportError::field(out, "zip archive", e.to_string());
-    let werr = |e: std::io::Error| ImportError::io(out, e);
-    for i in 0..dataset.len() {
-        let f = dataset.frame(i)?;
-        let pose = CameraConvention::OpenGl
-            .from_usanet_pose(Affine3A::from_mat3(y_up_from_z_up) * f.world_from_camera);
-        let q = Quat::from_mat3a(&pose.matrix3).normalize();
-        let t = pose.translation;
-        poses.push(vec![q.x, q.y, q.z, q.w, t.x, t.y, t.z]);
-        let (w, h) = (f.frame.width, f.frame.height);
-        let rgb: Vec<u8> = f.frame.rgb.iter().flatten().copied().collect();
-        let img = image::RgbImage::from_raw(w, h, rgb)
-            .ok_or_else(|| ImportError::field(out, format!("frame {i}"), "RGB buffer size"))?;
-        let mut jpg = Vec::new();
-        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpg, 95)
-            .encode_image(&img)
-            .map_err(|e| ImportError::field(out, format!("rgbd/{i}.jpg"), e.to_string()))?;
-        zip.start_file(format!("rgbd/{i}.jpg"), stored)
-            .map_err(zerr)?;
-        zip.write_all(&jpg).map_err(werr)?;
-        let depth: Vec<u8> = f
-            .frame
-            .depth_m
-            .iter()
-            .flat_map(|&d| if d > 0.0 { d } else { f32::NAN }.to_le_bytes())
-            .collect();
-        let conf: Vec<u8> = f
-            .frame
-            .depth_m
-            .iter()
-            .map(|&d| if d > 0.0 { 2 } else { 0 })
-            .collect();
-        for (ext, raw) in [("depth", depth), ("conf", conf)] {
-            let mut packed = Vec::new();
-            lzfse_rust::encode_bytes(&raw, &mut packed).map_err(werr)?;
-            zip.start_file(format!("rgbd/{i}.{ext}"), stored)
+    crate::store::write_file_with(out, |file| {
+        let mut zip = zip::ZipWriter::new(file);
+        let stored = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored);
+        let zerr = |e: zip::result::ZipError| ImportError::field(out, "zip archive", e.to_string());
+        let werr = |e: std::io::Error| ImportError::io(out, e);
+        for i in 0..dataset.len() {
+            let f = dataset.frame(i)?;
+            let pose = CameraConvention::OpenGl
+                .from_usanet_pose(Affine3A::from_mat3(y_up_from_z_up) * f.world_from_camera);
+            let q = Quat::from_mat3a(&pose.matrix3).normalize();
+            let t = pose.translation;
+            poses.push(vec![q.x, q.y, q.z, q.w, t.x, t.y, t.z]);
+            let (w, h) = (f.frame.width, f.frame.height);
+            let rgb: Vec<u8> = f.frame.rgb.iter().flatten().copied().collect();
+            let img = image::RgbImage::from_raw(w, h, rgb)
+                .ok_or_else(|| ImportError::field(out, format!("frame {i}"), "RGB buffer size"))?;
+            let mut jpg = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpg, 95)
+                .encode_image(&img)
+                .map_err(|e| ImportError::field(out, format!("rgbd/{i}.jpg"), e.to_string()))?;
+            zip.start_file(format!("rgbd/{i}.jpg"), stored)
                 .map_err(zerr)?;
-            zip.write_all(&packed).map_err(werr)?;
+            zip.write_all(&jpg).map_err(werr)?;
+            let depth: Vec<u8> = f
+                .frame
+                .depth_m
+                .iter()
+                .flat_map(|&d| if d > 0.0 { d } else { f32::NAN }.to_le_bytes())
+                .collect();
+            let conf: Vec<u8> = f
+                .frame
+                .depth_m
+                .iter()
+                .map(|&d| if d > 0.0 { 2 } else { 0 })
+                .collect();
+            for (ext, raw) in [("depth", depth), ("conf", conf)] {
+                let mut packed = Vec::new();
+                lzfse_rust::encode_bytes(&raw, &mut packed).map_err(werr)?;
+                zip.start_file(format!("rgbd/{i}.{ext}"), stored)
+                    .map_err(zerr)?;
+                zip.write_all(&packed).map_err(werr)?;
+            }
         }
-    }
-    // Pixel centres at +0.5 in usanet, at 0 in ARKit's K.
-    let meta = serde_json::json!({
-        "w": i0.width, "h": i0.height, "dw": i0.width, "dh": i0.height,
-        "K": [i0.fx, 0.0, 0.0, 0.0, i0.fy, 0.0, i0.cx - 0.5, i0.cy - 0.5, 1.0],
-        "poses": poses,
-        "initPose": poses.first().cloned().unwrap_or_default(),
-        "fps": 30,
-        "cameraType": 1,
-    });
-    zip.start_file("metadata", zip::write::SimpleFileOptions::default())
-        .map_err(zerr)?;
-    zip.write_all(meta.to_string().as_bytes()).map_err(werr)?;
-    zip.finish().map_err(zerr)?.sync_all().map_err(werr)?;
-    tmp.persist(out)
-        .map_err(|e| ImportError::io(out, e.error))?;
-    Ok(())
+        // Pixel centres at +0.5 in usanet, at 0 in ARKit's K.
+        let meta = serde_json::json!({
+            "w": i0.width, "h": i0.height, "dw": i0.width, "dh": i0.height,
+            "K": [i0.fx, 0.0, 0.0, 0.0, i0.fy, 0.0, i0.cx - 0.5, i0.cy - 0.5, 1.0],
+            "poses": poses,
+            "initPose": poses.first().cloned().unwrap_or_default(),
+            "fps": 30,
+            "cameraType": 1,
+        });
+        zip.start_file("metadata", zip::write::SimpleFileOptions::default())
+            .map_err(zerr)?;
+        zip.write_all(meta.to_string().as_bytes()).map_err(werr)?;
+        zip.finish().map_err(zerr)?;
+        Ok(())
+    })
 }

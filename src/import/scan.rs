@@ -10,6 +10,7 @@ use crate::sensor::{
     CapturedFrame, DATASET_VERSION, DatasetWriter, Frame, ImportRecord, Intrinsics, Manifest,
     ObjectEntry,
 };
+use crate::store::{OnExisting, StagedDir};
 
 use super::convention::{
     CameraConvention, ConventionCheck, WorldUp, reprojection_errors, summarise,
@@ -395,27 +396,19 @@ pub(crate) fn frame_from(rgb: Vec<[u8; 3]>, depth_m: Vec<f32>, width: u32, heigh
 }
 
 /// A folder staged beside `out` for an export; [`publish_dir`] renames it into place.
-pub(crate) fn stage_dir(out: &Path) -> Result<tempfile::TempDir, ImportError> {
+pub(crate) fn stage_dir(out: &Path) -> Result<StagedDir, ImportError> {
     if out.exists() {
         return Err(ImportError::Dataset(crate::sensor::DatasetError::Exists(
             out.to_path_buf(),
         )));
     }
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or_else(|| Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| ImportError::io(parent, e))?;
-    tempfile::Builder::new()
-        .prefix(".usanet-export-")
-        .tempdir_in(parent)
-        .map_err(|e| ImportError::io(parent, e))
+    Ok(StagedDir::new(out)?)
 }
 
-/// Renames a folder staged by [`stage_dir`] to `out`.
-pub(crate) fn publish_dir(tmp: tempfile::TempDir, out: &Path) -> Result<(), ImportError> {
-    let staged = tmp.keep();
-    std::fs::rename(&staged, out).map_err(|e| ImportError::io(out, e))
+/// Renames a folder staged by [`stage_dir`] into place (its target must still be absent).
+pub(crate) fn publish_dir(tmp: StagedDir) -> Result<(), ImportError> {
+    tmp.publish(OnExisting::Fail)?;
+    Ok(())
 }
 
 /// Writes `text` to `path`.

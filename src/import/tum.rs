@@ -301,5 +301,5 @@ pub fn export_tum(dataset: &DatasetReader, out: &Path) -> Result<(), ImportError
         &serde_json::json!({"fx": i0.fx, "fy": i0.fy, "cx": i0.cx - 0.5, "cy": i0.cy - 0.5})
             .to_string(),
     )?;
-    publish_dir(tmp, out)
+    publish_dir(tmp)
 }

@@ -2,11 +2,12 @@
 //! JSON file with the config, the step and the data reference. Written atomically: into a
 //! sibling temporary folder, then swapped in by renames.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use super::{MapConfig, MapError, ObjectInfo};
+use crate::store::{OnExisting, publish_dir};
 
 /// File of the checkpoint's metadata ([`CheckpointMeta`], JSON).
 pub const CHECKPOINT_META: &str = "map.json";
@@ -92,30 +93,7 @@ pub(crate) fn write_atomically(
     dir: &Path,
     write: impl FnOnce(&Path) -> Result<(), MapError>,
 ) -> Result<(), MapError> {
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&parent).map_err(io(&parent))?;
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "map".into());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
-    }
-    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    write(&tmp)?;
-    if dir.exists() {
-        std::fs::rename(dir, &old).map_err(io(dir))?;
-    }
-    std::fs::rename(&tmp, dir).map_err(io(dir))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old))?;
-    }
-    Ok(())
+    publish_dir(dir, OnExisting::Replace, write).map(|_| ())
 }
 
 /// Writes `meta` as JSON to `dir/map.json`.

@@ -80,3 +80,12 @@ impl MapError {
         }
     }
 }
+
+impl From<crate::store::StoreError> for MapError {
+    fn from(e: crate::store::StoreError) -> Self {
+        Self::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}

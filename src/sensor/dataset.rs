@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Affine3A, Mat4};
+use crate::store::{OnExisting, StagedDir, StoreError};
 
 use super::camera::Intrinsics;
 use super::frame::Frame;
@@ -58,6 +59,15 @@ pub enum DatasetError {
     /// The target folder exists and overwriting was not asked for.
     #[error("{0}: already exists (pass --force to replace it)")]
     Exists(PathBuf),
+}
+
+impl From<StoreError> for DatasetError {
+    fn from(e: StoreError) -> Self {
+        Self::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
 }
 
 fn io(path: &Path, source: std::io::Error) -> DatasetError {
@@ -259,9 +269,7 @@ pub fn write_dataset(
 /// complete or absent (dropping the writer removes the staged folder).
 #[derive(Debug)]
 pub struct DatasetWriter {
-    dir: PathBuf,
-    parent: PathBuf,
-    tmp: tempfile::TempDir,
+    tmp: StagedDir,
     lines: Vec<String>,
 }
 
@@ -274,23 +282,12 @@ impl DatasetWriter {
         if dir.exists() && !force {
             return Err(DatasetError::Exists(dir.to_path_buf()));
         }
-        let parent = dir
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or_else(|| Path::new("."))
-            .to_path_buf();
-        std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
-        let tmp = tempfile::Builder::new()
-            .prefix(".usanet-dataset-")
-            .tempdir_in(&parent)
-            .map_err(|e| io(&parent, e))?;
+        let tmp = StagedDir::new(dir)?;
         for sub in ["rgb", "depth", "semantic"] {
             let p = tmp.path().join(sub);
             std::fs::create_dir(&p).map_err(|e| io(&p, e))?;
         }
         Ok(Self {
-            dir: dir.to_path_buf(),
-            parent,
             tmp,
             lines: Vec::new(),
         })
@@ -361,7 +358,7 @@ impl DatasetWriter {
         let root = self.tmp.path();
         if manifest.frames != self.lines.len() {
             return Err(format_err(
-                &self.dir,
+                self.tmp.target(),
                 format!(
                     "manifest says {} frames, {} written",
                     manifest.frames,
@@ -380,21 +377,7 @@ impl DatasetWriter {
             DATASET_MANIFEST,
             serde_json::to_string_pretty(manifest).map_err(|e| format_err(root, e.to_string()))?,
         )?;
-        let (dir, parent) = (self.dir, self.parent);
-        let staged = self.tmp.keep();
-        if dir.exists() {
-            let old = parent.join(format!(
-                ".usanet-old-{}",
-                dir.file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            ));
-            std::fs::rename(&dir, &old).map_err(|e| io(&dir, e))?;
-            std::fs::rename(&staged, &dir).map_err(|e| io(&dir, e))?;
-            std::fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
-        } else {
-            std::fs::rename(&staged, &dir).map_err(|e| io(&dir, e))?;
-        }
+        self.tmp.publish(OnExisting::Replace)?;
         Ok(())
     }
 }
