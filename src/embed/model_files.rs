@@ -4,7 +4,7 @@
 //! else `$XDG_CACHE_HOME/usanet/models/all-MiniLM-L6-v2/`, else
 //! `~/.cache/usanet/models/all-MiniLM-L6-v2/`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::EmbedError;
 
@@ -44,14 +44,8 @@ impl ModelFiles {
 
     /// `$XDG_CACHE_HOME/usanet/models/all-MiniLM-L6-v2`, or the same under `$HOME/.cache`.
     pub fn user_cache_dir() -> Result<PathBuf, EmbedError> {
-        let cache = match std::env::var_os("XDG_CACHE_HOME") {
-            Some(dir) if !dir.is_empty() => PathBuf::from(dir),
-            _ => match std::env::var_os("HOME") {
-                Some(home) if !home.is_empty() => Path::new(&home).join(".cache"),
-                _ => return Err(EmbedError::NoModelDir),
-            },
-        };
-        Ok(cache.join("usanet").join("models").join(MODEL_NAME))
+        let root = crate::store::cache_root().ok_or(EmbedError::NoModelDir)?;
+        Ok(root.join("models").join(MODEL_NAME))
     }
 
     /// Path of `model.safetensors`.

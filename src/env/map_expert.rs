@@ -3,7 +3,7 @@
 //! cached on disk under `~/.cache/usanet/maps/<key>/`.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
@@ -167,20 +167,11 @@ pub fn map_cache_key(scene: &Scene, spec: &ExpertSpec, encoder: &EncoderConfig) 
 /// # Errors
 /// [`EnvError::MapCache`] when neither variable is set.
 pub fn default_map_cache_dir() -> Result<PathBuf, EnvError> {
-    let base = match std::env::var_os("XDG_CACHE_HOME") {
-        Some(d) if !d.is_empty() => PathBuf::from(d),
-        _ => match std::env::var_os("HOME") {
-            Some(h) if !h.is_empty() => Path::new(&h).join(".cache"),
-            _ => {
-                return Err(EnvError::MapCache {
-                    path: PathBuf::from("~/.cache/usanet/maps"),
-                    message: "neither XDG_CACHE_HOME nor HOME is set: set `expert.cache_dir`"
-                        .into(),
-                });
-            }
-        },
-    };
-    Ok(base.join("usanet").join("maps"))
+    let root = crate::store::cache_root().ok_or_else(|| EnvError::MapCache {
+        path: PathBuf::from("~/.cache/usanet/maps"),
+        message: "neither XDG_CACHE_HOME nor HOME is set: set `expert.cache_dir`".into(),
+    })?;
+    Ok(root.join("maps"))
 }
 
 /// The map of `scene` for `spec`: loaded from the cache when its entry exists, else
