@@ -12,13 +12,13 @@ use crate::map::TrainedMap;
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
 use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
-use crate::scene::{GroundTruth, Scene, load_scene};
+use crate::scene::{GroundTruth, Scene, is_structural, load_scene};
 use crate::sensor::Renderer;
 
 use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::expert_planner::ExpertPlanner;
-use super::goal::{GoalClass, is_structural};
+use super::goal::GoalClass;
 use super::map_expert::{ExpertSource, MapCacheEntry, cached_map};
 use super::spec::EnvSpec;
 

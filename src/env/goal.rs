@@ -8,21 +8,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::{Cell, Grid2};
 
-/// Labels that are never goals: structure, not objects.
-pub const STRUCTURAL_LABELS: &[&str] = &[
-    "wall", "walls", "floor", "ceiling", "stage", "door", "window", "room", "unknown", "",
-];
-
-/// Whether `label` is structural (see [`STRUCTURAL_LABELS`]; also `floor_*`, `wall_*`,
-/// `ceiling_*`, `stage_*`: stage parts such as `floor_kitchen`; "floor lamp" is an object).
-pub fn is_structural(label: &str) -> bool {
-    let l = label.to_lowercase();
-    STRUCTURAL_LABELS.contains(&l.as_str())
-        || ["floor", "wall", "ceiling", "stage"]
-            .iter()
-            .any(|p| l.starts_with(&format!("{p}_")))
-}
-
 /// Options of one `reset`.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -76,19 +61,5 @@ impl GoalClass {
             );
         }
         text
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn structural_labels() {
-        assert!(is_structural("wall"));
-        assert!(is_structural("Floor_kitchen"));
-        assert!(is_structural("ceiling"));
-        assert!(!is_structural("sofa"));
-        assert!(!is_structural("floor lamp"));
     }
 }

@@ -31,7 +31,7 @@ pub use self::encoder::{default_encoder, encoder_for};
 pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
-pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
+pub use self::goal::{GoalClass, ResetOptions};
 pub use self::map_expert::{
     ExpertSource, ExpertSpec, MapCacheEntry, cached_map, default_map_cache_dir, map_cache_key,
     scene_content_hash,
@@ -45,3 +45,4 @@ pub use self::rollout::{
 };
 pub use self::spec::{EnvSpec, RewardConfig, SensorSpec, TaskSpec};
 pub use self::vec_env::{VecEnv, VecStep};
+pub use crate::scene::STRUCTURAL_LABELS;

@@ -12,8 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::STRUCTURAL_LABELS;
-use crate::scene::Scene;
+use crate::scene::{Scene, is_structural};
 
 use super::config::HarnessConfig;
 use super::error::EvalError;
@@ -177,15 +176,6 @@ fn labels_in_text(text: &str, labels: &[String]) -> Vec<String> {
 /// (otherwise it is a label query, "the sofa").
 pub fn is_paraphrase(text: &str, labels: &[String]) -> bool {
     labels_in_text(text, labels).is_empty()
-}
-
-/// Whether `label` names structure rather than an object (`wall`, `floor_kitchen`, ...).
-pub(crate) fn is_structural(label: &str) -> bool {
-    let l = label.to_lowercase();
-    STRUCTURAL_LABELS.contains(&l.as_str())
-        || ["floor", "wall", "ceiling", "stage"]
-            .iter()
-            .any(|p| l.starts_with(&format!("{p}_")))
 }
 
 /// The labels queries can target in `scene`: its distinct non-structural labels, sorted.

@@ -1,4 +1,5 @@
-//! Semantic labels from object names (`frl_apartment_chair_05` -> `"chair"`).
+//! Semantic labels from object names (`frl_apartment_chair_05` -> `"chair"`), and which
+//! labels are structure rather than objects ([`is_structural`]).
 
 /// Prefixes that name a dataset or a room rather than the object class.
 const KNOWN_PREFIXES: &[&str] = &[
@@ -56,6 +57,28 @@ pub fn label_from_name(name: &str) -> String {
     }
 }
 
+/// Labels that are never goals or query targets: structure, not objects.
+pub const STRUCTURAL_LABELS: &[&str] = &[
+    "wall", "walls", "floor", "ceiling", "stage", "door", "window", "room", "unknown", "",
+];
+
+/// Whether `label` names structure rather than an object: one of [`STRUCTURAL_LABELS`]
+/// (case-insensitive), or a stage part `floor_*`, `wall_*`, `ceiling_*`, `stage_*` such as
+/// `floor_kitchen` ("floor lamp" is an object).
+///
+/// ```
+/// use usanet::scene::is_structural;
+/// assert!(is_structural("Floor_kitchen"));
+/// assert!(!is_structural("floor lamp"));
+/// ```
+pub fn is_structural(label: &str) -> bool {
+    let l = label.to_lowercase();
+    STRUCTURAL_LABELS.contains(&l.as_str())
+        || ["floor", "wall", "ceiling", "stage"]
+            .iter()
+            .any(|p| l.starts_with(&format!("{p}_")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -72,5 +95,15 @@ mod tests {
         assert_eq!(label_from_name("Lamp.001"), "lamp");
         assert_eq!(label_from_name("tv"), "tv");
         assert_eq!(label_from_name("42"), "42");
+    }
+
+    #[test]
+    fn structural_labels() {
+        assert!(is_structural("wall"));
+        assert!(is_structural("Floor_kitchen"));
+        assert!(is_structural("ceiling"));
+        assert!(is_structural(""));
+        assert!(!is_structural("sofa"));
+        assert!(!is_structural("floor lamp"));
     }
 }

@@ -21,7 +21,7 @@ pub use self::floor::FloorProfile;
 pub use self::glb_writer::{GlbNode, glb_bytes, vertex_normals, write_glb, y_up_from_z_up};
 pub use self::gltf_loader::{GltfObject, load_gltf_scene, read_gltf, read_gltf_bytes};
 pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
-pub use self::label::label_from_name;
+pub use self::label::{STRUCTURAL_LABELS, is_structural, label_from_name};
 pub use self::load::load_scene;
 pub use self::mesh::{Material, Mesh, Texture};
 pub use self::model::Scene;
