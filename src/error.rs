@@ -12,6 +12,7 @@ use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
 use crate::store::StoreError;
+use crate::viz::VizError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +53,9 @@ pub enum Error {
     /// A file or folder could not be written or published atomically.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// A picture could not be written.
+    #[error(transparent)]
+    Viz(#[from] VizError),
 }
 
 /// `Result` with the crate [`Error`].

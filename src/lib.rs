@@ -24,5 +24,6 @@ pub mod plan;
 pub mod scene;
 pub mod sensor;
 pub mod store;
+pub mod viz;
 
 pub use error::{Error, Result};

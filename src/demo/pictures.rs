@@ -6,6 +6,7 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 
 use crate::math::{Vec2, Vec3};
+use crate::viz::{fill_cell, finite_min_max, heat_fraction, heat_rgb, save_png, segment, square};
 
 /// A top-down grid over the floor rectangle `lo..hi` with square cells; image row 0 is the
 /// largest y (north up).
@@ -82,12 +83,7 @@ impl Raster {
         if j >= self.height {
             return;
         }
-        let y0 = (self.height - 1 - j) * self.scale;
-        for dy in 0..self.scale {
-            for dx in 0..self.scale {
-                img.put_pixel(i * self.scale + dx, y0 + dy, Rgb(rgb));
-            }
-        }
+        fill_cell(img, (i, j), self.height, self.scale, rgb);
     }
 
     /// Pixel position of a floor point.
@@ -101,37 +97,17 @@ impl Raster {
 }
 
 fn save(img: &RgbImage, path: &Path) -> Result<(), String> {
-    img.save(path)
-        .map_err(|e| format!("writing {}: {e}", path.display()))
+    save_png(img, path).map_err(|e| format!("writing {}: {}", e.path.display(), e.source))
 }
 
 fn dot(img: &mut RgbImage, x: f32, y: f32, r: i64, rgb: [u8; 3]) {
-    for dy in -r..=r {
-        for dx in -r..=r {
-            let (px, py) = (x as i64 + dx, y as i64 + dy);
-            if px >= 0 && py >= 0 && (px as u32) < img.width() && (py as u32) < img.height() {
-                img.put_pixel(px as u32, py as u32, Rgb(rgb));
-            }
-        }
-    }
+    square(img, x as i64, y as i64, r, rgb);
 }
 
 fn line(img: &mut RgbImage, a: (f32, f32), b: (f32, f32), rgb: [u8; 3]) {
-    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
-    for k in 0..=n {
-        let t = k as f32 / n as f32;
-        dot(img, a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 1, rgb);
+    for (x, y) in segment(a, b) {
+        dot(img, x, y, 1, rgb);
     }
-}
-
-/// Blue (low) → green → red (high) for `t` in [0, 1].
-fn heat_rgb(t: f32) -> [u8; 3] {
-    let t = t.clamp(0.0, 1.0);
-    [
-        (255.0 * t) as u8,
-        (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
-        (255.0 * (1.0 - t)) as u8,
-    ]
 }
 
 /// Writes the top view: the exact scene at the slice height (`truth_sdf` per raster cell:
@@ -190,13 +166,12 @@ pub fn write_heat_map(
     truth_sdf: &[f32],
 ) -> Result<(), String> {
     let mut img = raster.image();
-    let span = (hi - lo).max(1e-9);
     for (k, &v) in values.iter().enumerate() {
         let wall = truth_sdf.get(k).is_some_and(|d| *d < 0.03);
         let rgb = if wall || !v.is_finite() {
             [0, 0, 0]
         } else {
-            heat_rgb((v - lo) / span)
+            heat_rgb(heat_fraction(v, lo, hi))
         };
         raster.fill_cell(&mut img, k, rgb);
     }
@@ -231,12 +206,7 @@ pub fn write_side_by_side(path: &Path, inputs: &[&Path]) -> Result<(), String> {
 
 /// The finite minimum and maximum of `values` (`(0, 1)` when none is finite or all equal).
 pub fn finite_range(values: &[f32]) -> (f32, f32) {
-    let (lo, hi) = values
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
+    let (lo, hi) = finite_min_max(values);
     if lo.is_finite() && hi > lo {
         (lo, hi)
     } else {

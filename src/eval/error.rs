@@ -67,3 +67,9 @@ impl EvalError {
         }
     }
 }
+
+impl From<crate::viz::VizError> for EvalError {
+    fn from(e: crate::viz::VizError) -> Self {
+        Self::write(&e.path, e.source)
+    }
+}

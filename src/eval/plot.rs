@@ -2,10 +2,13 @@
 
 use std::path::{Path, PathBuf};
 
-use image::{Rgb, RgbImage};
+use image::RgbImage;
 
 use crate::grid::Grid2;
 use crate::math::Vec2;
+use crate::viz::{
+    fill_cell, finite_min_max, heat_fraction, heat_rgb_dimmed, save_png, segment, square,
+};
 
 use super::error::EvalError;
 
@@ -89,25 +92,14 @@ impl Canvas<'_> {
         (x, y)
     }
 
-    fn dot(&mut self, x: f32, y: f32, r: i32, c: [u8; 3]) {
-        let (w, h) = (self.img.width() as i32, self.img.height() as i32);
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let (px, py) = (x as i32 + dx, y as i32 + dy);
-                if px >= 0 && py >= 0 && px < w && py < h {
-                    self.img.put_pixel(px as u32, py as u32, Rgb(c));
-                }
-            }
-        }
+    fn dot(&mut self, x: f32, y: f32, r: i64, c: [u8; 3]) {
+        square(&mut self.img, x as i64, y as i64, r, c);
     }
 
     fn path(&mut self, points: &[Vec2], c: [u8; 3]) {
         for w in points.windows(2) {
-            let (a, b) = (self.pixel_of(w[0]), self.pixel_of(w[1]));
-            let steps = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
-            for k in 0..=steps {
-                let t = k as f32 / steps as f32;
-                self.dot(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 0, c);
+            for (x, y) in segment(self.pixel_of(w[0]), self.pixel_of(w[1])) {
+                self.dot(x, y, 0, c);
             }
         }
         if let (Some(s), Some(e)) = (points.first(), points.last()) {
@@ -123,14 +115,7 @@ impl Canvas<'_> {
 /// blue (low) to red (high) over the heat map's range.
 fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a> {
     let mut img = RgbImage::new(free.width as u32 * SCALE, free.height as u32 * SCALE);
-    let range = heat.map(|h| {
-        h.data
-            .iter()
-            .filter(|v| v.is_finite())
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            })
-    });
+    let range = heat.map(|h| finite_min_max(&h.data));
     for i in 0..free.data.len() {
         let (cx, cy) = free.cell_of_index(i);
         let mut c = if free.data[i] {
@@ -141,20 +126,16 @@ fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a
         if let (Some(h), Some((lo, hi))) = (heat, range)
             && let Some(&v) = h.data.get(i).filter(|v| v.is_finite())
         {
-            let t = ((v - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0);
             let dim = if free.data[i] { 1.0 } else { 0.45 };
-            c = [
-                (255.0 * t * dim) as u8,
-                (255.0 * (1.0 - (2.0 * t - 1.0).abs()) * dim) as u8,
-                (255.0 * (1.0 - t) * dim) as u8,
-            ];
+            c = heat_rgb_dimmed(heat_fraction(v, lo, hi), dim);
         }
-        let y0 = (free.height - 1 - cy) as u32 * SCALE;
-        for dy in 0..SCALE {
-            for dx in 0..SCALE {
-                img.put_pixel(cx as u32 * SCALE + dx, y0 + dy, Rgb(c));
-            }
-        }
+        fill_cell(
+            &mut img,
+            (cx as u32, cy as u32),
+            free.height as u32,
+            SCALE,
+            c,
+        );
     }
     Canvas { img, grid: free }
 }
@@ -176,12 +157,13 @@ fn agreement_canvas<'a>(truth: &'a Grid2<bool>, map: &Grid2<bool>) -> Canvas<'a>
             (true, false) => AGREEMENT_COLOURS[2],
             (false, true) => AGREEMENT_COLOURS[3],
         };
-        let y0 = (truth.height - 1 - cy) as u32 * SCALE;
-        for dy in 0..SCALE {
-            for dx in 0..SCALE {
-                img.put_pixel(cx as u32 * SCALE + dx, y0 + dy, Rgb(c));
-            }
-        }
+        fill_cell(
+            &mut img,
+            (cx as u32, cy as u32),
+            truth.height as u32,
+            SCALE,
+            c,
+        );
     }
     Canvas { img, grid: truth }
 }
@@ -200,10 +182,7 @@ pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>
         }
     }
     let file = dir.join("pairs.png");
-    canvas
-        .img
-        .save(&file)
-        .map_err(|e| EvalError::write(&file, e))?;
+    save_png(&canvas.img, &file)?;
     files.push(file);
     for (k, q) in plot.query_plots.iter().enumerate() {
         let mut canvas = background(&plot.free, Some(&q.heat));
@@ -213,10 +192,7 @@ pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>
             }
         }
         let file = dir.join(format!("query_{k}.png"));
-        canvas
-            .img
-            .save(&file)
-            .map_err(|e| EvalError::write(&file, e))?;
+        save_png(&canvas.img, &file)?;
         files.push(file);
     }
     if let Some(map) = &plot.map_free {
@@ -227,10 +203,7 @@ pub(crate) fn write_pictures(plot: &PlotData, dir: &Path) -> Result<Vec<PathBuf>
             }
         }
         let file = dir.join("free_space.png");
-        canvas
-            .img
-            .save(&file)
-            .map_err(|e| EvalError::write(&file, e))?;
+        save_png(&canvas.img, &file)?;
         files.push(file);
     }
     Ok(files)
@@ -250,5 +223,5 @@ pub fn write_paths_png(
     for (i, path) in paths.iter().enumerate() {
         canvas.path(path, COLOURS[i % COLOURS.len()].0);
     }
-    canvas.img.save(file).map_err(|e| EvalError::write(file, e))
+    Ok(save_png(&canvas.img, file)?)
 }

@@ -12,6 +12,7 @@ use crate::math::Vec2;
 use crate::math::Vec3;
 use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, PlanError, SceneField};
 use crate::scene::{GroundTruth, Scene};
+use crate::viz::{fill_cell, heat_fraction, heat_rgb, save_png};
 
 use super::{MapError, TrainedMap};
 
@@ -429,20 +430,15 @@ pub fn write_heat_png(
             break;
         }
         let px = if v.is_finite() {
-            let t = ((v - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0);
-            [
-                (255.0 * t) as u8,
-                (255.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
-                (255.0 * (1.0 - t)) as u8,
-            ]
+            heat_rgb(heat_fraction(*v, lo, hi))
         } else {
             [0, 0, 0]
         };
         // Row 0 of the image is the largest y (north up).
-        img.put_pixel(x, height - 1 - y, image::Rgb(px));
+        fill_cell(&mut img, (x, y), height, 1, px);
     }
-    img.save(path).map_err(|e| MapError::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
+    save_png(&img, path).map_err(|e| MapError::Io {
+        path: e.path,
+        source: std::io::Error::other(e.source.to_string()),
     })
 }

@@ -6,6 +6,7 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 
 use super::error::SensorError;
+use crate::viz::{put, save_png, segment, square};
 
 /// One data series.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,12 +50,6 @@ fn glyph(c: char) -> Option<[u8; 5]> {
     })
 }
 
-fn put(img: &mut RgbImage, x: i64, y: i64, c: [u8; 3]) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, Rgb(c));
-    }
-}
-
 fn text(img: &mut RgbImage, x: i64, y: i64, s: &str, scale: i64) {
     let mut cx = x;
     for ch in s.chars() {
@@ -80,12 +75,10 @@ fn text(img: &mut RgbImage, x: i64, y: i64, s: &str, scale: i64) {
     }
 }
 
-fn line(img: &mut RgbImage, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: [u8; 3]) {
-    let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
-    for i in 0..=n {
-        let t = i as f64 / n as f64;
-        let x = (x0 + t * (x1 - x0)).round() as i64;
-        let y = (y0 + t * (y1 - y0)).round() as i64;
+/// A 2-pixel-thick line (each point rounded, and the pixel below it).
+fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: [u8; 3]) {
+    for (x, y) in segment(a, b) {
+        let (x, y) = (x.round() as i64, y.round() as i64);
         put(img, x, y, c);
         put(img, x, y + 1, c);
     }
@@ -161,11 +154,7 @@ impl LinePlot {
                 }
             } else {
                 for &(x, y) in &p {
-                    for dy in -3..=3 {
-                        for dx in -3..=3 {
-                            put(&mut img, x as i64 + dx, y as i64 + dy, s.rgb);
-                        }
-                    }
+                    square(&mut img, x as i64, y as i64, 3, s.rgb);
                 }
             }
         }
@@ -174,12 +163,10 @@ impl LinePlot {
 
     /// Renders and writes the plot as PNG.
     pub fn save_png(&self, path: &Path) -> Result<(), SensorError> {
-        self.render()
-            .save(path)
-            .map_err(|source| SensorError::Image {
-                path: path.to_path_buf(),
-                source,
-            })
+        save_png(&self.render(), path).map_err(|e| SensorError::Image {
+            path: e.path,
+            source: e.source,
+        })
     }
 }
 
