@@ -111,6 +111,11 @@ impl Canvas<'_> {
     }
 }
 
+/// Fills cell `(cx, cy)` of `grid` as a `SCALE x SCALE` block, north up.
+fn fill_grid_cell(img: &mut RgbImage, grid: &Grid2<bool>, (cx, cy): (usize, usize), c: [u8; 3]) {
+    fill_cell(img, (cx as u32, cy as u32), grid.height as u32, SCALE, c);
+}
+
 /// A canvas of the free space: white free, dark grey blocked; with `heat`, free cells coloured
 /// blue (low) to red (high) over the heat map's range.
 fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a> {
@@ -129,13 +134,7 @@ fn background<'a>(free: &'a Grid2<bool>, heat: Option<&Grid2<f32>>) -> Canvas<'a
             let dim = if free.data[i] { 1.0 } else { 0.45 };
             c = heat_rgb_dimmed(heat_fraction(v, lo, hi), dim);
         }
-        fill_cell(
-            &mut img,
-            (cx as u32, cy as u32),
-            free.height as u32,
-            SCALE,
-            c,
-        );
+        fill_grid_cell(&mut img, free, (cx, cy), c);
     }
     Canvas { img, grid: free }
 }
@@ -157,13 +156,7 @@ fn agreement_canvas<'a>(truth: &'a Grid2<bool>, map: &Grid2<bool>) -> Canvas<'a>
             (true, false) => AGREEMENT_COLOURS[2],
             (false, true) => AGREEMENT_COLOURS[3],
         };
-        fill_cell(
-            &mut img,
-            (cx as u32, cy as u32),
-            truth.height as u32,
-            SCALE,
-            c,
-        );
+        fill_grid_cell(&mut img, truth, (cx, cy), c);
     }
     Canvas { img, grid: truth }
 }
