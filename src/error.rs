@@ -11,6 +11,8 @@ use crate::plan::PlanError;
 use crate::scene::SceneError;
 use crate::scene::generate::GenerateError;
 use crate::sensor::SensorError;
+use crate::store::StoreError;
+use crate::viz::VizError;
 
 /// Any usanet error; each module's error converts into it.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +50,12 @@ pub enum Error {
     /// The demo could not start or write its report.
     #[error(transparent)]
     Demo(#[from] DemoError),
+    /// A file or folder could not be written or published atomically.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// A picture could not be written.
+    #[error(transparent)]
+    Viz(#[from] VizError),
 }
 
 /// `Result` with the crate [`Error`].

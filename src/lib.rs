@@ -23,5 +23,7 @@ pub mod physics;
 pub mod plan;
 pub mod scene;
 pub mod sensor;
+pub mod store;
+pub mod viz;
 
 pub use error::{Error, Result};
