@@ -385,9 +385,9 @@ impl SceneField for TrainedMap {
 
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
         self.try_similarity(points, query)
-            .map_err(|e| PlanError::UnknownQuery {
-                query: query.to_string(),
-                hint: format!("; map query failed: {e}"),
+            .map_err(|e| PlanError::Field {
+                what: format!("map similarity to `{query}`"),
+                message: e.to_string(),
             })
     }
 
@@ -398,28 +398,25 @@ impl SceneField for TrainedMap {
     /// With [`QueryDecoding::Vocabulary`] only.
     fn vocabulary(&self) -> Option<Result<Vocabulary, PlanError>> {
         (self.decoding == QueryDecoding::Vocabulary).then(|| {
-            self.vocabulary()
-                .cloned()
-                .map_err(|e| PlanError::Invalid(e.to_string()))
+            self.vocabulary().cloned().map_err(|e| PlanError::Field {
+                what: "map vocabulary".into(),
+                message: e.to_string(),
+            })
         })
     }
 
     fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
-        Some(
-            self.unit_embeddings(points)
-                .map_err(|e| PlanError::Invalid(format!("map embedding readback: {e}"))),
-        )
+        Some(self.unit_embeddings(points).map_err(|e| PlanError::Field {
+            what: "map embeddings".into(),
+            message: e.to_string(),
+        }))
     }
 
     /// The text's own embedding (the grid decodes it with [`SceneField::vocabulary`]).
     fn query_embedding(&self, query: &str) -> Option<Result<Vec<f32>, PlanError>> {
-        Some(
-            self.embedder
-                .embed(query)
-                .map_err(|e| PlanError::UnknownQuery {
-                    query: query.to_string(),
-                    hint: format!("; map query failed: {e}"),
-                }),
-        )
+        Some(self.embedder.embed(query).map_err(|e| PlanError::Field {
+            what: format!("text encoder on `{query}`"),
+            message: e.to_string(),
+        }))
     }
 }

@@ -36,6 +36,15 @@ pub enum PlanError {
     /// This planner's map has no semantics (the occupancy baseline).
     #[error("the {0} planner has no semantic map: give a goal point, not a text query")]
     NoSemantics(String),
+    /// The field could not be evaluated (a map's network output or text encoder failed): not
+    /// the query's fault.
+    #[error("the field failed: {what}: {message}")]
+    Field {
+        /// What was asked of the field ("SDF gradient", "similarity to `the sofa`", ...).
+        what: String,
+        /// The underlying failure.
+        message: String,
+    },
     /// A point or config value is not finite or out of range.
     #[error("invalid input: {0}")]
     Invalid(String),

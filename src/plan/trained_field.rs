@@ -8,8 +8,10 @@ use super::error::PlanError;
 
 impl DifferentiableField for TrainedMap {
     fn sdf_and_gradient(&self, points: &[Vec3]) -> Result<ValuesAndGradients, PlanError> {
-        TrainedMap::sdf_and_gradient(self, points)
-            .map_err(|e| PlanError::Invalid(format!("map SDF gradient: {e}")))
+        TrainedMap::sdf_and_gradient(self, points).map_err(|e| PlanError::Field {
+            what: "map SDF gradient".into(),
+            message: e.to_string(),
+        })
     }
 
     fn similarity_and_gradient(
@@ -17,11 +19,9 @@ impl DifferentiableField for TrainedMap {
         points: &[Vec3],
         query: &str,
     ) -> Result<ValuesAndGradients, PlanError> {
-        TrainedMap::similarity_and_gradient(self, points, query).map_err(|e| {
-            PlanError::UnknownQuery {
-                query: query.to_string(),
-                hint: format!("; map query failed: {e}"),
-            }
+        TrainedMap::similarity_and_gradient(self, points, query).map_err(|e| PlanError::Field {
+            what: format!("map similarity gradient to `{query}`"),
+            message: e.to_string(),
         })
     }
 }
