@@ -177,7 +177,10 @@ pub enum ContrastiveNegatives {
     Batch,
     /// Every distinct target of the training data, in every batch: each sample is told apart
     /// from every class of the scene, rare small objects included, at `k` columns instead of
-    /// `contrastive_samples` [default].
+    /// `contrastive_samples` [default: label-query success of the 10 cm grid 0.857 -> 0.964 on
+    /// apartment_4242 and 0.885 -> 0.962 on apartment_9001, paraphrases 0.845 -> 0.931 and
+    /// 0.852 -> 0.889, where the side table, sink, desk and trash can had no sample classified
+    /// as theirs (BENCHMARKS.md, session 8)].
     #[default]
     Vocabulary,
 }
