@@ -12,8 +12,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use usanet::env::{
-    Action, DiscreteAction, EnvError, EnvSpec, NavEnv, Observation, ResetOptions, StepInfo, VecEnv,
-    VecStep,
+    Action, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv, NavEpisode,
+    Observation, ResetOptions, StepInfo, VecEnv, VecStep,
 };
 
 create_exception!(
@@ -162,6 +162,12 @@ fn obs_dict<'py>(py: Python<'py>, o: Observation) -> PyResult<Bound<'py, PyDict>
     )?;
     d.set_item("pose", PyArray1::from_vec(py, o.pose.to_vec()))?;
     d.set_item("goal", PyArray1::from_vec(py, o.goal_embedding))?;
+    if let Some(ids) = o.semantic {
+        d.set_item("semantic", PyArray1::from_vec(py, ids).reshape([h, w, 1])?)?;
+    }
+    if let Some(ids) = o.class_id {
+        d.set_item("class", PyArray1::from_vec(py, ids).reshape([h, w, 1])?)?;
+    }
     Ok(d)
 }
 
@@ -215,7 +221,24 @@ fn reset_options(
         goal_label: None,
         scene,
         scene_name,
+        episode: None,
     }
+}
+
+/// The episode of a reset: a JSON object (one episode, Habitat's format) or an index into
+/// the env's set.
+fn episode_choice(
+    episode_json: Option<String>,
+    episode_index: Option<usize>,
+) -> usanet::Result<Option<EpisodeChoice>> {
+    Ok(match (episode_json, episode_index) {
+        (Some(text), _) => Some(EpisodeChoice::Episode(Box::new(NavEpisode::from_json(
+            &text,
+            std::path::Path::new("<reset options>"),
+        )?))),
+        (None, Some(i)) => Some(EpisodeChoice::Index(i)),
+        (None, None) => None,
+    })
 }
 
 fn discrete(a: i64) -> usanet::Result<Action> {
@@ -260,8 +283,11 @@ impl NativeEnv {
         spec_dict(py, &self.env)
     }
 
-    /// Resets; `scene` (+ `scene_name`) switches the scene, `goal` fixes the goal text.
-    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None))]
+    /// Resets; `scene` (+ `scene_name`) switches the scene, `goal` fixes the goal text;
+    /// `episode_json` (one episode as JSON) or `episode_index` (into the spec's set) replays
+    /// an episode.
+    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None, episode_json=None, episode_index=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -269,10 +295,15 @@ impl NativeEnv {
         goal: Option<String>,
         scene: Option<PathBuf>,
         scene_name: Option<String>,
+        episode_json: Option<String>,
+        episode_index: Option<usize>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let env = &mut self.env;
-        let opts = reset_options(goal, scene, scene_name);
-        let (o, i) = guarded(py, || env.reset(seed, &opts))?;
+        let mut opts = reset_options(goal, scene, scene_name);
+        let (o, i) = guarded(py, || {
+            opts.episode = episode_choice(episode_json, episode_index)?;
+            env.reset(seed, &opts)
+        })?;
         Ok((obs_dict(py, o)?, info_dict(py, &i)?))
     }
 
@@ -333,6 +364,51 @@ impl NativeEnv {
         self.env.expert_planner_name()
     }
 
+    /// Category id -> label of the current scene (the `class` observation's table).
+    fn class_labels(&self) -> Vec<(u32, String)> {
+        let t = self.env.context().class_table();
+        t.labels().iter().map(|(k, v)| (*k, v.clone())).collect()
+    }
+
+    /// Instance id -> `(label, category id)` of every object of the current scene (the
+    /// `semantic` observation's table).
+    fn instance_labels(&self) -> Vec<(u32, String, u32)> {
+        let ctx = self.env.context();
+        let t = ctx.class_table();
+        ctx.scene()
+            .objects
+            .iter()
+            .map(|o| {
+                (
+                    o.instance_id,
+                    o.label.clone(),
+                    t.class_of_instance(o.instance_id),
+                )
+            })
+            .collect()
+    }
+
+    /// Draws `count` episodes with this env's reset sampling (episode i = `reset(seed + i)`)
+    /// and writes them to `path` (gzipped JSON, Habitat's format, atomically).
+    fn generate_episodes(
+        &mut self,
+        py: Python<'_>,
+        path: PathBuf,
+        count: usize,
+        seed: u64,
+    ) -> PyResult<()> {
+        let env = &mut self.env;
+        guarded(py, || {
+            Ok(EpisodeSet::generate(env, count, seed)?.write(&path)?)
+        })
+    }
+
+    /// Episodes in the spec's episode set (`task.episodes_file`; 0 without one).
+    fn episode_count(&mut self, py: Python<'_>) -> PyResult<usize> {
+        let env = &mut self.env;
+        guarded(py, || Ok(env.episode_set()?.map_or(0, |s| s.len())))
+    }
+
     /// Waypoint step: `[x_m, y_m, stop (>= 0.5)]`.
     fn step_waypoint<'py>(
         &mut self,
@@ -371,6 +447,8 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     d.set_item("max_angular", spec.motion.max_angular_radps)?;
     d.set_item("max_depth", spec.sensor.max_depth_m)?;
     d.set_item("max_episode_steps", spec.max_episode_steps)?;
+    d.set_item("semantic", spec.sensor.semantic)?;
+    d.set_item("class", spec.sensor.class)?;
     Ok(d)
 }
 
@@ -400,6 +478,18 @@ fn batch<'py>(
         "goal",
         PyArray1::from_vec(py, v.goal_embedding).reshape([n, dim])?,
     )?;
+    if spec.sensor.semantic {
+        d.set_item(
+            "semantic",
+            PyArray1::from_vec(py, v.semantic).reshape([n, h, w, 1])?,
+        )?;
+    }
+    if spec.sensor.class {
+        d.set_item(
+            "class",
+            PyArray1::from_vec(py, v.class_id).reshape([n, h, w, 1])?,
+        )?;
+    }
     let infos = PyList::empty(py);
     for i in &v.infos {
         infos.append(info_dict(py, i)?)?;
@@ -508,6 +598,23 @@ impl NativeVecEnv {
     }
 }
 
+/// Reads an episode set (gzipped or plain JSON, Habitat's format) and returns it as JSON with
+/// scene paths made absolute.
+#[pyfunction]
+fn read_episodes(py: Python<'_>, path: PathBuf) -> PyResult<String> {
+    guarded(py, || {
+        let set = EpisodeSet::read(&path)?;
+        serde_json::to_string(&set).map_err(|e| {
+            EnvError::EpisodeFormat {
+                path: path.clone(),
+                field: "<root>".into(),
+                message: e.to_string(),
+            }
+            .into()
+        })
+    })
+}
+
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -529,6 +636,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeEnv>()?;
     m.add_class::<NativeVecEnv>()?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
+    m.add_function(wrap_pyfunction!(read_episodes, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -366,3 +366,96 @@ def test_encoder_from_the_env_file(tmp_path, monkeypatch):
     want = np.asarray(want, np.float32)
     cos = float(obs["goal"] @ want / (np.linalg.norm(obs["goal"]) * np.linalg.norm(want)))
     assert obs["goal"].shape == (384,) and cos > 0.9999, cos
+
+
+def test_fixed_episodes_replay_through_reset_options_and_the_env_file(tmp_path):
+    env = usanet.LangNavEnv("LangNav-v0", **HERE_SIZE)
+    path = tmp_path / "eps.json.gz"
+    env.generate_episodes(str(path), 4, seed=10)
+    again = tmp_path / "again.json.gz"
+    env.generate_episodes(str(again), 4, seed=10)
+    assert path.read_bytes() == again.read_bytes()
+    data = usanet.read_episodes(path)
+    eps = data["episodes"]
+    assert len(eps) == 4
+    for key in ("episode_id", "scene_id", "start_position", "start_rotation", "object_category", "instruction"):
+        assert key in eps[0], key
+    assert eps[0]["goals"] == [] and data["goals_by_category"]
+    fresh = usanet.LangNavEnv("LangNav-v0", **HERE_SIZE)
+    for i, ep in enumerate(eps):
+        obs_s, info_s = fresh.reset(seed=10 + i)
+        obs_r, info_r = env.reset(options={"episode": ep})
+        assert info_r["goal_text"] == info_s["goal_text"] == ep["instruction"]["instruction_text"]
+        assert info_r["goal_label"] == ep["object_category"]
+        np.testing.assert_array_equal(info_r["true_pose"], info_s["true_pose"])
+        for k in obs_s:
+            np.testing.assert_array_equal(obs_r[k], obs_s[k])
+    # An env file naming the set: resets walk it; an index picks one.
+    text = (usanet.shipped_envs_dir() / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.shipped_assets_dir()}/')
+    text = text.replace('id = "LangNav-v0"', 'id = "Fixed-v0"')
+    text = text.replace("[task]\n", '[task]\nepisodes_file = "eps.json.gz"\n')
+    (tmp_path / "Fixed-v0.toml").write_text(text)
+    walk = usanet.LangNavEnv(str(tmp_path / "Fixed-v0.toml"), **HERE_SIZE)
+    assert walk.episode_count == 4
+    labels = [walk.reset(seed=0)[1]["goal_label"]] + [walk.reset()[1]["goal_label"] for _ in range(4)]
+    want = [e["object_category"] for e in eps]
+    assert labels == want + want[:1]
+    _, info = walk.reset(options={"episode": 2})
+    assert info["goal_text"] == eps[2]["instruction"]["instruction_text"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(walk, skip_render_check=True)
+    # Typed errors, never a crash.
+    with pytest.raises(usanet.SpecError, match="episode 9"):
+        walk.reset(options={"episode": 9})
+    bad = dict(eps[0], start_rotation=[0.0, 3.0, 0.0, 1.0])
+    with pytest.raises(usanet.SpecError, match="start_rotation"):
+        env.reset(options={"episode": bad})
+    with pytest.raises(usanet.SpecError, match="start_position"):
+        env.reset(options={"episode": {k: v for k, v in eps[0].items() if k != "start_position"}})
+    with pytest.raises(usanet.SpecError, match="episode"):
+        env.reset(options={"episode": "first"})
+    (tmp_path / "bad.json.gz").write_bytes(b"\x1f\x8b\x08\x00garbage")
+    with pytest.raises(usanet.SpecError, match="bad.json.gz"):
+        usanet.read_episodes(tmp_path / "bad.json.gz")
+    vec = gym.make_vec("usanet/LangNav-v0", num_envs=2, vectorization_mode="vector_entry_point", **HERE_SIZE)
+    with pytest.raises(usanet.SpecError, match="unknown reset option"):
+        vec.reset(seed=0, options={"episode": 0})
+
+
+def test_semantic_and_class_sensors_from_the_env_file(tmp_path):
+    text = (usanet.shipped_envs_dir() / "LangNav-v0.toml").read_text()
+    text = text.replace('path = "../assets/', f'path = "{usanet.shipped_assets_dir()}/')
+    text = text.replace('id = "LangNav-v0"', 'id = "Sensing-v0"')
+    text = text.replace("[sensor]\n", "[sensor]\nsemantic = true\nclass = true\n")
+    (tmp_path / "Sensing-v0.toml").write_text(text)
+    env = usanet.LangNavEnv(str(tmp_path / "Sensing-v0.toml"), render_mode="rgb_array", **HERE_SIZE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    for key in ("semantic", "class"):
+        assert obs[key].shape == (32, 32, 1) and obs[key].dtype == np.uint32, key
+        space = env.observation_space[key]
+        assert space.dtype == np.uint32 and np.all(np.isfinite(space.high))
+    assert env.observation_space.contains(obs)
+    instances, classes = env.instance_labels, env.class_labels
+    seen = set(np.unique(obs["semantic"])) - {0}
+    assert seen, "the first frame sees no object"
+    for i in seen:
+        label, c = instances[int(i)]
+        assert classes[c].replace("_", " ").lower() == label.replace("_", " ").lower()
+    # Every pixel's class is its instance's class.
+    lut = {i: c for i, (_, c) in instances.items()}
+    lut[0] = 0
+    want = np.vectorize(lambda i: lut[int(i)])(obs["semantic"])
+    np.testing.assert_array_equal(obs["class"], want.astype(np.uint32))
+    # The shipped apartment's lexicon names the ids.
+    assert classes[4] == "sofa"
+    frame = env.render()
+    assert frame.shape == (32, 32, 3) and frame.dtype == np.uint8
+    # Off by default.
+    plain = make("usanet/LangNav-v0")
+    assert "semantic" not in plain.observation_space.spaces
+    assert "semantic" not in plain.reset(seed=0)[0]

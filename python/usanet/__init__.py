@@ -17,7 +17,7 @@ from usanet._native import (
     UsanetError,
     __version__,
 )
-from usanet.env import ActionScaler, LangNavEnv
+from usanet.env import ActionScaler, LangNavEnv, read_episodes
 from usanet.specs import (
     envs_dir,
     envs_dirs,
@@ -45,6 +45,7 @@ __all__ = [
     "UsanetError",
     "__version__",
     "envs_dir",
+    "read_episodes",
     "envs_dirs",
     "register_envs",
     "shipped_assets_dir",

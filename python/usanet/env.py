@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 from typing import Any, Optional
 
@@ -17,6 +18,9 @@ from usanet.specs import envs_dirs, spec_files, spec_path
 #: Bound of the pose observation's x and y, metres: the world frame within +-1 km, the same
 #: for every scene (so that a scene switched in ``reset`` keeps the space).
 POSE_LIMIT_M = 1000.0
+
+#: Upper bound of the ``semantic`` and ``class`` observations (uint32 ids).
+ID_MAX = int(np.iinfo(np.uint32).max)
 
 #: Action parameterisations: ``"normalized"`` (every component in [-1, 1], the default of
 #: the registered ids) or ``"physical"`` (SI units, as the Rust env takes them).
@@ -73,6 +77,10 @@ def make_spaces(cfg: dict, action_scale: str = "normalized") -> tuple[spaces.Spa
             "goal": spaces.Box(-1.0, 1.0, (d,), np.float32),
         }
     )
+    # Instance / category ids: uint32 (H, W, 1), as Habitat's semantic sensor; 0 = nothing.
+    for key in ("semantic", "class"):
+        if cfg.get(key):
+            obs.spaces[key] = spaces.Box(0, ID_MAX, (h, w, 1), np.uint32)
     return action_space, obs
 
 
@@ -124,17 +132,42 @@ def warn_if_outside(cfg: dict) -> None:
         )
 
 
-RESET_OPTIONS = ("scene", "scene_name", "goal")
+RESET_OPTIONS = ("scene", "scene_name", "goal", "episode")
 
 
-def reset_kwargs(options: Optional[dict], default_goal: Optional[str] = None) -> dict:
+def read_episodes(path: str) -> dict:
+    """An episode set (``usanet episodes generate``; Habitat's ObjectNav format, gzipped or
+    plain JSON) as a dict ``{"episodes": [...], "goals_by_category": {...}, ...}``, validated,
+    with scene paths made absolute: each of its episodes can be passed to
+    ``reset(options={"episode": ep})``. Raises :class:`usanet.SpecError` naming the file and
+    field of a malformed set."""
+    return json.loads(_native.read_episodes(str(path)))
+
+
+def reset_kwargs(
+    options: Optional[dict], default_goal: Optional[str] = None, allow_episode: bool = True
+) -> dict:
     """The ``_native`` reset arguments of gymnasium ``options`` (keys ``scene``: a scene path in
-    any supported format, ``scene_name``: the scene inside a dataset, ``goal``: the goal text);
+    any supported format, ``scene_name``: the scene inside a dataset, ``goal``: the goal text,
+    ``episode``: an episode dict in Habitat's format or an index into the env's episode set);
     any other key raises :class:`usanet.SpecError`."""
     options = dict(options or {})
-    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    allowed = RESET_OPTIONS if allow_episode else tuple(k for k in RESET_OPTIONS if k != "episode")
+    unknown = sorted(set(options) - set(allowed))
     if unknown:
-        raise _native.SpecError(f"unknown reset option(s) {unknown}: expected any of {list(RESET_OPTIONS)}")
+        raise _native.SpecError(f"unknown reset option(s) {unknown}: expected any of {list(allowed)}")
+    kwargs: dict = {}
+    episode = options.get("episode")
+    if isinstance(episode, dict):
+        kwargs["episode_json"] = json.dumps(episode)
+    elif isinstance(episode, (int, np.integer)) and not isinstance(episode, bool):
+        if int(episode) < 0:
+            raise _native.SpecError(f"reset option `episode` = {episode}: expected an index >= 0")
+        kwargs["episode_index"] = int(episode)
+    elif episode is not None:
+        raise _native.SpecError(
+            f"reset option `episode` = {episode!r}: expected an episode dict or an index into the env's set"
+        )
     scene = options.get("scene")
     if options.get("scene_name") is not None and scene is None:
         raise _native.SpecError("reset option `scene_name` needs `scene` (the dataset's path)")
@@ -142,6 +175,7 @@ def reset_kwargs(options: Optional[dict], default_goal: Optional[str] = None) ->
         "goal": options.get("goal", default_goal),
         "scene": None if scene is None else str(scene),
         "scene_name": options.get("scene_name"),
+        **kwargs,
     }
 
 
@@ -199,7 +233,11 @@ class LangNavEnv(gym.Env):
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
     invalid, pose: float32 (3,) [x, y, yaw] the reported pose (with the spec's pose noise;
     the true pose is ``info["true_pose"]``), x and y within +-1000 m, yaw in [-pi, pi], goal: float32 (D,) goal text embedding, D = 384 for both encoders
-    ``hashed`` and ``minilm`` chosen in the env file)``. Every bound is finite.
+    ``hashed`` and ``minilm`` chosen in the env file)``, plus, when the env file's
+    ``[sensor]`` sets ``semantic = true`` / ``class = true``, ``semantic: uint32 (H, W, 1)``
+    (the instance id of the object seen, 0 = nothing; labels in :attr:`instance_labels`) and
+    ``class: uint32 (H, W, 1)`` (its category id through the scene's lexicon; labels in
+    :attr:`class_labels`). Every bound is finite.
 
     ## Rewards
     Geodesic progress towards the goal region (metres), +2.5 on success, -0.01 per step, -0.01
@@ -230,7 +268,13 @@ class LangNavEnv(gym.Env):
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
-    ``goal`` (goal text; one naming no object of the scene raises :class:`usanet.GoalError`).
+    ``goal`` (goal text; one naming no object of the scene raises :class:`usanet.GoalError`)
+    and ``episode``: a fixed episode to replay (its scene, start pose, goal category and
+    text) — a dict in Habitat's ObjectNav format (an element of
+    ``usanet.read_episodes(path)["episodes"]``) or an index into the env file's episode set.
+    An env file with ``[task] episodes_file = "set.json.gz"`` (relative to the file;
+    written by ``usanet episodes generate``) makes plain resets walk that set in order
+    (``reset(seed=s)`` goes to episode ``s % len``); :attr:`episode_count` is its length.
     The observation space does not depend on the scene, but a waypoint env's action bounds
     are those of the scene it was made with.
     """
@@ -269,6 +313,32 @@ class LangNavEnv(gym.Env):
         )
         self._last_rgb: Optional[np.ndarray] = None
         self._closed = False
+
+    def generate_episodes(self, path: str, count: int, seed: int = 0) -> None:
+        """Writes ``count`` episodes drawn with this env's own reset sampling to ``path``
+        (gzipped JSON in Habitat's ObjectNav format, written atomically; what
+        ``usanet episodes generate`` writes): episode ``i`` starts where ``reset(seed=seed + i)``
+        starts, with the same goal. The same seed gives the same bytes. The env's current
+        episode is left as it was, its generator re-seeded."""
+        self._native.generate_episodes(str(path), int(count), int(seed))
+
+    @property
+    def class_labels(self) -> dict[int, str]:
+        """Category id -> label of the current scene: the table of the ``class`` observation
+        (the ids of the scene's Habitat semantic lexicon where it has one, then fresh ids for
+        the other labels; 0 = nothing)."""
+        return dict(self._native.class_labels())
+
+    @property
+    def instance_labels(self) -> dict[int, tuple[str, int]]:
+        """Instance id -> ``(label, category id)`` of every object of the current scene: the
+        table of the ``semantic`` observation (0 = nothing)."""
+        return {i: (label, c) for i, label, c in self._native.instance_labels()}
+
+    @property
+    def episode_count(self) -> int:
+        """Episodes in the env file's episode set (``[task] episodes_file``; 0 without one)."""
+        return self._native.episode_count()
 
     def to_physical_action(self, action: Any) -> Any:
         """The physical action (SI units, as the Rust env takes it) of a valid action of

@@ -101,7 +101,7 @@ class LangNavVectorEnv(VectorEnv):
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
         super().reset(seed=seed)
-        obs, _, _, _, infos = self._native.reset(seed=seed, **reset_kwargs(options))
+        obs, _, _, _, infos = self._native.reset(seed=seed, **reset_kwargs(options, allow_episode=False))
         if options and options.get("scene") is not None:
             warn_if_outside(self._native.config())
         return obs, self._infos(infos)

@@ -15,6 +15,7 @@ use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
 use crate::scene::{GroundTruth, Scene, load_scene};
 use crate::sensor::Renderer;
 
+use super::classes::ClassTable;
 use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::expert_planner::ExpertPlanner;
@@ -38,7 +39,10 @@ pub struct SceneContext {
     grid: OccupancyGrid,
     floor_z: f32,
     object_truth: Vec<(u32, GroundTruth)>,
+    /// Per goal object: its instance id and the free cells within the success distance.
+    object_regions: Vec<(u32, Vec<Cell>)>,
     classes: Vec<GoalClass>,
+    class_table: ClassTable,
     success_distance_m: f32,
     /// What the expert is built from, on first use.
     spec: EnvSpec,
@@ -92,6 +96,7 @@ impl SceneContext {
             .map(|l| l.to_lowercase())
             .collect();
         let mut object_truth = Vec::new();
+        let mut object_regions = Vec::new();
         let mut regions: Vec<ClassParts> = Vec::new();
         let success = spec.task.success_distance_m;
         for o in &scene.objects {
@@ -115,7 +120,8 @@ impl SceneContext {
             if let Some(d) = &o.description {
                 entry.2.push(d.clone());
             }
-            entry.3.extend(cells);
+            entry.3.extend(cells.iter().copied());
+            object_regions.push((o.instance_id, cells));
             object_truth.push((o.instance_id, truth));
         }
         regions.sort_by(|a, b| a.0.cmp(&b.0));
@@ -136,6 +142,7 @@ impl SceneContext {
             })
             .collect();
         let renderer = Renderer::new(scene.clone());
+        let class_table = ClassTable::from_scene(&scene);
         Ok(Arc::new(Self {
             scene,
             renderer,
@@ -144,7 +151,9 @@ impl SceneContext {
             grid,
             floor_z,
             object_truth,
+            object_regions,
             classes,
+            class_table,
             success_distance_m: success,
             spec: spec.clone(),
             expert: OnceLock::new(),
@@ -280,6 +289,20 @@ impl SceneContext {
     /// The goal classes (sorted by label), only those with a non-empty goal region.
     pub fn classes(&self) -> &[GoalClass] {
         &self.classes
+    }
+
+    /// The scene's category ids (the `class` observation's table).
+    pub fn class_table(&self) -> &ClassTable {
+        &self.class_table
+    }
+
+    /// The free navigation cells whose centre lies within the success distance of the goal
+    /// object `instance_id` (empty for objects that are no goal).
+    pub fn object_region(&self, instance_id: u32) -> &[Cell] {
+        self.object_regions
+            .iter()
+            .find(|(id, _)| *id == instance_id)
+            .map_or(&[], |(_, c)| c.as_slice())
     }
 
     /// The success distance the regions were built with, metres.

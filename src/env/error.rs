@@ -96,4 +96,32 @@ pub enum EnvError {
         /// What went wrong.
         message: String,
     },
+    /// An episode file could not be read or written.
+    #[error("episode file `{path}`: {source}")]
+    EpisodesIo {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// An episode (in a file or a reset option) is malformed.
+    #[error("episodes `{path}`: field `{field}`: {message}")]
+    EpisodeFormat {
+        /// The file (`<reset options>` for an episode given to `reset`).
+        path: PathBuf,
+        /// The field, e.g. `episodes[3].start_rotation`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A reset asked for an episode of the env's set, which has none or fewer.
+    #[error(
+        "episode {index}: the env's episode set has {count} episodes (spec field `task.episodes_file`)"
+    )]
+    NoSuchEpisode {
+        /// The index asked for.
+        index: usize,
+        /// Episodes in the set (0 when the spec names no file).
+        count: usize,
+    },
 }

@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::{Cell, Grid2};
 
+use super::episodes::NavEpisode;
+
 /// Labels that are never goals: structure, not objects.
 pub const STRUCTURAL_LABELS: &[&str] = &[
     "wall", "walls", "floor", "ceiling", "stage", "door", "window", "room", "unknown", "",
@@ -38,6 +40,20 @@ pub struct ResetOptions {
     pub goal: Option<String>,
     /// Goal class by label (the text is then drawn from the templates).
     pub goal_label: Option<String>,
+    /// Replay a fixed episode (its scene, start pose, goal class and text; `scene`, `goal`
+    /// and `goal_label` are then ignored): one given in full, or the index of one in the
+    /// env's set (spec field `task.episodes_file`).
+    pub episode: Option<EpisodeChoice>,
+}
+
+/// The episode a reset replays ([`ResetOptions::episode`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EpisodeChoice {
+    /// The episode at this index of the env's set.
+    Index(usize),
+    /// This episode (paths relative to the working directory).
+    Episode(Box<NavEpisode>),
 }
 
 /// Every object of one label: a goal class.

@@ -3,15 +3,17 @@
 //! Entry points: [`EnvSpec`] (declarative config, `envs/*.toml`), [`NavEnv`] (`reset` /
 //! `step`), [`VecEnv`] (N envs stepped in parallel, auto-reset, batched buffers), [`Action`],
 //! [`expert_action`] (follows a grid plan), [`rollout`] (success, SPL, collision rate of a
-//! policy), [`spl`] / [`soft_spl`] (Habitat-Lab's measures, in every [`StepInfo`]).
+//! policy; [`rollout_episodes`] on a fixed [`EpisodeSet`]), [`spl`] / [`soft_spl`] (Habitat-Lab's measures, in every [`StepInfo`]).
 //!
 //! Planner access: [`NavEnv::plan`] with any planner; [`NavEnv::expert_plan`] with the
 //! expert's [`ExpertPlanner`], a grid over the exact [`crate::plan::GroundTruthField`] or over
 //! the USA-Net map of the scene ([`ExpertSpec`], maps cached by [`cached_map`]).
 
 mod action;
+mod classes;
 mod context;
 mod encoder;
+mod episodes;
 mod error;
 mod expert;
 mod expert_planner;
@@ -26,22 +28,28 @@ mod spec;
 mod vec_env;
 
 pub use self::action::{Action, ActionMode, DiscreteAction};
+pub use self::classes::ClassTable;
 pub use self::context::SceneContext;
 pub use self::encoder::{default_encoder, encoder_for};
+pub use self::episodes::{
+    AgentState, DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,
+    ObjectViewLocation, habitat_from_usanet, habitat_rotation_from_yaw, usanet_from_habitat,
+    yaw_from_habitat_rotation,
+};
 pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
-pub use self::goal::{GoalClass, ResetOptions, STRUCTURAL_LABELS};
+pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions, STRUCTURAL_LABELS};
 pub use self::map_expert::{
     ExpertSource, ExpertSpec, MapCacheEntry, cached_map, default_map_cache_dir, map_cache_key,
     scene_content_hash,
 };
 pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
-pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
+pub use self::nav_env::{IN_MEMORY_SCENE, NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};
 pub use self::rollout::{
-    EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env,
+    EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env, rollout_episodes,
 };
 pub use self::spec::{EnvSpec, RewardConfig, SensorSpec, TaskSpec};
 pub use self::vec_env::{VecEnv, VecStep};

@@ -1,6 +1,6 @@
 //! [`NavEnv`]: one text-goal navigation environment.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use rand::{Rng, RngCore, SeedableRng};
@@ -10,7 +10,7 @@ use crate::Result;
 use crate::embed::Embedder;
 use crate::grid::Cell;
 use crate::math::Affine3A;
-use crate::math::Vec2;
+use crate::math::{Vec2, Vec3};
 use crate::physics::{RobotPose, wrap_angle};
 use crate::plan::{Goal, PlannedPath, Planner};
 use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
@@ -18,12 +18,22 @@ use crate::sensor::{Camera, Intrinsics, NoiseConfig, NoiseModel};
 use super::action::Action;
 use super::context::SceneContext;
 use super::encoder::encoder_for;
+use super::episodes::{
+    DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,
+    habitat_from_usanet, habitat_rotation_from_yaw, view_points,
+};
 use super::error::EnvError;
-use super::goal::{GoalClass, ResetOptions};
+use super::goal::{EpisodeChoice, GoalClass, ResetOptions};
 use super::metrics::{soft_spl, spl};
 use super::motion::apply_motion;
 use super::observation::{Observation, StepInfo};
 use super::spec::EnvSpec;
+
+/// The `scene_id` of episodes of an env whose scene has no path (built from a [`Scene`] in
+/// memory): replayed in the env's current scene.
+///
+/// [`Scene`]: crate::scene::Scene
+pub const IN_MEMORY_SCENE: &str = "<in-memory>";
 
 /// Tries to find a free start pose.
 const START_TRIES: usize = 1000;
@@ -79,6 +89,10 @@ pub struct NavEnv {
     scenes: Vec<CachedScene>,
     /// Whether a frame's tile rows are rendered in parallel (else on the calling thread).
     parallel_render: bool,
+    /// The episode set (spec field `task.episodes_file`), once read.
+    episodes: Option<Arc<EpisodeSet>>,
+    /// The set's episode the next walking reset replays.
+    next_episode: usize,
 }
 
 impl std::fmt::Debug for NavEnv {
@@ -91,8 +105,8 @@ impl std::fmt::Debug for NavEnv {
 }
 
 impl NavEnv {
-    /// Loads the spec's scene and builds an env with the spec's encoder
-    /// ([`super::encoder_for`]).
+    /// Loads the spec's scene (and episode set, if any) and builds an env with the spec's
+    /// encoder ([`super::encoder_for`]).
     ///
     /// # Errors
     /// Spec, scene and physics errors.
@@ -100,7 +114,9 @@ impl NavEnv {
         spec.validate()?;
         let encoder = encoder_for(&spec.id, &spec.encoder)?;
         let ctx = SceneContext::from_spec(&spec)?;
-        Ok(Self::with_context(spec, ctx, encoder))
+        let mut env = Self::with_context(spec, ctx, encoder);
+        env.episode_set()?;
+        Ok(env)
     }
 
     /// An env over a shared scene context and encoder (the spec must be the one the context
@@ -117,6 +133,8 @@ impl NavEnv {
             episode: None,
             scenes: Vec::new(),
             parallel_render: true,
+            episodes: None,
+            next_episode: 0,
         }
     }
 
@@ -196,19 +214,206 @@ impl NavEnv {
     /// Starts an episode. `seed` re-seeds the env's generator (same seed, same episode);
     /// `None` continues from it.
     ///
+    /// With [`ResetOptions::episode`], or when the spec names an episode set
+    /// (`task.episodes_file`) and the options name no scene, goal or label, the episode is
+    /// replayed from the set: its scene (switched to unless current), start pose, goal class
+    /// (`object_category`) and goal text. Successive resets walk the set in order; a reset
+    /// with a seed `s` goes to episode `s mod len`. The seed still seeds the sensor noise.
+    ///
     /// # Errors
-    /// [`EnvError::UnknownGoal`] for a goal naming no object, [`EnvError::NoStart`].
+    /// [`EnvError::UnknownGoal`] for a goal naming no object, [`EnvError::NoStart`];
+    /// [`EnvError::EpisodesIo`], [`EnvError::EpisodeFormat`], [`EnvError::NoSuchEpisode`]
+    /// for episode sets.
     pub fn reset(
         &mut self,
         seed: Option<u64>,
         options: &ResetOptions,
     ) -> Result<(Observation, StepInfo)> {
-        if let Some(path) = &options.scene {
-            self.switch_scene(path.clone(), options.scene_name.clone())?;
-        }
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
+        let (goal, goal_text, pose) = match self.episode_to_replay(seed, options)? {
+            Some(ep) => self.replay_setup(&ep)?,
+            None => {
+                if let Some(path) = &options.scene {
+                    self.switch_scene(path.clone(), options.scene_name.clone())?;
+                }
+                self.draw_episode(options)?
+            }
+        };
+        self.start_episode(goal, goal_text, pose)
+    }
+
+    /// Draws a fresh episode as `reset(Some(seed), &ResetOptions::default())` does in an env
+    /// without an episode set (same goal, text and start pose), without rendering: a
+    /// [`NavEpisode`] of the current scene whose `goals` hold the goal objects with their
+    /// view points. The env's episode is unchanged, its generator re-seeded.
+    ///
+    /// # Errors
+    /// As [`NavEnv::reset`].
+    pub fn sample_episode(&mut self, seed: u64) -> Result<NavEpisode> {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let (goal, goal_text, pose) = self.draw_episode(&ResetOptions::default())?;
+        let ctx = self.ctx.clone();
+        // Scene paths canonical where they exist (as a written and read set holds them).
+        let canonical = |p: &PathBuf| {
+            p.canonicalize()
+                .unwrap_or_else(|_| p.clone())
+                .to_string_lossy()
+                .into_owned()
+        };
+        let (scene_id, scene_dataset_config) = match (&self.spec.scene.path, &self.spec.scene.name)
+        {
+            (None, _) => (IN_MEMORY_SCENE.to_string(), DEFAULT_DATASET.to_string()),
+            (Some(p), None) => (canonical(p), DEFAULT_DATASET.into()),
+            (Some(p), Some(n)) => (n.clone(), canonical(p)),
+        };
+        let floor_z = ctx.floor_z();
+        Ok(NavEpisode {
+            episode_id: seed.to_string(),
+            scene_id,
+            scene_dataset_config,
+            start_position: habitat_from_usanet(Vec3::new(pose.x, pose.y, floor_z)),
+            start_rotation: habitat_rotation_from_yaw(pose.yaw),
+            info: EpisodeInfo {
+                geodesic_distance: ctx.geodesic_m(&goal.field, Vec2::new(pose.x, pose.y)),
+                seed: Some(seed),
+            },
+            object_category: goal.label.clone(),
+            instruction: Some(Instruction {
+                instruction_text: goal_text,
+            }),
+            goals: self.goals_of(&goal),
+        })
+    }
+
+    /// The goal objects of `class` in Habitat's form: bounds centre and view points (the
+    /// centres of the free cells within the success distance of each object, facing it).
+    pub fn goals_of(&self, class: &GoalClass) -> Vec<ObjectGoal> {
+        let ctx = &self.ctx;
+        let grid = ctx.grid();
+        class
+            .instance_ids
+            .iter()
+            .filter_map(|&id| {
+                let o = ctx.scene().object_by_id(id)?;
+                let (lo, hi) = o.bounds()?;
+                let centre = 0.5 * (lo + hi);
+                let cells = ctx.object_region(id).iter().map(|&c| grid.cell_center(c));
+                Some(ObjectGoal {
+                    position: habitat_from_usanet(centre),
+                    radius: None,
+                    object_id: id,
+                    object_name: o.name.clone(),
+                    object_category: o.label.clone(),
+                    view_points: view_points(cells, ctx.floor_z(), centre),
+                })
+            })
+            .collect()
+    }
+
+    /// The env's episode set (spec field `task.episodes_file`), read on first use; `None`
+    /// when the spec names none.
+    ///
+    /// # Errors
+    /// [`EnvError::EpisodesIo`] / [`EnvError::EpisodeFormat`] naming the file.
+    pub fn episode_set(&mut self) -> Result<Option<Arc<EpisodeSet>>, EnvError> {
+        if self.episodes.is_none()
+            && let Some(path) = &self.spec.task.episodes_file
+        {
+            self.episodes = Some(Arc::new(EpisodeSet::read(path)?));
+        }
+        Ok(self.episodes.clone())
+    }
+
+    /// Makes `set` the env's episode set (instead of the spec's file), walked from its first
+    /// episode.
+    pub fn set_episode_set(&mut self, set: Arc<EpisodeSet>) {
+        self.episodes = Some(set);
+        self.next_episode = 0;
+    }
+
+    /// The episode a reset replays, if any (see [`NavEnv::reset`]).
+    fn episode_to_replay(
+        &mut self,
+        seed: Option<u64>,
+        options: &ResetOptions,
+    ) -> Result<Option<NavEpisode>, EnvError> {
+        match &options.episode {
+            Some(EpisodeChoice::Episode(ep)) => {
+                ep.validate(Path::new("<reset options>"), "episode")?;
+                Ok(Some((**ep).clone()))
+            }
+            Some(EpisodeChoice::Index(i)) => {
+                let set = self.episode_set()?;
+                let count = set.as_ref().map_or(0, |s| s.len());
+                let ep = set
+                    .and_then(|s| s.episodes.get(*i).cloned())
+                    .ok_or(EnvError::NoSuchEpisode { index: *i, count })?;
+                self.next_episode = i + 1;
+                Ok(Some(ep))
+            }
+            None if options.scene.is_none()
+                && options.goal.is_none()
+                && options.goal_label.is_none() =>
+            {
+                let Some(set) = self.episode_set()? else {
+                    return Ok(None);
+                };
+                if set.is_empty() {
+                    return Err(EnvError::NoSuchEpisode { index: 0, count: 0 });
+                }
+                let n = set.len();
+                let i = match seed {
+                    Some(s) => (s % n as u64) as usize,
+                    None => self.next_episode % n,
+                };
+                self.next_episode = i + 1;
+                Ok(Some(set.episodes[i].clone()))
+            }
+            None => Ok(None),
+        }
+    }
+
+    /// Switches to `ep`'s scene unless it is the current one; its goal class, text and start.
+    fn replay_setup(&mut self, ep: &NavEpisode) -> Result<(GoalClass, String, RobotPose)> {
+        if ep.scene_id != IN_MEMORY_SCENE {
+            let (path, name) = ep.scene();
+            let current = self.spec.scene.path.as_deref().is_some_and(|p| {
+                p == path
+                    || matches!((p.canonicalize(), path.canonicalize()), (Ok(a), Ok(b)) if a == b)
+            }) && self.spec.scene.name == name;
+            if !current {
+                self.switch_scene(path, name)?;
+            }
+        }
+        let ctx = self.ctx.clone();
+        let goal = match ctx.classes().iter().find(|c| c.label == ep.object_category) {
+            Some(c) => c.clone(),
+            None => {
+                let text = ep.goal_text().unwrap_or(&ep.object_category);
+                match ctx.class_for_text(text) {
+                    Ok(c) if c.label == ep.object_category => c,
+                    _ => {
+                        return Err(EnvError::UnknownGoal {
+                            goal: ep.object_category.clone(),
+                            labels: ctx.labels().join(", "),
+                        }
+                        .into());
+                    }
+                }
+            }
+        };
+        let text = match ep.goal_text() {
+            Some(t) => t.to_string(),
+            None => goal.sample_text(&self.spec.task.templates, &mut self.rng),
+        };
+        Ok((goal, text, ep.start_pose()))
+    }
+
+    /// The goal class, goal text and start pose of a fresh episode (options' goal, label or
+    /// the spec's goal, else a class drawn uniformly; a start drawn uniformly).
+    fn draw_episode(&mut self, options: &ResetOptions) -> Result<(GoalClass, String, RobotPose)> {
         let ctx = self.ctx.clone();
         let (goal, goal_text) =
             if let Some(text) = options.goal.as_ref().or(self.spec.task.goal.as_ref()) {
@@ -238,6 +443,17 @@ impl NavEnv {
                 (class, text)
             };
         let pose = self.sample_start(&goal)?;
+        Ok((goal, goal_text, pose))
+    }
+
+    /// Starts the episode (noise drawn from the generator) and observes.
+    fn start_episode(
+        &mut self,
+        goal: GoalClass,
+        goal_text: String,
+        pose: RobotPose,
+    ) -> Result<(Observation, StepInfo)> {
+        let ctx = self.ctx.clone();
         let noise_config = NoiseConfig::preset(&self.spec.sensor.noise)?;
         let noise_active = noise_config != NoiseConfig::none();
         let noise = NoiseModel::new(noise_config.with_seed(self.rng.next_u64()))?;
@@ -493,6 +709,15 @@ impl NavEnv {
                 d.min(hi)
             };
         }
+        let class_id = s.class.then(|| {
+            let table = self.ctx.class_table();
+            frame
+                .instance_id
+                .iter()
+                .map(|&i| table.class_of_instance(i))
+                .collect()
+        });
+        let semantic = s.semantic.then_some(frame.instance_id);
         Ok(Observation {
             width: frame.width,
             height: frame.height,
@@ -500,6 +725,8 @@ impl NavEnv {
             depth_m,
             pose: reported_pose,
             goal_embedding: e.embedding.clone(),
+            semantic,
+            class_id,
         })
     }
 

@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 /// `pose`: `[x_m, y_m, yaw_rad]`, the reported pose (world frame, Z-up): the true pose with
 /// the spec's pose noise (`sensor.noise`; the true pose is in [`StepInfo::true_pose`]).
 /// `goal_embedding`: the encoder's dimension.
+/// `semantic`, `class_id` (when the spec's `sensor.semantic` / `sensor.class` is on):
+/// `height * width` instance ids / category ids ([`super::ClassTable`]) of the object seen,
+/// 0 = nothing (no hit, or a pixel dropped by noise).
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
     /// Image width, pixels.
@@ -26,6 +29,10 @@ pub struct Observation {
     pub pose: [f32; 3],
     /// The goal text's embedding.
     pub goal_embedding: Vec<f32>,
+    /// Instance ids, `H x W` (spec field `sensor.semantic`).
+    pub semantic: Option<Vec<u32>>,
+    /// Category ids, `H x W` (spec field `sensor.class`).
+    pub class_id: Option<Vec<u32>>,
 }
 
 /// Per-step information (no wall-clock values: steps are deterministic).

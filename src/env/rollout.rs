@@ -11,9 +11,10 @@ use crate::physics::RobotPose;
 use crate::plan::PlannedPath;
 
 use super::action::{Action, ActionMode, DiscreteAction};
+use super::episodes::EpisodeSet;
 use super::error::EnvError;
 use super::expert::{expert_action, expert_action_checked};
-use super::goal::ResetOptions;
+use super::goal::{EpisodeChoice, ResetOptions};
 use super::nav_env::NavEnv;
 use super::spec::EnvSpec;
 
@@ -74,6 +75,9 @@ pub struct EpisodeRow {
     /// The true start pose `[x, y, yaw]` (metres, radians).
     #[serde(default)]
     pub start_pose: [f32; 3],
+    /// The episode's id in its [`EpisodeSet`] ([`rollout_episodes`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episode_id: Option<String>,
 }
 
 /// The result of a [`rollout`].
@@ -134,15 +138,66 @@ pub fn rollout_env(
     seed: u64,
     bar: &ProgressBar,
 ) -> Result<RolloutReport> {
-    let mode = env.spec().action_mode;
-    let motion = env.spec().motion;
-    let success_m = env.spec().task.success_distance_m;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut rows = Vec::with_capacity(episodes);
     bar.set_length(episodes as u64);
     for i in 0..episodes {
         let ep_seed = seed.wrapping_add(i as u64);
-        env.reset(Some(ep_seed), &ResetOptions::default())?;
+        rows.push(run_episode(
+            env,
+            policy,
+            &mut rng,
+            ep_seed,
+            &ResetOptions::default(),
+        )?);
+        bar.inc(1);
+    }
+    Ok(report(env, policy, rows))
+}
+
+/// As [`rollout_env`] on the episodes of `set`, each run once in order (reset with its
+/// recorded seed, else `seed + i`, and replayed through [`ResetOptions::episode`]); the rows
+/// carry the episodes' ids.
+///
+/// # Errors
+/// Reset (including a set's scene or goal that does not resolve), step and planning errors.
+pub fn rollout_episodes(
+    env: &mut NavEnv,
+    policy: RolloutPolicy,
+    set: &EpisodeSet,
+    seed: u64,
+    bar: &ProgressBar,
+) -> Result<RolloutReport> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut rows = Vec::with_capacity(set.len());
+    bar.set_length(set.len() as u64);
+    for (i, ep) in set.episodes.iter().enumerate() {
+        let ep_seed = ep.info.seed.unwrap_or(seed.wrapping_add(i as u64));
+        let opts = ResetOptions {
+            episode: Some(EpisodeChoice::Episode(Box::new(ep.clone()))),
+            ..ResetOptions::default()
+        };
+        let mut row = run_episode(env, policy, &mut rng, ep_seed, &opts)?;
+        row.episode_id = Some(ep.episode_id.clone());
+        rows.push(row);
+        bar.inc(1);
+    }
+    Ok(report(env, policy, rows))
+}
+
+/// Resets with `ep_seed` and `opts` and runs `policy` to the episode's end.
+fn run_episode(
+    env: &mut NavEnv,
+    policy: RolloutPolicy,
+    rng: &mut ChaCha8Rng,
+    ep_seed: u64,
+    opts: &ResetOptions,
+) -> Result<EpisodeRow> {
+    let mode = env.spec().action_mode;
+    let motion = env.spec().motion;
+    let success_m = env.spec().task.success_distance_m;
+    {
+        env.reset(Some(ep_seed), opts)?;
         let mut total_reward = 0.0f64;
         let mut gave_up = false;
         let mut expert_error = None;
@@ -187,12 +242,12 @@ pub fn rollout_env(
                 RolloutPolicy::Random => {
                     let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
                     // Waypoints off the scene's floor bounds are redrawn.
-                    let mut a = random_action(mode, &motion, pose, &mut rng)?;
+                    let mut a = random_action(mode, &motion, pose, rng)?;
                     for _ in 0..100 {
                         if env.check_action(&a).is_ok() {
                             break;
                         }
-                        a = random_action(mode, &motion, pose, &mut rng)?;
+                        a = random_action(mode, &motion, pose, rng)?;
                     }
                     a
                 }
@@ -203,7 +258,7 @@ pub fn rollout_env(
                 break s.info;
             }
         };
-        rows.push(EpisodeRow {
+        Ok(EpisodeRow {
             seed: ep_seed,
             goal_text: info.goal_text.clone(),
             success: info.success,
@@ -218,13 +273,18 @@ pub fn rollout_env(
             expert_gave_up: gave_up,
             expert_error,
             start_pose,
-        });
-        bar.inc(1);
+            episode_id: None,
+        })
     }
+}
+
+/// The report of `rows`.
+fn report(env: &NavEnv, policy: RolloutPolicy, rows: Vec<EpisodeRow>) -> RolloutReport {
+    let episodes = rows.len();
     let n = episodes.max(1) as f64;
     let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
     let collision_steps: u64 = rows.iter().map(|r| u64::from(r.collisions)).sum();
-    Ok(RolloutReport {
+    RolloutReport {
         env: env.spec().id.clone(),
         policy: policy.name().into(),
         planner: match policy {
@@ -245,7 +305,7 @@ pub fn rollout_env(
         expert_gave_up: rows.iter().filter(|r| r.expert_gave_up).count(),
         map_cache: env.context().map_cache().cloned(),
         rows,
-    })
+    }
 }
 
 /// A uniformly random motion action of `mode` (never a stop); waypoints are uniform in the

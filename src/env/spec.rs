@@ -28,6 +28,12 @@ pub struct SensorSpec {
     pub pitch_deg: f32,
     /// Noise preset: `none`, `realsense` or `realsense_bad_pose` [`none`].
     pub noise: String,
+    /// Add the `semantic` observation: the instance id of the object seen at each pixel
+    /// (`SceneObject::instance_id`, 0 = nothing) [false].
+    pub semantic: bool,
+    /// Add the `class` observation: the category id of the object seen at each pixel, through
+    /// the scene's lexicon ([`super::ClassTable`], 0 = nothing) [false].
+    pub class: bool,
 }
 
 impl Default for SensorSpec {
@@ -39,6 +45,8 @@ impl Default for SensorSpec {
             max_depth_m: 5.0,
             pitch_deg: -20.0,
             noise: "none".into(),
+            semantic: false,
+            class: false,
         }
     }
 }
@@ -86,6 +94,11 @@ pub struct TaskSpec {
     pub grid_cell_m: f32,
     /// Fixed goal text for every episode (unless reset options give one) [none: sampled].
     pub goal: Option<String>,
+    /// A fixed episode set ([`super::EpisodeSet`], Habitat's gzipped JSON, e.g. from
+    /// `usanet episodes generate`); relative to the spec file. Resets without an episode
+    /// option then walk it in order (a reset with a seed `s` restarts at episode
+    /// `s mod len`) [none: episodes are sampled].
+    pub episodes_file: Option<PathBuf>,
 }
 
 impl Default for TaskSpec {
@@ -101,6 +114,7 @@ impl Default for TaskSpec {
             excluded_labels: Vec::new(),
             grid_cell_m: 0.1,
             goal: None,
+            episodes_file: None,
         }
     }
 }
@@ -169,7 +183,8 @@ impl Default for EnvSpec {
 }
 
 impl EnvSpec {
-    /// Reads a spec file; a relative `scene.path` is made relative to the file's directory.
+    /// Reads a spec file; a relative `scene.path` or `task.episodes_file` is made relative to
+    /// the file's directory.
     ///
     /// # Errors
     /// [`EnvError::SpecIo`], [`EnvError::SpecParse`] (naming the field), or
@@ -187,6 +202,11 @@ impl EnvSpec {
             && p.is_relative()
         {
             spec.scene.path = Some(dir.join(p));
+        }
+        if let (Some(p), Some(dir)) = (&spec.task.episodes_file, path.parent())
+            && p.is_relative()
+        {
+            spec.task.episodes_file = Some(dir.join(p));
         }
         spec.validate()?;
         Ok(spec)

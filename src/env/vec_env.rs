@@ -24,7 +24,7 @@ type EnvStep = (Observation, f32, bool, bool, StepInfo);
 ///
 /// # Shapes
 /// `rgb`: `N x H x W x 3`; `depth_m`: `N x H x W`; `pose`: `N x 3`; `goal_embedding`:
-/// `N x D`; the rest `N`.
+/// `N x D`; `semantic`, `class_id`: `N x H x W` when on; the rest `N`.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct VecStep {
     /// RGB bytes of every env.
@@ -43,6 +43,10 @@ pub struct VecStep {
     pub truncated: Vec<bool>,
     /// Infos.
     pub infos: Vec<StepInfo>,
+    /// Instance ids of every env, `N x H x W` (empty unless `sensor.semantic`).
+    pub semantic: Vec<u32>,
+    /// Category ids of every env, `N x H x W` (empty unless `sensor.class`).
+    pub class_id: Vec<u32>,
 }
 
 impl VecStep {
@@ -59,6 +63,8 @@ impl VecStep {
             terminated: Vec::with_capacity(n),
             truncated: Vec::with_capacity(n),
             infos: Vec::with_capacity(n),
+            semantic: Vec::with_capacity(len(|o| o.semantic.as_ref().map_or(0, Vec::len))),
+            class_id: Vec::with_capacity(len(|o| o.class_id.as_ref().map_or(0, Vec::len))),
         }
     }
 
@@ -74,6 +80,12 @@ impl VecStep {
         self.depth_m.extend_from_slice(&o.depth_m);
         self.pose.extend_from_slice(&o.pose);
         self.goal_embedding.extend_from_slice(&o.goal_embedding);
+        if let Some(ids) = &o.semantic {
+            self.semantic.extend_from_slice(ids);
+        }
+        if let Some(ids) = &o.class_id {
+            self.class_id.extend_from_slice(ids);
+        }
         self.reward.push(reward);
         self.terminated.push(terminated);
         self.truncated.push(truncated);

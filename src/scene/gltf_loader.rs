@@ -145,6 +145,7 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     Ok(Scene {
         objects,
         source: Some(path.to_path_buf()),
+        semantic_lexicon: Default::default(),
     })
 }
 

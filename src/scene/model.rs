@@ -1,5 +1,6 @@
 //! The [`Scene`]: a set of labelled objects in one Z-up world frame.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use crate::math::Vec3;
@@ -14,6 +15,9 @@ pub struct Scene {
     pub objects: Vec<SceneObject>,
     /// Where the scene was loaded from, if anywhere.
     pub source: Option<PathBuf>,
+    /// The semantic lexicon of the Habitat dataset the scene came from (class id -> class
+    /// name, the dataset's `*semantic_lexicon.json`); empty for other formats.
+    pub semantic_lexicon: BTreeMap<u32, String>,
 }
 
 impl Scene {
@@ -22,6 +26,7 @@ impl Scene {
         Self {
             objects,
             source: None,
+            semantic_lexicon: BTreeMap::new(),
         }
     }
 

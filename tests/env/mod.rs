@@ -1,6 +1,9 @@
 //! The navigation environment: motion against rapier, success, rewards, determinism, the
 //! vector env, typed errors and the shipped specs.
 
+mod episodes;
+mod sensors;
+
 use std::sync::{Arc, OnceLock};
 
 use rand::{Rng, SeedableRng};

@@ -3,6 +3,7 @@
 mod capture_cmd;
 mod demo_cmd;
 mod embed_cmd;
+mod episodes_cmd;
 mod eval_cmd;
 mod import_cmd;
 mod map_cmd;
@@ -38,6 +39,9 @@ enum Command {
     /// Performance benchmarks, printed as JSON.
     #[command(subcommand)]
     Bench(sensor_cmd::BenchCommand),
+    /// Fixed episode sets (Habitat's format).
+    #[command(subcommand)]
+    Episodes(episodes_cmd::EpisodesCommand),
     /// Run a policy in an environment: success, SPL, collision rate (JSON).
     Rollout(rollout_cmd::RolloutArgs),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
@@ -74,6 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
         Command::Rollout(args) => rollout_cmd::run(args),
+        Command::Episodes(cmd) => episodes_cmd::run(cmd),
         Command::Demo(args) => demo_cmd::run(args),
     }
 }

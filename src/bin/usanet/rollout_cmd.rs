@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use usanet::env::{EnvSpec, NavEnv, RolloutPolicy, rollout_env};
+use usanet::env::{EnvSpec, EpisodeSet, NavEnv, RolloutPolicy, rollout_env, rollout_episodes};
 
 /// The policy to roll out.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -26,10 +26,15 @@ pub struct RolloutArgs {
     /// Policy.
     #[arg(long, value_enum, default_value = "expert")]
     policy: Policy,
-    /// Number of episodes.
+    /// Number of episodes (ignored with --episodes-file).
     #[arg(long, default_value_t = 10)]
     episodes: usize,
-    /// Seed of episode 0 (episode i uses seed + i).
+    /// Run each episode of this set once, in order (`usanet episodes generate`; Habitat's
+    /// gzipped JSON) instead of sampling episodes.
+    #[arg(long)]
+    episodes_file: Option<PathBuf>,
+    /// Seed of episode 0 (episode i uses seed + i; with --episodes-file, for episodes without
+    /// a recorded seed); seeds the random policy.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Directory of the env specs.
@@ -76,7 +81,13 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         Policy::Expert => RolloutPolicy::Expert,
         Policy::Random => RolloutPolicy::Random,
     };
-    let mut report = rollout_env(&mut env, policy, args.episodes, args.seed, &bar)?;
+    let mut report = match &args.episodes_file {
+        Some(file) => {
+            let set = EpisodeSet::read(file)?;
+            rollout_episodes(&mut env, policy, &set, args.seed, &bar)?
+        }
+        None => rollout_env(&mut env, policy, args.episodes, args.seed, &bar)?,
+    };
     bar.finish_and_clear();
     if let (false, Some(entry)) = (args.json, env.context().map_cache()) {
         eprintln!(

@@ -418,6 +418,11 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
     Ok(Scene {
         objects,
         source: Some(instance_path.to_path_buf()),
+        semantic_lexicon: dataset
+            .lexicon
+            .iter()
+            .filter_map(|(&id, name)| Some((u32::try_from(id).ok()?, name.clone())))
+            .collect(),
     })
 }
 
@@ -494,5 +499,6 @@ pub fn load_habitat_asset_config(config_path: &Path) -> Result<Scene, SceneError
             world_from_object: to_z_up * placed.world_from_object,
         }],
         source: Some(config_path.to_path_buf()),
+        semantic_lexicon: Default::default(),
     })
 }

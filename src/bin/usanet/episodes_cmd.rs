@@ -1,0 +1,69 @@
+//! `usanet episodes generate`: a fixed episode set in Habitat's format (through
+//! [`usanet::env::EpisodeSet::generate`]).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use usanet::env::{EnvSpec, EpisodeSet, NavEnv};
+
+/// `usanet episodes ...`.
+#[derive(Subcommand, Debug)]
+pub enum EpisodesCommand {
+    /// Draw episodes with the env's reset sampling and write them (gzipped JSON, Habitat's
+    /// ObjectNav format; episode i is what `reset(seed + i)` starts).
+    Generate(GenerateArgs),
+}
+
+/// Arguments of `usanet episodes generate`.
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Env id (`LangNav-v0` or `usanet/LangNav-v0`).
+    #[arg(long)]
+    env: String,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 100)]
+    count: usize,
+    /// Seed of episode 0 (episode i uses seed + i, as `usanet rollout --seed`).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output file (`*.json.gz`), written atomically.
+    #[arg(long)]
+    out: PathBuf,
+    /// Directory of the env specs.
+    #[arg(long)]
+    envs_dir: Option<PathBuf>,
+    /// Scene path for envs without one (e.g. LangNavCustom-v0).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Scene name inside a dataset (with --scene).
+    #[arg(long)]
+    scene_name: Option<String>,
+}
+
+/// Runs an `episodes` command.
+pub fn run(cmd: EpisodesCommand) -> anyhow::Result<()> {
+    match cmd {
+        EpisodesCommand::Generate(args) => generate(args),
+    }
+}
+
+fn generate(args: GenerateArgs) -> anyhow::Result<()> {
+    let dir = args.envs_dir.clone().unwrap_or_else(EnvSpec::shipped_dir);
+    let mut spec = EnvSpec::find(&args.env, &dir)?;
+    if let Some(scene) = &args.scene {
+        spec = spec.with_scene(scene.clone(), args.scene_name.clone());
+    }
+    // Episodes are drawn, not replayed.
+    spec.task.episodes_file = None;
+    let mut env = NavEnv::new(spec).context("building the env")?;
+    let set = EpisodeSet::generate(&mut env, args.count, args.seed)?;
+    set.write(&args.out)?;
+    eprintln!(
+        "wrote {} episodes ({} goal categories) to {}",
+        set.len(),
+        set.goals_by_category.len(),
+        args.out.display()
+    );
+    Ok(())
+}
