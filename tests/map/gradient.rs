@@ -33,8 +33,9 @@ fn check(
             "{name} value {v} vs {d}"
         );
         // A ReLU kink between the probes spoils a difference quotient; a smaller step moves
-        // the probes off it, so a gradient passes when one of the steps agrees.
-        let steps = [3e-4, 1e-4, 3e-5];
+        // the probes off it, so a gradient passes when one of the steps agrees (1e-5 still
+        // leaves the f32 rounding of the quotient, ~1e-2, inside the tolerance).
+        let steps = [3e-4, 1e-4, 3e-5, 1e-5];
         let fds: Vec<Vec3> = steps.iter().map(|h| central(f, *p, *h)).collect();
         norm_sum += g.length();
         let agrees = |fd: &Vec3| (*g - *fd).length() <= 0.02 * g.length().max(fd.length()) + 5e-3;
