@@ -30,21 +30,32 @@ fn rooms_with_door(width_m: f32) -> Scene {
     ])
 }
 
-fn planner(
+/// A grid planner over the two rooms of [`rooms_with_door`].
+fn planner_with(
     field: &GroundTruthField,
-    narrow_buffer_m: Option<f32>,
+    config: GridPlannerConfig,
 ) -> GridPlanner<'_, GroundTruthField> {
     GridPlanner::new(
         field,
         Vec2::new(-0.1, -0.1),
         Vec2::new(8.1, 4.1),
         0.0,
+        config,
+    )
+    .unwrap()
+}
+
+fn planner(
+    field: &GroundTruthField,
+    narrow_buffer_m: Option<f32>,
+) -> GridPlanner<'_, GroundTruthField> {
+    planner_with(
+        field,
         GridPlannerConfig {
             narrow_buffer_m,
             ..GridPlannerConfig::default()
         },
     )
-    .unwrap()
 }
 
 #[test]
@@ -194,19 +205,18 @@ fn a_coarse_grid_ends_at_the_goal_it_was_asked_for() {
     // 40 cm cell holding it reaches to 0.10 m from the wall and is blocked, so the search
     // snaps the goal to the next cell's centre, 0.30 m short.
     let (start, goal) = (Vec2::new(1.0, 1.0), Vec2::new(2.1, 3.6));
-    for cell_m in [0.1, 0.2, 0.4] {
-        let planner = GridPlanner::new(
+    let coarse = |cell_m| {
+        planner_with(
             &field,
-            Vec2::new(-0.1, -0.1),
-            Vec2::new(8.1, 4.1),
-            0.0,
             GridPlannerConfig {
                 cell_m,
                 snap_m: 0.5,
                 ..GridPlannerConfig::default()
             },
         )
-        .unwrap();
+    };
+    for cell_m in [0.1, 0.2, 0.4] {
+        let planner = coarse(cell_m);
         let path = planner.plan(start, &Goal::Point(goal)).unwrap();
         assert_eq!(path.waypoints.last(), Some(&goal), "{cell_m} m cells");
         assert_eq!(path.goal, goal);
@@ -219,18 +229,7 @@ fn a_coarse_grid_ends_at_the_goal_it_was_asked_for() {
         );
     }
     // A goal the robot does not fit at (0.2 m from the wall) is still snapped, not reached.
-    let planner = GridPlanner::new(
-        &field,
-        Vec2::new(-0.1, -0.1),
-        Vec2::new(8.1, 4.1),
-        0.0,
-        GridPlannerConfig {
-            cell_m: 0.4,
-            snap_m: 0.5,
-            ..GridPlannerConfig::default()
-        },
-    )
-    .unwrap();
+    let planner = coarse(0.4);
     let near_wall = Vec2::new(2.1, 3.8);
     let path = planner.plan(start, &Goal::Point(near_wall)).unwrap();
     assert_ne!(path.goal, near_wall);
