@@ -434,11 +434,6 @@ impl Trainer {
         let n = batch.points.len();
         let m = c.contrastive_samples.min(n);
         let e = c.embedding_dim;
-        let mut target_emb = Vec::with_capacity(m * e);
-        for &o in &batch.object[..m] {
-            let o = o as usize;
-            target_emb.extend_from_slice(&self.embeddings[o * e..(o + 1) * e]);
-        }
         let dev = &self.device;
         let target_sdf = Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev);
         let classes: Vec<u32> = batch.object[..m]
@@ -446,11 +441,22 @@ impl Trainer {
             .map(|&o| self.target_text[o as usize])
             .collect();
         let (target_emb, mask, positives) = match c.contrastive_negatives {
-            ContrastiveNegatives::Batch => (
-                Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
-                Tensor::<2>::from_data(TensorData::new(contrastive_mask(&classes), [m, m]), dev),
-                Tensor::<2>::eye(m, dev),
-            ),
+            ContrastiveNegatives::Batch => {
+                // Each sample's own target: the batch's rows are each other's negatives.
+                let mut target_emb = Vec::with_capacity(m * e);
+                for &o in &batch.object[..m] {
+                    let o = o as usize;
+                    target_emb.extend_from_slice(&self.embeddings[o * e..(o + 1) * e]);
+                }
+                (
+                    Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
+                    Tensor::<2>::from_data(
+                        TensorData::new(contrastive_mask(&classes), [m, m]),
+                        dev,
+                    ),
+                    Tensor::<2>::eye(m, dev),
+                )
+            }
             ContrastiveNegatives::Vocabulary => {
                 let k = self.distinct_targets.len() / e;
                 (
