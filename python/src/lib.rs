@@ -67,7 +67,9 @@ fn to_py(e: usanet::Error) -> PyErr {
                 InvalidActionError::new_err(msg)
             }
             EnvError::NeedsReset(_) => ResetNeededError::new_err(msg),
-            EnvError::UnknownGoal { .. } | EnvError::NoStart { .. } => GoalError::new_err(msg),
+            EnvError::UnknownGoal { .. }
+            | EnvError::NoStart { .. }
+            | EnvError::ExpertNoPath { .. } => GoalError::new_err(msg),
             EnvError::MissingScene { .. } => SceneError::new_err(msg),
             _ => SpecError::new_err(msg),
         },

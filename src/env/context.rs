@@ -28,7 +28,7 @@ use super::spec::EnvSpec;
 const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
 
 /// Label, instance ids, descriptions and goal cells of one class under construction.
-type ClassParts = (String, Vec<u32>, Vec<String>, Vec<Cell>);
+type ClassParts = (String, Vec<u32>, Vec<String>, Vec<(Cell, f32)>);
 
 /// Shared, immutable per-scene data.
 pub struct SceneContext {
@@ -88,7 +88,7 @@ impl SceneContext {
         let field = GroundTruthField::new(&scene)?;
         let floor_z = physics.floor_z();
         let (lo, hi) = physics.bounds();
-        let grid = occupancy_of(&field, spec, lo, hi, floor_z)?;
+        let grid = planner_grids(&field, spec, (lo, hi), floor_z, 0.0)?.coarse;
         let excluded: Vec<String> = spec
             .task
             .excluded_labels
@@ -121,22 +121,22 @@ impl SceneContext {
                 entry.2.push(d.clone());
             }
             entry.3.extend(cells.iter().copied());
-            object_regions.push((o.instance_id, cells));
+            object_regions.push((o.instance_id, cells.into_iter().map(|(c, _)| c).collect()));
             object_truth.push((o.instance_id, truth));
         }
         regions.sort_by(|a, b| a.0.cmp(&b.0));
         let classes = regions
             .into_iter()
             .filter(|r| !r.3.is_empty())
-            .map(|(label, instance_ids, descriptions, mut region)| {
-                region.sort_unstable();
-                region.dedup();
+            .map(|(label, instance_ids, descriptions, cells)| {
+                let (region, region_distance_m) = merge_region(cells);
                 let field = distance_field(&grid, &region);
                 GoalClass {
                     label,
                     instance_ids,
                     descriptions,
                     region,
+                    region_distance_m,
                     field,
                 }
             })
@@ -202,30 +202,26 @@ impl SceneContext {
     }
 
     /// The expert on a USA-Net map: the grid of [`Self::map_occupancy`] with the planner's
-    /// default buffer, and the same with no buffer as its fallback.
+    /// default buffer, the same with no buffer as its fallback, and the buffered fine grid as
+    /// the grid its steps are checked on.
     fn map_expert(&self, map: &TrainedMap, name: String) -> Result<ExpertPlanner> {
         let buffered = self.map_occupancy(map, GridPlannerConfig::default().buffer_m)?;
         let tight = self.map_occupancy(map, 0.0)?;
-        Ok(ExpertPlanner::new(buffered, name).with_fallback(tight))
+        Ok(ExpertPlanner::new(buffered.coarse, name)
+            .with_fallback(tight.coarse)
+            .with_step_grid(buffered.fine))
     }
 
-    /// An occupancy grid over a USA-Net map: the grid planner over the map (its SDF and
+    /// The occupancy grids over a USA-Net map: the grid planner over the map (its SDF and
     /// observed space) at the spec's cell, the robot's bounding radius and `buffer_m`.
-    fn map_occupancy(&self, map: &TrainedMap, buffer_m: f32) -> Result<OccupancyGrid> {
-        let (lo, hi) = self.physics.bounds();
-        let planner = GridPlanner::new(
+    fn map_occupancy(&self, map: &TrainedMap, buffer_m: f32) -> Result<PlannerGrids> {
+        planner_grids(
             map,
-            Vec2::new(lo.x, lo.y),
-            Vec2::new(hi.x, hi.y),
+            &self.spec,
+            self.physics.bounds(),
             self.floor_z,
-            GridPlannerConfig {
-                cell_m: self.spec.task.grid_cell_m,
-                robot_radius_m: self.spec.robot.bounding_radius_m(),
-                buffer_m,
-                ..GridPlannerConfig::default()
-            },
-        )?;
-        Ok(planner.grid().clone())
+            buffer_m,
+        )
     }
 
     /// Builds the expert's planner for the spec's source: the env grid over the exact field
@@ -234,13 +230,23 @@ impl SceneContext {
     fn build_expert(&self) -> Result<ExpertPlanner> {
         let spec = &self.spec;
         Ok(match spec.expert.source {
-            ExpertSource::GroundTruth => ExpertPlanner::new(
-                self.grid.clone(),
-                format!(
-                    "grid {:.0} cm over the exact scene field (oracle)",
-                    spec.task.grid_cell_m * 100.0
-                ),
-            ),
+            ExpertSource::GroundTruth => {
+                let buffered = planner_grids(
+                    &self.field,
+                    spec,
+                    self.physics.bounds(),
+                    self.floor_z,
+                    GridPlannerConfig::default().buffer_m,
+                )?;
+                ExpertPlanner::new(
+                    self.grid.clone(),
+                    format!(
+                        "grid {:.0} cm over the exact scene field (oracle)",
+                        spec.task.grid_cell_m * 100.0
+                    ),
+                )
+                .with_step_grid(buffered.fine)
+            }
             ExpertSource::Map => {
                 let encoder = encoder_for(&spec.id, &spec.encoder)?;
                 let (map, entry) = cached_map(&self.scene, &spec.expert, &spec.encoder, encoder)?;
@@ -348,9 +354,17 @@ impl SceneContext {
         if matching.len() == 1 {
             return Ok(matching[0].clone());
         }
-        let mut region: Vec<Cell> = matching.iter().flat_map(|c| c.region.clone()).collect();
-        region.sort_unstable();
-        region.dedup();
+        let (region, region_distance_m) = merge_region(
+            matching
+                .iter()
+                .flat_map(|c| {
+                    c.region
+                        .iter()
+                        .copied()
+                        .zip(c.region_distance_m.iter().copied())
+                })
+                .collect(),
+        );
         Ok(GoalClass {
             label: matching
                 .iter()
@@ -367,6 +381,7 @@ impl SceneContext {
                 .collect(),
             field: distance_field(&self.grid, &region),
             region,
+            region_distance_m,
         })
     }
 
@@ -476,13 +491,22 @@ fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32, mut best: f32) -> 
     best
 }
 
+/// The cells of `cells` in order, each once with its smallest distance.
+fn merge_region(mut cells: Vec<(Cell, f32)>) -> (Vec<Cell>, Vec<f32>) {
+    cells.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    cells.dedup_by_key(|c| c.0);
+    cells.into_iter().unzip()
+}
+
+/// The free cells of `grid` whose centre lies within `success_m` of `truth`'s surface, each
+/// with that distance.
 fn region_cells(
     grid: &OccupancyGrid,
     truth: &GroundTruth,
     bounds: Option<(Vec3, Vec3)>,
     floor_z: f32,
     success_m: f32,
-) -> Vec<Cell> {
+) -> Vec<(Cell, f32)> {
     let Some((lo, hi)) = bounds else {
         return Vec::new();
     };
@@ -497,22 +521,31 @@ fn region_cells(
         if p.x < lo.x - pad || p.x > hi.x + pad || p.y < lo.y - pad || p.y > hi.y + pad {
             continue;
         }
-        if probe_distance(truth, p, floor_z, f32::INFINITY) <= success_m {
-            cells.push(c);
+        let d = probe_distance(truth, p, floor_z, f32::INFINITY);
+        if d <= success_m {
+            cells.push((c, d));
         }
     }
     cells
 }
 
-/// The task's occupancy grid of `field` (the env's cell size and the robot's bounding radius, no
-/// extra buffer) over the floor rectangle of the physics bounds `lo..hi`.
-fn occupancy_of<F: SceneField>(
+/// The grids of a [`GridPlanner`] over a field.
+struct PlannerGrids {
+    /// The planner's grid at the spec's cell size.
+    coarse: OccupancyGrid,
+    /// Its fine [`crate::plan::Traversability`] grid.
+    fine: OccupancyGrid,
+}
+
+/// The grids of the [`GridPlanner`] over `field` on the floor rectangle of `bounds` with the
+/// spec's cell size and robot (bounding radius) and `buffer_m` of clearance.
+fn planner_grids<F: SceneField>(
     field: &F,
     spec: &EnvSpec,
-    lo: Vec3,
-    hi: Vec3,
+    (lo, hi): (Vec3, Vec3),
     floor_z: f32,
-) -> Result<OccupancyGrid> {
+    buffer_m: f32,
+) -> Result<PlannerGrids> {
     let planner = GridPlanner::new(
         field,
         Vec2::new(lo.x, lo.y),
@@ -521,9 +554,12 @@ fn occupancy_of<F: SceneField>(
         GridPlannerConfig {
             cell_m: spec.task.grid_cell_m,
             robot_radius_m: spec.robot.bounding_radius_m(),
-            buffer_m: 0.0,
+            buffer_m,
             ..GridPlannerConfig::default()
         },
     )?;
-    Ok(planner.grid().clone())
+    Ok(PlannerGrids {
+        coarse: planner.grid().clone(),
+        fine: planner.traversability().grid().clone(),
+    })
 }

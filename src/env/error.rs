@@ -69,6 +69,16 @@ pub enum EnvError {
         /// How many poses were tried.
         tries: usize,
     },
+    /// The expert's grid has no free cell near the robot, or reaches no cell of the goal
+    /// region from it (a map that closes the way or the space around the goal object).
+    #[error("the expert's grid ({grid}) {what}")]
+    ExpertNoPath {
+        /// The grid's name.
+        grid: String,
+        /// What failed: "has no free cell within 0.5 m of the robot at (x, y)" or "reaches no cell of
+        /// the goal region of `label` from (x, y)".
+        what: String,
+    },
     /// A batch had the wrong number of actions.
     #[error("expected {expected} actions (one per env), got {found}")]
     BatchSize {

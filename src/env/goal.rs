@@ -53,6 +53,9 @@ pub struct GoalClass {
     /// Free navigation cells whose centre lies within the success distance of one of its
     /// objects' surfaces.
     pub region: Vec<Cell>,
+    /// Per cell of `region`: the distance from its centre to the nearest of the class's
+    /// objects, metres (at most the success distance).
+    pub region_distance_m: Vec<f32>,
     /// Geodesic distance (metres) from every cell to the region; infinite where unreachable.
     pub field: Grid2<f32>,
 }

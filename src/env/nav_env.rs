@@ -821,82 +821,133 @@ impl NavEnv {
     /// Plans with the expert's planner (the spec's expert source, see
     /// [`SceneContext::expert_planner`]) from the robot to the goal region: on its grid, or,
     /// when that grid reaches no cell of the goal region, on its fallback grid (a map's grid
-    /// without the clearance buffer).
+    /// without the clearance buffer). The path ends in the region cell chosen by
+    /// [`Self::expert_goal_cell`] and goes on into the region as far as the expert's step grid
+    /// is free.
     ///
     /// # Errors
-    /// As [`NavEnv::plan`]; [`EnvError::NoStart`] when no grid has a free cell near the robot
-    /// or reaches the goal region.
+    /// As [`NavEnv::plan`]; [`EnvError::ExpertNoPath`] when no grid has a free cell near the
+    /// robot or reaches the goal region.
     pub fn expert_plan(&self) -> Result<PlannedPath> {
         let expert = self.ctx.expert_planner()?;
-        let first = self.expert_plan_on(expert.primary());
-        match (first, expert.fallback()) {
+        let first = self.expert_plan_on(expert.primary(), "its grid");
+        let mut path = match (first, expert.fallback()) {
             (
-                Err(crate::Error::Plan(_) | crate::Error::Env(EnvError::NoStart { .. })),
+                Err(crate::Error::Plan(_) | crate::Error::Env(EnvError::ExpertNoPath { .. })),
                 Some(fallback),
-            ) => self.expert_plan_on(fallback),
+            ) => self.expert_plan_on(fallback, "its fallback grid without the buffer"),
             (r, _) => r,
-        }
-    }
-
-    /// A* with line-of-sight smoothing on `planner`'s grid from the robot to the goal region.
-    /// The robot may stand where the (conservative) grid is occupied: the path starts at the
-    /// grid's nearest free cell (and then at the robot). When the grid closes the goal
-    /// region's nearest point (a map near the object), it goes to the goal-region cell it
-    /// reaches by the shortest way.
-    fn expert_plan_on(&self, planner: &crate::plan::BaselinePlanner) -> Result<PlannedPath> {
-        let grid = planner.grid();
-        let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
-        let p = Vec2::new(pose.x, pose.y);
-        let start = match crate::plan::free_cell(grid, p, true, 0.5) {
-            Ok(c) if grid.cell_at(p) == Some(c) => p,
-            Ok(c) => grid.cell_center(c),
-            Err(_) => return Err(EnvError::NoStart { tries: 0 }.into()),
-        };
-        let goal = self.goal_point()?;
-        let mut path = match planner.plan(start, &Goal::Point(goal)) {
-            Ok(path) => path,
-            Err(
-                crate::plan::PlanError::GoalOccupied(_)
-                | crate::plan::PlanError::Unreachable { .. },
-            ) => planner.plan(start, &Goal::Point(self.reachable_goal_cell(grid, start)?))?,
-            Err(e) => return Err(e.into()),
-        };
-        if start != p {
-            path.waypoints.insert(0, p);
-        }
-        extend_into_goal(grid, &mut path, GOAL_EXTENSION_M);
+        }?;
+        extend_into_goal(expert.step_grid(), &mut path, GOAL_EXTENSION_M);
         Ok(path)
     }
 
-    /// The centre of the cell of `grid` that `grid` reaches from `start` by the shortest way
-    /// among those whose centre lies in the goal region (of the env's grid).
+    /// The expert's next action: stop once within the success distance of the goal, else
+    /// follow [`Self::expert_plan`] ([`super::expert_action_checked`], discrete steps checked
+    /// on the expert's step grid).
     ///
     /// # Errors
-    /// [`EnvError::NeedsReset`] before the first reset; [`EnvError::NoStart`] when `grid`
-    /// reaches no cell of the goal region.
-    fn reachable_goal_cell(&self, grid: &crate::grid::OccupancyGrid, start: Vec2) -> Result<Vec2> {
+    /// As [`Self::expert_plan`]: [`EnvError::ExpertNoPath`] or a planner error when the expert
+    /// gives up.
+    pub fn expert_action(&self) -> Result<Action> {
+        let info = self.info().ok_or(EnvError::NeedsReset("before reset"))?;
+        let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+        let mode = self.spec.action_mode;
+        let motion = self.spec.motion;
+        if info.distance_to_goal_m <= self.spec.task.success_distance_m {
+            let none = PlannedPath {
+                waypoints: Vec::new(),
+                goal: Vec2::ZERO,
+            };
+            return Ok(super::expert_action(mode, &motion, pose, &none, true));
+        }
+        let path = self.expert_plan()?;
+        let expert = self.ctx.expert_planner()?;
+        let free = |a: Vec2, b: Vec2| expert.step_is_free(a, b);
+        Ok(super::expert_action_checked(
+            mode, &motion, pose, &path, false, &free,
+        ))
+    }
+
+    /// A* with line-of-sight smoothing on `planner`'s grid (called `grid_name` in errors)
+    /// from the robot to [`Self::expert_goal_cell`]. The robot may stand where the
+    /// (conservative) grid is occupied: the path starts at the grid's nearest free cell (and
+    /// then at the robot).
+    fn expert_plan_on(
+        &self,
+        planner: &crate::plan::BaselinePlanner,
+        grid_name: &str,
+    ) -> Result<PlannedPath> {
+        let grid = planner.grid();
+        let pose = self.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+        let p = Vec2::new(pose.x, pose.y);
+        let no_path = |what: String| EnvError::ExpertNoPath {
+            grid: format!("{grid_name}, {}", self.expert_planner_name()),
+            what,
+        };
+        let start = match crate::plan::free_cell(grid, p, true, 0.5) {
+            Ok(c) if grid.cell_at(p) == Some(c) => p,
+            Ok(c) => grid.cell_center(c),
+            Err(_) => {
+                return Err(no_path(format!(
+                    "has no free cell within 0.5 m of the robot at ({:.2}, {:.2})",
+                    p.x, p.y
+                ))
+                .into());
+            }
+        };
+        let target = self.expert_goal_cell(grid, start)?.ok_or_else(|| {
+            no_path(format!(
+                "reaches no cell of the goal region of `{}` from ({:.2}, {:.2})",
+                self.goal().map_or("?", |g| g.label.as_str()),
+                start.x,
+                start.y
+            ))
+        })?;
+        let mut path = planner.plan(start, &Goal::Point(target))?;
+        if start != p {
+            path.waypoints.insert(0, p);
+        }
+        Ok(path)
+    }
+
+    /// The centre of the cell of `grid` the expert aims for from `start`: among the goal
+    /// region's cells that `grid` reaches, the one with the least path length plus
+    /// [`SHALLOW_COST`] per metre its centre lies less than [`APPROACH_DEPTH_M`] inside the
+    /// success distance. A cell on the region's edge leaves the robot, a few centimetres off
+    /// its centre, just outside the success distance, and where the map's buffer closes the
+    /// space in front of the object no free step leads further in: the expert then drove into
+    /// the object (3 of 50 episodes on office_1). `None` when `grid` reaches no region cell.
+    ///
+    /// # Errors
+    /// [`EnvError::NeedsReset`] before the first reset.
+    fn expert_goal_cell(
+        &self,
+        grid: &crate::grid::OccupancyGrid,
+        start: Vec2,
+    ) -> Result<Option<Vec2>, EnvError> {
         let e = self
             .episode
             .as_ref()
             .ok_or(EnvError::NeedsReset("before reset"))?;
+        let Some(from) = grid.cell_at(start) else {
+            return Ok(None);
+        };
         let env_grid = self.ctx.grid();
-        let start = grid.cell_at(start).ok_or(EnvError::NoStart { tries: 0 })?;
-        let dist = crate::grid::distance_field(grid, &[start]);
-        // Cells of `grid` reached from the start whose centre lies in the goal region.
+        let dist = crate::grid::distance_field(grid, &[from]);
+        let deep_m = self.spec.task.success_distance_m - APPROACH_DEPTH_M;
         let mut best: Option<(Vec2, f32)> = None;
-        for (k, &d) in dist.data.iter().enumerate() {
-            if !d.is_finite() || best.is_some_and(|b| d >= b.1) {
+        for (&c, &object_m) in e.goal.region.iter().zip(&e.goal.region_distance_m) {
+            let Some(k) = grid.cell_at(env_grid.cell_center(c)) else {
                 continue;
-            }
-            let c = grid.cell_center(grid.cell_of_index(k));
-            let in_goal = env_grid
-                .cell_at(c)
-                .is_some_and(|g| e.goal.field.data[env_grid.index(g)] == 0.0);
-            if in_goal {
-                best = Some((c, d));
+            };
+            let d = dist.data[grid.index(k)];
+            let cost = d + SHALLOW_COST * (object_m - deep_m).max(0.0);
+            if d.is_finite() && best.is_none_or(|b| cost < b.1) {
+                best = Some((grid.cell_center(k), cost));
             }
         }
-        Ok(best.map(|b| b.0).ok_or(EnvError::NoStart { tries: 0 })?)
+        Ok(best.map(|b| b.0))
     }
 
     /// The name of the expert's planner (for reports; does not build it).
@@ -904,6 +955,14 @@ impl NavEnv {
         self.ctx.expert_planner_name()
     }
 }
+
+/// How far inside the success distance the expert aims, metres (see
+/// [`NavEnv::expert_goal_cell`]).
+const APPROACH_DEPTH_M: f32 = 0.15;
+
+/// Metres of path the expert gives for each metre its goal cell lies short of
+/// [`APPROACH_DEPTH_M`] inside the success distance.
+const SHALLOW_COST: f32 = 2.0;
 
 /// How far the expert's path goes on past the goal region's nearest point, metres: success
 /// is judged by the distance to the object from the robot's exact position, so the cell centre

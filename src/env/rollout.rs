@@ -13,7 +13,7 @@ use crate::plan::PlannedPath;
 use super::action::{Action, ActionMode, DiscreteAction};
 use super::episodes::EpisodeSet;
 use super::error::EnvError;
-use super::expert::{expert_action, expert_action_checked};
+use super::expert::expert_action;
 use super::goal::{EpisodeChoice, ResetOptions};
 use super::nav_env::NavEnv;
 use super::spec::EnvSpec;
@@ -195,7 +195,6 @@ fn run_episode(
 ) -> Result<EpisodeRow> {
     let mode = env.spec().action_mode;
     let motion = env.spec().motion;
-    let success_m = env.spec().task.success_distance_m;
     {
         env.reset(Some(ep_seed), opts)?;
         let mut total_reward = 0.0f64;
@@ -206,39 +205,26 @@ fn run_episode(
             .ok_or(EnvError::NeedsReset("before reset"))?
             .true_pose;
         let info = loop {
-            let info = env.info().ok_or(EnvError::NeedsReset("before reset"))?;
-            let at_goal = info.distance_to_goal_m <= success_m;
             let action = match policy {
-                RolloutPolicy::Expert => {
-                    let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
-                    let none = PlannedPath {
-                        waypoints: Vec::new(),
-                        goal: Vec2::ZERO,
-                    };
-                    if at_goal {
+                RolloutPolicy::Expert => match env.expert_action() {
+                    Ok(action) => action,
+                    // No plan on the expert's grid (a map may close a passage): the expert
+                    // gives up and stops (a failed episode).
+                    Err(
+                        e @ (crate::Error::Plan(_)
+                        | crate::Error::Env(EnvError::ExpertNoPath { .. })),
+                    ) => {
+                        gave_up = true;
+                        expert_error = Some(e.to_string());
+                        let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
+                        let none = PlannedPath {
+                            waypoints: Vec::new(),
+                            goal: Vec2::ZERO,
+                        };
                         expert_action(mode, &motion, pose, &none, true)
-                    } else {
-                        match env.expert_plan() {
-                            Ok(path) => {
-                                let grid = env.context().expert_planner()?.primary().grid();
-                                let free =
-                                    |a: Vec2, b: Vec2| crate::grid::segment_is_free(grid, a, b);
-                                expert_action_checked(mode, &motion, pose, &path, false, &free)
-                            }
-                            // No plan on the expert's grid (a map may close a passage): the
-                            // expert gives up and stops (a failed episode).
-                            Err(
-                                e @ (crate::Error::Plan(_)
-                                | crate::Error::Env(EnvError::NoStart { .. })),
-                            ) => {
-                                gave_up = true;
-                                expert_error = Some(e.to_string());
-                                expert_action(mode, &motion, pose, &none, true)
-                            }
-                            Err(e) => return Err(e),
-                        }
                     }
-                }
+                    Err(e) => return Err(e),
+                },
                 RolloutPolicy::Random => {
                     let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
                     // Waypoints off the scene's floor bounds are redrawn.

@@ -1103,6 +1103,67 @@ fn expert_falls_back_to_the_tight_grid_through_a_narrow_door() {
     }
 }
 
+/// The room with a post (10 cm square, 2 m tall) on the straight way to the chest's east face:
+/// the goal region's nearest cells lie in front of the post, at 0.95 m from the chest, with
+/// cells deeper inside the region a few centimetres beside the post.
+fn room_with_post() -> Scene {
+    let mut scene = room();
+    let mut post = scene.objects[2].clone();
+    post.name = "post_4".into();
+    post.label = "post".into();
+    post.instance_id = 4;
+    post.meshes = vec![box_mesh(
+        Vec3::new(-1.95, -0.05, 0.0),
+        Vec3::new(-1.85, 0.05, 2.0),
+    )];
+    scene.objects.push(post);
+    Scene::from_objects(scene.objects)
+}
+
+#[test]
+fn expert_aims_inside_the_goal_region_not_at_its_edge() {
+    // An edge cell leaves the robot, a few centimetres off its centre, just outside the
+    // success distance; where the space in front of the object is closed, the expert then
+    // had no free step further in and drove into the object (office_1, 3 of 50 episodes).
+    let spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+    let ctx = SceneContext::from_scene(room_with_post(), &spec).unwrap();
+    let mut env = NavEnv::with_context(
+        spec.clone(),
+        ctx.clone(),
+        usanet::env::default_encoder().unwrap(),
+    );
+    let opts = ResetOptions {
+        goal: Some("go to the chest".into()),
+        ..Default::default()
+    };
+    let success_m = spec.task.success_distance_m;
+    for (k, y) in [-0.6f32, -0.3, 0.0, 0.2, 0.5].into_iter().enumerate() {
+        env.reset(Some(k as u64), &opts).unwrap();
+        env.set_pose(RobotPose::new(0.5, y, std::f32::consts::PI))
+            .unwrap();
+        let ids = env.goal().unwrap().instance_ids.clone();
+        let path = env.expert_plan().unwrap();
+        let end = *path.waypoints.last().unwrap();
+        let depth = success_m - ctx.distance_to_objects(end, &ids);
+        assert!(
+            depth >= 0.1,
+            "start y {y}: the path ends {depth:.3} m inside the success distance at {end:?}"
+        );
+        // Followed with discrete actions: success without a contact.
+        let mut steps = 0;
+        let info = loop {
+            let a = env.expert_action().unwrap();
+            let s = env.step(&a).unwrap();
+            steps += 1;
+            if s.terminated || s.truncated || steps > 200 {
+                break s.info;
+            }
+        };
+        assert!(info.success, "start y {y}: {info:?}");
+        assert_eq!(info.contacts, 0, "start y {y}: {info:?}");
+    }
+}
+
 #[test]
 fn a_spec_file_names_its_map_folder_relative_to_itself() {
     let dir = tempfile::tempdir().unwrap();
