@@ -9,7 +9,8 @@ use usanet::demo::{
 };
 use usanet::embed::{EncoderConfig, HashedConfig};
 use usanet::eval::HarnessConfig;
-use usanet::map::{EvalConfig, MapConfig};
+use usanet::eval::MapEvalConfig;
+use usanet::map::MapConfig;
 use usanet::sensor::CaptureConfig;
 
 fn kitchen() -> PathBuf {
@@ -34,7 +35,7 @@ fn tiny() -> DemoConfig {
             points_per_frame: 256,
             ..q.map
         },
-        map_eval: EvalConfig {
+        map_eval: MapEvalConfig {
             sdf_samples: 300,
             surface_samples: 100,
             ..q.map_eval

@@ -9,6 +9,7 @@ mod env;
 mod eval;
 mod grid;
 mod import;
+mod layers;
 mod map;
 mod physics;
 mod plan;

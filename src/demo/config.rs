@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::embed::EncoderConfig;
 use crate::eval::HarnessConfig;
-use crate::map::{EvalConfig, MapConfig};
+use crate::eval::MapEvalConfig;
+use crate::map::MapConfig;
 use crate::sensor::CaptureConfig;
 
 use super::DemoError;
@@ -78,8 +79,8 @@ pub struct DemoConfig {
     /// The USA-Net map and its training [MapConfig defaults (hash-grid encoding, 3000 steps,
     /// about 4-5 minutes on 2 cores), no intermediate checkpoints].
     pub map: MapConfig,
-    /// The map's evaluation against the exact scene [EvalConfig defaults].
-    pub map_eval: EvalConfig,
+    /// The map's evaluation against the exact scene [MapEvalConfig defaults].
+    pub map_eval: MapEvalConfig,
     /// The text encoder [MiniLM, fetched when missing].
     pub encoder: EncoderConfig,
     /// Fall back to the hashed n-gram encoder when MiniLM cannot be loaded or fetched [true];
@@ -115,7 +116,7 @@ impl Default for DemoConfig {
                 checkpoint_every: 0,
                 ..MapConfig::default()
             },
-            map_eval: EvalConfig::default(),
+            map_eval: MapEvalConfig::default(),
             encoder: EncoderConfig::default(),
             allow_encoder_fallback: true,
             bias: BiasCurveConfig::default(),
@@ -151,7 +152,7 @@ impl DemoConfig {
                 points_per_frame: 2048,
                 ..d.map
             },
-            map_eval: EvalConfig {
+            map_eval: MapEvalConfig {
                 sdf_samples: 5000,
                 surface_samples: 500,
                 ..d.map_eval

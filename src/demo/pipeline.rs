@@ -816,7 +816,7 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
     };
     let map_eval = match (&scene, &map) {
         (Some(s), Some(m)) => runner.run("map eval", |_| {
-            crate::map::evaluate(m, &s.scene, &config.map_eval).map_err(|e| e.to_string())
+            crate::eval::evaluate_map(m, &s.scene, &config.map_eval).map_err(|e| e.to_string())
         }),
         _ => {
             runner.skip("map eval", "needs the trained map");

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::map::EvalReport;
+use crate::eval::MapEvalReport;
 use crate::sensor::NoiseConfig;
 
 use super::{DemoConfig, EncoderSummary, StageRecord};
@@ -156,7 +156,7 @@ pub struct DemoReport {
     /// The map's training.
     pub training: Option<TrainingSummary>,
     /// The map against the exact scene (`usanet map eval`'s metrics).
-    pub map_eval: Option<EvalReport>,
+    pub map_eval: Option<MapEvalReport>,
     /// Paths to the queries on the trained map.
     pub paths: Vec<PathSummary>,
     /// The planner evaluation harness's report (Tables I and II, collisions, success, SPL).

@@ -13,6 +13,7 @@ mod baseline_grid;
 mod config;
 mod error;
 mod harness;
+mod map_quality;
 mod metrics;
 mod plot;
 mod queries;
@@ -22,6 +23,10 @@ pub use self::baseline_grid::baseline_grid;
 pub use self::config::HarnessConfig;
 pub use self::error::EvalError;
 pub use self::harness::{HarnessInputs, run_harness};
+pub use self::map_quality::{
+    MapEvalConfig, MapEvalReport, evaluate_map, evaluate_map_ground_truth,
+    evaluate_map_with_uncorrected, write_heat_png,
+};
 pub use self::metrics::{PathCollisions, path_collisions, spl};
 pub use self::plot::write_paths_png;
 pub use self::queries::{

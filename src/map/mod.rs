@@ -23,7 +23,6 @@ mod config;
 mod data;
 mod encoding;
 mod error;
-mod eval;
 mod frame_eval;
 mod hash_grid;
 mod kdtree;
@@ -36,6 +35,7 @@ mod semantic_targets;
 mod targets;
 mod trained;
 mod trainer;
+mod vocabulary;
 
 pub use self::bias::BiasTable;
 pub use self::checkpoint::{
@@ -50,10 +50,6 @@ pub use self::data::{
 };
 pub use self::encoding::{encode_positional, encode_positional_tensor};
 pub use self::error::MapError;
-pub use self::eval::{
-    EvalConfig, EvalReport, evaluate, evaluate_ground_truth, evaluate_with_uncorrected,
-    write_heat_png,
-};
 pub use self::frame_eval::{FrameEval, FrameEvalConfig, evaluate_on_frames};
 pub use self::hash_grid::{HashGrid, HashGridShape};
 pub use self::kdtree::KdTree;
@@ -66,3 +62,4 @@ pub use self::semantic_targets::target_embeddings;
 pub use self::targets::{Batch, sample_batch};
 pub use self::trained::{QueryDecoding, TrainedMap};
 pub use self::trainer::{MapDevice, StepStats, StepTimings, Trainer};
+pub use self::vocabulary::Vocabulary;

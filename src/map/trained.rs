@@ -1,4 +1,5 @@
-//! [`TrainedMap`]: a trained network answering batched queries; a [`SceneField`].
+//! [`TrainedMap`]: a trained network answering batched queries (a
+//! [`SceneField`](crate::plan::SceneField) through `plan`).
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -9,11 +10,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::embed::{Embedder, cosine_similarity};
 use crate::math::Vec3;
-use crate::plan::{PlanError, SceneField, Vocabulary};
 
 use super::{
     BiasTable, CHECKPOINT_WEIGHTS, CheckpointMeta, FieldNet, MapConfig, MapError, ObjectInfo,
-    ObservedSpace, SdfEvaluator, SemanticTarget,
+    ObservedSpace, SdfEvaluator, SemanticTarget, Vocabulary,
 };
 
 /// Points per forward pass of a query.
@@ -31,7 +31,7 @@ pub enum QueryDecoding {
     /// (its texts plus the [`super::AffordanceLexicon`]'s texts of its label, see
     /// [`Vocabulary`]). Any text still works ("a place to take a nap" picks the bed's
     /// target); planners send the goal where points are classified as the decoded label,
-    /// and [`TrainedMap::similarity`](SceneField::similarity) scores against the chosen
+    /// and [`TrainedMap::try_similarity`] scores against the chosen
     /// target [default].
     #[default]
     Vocabulary,
@@ -244,7 +244,10 @@ impl TrainedMap {
     }
 
     /// [`Self::embedding`] row-major, `[n, embedding_dim]`.
-    fn unit_embeddings(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
+    ///
+    /// # Errors
+    /// [`MapError`] when the network output cannot be read back.
+    pub fn unit_embeddings(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
         let w = self.config.output_width();
         let mut out = Vec::with_capacity(points.len() * (w - 1));
         for r in self.outputs(points)?.chunks(w) {
@@ -373,50 +376,5 @@ impl TrainedMap {
                 .clamp_min(1e-12);
             (emb / len).matmul(query.clone()).reshape([n])
         })
-    }
-}
-
-impl SceneField for TrainedMap {
-    /// Predicted SDF; NaN for every point if the network output cannot be read back.
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
-        self.try_sdf(points)
-            .unwrap_or_else(|_| vec![f32::NAN; points.len()])
-    }
-
-    fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
-        self.try_similarity(points, query)
-            .map_err(|e| PlanError::Field {
-                what: format!("map similarity to `{query}`"),
-                message: e.to_string(),
-            })
-    }
-
-    fn observed(&self) -> Option<&ObservedSpace> {
-        self.observed.as_ref()
-    }
-
-    /// With [`QueryDecoding::Vocabulary`] only.
-    fn vocabulary(&self) -> Option<Result<Vocabulary, PlanError>> {
-        (self.decoding == QueryDecoding::Vocabulary).then(|| {
-            self.vocabulary().cloned().map_err(|e| PlanError::Field {
-                what: "map vocabulary".into(),
-                message: e.to_string(),
-            })
-        })
-    }
-
-    fn embeddings(&self, points: &[Vec3]) -> Option<Result<Vec<f32>, PlanError>> {
-        Some(self.unit_embeddings(points).map_err(|e| PlanError::Field {
-            what: "map embeddings".into(),
-            message: e.to_string(),
-        }))
-    }
-
-    /// The text's own embedding (the grid decodes it with [`SceneField::vocabulary`]).
-    fn query_embedding(&self, query: &str) -> Option<Result<Vec<f32>, PlanError>> {
-        Some(self.embedder.embed(query).map_err(|e| PlanError::Field {
-            what: format!("text encoder on `{query}`"),
-            message: e.to_string(),
-        }))
     }
 }

@@ -23,7 +23,7 @@ mod traversability;
 pub use self::baseline::BaselinePlanner;
 pub use self::differentiable::{DifferentiableField, ValuesAndGradients};
 pub use self::error::PlanError;
-pub use self::field::{GroundTruthField, SceneField, Vocabulary};
+pub use self::field::{GroundTruthField, SceneField};
 pub use self::gradient_planner::{
     GradientLoss, GradientPlan, GradientPlanner, GradientPlannerConfig, PathSource,
 };
@@ -33,3 +33,5 @@ pub use self::planner::{Goal, PlannedPath, Planner};
 pub use self::traversability::{
     CellEvidence, Traversability, TraversabilityConfig, TraversabilityStats,
 };
+/// Re-exported from [`crate::map`], where maps build it.
+pub use crate::map::Vocabulary;

@@ -26,8 +26,9 @@ use crate::map::ObservedSpace;
 use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
-use super::field::{SceneField, Vocabulary};
+use super::field::SceneField;
 use super::grid_planner::GridPlannerConfig;
+use crate::map::Vocabulary;
 
 /// Settings of the fine traversability grid. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -5,10 +5,10 @@ use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usanet::embed::{Hashed, HashedConfig};
+use usanet::eval::{MapEvalConfig, evaluate_map, evaluate_map_ground_truth};
 use usanet::map::{
-    BiasTable, EvalConfig, InMemoryData, KdTree, MapConfig, TrainedMap, Trainer, TrainingData,
-    contrastive_mask, evaluate, evaluate_ground_truth, map_loss, one_hot, sample_batch,
-    sdf_softmax_weights,
+    BiasTable, InMemoryData, KdTree, MapConfig, TrainedMap, Trainer, TrainingData,
+    contrastive_mask, map_loss, one_hot, sample_batch, sdf_softmax_weights,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
@@ -290,12 +290,12 @@ fn checkpoint_round_trip_and_resume_equal_uninterrupted_training() {
 #[test]
 fn metrics_of_the_exact_field_are_perfect() {
     let scene = room();
-    let config = EvalConfig {
+    let config = MapEvalConfig {
         sdf_samples: 3000,
         surface_samples: 300,
-        ..EvalConfig::default()
+        ..MapEvalConfig::default()
     };
-    let r = evaluate_ground_truth(&scene, &config).unwrap();
+    let r = evaluate_map_ground_truth(&scene, &config).unwrap();
     assert_eq!(r.sdf_mae_m, 0.0);
     assert_eq!(r.sdf_mae_near_m, 0.0);
     assert_eq!(r.nav_iou, 1.0);
@@ -321,15 +321,15 @@ fn tiny_training_reduces_sdf_error_against_ground_truth() {
         ..small_config(32)
     };
     let dir = tempfile::tempdir().unwrap();
-    let eval = EvalConfig {
+    let eval = MapEvalConfig {
         sdf_samples: 3000,
         surface_samples: 200,
-        ..EvalConfig::default()
+        ..MapEvalConfig::default()
     };
     let enc = hashed(32);
     let mut t = Trainer::new(config, &data, &enc).unwrap();
     t.save(dir.path()).unwrap();
-    let before = evaluate(
+    let before = evaluate_map(
         &TrainedMap::load(dir.path(), Box::new(hashed(32))).unwrap(),
         &scene,
         &eval,
@@ -337,7 +337,7 @@ fn tiny_training_reduces_sdf_error_against_ground_truth() {
     .unwrap();
     t.train(&data, 300, false, Some(dir.path())).unwrap();
     let map = TrainedMap::load(dir.path(), Box::new(hashed(32))).unwrap();
-    let after = evaluate(&map, &scene, &eval).unwrap();
+    let after = evaluate_map(&map, &scene, &eval).unwrap();
     eprintln!("before {before:?}\nafter {after:?}");
     assert!(
         after.sdf_mae_m < 0.5 * before.sdf_mae_m && after.sdf_mae_m < 0.25,

@@ -7,9 +7,9 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
+use usanet::eval::{MapEvalConfig, evaluate_map_with_uncorrected, write_heat_png};
 use usanet::map::{
-    EvalConfig, FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer,
-    evaluate_on_frames, evaluate_with_uncorrected, write_heat_png,
+    FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_on_frames,
 };
 use usanet::math::Vec3;
 use usanet::plan::SceneField;
@@ -421,7 +421,8 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
         Some(p) => Some(TrainedMap::load(p, encoder(args.encoder)?)?),
         None => None,
     };
-    let report = evaluate_with_uncorrected(&map, raw.as_ref(), &scene, &EvalConfig::default())?;
+    let report =
+        evaluate_map_with_uncorrected(&map, raw.as_ref(), &scene, &MapEvalConfig::default())?;
     if let Some(dir) = &args.pictures {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let truth = GroundTruth::new(&scene)?;

@@ -1,4 +1,4 @@
-//! [`evaluate`]: a trained map measured against the exact scene.
+//! [`evaluate_map`]: a trained map measured against the exact scene.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -14,12 +14,12 @@ use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, PlanError, S
 use crate::scene::{GroundTruth, Scene};
 use crate::viz::{fill_cell, heat_fraction, heat_rgb, save_png};
 
-use super::{MapError, TrainedMap};
+use crate::map::{MapError, TrainedMap};
 
 /// How an evaluation samples the scene. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct EvalConfig {
+pub struct MapEvalConfig {
     /// Random points drawn in the scene bounds for the SDF errors [20000].
     pub sdf_samples: usize,
     /// Only free-space points within this distance of a surface count, metres [2].
@@ -39,7 +39,7 @@ pub struct EvalConfig {
     pub seed: u64,
 }
 
-impl Default for EvalConfig {
+impl Default for MapEvalConfig {
     fn default() -> Self {
         Self {
             sdf_samples: 20000,
@@ -55,7 +55,7 @@ impl Default for EvalConfig {
 
 /// The metrics (JSON keys as named).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalReport {
+pub struct MapEvalReport {
     /// Mean |sdf error| at free-space points within `max_distance_m` of a surface, metres
     /// (only points above the scene's footprint: something lies below them, so a scan from
     /// inside can observe them).
@@ -179,8 +179,8 @@ fn evaluate_parts(
     scene: &Scene,
     labels: &[String],
     label_vectors: &[Vec<f32>],
-    config: &EvalConfig,
-) -> Result<EvalReport, MapError> {
+    config: &MapEvalConfig,
+) -> Result<MapEvalReport, MapError> {
     let gt = GroundTruthField::new(scene)?;
     let truth = gt.truth();
     let (lo, hi) = truth.bounds();
@@ -307,7 +307,7 @@ fn evaluate_parts(
             (a / n as f64) as f32
         }
     };
-    Ok(EvalReport {
+    Ok(MapEvalReport {
         sdf_mae_m: ratio(sum, d.len()),
         sdf_mae_near_m: ratio(sum_near, n_near),
         nav_iou: iou(&map_free, &truth_free),
@@ -320,29 +320,29 @@ fn evaluate_parts(
 
 /// Evaluates `map` against `scene` (labels: every distinct object label of the scene,
 /// embedded with the map's encoder); `nav_iou_uncorrected` is `None` (see
-/// [`evaluate_with_uncorrected`]).
+/// [`evaluate_map_with_uncorrected`]).
 ///
 /// # Errors
 /// Scene, encoder or readback failures.
-pub fn evaluate(
+pub fn evaluate_map(
     map: &TrainedMap,
     scene: &Scene,
-    config: &EvalConfig,
-) -> Result<EvalReport, MapError> {
-    evaluate_with_uncorrected(map, None, scene, config)
+    config: &MapEvalConfig,
+) -> Result<MapEvalReport, MapError> {
+    evaluate_map_with_uncorrected(map, None, scene, config)
 }
 
-/// [`evaluate`], with `nav_iou_uncorrected` measured on `uncorrected`: a map trained on the
+/// [`evaluate_map`], with `nav_iou_uncorrected` measured on `uncorrected`: a map trained on the
 /// same data with [`BiasCorrection::Off`](super::BiasCorrection::Off).
 ///
 /// # Errors
 /// Scene, encoder or readback failures.
-pub fn evaluate_with_uncorrected(
+pub fn evaluate_map_with_uncorrected(
     map: &TrainedMap,
     uncorrected: Option<&TrainedMap>,
     scene: &Scene,
-    config: &EvalConfig,
-) -> Result<EvalReport, MapError> {
+    config: &MapEvalConfig,
+) -> Result<MapEvalReport, MapError> {
     let mut labels: Vec<String> = scene
         .objects
         .iter()
@@ -370,7 +370,10 @@ pub fn evaluate_with_uncorrected(
 ///
 /// # Errors
 /// Scene failures.
-pub fn evaluate_ground_truth(scene: &Scene, config: &EvalConfig) -> Result<EvalReport, MapError> {
+pub fn evaluate_map_ground_truth(
+    scene: &Scene,
+    config: &MapEvalConfig,
+) -> Result<MapEvalReport, MapError> {
     let gt = GroundTruthField::new(scene)?;
     let mut labels: Vec<String> = scene.objects.iter().map(|o| o.label.clone()).collect();
     labels.sort();
