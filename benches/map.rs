@@ -26,7 +26,7 @@ fn apartment() -> Option<InMemoryData> {
         Arc::new(scene),
         path.display().to_string(),
         &CaptureConfig::default(),
-        &indicatif::ProgressBar::hidden(),
+        &usanet::progress::Silent,
     )
     .ok()
 }

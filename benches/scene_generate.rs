@@ -26,8 +26,13 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("write_dataset/{size}/{preset}_{seed}"), |b| {
             b.iter(|| {
                 let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-                write_dataset(black_box(&scene), dir.path(), false, false)
-                    .map_err(|e| e.to_string())
+                write_dataset(
+                    black_box(&scene),
+                    dir.path(),
+                    false,
+                    &usanet::progress::Silent,
+                )
+                .map_err(|e| e.to_string())
             })
         });
     }

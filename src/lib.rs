@@ -21,6 +21,7 @@ pub mod map;
 pub mod math;
 pub mod physics;
 pub mod plan;
+pub mod progress;
 pub mod scene;
 pub mod sensor;
 pub mod store;

@@ -69,9 +69,9 @@ fn run(config: &DemoConfig, scene: PathBuf, out: &Path, cache: &Path) -> DemoRep
             scene_name: None,
             out: out.to_path_buf(),
             cache: DemoCache::at(cache),
-            show_progress: false,
             profile: "custom".into(),
         },
+        &usanet::progress::Silent,
     )
     .unwrap()
 }

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 /// The crate's top-level modules, lowest first; a module may use those before it. `error`
 /// (the crate's error enum wrapping every module's) and `lib.rs` sit above all of them.
 const LAYERS: &[&str] = &[
-    "store", "viz", "math", "scene", "physics", "grid", "sensor", "import", "embed", "map", "plan",
-    "eval", "env", "demo",
+    "store", "progress", "viz", "math", "scene", "physics", "grid", "sensor", "import", "embed",
+    "map", "plan", "eval", "env", "demo",
 ];
 
 /// Every `.rs` file under `dir`.

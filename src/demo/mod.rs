@@ -14,7 +14,7 @@
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! use usanet::demo::{DemoConfig, DemoOptions, run_demo};
 //! let options = DemoOptions::new("demo-report")?.with_scene("assets/kitchen/kitchen_2.scene_dataset_config.json", None);
-//! let report = run_demo(&DemoConfig::quick(), options)?; // report.md, report.html, report.json, PNGs
+//! let report = run_demo(&DemoConfig::quick(), options, &usanet::progress::Silent)?; // report.md, report.html, report.json, PNGs
 //! let eval = report.map_eval.expect("the map was trained");
 //! println!("SDF error {:.3} m, navigable IoU {:.2}", eval.sdf_mae_m, eval.nav_iou);
 //! # Ok(())

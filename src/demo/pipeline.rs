@@ -61,15 +61,12 @@ pub struct DemoOptions {
     pub out: PathBuf,
     /// Where captures and maps are kept.
     pub cache: DemoCache,
-    /// Draw spinners and progress bars.
-    pub show_progress: bool,
     /// `default`, `quick` or `custom`, for the report.
     pub profile: String,
 }
 
 impl DemoOptions {
-    /// Report into `out` on the shipped apartment, with the default cache folder and progress
-    /// bars; change fields or use the `with_*` methods for the rest.
+    /// Report into `out` on the shipped apartment, with the default cache folder; change fields or use the `with_*` methods for the rest.
     ///
     /// # Errors
     /// [`DemoError::NoCacheDir`] when no cache folder can be chosen.
@@ -79,7 +76,6 @@ impl DemoOptions {
             scene_name: None,
             out: out.into(),
             cache: DemoCache::at(DemoCache::default_dir()?),
-            show_progress: true,
             profile: "custom".into(),
         })
     }
@@ -141,7 +137,7 @@ fn default_scene(cache: &DemoCache, note: &mut dyn FnMut(String)) -> Result<Path
     ));
     let generated = crate::scene::generate::generate(&config).map_err(|e| e.to_string())?;
     let dir = cache.publish("scenes", &key, |tmp| {
-        crate::scene::generate::write_dataset(&generated, tmp, false, false)
+        crate::scene::generate::write_dataset(&generated, tmp, false, &crate::progress::Silent)
             .map(|_| ())
             .map_err(|e| e.to_string())
     })?;
@@ -212,7 +208,7 @@ fn capture_stage(
                 s.scene.clone(),
                 &s.physics,
                 c,
-                ctx.as_bar(c.total_frames() as u64),
+                ctx.counting(c.total_frames() as u64),
             )
             .map_err(|e| e.to_string())?;
             let manifest = Manifest::for_capture(
@@ -222,14 +218,14 @@ fn capture_stage(
                 c,
                 frames.len(),
             );
-            ctx.bar().set_message("writing");
+            ctx.progress().status("writing");
             let dir = cache.publish("captures", &key, |tmp| {
                 crate::sensor::write_dataset(
                     tmp,
                     &manifest,
                     &frames,
                     false,
-                    &indicatif::ProgressBar::hidden(),
+                    &crate::progress::Silent,
                 )
                 .map_err(|e| e.to_string())
             })?;
@@ -238,7 +234,7 @@ fn capture_stage(
     };
     // Cached or not, training reads the frames back from the dataset (depth quantised to
     // millimetres), so a rerun trains on exactly the same data.
-    ctx.bar().set_message("reading back");
+    ctx.progress().status("reading back");
     let (data, poses, points) = read_capture(&dir, &s.path.display().to_string())?;
     let summary = CaptureSummary {
         frames: data.frames.len(),
@@ -342,13 +338,12 @@ fn train_stage(
         None => {
             let mut trainer = Trainer::new(config.map.clone(), &cap.data, enc.embedder.as_ref())
                 .map_err(|e| e.to_string())?;
-            ctx.hide_spinner();
             let t = Instant::now();
             let steps = config.map.steps as u64;
             let mut stats = Vec::new();
             let dir = cache.publish("maps", &key, |tmp| {
                 stats = trainer
-                    .train(&cap.data, steps, options.show_progress, Some(tmp))
+                    .train(&cap.data, steps, ctx.progress(), Some(tmp))
                     .map_err(|e| e.to_string())?;
                 Ok(())
             })?;
@@ -443,7 +438,7 @@ fn paths_stage(
     };
     let mut out = Vec::new();
     for q in &config.queries {
-        ctx.bar().set_message(q.clone());
+        ctx.progress().status(q);
         match planner.plan(start, &Goal::Query(q.clone())) {
             Ok(path) => {
                 let collision_free = s
@@ -559,7 +554,7 @@ fn pictures_stage(
         ctx.note("no trained map: only the exact scene is drawn");
         return Ok(pics);
     };
-    ctx.bar().set_message("SDF slice");
+    ctx.progress().status("SDF slice");
     let sdf = map.try_sdf(&pts).map_err(|e| e.to_string())?;
     write_heat_map(&out.join("sdf_slice.png"), &raster, &sdf, 0.0, 1.5, &truth)?;
     pics.push(Picture {
@@ -571,7 +566,7 @@ fn pictures_stage(
     });
     let mut first_similarity = None;
     for q in &config.queries {
-        ctx.bar().set_message(format!("similarity to {q:?}"));
+        ctx.progress().status(&format!("similarity to {q:?}"));
         let sim = map.try_similarity(&pts, q).map_err(|e| e.to_string())?;
         let (a, b) = finite_range(&sim);
         let file = format!("similarity_{}.png", slug(q));
@@ -620,7 +615,7 @@ fn planner_eval_stage(
     ctx: &mut super::StageContext,
 ) -> Result<(serde_json::Value, String, Vec<Picture>), String> {
     let (lo, hi) = s.physics.bounds();
-    ctx.bar().set_message("baseline occupancy grid");
+    ctx.progress().status("baseline occupancy grid");
     let grid = crate::eval::baseline_grid(
         &cap.data,
         lo.truncate(),
@@ -637,8 +632,7 @@ fn planner_eval_stage(
         map,
         baseline_grid: &grid,
     };
-    ctx.hide_spinner();
-    let report = crate::eval::run_harness(&inputs, &config.planners, options.show_progress)
+    let report = crate::eval::run_harness(&inputs, &config.planners, ctx.progress())
         .map_err(|e| e.to_string())?;
     let dir = options.out.join("planners");
     let files = report.write_to(&dir).map_err(|e| e.to_string())?;
@@ -694,14 +688,14 @@ fn rollout_stage(
             crate::env::RolloutPolicy::Expert,
             r.episodes,
             r.seed,
-            ctx.as_bar(r.episodes as u64),
+            ctx.counting(r.episodes as u64),
         )
         .map_err(|e| e.to_string())
     };
     let mut out = serde_json::Map::new();
     // On the demo's map first (what the product does), then on the exact scene (the oracle).
     if let Some(m) = map {
-        ctx.bar().set_message("building the env on the map");
+        ctx.progress().status("building the env on the map");
         let scene_ctx = crate::env::SceneContext::from_scene_with_map(
             (*s.scene).clone(),
             &spec,
@@ -716,7 +710,7 @@ fn rollout_stage(
             serde_json::to_value(&report).map_err(|e| e.to_string())?,
         );
     }
-    ctx.bar().set_message("building the env on the exact scene");
+    ctx.progress().status("building the env on the exact scene");
     let oracle_spec = crate::env::EnvSpec {
         expert: crate::env::ExpertSpec {
             source: crate::env::ExpertSource::GroundTruth,
@@ -751,16 +745,22 @@ fn rollout_note(on: &str, report: &crate::env::RolloutReport) -> String {
 }
 
 /// Runs the whole demo and writes `report.md`, `report.html`, `report.json` and the pictures
-/// into `options.out`. Stage failures are recorded in the report, not returned.
+/// into `options.out`, telling `progress` how each stage goes (the binary draws bars;
+/// [`crate::progress::Silent`] draws nothing). Stage failures are recorded in the report, not
+/// returned.
 ///
 /// # Errors
 /// [`DemoError`] when the config is invalid or the report folder cannot be written.
-pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport, DemoError> {
+pub fn run_demo(
+    config: &DemoConfig,
+    options: DemoOptions,
+    progress: &dyn crate::progress::Progress,
+) -> Result<DemoReport, DemoError> {
     config.validate()?;
     let t0 = Instant::now();
     let out = options.out.clone();
     std::fs::create_dir_all(&out).map_err(DemoError::io(&out))?;
-    let mut runner = StageRunner::new(STAGES.len(), options.show_progress);
+    let mut runner = StageRunner::new(STAGES.len(), progress);
 
     let scene = runner.run("scene", |ctx| {
         let mut notes = Vec::new();

@@ -1,12 +1,13 @@
-//! Stages: [`StageRunner`] runs each step of the demo with a spinner and a timer, records
+//! Stages: [`StageRunner`] runs each step of the demo with a timer and its progress, records
 //! [`StageRecord`]s, and turns a failure (an error or a panic) into a record instead of
 //! stopping the run; stages that need a failed one are recorded as skipped.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
+
+use crate::progress::Progress;
 
 /// How a stage ended.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -67,29 +68,40 @@ pub struct StageRecord {
     pub notes: Vec<String>,
 }
 
-/// What a running stage can do: reach its spinner, say things, mark itself cached.
-#[derive(Debug)]
-pub struct StageContext {
-    bar: ProgressBar,
+/// What a running stage can do: report progress, say things, mark itself cached.
+pub struct StageContext<'a> {
+    progress: &'a dyn Progress,
     label: String,
     cached: bool,
     notes: Vec<String>,
 }
 
-impl StageContext {
-    /// The stage's progress bar (a spinner; set a length to make it a bar).
-    pub fn bar(&self) -> &ProgressBar {
-        &self.bar
+impl std::fmt::Debug for StageContext<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StageContext")
+            .field("label", &self.label)
+            .field("cached", &self.cached)
+            .field("notes", &self.notes)
+            .finish()
+    }
+}
+
+impl<'a> StageContext<'a> {
+    /// Where the stage reports its progress (the runner's).
+    pub fn progress(&self) -> &'a dyn Progress {
+        self.progress
     }
 
-    /// Prints `text` above the spinner and records it in the report.
+    /// The stage's progress, now counting `len` steps.
+    pub fn counting(&self, len: u64) -> &'a dyn Progress {
+        self.progress.set_total(len);
+        self.progress
+    }
+
+    /// Tells the progress `text` and records it in the report.
     pub fn note(&mut self, text: impl Into<String>) {
         let text = text.into();
-        if self.bar.is_hidden() || self.bar.is_finished() {
-            eprintln!("  {}: {text}", self.label);
-        } else {
-            self.bar.println(format!("  {}: {text}", self.label));
-        }
+        self.progress.note(&format!("  {}: {text}", self.label));
         self.notes.push(text);
     }
 
@@ -97,27 +109,11 @@ impl StageContext {
     pub fn mark_cached(&mut self) {
         self.cached = true;
     }
-
-    /// Removes the spinner for a library call that draws its own progress bar.
-    pub fn hide_spinner(&self) {
-        self.bar.finish_and_clear();
-    }
-
-    /// Turns the spinner into a bar of `len` steps.
-    pub fn as_bar(&self, len: u64) -> &ProgressBar {
-        self.bar.set_length(len);
-        self.bar.set_style(
-            ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} {msg} [{elapsed}]")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        &self.bar
-    }
 }
 
 /// Runs stages in order and keeps their records.
-#[derive(Debug)]
-pub struct StageRunner {
-    show_progress: bool,
+pub struct StageRunner<'a> {
+    progress: &'a dyn Progress,
     total: usize,
     records: Vec<StageRecord>,
 }
@@ -132,12 +128,21 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-impl StageRunner {
-    /// A runner for `total` stages; spinners are drawn when `show_progress` (and standard
-    /// error is a terminal).
-    pub fn new(total: usize, show_progress: bool) -> Self {
+impl std::fmt::Debug for StageRunner<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StageRunner")
+            .field("total", &self.total)
+            .field("records", &self.records)
+            .finish()
+    }
+}
+
+impl<'a> StageRunner<'a> {
+    /// A runner for `total` stages reporting to `progress`: each stage begins and ends a piece
+    /// of work, and its notes and outcome are notes.
+    pub fn new(total: usize, progress: &'a dyn Progress) -> Self {
         Self {
-            show_progress,
+            progress,
             total,
             records: Vec::new(),
         }
@@ -153,11 +158,11 @@ impl StageRunner {
             .reason()
             .map(|r| format!(": {r}"))
             .unwrap_or_default();
-        eprintln!(
+        self.progress.note(&format!(
             "{label}: {} in {:.1} s{reason}",
             record.status.word(),
             record.seconds
-        );
+        ));
         self.records.push(record);
     }
 
@@ -166,30 +171,19 @@ impl StageRunner {
     pub fn run<T>(
         &mut self,
         name: &str,
-        f: impl FnOnce(&mut StageContext) -> Result<T, String>,
+        f: impl FnOnce(&mut StageContext<'a>) -> Result<T, String>,
     ) -> Option<T> {
         let label = self.label(name);
-        let bar = if self.show_progress {
-            let b = ProgressBar::new_spinner();
-            b.set_style(
-                ProgressStyle::with_template("{spinner} {prefix} {msg} [{elapsed}]")
-                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-            );
-            b.enable_steady_tick(Duration::from_millis(120));
-            b
-        } else {
-            ProgressBar::hidden()
-        };
-        bar.set_prefix(label.clone());
+        self.progress.begin(&label, None);
         let mut ctx = StageContext {
-            bar,
+            progress: self.progress,
             label: label.clone(),
             cached: false,
             notes: Vec::new(),
         };
         let start = Instant::now();
         let result = catch_unwind(AssertUnwindSafe(|| f(&mut ctx)));
-        ctx.bar.finish_and_clear();
+        self.progress.end();
         let seconds = start.elapsed().as_secs_f64();
         let (status, value) = match result {
             Ok(Ok(v)) if ctx.cached => (StageStatus::Cached, Some(v)),
@@ -255,7 +249,7 @@ mod tests {
 
     #[test]
     fn outcomes_are_recorded() {
-        let mut r = StageRunner::new(4, false);
+        let mut r = StageRunner::new(4, &crate::progress::Silent);
         assert_eq!(r.run("ok", |_| Ok::<_, String>(3)), Some(3));
         assert_eq!(
             r.run("cached", |c| {

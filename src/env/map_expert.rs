@@ -213,10 +213,16 @@ pub fn cached_map(
             scene.clone(),
             format!("env expert scan {key}"),
             &spec.capture_config()?,
-            &indicatif::ProgressBar::hidden(),
+            &crate::progress::Silent,
         )?;
         let mut trainer = Trainer::new(spec.map.clone(), &data, encoder.as_ref())?;
-        let progress = std::io::stderr().is_terminal();
+        // Minutes of work on an env's first use: plain lines on a terminal (no bar: the
+        // library draws none).
+        let progress: &dyn crate::progress::Progress = if std::io::stderr().is_terminal() {
+            &crate::progress::LogLines::default()
+        } else {
+            &crate::progress::Silent
+        };
         trainer.train(&data, spec.map.steps as u64, progress, None)?;
         trainer.save(&dir)?;
     }

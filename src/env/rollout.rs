@@ -1,6 +1,5 @@
 //! [`rollout`]: run a policy for a number of episodes and report success, SPL and collisions.
 
-use indicatif::ProgressBar;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -124,7 +123,7 @@ pub fn rollout(
     seed: u64,
 ) -> Result<RolloutReport> {
     let mut env = NavEnv::new(spec.clone())?;
-    rollout_env(&mut env, policy, episodes, seed, &ProgressBar::hidden())
+    rollout_env(&mut env, policy, episodes, seed, &crate::progress::Silent)
 }
 
 /// As [`rollout`] on an existing env, advancing `bar` by one per episode.
@@ -136,11 +135,11 @@ pub fn rollout_env(
     policy: RolloutPolicy,
     episodes: usize,
     seed: u64,
-    bar: &ProgressBar,
+    bar: &dyn crate::progress::Progress,
 ) -> Result<RolloutReport> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut rows = Vec::with_capacity(episodes);
-    bar.set_length(episodes as u64);
+    bar.set_total(episodes as u64);
     for i in 0..episodes {
         let ep_seed = seed.wrapping_add(i as u64);
         rows.push(run_episode(
@@ -150,7 +149,7 @@ pub fn rollout_env(
             ep_seed,
             &ResetOptions::default(),
         )?);
-        bar.inc(1);
+        bar.advance(1);
     }
     Ok(report(env, policy, rows))
 }
@@ -166,11 +165,11 @@ pub fn rollout_episodes(
     policy: RolloutPolicy,
     set: &EpisodeSet,
     seed: u64,
-    bar: &ProgressBar,
+    bar: &dyn crate::progress::Progress,
 ) -> Result<RolloutReport> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut rows = Vec::with_capacity(set.len());
-    bar.set_length(set.len() as u64);
+    bar.set_total(set.len() as u64);
     for (i, ep) in set.episodes.iter().enumerate() {
         let ep_seed = ep.info.seed.unwrap_or(seed.wrapping_add(i as u64));
         let opts = ResetOptions {
@@ -180,7 +179,7 @@ pub fn rollout_episodes(
         let mut row = run_episode(env, policy, &mut rng, ep_seed, &opts)?;
         row.episode_id = Some(ep.episode_id.clone());
         rows.push(row);
-        bar.inc(1);
+        bar.advance(1);
     }
     Ok(report(env, policy, rows))
 }

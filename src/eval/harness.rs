@@ -4,7 +4,6 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -60,7 +59,7 @@ struct QueryTarget {
 pub fn run_harness<F: DifferentiableField>(
     inputs: &HarnessInputs<'_, F>,
     config: &HarnessConfig,
-    show_progress: bool,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<HarnessReport, EvalError> {
     config.validate()?;
     let scene_error = |message: String| EvalError::Scene {
@@ -148,18 +147,8 @@ pub fn run_harness<F: DifferentiableField>(
 
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let total = config.pairs + queries.len() * config.starts_per_query;
-    let bar = if show_progress {
-        let b = ProgressBar::new(total as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed}<{eta}]")
-        {
-            b.set_style(style);
-        }
-        b.set_message(format!("eval {}", inputs.scene_name));
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress;
+    bar.begin(&format!("eval {}", inputs.scene_name), Some(total as u64));
 
     let run = |planner: &dyn Planner, start: Vec2, goal: &Goal| -> Result<PlanRecord, EvalError> {
         let t = Instant::now();
@@ -211,7 +200,7 @@ pub fn run_harness<F: DifferentiableField>(
             geodesic_m,
             plans,
         });
-        bar.inc(1);
+        bar.advance(1);
     }
 
     // Table II: queries from random starts.
@@ -277,10 +266,10 @@ pub fn run_harness<F: DifferentiableField>(
                 scores,
                 successes,
             });
-            bar.inc(1);
+            bar.advance(1);
         }
     }
-    bar.finish_and_clear();
+    bar.end();
 
     let rows = summarise(&names, &semantic, &build_times, &pairs, &query_records);
     let plot = plot_data(

@@ -132,7 +132,7 @@ impl InMemoryData {
         scene: Arc<Scene>,
         source: impl Into<String>,
         config: &CaptureConfig,
-        progress: &indicatif::ProgressBar,
+        progress: &dyn crate::progress::Progress,
     ) -> Result<Self, MapError> {
         let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
         let objects = scene.objects.iter().map(ObjectInfo::from).collect();

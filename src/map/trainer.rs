@@ -540,7 +540,7 @@ impl Trainer {
         Ok(stats)
     }
 
-    /// Trains until `steps` steps are done in total, with a progress bar when `progress`,
+    /// Trains until `steps` steps are done in total, reporting to `progress`,
     /// writing a checkpoint to `checkpoint` every `config.checkpoint_every` steps and at the
     /// end. Returns the per-step losses of this call.
     ///
@@ -550,7 +550,7 @@ impl Trainer {
         &mut self,
         data: &dyn TrainingData,
         steps: u64,
-        progress: bool,
+        progress: &dyn crate::progress::Progress,
         checkpoint: Option<&Path>,
     ) -> Result<Vec<StepStats>, MapError> {
         self.train_for(data, steps, None, progress, checkpoint)
@@ -566,21 +566,11 @@ impl Trainer {
         data: &dyn TrainingData,
         steps: u64,
         max_seconds: Option<f64>,
-        progress: bool,
+        progress: &dyn crate::progress::Progress,
         checkpoint: Option<&Path>,
     ) -> Result<Vec<StepStats>, MapError> {
-        let bar = if progress {
-            indicatif::ProgressBar::new(steps)
-        } else {
-            indicatif::ProgressBar::hidden()
-        };
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar.set_position(self.step.min(steps));
+        progress.begin("training", Some(steps));
+        progress.set_done(self.step.min(steps));
         let start = Instant::now();
         let first = self.step;
         let mut out = Vec::new();
@@ -591,8 +581,8 @@ impl Trainer {
             let s = self.step(data)?;
             out.push(s);
             let rate = (self.step - first) as f64 / start.elapsed().as_secs_f64().max(1e-9);
-            bar.set_position(self.step);
-            bar.set_message(format!(
+            progress.set_done(self.step);
+            progress.status(&format!(
                 "loss {:.4} (sdf {:.5}, sem {:.3}) {rate:.2} steps/s",
                 s.loss, s.sdf_loss, s.semantic_loss
             ));
@@ -606,7 +596,7 @@ impl Trainer {
                 self.save(dir)?;
             }
         }
-        bar.finish();
+        progress.end();
         if let Some(dir) = checkpoint {
             self.save(dir)?;
         }

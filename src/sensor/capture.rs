@@ -109,7 +109,7 @@ pub fn capture(
     scene: Arc<Scene>,
     physics: &PhysicsScene,
     config: &CaptureConfig,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<CapturedFrame>, CaptureError> {
     if config.frames == 0 {
         return Err(CaptureError::NoFrames);
@@ -154,12 +154,12 @@ pub fn capture(
                 .map(move |pitch| Camera::stretch_head(intrinsics, p.x, p.y, floor_z, p.yaw, pitch))
         })
         .collect();
-    progress.set_length(cameras.len() as u64);
+    progress.set_total(cameras.len() as u64);
     let frames: Vec<_> = cameras
         .par_iter()
         .map(|c| {
             let f = renderer.render(c);
-            progress.inc(1);
+            progress.advance(1);
             f
         })
         .collect();

@@ -240,7 +240,7 @@ pub fn write_dataset(
     manifest: &Manifest,
     frames: &[CapturedFrame],
     force: bool,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<(), DatasetError> {
     if dir.exists() && !force {
         return Err(DatasetError::Exists(dir.to_path_buf()));
@@ -258,7 +258,7 @@ pub fn write_dataset(
     let mut writer = DatasetWriter::new(dir, force)?;
     for f in frames {
         writer.push(f, &manifest.intrinsics, manifest.depth_scale_m)?;
-        progress.inc(1);
+        progress.advance(1);
     }
     writer.finish(manifest)
 }

@@ -262,7 +262,8 @@ fn plan_works_from_a_map_folder_alone() {
     };
     let dir = tempfile::tempdir().unwrap();
     let mut t = Trainer::new(config, &data, &encoder).unwrap();
-    t.train(&data, 300, false, Some(dir.path())).unwrap();
+    t.train(&data, 300, &usanet::progress::Silent, Some(dir.path()))
+        .unwrap();
     let map = dir.path().to_str().unwrap();
     let out = usanet()
         .args([

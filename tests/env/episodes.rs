@@ -277,7 +277,7 @@ fn the_spec_file_names_a_set_that_resets_walk_in_order() {
 fn rollouts_run_each_episode_of_a_set_once() {
     let set = Arc::new(set_of(40, 3));
     let mut env = apartment_env(0);
-    let bar = indicatif::ProgressBar::hidden();
+    let bar = usanet::progress::Silent;
     let report = rollout_episodes(&mut env, RolloutPolicy::Expert, &set, 0, &bar).unwrap();
     assert_eq!(report.episodes, 3);
     for (row, ep) in report.rows.iter().zip(&set.episodes) {

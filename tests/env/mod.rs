@@ -522,7 +522,7 @@ fn custom_scene_from_real_assets() {
 fn rollout_expert_succeeds_and_random_truncates() {
     // Expert over the exact field in the room: reaches the chest every time; SPL in (0.5, 1].
     let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
-    let bar = indicatif::ProgressBar::hidden();
+    let bar = usanet::progress::Silent;
     let r = rollout_env(&mut env, RolloutPolicy::Expert, 3, 5, &bar).unwrap();
     assert_eq!(r.rows.len(), 3);
     assert_eq!(r.success, 1.0, "{r:?}");
@@ -832,7 +832,7 @@ fn bad_waypoints_are_typed_errors_and_change_nothing() {
 
 #[test]
 fn expert_reaches_the_goal_with_waypoints() {
-    let bar = indicatif::ProgressBar::hidden();
+    let bar = usanet::progress::Silent;
     let mut env = room_env(ActionMode::Waypoint, CollisionMode::Block);
     let r = rollout_env(&mut env, RolloutPolicy::Expert, 3, 2, &bar).unwrap();
     assert_eq!(r.success, 1.0, "{r:?}");
@@ -992,7 +992,7 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
         RolloutPolicy::Expert,
         3,
         2,
-        &indicatif::ProgressBar::hidden(),
+        &usanet::progress::Silent,
     )
     .unwrap();
     eprintln!(
@@ -1073,7 +1073,7 @@ fn expert_falls_back_to_the_tight_grid_through_a_narrow_door() {
                 RolloutPolicy::Expert,
                 1,
                 seed,
-                &indicatif::ProgressBar::hidden(),
+                &usanet::progress::Silent,
             )
             .unwrap();
             rows.push((start_x, r));

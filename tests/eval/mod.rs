@@ -76,7 +76,7 @@ fn harness_on_the_exact_field_of_two_rooms() {
         map: &field,
         baseline_grid: &baseline,
     };
-    let report = run_harness(&inputs, &config, false).unwrap();
+    let report = run_harness(&inputs, &config, &usanet::progress::Silent).unwrap();
     let names: Vec<&str> = report.planners.iter().map(|r| r.name.as_str()).collect();
     assert_eq!(
         names,
@@ -409,7 +409,7 @@ fn the_oracle_reaches_a_paraphrase_told_its_labels_and_the_report_splits_success
         map: &field,
         baseline_grid: &baseline,
     };
-    let report = run_harness(&inputs, &config, false).unwrap();
+    let report = run_harness(&inputs, &config, &usanet::progress::Silent).unwrap();
     assert_eq!(report.queries.len(), 4);
     for q in &report.queries {
         let expected = if q.paraphrase { ["bed"] } else { ["table"] };

@@ -33,7 +33,7 @@ pub(crate) fn kitchen_dataset(dir: &Path, frames: usize, width: u32, height: u32
         noise: NoiseConfig::realsense(),
         ..CaptureConfig::default()
     };
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     let captured = capture(scene.clone(), &physics, &config, &pb).unwrap();
     let manifest = Manifest::for_capture(KITCHEN.into(), None, &scene, &config, captured.len());
     let out = dir.join("capture");

@@ -34,7 +34,8 @@ fn tiny_config() -> MapConfig {
 
 fn train(data: &InMemoryData, dir: &Path, steps: u64) -> TrainedMap {
     let mut t = Trainer::new(tiny_config(), data, hashed().as_ref()).unwrap();
-    t.train(data, steps, false, Some(dir)).unwrap();
+    t.train(data, steps, &usanet::progress::Silent, Some(dir))
+        .unwrap();
     TrainedMap::load(dir, hashed()).unwrap()
 }
 

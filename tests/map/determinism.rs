@@ -15,7 +15,8 @@ fn weights_after(config: &MapConfig, threads: usize, steps: u64) -> Vec<u32> {
         .unwrap();
     pool.install(|| {
         let mut t = Trainer::new(config.clone(), &data, &hashed(32)).unwrap();
-        t.train(&data, steps, false, None).unwrap();
+        t.train(&data, steps, &usanet::progress::Silent, None)
+            .unwrap();
         let m = t.model();
         let mut bits = Vec::new();
         let mut push = |v: Vec<f32>| bits.extend(v.into_iter().map(f32::to_bits));

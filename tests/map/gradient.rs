@@ -72,7 +72,8 @@ fn gradients_match_for(config: MapConfig) {
     let data = frames(&scene);
     let dir = tempfile::tempdir().unwrap();
     let mut t = Trainer::new(config, &data, &hashed(32)).unwrap();
-    t.train(&data, 40, false, Some(dir.path())).unwrap();
+    t.train(&data, 40, &usanet::progress::Silent, Some(dir.path()))
+        .unwrap();
     let map = TrainedMap::load(dir.path(), Box::new(hashed(32))).unwrap();
     let pts: Vec<Vec3> = (0..60)
         .map(|i| {

@@ -256,14 +256,19 @@ fn checkpoint_round_trip_and_resume_equal_uninterrupted_training() {
     let (full, half) = (dir.path().join("full"), dir.path().join("half"));
 
     let mut a = Trainer::new(config.clone(), &data, &enc).unwrap();
-    let sa = a.train(&data, 6, false, Some(&full)).unwrap();
+    let sa = a
+        .train(&data, 6, &usanet::progress::Silent, Some(&full))
+        .unwrap();
 
     let mut b = Trainer::new(config.clone(), &data, &enc).unwrap();
-    b.train(&data, 3, false, Some(&half)).unwrap();
+    b.train(&data, 3, &usanet::progress::Silent, Some(&half))
+        .unwrap();
     drop(b);
     let mut c = Trainer::resume(&half, &data, &enc).unwrap();
     assert_eq!(c.step_count(), 3);
-    let sc = c.train(&data, 6, false, Some(&half)).unwrap();
+    let sc = c
+        .train(&data, 6, &usanet::progress::Silent, Some(&half))
+        .unwrap();
     assert_eq!(sc.len(), 3);
     for (x, y) in sa[3..].iter().zip(&sc) {
         assert_eq!(x.loss.to_bits(), y.loss.to_bits(), "step {}", x.step);
@@ -278,7 +283,7 @@ fn checkpoint_round_trip_and_resume_equal_uninterrupted_training() {
     assert!(da.iter().zip(&dc).all(|(x, y)| x.to_bits() == y.to_bits()));
     // Same seed twice: bit-identical; another seed differs.
     let mut d = Trainer::new(config.clone(), &data, &enc).unwrap();
-    let sd = d.train(&data, 2, false, None).unwrap();
+    let sd = d.train(&data, 2, &usanet::progress::Silent, None).unwrap();
     assert_eq!(sd[1].loss.to_bits(), sa[1].loss.to_bits());
     // Bad checkpoint: typed error naming the file.
     let err = TrainedMap::load(&dir.path().join("missing"), Box::new(hashed(32))).unwrap_err();
@@ -335,7 +340,8 @@ fn tiny_training_reduces_sdf_error_against_ground_truth() {
         &eval,
     )
     .unwrap();
-    t.train(&data, 300, false, Some(dir.path())).unwrap();
+    t.train(&data, 300, &usanet::progress::Silent, Some(dir.path()))
+        .unwrap();
     let map = TrainedMap::load(dir.path(), Box::new(hashed(32))).unwrap();
     let after = evaluate_map(&map, &scene, &eval).unwrap();
     eprintln!("before {before:?}\nafter {after:?}");

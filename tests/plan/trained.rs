@@ -44,7 +44,8 @@ fn small_map(dir: &std::path::Path) -> TrainedMap {
         ..MapConfig::default()
     };
     let mut t = Trainer::new(config, &data, hashed().as_ref()).unwrap();
-    t.train(&data, 30, false, Some(dir)).unwrap();
+    t.train(&data, 30, &usanet::progress::Silent, Some(dir))
+        .unwrap();
     TrainedMap::load(dir, hashed()).unwrap()
 }
 
@@ -137,7 +138,8 @@ fn a_paraphrase_goal_on_a_trained_map_ends_at_the_bed() {
     };
     let dir = tempfile::tempdir().unwrap();
     let mut t = Trainer::new(config, &data, minilm).unwrap();
-    t.train(&data, 400, false, Some(dir.path())).unwrap();
+    t.train(&data, 400, &usanet::progress::Silent, Some(dir.path()))
+        .unwrap();
     let encoder = usanet::embed::EncoderConfig::MiniLm(usanet::embed::MiniLmConfig::default())
         .init_cached()
         .unwrap();

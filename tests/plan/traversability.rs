@@ -111,7 +111,7 @@ fn scanned_two_rooms() -> (usanet::scene::Scene, ObservedSpace) {
         Arc::new(scene.clone()),
         "two rooms",
         &config,
-        &indicatif::ProgressBar::hidden(),
+        &usanet::progress::Silent,
     )
     .unwrap();
     let observed = ObservedSpace::from_data(&data, ObservedSpaceConfig::default()).unwrap();

@@ -194,8 +194,8 @@ fn generation_is_deterministic_and_seeds_differ() {
     let a = generate(&config).unwrap();
     let b = generate(&config).unwrap();
     assert_eq!(a, b);
-    write_dataset(&a, &dir.path().join("a"), false, false).unwrap();
-    write_dataset(&b, &dir.path().join("b"), false, false).unwrap();
+    write_dataset(&a, &dir.path().join("a"), false, &usanet::progress::Silent).unwrap();
+    write_dataset(&b, &dir.path().join("b"), false, &usanet::progress::Silent).unwrap();
     let files = |root: &Path| -> Vec<(String, Vec<u8>)> {
         let mut out = Vec::new();
         let mut stack = vec![root.to_path_buf()];
@@ -235,9 +235,10 @@ fn generation_is_deterministic_and_seeds_differ() {
         .collect();
     assert_eq!(layouts.len(), 6);
     // Writing into a non-empty folder needs `overwrite`.
-    let err = write_dataset(&a, &dir.path().join("a"), false, false).unwrap_err();
+    let err =
+        write_dataset(&a, &dir.path().join("a"), false, &usanet::progress::Silent).unwrap_err();
     assert!(err.to_string().contains("not empty"), "{err}");
-    write_dataset(&a, &dir.path().join("a"), true, false).unwrap();
+    write_dataset(&a, &dir.path().join("a"), true, &usanet::progress::Silent).unwrap();
 }
 
 #[test]
@@ -267,7 +268,7 @@ fn presets_cover_at_least_25_classes_and_stay_moderate_in_size() {
 fn written_dataset_reads_back_with_the_gltf_crate() {
     let dir = tempfile::tempdir().unwrap();
     let g = generate(&GeneratorConfig::new(Preset::Office, 2)).unwrap();
-    let paths = write_dataset(&g, dir.path(), false, false).unwrap();
+    let paths = write_dataset(&g, dir.path(), false, &usanet::progress::Silent).unwrap();
     let expected = g.to_scene();
     let instance: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&paths.scene_instance).unwrap()).unwrap();
@@ -485,7 +486,7 @@ fn generated_dataset_round_trips_through_load_scene() {
     for preset in Preset::ALL {
         let dir = tempfile::tempdir().unwrap();
         let g = generate(&GeneratorConfig::new(preset, 4)).unwrap();
-        let paths = write_dataset(&g, dir.path(), false, false).unwrap();
+        let paths = write_dataset(&g, dir.path(), false, &usanet::progress::Silent).unwrap();
         let expected = g.to_scene();
         let by_dataset = usanet::scene::load_scene(&paths.dataset_config, Some(&g.name)).unwrap();
         let by_instance = usanet::scene::load_scene(&paths.scene_instance, None).unwrap();
@@ -538,7 +539,7 @@ fn shipped_assets_match_the_generator() {
         let shipped = root.join(preset.name());
         let dir = tempfile::tempdir().unwrap();
         let g = generate(&GeneratorConfig::new(preset, seed)).unwrap();
-        let paths = write_dataset(&g, dir.path(), false, false).unwrap();
+        let paths = write_dataset(&g, dir.path(), false, &usanet::progress::Silent).unwrap();
         let mut count = 0;
         let mut stack = vec![dir.path().to_path_buf()];
         while let Some(d) = stack.pop() {
@@ -583,7 +584,7 @@ fn bad_output_folders_and_configs_are_typed_errors() {
     // The output "folder" is a file.
     let file = dir.path().join("not_a_dir");
     std::fs::write(&file, b"x").unwrap();
-    let err = write_dataset(&g, &file, true, false).unwrap_err();
+    let err = write_dataset(&g, &file, true, &usanet::progress::Silent).unwrap_err();
     assert!(err.to_string().contains("not_a_dir"), "{err}");
     // A config the robot could not drive through is refused by field name.
     let config = GeneratorConfig {
@@ -798,7 +799,7 @@ fn cli_writes_a_dataset_and_refuses_to_overwrite_without_force() {
     // The same seed through the library gives the same scene instance file.
     let g = generate(&GeneratorConfig::new(Preset::Office, 3)).unwrap();
     let lib_dir = dir.path().join("lib");
-    let paths = write_dataset(&g, &lib_dir, false, false).unwrap();
+    let paths = write_dataset(&g, &lib_dir, false, &usanet::progress::Silent).unwrap();
     assert_eq!(
         std::fs::read(&paths.scene_instance).unwrap(),
         std::fs::read(out.join("scenes/office_3.scene_instance.json")).unwrap()

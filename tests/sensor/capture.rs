@@ -28,7 +28,7 @@ fn captured(
         look_up_every: 0,
         ..CaptureConfig::default()
     };
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     let frames = capture(scene.clone(), &physics, &config, &pb).unwrap();
     (scene, physics, frames, config)
 }
@@ -62,7 +62,7 @@ fn dataset_round_trip_and_atomic_replacement() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ds");
     let m = manifest(&scene, &config, frames.len());
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     write_dataset(&out, &m, &frames, false, &pb).unwrap();
     let reader = DatasetReader::open(&out).unwrap();
     assert_eq!(reader.manifest, m);
@@ -105,7 +105,7 @@ fn dataset_round_trip_and_atomic_replacement() {
 fn reader_rejects_damaged_datasets_naming_the_file() {
     let (scene, _, frames, config) = captured(3, NoiseConfig::none());
     let dir = tempfile::tempdir().unwrap();
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     let fresh = |name: &str| {
         let p = dir.path().join(name);
         write_dataset(&p, &manifest(&scene, &config, 3), &frames, false, &pb).unwrap();
@@ -321,7 +321,7 @@ fn dataset_becomes_training_data_on_the_true_surfaces() {
     let (scene, _, frames, config) = captured(6, NoiseConfig::none());
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ds");
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     write_dataset(
         &out,
         &manifest(&scene, &config, frames.len()),
@@ -381,7 +381,7 @@ fn look_up_frames_see_the_ceiling_that_the_downward_view_misses() {
         ..CaptureConfig::default()
     };
     assert_eq!((config.look_up_every, config.total_frames()), (3, 10));
-    let pb = indicatif::ProgressBar::hidden();
+    let pb = usanet::progress::Silent;
     let frames = capture(scene.clone(), &physics, &config, &pb).unwrap();
     assert_eq!(frames.len(), 10);
     let ceiling_share = |f: &CapturedFrame| {

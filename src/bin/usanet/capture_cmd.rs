@@ -5,10 +5,12 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use usanet::physics::{PhysicsScene, RobotConfig};
+use usanet::progress::Progress;
 use usanet::scene::load_scene;
 use usanet::sensor::{CaptureConfig, Manifest, NoiseConfig, capture, write_dataset};
+
+use crate::progress::Bars;
 
 /// Arguments of `usanet capture`.
 #[derive(Args)]
@@ -45,17 +47,6 @@ pub struct CaptureArgs {
     pub force: bool,
 }
 
-fn bar(len: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise}")
-    {
-        pb.set_style(style);
-    }
-    pb.set_message(what.to_string());
-    pb
-}
-
 /// Runs `usanet capture`.
 pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
     let scene = load_scene(&args.scene, args.name.as_deref())
@@ -71,9 +62,10 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
     };
     config.scan.seed = args.seed;
     let scene = Arc::new(scene);
-    let pb = bar(config.total_frames() as u64, "render");
-    let frames = capture(scene.clone(), &physics, &config, &pb)?;
-    pb.finish();
+    let bars = Bars::new();
+    bars.begin("render", Some(config.total_frames() as u64));
+    let frames = capture(scene.clone(), &physics, &config, &bars)?;
+    bars.end();
     // The noise seed is `args.seed` (`with_seed` above): the manifest's capture seed.
     let manifest = Manifest::for_capture(
         args.scene.display().to_string(),
@@ -82,9 +74,9 @@ pub fn run(args: CaptureArgs) -> anyhow::Result<()> {
         &config,
         frames.len(),
     );
-    let pb = bar(frames.len() as u64, "write");
-    write_dataset(&args.out, &manifest, &frames, args.force, &pb)?;
-    pb.finish();
+    bars.begin("write", Some(frames.len() as u64));
+    write_dataset(&args.out, &manifest, &frames, args.force, &bars)?;
+    bars.end();
     eprintln!("wrote {} frames to {}", frames.len(), args.out.display());
     Ok(())
 }

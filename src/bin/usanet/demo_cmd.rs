@@ -75,9 +75,9 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
             scene_name: args.scene_name,
             out: args.out.clone(),
             cache,
-            show_progress: true,
             profile: profile.into(),
         },
+        &crate::progress::Bars::new(),
     )
     .context("running the demo")?;
     let count = |f: fn(&StageStatus) -> bool| report.stages.iter().filter(|s| f(&s.status)).count();

@@ -90,7 +90,7 @@ pub fn capture_baseline_grid(
         Arc::new(scene.clone()),
         source.display().to_string(),
         &config,
-        &indicatif::ProgressBar::hidden(),
+        &usanet::progress::Silent,
     )?;
     let physics = PhysicsScene::new(scene, RobotConfig::default())?;
     let (lo, hi) = physics.bounds();
@@ -220,7 +220,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                 map: &map,
                 baseline_grid: &grid,
             };
-            run_harness(&inputs, &config, true)?
+            run_harness(&inputs, &config, &crate::progress::Bars::new())?
         }
         None => {
             // The oracle scores each query by its target labels (a paraphrase names none).
@@ -235,7 +235,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                 map: &field,
                 baseline_grid: &grid,
             };
-            run_harness(&inputs, &config, true)?
+            run_harness(&inputs, &config, &crate::progress::Bars::new())?
         }
     };
     let files = report.write_to(&args.out)?;

@@ -8,6 +8,7 @@ mod eval_cmd;
 mod import_cmd;
 mod map_cmd;
 mod plan_cmd;
+mod progress;
 mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;

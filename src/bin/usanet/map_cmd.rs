@@ -134,7 +134,7 @@ fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
         Arc::new(scene),
         scene_path.display().to_string(),
         &config,
-        &indicatif::ProgressBar::hidden(),
+        &usanet::progress::Silent,
     )?;
     eprintln!(
         "captured {} frames in {:.1} s",
@@ -215,7 +215,13 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     let steps = config.steps as u64;
     let t = Instant::now();
     let start = trainer.step_count();
-    let stats = trainer.train_for(&data, steps, args.time_limit_s, true, Some(&args.out))?;
+    let stats = trainer.train_for(
+        &data,
+        steps,
+        args.time_limit_s,
+        &crate::progress::Bars::new(),
+        Some(&args.out),
+    )?;
     if !held_out.is_empty() {
         let file = args.out.join(HELD_OUT_FILE);
         std::fs::write(

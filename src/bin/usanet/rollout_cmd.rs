@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
 use usanet::env::{EnvSpec, EpisodeSet, NavEnv, RolloutPolicy, rollout_env, rollout_episodes};
+use usanet::progress::{Progress, Silent};
 
 /// The policy to roll out.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -77,14 +77,9 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     if !args.json && matches!(args.policy, Policy::Expert) {
         eprintln!("expert: {}", env.expert_planner_name());
     }
-    let bar = if args.json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(args.episodes as u64)
-    };
-    bar.set_style(ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} episodes {msg}",
-    )?);
+    let bars = crate::progress::Bars::new();
+    let bar: &dyn Progress = if args.json { &Silent } else { &bars };
+    bar.begin("episodes", Some(args.episodes as u64));
     let policy = match args.policy {
         Policy::Expert => RolloutPolicy::Expert,
         Policy::Random => RolloutPolicy::Random,
@@ -92,11 +87,11 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     let mut report = match &args.episodes_file {
         Some(file) => {
             let set = EpisodeSet::read(file)?;
-            rollout_episodes(&mut env, policy, &set, args.seed, &bar)?
+            rollout_episodes(&mut env, policy, &set, args.seed, bar)?
         }
-        None => rollout_env(&mut env, policy, args.episodes, args.seed, &bar)?,
+        None => rollout_env(&mut env, policy, args.episodes, args.seed, bar)?,
     };
-    bar.finish_and_clear();
+    bar.end();
     if let (false, Some(entry)) = (args.json, env.context().map_cache()) {
         eprintln!(
             "{} the USA-Net map {} ({})",

@@ -67,7 +67,7 @@ pub fn run(args: GenerateArgs) -> anyhow::Result<()> {
     spinner.enable_steady_tick(std::time::Duration::from_millis(100));
     let scene = generate(&config)?;
     spinner.finish_and_clear();
-    let paths = write_dataset(&scene, &args.out, args.force, true)?;
+    let paths = write_dataset(&scene, &args.out, args.force, &crate::progress::Bars::new())?;
     println!(
         "{}: {} rooms, {} doors, {} objects, {} triangles, {} files",
         scene.name,

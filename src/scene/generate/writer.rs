@@ -19,7 +19,6 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::scene::SceneError;
@@ -142,7 +141,7 @@ fn habitat_rotation(yaw: f32) -> [f32; 4] {
 /// `dir` must be empty or absent unless `overwrite`, in which case the dataset files of a
 /// previous run (`stages/`, `objects/`, `scenes/`, `semantics/` and
 /// `*.scene_dataset_config.json`) are removed first; other files are left alone.
-/// `progress` shows an indicatif bar on stderr.
+/// `progress` hears of every file written.
 ///
 /// # Errors
 /// [`GenerateError::Write`] with [`SceneError::Io`] naming the file that failed,
@@ -151,7 +150,7 @@ pub fn write_dataset(
     scene: &GeneratedScene,
     dir: &Path,
     overwrite: bool,
-    progress: bool,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<DatasetPaths, GenerateError> {
     if dir.exists() {
         let mut entries = fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))?;
@@ -182,15 +181,8 @@ pub fn write_dataset(
         create_dir(&dir.join(sub))?;
     }
     let total = 2 * scene.objects.len() as u64 + 5;
-    let bar = if progress {
-        ProgressBar::new(total)
-    } else {
-        ProgressBar::hidden()
-    };
-    if let Ok(style) = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} files {msg}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix(format!("writing {}", scene.name));
+    let bar = progress;
+    bar.begin(&format!("writing {}", scene.name), Some(total));
 
     let up = [0.0, 1.0, 0.0];
     let front = [0.0, 0.0, -1.0];
@@ -210,7 +202,7 @@ pub fn write_dataset(
         .collect();
     let glb = format!("{stage}.glb");
     write_glb(&dir.join("stages").join(&glb), &nodes)?;
-    bar.inc(1);
+    bar.advance(1);
     let stage_config = AssetConfigJson {
         render_asset: glb.clone(),
         collision_asset: glb,
@@ -225,12 +217,12 @@ pub fn write_dataset(
             .join(format!("{stage}.stage_config.json")),
         &stage_config,
     )?;
-    bar.inc(1);
+    bar.advance(1);
 
     // Objects.
     let mut instances = Vec::new();
     for o in &scene.objects {
-        bar.set_message(o.name.clone());
+        bar.status(&o.name);
         let glb = format!("{}.glb", o.name);
         let node = GlbNode {
             name: &o.name,
@@ -239,7 +231,7 @@ pub fn write_dataset(
             meshes: &o.meshes,
         };
         write_glb(&dir.join("objects").join(&glb), &[node])?;
-        bar.inc(1);
+        bar.advance(1);
         let config = AssetConfigJson {
             render_asset: glb.clone(),
             collision_asset: glb,
@@ -254,7 +246,7 @@ pub fn write_dataset(
                 .join(format!("{}.object_config.json", o.name)),
             &config,
         )?;
-        bar.inc(1);
+        bar.advance(1);
         instances.push(InstanceJson {
             template_name: o.name.clone(),
             translation: y_up_from_z_up(o.translation).to_array(),
@@ -273,7 +265,7 @@ pub fn write_dataset(
     };
     let lexicon_rel = format!("semantics/{lexicon_name}.json");
     write_json(&dir.join(&lexicon_rel), &lexicon)?;
-    bar.inc(1);
+    bar.advance(1);
     let instance = SceneInstanceJson {
         stage_instance: InstanceJson {
             template_name: format!("stages/{stage}"),
@@ -305,7 +297,7 @@ pub fn write_dataset(
         .join("scenes")
         .join(format!("{}.scene_instance.json", scene.name));
     write_json(&scene_instance, &instance)?;
-    bar.inc(1);
+    bar.advance(1);
     let dataset = DatasetJson {
         stages: PathsJson {
             paths: PathsInner {
@@ -326,8 +318,8 @@ pub fn write_dataset(
     };
     let dataset_config = dir.join(format!("{}.scene_dataset_config.json", scene.name));
     write_json(&dataset_config, &dataset)?;
-    bar.inc(1);
-    bar.finish_with_message("done");
+    bar.advance(1);
+    bar.end();
     Ok(DatasetPaths {
         dataset_config,
         scene_instance,
