@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 
 use usanet::env::{
     Action, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv, NavEpisode,
-    Observation, ResetOptions, StepInfo, VecEnv, VecStep,
+    Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
 };
 
 create_exception!(
@@ -127,15 +127,20 @@ fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send
         .map_err(to_py)
 }
 
+/// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`).
 fn load_spec(
     spec_path: PathBuf,
     scene: Option<PathBuf>,
     scene_name: Option<String>,
-    width: Option<u32>,
-    height: Option<u32>,
+    size: (Option<u32>, Option<u32>),
     max_episode_steps: Option<u32>,
+    encoder: Option<String>,
 ) -> usanet::Result<EnvSpec> {
+    let (width, height) = size;
     let mut spec = EnvSpec::from_file(&spec_path)?;
+    if let Some(name) = encoder {
+        spec.encoder = encoder_from_name(&spec.id, &name)?;
+    }
     if let Some(s) = scene {
         spec = spec.with_scene(s, scene_name);
     }
@@ -254,7 +259,8 @@ struct NativeEnv {
 #[pymethods]
 impl NativeEnv {
     #[new]
-    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None))]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -263,15 +269,16 @@ impl NativeEnv {
         width: Option<u32>,
         height: Option<u32>,
         max_episode_steps: Option<u32>,
+        encoder: Option<String>,
     ) -> PyResult<Self> {
         let env = guarded(py, || {
             NavEnv::new(load_spec(
                 spec_path,
                 scene,
                 scene_name,
-                width,
-                height,
+                (width, height),
                 max_episode_steps,
+                encoder,
             )?)
         })?;
         Ok(Self { env })
@@ -449,6 +456,15 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     d.set_item("max_episode_steps", spec.max_episode_steps)?;
     d.set_item("semantic", spec.sensor.semantic)?;
     d.set_item("class", spec.sensor.class)?;
+    let encoder = match spec.encoder {
+        usanet::embed::EncoderConfig::MiniLm(_) => "minilm",
+        usanet::embed::EncoderConfig::Hashed(_) => "hashed",
+    };
+    d.set_item("encoder", encoder)?;
+    d.set_item(
+        "encoder_warning",
+        usanet::env::encoder_warning(&spec.id, &spec.encoder),
+    )?;
     Ok(d)
 }
 
@@ -509,7 +525,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -519,15 +535,16 @@ impl NativeVecEnv {
         width: Option<u32>,
         height: Option<u32>,
         max_episode_steps: Option<u32>,
+        encoder: Option<String>,
     ) -> PyResult<Self> {
         let (env, spec) = guarded(py, || {
             let spec = load_spec(
                 spec_path,
                 scene,
                 scene_name,
-                width,
-                height,
+                (width, height),
                 max_episode_steps,
+                encoder,
             )?;
             Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
         })?;
@@ -542,8 +559,10 @@ impl NativeVecEnv {
     }
 
     /// `(obs, rewards, terminated, truncated, infos)` with zero rewards; `scene` (+
-    /// `scene_name`) switches every env's scene, `goal` fixes every env's goal text.
-    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None))]
+    /// `scene_name`) switches every env's scene, `goal` fixes every env's goal text;
+    /// `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a sampled
+    /// episode), replays a fixed episode in each env.
+    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None, episodes=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -551,11 +570,26 @@ impl NativeVecEnv {
         goal: Option<String>,
         scene: Option<PathBuf>,
         scene_name: Option<String>,
+        episodes: Option<Vec<(Option<String>, Option<usize>)>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
         let opts = reset_options(goal, scene, scene_name);
-        let v = guarded(py, || env.reset_with(seed, &opts))?;
+        let v = guarded(py, || match episodes {
+            None => env.reset_with(seed, &opts),
+            Some(eps) => {
+                let each = eps
+                    .into_iter()
+                    .map(|(json, index)| {
+                        Ok(ResetOptions {
+                            episode: episode_choice(json, index)?,
+                            ..opts.clone()
+                        })
+                    })
+                    .collect::<usanet::Result<Vec<_>>>()?;
+                env.reset_each(seed, &each)
+            }
+        })?;
         batch(py, v, &self.spec, n)
     }
 

@@ -17,7 +17,7 @@ from usanet._native import (
     UsanetError,
     __version__,
 )
-from usanet.env import ActionScaler, LangNavEnv, read_episodes
+from usanet.env import ENCODERS, ActionScaler, EncoderFallbackWarning, LangNavEnv, read_episodes
 from usanet.specs import (
     envs_dir,
     envs_dirs,
@@ -33,7 +33,9 @@ register_envs()
 
 __all__ = [
     "ActionScaler",
+    "ENCODERS",
     "ENV_IDS",
+    "EncoderFallbackWarning",
     "GoalError",
     "InternalError",
     "InvalidActionError",

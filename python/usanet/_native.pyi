@@ -27,6 +27,7 @@ class NativeEnv:
         width: Optional[int] = None,
         height: Optional[int] = None,
         max_episode_steps: Optional[int] = None,
+        encoder: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(
@@ -59,6 +60,7 @@ class NativeVecEnv:
         width: Optional[int] = None,
         height: Optional[int] = None,
         max_episode_steps: Optional[int] = None,
+        encoder: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(
@@ -67,6 +69,7 @@ class NativeVecEnv:
         goal: Optional[str] = None,
         scene: Optional[str] = None,
         scene_name: Optional[str] = None,
+        episodes: Optional[Sequence[tuple[Optional[str], Optional[int]]]] = None,
     ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, list[_Info]]: ...
     def step_discrete(self, actions: Sequence[int]) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, list[_Info]]: ...
     def step_velocity(

@@ -144,6 +144,41 @@ def read_episodes(path: str) -> dict:
     return json.loads(_native.read_episodes(str(path)))
 
 
+def episode_pair(episode: Any, what: str = "episode") -> tuple[Optional[str], Optional[int]]:
+    """``(episode_json, episode_index)`` of a reset option's episode: a dict in Habitat's
+    format, an index into the env's set (>= 0), or ``None`` (both ``None``: a sampled
+    episode); raises :class:`usanet.SpecError` naming ``what`` otherwise."""
+    if episode is None:
+        return None, None
+    if isinstance(episode, dict):
+        return json.dumps(episode), None
+    if isinstance(episode, (int, np.integer)) and not isinstance(episode, bool):
+        if int(episode) < 0:
+            raise _native.SpecError(f"reset option `{what}` = {episode}: expected an index >= 0")
+        return None, int(episode)
+    raise _native.SpecError(
+        f"reset option `{what}` = {episode!r}: expected an episode dict or an index into the env's set"
+    )
+
+
+class EncoderFallbackWarning(UserWarning):
+    """An env encodes goal texts with the hashed n-gram encoder (``encoder="hashed"`` or
+    ``type = "hashed"`` in its env file): similarities follow spelling, not meaning."""
+
+
+#: Goal encoders an env can be made with (``encoder=``): ``"minilm"`` (the default of every
+#: shipped id, fetched on first use) or ``"hashed"`` (the named fallback; warns).
+ENCODERS = ("minilm", "hashed")
+
+
+def warn_encoder(cfg: dict, stacklevel: int = 3) -> None:
+    """Warns (:class:`EncoderFallbackWarning`) when the env's goal encoder is the hashed
+    fallback."""
+    message = cfg.get("encoder_warning")
+    if message:
+        warnings.warn(message, EncoderFallbackWarning, stacklevel=stacklevel)
+
+
 def reset_kwargs(
     options: Optional[dict], default_goal: Optional[str] = None, allow_episode: bool = True
 ) -> dict:
@@ -156,18 +191,12 @@ def reset_kwargs(
     unknown = sorted(set(options) - set(allowed))
     if unknown:
         raise _native.SpecError(f"unknown reset option(s) {unknown}: expected any of {list(allowed)}")
+    episode_json, episode_index = episode_pair(options.get("episode"), "episode")
     kwargs: dict = {}
-    episode = options.get("episode")
-    if isinstance(episode, dict):
-        kwargs["episode_json"] = json.dumps(episode)
-    elif isinstance(episode, (int, np.integer)) and not isinstance(episode, bool):
-        if int(episode) < 0:
-            raise _native.SpecError(f"reset option `episode` = {episode}: expected an index >= 0")
-        kwargs["episode_index"] = int(episode)
-    elif episode is not None:
-        raise _native.SpecError(
-            f"reset option `episode` = {episode!r}: expected an episode dict or an index into the env's set"
-        )
+    if episode_json is not None:
+        kwargs["episode_json"] = episode_json
+    if episode_index is not None:
+        kwargs["episode_index"] = episode_index
     scene = options.get("scene")
     if options.get("scene_name") is not None and scene is None:
         raise _native.SpecError("reset option `scene_name` needs `scene` (the dataset's path)")
@@ -233,7 +262,7 @@ class LangNavEnv(gym.Env):
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
     invalid, pose: float32 (3,) [x, y, yaw] the reported pose (with the spec's pose noise;
     the true pose is ``info["true_pose"]``), x and y within +-1000 m, yaw in [-pi, pi], goal: float32 (D,) goal text embedding, D = 384 for both encoders
-    ``hashed`` and ``minilm`` chosen in the env file)``, plus, when the env file's
+    ``minilm`` (the default) and ``hashed`` (see ``encoder``))``, plus, when the env file's
     ``[sensor]`` sets ``semantic = true`` / ``class = true``, ``semantic: uint32 (H, W, 1)``
     (the instance id of the object seen, 0 = nothing; labels in :attr:`instance_labels`) and
     ``class: uint32 (H, W, 1)`` (its category id through the scene's lexicon; labels in
@@ -252,7 +281,11 @@ class LangNavEnv(gym.Env):
     ``.toml`` file), ``scene`` / ``scene_name`` (another scene, e.g. for
     ``LangNavCustom-v0``, which defaults to the shipped kitchen), ``width`` / ``height``,
     ``goal`` (fixed goal text), ``render_mode`` (``"rgb_array"``), ``action_scale``
-    (``"normalized"`` or ``"physical"``).
+    (``"normalized"`` or ``"physical"``), ``encoder`` (the goal text encoder: the env file's,
+    which is ``"minilm"`` for every shipped id — all-MiniLM-L6-v2, fetched once into
+    ``~/.cache/usanet/models`` on first use as ``usanet models fetch`` does, then loaded once
+    per process — or ``"hashed"``, the weight-free n-gram fallback, which follows spelling
+    rather than meaning and warns with :class:`EncoderFallbackWarning`).
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
     (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
@@ -291,6 +324,7 @@ class LangNavEnv(gym.Env):
         goal: Optional[str] = None,
         render_mode: Optional[str] = None,
         action_scale: str = "normalized",
+        encoder: Optional[str] = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _native.SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
@@ -301,8 +335,10 @@ class LangNavEnv(gym.Env):
             scene_name=scene_name,
             width=width,
             height=height,
+            encoder=encoder,
         )
         self._cfg = self._native.config()
+        warn_encoder(self._cfg)
         self._goal = goal
         self.action_space, self.observation_space = make_spaces(self._cfg, action_scale)
         physical = physical_action_space(self._cfg)

@@ -677,14 +677,22 @@ fn planner_eval_stage(
 fn rollout_stage(
     s: &SceneStage,
     map: Option<&TrainedMap>,
+    resolved: Option<&ResolvedEncoder>,
     config: &DemoConfig,
     ctx: &mut super::StageContext,
 ) -> Result<serde_json::Value, String> {
     let r = &config.rollout;
-    let spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())
+    let mut spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())
         .map_err(|e| e.to_string())?
         .with_scene(s.path.clone(), s.name.clone());
-    let encoder = crate::env::encoder_for(&spec.id, &spec.encoder).map_err(|e| e.to_string())?;
+    // The demo's own encoder (MiniLM, or the fallback it announced), not a second load.
+    let encoder = match resolved {
+        Some(e) => {
+            spec.encoder = e.config.clone();
+            e.embedder.clone()
+        }
+        None => crate::env::encoder_for(&spec.id, &spec.encoder).map_err(|e| e.to_string())?,
+    };
     let run = |scene_ctx: std::sync::Arc<crate::env::SceneContext>,
                ctx: &mut super::StageContext|
      -> Result<crate::env::RolloutReport, String> {
@@ -857,7 +865,9 @@ pub fn run_demo(config: &DemoConfig, options: DemoOptions) -> Result<DemoReport,
         }
     };
     let rollout = match &scene {
-        Some(s) => runner.run("rollout", |ctx| rollout_stage(s, map.as_ref(), config, ctx)),
+        Some(s) => runner.run("rollout", |ctx| {
+            rollout_stage(s, map.as_ref(), encoder.as_ref(), config, ctx)
+        }),
         None => {
             runner.skip("rollout", "needs the scene");
             None

@@ -30,7 +30,7 @@ mod vec_env;
 pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::classes::ClassTable;
 pub use self::context::SceneContext;
-pub use self::encoder::{default_encoder, encoder_for};
+pub use self::encoder::{default_encoder, encoder_for, encoder_from_name, encoder_warning};
 pub use self::episodes::{
     AgentState, DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,
     ObjectViewLocation, habitat_from_usanet, habitat_rotation_from_yaw, usanet_from_habitat,

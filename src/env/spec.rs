@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::embed::{EncoderConfig, HashedConfig};
+use crate::embed::EncoderConfig;
 use crate::physics::RobotConfig;
 
 use super::action::ActionMode;
@@ -155,8 +155,10 @@ pub struct EnvSpec {
     pub robot: RobotConfig,
     /// Seed of the first episode when `reset` gets no seed [0].
     pub seed: u64,
-    /// The goal text encoder, a table tagged by `type`: `hashed` (weight-free, 384-d) or
-    /// `minilm` (all-MiniLM-L6-v2 from `~/.cache/usanet/models`, 384-d) [hashed].
+    /// The goal text encoder, a table tagged by `type`: `minilm` (all-MiniLM-L6-v2 from
+    /// `~/.cache/usanet/models`, fetched on first use, 384-d) or `hashed` (the weight-free
+    /// n-gram fallback, 384-d, which follows spelling rather than meaning; building an env with
+    /// it logs [`super::encoder_warning`]) [minilm].
     pub encoder: EncoderConfig,
     /// The expert's planner source and map settings (`[expert]`, `source = "ground_truth"` or
     /// `"map"`) [ground_truth].
@@ -176,7 +178,7 @@ impl Default for EnvSpec {
             max_episode_steps: 500,
             robot: RobotConfig::default(),
             seed: 0,
-            encoder: EncoderConfig::Hashed(HashedConfig::default()),
+            encoder: EncoderConfig::default(),
             expert: ExpertSpec::default(),
         }
     }

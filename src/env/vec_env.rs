@@ -201,12 +201,32 @@ impl VecEnv {
                 }
             }
         }
+        self.reset_each(seed, &vec![options.clone(); n])
+    }
+
+    /// Resets env `i` with `options[i]` (and `seed + i` when a seed is given): e.g. a fixed
+    /// episode per env ([`ResetOptions::episode`]). A scene named in the options is loaded by
+    /// each env that names it (use [`Self::reset_with`] to switch every env at one load).
+    ///
+    /// # Errors
+    /// [`EnvError::ResetBatchSize`] unless there is one options value per env; the first
+    /// env's reset error.
+    pub fn reset_each(&mut self, seed: Option<u64>, options: &[ResetOptions]) -> Result<VecStep> {
+        let n = self.envs.len();
+        if options.len() != n {
+            return Err(EnvError::ResetBatchSize {
+                expected: n,
+                found: options.len(),
+            }
+            .into());
+        }
         self.set_frame_parallelism();
         let results: Vec<Result<(Observation, StepInfo)>> = self
             .envs
             .par_iter_mut()
+            .zip(options.par_iter())
             .enumerate()
-            .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64)), options))
+            .map(|(i, (env, o))| env.reset(seed.map(|s| s.wrapping_add(i as u64)), o))
             .collect();
         let first = results.iter().find_map(|r| r.as_ref().ok().map(|(o, _)| o));
         let mut out = VecStep::with_capacity(n, first);

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use usanet::env::{
-    EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv, ResetOptions, RolloutPolicy,
+    EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv, ResetOptions, RolloutPolicy, VecEnv,
     rollout_episodes,
 };
 
@@ -92,6 +92,48 @@ fn replay_starts_where_reset_with_the_seed_starts() {
         // The noise-free env renders the same frame.
         assert_eq!(o1, o2);
     }
+}
+
+#[test]
+fn vector_envs_replay_one_episode_per_env() {
+    let set = set_of(21, 3);
+    let (spec, ctx) = apartment();
+    let enc = usanet::env::default_encoder().unwrap();
+    let mut vec = VecEnv::with_context(spec, ctx, enc, 3);
+    // Episodes 2, 0, 1 in envs 0, 1, 2.
+    let order = [2usize, 0, 1];
+    let opts: Vec<ResetOptions> = order
+        .iter()
+        .map(|&k| ResetOptions {
+            episode: Some(EpisodeChoice::Episode(Box::new(set.episodes[k].clone()))),
+            ..Default::default()
+        })
+        .collect();
+    let v = vec.reset_each(Some(500), &opts).unwrap();
+    let hw = 32 * 32;
+    for (i, &k) in order.iter().enumerate() {
+        let ep = &set.episodes[k];
+        let mut single = apartment_env(0);
+        let (o, info) = single
+            .reset(ep.info.seed, &ResetOptions::default())
+            .unwrap();
+        assert_eq!(v.infos[i].goal_text, info.goal_text, "env {i}");
+        assert_eq!(v.infos[i].goal_label, ep.object_category, "env {i}");
+        assert_eq!(v.infos[i].true_pose, info.true_pose, "env {i}");
+        assert_eq!(&v.rgb[i * hw * 3..(i + 1) * hw * 3], &o.rgb[..], "env {i}");
+    }
+    // Not one per env: a typed error, nothing reset.
+    let e = vec.reset_each(None, &opts[..2]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            usanet::Error::Env(EnvError::ResetBatchSize {
+                expected: 3,
+                found: 2
+            })
+        ),
+        "{e}"
+    );
 }
 
 #[test]

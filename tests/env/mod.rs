@@ -683,6 +683,21 @@ fn reset_options_choose_the_scene_and_the_goal() {
 }
 
 #[test]
+fn shipped_specs_and_the_default_spec_encode_goals_with_minilm() {
+    let specs = EnvSpec::all_in(&EnvSpec::shipped_dir()).unwrap();
+    assert!(specs.len() >= 4);
+    for spec in specs.iter().chain([&EnvSpec::default()]) {
+        assert!(
+            matches!(&spec.encoder, usanet::embed::EncoderConfig::MiniLm(c) if c.fetch_if_missing),
+            "{}: {:?}",
+            spec.id,
+            spec.encoder
+        );
+        assert!(usanet::env::encoder_warning(&spec.id, &spec.encoder).is_none());
+    }
+}
+
+#[test]
 fn encoder_is_chosen_in_the_spec_file() {
     let dir = std::env::temp_dir().join(format!("usanet-env-encoder-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -692,7 +707,7 @@ fn encoder_is_chosen_in_the_spec_file() {
     std::fs::write(
         &file,
         format!(
-            "id = \"Enc-v0\"\n[scene]\npath = \"{}\"\nname = \"apartment_1\"\n[encoder]\ntype = \"minilm\"\nmodel_dir = \"{}\"\n",
+            "id = \"Enc-v0\"\n[scene]\npath = \"{}\"\nname = \"apartment_1\"\n[encoder]\ntype = \"minilm\"\nmodel_dir = \"{}\"\nfetch_if_missing = false\n",
             EnvSpec::shipped_dir()
                 .join("../assets/apartment/apartment_1.scene_dataset_config.json")
                 .display(),

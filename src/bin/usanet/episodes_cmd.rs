@@ -56,6 +56,9 @@ fn generate(args: GenerateArgs) -> anyhow::Result<()> {
     }
     // Episodes are drawn, not replayed.
     spec.task.episodes_file = None;
+    // Episodes hold goal texts, not embeddings: the weight-free encoder draws the same set
+    // without loading (or fetching) MiniLM.
+    spec.encoder = usanet::embed::EncoderConfig::Hashed(Default::default());
     let mut env = NavEnv::new(spec).context("building the env")?;
     let set = EpisodeSet::generate(&mut env, args.count, args.seed)?;
     set.write(&args.out)?;

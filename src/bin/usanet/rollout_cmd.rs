@@ -73,6 +73,9 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         spec.expert.source = usanet::env::ExpertSource::Map;
         spec.expert.map_dir = Some(map.clone());
     }
+    if let Some(w) = usanet::env::encoder_warning(&spec.id, &spec.encoder) {
+        eprintln!("warning: {w}");
+    }
     let mut env = NavEnv::new(spec).context("building the env")?;
     if !args.json && matches!(args.policy, Policy::Expert) {
         eprintln!("expert: {}", env.expert_planner_name());
