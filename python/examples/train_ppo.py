@@ -133,7 +133,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=16, help="camera width = height, pixels")
     ap.add_argument("--goals", nargs="+", default=list(GOALS))
     ap.add_argument("--max-distance", type=float, default=3.0, help="farthest start from the goal region, m")
-    ap.add_argument("--pool", type=int, default=3000, help="episodes drawn before filtering")
+    ap.add_argument("--pool", type=int, default=20000, help="episodes drawn before filtering")
     ap.add_argument("--eval-episodes", type=int, default=100)
     ap.add_argument("--eval-every", type=int, default=10_000, help="env steps between evaluations")
     ap.add_argument("--seed", type=int, default=0)
@@ -150,9 +150,11 @@ def main() -> None:
     from skrl.memories.jax import RandomMemory
     from skrl.models.jax import CategoricalMixin, DeterministicMixin, Model
     from skrl.resources.preprocessors.jax import RunningStandardScaler
+    from skrl.trainers.jax import SequentialTrainerCfg
     from skrl.utils import set_seed
 
     config.jax.backend = "numpy"
+    config.jax.device = "cpu"
     set_seed(args.seed)
     t_start = time.perf_counter()
     spec, train_episodes, eval_episodes = make_episode_sets(args.size, tuple(args.goals), args.max_distance,
@@ -219,7 +221,7 @@ def main() -> None:
     cfg.experiment.directory = str(args.out / "skrl")
     agent = PPO(models=models, memory=memory, cfg=cfg, observation_space=env.observation_space,
                 state_space=env.state_space, action_space=env.action_space, device=device)
-    agent.init(trainer_cfg={"timesteps": args.timesteps // args.num_envs})
+    agent.init(trainer_cfg=SequentialTrainerCfg(timesteps=max(1, args.timesteps // args.num_envs)))
 
     def ppo_act(greedy: bool):
         def act(x: np.ndarray) -> np.ndarray:

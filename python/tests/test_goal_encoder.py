@@ -14,9 +14,10 @@ import usanet
 HERE_SIZE = {"width": 32, "height": 32}
 MODEL = Path(os.environ.get("USANET_MODEL_DIR") or Path.home() / ".cache/usanet/models/all-MiniLM-L6-v2")
 
-ANCHOR = "go to the refrigerator"
-PARAPHRASE = "could you please head over to the refrigerator in the kitchen"
-UNRELATED = "go to the toilet"
+# Measured: MiniLM 0.67 (paraphrase) vs 0.36 (unrelated); hashed 0.39 vs 0.76.
+ANCHOR = "navigate to the sofa"
+PARAPHRASE = "I want to sit on the sofa and relax"
+UNRELATED = "navigate to the stove"
 
 
 def _need_model():
@@ -49,13 +50,13 @@ def test_paraphrases_embed_closer_than_unrelated_goals_with_minilm():
     _need_model()
     env = usanet.LangNavEnv("LangNav-v0", **HERE_SIZE)
     a, p, u = (_goal(env, t) for t in (ANCHOR, PARAPHRASE, UNRELATED))
-    assert a @ p > a @ u + 0.1, (a @ p, a @ u)
+    assert a @ p > a @ u + 0.2, (a @ p, a @ u)
     # The hashed fallback follows spelling: the unrelated goal with the same words around it
     # is the nearer one there (which is why it is only a named fallback).
     with pytest.warns(usanet.EncoderFallbackWarning):
         hashed = usanet.LangNavEnv("LangNav-v0", encoder="hashed", **HERE_SIZE)
     a, p, u = (_goal(hashed, t) for t in (ANCHOR, PARAPHRASE, UNRELATED))
-    assert a @ u > a @ p, (a @ p, a @ u)
+    assert a @ u > a @ p + 0.2, (a @ p, a @ u)
 
 
 def test_hashed_encoder_is_a_named_fallback_that_warns():

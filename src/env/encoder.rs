@@ -59,9 +59,12 @@ pub fn encoder_warning(id: &str, config: &EncoderConfig) -> Option<String> {
     }
 }
 
+/// A loaded MiniLM encoder with the model folder and settings it was built from.
+type LoadedMiniLm = (ModelFiles, MiniLmConfig, Arc<dyn Embedder>);
+
 /// MiniLM encoders loaded in this process, by model folder and settings: every env of the
 /// process shares one copy of the weights (about 90 MB).
-static MINILM: Mutex<Vec<(ModelFiles, MiniLmConfig, Arc<dyn Embedder>)>> = Mutex::new(Vec::new());
+static MINILM: Mutex<Vec<LoadedMiniLm>> = Mutex::new(Vec::new());
 
 /// The spec's encoder, behind an embedding cache.
 ///
@@ -87,10 +90,10 @@ pub fn encoder_for(id: &str, config: &EncoderConfig) -> Result<Arc<dyn Embedder>
     };
     let files = c.model_files()?;
     let mut loaded = MINILM.lock().unwrap_or_else(PoisonError::into_inner);
-    if let Some((_, _, e)) = loaded.iter().find(|(f, k, _)| *f == files && k == c) {
-        if files.is_complete() {
-            return Ok(e.clone());
-        }
+    if let Some((_, _, e)) = loaded.iter().find(|(f, k, _)| *f == files && k == c)
+        && files.is_complete()
+    {
+        return Ok(e.clone());
     }
     if !files.is_complete() {
         if !c.fetch_if_missing {
