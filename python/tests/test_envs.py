@@ -349,7 +349,8 @@ def _encoder_spec(tmp_path, encoder_table):
 def test_encoder_from_the_env_file(tmp_path, monkeypatch):
     empty = tmp_path / "no-model"
     empty.mkdir()
-    spec_dir = _encoder_spec(tmp_path, f'[encoder]\ntype = "minilm"\nmodel_dir = "{empty}"\n')
+    # With fetching off: an env made on first use would otherwise fetch the files into `empty`.
+    spec_dir = _encoder_spec(tmp_path, f'[encoder]\ntype = "minilm"\nmodel_dir = "{empty}"\nfetch_if_missing = false\n')
     monkeypatch.setenv("USANET_ENVS_DIR", str(spec_dir))
     with pytest.raises(usanet.SpecError, match="usanet models fetch"):
         usanet.LangNavEnv("EncTest-v0", **HERE_SIZE)
@@ -419,9 +420,14 @@ def test_fixed_episodes_replay_through_reset_options_and_the_env_file(tmp_path):
     (tmp_path / "bad.json.gz").write_bytes(b"\x1f\x8b\x08\x00garbage")
     with pytest.raises(usanet.SpecError, match="bad.json.gz"):
         usanet.read_episodes(tmp_path / "bad.json.gz")
-    vec = gym.make_vec("usanet/LangNav-v0", num_envs=2, vectorization_mode="vector_entry_point", **HERE_SIZE)
+    # The vector env takes indices into its env file's set, one per env.
+    vec = usanet.LangNavVectorEnv(num_envs=2, env_id=str(tmp_path / "Fixed-v0.toml"), **HERE_SIZE)
+    _, info = vec.reset(options={"episodes": [3, 1]})
+    assert list(info["goal_text"]) == [eps[k]["instruction"]["instruction_text"] for k in (3, 1)]
+    with pytest.raises(usanet.SpecError, match="episode 9"):
+        vec.reset(options={"episodes": [0, 9]})
     with pytest.raises(usanet.SpecError, match="unknown reset option"):
-        vec.reset(seed=0, options={"episode": 0})
+        vec.reset(seed=0, options={"episdoes": [0, 1]})
 
 
 def test_semantic_and_class_sensors_from_the_env_file(tmp_path):
