@@ -1,12 +1,14 @@
 """Train a PPO policy (skrl, JAX backend: CPU-only, no torch) on nearby language goals in the
 shipped apartment, and compare its success rate with the random policy's on a fixed episode set.
 
-Run with: python python/examples/train_ppo.py [--timesteps 150000] [--out runs/ppo]
+Run with: python python/examples/train_ppo.py [--timesteps 300000] [--out runs/ppo]
           [--plot docs/ppo_learning_curve.png]
 Needs:    pip install "usanet[train]"   (skrl[jax], matplotlib; see the README)
-CI runs:  python python/examples/train_ppo.py --timesteps 512 --eval-episodes 8 --out DIR
+CI runs:  python python/examples/train_ppo.py --timesteps 512 --eval-every 256 --eval-episodes 8
+          --pool 400 --out DIR   (a smoke test: a few hundred steps, nothing learnt yet)
 
-The task (an easy setting of ``usanet/LangNav-v0``, so that a CPU run of ~15 minutes learns):
+The task (an easy setting of ``usanet/LangNav-v0``, so that a CPU run of ~15 minutes learns;
+BENCHMARKS.md has the documented run: held-out success 0.52 against the random policy's 0.00):
 episodes of a few goal categories (``--goals``) that start 1 to ``--max-distance`` m (geodesic)
 from the goal region, 40 steps at most, Habitat's discrete actions (stop, forward 0.25 m, turn
 30 degrees left / right), success = stop within 1 m of the goal object. Episodes are drawn once
@@ -128,14 +130,14 @@ def evaluate(spec: Path, episodes: list, size: int, act, num_envs: int = 16) -> 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--timesteps", type=int, default=150_000, help="env steps of training in all")
+    ap.add_argument("--timesteps", type=int, default=300_000, help="env steps of training in all")
     ap.add_argument("--num-envs", type=int, default=8)
     ap.add_argument("--size", type=int, default=16, help="camera width = height, pixels")
     ap.add_argument("--goals", nargs="+", default=list(GOALS))
     ap.add_argument("--max-distance", type=float, default=3.0, help="farthest start from the goal region, m")
     ap.add_argument("--pool", type=int, default=20000, help="episodes drawn before filtering")
     ap.add_argument("--eval-episodes", type=int, default=100)
-    ap.add_argument("--eval-every", type=int, default=10_000, help="env steps between evaluations")
+    ap.add_argument("--eval-every", type=int, default=25_000, help="env steps between evaluations")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("runs/ppo"))
     ap.add_argument("--plot", type=Path, default=None, help="learning-curve PNG")
