@@ -3,7 +3,7 @@ shipped apartment, and compare its success rate with the random policy's on a fi
 
 Run with: python python/examples/train_ppo.py [--timesteps 300000] [--out runs/ppo]
           [--plot docs/ppo_learning_curve.png]
-Needs:    pip install "usanet[train]"   (skrl[jax], matplotlib; see the README)
+Needs:    pip install "./python[train]"   (skrl[jax] and matplotlib; or pip install "skrl[jax]" matplotlib)
 CI runs:  python python/examples/train_ppo.py --timesteps 512 --eval-every 256 --eval-episodes 8
           --pool 400 --out DIR   (a smoke test: a few hundred steps, nothing learnt yet)
 

@@ -1,10 +1,10 @@
 """The Ray recipe (usanet.ray) on a local Ray instance with 2 workers; skipped with a message
-when Ray is not installed (``pip install "usanet[ray]"``)."""
+when Ray is not installed (``pip install ray``, the optional group ``ray``)."""
 
 import numpy as np
 import pytest
 
-ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'usanet[ray]' to run the Ray recipe's test")
+ray = pytest.importorskip("ray", reason="Ray is not installed: pip install ray (python/pyproject.toml's group `ray`) to run the Ray recipe's test")
 
 import usanet  # noqa: E402
 import usanet.ray  # noqa: E402

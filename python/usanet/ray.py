@@ -1,6 +1,6 @@
 """A Ray recipe: rollouts and evaluation spread over Ray actors, each holding a Rust vector env.
 
-Needs Ray (``pip install "usanet[ray]"``); nothing else in ``usanet`` imports this module.
+Needs Ray (the optional group ``ray``: ``pip install "./python[ray]"`` or ``pip install ray``); nothing else in ``usanet`` imports this module.
 
     import ray, usanet.ray
     ray.init(num_cpus=2)
@@ -33,7 +33,7 @@ def _ray():
         import ray
     except ImportError as e:  # pragma: no cover - depends on the install
         raise ImportError(
-            "usanet.ray needs Ray: pip install 'usanet[ray]' (or pip install 'ray>=2.40')"
+            "usanet.ray needs Ray: pip install 'ray>=2.40' (the optional group `ray` of python/pyproject.toml)"
         ) from e
     return ray
 
