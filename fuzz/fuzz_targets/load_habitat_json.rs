@@ -1,11 +1,17 @@
-//! Fuzzes the Habitat scene-instance loader with arbitrary JSON text against a small dataset
-//! (one object template whose asset is a tiny valid glTF): never a panic.
+//! Fuzzes the Habitat loader's JSON: the input split at the first two zero bytes becomes the
+//! `*.scene_instance.json`, an `*.object_config.json` and the `*.scene_dataset_config.json`
+//! of a small dataset (the object's default asset is a tiny valid glTF; a part left empty
+//! keeps a valid default). Loading the instance must give a scene or a typed error, never a
+//! panic.
 #![no_main]
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
+
+const OBJECT: &str = r#"{"render_asset":"tri.gltf"}"#;
+const DATASET: &str = r#"{"objects":{"paths":{".json":["."]}},"stages":{"paths":{".json":["."]}}}"#;
 
 fn dataset() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -24,19 +30,22 @@ fn dataset() -> &'static PathBuf {
                "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
                "nodes":[{"name":"tri","mesh":0}],"scenes":[{"nodes":[0]}]}"#,
         );
-        let _ = std::fs::write(dir.join("tri.object_config.json"), r#"{"render_asset":"tri.gltf"}"#);
-        let _ = std::fs::write(
-            dir.join("f.scene_dataset_config.json"),
-            r#"{"objects":{"paths":{".json":["."]}},"stages":{"paths":{".json":["."]}}}"#,
-        );
         dir
     })
 }
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    let path = dataset().join("fuzz.scene_instance.json");
-    if std::fs::write(&path, text).is_ok() {
+    let mut parts = text.splitn(3, '\0');
+    let instance = parts.next().unwrap_or_default();
+    let object = parts.next().filter(|s| !s.is_empty()).unwrap_or(OBJECT);
+    let config = parts.next().filter(|s| !s.is_empty()).unwrap_or(DATASET);
+    let dir = dataset();
+    let path = dir.join("fuzz.scene_instance.json");
+    if std::fs::write(dir.join("tri.object_config.json"), object).is_ok()
+        && std::fs::write(dir.join("f.scene_dataset_config.json"), config).is_ok()
+        && std::fs::write(&path, instance).is_ok()
+    {
         let _ = usanet::scene::load_scene(&path, None);
     }
 });

@@ -343,6 +343,15 @@ impl EpisodeSet {
             source,
         };
         let bytes = std::fs::read(path).map_err(io)?;
+        Self::from_bytes(&bytes, path)
+    }
+
+    /// Parses the bytes of an episodes file read from `path` (gzipped or plain JSON), as
+    /// [`EpisodeSet::read`] does; `path` names it in errors and anchors relative scene paths.
+    ///
+    /// # Errors
+    /// [`EnvError::EpisodeFormat`] naming the file and the field.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, EnvError> {
         let format = |field: &str, message: String| EnvError::EpisodeFormat {
             path: path.to_path_buf(),
             field: field.into(),
@@ -350,12 +359,12 @@ impl EpisodeSet {
         };
         let text = if bytes.starts_with(&[0x1f, 0x8b]) {
             let mut s = String::new();
-            flate2::read::GzDecoder::new(&bytes[..])
+            flate2::read::GzDecoder::new(bytes)
                 .read_to_string(&mut s)
                 .map_err(|e| format("<gzip>", e.to_string()))?;
             s
         } else {
-            String::from_utf8(bytes).map_err(|e| format("<file>", e.to_string()))?
+            String::from_utf8(bytes.to_vec()).map_err(|e| format("<file>", e.to_string()))?
         };
         let root: Value =
             serde_json::from_str(&text).map_err(|e| format("<json>", e.to_string()))?;

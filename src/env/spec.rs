@@ -194,7 +194,16 @@ impl EnvSpec {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut spec: EnvSpec = toml::from_str(&text).map_err(|e| EnvError::SpecParse {
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses the text of a spec file read from `path` (which names it in errors and anchors
+    /// its relative paths), as [`EnvSpec::from_file`] does.
+    ///
+    /// # Errors
+    /// [`EnvError::SpecParse`] (naming the field) or [`EnvError::InvalidSpec`].
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, EnvError> {
+        let mut spec: EnvSpec = toml::from_str(text).map_err(|e| EnvError::SpecParse {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;

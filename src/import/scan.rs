@@ -16,6 +16,7 @@ use super::convention::{
     CameraConvention, ConventionCheck, WorldUp, reprojection_errors, summarise,
 };
 use super::error::ImportError;
+use super::features::{PixelCodebook, instance_features, pixel_feature_file};
 
 /// Where the semantic images of an imported scan come from.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -33,11 +34,33 @@ pub enum Semantics {
     /// `labels` is JSON: `{"1": "sofa", "2": {"label": "chair", "description": "a red
     /// chair"}}` or `[{"instance_id": 1, "label": "sofa"}]`. Ids missing from the table count
     /// as "no object".
+    ///
+    /// `features`, when given, is a float32 `.npy` of shape `[N, D]` (e.g. CLIP image
+    /// embeddings of each instance's crops, computed in Python): row `i - 1` is the target
+    /// embedding of instance id `i`, used by training instead of the text embedding of the
+    /// label; `D` must be the map's text-embedding dimension.
     Masks {
         /// The mask folder.
         dir: PathBuf,
         /// The label table.
         labels: PathBuf,
+        /// Per-instance feature vectors [none: the labels' text embeddings].
+        features: Option<PathBuf>,
+    },
+    /// Per-pixel feature vectors from the user's own image model: `dir` holds one float32
+    /// `.npy` of shape `[H', W', D]` per frame, named like the masks of [`Semantics::Masks`]
+    /// (`0.npy`, `frame000000.npy`, `000000.npy`, ...), at any resolution (sampled nearest
+    /// at the depth image's pixels). A zero vector means "no feature" (no object).
+    ///
+    /// The map's semantic targets are per object, so the vectors are quantised to at most
+    /// `max_classes` feature classes (the distinct vectors when there are no more, else a
+    /// seeded cosine k-means codebook); each class becomes an object `feature class c`
+    /// (instance id `c + 1`) whose target embedding is the class vector.
+    PixelFeatures {
+        /// The feature folder.
+        dir: PathBuf,
+        /// The most feature classes [256 on the command line; at most 65535].
+        max_classes: usize,
     },
 }
 
@@ -64,6 +87,9 @@ pub struct ImportOptions {
     pub pinhole: Option<[f32; 4]>,
     /// Replace an existing dataset at the output.
     pub force: bool,
+    /// The dimension user feature vectors must have (the map's text-embedding dimension);
+    /// `None` = any, as long as the files agree (training checks it against the encoder).
+    pub feature_dim: Option<usize>,
 }
 
 impl Default for ImportOptions {
@@ -77,6 +103,7 @@ impl Default for ImportOptions {
             min_confidence: 2,
             pinhole: None,
             force: false,
+            feature_dim: None,
         }
     }
 }
@@ -160,9 +187,28 @@ pub(crate) fn import_scan(
         .iter()
         .map(|p| Affine3A::from_mat3(levelling) * *p)
         .collect();
-    let (objects, masks) = match &options.semantics {
-        Semantics::None => (Vec::new(), None),
-        Semantics::Masks { dir, labels } => (read_labels(labels)?, Some(dir.as_path())),
+    let (mut objects, masks, pixel) = match &options.semantics {
+        Semantics::None => (Vec::new(), None, None),
+        Semantics::Masks { dir, labels, .. } => (read_labels(labels)?, Some(dir.as_path()), None),
+        Semantics::PixelFeatures { dir, max_classes } => {
+            let files = picks
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| pixel_feature_file(dir, &src.frame_name(i), k))
+                .collect::<Result<Vec<_>, _>>()?;
+            let book = PixelCodebook::fit(&files, *max_classes, options.feature_dim)?;
+            (book.objects(), None, Some((book, files)))
+        }
+    };
+    let features_from = match &options.semantics {
+        Semantics::Masks {
+            features: Some(f), ..
+        } => {
+            instance_features(f, &mut objects, options.feature_dim)?;
+            Some(f.display().to_string())
+        }
+        Semantics::PixelFeatures { dir, .. } => Some(dir.display().to_string()),
+        _ => None,
     };
     let known: HashMap<u32, ()> = objects.iter().map(|o| (o.instance_id, ())).collect();
     let mut writer = DatasetWriter::new(out, options.force)?;
@@ -175,6 +221,9 @@ pub(crate) fn import_scan(
         let mut frame = src.load(i)?;
         if let Some(dir) = masks {
             frame.instance_id = read_mask(dir, &src.frame_name(i), k, &frame, &known)?;
+        }
+        if let Some((book, files)) = &pixel {
+            frame.instance_id = book.instance_ids(&files[k], frame.width, frame.height)?;
         }
         if recent.back().is_none_or(|(_, rp)| moved(rp, pose)) {
             for (rf, rp) in recent.iter().filter(|(_, rp)| moved(rp, pose)) {
@@ -219,10 +268,17 @@ pub(crate) fn import_scan(
             format: src.format().to_string(),
             input: src.input().display().to_string(),
             pose_convention: pose_convention.clone(),
-            semantics: if masks.is_some() { "masks" } else { "none" }.to_string(),
+            semantics: match (&options.semantics, &features_from) {
+                (Semantics::None, _) => "none",
+                (Semantics::Masks { .. }, None) => "masks",
+                (Semantics::Masks { .. }, Some(_)) => "masks+features",
+                (Semantics::PixelFeatures { .. }, _) => "pixel-features",
+            }
+            .to_string(),
             reprojection_median_error_m: (pairs > 0).then_some(check.median_error_m),
             reprojection_agreement: (pairs > 0).then_some(check.agreement),
             point_scatter_m: (check.points > 0 && check.scatter_m > 0.0).then_some(check.scatter_m),
+            features: features_from,
         }),
     };
     let frames = writer.len();
@@ -250,6 +306,7 @@ pub fn read_labels(path: &Path) -> Result<Vec<ObjectEntry>, ImportError> {
             instance_id: id,
             label: s.clone(),
             description: None,
+            feature: None,
         }),
         serde_json::Value::Object(o) => Ok(ObjectEntry {
             instance_id: id,
@@ -264,6 +321,7 @@ pub fn read_labels(path: &Path) -> Result<Vec<ObjectEntry>, ImportError> {
                 .get("description")
                 .and_then(|d| d.as_str())
                 .map(str::to_string),
+            feature: None,
         }),
         _ => Err(ImportError::field(
             path,

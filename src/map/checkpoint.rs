@@ -25,6 +25,9 @@ pub struct StoredObject {
     pub label: String,
     /// Description.
     pub description: Option<String>,
+    /// The target embedding given with the data (user features), when there was one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feature: Option<Vec<f32>>,
 }
 
 /// What a checkpoint says besides its weights.
@@ -57,6 +60,7 @@ impl CheckpointMeta {
                 instance_id: o.instance_id,
                 label: o.label.clone(),
                 description: o.description.clone(),
+                feature: o.feature.clone(),
             })
             .collect()
     }

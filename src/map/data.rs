@@ -23,6 +23,10 @@ pub struct ObjectInfo {
     pub label: String,
     /// Free-text description, when the scene has one.
     pub description: Option<String>,
+    /// A target embedding given with the data (user features of an imported scan); when
+    /// present, training uses it instead of embedding the texts. Length: the map's
+    /// `embedding_dim`.
+    pub feature: Option<Vec<f32>>,
 }
 
 impl From<&crate::scene::SceneObject> for ObjectInfo {
@@ -31,6 +35,7 @@ impl From<&crate::scene::SceneObject> for ObjectInfo {
             instance_id: o.instance_id,
             label: o.label.clone(),
             description: o.description.clone(),
+            feature: None,
         }
     }
 }
@@ -41,6 +46,7 @@ impl From<&crate::sensor::ObjectEntry> for ObjectInfo {
             instance_id: o.instance_id,
             label: o.label.clone(),
             description: o.description.clone(),
+            feature: o.feature.clone(),
         }
     }
 }

@@ -243,7 +243,12 @@ impl Trainer {
         }
         let objects = data.objects();
         let (vectors, mut target_text) =
-            target_embeddings(objects, config.semantic_target, embedder)?;
+            target_embeddings(objects, config.semantic_target, embedder).map_err(|e| match e {
+                MapError::Data { message } => MapError::Data {
+                    message: format!("{}: {message}", data.source()),
+                },
+                e => e,
+            })?;
         target_text.push(vectors.len() as u32);
         let mut distinct_targets: Vec<f32> = vectors.iter().flatten().copied().collect();
         distinct_targets.extend(std::iter::repeat_n(0.0, config.embedding_dim));
@@ -290,6 +295,7 @@ impl Trainer {
                     instance_id: o.instance_id,
                     label: o.label.clone(),
                     description: o.description.clone(),
+                    feature: o.feature.clone(),
                 })
                 .collect(),
             source: data.source().to_string(),

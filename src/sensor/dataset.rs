@@ -93,6 +93,12 @@ pub struct ObjectEntry {
     pub label: String,
     /// Optional free-text description.
     pub description: Option<String>,
+    /// The object's semantic target embedding, when the user computed one with their own
+    /// image model (`usanet import --instance-features` / `--pixel-features`); training uses
+    /// it instead of the text embedding of the label. Its length must be the map's
+    /// `embedding_dim`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feature: Option<Vec<f32>>,
 }
 
 impl From<&crate::scene::SceneObject> for ObjectEntry {
@@ -101,6 +107,7 @@ impl From<&crate::scene::SceneObject> for ObjectEntry {
             instance_id: o.instance_id,
             label: o.label.clone(),
             description: o.description.clone(),
+            feature: None,
         }
     }
 }
@@ -145,7 +152,8 @@ pub struct ImportRecord {
     /// The camera and world conventions the importer assumed, in words.
     pub pose_convention: String,
     /// Where the semantic images came from (`none`: geometry only; `masks`: user masks and a
-    /// label table).
+    /// label table; `masks+features`: masks, a label table and per-instance feature vectors;
+    /// `pixel-features`: per-pixel feature vectors, quantised to feature classes).
     pub semantics: String,
     /// Median absolute difference between the depth of consecutive frames reprojected into each
     /// other and the depth measured there, metres (the check of the pose convention).
@@ -156,6 +164,10 @@ pub struct ImportRecord {
     /// metres: what the `estimated` bias correction uses for a scan without a noise model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point_scatter_m: Option<f32>,
+    /// The user feature file (per-instance) or folder (per-pixel) the objects' target
+    /// embeddings came from, as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub features: Option<String>,
 }
 impl Manifest {
     /// The manifest of `frames` frames captured from `scene` (read from the file `scene_path`,

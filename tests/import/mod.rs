@@ -14,6 +14,7 @@ use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::scene::load_scene;
 use usanet::sensor::{CaptureConfig, DatasetReader, Manifest, NoiseConfig, capture, write_dataset};
 
+mod features;
 mod training;
 
 pub(crate) const KITCHEN: &str = concat!(
@@ -299,6 +300,7 @@ fn masks_and_labels_become_the_semantic_images_and_objects() {
         semantics: Semantics::Masks {
             dir: masks.clone(),
             labels: labels.clone(),
+            features: None,
         },
         ..z_up()
     };

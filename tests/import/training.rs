@@ -82,7 +82,11 @@ fn a_map_trained_from_an_import_plans_like_one_from_the_capture() {
     std::fs::write(&labels, serde_json::Value::Array(table).to_string()).unwrap();
     let imported = dir.path().join("imported");
     let options = ImportOptions {
-        semantics: Semantics::Masks { dir: masks, labels },
+        semantics: Semantics::Masks {
+            dir: masks,
+            labels,
+            features: None,
+        },
         world_up: Some(WorldUp::Z),
         ..ImportOptions::default()
     };

@@ -46,6 +46,7 @@ fn estimated_correction_matches_the_error_of_a_noisy_plane() {
             instance_id: 1,
             label: "floor".into(),
             description: None,
+            feature: None,
         }],
         noise: Some(noise),
         source: "noisy plane".into(),

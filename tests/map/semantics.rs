@@ -13,6 +13,7 @@ fn object(id: u32, label: &str, description: Option<&str>) -> ObjectInfo {
         instance_id: id,
         label: label.into(),
         description: description.map(String::from),
+        feature: None,
     }
 }
 

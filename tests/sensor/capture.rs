@@ -49,6 +49,7 @@ fn manifest(scene: &Scene, config: &CaptureConfig, frames: usize) -> Manifest {
                 instance_id: o.instance_id,
                 label: o.label.clone(),
                 description: o.description.clone(),
+                feature: None,
             })
             .collect(),
         seed: 0,

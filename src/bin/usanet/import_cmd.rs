@@ -45,6 +45,21 @@ pub struct CommonArgs {
     /// Label table JSON for --masks: {"1": "sofa", "2": {"label": "chair"}}.
     #[arg(long, requires = "masks")]
     pub labels: Option<PathBuf>,
+    /// Per-instance feature vectors for --masks: a float32 .npy of shape [N, D], row i-1 the
+    /// target embedding of instance id i (used instead of the labels' text embeddings).
+    #[arg(long, requires = "masks")]
+    pub instance_features: Option<PathBuf>,
+    /// Folder of per-frame float32 .npy feature images [H', W', D] (named like masks), used as
+    /// the semantic targets after quantising to at most --feature-classes classes.
+    #[arg(long, conflicts_with = "masks")]
+    pub pixel_features: Option<PathBuf>,
+    /// The most feature classes of --pixel-features.
+    #[arg(long, default_value_t = 256, requires = "pixel_features")]
+    pub feature_classes: usize,
+    /// The dimension the feature vectors must have (the map's text-embedding dimension: 384
+    /// for the default MiniLM encoder); any when not given (training checks it).
+    #[arg(long)]
+    pub feature_dim: Option<usize>,
     /// World up axis (default: the format's: r3d y, tum and isdf auto).
     #[arg(long, value_enum)]
     pub world_up: Option<UpArg>,
@@ -118,13 +133,19 @@ pub struct ExportArgs {
 
 fn options(c: &CommonArgs) -> ImportOptions {
     ImportOptions {
-        semantics: match (&c.masks, &c.labels) {
-            (Some(dir), Some(labels)) => Semantics::Masks {
+        semantics: match (&c.masks, &c.labels, &c.pixel_features) {
+            (Some(dir), Some(labels), _) => Semantics::Masks {
                 dir: dir.clone(),
                 labels: labels.clone(),
+                features: c.instance_features.clone(),
+            },
+            (_, _, Some(dir)) => Semantics::PixelFeatures {
+                dir: dir.clone(),
+                max_classes: c.feature_classes,
             },
             _ => Semantics::None,
         },
+        feature_dim: c.feature_dim,
         world_up: c.world_up.map(|u| match u {
             UpArg::Z => WorldUp::Z,
             UpArg::Y => WorldUp::Y,
@@ -168,7 +189,7 @@ fn report(s: &ImportSummary, out: &std::path::Path) {
     if s.objects == 0 {
         eprintln!("semantics: none (geometry only; the map's semantic head will train on nothing)");
     } else {
-        eprintln!("semantics: {} labelled objects from the masks", s.objects);
+        eprintln!("semantics: {} objects", s.objects);
     }
 }
 
