@@ -350,13 +350,17 @@ mod tests {
         assert!(m.contains("data: 25 bytes"), "{m}");
         let m = message(&good[..20]);
         assert!(m.contains("header: truncated"), "{m}");
-        let f8 = String::from_utf8(good.clone())
-            .unwrap()
-            .replace("<f4", "<f8");
-        let m = message(f8.as_bytes());
+        let replace = |b: &[u8], from: &str, to: &str| {
+            let k = b
+                .windows(from.len())
+                .position(|w| w == from.as_bytes())
+                .unwrap();
+            [&b[..k], to.as_bytes(), &b[k + from.len()..]].concat()
+        };
+        let m = message(&replace(&good, "<f4", "<f8"));
         assert!(m.contains("descr: dtype \"<f8\", expected float32"), "{m}");
-        let fortran = String::from_utf8(good).unwrap().replace("False", "True ");
-        assert!(message(fortran.as_bytes()).contains("fortran_order"));
+        let fortran = replace(&good, "False", "True ");
+        assert!(message(&fortran).contains("fortran_order"));
         assert!(message(b"PK\x03\x04 not npy at all").contains("magic"));
         let with_header = |h: &str| {
             let mut b = b"\x93NUMPY\x01\x00".to_vec();
