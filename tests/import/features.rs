@@ -185,7 +185,8 @@ fn per_instance_features_are_the_semantic_targets_of_a_trained_map() {
     let data = InMemoryData::from_dataset(&out).unwrap();
     let map_dir = s.dir.path().join("map");
     let mut t = Trainer::new(tiny_config(), &data, hashed().as_ref()).unwrap();
-    t.train(&data, 300, &usanet::progress::Silent, Some(&map_dir)).unwrap();
+    t.train(&data, 300, &usanet::progress::Silent, Some(&map_dir))
+        .unwrap();
     let map = TrainedMap::load(&map_dir, hashed()).unwrap();
     // The labels say "object 3"; the true label's embedding finds the object only through
     // the features.
@@ -275,7 +276,8 @@ fn per_pixel_features_at_a_lower_resolution_become_feature_classes() {
     let data = InMemoryData::from_dataset(&out).unwrap();
     let map_dir = s.dir.path().join("map");
     let mut t = Trainer::new(tiny_config(), &data, hashed().as_ref()).unwrap();
-    t.train(&data, 300, &usanet::progress::Silent, Some(&map_dir)).unwrap();
+    t.train(&data, 300, &usanet::progress::Silent, Some(&map_dir))
+        .unwrap();
     let map = TrainedMap::load(&map_dir, hashed()).unwrap();
     let truth = |id: u32| class_label.get(&id).cloned();
     let (accuracy, points) = query_accuracy(&map, &data, &truth, &queries);
