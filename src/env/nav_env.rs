@@ -914,10 +914,11 @@ impl NavEnv {
     /// The centre of the cell of `grid` the expert aims for from `start`: among the goal
     /// region's cells that `grid` reaches, the one with the least path length plus
     /// [`SHALLOW_COST`] per metre its centre lies less than [`APPROACH_DEPTH_M`] inside the
-    /// success distance. A cell on the region's edge leaves the robot, a few centimetres off
-    /// its centre, just outside the success distance, and where the map's buffer closes the
-    /// space in front of the object no free step leads further in: the expert then drove into
-    /// the object (3 of 50 episodes on office_1). `None` when `grid` reaches no region cell.
+    /// success distance (with discrete actions; else the nearest region cell). A cell on the
+    /// region's edge leaves the robot, a few centimetres off its centre, just outside the
+    /// success distance, and where the map's buffer closes the space in front of the object
+    /// no free step leads further in: the expert then drove into the object (3 of 50 episodes
+    /// on office_1). `None` when `grid` reaches no region cell.
     ///
     /// # Errors
     /// [`EnvError::NeedsReset`] before the first reset.
@@ -935,7 +936,13 @@ impl NavEnv {
         };
         let env_grid = self.ctx.grid();
         let dist = crate::grid::distance_field(grid, &[from]);
-        let deep_m = self.spec.task.success_distance_m - APPROACH_DEPTH_M;
+        // Only fixed-length discrete steps can end on the region's edge with no free step
+        // further in; waypoint and velocity actions stop where the path says.
+        let depth_m = match self.spec.action_mode {
+            super::action::ActionMode::Discrete => APPROACH_DEPTH_M,
+            _ => 0.0,
+        };
+        let deep_m = self.spec.task.success_distance_m - depth_m;
         let mut best: Option<(Vec2, f32)> = None;
         for (&c, &object_m) in e.goal.region.iter().zip(&e.goal.region_distance_m) {
             let Some(k) = grid.cell_at(env_grid.cell_center(c)) else {
