@@ -5,13 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use usanet::demo::{
-    DemoCache, DemoConfig, DemoOptions, DemoReport, RolloutSettings, StageStatus, run_demo,
+    DemoConfig, DemoOptions, DemoReport, RolloutSettings, Stage, StageStatus, run_demo,
 };
 use usanet::embed::{EncoderConfig, HashedConfig};
 use usanet::eval::HarnessConfig;
 use usanet::eval::MapEvalConfig;
 use usanet::map::MapConfig;
 use usanet::sensor::CaptureConfig;
+use usanet::store::ArtefactStore;
 
 fn kitchen() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/kitchen/kitchen_2.scene_dataset_config.json")
@@ -68,7 +69,7 @@ fn run(config: &DemoConfig, scene: PathBuf, out: &Path, cache: &Path) -> DemoRep
             scene: Some(scene),
             scene_name: None,
             out: out.to_path_buf(),
-            cache: DemoCache::at(cache),
+            cache: ArtefactStore::at(cache),
             profile: "custom".into(),
         },
         &usanet::progress::Silent,
@@ -76,8 +77,15 @@ fn run(config: &DemoConfig, scene: PathBuf, out: &Path, cache: &Path) -> DemoRep
     .unwrap()
 }
 
+fn stage(name: &str) -> Stage {
+    Stage::ALL
+        .into_iter()
+        .find(|s| s.name() == name)
+        .unwrap_or_else(|| panic!("no stage is called {name:?}"))
+}
+
 fn status<'a>(r: &'a DemoReport, name: &str) -> &'a StageStatus {
-    &r.stage(name)
+    &r.stage(stage(name))
         .unwrap_or_else(|| panic!("no stage {name}: {:?}", r.stages))
         .status
 }
@@ -114,32 +122,35 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     if status(&r, "rollout").is_ok() {
         // Planning on the demo's map and, beside it, on the exact scene (the oracle).
         let all = r.rollout.as_ref().unwrap();
-        for which in ["map", "oracle"] {
-            let ro = &all[which];
-            for k in ["success", "spl", "collision_rate", "contact_episode_rate"] {
-                let v = ro[k].as_f64().unwrap();
-                assert!((0.0..=1.0).contains(&v), "rollout {which} {k} = {v}");
+        let on_map = all.map.as_ref().expect("a rollout on the demo's map");
+        for ro in [on_map, &all.oracle] {
+            for v in [
+                ro.success,
+                ro.spl,
+                ro.collision_rate,
+                ro.contact_episode_rate,
+            ] {
+                assert!((0.0..=1.0).contains(&v), "rollout {ro:?}");
             }
-            assert_eq!(ro["episodes"], 1);
+            assert_eq!(ro.episodes, 1);
         }
+        assert!(on_map.planner.contains("USA-Net map"), "{}", on_map.planner);
         assert!(
-            all["map"]["planner"]
-                .as_str()
-                .unwrap()
-                .contains("USA-Net map")
-        );
-        assert!(
-            all["oracle"]["planner"]
-                .as_str()
-                .unwrap()
-                .contains("oracle")
+            all.oracle.planner.contains("oracle"),
+            "{}",
+            all.oracle.planner
         );
     }
-    assert_eq!(r.stages.len(), usanet::demo::STAGES.len());
+    assert_eq!(r.stages.len(), Stage::ALL.len());
     if status(&r, "planner eval").is_ok() {
         let p = r.planners.as_ref().unwrap();
-        assert_eq!(p["pairs"].as_array().unwrap().len(), 2);
-        assert!(r.planners_markdown.as_ref().unwrap().contains("Table I"));
+        assert!(!p.planners.is_empty());
+        assert!(p.markdown.contains("Table I"));
+        let raw: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("planners/report.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(raw["pairs"].as_array().unwrap().len(), 2);
         assert!(out.join("planners/report.json").is_file());
         assert!(r.pictures.iter().any(|p| p.file.starts_with("planners/")));
     }
@@ -208,6 +219,9 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     assert_eq!(json["stages"][0]["status"], "done");
     assert!(json["map_eval"]["nav_iou"].is_number());
 
+    // The env's map expert with the same recipe and store gets the demo's map: no training.
+    env_reuses_the_demo_map(&config, &cache, &t.key);
+
     // Rerun: capture and map come from the cache, the numbers are the same.
     let out2 = dir.path().join("report2");
     let r2 = run(&config, kitchen(), &out2, &cache);
@@ -218,7 +232,7 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     assert_eq!(r2.map_eval, r.map_eval);
     assert_eq!(r2.training.as_ref().unwrap().key, t.key);
     assert!(
-        r2.stage("capture").unwrap().notes[0].contains("reusing"),
+        r2.stage(Stage::Capture).unwrap().notes[0].contains("reusing"),
         "the rerun says so"
     );
 
@@ -234,6 +248,29 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     assert_eq!(status(&r3, "capture"), &StageStatus::Cached);
     assert_eq!(status(&r3, "train map"), &StageStatus::Done);
     assert_ne!(r3.training.as_ref().unwrap().key, t.key);
+}
+
+/// An env on the same scene whose `[expert]` table holds the demo's capture and map configs,
+/// with the demo's store as its cache: its map is the demo's stored one.
+fn env_reuses_the_demo_map(config: &DemoConfig, store: &Path, demo_key: &str) {
+    use usanet::env::{EnvSpec, ExpertSource, ExpertSpec, SceneContext};
+    let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+    spec.encoder = config.encoder.clone();
+    spec.expert = ExpertSpec {
+        source: ExpertSource::Map,
+        capture: config.capture.clone(),
+        map: config.map.clone(),
+        cache_dir: Some(store.to_path_buf()),
+        map_dir: None,
+    };
+    let scene = usanet::scene::load_scene(&kitchen(), None).unwrap();
+    let ctx = SceneContext::from_scene(scene, &spec).unwrap();
+    // A 3-step map may leave the expert no path; the map itself is what is compared.
+    let _ = ctx.expert_planner();
+    let entry = ctx.map_cache().expect("the env built its map");
+    assert!(entry.reused, "the env trained its own map: {entry:?}");
+    assert_eq!(entry.key, demo_key);
+    assert!(entry.dir.starts_with(store), "{entry:?}");
 }
 
 #[test]

@@ -4,13 +4,8 @@
 
 use std::sync::Arc;
 
+use crate::embed::{CachedEmbedder, EmbedError, Embedder, EncoderConfig, HashedConfig};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
-
-use crate::embed::{CachedEmbedder, Embedder, EncoderConfig, HashedConfig};
-
-/// Texts whose embeddings identify an encoder (its weights and tokenizer) in cache keys.
-const PROBE_TEXTS: [&str; 2] = ["usanet demo cache probe", "go to the fridge"];
 
 /// What the report says about the encoder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,7 +18,7 @@ pub struct EncoderSummary {
     pub fetched: bool,
     /// Why the hashed fallback is in use, when it is.
     pub fallback_reason: Option<String>,
-    /// sha256 of the probe texts' embeddings (part of the map cache key).
+    /// [`crate::embed::fingerprint`] of the encoder (part of the map's artefact key).
     pub fingerprint: String,
 }
 
@@ -45,23 +40,8 @@ impl std::fmt::Debug for ResolvedEncoder {
     }
 }
 
-fn fingerprint(kind: &str, e: &dyn Embedder) -> Result<String, String> {
-    let vectors = e
-        .embed_batch(&PROBE_TEXTS)
-        .map_err(|err| format!("embedding the probe texts: {err}"))?;
-    let mut h = Sha256::new();
-    h.update(kind.as_bytes());
-    h.update((e.dim() as u64).to_le_bytes());
-    for v in vectors {
-        for x in v {
-            h.update(x.to_bits().to_le_bytes());
-        }
-    }
-    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
-}
-
-fn build(config: &EncoderConfig) -> Result<Arc<dyn Embedder>, String> {
-    let e: CachedEmbedder<Box<dyn Embedder>> = config.init_cached().map_err(|e| e.to_string())?;
+fn build(config: &EncoderConfig) -> Result<Arc<dyn Embedder>, EmbedError> {
+    let e: CachedEmbedder<Box<dyn Embedder>> = config.init_cached()?;
     Ok(Arc::new(e))
 }
 
@@ -71,12 +51,12 @@ fn build(config: &EncoderConfig) -> Result<Arc<dyn Embedder>, String> {
 /// why and what to run.
 ///
 /// # Errors
-/// The encoder's error (as text) when it fails and no fallback is allowed.
+/// The encoder's error when it fails and no fallback is allowed.
 pub fn resolve_encoder(
     config: &EncoderConfig,
     allow_fallback: bool,
     note: &mut dyn FnMut(String),
-) -> Result<ResolvedEncoder, String> {
+) -> Result<ResolvedEncoder, EmbedError> {
     let mut fetched = false;
     if let EncoderConfig::MiniLm(c) = config {
         match c.model_files() {
@@ -105,7 +85,8 @@ pub fn resolve_encoder(
     };
     let (embedder, used, fallback_reason) = match build(config) {
         Ok(e) => (e, config.clone(), None),
-        Err(reason) if allow_fallback && matches!(config, EncoderConfig::MiniLm(_)) => {
+        Err(e) if allow_fallback && matches!(config, EncoderConfig::MiniLm(_)) => {
+            let reason = e.to_string();
             note(format!(
                 "cannot use MiniLM ({reason}); falling back to the hashed n-gram encoder: \
                  similarities then follow spelling, not meaning. Run `usanet models fetch` \
@@ -114,7 +95,7 @@ pub fn resolve_encoder(
             let fb = EncoderConfig::Hashed(HashedConfig::default());
             (build(&fb)?, fb, Some(reason))
         }
-        Err(reason) => return Err(format!("text encoder: {reason}")),
+        Err(e) => return Err(e),
     };
     let fetched = fetched && fallback_reason.is_none();
     let summary = EncoderSummary {
@@ -122,7 +103,7 @@ pub fn resolve_encoder(
         dim: embedder.dim(),
         fetched,
         fallback_reason,
-        fingerprint: fingerprint(kind(&used), embedder.as_ref())?,
+        fingerprint: crate::embed::fingerprint(embedder.as_ref())?,
     };
     Ok(ResolvedEncoder {
         embedder,

@@ -31,6 +31,12 @@ pub enum DemoError {
         /// What was expected.
         message: String,
     },
+    /// The scene loaded but holds no object.
+    #[error("{path}: the scene has no objects")]
+    EmptyScene {
+        /// The scene file.
+        path: PathBuf,
+    },
     /// No cache folder could be chosen (no `$HOME`, no `--cache`).
     #[error("no cache folder: set $HOME or $XDG_CACHE_HOME, or pass --cache DIR")]
     NoCacheDir,

@@ -4,8 +4,9 @@
 //! plots the SDF-bias curve, trains the USA-Net map, measures it against the exact scene, plans
 //! paths to text queries on it, draws pictures, runs the planner evaluation and the expert
 //! rollout, and writes `report.md`, `report.html` and `report.json` (see [`DemoReport`]).
-//! Captures and maps are cached by a [`CacheKey`] of the scene's content and the configs
-//! ([`DemoCache`]). `usanet demo` is the command-line front end.
+//! Captures and maps are made by the scene's [`MapRecipe`](crate::map::MapRecipe) and kept in
+//! an [`ArtefactStore`](crate::store::ArtefactStore) (the one the env's map expert uses), keyed
+//! by the scene's content and the configs. `usanet demo` is the command-line front end.
 //!
 //! Entry points: [`DemoConfig`] (with [`DemoConfig::quick`]), [`DemoOptions`], [`run_demo`],
 //! [`DemoReport`], [`write_report`].
@@ -21,8 +22,6 @@
 //! # }
 //! ```
 
-mod cache;
-mod cache_key;
 mod config;
 mod encoder;
 mod error;
@@ -32,18 +31,16 @@ mod report;
 mod report_writer;
 mod stage;
 
-pub use self::cache::DemoCache;
-pub use self::cache_key::{CACHE_FORMAT_VERSION, CacheKey};
 pub use self::config::{BiasCurveConfig, DemoConfig, RolloutSettings, demo_harness_config};
 pub use self::encoder::{EncoderSummary, ResolvedEncoder, resolve_encoder};
 pub use self::error::DemoError;
 pub use self::pictures::{
     PATH_COLORS, Raster, TopViewPath, write_heat_map, write_side_by_side, write_top_view,
 };
-pub use self::pipeline::{DEFAULT_SCENE, DEFAULT_SCENE_NAME, DemoOptions, STAGES, run_demo};
+pub use self::pipeline::{DEFAULT_SCENE, DEFAULT_SCENE_NAME, DemoOptions, run_demo};
 pub use self::report::{
-    BiasSummary, CacheSummary, CaptureSummary, DemoReport, PathSummary, Picture, SceneSummary,
-    TrainingSummary,
+    BiasSummary, CacheSummary, CaptureSummary, DemoReport, PathSummary, Picture,
+    PlannerEvalSummary, RolloutSummary, SceneSummary, TrainingSummary,
 };
 pub use self::report_writer::{REPORT_FILES, render_html, render_markdown, write_report};
-pub use self::stage::{StageContext, StageRecord, StageRunner, StageStatus};
+pub use self::stage::{Stage, StageContext, StageRecord, StageRunner, StageStatus};

@@ -6,7 +6,9 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 
 use crate::math::{Vec2, Vec3};
-use crate::viz::{fill_cell, finite_min_max, heat_fraction, heat_rgb, save_png, segment, square};
+use crate::viz::{
+    VizError, fill_cell, finite_min_max, heat_fraction, heat_rgb, save_png, segment, square,
+};
 
 /// A top-down grid over the floor rectangle `lo..hi` with square cells; image row 0 is the
 /// largest y (north up).
@@ -96,10 +98,6 @@ impl Raster {
     }
 }
 
-fn save(img: &RgbImage, path: &Path) -> Result<(), String> {
-    save_png(img, path).map_err(|e| format!("writing {}: {}", e.path.display(), e.source))
-}
-
 fn dot(img: &mut RgbImage, x: f32, y: f32, r: i64, rgb: [u8; 3]) {
     square(img, x as i64, y as i64, r, rgb);
 }
@@ -115,7 +113,7 @@ fn line(img: &mut RgbImage, a: (f32, f32), b: (f32, f32), rgb: [u8; 3]) {
 /// white), each path as a coloured line ending in a square, and the start as a black dot.
 ///
 /// # Errors
-/// A message naming the file when it cannot be written.
+/// [`VizError`] naming the file when it cannot be written.
 pub fn write_top_view(
     path: &Path,
     raster: &Raster,
@@ -123,7 +121,7 @@ pub fn write_top_view(
     robot_radius_m: f32,
     paths: &[TopViewPath],
     start: Option<Vec2>,
-) -> Result<(), String> {
+) -> Result<(), VizError> {
     let mut img = raster.image();
     for (k, &d) in truth_sdf.iter().enumerate() {
         let rgb = if !d.is_finite() || d < 0.03 {
@@ -148,7 +146,7 @@ pub fn write_top_view(
         let (x, y) = raster.pixel(s);
         dot(&mut img, x, y, 4, [0, 0, 0]);
     }
-    save(&img, path)
+    save_png(&img, path)
 }
 
 /// Writes a heat map of `values` (one per raster cell) between `lo` and `hi` (blue → red;
@@ -156,7 +154,7 @@ pub fn write_top_view(
 /// so the rooms stay recognisable.
 ///
 /// # Errors
-/// A message naming the file when it cannot be written.
+/// [`VizError`] naming the file when it cannot be written.
 pub fn write_heat_map(
     path: &Path,
     raster: &Raster,
@@ -164,7 +162,7 @@ pub fn write_heat_map(
     lo: f32,
     hi: f32,
     truth_sdf: &[f32],
-) -> Result<(), String> {
+) -> Result<(), VizError> {
     let mut img = raster.image();
     for (k, &v) in values.iter().enumerate() {
         let wall = truth_sdf.get(k).is_some_and(|d| *d < 0.03);
@@ -175,20 +173,23 @@ pub fn write_heat_map(
         };
         raster.fill_cell(&mut img, k, rgb);
     }
-    save(&img, path)
+    save_png(&img, path)
 }
 
 /// Writes the images at `inputs` side by side (top-aligned, 8 white pixels apart) as one PNG.
 ///
 /// # Errors
-/// A message naming the file that cannot be read or written.
-pub fn write_side_by_side(path: &Path, inputs: &[&Path]) -> Result<(), String> {
+/// [`VizError`] naming the file that cannot be read or written.
+pub fn write_side_by_side(path: &Path, inputs: &[&Path]) -> Result<(), VizError> {
     let images = inputs
         .iter()
         .map(|p| {
             image::open(p)
                 .map(|i| i.to_rgb8())
-                .map_err(|e| format!("reading {}: {e}", p.display()))
+                .map_err(|source| VizError {
+                    path: p.to_path_buf(),
+                    source,
+                })
         })
         .collect::<Result<Vec<_>, _>>()?;
     let gap = 8;
@@ -201,7 +202,7 @@ pub fn write_side_by_side(path: &Path, inputs: &[&Path]) -> Result<(), String> {
         image::imageops::replace(&mut out, img, i64::from(x), 0);
         x += img.width() + gap;
     }
-    save(&out, path)
+    save_png(&out, path)
 }
 
 /// The finite minimum and maximum of `values` (`(0, 1)` when none is finite or all equal).

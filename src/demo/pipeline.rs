@@ -9,25 +9,24 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::embed::Embedder;
-use crate::map::{CheckpointMeta, InMemoryData, TrainedMap, Trainer};
+use crate::Result;
+use crate::map::{MapRecipe, Scan, ScanSubject, TrainedMap};
 use crate::math::{Vec2, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::plan::{Goal, GridPlanner, GridPlannerConfig, Planner};
 use crate::scene::generate::{GeneratorConfig, Preset};
 use crate::scene::{GroundTruth, Scene, load_scene};
-use crate::sensor::{
-    DatasetReader, LinePlot, Manifest, SdfBias, Series, expected_nearest_distance,
-};
+use crate::sensor::{LinePlot, SdfBias, Series, expected_nearest_distance};
+use crate::store::{ArtefactKey, ArtefactKind, ArtefactStore};
 
 use super::pictures::{
     PATH_COLORS, Raster, TopViewPath, finite_range, write_heat_map, write_side_by_side,
     write_top_view,
 };
 use super::{
-    BiasSummary, CacheKey, CacheSummary, CaptureSummary, DemoCache, DemoConfig, DemoError,
-    DemoReport, PathSummary, Picture, ResolvedEncoder, SceneSummary, StageRunner, TrainingSummary,
-    resolve_encoder, write_report,
+    BiasSummary, CacheSummary, CaptureSummary, DemoConfig, DemoError, DemoReport, PathSummary,
+    Picture, PlannerEvalSummary, ResolvedEncoder, RolloutSummary, SceneSummary, Stage,
+    StageContext, StageRunner, TrainingSummary, resolve_encoder, write_report,
 };
 
 /// The shipped apartment, relative to the crate root.
@@ -35,47 +34,35 @@ pub const DEFAULT_SCENE: &str = "assets/apartment/apartment_1.scene_dataset_conf
 /// Its scene name.
 pub const DEFAULT_SCENE_NAME: &str = "apartment_1";
 
-/// Stage names, in order (the report's `stages[].name`).
-pub const STAGES: [&str; 10] = [
-    "scene",
-    "text encoder",
-    "capture",
-    "bias curve",
-    "train map",
-    "map eval",
-    "paths",
-    "pictures",
-    "planner eval",
-    "rollout",
-];
-
 /// How the demo runs (what is not part of the experiment's config).
 #[derive(Debug)]
 pub struct DemoOptions {
-    /// Scene path (`None`: the shipped apartment, regenerated into the cache by the
+    /// Scene path (`None`: the shipped apartment, regenerated into the store by the
     /// procedural generator when the crate's `assets/` folder is not there).
     pub scene: Option<PathBuf>,
     /// Scene name inside a multi-scene dataset config.
     pub scene_name: Option<String>,
     /// Report folder.
     pub out: PathBuf,
-    /// Where captures and maps are kept.
-    pub cache: DemoCache,
+    /// Where generated scenes, captures and maps are kept (the store the env's map expert
+    /// uses too).
+    pub cache: ArtefactStore,
     /// `default`, `quick` or `custom`, for the report.
     pub profile: String,
 }
 
 impl DemoOptions {
-    /// Report into `out` on the shipped apartment, with the default cache folder; change fields or use the `with_*` methods for the rest.
+    /// Report into `out` on the shipped apartment, with the default store; change fields or
+    /// use the `with_*` methods for the rest.
     ///
     /// # Errors
-    /// [`DemoError::NoCacheDir`] when no cache folder can be chosen.
+    /// [`DemoError::NoCacheDir`] when no store folder can be chosen.
     pub fn new(out: impl Into<PathBuf>) -> Result<Self, DemoError> {
         Ok(Self {
             scene: None,
             scene_name: None,
             out: out.into(),
-            cache: DemoCache::at(DemoCache::default_dir()?),
+            cache: ArtefactStore::at(ArtefactStore::default_root().ok_or(DemoError::NoCacheDir)?),
             profile: "custom".into(),
         })
     }
@@ -87,9 +74,9 @@ impl DemoOptions {
         self
     }
 
-    /// Uses `cache` for captures and maps.
-    pub fn with_cache(mut self, cache: DemoCache) -> Self {
-        self.cache = cache;
+    /// Keeps scenes, captures and maps in `store`.
+    pub fn with_cache(mut self, store: ArtefactStore) -> Self {
+        self.cache = store;
         self
     }
 }
@@ -99,20 +86,23 @@ struct SceneStage {
     scene: Arc<Scene>,
     path: PathBuf,
     name: Option<String>,
-    key: CacheKey,
+    key: ArtefactKey,
     truth: GroundTruth,
     physics: PhysicsScene,
 }
 
-/// The capture, as training data.
-struct CaptureStage {
-    data: InMemoryData,
-    key: CacheKey,
-    /// The true camera positions (x, y) of the scan: collision-free robot positions.
-    poses: Vec<Vec2>,
+impl SceneStage {
+    /// What the recipe scans.
+    fn subject<'a>(&'a self, source: &'a str) -> ScanSubject<'a> {
+        ScanSubject {
+            scene: &self.scene,
+            source,
+            name: self.name.as_deref(),
+        }
+    }
 }
 
-fn default_scene(cache: &DemoCache, note: &mut dyn FnMut(String)) -> Result<PathBuf, String> {
+fn default_scene(store: &ArtefactStore, note: &mut dyn FnMut(String)) -> Result<PathBuf> {
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_SCENE);
     if shipped.is_file() {
         return Ok(shipped);
@@ -125,26 +115,30 @@ fn default_scene(cache: &DemoCache, note: &mut dyn FnMut(String)) -> Result<Path
         ..GeneratorConfig::default()
     };
     let file = format!("{}.scene_dataset_config.json", config.scene_name());
-    let key = CacheKey::of_scene(&Scene::default())
+    let key = Scene::default()
+        .content_key()
         .derive("generated scene", &config)
-        .map_err(|e| e.to_string())?;
-    if let Some(dir) = cache.lookup("scenes", &key) {
+        .map_err(|e| DemoError::InvalidConfig {
+            field: "scene",
+            message: format!("the generator config cannot be hashed: {e}"),
+        })?;
+    if let Some(dir) = store.lookup(ArtefactKind::Scene, &key) {
         return Ok(dir.join(file));
     }
     note(format!(
         "{} not found; generating the same apartment (preset apartment, seed 1)",
         shipped.display()
     ));
-    let generated = crate::scene::generate::generate(&config).map_err(|e| e.to_string())?;
-    let dir = cache.publish("scenes", &key, |tmp| {
+    let generated = crate::scene::generate::generate(&config)?;
+    let dir = store.publish(ArtefactKind::Scene, &key, |tmp| {
         crate::scene::generate::write_dataset(&generated, tmp, false, &crate::progress::Silent)
             .map(|_| ())
-            .map_err(|e| e.to_string())
+            .map_err(crate::Error::from)
     })?;
     Ok(dir.join(file))
 }
 
-fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<SceneStage, String> {
+fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<SceneStage> {
     let (path, name) = match &options.scene {
         Some(p) => (p.clone(), options.scene_name.clone()),
         None => (
@@ -157,13 +151,13 @@ fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<Sc
             ),
         ),
     };
-    let scene = load_scene(&path, name.as_deref()).map_err(|e| e.to_string())?;
+    let scene = load_scene(&path, name.as_deref())?;
     if scene.objects.is_empty() {
-        return Err(format!("{}: the scene has no objects", path.display()));
+        return Err(DemoError::EmptyScene { path }.into());
     }
-    let key = CacheKey::of_scene(&scene);
-    let truth = GroundTruth::new(&scene).map_err(|e| e.to_string())?;
-    let physics = PhysicsScene::new(&scene, RobotConfig::default()).map_err(|e| e.to_string())?;
+    let key = scene.content_key();
+    let truth = GroundTruth::new(&scene)?;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
     Ok(SceneStage {
         scene: Arc::new(scene),
         path,
@@ -174,85 +168,49 @@ fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<Sc
     })
 }
 
-fn read_capture(dir: &Path, source: &str) -> Result<(InMemoryData, Vec<Vec2>, usize), String> {
-    let reader = DatasetReader::open(dir).map_err(|e| e.to_string())?;
-    let data = InMemoryData::from_reader(&reader, source.to_string()).map_err(|e| e.to_string())?;
-    let poses: Vec<Vec2> = reader
-        .records
-        .iter()
-        .map(|r| {
-            let rows = r.world_from_camera_true.unwrap_or(r.world_from_camera);
-            Vec2::new(rows[0][3], rows[1][3])
-        })
-        .collect();
-    let points = data.frames.iter().map(|f| f.points.len()).sum();
-    Ok((data, poses, points))
+/// The recipe the demo's config describes, with the encoder it resolved.
+fn recipe(config: &DemoConfig, encoder: Option<&ResolvedEncoder>) -> MapRecipe {
+    MapRecipe {
+        capture: config.capture.clone(),
+        map: config.map.clone(),
+        encoder: encoder.map_or_else(|| config.encoder.clone(), |e| e.config.clone()),
+    }
 }
 
 fn capture_stage(
     s: &SceneStage,
     config: &DemoConfig,
-    cache: &DemoCache,
-    ctx: &mut super::StageContext,
-) -> Result<(CaptureStage, CaptureSummary), String> {
+    store: &ArtefactStore,
+    ctx: &mut StageContext,
+) -> Result<(Scan, CaptureSummary)> {
+    let source = s.path.display().to_string();
+    // Cached or not, training reads the frames back from the stored dataset (depth quantised
+    // to millimetres), so a rerun trains on exactly the same data.
+    let scan = recipe(config, None).scan(s.subject(&source), store, ctx.progress())?;
+    if scan.record.reused {
+        ctx.note(format!(
+            "reusing the cached capture {}",
+            scan.record.dir.display()
+        ));
+        ctx.mark_cached();
+    }
     let c = &config.capture;
-    let key = s.key.derive("capture", c).map_err(|e| e.to_string())?;
-    let (dir, cached) = match cache.lookup("captures", &key) {
-        Some(dir) => {
-            ctx.note(format!("reusing the cached capture {}", dir.display()));
-            ctx.mark_cached();
-            (dir, true)
-        }
-        None => {
-            let frames = crate::sensor::capture(
-                s.scene.clone(),
-                &s.physics,
-                c,
-                ctx.counting(c.total_frames() as u64),
-            )
-            .map_err(|e| e.to_string())?;
-            let manifest = Manifest::for_capture(
-                s.path.display().to_string(),
-                s.name.clone(),
-                &s.scene,
-                c,
-                frames.len(),
-            );
-            ctx.progress().status("writing");
-            let dir = cache.publish("captures", &key, |tmp| {
-                crate::sensor::write_dataset(
-                    tmp,
-                    &manifest,
-                    &frames,
-                    false,
-                    &crate::progress::Silent,
-                )
-                .map_err(|e| e.to_string())
-            })?;
-            (dir, false)
-        }
-    };
-    // Cached or not, training reads the frames back from the dataset (depth quantised to
-    // millimetres), so a rerun trains on exactly the same data.
-    ctx.progress().status("reading back");
-    let (data, poses, points) = read_capture(&dir, &s.path.display().to_string())?;
     let summary = CaptureSummary {
-        frames: data.frames.len(),
-        points,
+        frames: scan.data.frames.len(),
+        points: scan.points,
         width: c.width,
         height: c.height,
         noise: c.noise,
-        cached,
-        key: key.to_string(),
-        dir: dir.display().to_string(),
+        cached: scan.record.reused,
+        key: scan.record.key.to_string(),
+        dir: scan.record.dir.display().to_string(),
     };
-    Ok((CaptureStage { data, key, poses }, summary))
+    Ok((scan, summary))
 }
 
-fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture), String> {
+fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture)> {
     let b = &config.bias;
-    let est = SdfBias::from_noise(&config.capture.noise, b.typical_depth_m, b.points_per_m2)
-        .map_err(|e| e.to_string())?;
+    let est = SdfBias::from_noise(&config.capture.noise, b.typical_depth_m, b.points_per_m2)?;
     let decades = (b.max_points as f64).log10();
     let steps = (decades * 20.0).ceil().max(1.0) as usize;
     let mut ns: Vec<u64> = (0..=steps)
@@ -261,8 +219,7 @@ fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture),
     ns.dedup();
     let mut curve = Vec::with_capacity(ns.len());
     for n in ns {
-        let e =
-            expected_nearest_distance(est.sigma_c_m, b.distance_m, n).map_err(|e| e.to_string())?;
+        let e = expected_nearest_distance(est.sigma_c_m, b.distance_m, n)?;
         curve.push([n as f64, b.distance_m - e]);
     }
     let file = "bias.png";
@@ -275,15 +232,14 @@ fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture),
             line: true,
         }],
     }
-    .save_png(&out.join(file))
-    .map_err(|e| e.to_string())?;
+    .save_png(&out.join(file))?;
     let summary = BiasSummary {
         sigma_c_m: est.sigma_c_m,
         sigma_d_m: est.sigma_d_m,
         sigma_p_m: est.sigma_p_m,
         points: est.points,
         distance_m: b.distance_m,
-        correction_m: est.correction_m(b.distance_m).map_err(|e| e.to_string())?,
+        correction_m: est.correction_m(b.distance_m)?,
         curve,
     };
     let picture = Picture {
@@ -307,61 +263,41 @@ fn network_name(c: &crate::map::MapConfig) -> String {
 }
 
 fn train_stage(
-    cap: &CaptureStage,
+    scan: &Scan,
     enc: &ResolvedEncoder,
     config: &DemoConfig,
     options: &DemoOptions,
-    ctx: &mut super::StageContext,
-) -> Result<(TrainedMap, TrainingSummary), String> {
-    let key = cap
-        .key
-        .derive("map", &(&config.map, &enc.summary.fingerprint))
-        .map_err(|e| e.to_string())?;
-    let cache = &options.cache;
-    let mut summary = TrainingSummary {
-        steps: 0,
-        seconds: 0.0,
-        steps_per_s: None,
-        final_loss: None,
+    ctx: &mut StageContext,
+) -> Result<(TrainedMap, TrainingSummary)> {
+    let built = recipe(config, Some(enc)).train(
+        scan,
+        enc.embedder.clone(),
+        &options.cache,
+        ctx.progress(),
+    )?;
+    if built.record.reused {
+        ctx.note(format!(
+            "reusing the cached map {}",
+            built.record.dir.display()
+        ));
+        ctx.mark_cached();
+    }
+    let summary = TrainingSummary {
+        steps: built.meta.step,
+        seconds: built.training_seconds.unwrap_or(0.0),
+        steps_per_s: built
+            .training_seconds
+            .map(|t| config.map.steps as f64 / t.max(1e-9)),
+        final_loss: built.meta.last_loss,
         network: network_name(&config.map),
-        cached: false,
-        key: key.to_string(),
-        dir: String::new(),
+        cached: built.record.reused,
+        key: built.record.key.to_string(),
+        dir: built.record.dir.display().to_string(),
     };
-    let dir = match cache.lookup("maps", &key) {
-        Some(dir) => {
-            ctx.note(format!("reusing the cached map {}", dir.display()));
-            ctx.mark_cached();
-            summary.cached = true;
-            dir
-        }
-        None => {
-            let mut trainer = Trainer::new(config.map.clone(), &cap.data, enc.embedder.as_ref())
-                .map_err(|e| e.to_string())?;
-            let t = Instant::now();
-            let steps = config.map.steps as u64;
-            let mut stats = Vec::new();
-            let dir = cache.publish("maps", &key, |tmp| {
-                stats = trainer
-                    .train(&cap.data, steps, ctx.progress(), Some(tmp))
-                    .map_err(|e| e.to_string())?;
-                Ok(())
-            })?;
-            summary.seconds = t.elapsed().as_secs_f64();
-            summary.steps_per_s = Some(stats.len() as f64 / summary.seconds.max(1e-9));
-            dir
-        }
-    };
-    let meta = CheckpointMeta::load(&dir).map_err(|e| e.to_string())?;
-    summary.steps = meta.step;
-    summary.final_loss = meta.last_loss;
-    summary.dir = dir.display().to_string();
-    let embedder: Box<dyn Embedder> = Box::new(enc.embedder.clone());
-    let map = TrainedMap::load(&dir, embedder).map_err(|e| e.to_string())?;
-    Ok((map, summary))
+    Ok((built.map, summary))
 }
 
-fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>, String> {
+fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>> {
     let q = query.trim().to_lowercase();
     let objects: Vec<_> = s
         .scene
@@ -373,7 +309,7 @@ fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>
     if objects.is_empty() {
         return Ok(None);
     }
-    let truth = GroundTruth::new(&Scene::from_objects(objects)).map_err(|e| e.to_string())?;
+    let truth = GroundTruth::new(&Scene::from_objects(objects))?;
     let floor = s.truth.floor_z();
     let d = [0.1f32, 0.5, 1.0]
         .iter()
@@ -411,8 +347,8 @@ fn paths_stage(
     map: &TrainedMap,
     poses: &[Vec2],
     config: &DemoConfig,
-    ctx: &mut super::StageContext,
-) -> Result<(Vec<PathSummary>, Vec2), String> {
+    ctx: &mut StageContext,
+) -> Result<(Vec<PathSummary>, Vec2)> {
     let (lo, hi) = s.truth.bounds();
     let planner_config = GridPlannerConfig::default();
     let name = format!(
@@ -425,8 +361,7 @@ fn paths_stage(
         hi.truncate(),
         s.truth.floor_z(),
         planner_config,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     // A map that blocks every start, or every goal, is a result (of too little training),
     // not a failure of the stage: the report says so.
     let Some(start) = pick_start(planner.grid(), poses) else {
@@ -443,8 +378,7 @@ fn paths_stage(
             Ok(path) => {
                 let collision_free = s
                     .physics
-                    .first_collision_along(&path.as_arrays())
-                    .map_err(|e| e.to_string())?
+                    .first_collision_along(&path.as_arrays())?
                     .is_none();
                 let goal_to_label_m = label_distance(s, q, path.goal)?;
                 out.push(PathSummary {
@@ -484,8 +418,8 @@ fn pictures_stage(
     start: Option<Vec2>,
     config: &DemoConfig,
     out: &Path,
-    ctx: &mut super::StageContext,
-) -> Result<Vec<Picture>, String> {
+    ctx: &mut StageContext,
+) -> Result<Vec<Picture>> {
     let (lo, hi) = s.truth.bounds();
     let raster = Raster::covering(lo.truncate(), hi.truncate(), config.picture_cell_m);
     let z = s.truth.floor_z() + config.slice_height_m;
@@ -555,7 +489,7 @@ fn pictures_stage(
         return Ok(pics);
     };
     ctx.progress().status("SDF slice");
-    let sdf = map.try_sdf(&pts).map_err(|e| e.to_string())?;
+    let sdf = map.try_sdf(&pts)?;
     write_heat_map(&out.join("sdf_slice.png"), &raster, &sdf, 0.0, 1.5, &truth)?;
     pics.push(Picture {
         file: "sdf_slice.png".into(),
@@ -567,7 +501,7 @@ fn pictures_stage(
     let mut first_similarity = None;
     for q in &config.queries {
         ctx.progress().status(&format!("similarity to {q:?}"));
-        let sim = map.try_similarity(&pts, q).map_err(|e| e.to_string())?;
+        let sim = map.try_similarity(&pts, q)?;
         let (a, b) = finite_range(&sim);
         let file = format!("similarity_{}.png", slug(q));
         write_heat_map(&out.join(&file), &raster, &sim, a, b, &truth)?;
@@ -609,15 +543,15 @@ fn pictures_stage(
 fn planner_eval_stage(
     s: &SceneStage,
     map: &TrainedMap,
-    cap: &CaptureStage,
+    scan: &Scan,
     config: &DemoConfig,
     options: &DemoOptions,
-    ctx: &mut super::StageContext,
-) -> Result<(serde_json::Value, String, Vec<Picture>), String> {
+    ctx: &mut StageContext,
+) -> Result<(PlannerEvalSummary, Vec<Picture>)> {
     let (lo, hi) = s.physics.bounds();
     ctx.progress().status("baseline occupancy grid");
     let grid = crate::eval::baseline_grid(
-        &cap.data,
+        &scan.data,
         lo.truncate(),
         hi.truncate(),
         s.physics.floor_z(),
@@ -632,10 +566,9 @@ fn planner_eval_stage(
         map,
         baseline_grid: &grid,
     };
-    let report = crate::eval::run_harness(&inputs, &config.planners, ctx.progress())
-        .map_err(|e| e.to_string())?;
+    let report = crate::eval::run_harness(&inputs, &config.planners, ctx.progress())?;
     let dir = options.out.join("planners");
-    let files = report.write_to(&dir).map_err(|e| e.to_string())?;
+    let files = report.write_to(&dir)?;
     let pictures = files
         .iter()
         .filter(|f| f.extension().is_some_and(|e| e == "png"))
@@ -664,8 +597,15 @@ fn planner_eval_stage(
             row.collision_rate
         ));
     }
-    let json = serde_json::to_value(&report).map_err(|e| e.to_string())?;
-    Ok((json, report.markdown(), pictures))
+    let summary = PlannerEvalSummary {
+        markdown: report.markdown(),
+        scene: report.scene,
+        free_cells: report.free_cells,
+        planners: report.planners,
+        free_space_closed: report.free_space_closed,
+        free_space_opened: report.free_space_opened,
+    };
+    Ok((summary, pictures))
 }
 
 fn rollout_stage(
@@ -673,11 +613,10 @@ fn rollout_stage(
     map: Option<&TrainedMap>,
     resolved: Option<&ResolvedEncoder>,
     config: &DemoConfig,
-    ctx: &mut super::StageContext,
-) -> Result<serde_json::Value, String> {
+    ctx: &mut StageContext,
+) -> Result<RolloutSummary> {
     let r = &config.rollout;
-    let mut spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())
-        .map_err(|e| e.to_string())?
+    let mut spec = crate::env::EnvSpec::find(&r.env_id, &crate::env::EnvSpec::shipped_dir())?
         .with_scene(s.path.clone(), s.name.clone());
     // The demo's own encoder (MiniLM, or the fallback it announced), not a second load.
     let encoder = match resolved {
@@ -685,11 +624,11 @@ fn rollout_stage(
             spec.encoder = e.config.clone();
             e.embedder.clone()
         }
-        None => crate::env::encoder_for(&spec.id, &spec.encoder).map_err(|e| e.to_string())?,
+        None => crate::env::encoder_for(&spec.id, &spec.encoder)?,
     };
     let run = |scene_ctx: std::sync::Arc<crate::env::SceneContext>,
-               ctx: &mut super::StageContext|
-     -> Result<crate::env::RolloutReport, String> {
+               ctx: &mut StageContext|
+     -> Result<crate::env::RolloutReport> {
         let mut env = crate::env::NavEnv::with_context(spec.clone(), scene_ctx, encoder.clone());
         crate::env::rollout_env(
             &mut env,
@@ -698,9 +637,8 @@ fn rollout_stage(
             r.seed,
             ctx.counting(r.episodes as u64),
         )
-        .map_err(|e| e.to_string())
     };
-    let mut out = serde_json::Map::new();
+    let mut on_map = None;
     // On the demo's map first (what the product does), then on the exact scene (the oracle).
     if let Some(m) = map {
         ctx.progress().status("building the env on the map");
@@ -709,14 +647,10 @@ fn rollout_stage(
             &spec,
             m,
             "of the demo",
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         let report = run(scene_ctx, ctx)?;
         ctx.note(rollout_note("the map", &report));
-        out.insert(
-            "map".into(),
-            serde_json::to_value(&report).map_err(|e| e.to_string())?,
-        );
+        on_map = Some(report);
     }
     ctx.progress().status("building the env on the exact scene");
     let oracle_spec = crate::env::EnvSpec {
@@ -726,15 +660,13 @@ fn rollout_stage(
         },
         ..spec.clone()
     };
-    let scene_ctx = crate::env::SceneContext::from_scene((*s.scene).clone(), &oracle_spec)
-        .map_err(|e| e.to_string())?;
-    let report = run(scene_ctx, ctx)?;
-    ctx.note(rollout_note("the exact scene (oracle)", &report));
-    out.insert(
-        "oracle".into(),
-        serde_json::to_value(&report).map_err(|e| e.to_string())?,
-    );
-    Ok(serde_json::Value::Object(out))
+    let scene_ctx = crate::env::SceneContext::from_scene((*s.scene).clone(), &oracle_spec)?;
+    let oracle = run(scene_ctx, ctx)?;
+    ctx.note(rollout_note("the exact scene (oracle)", &oracle));
+    Ok(RolloutSummary {
+        map: on_map,
+        oracle,
+    })
 }
 
 /// One line on a rollout.
@@ -768,9 +700,9 @@ pub fn run_demo(
     let t0 = Instant::now();
     let out = options.out.clone();
     std::fs::create_dir_all(&out).map_err(DemoError::io(&out))?;
-    let mut runner = StageRunner::new(STAGES.len(), progress);
+    let mut runner = StageRunner::new(Stage::ALL.len(), progress);
 
-    let scene = runner.run("scene", |ctx| {
+    let scene = runner.run(Stage::Scene, |ctx| {
         let mut notes = Vec::new();
         let s = scene_stage(&options, &mut |n| notes.push(n));
         for n in notes {
@@ -778,7 +710,7 @@ pub fn run_demo(
         }
         s
     });
-    let encoder = runner.run("text encoder", |ctx| {
+    let encoder = runner.run(Stage::TextEncoder, |ctx| {
         let mut notes = Vec::new();
         let r = resolve_encoder(&config.encoder, config.allow_encoder_fallback, &mut |n| {
             notes.push(n)
@@ -790,86 +722,84 @@ pub fn run_demo(
     });
     let mut capture_summary = None;
     let capture = match &scene {
-        Some(s) => runner.run("capture", |ctx| {
+        Some(s) => runner.run(Stage::Capture, |ctx| {
             let (c, summary) = capture_stage(s, config, &options.cache, ctx)?;
             capture_summary = Some(summary);
-            Ok(c)
+            Ok::<_, crate::Error>(c)
         }),
         None => {
-            runner.skip("capture", "needs the scene, which failed to load");
+            runner.skip(Stage::Capture, "needs the scene, which failed to load");
             None
         }
     };
     let mut pictures = Vec::new();
-    let bias = runner.run("bias curve", |_| {
+    let bias = runner.run(Stage::BiasCurve, |_| {
         let (b, pic) = bias_stage(config, &out)?;
         pictures.push(pic);
-        Ok(b)
+        Ok::<_, crate::Error>(b)
     });
     let mut training = None;
     let map = match (&capture, &encoder) {
-        (Some(c), Some(e)) => runner.run("train map", |ctx| {
+        (Some(c), Some(e)) => runner.run(Stage::TrainMap, |ctx| {
             let (m, s) = train_stage(c, e, config, &options, ctx)?;
             training = Some(s);
-            Ok(m)
+            Ok::<_, crate::Error>(m)
         }),
         (None, _) => {
-            runner.skip("train map", "needs the capture, which did not run");
+            runner.skip(Stage::TrainMap, "needs the capture, which did not run");
             None
         }
         (_, None) => {
-            runner.skip("train map", "needs the text encoder, which failed");
+            runner.skip(Stage::TrainMap, "needs the text encoder, which failed");
             None
         }
     };
     let map_eval = match (&scene, &map) {
-        (Some(s), Some(m)) => runner.run("map eval", |_| {
-            crate::eval::evaluate_map(m, &s.scene, &config.map_eval).map_err(|e| e.to_string())
+        (Some(s), Some(m)) => runner.run(Stage::MapEval, |_| {
+            crate::eval::evaluate_map(m, &s.scene, &config.map_eval)
         }),
         _ => {
-            runner.skip("map eval", "needs the trained map");
+            runner.skip(Stage::MapEval, "needs the trained map");
             None
         }
     };
     let (paths, start) = match (&scene, &map, &capture) {
         (Some(s), Some(m), Some(c)) => runner
-            .run("paths", |ctx| paths_stage(s, m, &c.poses, config, ctx))
+            .run(Stage::Paths, |ctx| paths_stage(s, m, &c.poses, config, ctx))
             .map(|(p, st)| (p, Some(st)))
             .unwrap_or_default(),
         _ => {
-            runner.skip("paths", "needs the trained map");
+            runner.skip(Stage::Paths, "needs the trained map");
             (Vec::new(), None)
         }
     };
     match &scene {
         Some(s) => {
-            if let Some(p) = runner.run("pictures", |ctx| {
+            if let Some(p) = runner.run(Stage::Pictures, |ctx| {
                 pictures_stage(s, map.as_ref(), &paths, start, config, &out, ctx)
             }) {
                 pictures.extend(p);
             }
         }
-        None => runner.skip("pictures", "needs the scene"),
+        None => runner.skip(Stage::Pictures, "needs the scene"),
     }
-    let mut planners_markdown = None;
     let planners = match (&scene, &map, &capture) {
-        (Some(s), Some(m), Some(c)) => runner.run("planner eval", |ctx| {
-            let (json, md, pics) = planner_eval_stage(s, m, c, config, &options, ctx)?;
-            planners_markdown = Some(md);
+        (Some(s), Some(m), Some(c)) => runner.run(Stage::PlannerEval, |ctx| {
+            let (summary, pics) = planner_eval_stage(s, m, c, config, &options, ctx)?;
             pictures.extend(pics);
-            Ok(json)
+            Ok::<_, crate::Error>(summary)
         }),
         _ => {
-            runner.skip("planner eval", "needs the trained map and the capture");
+            runner.skip(Stage::PlannerEval, "needs the trained map and the capture");
             None
         }
     };
     let rollout = match &scene {
-        Some(s) => runner.run("rollout", |ctx| {
+        Some(s) => runner.run(Stage::Rollout, |ctx| {
             rollout_stage(s, map.as_ref(), encoder.as_ref(), config, ctx)
         }),
         None => {
-            runner.skip("rollout", "needs the scene");
+            runner.skip(Stage::Rollout, "needs the scene");
             None
         }
     };
@@ -899,7 +829,6 @@ pub fn run_demo(
         map_eval,
         paths,
         planners,
-        planners_markdown,
         rollout,
         pictures,
         config: config.clone(),

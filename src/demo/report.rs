@@ -3,10 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::eval::MapEvalReport;
+use crate::env::RolloutReport;
+use crate::eval::{MapEvalReport, PlannerRow};
 use crate::sensor::NoiseConfig;
 
-use super::{DemoConfig, EncoderSummary, StageRecord};
+use super::{DemoConfig, EncoderSummary, Stage, StageRecord};
 
 /// The scene the demo ran on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -159,12 +160,10 @@ pub struct DemoReport {
     pub map_eval: Option<MapEvalReport>,
     /// Paths to the queries on the trained map.
     pub paths: Vec<PathSummary>,
-    /// The planner evaluation harness's report (Tables I and II, collisions, success, SPL).
-    pub planners: Option<serde_json::Value>,
-    /// The harness's own Markdown tables.
-    pub planners_markdown: Option<String>,
-    /// The expert rollout's report (success, SPL, collision rate, episodes).
-    pub rollout: Option<serde_json::Value>,
+    /// The planner evaluation harness's results (Tables I and II, collisions, success, SPL).
+    pub planners: Option<PlannerEvalSummary>,
+    /// The expert rollouts (success, SPL, collision rate, episodes).
+    pub rollout: Option<RolloutSummary>,
     /// Pictures written next to the report.
     pub pictures: Vec<Picture>,
     /// The config the demo ran with.
@@ -173,7 +172,36 @@ pub struct DemoReport {
 
 impl DemoReport {
     /// The record of stage `name`.
-    pub fn stage(&self, name: &str) -> Option<&StageRecord> {
+    pub fn stage(&self, name: Stage) -> Option<&StageRecord> {
         self.stages.iter().find(|s| s.name == name)
     }
+}
+
+/// The planner evaluation: the harness's per-planner rows and its Markdown tables (the raw
+/// per-pair records are in `planners/report.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerEvalSummary {
+    /// The scene's name in the harness report.
+    pub scene: String,
+    /// Free cells of the evaluation grid.
+    pub free_cells: usize,
+    /// One row per planner (Tables I and II, collisions, success, SPL, timings).
+    pub planners: Vec<PlannerRow>,
+    /// The fraction of the truly free area the first grid planner's grid blocks (`None`
+    /// without a grid planner).
+    pub free_space_closed: Option<f64>,
+    /// The fraction of the truly blocked area it calls free.
+    pub free_space_opened: Option<f64>,
+    /// The harness's own Markdown tables.
+    pub markdown: String,
+}
+
+/// The expert rollouts: planning on the demo's map (when it was trained) and on the exact
+/// scene (the oracle).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RolloutSummary {
+    /// On the map.
+    pub map: Option<RolloutReport>,
+    /// On the exact scene.
+    pub oracle: RolloutReport,
 }

@@ -5,7 +5,13 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{DemoError, DemoReport, StageStatus};
+use crate::env::RolloutReport;
+use crate::eval::MapEvalReport;
+
+use super::{
+    BiasSummary, CaptureSummary, DemoError, DemoReport, RolloutSummary, Stage, StageStatus,
+    TrainingSummary,
+};
 
 /// Files the writer produces inside the report folder.
 pub const REPORT_FILES: [&str; 3] = ["report.md", "report.html", "report.json"];
@@ -38,7 +44,7 @@ fn f(v: f64, digits: usize) -> String {
     }
 }
 
-fn skipped_text(report: &DemoReport, stage: &str) -> Block {
+fn skipped_text(report: &DemoReport, stage: Stage) -> Block {
     Block::Text(match report.stage(stage).map(|s| &s.status) {
         Some(StageStatus::Failed { reason }) => format!("failed: {reason}"),
         Some(StageStatus::Skipped { reason }) => format!("skipped: {reason}"),
@@ -47,9 +53,93 @@ fn skipped_text(report: &DemoReport, stage: &str) -> Block {
     })
 }
 
+fn section(title: &str, blocks: Vec<Block>) -> Section {
+    Section {
+        title: title.into(),
+        blocks,
+    }
+}
+
+/// The section of an optional result: `blocks` of it, else why `stage` gave none.
+fn result_section<T>(
+    r: &DemoReport,
+    title: &str,
+    stage: Stage,
+    value: Option<&T>,
+    blocks: impl FnOnce(&T) -> Vec<Block>,
+) -> Section {
+    section(
+        title,
+        value.map_or_else(|| vec![skipped_text(r, stage)], blocks),
+    )
+}
+
+fn table(head: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table(head.iter().map(|h| (*h).to_string()).collect(), rows)
+}
+
 /// The report as sections (shared by the Markdown and HTML renderings).
 fn sections(r: &DemoReport) -> Vec<Section> {
-    let mut out = Vec::new();
+    vec![
+        summary_section(r),
+        stages_section(r),
+        result_section(
+            r,
+            "Capture",
+            Stage::Capture,
+            r.capture.as_ref(),
+            capture_blocks,
+        ),
+        result_section(
+            r,
+            "SDF bias",
+            Stage::BiasCurve,
+            r.bias.as_ref(),
+            bias_blocks,
+        ),
+        result_section(
+            r,
+            "Map training",
+            Stage::TrainMap,
+            r.training.as_ref(),
+            training_blocks,
+        ),
+        result_section(
+            r,
+            "Map vs ground truth",
+            Stage::MapEval,
+            r.map_eval.as_ref(),
+            map_eval_blocks,
+        ),
+        paths_section(r),
+        result_section(
+            r,
+            "Planner evaluation",
+            Stage::PlannerEval,
+            r.planners.as_ref(),
+            |p| vec![Block::Markdown(p.markdown.clone())],
+        ),
+        result_section(
+            r,
+            "Expert rollout",
+            Stage::Rollout,
+            r.rollout.as_ref(),
+            rollout_blocks,
+        ),
+        pictures_section(r),
+    ]
+}
+
+fn rollout_line(what: &str, ro: &RolloutReport) -> String {
+    format!(
+        "{what}: success {}, SPL {}, episodes with a contact {}",
+        f(ro.success, 2),
+        f(ro.spl, 2),
+        f(ro.contact_episode_rate, 2)
+    )
+}
+
+fn summary_section(r: &DemoReport) -> Section {
     let mut summary = vec![];
     if let Some(s) = &r.scene {
         summary.push(format!(
@@ -90,38 +180,18 @@ fn sections(r: &DemoReport) -> Vec<Section> {
         if r.cache.reuse { "" } else { " (not reused)" }
     ));
     if let Some(ro) = &r.rollout {
-        let line = |key: &str, what: &str| {
-            ro.get(key).map(|v| {
-                let num = |k: &str| {
-                    v.get(k)
-                        .and_then(serde_json::Value::as_f64)
-                        .map(|x| f(x, 2))
-                        .unwrap_or_else(|| "n/a".into())
-                };
-                format!(
-                    "{what}: success {}, SPL {}, episodes with a contact {}",
-                    num("success"),
-                    num("spl"),
-                    num("contact_episode_rate")
-                )
-            })
-        };
-        let parts: Vec<String> = [
-            line("map", "planning on the USA-Net map"),
-            line("oracle", "on the exact scene (oracle)"),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        if !parts.is_empty() {
-            summary.push(format!("Expert rollout {}.", parts.join("; ")));
-        }
+        let parts: Vec<String> = ro
+            .map
+            .iter()
+            .map(|m| rollout_line("planning on the USA-Net map", m))
+            .chain([rollout_line("on the exact scene (oracle)", &ro.oracle)])
+            .collect();
+        summary.push(format!("Expert rollout {}.", parts.join("; ")));
     }
-    out.push(Section {
-        title: "Summary".into(),
-        blocks: summary.into_iter().map(Block::Text).collect(),
-    });
+    section("Summary", summary.into_iter().map(Block::Text).collect())
+}
 
+fn stages_section(r: &DemoReport) -> Section {
     let rows = r
         .stages
         .iter()
@@ -137,160 +207,135 @@ fn sections(r: &DemoReport) -> Vec<Section> {
             }
             vec![
                 (i + 1).to_string(),
-                s.name.clone(),
+                s.name.name().into(),
                 s.status.word().into(),
                 f(s.seconds, 1),
                 notes,
             ]
         })
         .collect();
-    out.push(Section {
-        title: "Stages".into(),
-        blocks: vec![Block::Table(
-            ["#", "stage", "status", "time (s)", "notes"]
-                .map(String::from)
-                .to_vec(),
-            rows,
-        )],
-    });
+    section(
+        "Stages",
+        vec![table(&["#", "stage", "status", "time (s)", "notes"], rows)],
+    )
+}
 
-    let capture = match &r.capture {
-        Some(c) => vec![Block::Text(format!(
-            "{} frames of {}x{} RGB-D + instance ids along a collision-free scan, {} valid \
-             points; depth noise sigma {} m + {} m^-1 z^2, pose noise {} m / {} deg{}. Dataset: `{}`.",
-            c.frames,
-            c.width,
-            c.height,
-            c.points,
-            c.noise.depth.sigma0_m,
-            c.noise.depth.k_per_m,
-            c.noise.pose.translation_sigma_m,
-            c.noise.pose.rotation_sigma_deg,
-            if c.cached { " (from the cache)" } else { "" },
-            c.dir
-        ))],
-        None => vec![skipped_text(r, "capture")],
-    };
-    out.push(Section {
-        title: "Capture".into(),
-        blocks: capture,
-    });
+fn capture_blocks(c: &CaptureSummary) -> Vec<Block> {
+    vec![Block::Text(format!(
+        "{} frames of {}x{} RGB-D + instance ids along a collision-free scan, {} valid \
+         points; depth noise sigma {} m + {} m^-1 z^2, pose noise {} m / {} deg{}. Dataset: `{}`.",
+        c.frames,
+        c.width,
+        c.height,
+        c.points,
+        c.noise.depth.sigma0_m,
+        c.noise.depth.k_per_m,
+        c.noise.pose.translation_sigma_m,
+        c.noise.pose.rotation_sigma_deg,
+        if c.cached { " (from the cache)" } else { "" },
+        c.dir
+    ))]
+}
 
-    let bias = match &r.bias {
-        Some(b) => vec![Block::Text(format!(
-            "Noise sigma_C = {} m (depth {} m, pose {} m). A point {} m from a surface \
-             observed by {} noisy points gets an SDF underestimated by {} m on average: the \
-             correction the map's targets receive. The curve (`bias.png`) shows the expected \
-             underestimate against the number of points.",
-            f(b.sigma_c_m, 4),
-            f(b.sigma_d_m, 4),
-            f(b.sigma_p_m, 4),
-            b.distance_m,
-            b.points,
-            f(b.correction_m, 4)
-        ))],
-        None => vec![skipped_text(r, "bias curve")],
-    };
-    out.push(Section {
-        title: "SDF bias".into(),
-        blocks: bias,
-    });
+fn bias_blocks(b: &BiasSummary) -> Vec<Block> {
+    vec![Block::Text(format!(
+        "Noise sigma_C = {} m (depth {} m, pose {} m). A point {} m from a surface \
+         observed by {} noisy points gets an SDF underestimated by {} m on average: the \
+         correction the map's targets receive. The curve (`bias.png`) shows the expected \
+         underestimate against the number of points.",
+        f(b.sigma_c_m, 4),
+        f(b.sigma_d_m, 4),
+        f(b.sigma_p_m, 4),
+        b.distance_m,
+        b.points,
+        f(b.correction_m, 4)
+    ))]
+}
 
-    let training = match &r.training {
-        Some(t) => vec![Block::Text(format!(
-            "Network {}, {} steps{}{}; final loss {}. Checkpoint: `{}`.",
-            t.network,
-            t.steps,
-            if t.cached {
-                " (from the cache)".to_string()
-            } else {
-                format!(" in {} s", f(t.seconds, 1))
-            },
-            t.steps_per_s
-                .map(|s| format!(" ({} steps/s)", f(s, 2)))
-                .unwrap_or_default(),
-            t.final_loss
-                .map(|l| f(f64::from(l), 4))
-                .unwrap_or_else(|| "n/a".into()),
-            t.dir
-        ))],
-        None => vec![skipped_text(r, "train map")],
-    };
-    out.push(Section {
-        title: "Map training".into(),
-        blocks: training,
-    });
+fn training_blocks(t: &TrainingSummary) -> Vec<Block> {
+    vec![Block::Text(format!(
+        "Network {}, {} steps{}{}; final loss {}. Checkpoint: `{}`.",
+        t.network,
+        t.steps,
+        if t.cached {
+            " (from the cache)".to_string()
+        } else {
+            format!(" in {} s", f(t.seconds, 1))
+        },
+        t.steps_per_s
+            .map(|s| format!(" ({} steps/s)", f(s, 2)))
+            .unwrap_or_default(),
+        t.final_loss
+            .map(|l| f(f64::from(l), 4))
+            .unwrap_or_else(|| "n/a".into()),
+        t.dir
+    ))]
+}
 
-    let eval = match &r.map_eval {
-        Some(e) => vec![
-            Block::Text("The trained map against the exact scene (`usanet map eval`).".into()),
-            Block::Table(
-                ["metric", "value", "what it measures"]
-                    .map(String::from)
-                    .to_vec(),
-                vec![
-                    vec![
-                        "sdf_mae_m".into(),
-                        f(f64::from(e.sdf_mae_m), 4),
-                        "mean SDF error within 2 m of surfaces, metres".into(),
-                    ],
-                    vec![
-                        "sdf_mae_near_m".into(),
-                        f(f64::from(e.sdf_mae_near_m), 4),
-                        "the same within 0.3 m".into(),
-                    ],
-                    vec![
-                        "nav_iou".into(),
-                        f(f64::from(e.nav_iou), 3),
-                        "navigable-area IoU, bias correction on".into(),
-                    ],
-                    vec![
-                        "nav_iou_uncorrected".into(),
-                        e.nav_iou_uncorrected
-                            .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),
-                        "the same for a map trained without the bias correction".into(),
-                    ],
-                    vec![
-                        "semantic_top1".into(),
-                        f(f64::from(e.semantic_top1), 3),
-                        "surface points whose most similar label is right".into(),
-                    ],
-                    vec![
-                        "label_hit_rate".into(),
-                        f(f64::from(e.label_hit_rate), 3),
-                        "labels whose best point is within 0.5 m of such an object".into(),
-                    ],
-                ],
-            ),
-        ],
-        None => vec![skipped_text(r, "map eval")],
-    };
-    out.push(Section {
-        title: "Map vs ground truth".into(),
-        blocks: eval,
-    });
+fn map_eval_blocks(e: &MapEvalReport) -> Vec<Block> {
+    let row = |name: &str, value: String, what: &str| vec![name.into(), value, what.into()];
+    vec![
+        Block::Text("The trained map against the exact scene (`usanet map eval`).".into()),
+        table(
+            &["metric", "value", "what it measures"],
+            vec![
+                row(
+                    "sdf_mae_m",
+                    f(f64::from(e.sdf_mae_m), 4),
+                    "mean SDF error within 2 m of surfaces, metres",
+                ),
+                row(
+                    "sdf_mae_near_m",
+                    f(f64::from(e.sdf_mae_near_m), 4),
+                    "the same within 0.3 m",
+                ),
+                row(
+                    "nav_iou",
+                    f(f64::from(e.nav_iou), 3),
+                    "navigable-area IoU, bias correction on",
+                ),
+                row(
+                    "nav_iou_uncorrected",
+                    e.nav_iou_uncorrected
+                        .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),
+                    "the same for a map trained without the bias correction",
+                ),
+                row(
+                    "semantic_top1",
+                    f(f64::from(e.semantic_top1), 3),
+                    "surface points whose most similar label is right",
+                ),
+                row(
+                    "label_hit_rate",
+                    f(f64::from(e.label_hit_rate), 3),
+                    "labels whose best point is within 0.5 m of such an object",
+                ),
+            ],
+        ),
+    ]
+}
 
-    let paths = if r.paths.is_empty() {
-        match r.stage("paths") {
+fn paths_section(r: &DemoReport) -> Section {
+    let blocks = if r.paths.is_empty() {
+        match r.stage(Stage::Paths) {
             Some(st) if st.status.is_ok() => vec![Block::Text(if st.notes.is_empty() {
                 "No query was given.".into()
             } else {
                 st.notes.join("; ")
             })],
-            _ => vec![skipped_text(r, "paths")],
+            _ => vec![skipped_text(r, Stage::Paths)],
         }
     } else {
-        vec![Block::Table(
-            [
+        let yes_no = |b: bool| if b { "yes" } else { "no" }.to_string();
+        vec![table(
+            &[
                 "query",
                 "planner",
                 "length (m)",
                 "goal to label (m)",
                 "success",
                 "collision-free",
-            ]
-            .map(String::from)
-            .to_vec(),
+            ],
             r.paths
                 .iter()
                 .map(|p| {
@@ -301,123 +346,83 @@ fn sections(r: &DemoReport) -> Vec<Section> {
                         p.goal_to_label_m
                             .map(|d| f(f64::from(d), 2))
                             .unwrap_or_else(|| "n/a".into()),
-                        if p.success { "yes" } else { "no" }.into(),
-                        if p.collision_free { "yes" } else { "no" }.into(),
+                        yes_no(p.success),
+                        yes_no(p.collision_free),
                     ]
                 })
                 .collect(),
         )]
     };
-    out.push(Section {
-        title: "Paths to the queries".into(),
-        blocks: paths,
-    });
-
-    out.push(Section {
-        title: "Planner evaluation".into(),
-        blocks: match &r.planners_markdown {
-            Some(md) => vec![Block::Markdown(md.clone())],
-            None => vec![skipped_text(r, "planner eval")],
-        },
-    });
-
-    out.push(Section {
-        title: "Expert rollout".into(),
-        blocks: match &r.rollout {
-            Some(v) => rollout_blocks(v),
-            None => vec![skipped_text(r, "rollout")],
-        },
-    });
-
-    out.push(Section {
-        title: "Pictures".into(),
-        blocks: if r.pictures.is_empty() {
-            vec![Block::Text("No pictures were written.".into())]
-        } else {
-            r.pictures
-                .iter()
-                .map(|p| Block::Image {
-                    file: p.file.clone(),
-                    title: p.title.clone(),
-                    caption: p.caption.clone(),
-                })
-                .collect()
-        },
-    });
-    out
+    section("Paths to the queries", blocks)
 }
 
-fn rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
+fn pictures_section(r: &DemoReport) -> Section {
+    let blocks = if r.pictures.is_empty() {
+        vec![Block::Text("No pictures were written.".into())]
+    } else {
+        r.pictures
+            .iter()
+            .map(|p| Block::Image {
+                file: p.file.clone(),
+                title: p.title.clone(),
+                caption: p.caption.clone(),
+            })
+            .collect()
+    };
+    section("Pictures", blocks)
+}
+
+fn rollout_blocks(ro: &RolloutSummary) -> Vec<Block> {
     let mut blocks = Vec::new();
-    for (key, title) in [
-        ("map", "Planning on the USA-Net map of this demo"),
-        ("oracle", "Planning on the exact scene (oracle)"),
-    ] {
-        if let Some(one) = v.get(key) {
-            blocks.push(Block::Text(format!("**{title}**")));
-            blocks.extend(one_rollout_blocks(one));
-        }
+    if let Some(m) = &ro.map {
+        blocks.push(Block::Text(
+            "**Planning on the USA-Net map of this demo**".into(),
+        ));
+        blocks.extend(one_rollout_blocks(m));
     }
+    blocks.push(Block::Text(
+        "**Planning on the exact scene (oracle)**".into(),
+    ));
+    blocks.extend(one_rollout_blocks(&ro.oracle));
     blocks
 }
 
-fn one_rollout_blocks(v: &serde_json::Value) -> Vec<Block> {
-    let num = |v: &serde_json::Value, k: &str| {
-        v.get(k)
-            .and_then(serde_json::Value::as_f64)
-            .map(|x| f(x, 3))
-            .unwrap_or_else(|| "n/a".into())
-    };
-    let text = |v: &serde_json::Value, k: &str| {
-        v.get(k)
-            .map(|x| match x {
-                serde_json::Value::String(s) => s.clone(),
-                other => other.to_string(),
-            })
-            .unwrap_or_else(|| "n/a".into())
-    };
-    let mut blocks = vec![
+fn one_rollout_blocks(v: &RolloutReport) -> Vec<Block> {
+    vec![
         Block::Text(format!(
             "Env `{}`, policy {} following the {}, {} episodes (`usanet rollout`).",
-            text(v, "env"),
-            text(v, "policy"),
-            text(v, "planner"),
-            text(v, "episodes")
+            v.env, v.policy, v.planner, v.episodes
         )),
-        Block::Table(
-            ["metric", "value"].map(String::from).to_vec(),
+        table(
+            &["metric", "value"],
             [
-                "success",
-                "spl",
-                "contact_episode_rate",
-                "collision_rate",
-                "mean_steps",
+                ("success", v.success),
+                ("spl", v.spl),
+                ("contact_episode_rate", v.contact_episode_rate),
+                ("collision_rate", v.collision_rate),
+                ("mean_steps", v.mean_steps),
             ]
             .iter()
-            .map(|k| vec![(*k).to_string(), num(v, k)])
+            .map(|(k, x)| vec![(*k).to_string(), f(*x, 3)])
             .collect(),
         ),
-    ];
-    if let Some(rows) = v.get("rows").and_then(serde_json::Value::as_array) {
-        blocks.push(Block::Table(
-            ["seed", "goal", "success", "SPL", "steps", "collisions"]
-                .map(String::from)
-                .to_vec(),
-            rows.iter()
+        table(
+            &["seed", "goal", "success", "SPL", "steps", "collisions"],
+            v.rows
+                .iter()
                 .map(|row| {
                     vec![
-                        text(row, "seed"),
-                        text(row, "goal_text"),
-                        text(row, "success"),
-                        num(row, "spl"),
-                        text(row, "steps"),
-                        text(row, "collisions"),
+                        row.seed.to_string(),
+                        row.goal_text.clone(),
+                        row.success.to_string(),
+                        f(row.spl, 3),
+                        row.steps.to_string(),
+                        row.collisions.to_string(),
                     ]
                 })
                 .collect(),
-        ));
-    }
-    blocks
+        ),
+    ]
 }
 
 fn md_cell(s: &str) -> String {
@@ -596,7 +601,7 @@ mod tests {
             },
             stages: vec![
                 StageRecord {
-                    name: "capture".into(),
+                    name: Stage::Capture,
                     status: StageStatus::Failed {
                         reason: "no <path> | here".into(),
                     },
@@ -604,7 +609,7 @@ mod tests {
                     notes: vec![],
                 },
                 StageRecord {
-                    name: "train map".into(),
+                    name: Stage::TrainMap,
                     status: StageStatus::Skipped {
                         reason: "needs capture".into(),
                     },
@@ -620,7 +625,6 @@ mod tests {
             map_eval: None,
             paths: vec![],
             planners: None,
-            planners_markdown: None,
             rollout: None,
             pictures: vec![],
             config: DemoConfig::quick(),
@@ -667,7 +671,14 @@ mod tests {
     #[test]
     fn embedded_markdown_headings_are_demoted() {
         let r = DemoReport {
-            planners_markdown: Some("# Planner evaluation: x\n\n## Table I\n\n| a |\n".into()),
+            planners: Some(crate::demo::PlannerEvalSummary {
+                scene: "x".into(),
+                free_cells: 1,
+                planners: vec![],
+                free_space_closed: None,
+                free_space_opened: None,
+                markdown: "# Planner evaluation: x\n\n## Table I\n\n| a |\n".into(),
+            }),
             ..report()
         };
         let md = render_markdown(&r);
@@ -679,5 +690,67 @@ mod tests {
             "one top-level heading only: {md}"
         );
         assert!(render_html(&r).contains("<pre># Planner evaluation: x"));
+    }
+
+    #[test]
+    fn rollouts_are_summarised_and_tabled() {
+        let one = |planner: &str, success: f64| RolloutReport {
+            env: "LangNav-v0".into(),
+            policy: "expert".into(),
+            planner: planner.into(),
+            episodes: 1,
+            success,
+            spl: 0.5,
+            soft_spl: 0.5,
+            collision_rate: 0.0,
+            contact_episode_rate: 0.0,
+            mean_steps: 12.0,
+            expert_gave_up: 0,
+            map_cache: None,
+            rows: vec![crate::env::EpisodeRow {
+                seed: 7,
+                goal_text: "go to the fridge".into(),
+                success: success > 0.0,
+                spl: 0.5,
+                soft_spl: 0.5,
+                steps: 12,
+                collisions: 0,
+                contacts: 0,
+                start_geodesic_m: 3.0,
+                path_length_m: 4.0,
+                total_reward: 1.0,
+                expert_gave_up: false,
+                expert_error: None,
+                start_pose: [0.0; 3],
+                episode_id: None,
+            }],
+        };
+        let r = DemoReport {
+            rollout: Some(RolloutSummary {
+                map: Some(one("grid over the map", 1.0)),
+                oracle: one("grid over the exact scene", 0.0),
+            }),
+            ..report()
+        };
+        let md = render_markdown(&r);
+        assert!(
+            md.contains("planning on the USA-Net map: success 1.00, SPL 0.50"),
+            "{md}"
+        );
+        assert!(
+            md.contains("on the exact scene (oracle): success 0.00"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 7 | go to the fridge | true | 0.500 | 12 | 0 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("following the grid over the exact scene"),
+            "{md}"
+        );
+        let j = serde_json::to_value(&r).unwrap();
+        assert_eq!(j["rollout"]["map"]["success"], 1.0);
+        assert_eq!(j["rollout"]["oracle"]["rows"][0]["seed"], 7);
     }
 }

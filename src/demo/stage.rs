@@ -1,6 +1,6 @@
-//! Stages: [`StageRunner`] runs each step of the demo with a timer and its progress, records
-//! [`StageRecord`]s, and turns a failure (an error or a panic) into a record instead of
-//! stopping the run; stages that need a failed one are recorded as skipped.
+//! Stages: [`Stage`] names each step of the demo; [`StageRunner`] runs them with a timer and
+//! their progress, records [`StageRecord`]s, and turns a failure (an error or a panic) into a
+//! record instead of stopping the run; stages that need a failed one are recorded as skipped.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
@@ -8,6 +8,80 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::progress::Progress;
+
+/// A step of the demo, in the order they run. Serialised (the report's `stages[].name`) as
+/// its [`Stage::name`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Stage {
+    /// Load (or generate) the scene.
+    #[serde(rename = "scene")]
+    Scene,
+    /// Load (or fetch) the text encoder.
+    #[serde(rename = "text encoder")]
+    TextEncoder,
+    /// Capture the noisy RGB-D scan.
+    #[serde(rename = "capture")]
+    Capture,
+    /// Plot the SDF-bias curve.
+    #[serde(rename = "bias curve")]
+    BiasCurve,
+    /// Train the map.
+    #[serde(rename = "train map")]
+    TrainMap,
+    /// Measure the map against the exact scene.
+    #[serde(rename = "map eval")]
+    MapEval,
+    /// Plan paths to the queries.
+    #[serde(rename = "paths")]
+    Paths,
+    /// Draw the pictures.
+    #[serde(rename = "pictures")]
+    Pictures,
+    /// Run the planner evaluation harness.
+    #[serde(rename = "planner eval")]
+    PlannerEval,
+    /// Run the expert in the env.
+    #[serde(rename = "rollout")]
+    Rollout,
+}
+
+impl Stage {
+    /// Every stage, in order.
+    pub const ALL: [Stage; 10] = [
+        Self::Scene,
+        Self::TextEncoder,
+        Self::Capture,
+        Self::BiasCurve,
+        Self::TrainMap,
+        Self::MapEval,
+        Self::Paths,
+        Self::Pictures,
+        Self::PlannerEval,
+        Self::Rollout,
+    ];
+
+    /// Its name in the report ("train map", ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scene => "scene",
+            Self::TextEncoder => "text encoder",
+            Self::Capture => "capture",
+            Self::BiasCurve => "bias curve",
+            Self::TrainMap => "train map",
+            Self::MapEval => "map eval",
+            Self::Paths => "paths",
+            Self::Pictures => "pictures",
+            Self::PlannerEval => "planner eval",
+            Self::Rollout => "rollout",
+        }
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// How a stage ended.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -57,8 +131,8 @@ impl StageStatus {
 /// One stage of the report: name, outcome, wall time and notes (cache hits, fallbacks).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageRecord {
-    /// Stage name ("capture", "train map", ...).
-    pub name: String,
+    /// The stage (serialised as its name: "capture", "train map", ...).
+    pub name: Stage,
     /// Outcome.
     #[serde(flatten)]
     pub status: StageStatus,
@@ -118,6 +192,21 @@ pub struct StageRunner<'a> {
     records: Vec<StageRecord>,
 }
 
+/// An error's message followed by its causes' (`a: b: c`), skipping a cause whose message
+/// the previous one already ends with (transparent wrappers).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let m = c.to_string();
+        if !text.ends_with(&m) {
+            text = format!("{text}: {m}");
+        }
+        cause = c.source();
+    }
+    text
+}
+
 fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
@@ -148,7 +237,7 @@ impl<'a> StageRunner<'a> {
         }
     }
 
-    fn label(&self, name: &str) -> String {
+    fn label(&self, name: Stage) -> String {
         format!("[{}/{}] {name}", self.records.len() + 1, self.total)
     }
 
@@ -167,11 +256,11 @@ impl<'a> StageRunner<'a> {
     }
 
     /// Runs stage `name`. Returns `f`'s result, or `None` when it failed (error or panic),
-    /// which is recorded with the reason.
-    pub fn run<T>(
+    /// which is recorded with the reason (the error's message with its causes).
+    pub fn run<T, E: std::error::Error>(
         &mut self,
-        name: &str,
-        f: impl FnOnce(&mut StageContext<'a>) -> Result<T, String>,
+        name: Stage,
+        f: impl FnOnce(&mut StageContext<'a>) -> Result<T, E>,
     ) -> Option<T> {
         let label = self.label(name);
         self.progress.begin(&label, None);
@@ -188,7 +277,12 @@ impl<'a> StageRunner<'a> {
         let (status, value) = match result {
             Ok(Ok(v)) if ctx.cached => (StageStatus::Cached, Some(v)),
             Ok(Ok(v)) => (StageStatus::Done, Some(v)),
-            Ok(Err(reason)) => (StageStatus::Failed { reason }, None),
+            Ok(Err(e)) => (
+                StageStatus::Failed {
+                    reason: error_chain(&e),
+                },
+                None,
+            ),
             Err(p) => (
                 StageStatus::Failed {
                     reason: format!("panicked: {}", panic_text(p.as_ref())),
@@ -199,7 +293,7 @@ impl<'a> StageRunner<'a> {
         self.finish(
             &label,
             StageRecord {
-                name: name.into(),
+                name,
                 status,
                 seconds,
                 notes: ctx.notes,
@@ -209,12 +303,12 @@ impl<'a> StageRunner<'a> {
     }
 
     /// Records stage `name` as skipped for `reason`.
-    pub fn skip(&mut self, name: &str, reason: impl Into<String>) {
+    pub fn skip(&mut self, name: Stage, reason: impl Into<String>) {
         let label = self.label(name);
         self.finish(
             &label,
             StageRecord {
-                name: name.into(),
+                name,
                 status: StageStatus::Skipped {
                     reason: reason.into(),
                 },
@@ -229,8 +323,8 @@ impl<'a> StageRunner<'a> {
         &self.records
     }
 
-    /// The status of the stage called `name`, if it ran.
-    pub fn status(&self, name: &str) -> Option<&StageStatus> {
+    /// The status of stage `name`, if it ran.
+    pub fn status(&self, name: Stage) -> Option<&StageStatus> {
         self.records
             .iter()
             .find(|r| r.name == name)
@@ -247,32 +341,85 @@ impl<'a> StageRunner<'a> {
 mod tests {
     use super::*;
 
+    use crate::demo::DemoError;
+
+    fn no_data() -> DemoError {
+        DemoError::Io {
+            path: "frames".into(),
+            source: std::io::Error::other("no data"),
+        }
+    }
+
     #[test]
     fn outcomes_are_recorded() {
         let mut r = StageRunner::new(4, &crate::progress::Silent);
-        assert_eq!(r.run("ok", |_| Ok::<_, String>(3)), Some(3));
+        assert_eq!(r.run(Stage::Scene, |_| Ok::<_, DemoError>(3)), Some(3));
         assert_eq!(
-            r.run("cached", |c| {
+            r.run(Stage::TextEncoder, |c| {
                 c.mark_cached();
                 c.note("reused");
-                Ok::<_, String>(())
+                Ok::<_, DemoError>(())
             }),
             Some(())
         );
-        assert_eq!(r.run("bad", |_| Err::<(), _>("no data".into())), None);
-        let v: Option<()> = r.run("boom", |_| panic!("kaput"));
+        assert_eq!(r.run(Stage::Capture, |_| Err::<(), _>(no_data())), None);
+        let v: Option<()> = r.run::<(), DemoError>(Stage::BiasCurve, |_| panic!("kaput"));
         assert!(v.is_none());
-        r.skip("later", "needs bad");
+        r.skip(Stage::TrainMap, "needs bad");
         let recs = r.into_records();
         assert_eq!(recs.len(), 5);
         assert_eq!(recs[0].status, StageStatus::Done);
         assert_eq!(recs[1].status, StageStatus::Cached);
         assert_eq!(recs[1].notes, vec!["reused".to_string()]);
-        assert_eq!(recs[2].status.reason(), Some("no data"));
+        assert_eq!(recs[2].status.reason(), Some("frames: no data"));
         assert_eq!(recs[3].status.reason(), Some("panicked: kaput"));
         assert_eq!(recs[4].status.word(), "skipped");
+        assert_eq!(r_status(&recs, Stage::TrainMap), Some("skipped"));
         let j = serde_json::to_value(&recs[2]).unwrap();
+        assert_eq!(j["name"], "capture");
         assert_eq!(j["status"], "failed");
-        assert_eq!(j["reason"], "no data");
+        assert_eq!(j["reason"], "frames: no data");
+        let back: StageRecord = serde_json::from_value(j).unwrap();
+        assert_eq!(back, recs[2]);
+    }
+
+    fn r_status(recs: &[StageRecord], s: Stage) -> Option<&'static str> {
+        recs.iter().find(|r| r.name == s).map(|r| r.status.word())
+    }
+
+    #[test]
+    fn stage_names_are_their_serde_names_and_the_ci_checks_list() {
+        for s in Stage::ALL {
+            assert_eq!(serde_json::to_value(s).unwrap(), s.name());
+        }
+        // .ci/check_demo_report.py keeps its own copy of the list: it must be this one.
+        let script = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci/check_demo_report.py"),
+        )
+        .unwrap();
+        let names: Vec<String> = Stage::ALL
+            .iter()
+            .map(|s| format!("\"{}\"", s.name()))
+            .collect();
+        let from = script.find("STAGES = [").expect("a STAGES list");
+        let to = from + script[from..].find(']').expect("the list's end");
+        let line = &script[from..=to];
+        let listed: Vec<&str> = line
+            .split(['[', ']', ','])
+            .map(str::trim)
+            .filter(|t| t.starts_with('"'))
+            .collect();
+        assert_eq!(listed, names, "STAGES in .ci/check_demo_report.py");
+    }
+
+    #[test]
+    fn a_failure_reason_keeps_the_causes() {
+        let e = crate::Error::from(no_data());
+        let mut r = StageRunner::new(1, &crate::progress::Silent);
+        assert!(r.run(Stage::Scene, |_| Err::<(), _>(e)).is_none());
+        assert_eq!(
+            r.status(Stage::Scene).unwrap().reason(),
+            Some("frames: no data")
+        );
     }
 }

@@ -225,8 +225,8 @@ impl SceneContext {
     }
 
     /// Builds the expert's planner for the spec's source: the env grid over the exact field
-    /// (`ground_truth`), or the grid over the scene's USA-Net map (`map`: trained once and
-    /// cached, see [`cached_map`]).
+    /// (`ground_truth`), or the grid over the scene's USA-Net map (`map`: made once by the
+    /// spec's recipe and kept in the artefact store, see [`cached_map`]).
     fn build_expert(&self) -> Result<ExpertPlanner> {
         let spec = &self.spec;
         Ok(match spec.expert.source {
@@ -255,9 +255,9 @@ impl SceneContext {
                     spec.task.grid_cell_m * 100.0,
                     entry.key
                 );
-                let expert = self.map_expert(&map, name)?;
+                // Recorded before the grids are built: the map exists even when they fail.
                 let _ = self.map_cache.set(entry);
-                expert
+                self.map_expert(&map, name)?
             }
         })
     }

@@ -1,6 +1,7 @@
-//! The map-based expert: a USA-Net map of the env's scene ([`crate::map::Trainer`] on a
-//! simulated scan), trained once per (scene content, capture config, map config, encoder) and
-//! cached on disk under `~/.cache/usanet/maps/<key>/`.
+//! The map-based expert: the USA-Net map of the env's scene, made by the [`MapRecipe`] of the
+//! spec's `[expert]` table (a simulated scan, then training) once per (scene content, recipe,
+//! encoder) and kept in the [`ArtefactStore`] (`~/.cache/usanet/store/`) that the demo and
+//! `usanet train` share: the same scene and recipe give the same map whichever made it.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -10,9 +11,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::Result;
 use crate::embed::{Embedder, EncoderConfig};
-use crate::map::{CHECKPOINT_META, InMemoryData, MapConfig, TrainedMap, Trainer};
+use crate::map::{MapConfig, MapRecipe, ScanSubject, TrainedMap};
 use crate::scene::Scene;
-use crate::sensor::{CaptureConfig, NoiseConfig};
+use crate::sensor::CaptureConfig;
+use crate::store::ArtefactStore;
 
 use super::error::EnvError;
 
@@ -35,26 +37,17 @@ pub enum ExpertSource {
 pub struct ExpertSpec {
     /// `map` or `ground_truth` (the oracle) [map].
     pub source: ExpertSource,
+    /// The scan the map is trained on [`CaptureConfig::default`]: 240 downward frames at
+    /// 160x120 with RealSense noise, every third pose also looking up, as `usanet train` and
+    /// the demo].
+    pub capture: CaptureConfig,
     /// The map's training config [`MapConfig::default`] (3000 steps).
     pub map: MapConfig,
-    /// Downward frames of the simulated scan the map is trained on (look-up frames come on
-    /// top, see `capture_look_up_every`) [240, as `usanet train` and the demo].
-    pub capture_frames: usize,
-    /// Scan image width, pixels [160].
-    pub capture_width: u32,
-    /// Scan image height, pixels [120].
-    pub capture_height: u32,
-    /// Noise preset of the scan (`none`, `realsense`, `realsense_bad_pose`) [realsense].
-    pub capture_noise: String,
-    /// Camera pitch of the scan, degrees [-20].
-    pub capture_pitch_deg: f32,
-    /// Every this many poses the scan also looks up (ceiling, tops of walls; 0 = never)
-    /// [3, as [`CaptureConfig::look_up_every`]].
-    pub capture_look_up_every: usize,
-    /// Cache folder [`$XDG_CACHE_HOME/usanet/maps` or `~/.cache/usanet/maps`].
+    /// The artefact store's folder, shared with the demo's `--cache` [`$XDG_CACHE_HOME/usanet/store`
+    /// or `~/.cache/usanet/store`].
     pub cache_dir: Option<PathBuf>,
     /// A map folder of this scene written by `usanet train` (or the demo) to plan on instead
-    /// of training one; relative to the spec file's directory. The capture and map fields
+    /// of training one; relative to the spec file's directory. The capture and map tables
     /// above are then unused [none].
     pub map_dir: Option<PathBuf>,
 }
@@ -63,13 +56,8 @@ impl Default for ExpertSpec {
     fn default() -> Self {
         Self {
             source: ExpertSource::Map,
+            capture: CaptureConfig::default(),
             map: MapConfig::default(),
-            capture_frames: 240,
-            capture_width: 160,
-            capture_height: 120,
-            capture_noise: "realsense".into(),
-            capture_pitch_deg: -20.0,
-            capture_look_up_every: 3,
             cache_dir: None,
             map_dir: None,
         }
@@ -77,20 +65,29 @@ impl Default for ExpertSpec {
 }
 
 impl ExpertSpec {
-    /// The scan the map is trained on.
+    /// The recipe of the expert's map with the env's `encoder`.
+    pub fn recipe(&self, encoder: &EncoderConfig) -> MapRecipe {
+        MapRecipe {
+            capture: self.capture.clone(),
+            map: self.map.clone(),
+            encoder: encoder.clone(),
+        }
+    }
+
+    /// The artefact store the map is kept in: `cache_dir`, else the default one.
     ///
     /// # Errors
-    /// [`EnvError`] for an unknown noise preset.
-    pub fn capture_config(&self) -> Result<CaptureConfig> {
-        Ok(CaptureConfig {
-            frames: self.capture_frames,
-            width: self.capture_width,
-            height: self.capture_height,
-            pitch_deg: self.capture_pitch_deg,
-            look_up_every: self.capture_look_up_every,
-            noise: NoiseConfig::preset(&self.capture_noise)?,
-            ..CaptureConfig::default()
-        })
+    /// [`EnvError::MapCache`] when no `cache_dir` is set and neither `$XDG_CACHE_HOME` nor
+    /// `$HOME` is.
+    pub fn store(&self) -> Result<ArtefactStore, EnvError> {
+        let root = match &self.cache_dir {
+            Some(d) => d.clone(),
+            None => ArtefactStore::default_root().ok_or_else(|| EnvError::MapCache {
+                path: PathBuf::from("~/.cache/usanet/store"),
+                message: "neither XDG_CACHE_HOME nor HOME is set: set `expert.cache_dir`".into(),
+            })?,
+        };
+        Ok(ArtefactStore::at(root))
     }
 }
 
@@ -105,87 +102,12 @@ pub struct MapCacheEntry {
     pub reused: bool,
 }
 
-/// 64-bit FNV-1a, fed incrementally.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= u64::from(x);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    fn f32s(&mut self, v: impl IntoIterator<Item = f32>) {
-        for x in v {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-    fn str(&mut self, s: &str) {
-        self.bytes(&(s.len() as u64).to_le_bytes());
-        self.bytes(s.as_bytes());
-    }
-}
-
-/// A hash of what a map learns from: every object's name, label, description, instance id,
-/// vertex positions and triangles.
-pub fn scene_content_hash(scene: &Scene) -> u64 {
-    let mut h = Fnv::new();
-    for o in &scene.objects {
-        h.str(&o.name);
-        h.str(&o.label);
-        h.str(o.description.as_deref().unwrap_or(""));
-        h.bytes(&o.instance_id.to_le_bytes());
-        for m in &o.meshes {
-            h.bytes(&(m.positions.len() as u64).to_le_bytes());
-            h.f32s(m.positions.iter().flat_map(|p| p.to_array()));
-            for t in &m.triangles {
-                for i in t {
-                    h.bytes(&i.to_le_bytes());
-                }
-            }
-        }
-    }
-    h.0
-}
-
-/// The cache key of the map of `scene` under `spec` and `encoder`: 16 hex digits over the
-/// scene content hash and the JSON of the capture and map configs and the encoder.
-pub fn map_cache_key(scene: &Scene, spec: &ExpertSpec, encoder: &EncoderConfig) -> String {
-    let mut h = Fnv::new();
-    h.bytes(&scene_content_hash(scene).to_le_bytes());
-    let capture = spec.capture_config().ok();
-    for part in [
-        serde_json::to_string(&capture).unwrap_or_default(),
-        serde_json::to_string(&spec.map).unwrap_or_default(),
-        serde_json::to_string(encoder).unwrap_or_default(),
-    ] {
-        h.str(&part);
-    }
-    format!("{:016x}", h.0)
-}
-
-/// The default cache folder: `$XDG_CACHE_HOME/usanet/maps` or `$HOME/.cache/usanet/maps`.
-///
-/// # Errors
-/// [`EnvError::MapCache`] when neither variable is set.
-pub fn default_map_cache_dir() -> Result<PathBuf, EnvError> {
-    let root = crate::store::cache_root().ok_or_else(|| EnvError::MapCache {
-        path: PathBuf::from("~/.cache/usanet/maps"),
-        message: "neither XDG_CACHE_HOME nor HOME is set: set `expert.cache_dir`".into(),
-    })?;
-    Ok(root.join("maps"))
-}
-
 /// The map of `scene` for `spec`: the spec's `map_dir` when it names one (its key is
-/// `"map_dir"`), else loaded from the cache when its entry exists, else captured (a simulated
-/// scan with the spec's noise), trained (`spec.map.steps` steps, a progress bar on a terminal)
-/// and saved atomically into the cache.
+/// `"map_dir"`), else [`MapRecipe::build`] of the spec's recipe in its store (loaded when
+/// stored, else scanned and trained, plain progress lines on a terminal).
 ///
 /// # Errors
-/// Capture, training, save and load errors; [`EnvError::MapCache`].
+/// Capture, training, store and load errors; [`EnvError::MapCache`].
 pub fn cached_map(
     scene: &Arc<Scene>,
     spec: &ExpertSpec,
@@ -201,31 +123,32 @@ pub fn cached_map(
         };
         return Ok((map, entry));
     }
-    let key = map_cache_key(scene, spec, encoder_config);
-    let root = match &spec.cache_dir {
-        Some(d) => d.clone(),
-        None => default_map_cache_dir()?,
+    let store = spec.store()?;
+    let source = scene.source.as_ref().map_or_else(
+        || "the env's scene".to_string(),
+        |p| p.display().to_string(),
+    );
+    // Minutes of work on an env's first use: plain lines on a terminal (no bar: the library
+    // draws none).
+    let progress: &dyn crate::progress::Progress = if std::io::stderr().is_terminal() {
+        &crate::progress::LogLines::default()
+    } else {
+        &crate::progress::Silent
     };
-    let dir = root.join(&key);
-    let reused = dir.join(CHECKPOINT_META).is_file();
-    if !reused {
-        let data = InMemoryData::capture(
-            scene.clone(),
-            format!("env expert scan {key}"),
-            &spec.capture_config()?,
-            &crate::progress::Silent,
-        )?;
-        let mut trainer = Trainer::new(spec.map.clone(), &data, encoder.as_ref())?;
-        // Minutes of work on an env's first use: plain lines on a terminal (no bar: the
-        // library draws none).
-        let progress: &dyn crate::progress::Progress = if std::io::stderr().is_terminal() {
-            &crate::progress::LogLines::default()
-        } else {
-            &crate::progress::Silent
-        };
-        trainer.train(&data, spec.map.steps as u64, progress, None)?;
-        trainer.save(&dir)?;
-    }
-    let map = TrainedMap::load(&dir, Box::new(encoder))?;
-    Ok((map, MapCacheEntry { key, dir, reused }))
+    let built = spec.recipe(encoder_config).build(
+        ScanSubject {
+            scene,
+            source: &source,
+            name: None,
+        },
+        &store,
+        encoder,
+        progress,
+    )?;
+    let entry = MapCacheEntry {
+        key: built.record.key.short().to_string(),
+        dir: built.record.dir,
+        reused: built.record.reused,
+    };
+    Ok((built.map, entry))
 }

@@ -40,10 +40,7 @@ pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions};
-pub use self::map_expert::{
-    ExpertSource, ExpertSpec, MapCacheEntry, cached_map, default_map_cache_dir, map_cache_key,
-    scene_content_hash,
-};
+pub use self::map_expert::{ExpertSource, ExpertSpec, MapCacheEntry, cached_map};
 pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
 pub use self::nav_env::{IN_MEMORY_SCENE, NavEnv, SCENE_CACHE_SIZE, StepResult};

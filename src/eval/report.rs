@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::math::Vec2;
 
@@ -63,7 +63,7 @@ pub struct QueryRecord {
 }
 
 /// One planner's results.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerRow {
     /// Planner name.
     pub name: String,

@@ -10,9 +10,11 @@
 //! - [`KdTree`]: exact nearest neighbours for the SDF and semantic targets.
 //! - [`sample_batch`] / [`Batch`]: ray samples and their targets; [`map_loss`]: the loss.
 //! - [`Trainer`]: burn autodiff training with checkpoints and resume.
+//! - [`MapRecipe`]: the one way from a scene to a stored map (scan, dataset, training, each
+//!   kept in an [`ArtefactStore`](crate::store::ArtefactStore) under a content key).
 //! - [`TrainedMap`]: batched `sdf` / `embedding` / `similarity` queries; a
 //!   [`SceneField`](crate::plan::SceneField).
-//! - [`evaluate`]: metrics against the exact ground truth; [`evaluate_on_frames`]: without a
+//! - [`evaluate_on_frames`]: without a
 //!   mesh, the depth the map predicts for held-out frames of a real scan.
 //! - [`ObservedSpace`]: free space carved along the scan's rays, obstacle points and the floor
 //!   height, saved beside the map so planners need no mesh.
@@ -30,6 +32,7 @@ mod lexicon;
 mod loss;
 mod model;
 mod observed;
+mod recipe;
 mod sdf_eval;
 mod semantic_targets;
 mod targets;
@@ -57,6 +60,7 @@ pub use self::lexicon::AffordanceLexicon;
 pub use self::loss::{LossParts, contrastive_mask, map_loss, one_hot, sdf_softmax_weights};
 pub use self::model::FieldNet;
 pub use self::observed::{OBSERVED_FILE, ObservedSpace, ObservedSpaceConfig};
+pub use self::recipe::{BuiltMap, MapRecipe, Scan, ScanSubject};
 pub use self::sdf_eval::SdfEvaluator;
 pub use self::semantic_targets::target_embeddings;
 pub use self::targets::{Batch, sample_batch};

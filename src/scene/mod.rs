@@ -3,6 +3,7 @@
 //!
 //! Entry points: [`load_scene`] (any supported format), [`Scene`], [`GroundTruth`].
 
+mod content_key;
 mod error;
 mod floor;
 pub mod generate;

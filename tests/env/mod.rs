@@ -878,10 +878,13 @@ fn tiny_map_spec(cache: &std::path::Path) -> EnvSpec {
             bias_correction: usanet::map::BiasCorrection::Off,
             ..usanet::map::MapConfig::default()
         },
-        capture_frames: 24,
-        capture_width: 48,
-        capture_height: 36,
-        capture_noise: "none".into(),
+        capture: usanet::sensor::CaptureConfig {
+            frames: 24,
+            width: 48,
+            height: 36,
+            noise: usanet::sensor::NoiseConfig::none(),
+            ..Default::default()
+        },
         cache_dir: Some(cache.to_path_buf()),
         ..Default::default()
     };
@@ -930,20 +933,33 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
         .unwrap()
         .to_string();
     assert!(e.contains("no-such-map"), "{e}");
-    // The key follows the map config and the scene content.
+    // The store holds the scan and the map, one entry each, under the recipe's keys; the
+    // key follows the map config and the scene content.
+    for kind in ["captures", "maps"] {
+        let entries: Vec<_> = std::fs::read_dir(cache.path().join(kind))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .filter(|n| !n.to_string_lossy().starts_with('.'))
+            .collect();
+        assert_eq!(entries.len(), 1, "{kind}: {entries:?}");
+    }
+    let encoder = usanet::env::encoder_for(&spec.id, &spec.encoder).unwrap();
+    let key_of = |s: &EnvSpec, scene: &usanet::scene::Scene| {
+        let recipe = s.expert.recipe(&s.encoder);
+        let scan = recipe.scan_key(scene).unwrap();
+        recipe
+            .map_key(&scan, encoder.as_ref())
+            .unwrap()
+            .short()
+            .to_string()
+    };
+    assert_eq!(key_of(&spec, &room()), entry.key);
     let mut other = spec.clone();
     other.expert.map.seed = 1;
-    let scene = room();
-    assert_ne!(
-        usanet::env::map_cache_key(&scene, &other.expert, &other.encoder),
-        entry.key
-    );
+    assert_ne!(key_of(&other, &room()), entry.key);
     let mut moved = room();
     moved.objects[2].meshes[0].positions[0].x += 0.01;
-    assert_ne!(
-        usanet::env::scene_content_hash(&moved),
-        usanet::env::scene_content_hash(&scene)
-    );
+    assert_ne!(key_of(&spec, &moved), entry.key);
     // Inside the scanned room (x < 2 m, the wall's near side), the map's occupancy grid
     // agrees with the exact one at the same clearance (the map expert keeps the grid
     // planner's 5 cm buffer, the env grid none) on most cells.

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use usanet::demo::{DemoCache, DemoConfig, DemoOptions, StageStatus, run_demo};
+use usanet::demo::{DemoConfig, DemoOptions, StageStatus, run_demo};
+use usanet::store::ArtefactStore;
 
 /// Arguments of `usanet demo`.
 #[derive(Args, Debug)]
@@ -26,7 +27,7 @@ pub struct DemoArgs {
     /// Neither reuse nor keep cached captures and maps.
     #[arg(long)]
     no_cache: bool,
-    /// Cache folder [default: ~/.cache/usanet/demo].
+    /// Artefact store folder, shared with the env's map expert [default: ~/.cache/usanet/store].
     #[arg(long)]
     cache: Option<PathBuf>,
     /// Demo config JSON (a full or partial `DemoConfig`; `--quick` is ignored with it).
@@ -55,11 +56,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let cache = if args.no_cache {
-        DemoCache::disabled()?
+        ArtefactStore::disabled()?
     } else {
-        DemoCache::at(match args.cache {
+        ArtefactStore::at(match args.cache {
             Some(c) => c,
-            None => DemoCache::default_dir()?,
+            None => ArtefactStore::default_root()
+                .context("no cache folder: set $HOME or $XDG_CACHE_HOME, or pass --cache DIR")?,
         })
     };
     eprintln!(
