@@ -84,8 +84,11 @@ type EmbedFn<'a> = dyn Fn(&[Vec3]) -> Result<Vec<Vec<f32>>, MapError> + 'a;
 struct SdfField<'a>(&'a SdfFn<'a>);
 
 impl SceneField for SdfField<'_> {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
-        (self.0)(points)
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
+        (self.0)(points).map_err(|e| PlanError::Field {
+            what: "the evaluated SDF".into(),
+            message: e.to_string(),
+        })
     }
     fn similarity(&self, _points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
         Err(PlanError::UnknownQuery {
@@ -96,7 +99,16 @@ impl SceneField for SdfField<'_> {
 }
 
 /// A signed distance function over points.
-type SdfFn<'a> = dyn Fn(&[Vec3]) -> Vec<f32> + Sync + 'a;
+type SdfFn<'a> = dyn Fn(&[Vec3]) -> Result<Vec<f32>, MapError> + Sync + 'a;
+
+/// The exact field's SDF as an [`SdfFn`] (it cannot fail).
+fn exact_sdf(gt: &GroundTruthField) -> impl Fn(&[Vec3]) -> Result<Vec<f32>, MapError> + Sync + '_ {
+    move |p| {
+        gt.sdf(p).map_err(|e| MapError::Data {
+            message: e.to_string(),
+        })
+    }
+}
 
 /// Whether something lies below `p` within `depth_m` (the point is above the footprint).
 fn above_footprint(truth: &GroundTruth, p: Vec3, depth_m: f32) -> bool {
@@ -197,7 +209,7 @@ fn evaluate_parts(
             )
         })
         .collect();
-    let true_d = gt.sdf(&candidates);
+    let true_d = exact_sdf(&gt)(&candidates)?;
     let (pts, d): (Vec<Vec3>, Vec<f32>) = candidates
         .iter()
         .zip(&true_d)
@@ -206,7 +218,7 @@ fn evaluate_parts(
         })
         .map(|(p, d)| (*p, *d))
         .unzip();
-    let pred = sdf(&pts);
+    let pred = sdf(&pts)?;
     let (mut sum, mut sum_near, mut n_near) = (0.0f64, 0.0f64, 0usize);
     for (p, t) in pred.iter().zip(&d) {
         let e = f64::from((p - t).abs());
@@ -221,7 +233,7 @@ fn evaluate_parts(
 
     // Navigable area.
     let grid = nav_grid(truth, &config.planner)?;
-    let gt_sdf = |p: &[Vec3]| gt.sdf(p);
+    let gt_sdf = exact_sdf(&gt);
     let truth_free = navigable(&gt_sdf, &grid, &config.planner)?;
     let map_free = navigable(sdf, &grid, &config.planner)?;
     let raw_free = match sdf_uncorrected {
@@ -353,9 +365,9 @@ pub fn evaluate_map_with_uncorrected(
     labels.dedup();
     let refs: Vec<&str> = labels.iter().map(String::as_str).collect();
     let vectors = map.embedder().embed_batch(&refs)?;
-    let raw = uncorrected.map(|m| move |p: &[Vec3]| m.sdf(p));
+    let raw = uncorrected.map(|m| move |p: &[Vec3]| m.try_sdf(p));
     evaluate_parts(
-        &|p| map.sdf(p),
+        &|p| map.try_sdf(p),
         raw.as_ref().map(|f| f as &SdfFn<'_>),
         &|p| map.embedding(p),
         scene,
@@ -388,8 +400,8 @@ pub fn evaluate_map_ground_truth(
         .collect();
     let truth = gt.truth();
     evaluate_parts(
-        &|p| gt.sdf(p),
-        Some(&|p| gt.sdf(p)),
+        &exact_sdf(&gt),
+        Some(&exact_sdf(&gt)),
         &|p| {
             Ok(truth
                 .distances(p)

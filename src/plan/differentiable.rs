@@ -148,8 +148,8 @@ mod tests {
             for axis in 0..3 {
                 let mut e = Vec3::ZERO;
                 e[axis] = h;
-                let plus = field.sdf(&[points[i] + e])[0];
-                let minus = field.sdf(&[points[i] - e])[0];
+                let plus = field.sdf(&[points[i] + e]).unwrap()[0];
+                let minus = field.sdf(&[points[i] - e]).unwrap()[0];
                 let fd = (plus - minus) / (2.0 * h);
                 assert!(
                     (fd - g[i][axis]).abs() < 1e-2,

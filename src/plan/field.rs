@@ -12,7 +12,11 @@ use super::error::PlanError;
 /// truth (an oracle used for tests and as the reference in evaluations).
 pub trait SceneField: Sync {
     /// Signed distance to the nearest surface at each point, metres.
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32>;
+    ///
+    /// # Errors
+    /// [`PlanError::Field`] when the field cannot evaluate them (a map whose network output
+    /// cannot be read back).
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError>;
 
     /// Similarity of each point to the text `query` (higher is better; only the order matters).
     ///
@@ -165,12 +169,13 @@ impl GroundTruthField {
 }
 
 impl SceneField for GroundTruthField {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
-        self.truth
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
+        Ok(self
+            .truth
             .distances(points)
             .iter()
             .map(|d| d.signed_distance_m)
-            .collect()
+            .collect())
     }
 
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {

@@ -628,7 +628,7 @@ impl<'a, F: DifferentiableField> GradientPlanner<'a, F> {
         let d_min = self.config.robot_radius_m + self.config.clearance_m;
         Ok(self
             .field
-            .sdf(&self.samples(&moved))
+            .sdf(&self.samples(&moved))?
             .iter()
             .all(|&d| d >= d_min))
     }

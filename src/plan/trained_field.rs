@@ -29,10 +29,12 @@ impl DifferentiableField for TrainedMap {
 }
 
 impl SceneField for TrainedMap {
-    /// Predicted SDF; NaN for every point if the network output cannot be read back.
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
-        self.try_sdf(points)
-            .unwrap_or_else(|_| vec![f32::NAN; points.len()])
+    /// Predicted SDF.
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
+        self.try_sdf(points).map_err(|e| PlanError::Field {
+            what: "map SDF".into(),
+            message: e.to_string(),
+        })
     }
 
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {

@@ -302,7 +302,7 @@ impl Traversability {
             let c = grid.cell_center(grid.cell_of_index(i));
             points.extend(heights.iter().map(|h| Vec3::new(c.x, c.y, floor_z + h)));
         }
-        let sdf = field.sdf(&points);
+        let sdf = field.sdf(&points)?;
         if sdf.len() != points.len() || sdf.iter().any(|d| !d.is_finite()) {
             return Err(PlanError::Invalid(
                 "the field returned non-finite signed distances".into(),
@@ -367,7 +367,7 @@ impl Traversability {
             }
             _ => None,
         };
-        let surface_samples = surface_samples(field, &blocked, &heights, &sdf, floor_z, config);
+        let surface_samples = surface_samples(field, &blocked, &heights, &sdf, floor_z, config)?;
         let semantics = SurfaceSemantics::new(field, &surface_samples)?;
         Ok(Self {
             blocked,
@@ -542,7 +542,7 @@ fn surface_samples<F: SceneField + ?Sized>(
     sdf: &[f32],
     floor_z: f32,
     config: &TraversabilityConfig,
-) -> Vec<Vec3> {
+) -> Result<Vec<Vec3>, PlanError> {
     let per_cell = heights.len();
     let cells: Vec<usize> = (0..grid.data.len())
         .filter(|&i| {
@@ -558,7 +558,7 @@ fn surface_samples<F: SceneField + ?Sized>(
         .iter()
         .flat_map(|&i| config.goal_heights_m.iter().map(move |&h| at(i, h)))
         .collect();
-    let high_sdf = field.sdf(&high);
+    let high_sdf = field.sdf(&high)?;
     let per_high = config.goal_heights_m.len();
     // With a scan: only where it saw into from where it stood (a map's embeddings behind
     // walls and outside the building are untrained and must not win a text goal).
@@ -595,7 +595,7 @@ fn surface_samples<F: SceneField + ?Sized>(
                 .map(|(&h, _)| at(i, h)),
         );
     }
-    out
+    Ok(out)
 }
 
 /// Per fine cell: whether it lies within `radius_m` of a camera position of the scan.

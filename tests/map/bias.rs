@@ -134,8 +134,7 @@ fn checkpoints_from_before_the_measured_estimate_still_load() {
     let pts: Vec<Vec3> = (0..20)
         .map(|i| Vec3::new(0.2 * i as f32, 1.5, 0.5))
         .collect();
-    use usanet::plan::SceneField;
-    assert_eq!(back.sdf(&pts), new.sdf(&pts));
+    assert_eq!(back.try_sdf(&pts).unwrap(), new.try_sdf(&pts).unwrap());
     let fixed = SdfBias::from_noise(&NoiseConfig::realsense(), 2.0, 2000.0).unwrap();
     assert!(back.bias().correction(0.5) > 0.0);
     assert!(fixed.correction_m(0.5).unwrap() > 0.0);

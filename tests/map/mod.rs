@@ -11,7 +11,6 @@ use usanet::map::{
     contrastive_mask, map_loss, one_hot, sample_batch, sdf_softmax_weights,
 };
 use usanet::math::Vec3;
-use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, Scene};
 
 mod bias;
@@ -279,7 +278,7 @@ fn checkpoint_round_trip_and_resume_equal_uninterrupted_training() {
     let ma = TrainedMap::load(&full, Box::new(hashed(32))).unwrap();
     let mc = TrainedMap::load(&half, Box::new(hashed(32))).unwrap();
     assert_eq!(ma.meta().step, 6);
-    let (da, dc) = (ma.sdf(&pts), mc.sdf(&pts));
+    let (da, dc) = (ma.try_sdf(&pts).unwrap(), mc.try_sdf(&pts).unwrap());
     assert!(da.iter().zip(&dc).all(|(x, y)| x.to_bits() == y.to_bits()));
     // Same seed twice: bit-identical; another seed differs.
     let mut d = Trainer::new(config.clone(), &data, &enc).unwrap();

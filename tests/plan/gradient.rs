@@ -135,7 +135,7 @@ fn gradient_planner_shortens_the_grid_path_keeps_the_ends_and_never_collides() {
     // Exact geometry: every waypoint keeps the robot radius from all surfaces at every height.
     for p in &plan.path.waypoints {
         for h in &planner.config().sample_heights_m {
-            let d = field.sdf(&[Vec3::new(p.x, p.y, *h)])[0];
+            let d = field.sdf(&[Vec3::new(p.x, p.y, *h)]).unwrap()[0];
             assert!(d >= 0.28, "waypoint {p:?} at {h} m is {d} m from a surface");
         }
     }

@@ -190,7 +190,7 @@ fn snapping_moves_occupied_starts_and_goals_to_the_nearest_free_cell() {
     assert_eq!(path.goal, end);
     let d = (end - goal).length();
     assert!(d > 0.1 + 0.33 && d <= 0.7 + 1e-4, "goal moved {d} m");
-    assert!(field.sdf(&[Vec3::new(end.x, end.y, 0.35)])[0] >= 0.33);
+    assert!(field.sdf(&[Vec3::new(end.x, end.y, 0.35)]).unwrap()[0] >= 0.33);
     // Too far to snap: a point 2 m inside nothing free stays an error.
     let strict = GridPlanner::new(
         &field,

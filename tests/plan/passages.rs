@@ -135,7 +135,7 @@ struct PoleAndSofa {
 }
 
 impl SceneField for PoleAndSofa {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
         self.exact.sdf(points)
     }
 

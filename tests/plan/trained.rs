@@ -57,7 +57,7 @@ fn trained_map_field_delegates_and_the_gradient_planner_optimises_through_it() {
         .map(|i| Vec3::new(0.5 + 0.3 * i as f32, 1.0, 0.6))
         .collect();
     let (v, g) = DifferentiableField::sdf_and_gradient(&map, &pts).unwrap();
-    let direct = SceneField::sdf(&map, &pts);
+    let direct = SceneField::sdf(&map, &pts).unwrap();
     for (a, b) in v.iter().zip(&direct) {
         assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{a} vs {b}");
     }

@@ -80,12 +80,13 @@ struct ShiftedField {
 }
 
 impl SceneField for ShiftedField {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
-        self.exact
-            .sdf(points)
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
+        Ok(self
+            .exact
+            .sdf(points)?
             .into_iter()
             .map(|d| d + self.offset_m)
-            .collect()
+            .collect())
     }
 
     fn similarity(&self, points: &[Vec3], query: &str) -> Result<Vec<f32>, PlanError> {
@@ -244,7 +245,7 @@ impl EmbeddedField {
 }
 
 impl SceneField for EmbeddedField {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
         self.exact.sdf(points)
     }
 
@@ -330,7 +331,7 @@ struct TwoPeaks {
 }
 
 impl SceneField for TwoPeaks {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
         self.exact.sdf(points)
     }
 
@@ -423,7 +424,7 @@ struct DecoyBehindTheWalls {
 }
 
 impl SceneField for DecoyBehindTheWalls {
-    fn sdf(&self, points: &[Vec3]) -> Vec<f32> {
+    fn sdf(&self, points: &[Vec3]) -> Result<Vec<f32>, PlanError> {
         self.exact.sdf(points)
     }
 

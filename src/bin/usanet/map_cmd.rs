@@ -12,7 +12,6 @@ use usanet::map::{
     FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_on_frames,
 };
 use usanet::math::Vec3;
-use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, load_scene};
 use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, DatasetReader, NoiseConfig};
 
@@ -387,7 +386,14 @@ fn run_eval_without_mesh(args: &EvalArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+        write_heat_png(
+            &dir.join("sdf_slice.png"),
+            &map.try_sdf(&pts)?,
+            w,
+            h,
+            -0.2,
+            1.5,
+        )?;
     }
     if args.json {
         let mut v = serde_json::to_value(&report)?;
@@ -450,7 +456,14 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+        write_heat_png(
+            &dir.join("sdf_slice.png"),
+            &map.try_sdf(&pts)?,
+            w,
+            h,
+            -0.2,
+            1.5,
+        )?;
         let sim = map.try_similarity(&pts, &args.query)?;
         let (mn, mx) = sim
             .iter()
