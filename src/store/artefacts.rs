@@ -155,6 +155,38 @@ impl ArtefactStore {
     }
 }
 
+/// Copies the files of `from` (and its sub-folders) into `to`, which must not exist.
+fn copy_tree(from: &Path, to: &Path) -> Result<(), StoreError> {
+    std::fs::create_dir(to).map_err(|e| StoreError::new(to, e))?;
+    for entry in std::fs::read_dir(from).map_err(|e| StoreError::new(from, e))? {
+        let entry = entry.map_err(|e| StoreError::new(from, e))?;
+        let (src, dst) = (entry.path(), to.join(entry.file_name()));
+        let kind = entry.file_type().map_err(|e| StoreError::new(&src, e))?;
+        if kind.is_dir() {
+            copy_tree(&src, &dst)?;
+        } else {
+            std::fs::copy(&src, &dst).map_err(|e| StoreError::new(&src, e))?;
+        }
+    }
+    Ok(())
+}
+
+impl ArtefactStore {
+    /// Stores a copy of the folder `from` as the entry `kind/key` (atomically, as
+    /// [`ArtefactStore::publish`]); an entry already there is kept.
+    ///
+    /// # Errors
+    /// A [`StoreError`] naming the file that could not be read or written.
+    pub fn import(
+        &self,
+        kind: ArtefactKind,
+        key: &ArtefactKey,
+        from: &Path,
+    ) -> Result<ArtefactRecord, StoreError> {
+        self.get_or_make(kind, key, |tmp| copy_tree(from, tmp))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,6 +237,28 @@ mod tests {
             "kinds apart"
         );
         assert!(store.lookup(ArtefactKind::Map, &key("b")).is_none());
+    }
+
+    #[test]
+    fn import_copies_a_folder_tree_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("src");
+        std::fs::create_dir_all(src.join("sub")).unwrap();
+        std::fs::write(src.join("a"), "1").unwrap();
+        std::fs::write(src.join("sub/b"), "2").unwrap();
+        let store = ArtefactStore::at(dir.path().join("store"));
+        let k = key("m");
+        let r = store.import(ArtefactKind::Map, &k, &src).unwrap();
+        assert!(!r.reused);
+        assert_eq!(std::fs::read(r.dir.join("a")).unwrap(), b"1");
+        assert_eq!(std::fs::read(r.dir.join("sub/b")).unwrap(), b"2");
+        std::fs::write(src.join("a"), "changed").unwrap();
+        let again = store.import(ArtefactKind::Map, &k, &src).unwrap();
+        assert!(again.reused);
+        assert_eq!(std::fs::read(again.dir.join("a")).unwrap(), b"1");
+        let missing = store.import(ArtefactKind::Map, &key("n"), &dir.path().join("nope"));
+        assert!(missing.unwrap_err().to_string().contains("nope"));
+        assert!(store.lookup(ArtefactKind::Map, &key("n")).is_none());
     }
 
     #[test]

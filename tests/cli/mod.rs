@@ -114,6 +114,76 @@ fn train_reads_a_captured_dataset() {
     assert_eq!(meta["source"], ds.display().to_string(), "{meta}");
 }
 
+/// `usanet train SCENE` scans through the artefact store and stores its finished map there,
+/// under the key the env's map expert computes for the same recipe: the env plans on it
+/// without training.
+#[test]
+fn train_on_a_scene_stores_the_map_the_env_then_reuses() {
+    use usanet::env::{EnvSpec, ExpertSource, ExpertSpec, SceneContext};
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("store");
+    let config = dir.path().join("map.json");
+    let map_config = r#"{"hidden_width": 32, "samples_per_batch": 256, "contrastive_samples": 64,
+        "frames_per_batch": 2, "points_per_frame": 256, "steps": 2}"#;
+    std::fs::write(&config, map_config).unwrap();
+    let train = |out: &str| {
+        let o = usanet()
+            .arg("train")
+            .arg(KITCHEN)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .arg("--config")
+            .arg(&config)
+            .arg("--cache")
+            .arg(&store)
+            .args([
+                "--encoder",
+                "hashed",
+                "--frames",
+                "4",
+                "--resolution",
+                "32x24",
+            ])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{stderr}");
+        let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (json, stderr)
+    };
+    let (first, stderr) = train("map");
+    assert!(stderr.contains("captured 6 frames"), "{stderr}");
+    let stored = std::path::PathBuf::from(first["stored"].as_str().expect("stored"));
+    assert!(stored.starts_with(store.join("maps")), "{first}");
+    assert!(stored.join(usanet::map::CHECKPOINT_META).is_file());
+    let (_, stderr) = train("map2");
+    assert!(
+        stderr.contains("read the stored scan of 6 frames"),
+        "{stderr}"
+    );
+
+    let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+    spec.encoder = usanet::embed::EncoderConfig::Hashed(Default::default());
+    spec.expert = ExpertSpec {
+        source: ExpertSource::Map,
+        capture: usanet::sensor::CaptureConfig {
+            frames: 4,
+            width: 32,
+            height: 24,
+            ..Default::default()
+        },
+        map: serde_json::from_str(map_config).unwrap(),
+        cache_dir: Some(store.clone()),
+        map_dir: None,
+    };
+    let scene = usanet::scene::load_scene(std::path::Path::new(KITCHEN), None).unwrap();
+    let ctx = SceneContext::from_scene(scene, &spec).unwrap();
+    let _ = ctx.expert_planner(); // a 2-step map may leave no path; the map is what counts
+    let entry = ctx.map_cache().expect("the env built its map");
+    assert!(entry.reused, "the env trained again: {entry:?}");
+    assert_eq!(entry.dir, stored);
+}
+
 const KITCHEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/kitchen/kitchen_2.scene_dataset_config.json"

@@ -13,11 +13,12 @@ use usanet::eval::{
     run_harness,
 };
 use usanet::grid::OccupancyGrid;
-use usanet::map::{InMemoryData, TrainedMap};
+use usanet::map::{MapRecipe, ScanSubject, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::plan::GroundTruthField;
 use usanet::scene::{Scene, load_scene};
 use usanet::sensor::{CaptureConfig, NoiseConfig, OccupancyConfig};
+use usanet::store::ArtefactStore;
 
 /// Which text encoder the map was trained with.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -73,8 +74,9 @@ pub fn map_scene(
     Ok((path, loaded))
 }
 
-/// The baseline's point-cloud occupancy grid: a fresh scan of `scene` (the capture `usanet
-/// train` makes: [`CaptureConfig::default`]) with `noise`.
+/// The baseline's point-cloud occupancy grid: the [`MapRecipe`] scan of `scene` (the capture
+/// `usanet train` makes: [`CaptureConfig::default`]) with `noise`, from the artefact store or
+/// captured into it.
 pub fn capture_baseline_grid(
     scene: &Scene,
     source: &Path,
@@ -82,17 +84,28 @@ pub fn capture_baseline_grid(
     occupancy: &OccupancyConfig,
 ) -> anyhow::Result<OccupancyGrid> {
     let t = Instant::now();
-    let config = CaptureConfig {
-        noise: *noise,
-        ..CaptureConfig::default()
+    let recipe = MapRecipe {
+        capture: CaptureConfig {
+            noise: *noise,
+            ..CaptureConfig::default()
+        },
+        ..MapRecipe::default()
     };
-    let data = InMemoryData::capture(
-        Arc::new(scene.clone()),
-        source.display().to_string(),
-        &config,
-        &usanet::progress::Silent,
-    )?;
-    let physics = PhysicsScene::new(scene, RobotConfig::default())?;
+    let store = ArtefactStore::at(
+        ArtefactStore::default_root()
+            .context("no cache folder for the scan: set $HOME or $XDG_CACHE_HOME")?,
+    );
+    let scene = Arc::new(scene.clone());
+    let source = source.display().to_string();
+    let subject = ScanSubject {
+        scene: &scene,
+        source: &source,
+        name: None,
+    };
+    let data = recipe
+        .scan(subject, &store, &usanet::progress::Silent)?
+        .data;
+    let physics = PhysicsScene::new(&scene, RobotConfig::default())?;
     let (lo, hi) = physics.bounds();
     let grid = baseline_grid(
         &data,

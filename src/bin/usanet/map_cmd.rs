@@ -9,11 +9,13 @@ use clap::{Args, Subcommand, ValueEnum};
 use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::eval::{MapEvalConfig, evaluate_map_with_uncorrected, write_heat_png};
 use usanet::map::{
-    FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_on_frames,
+    FrameEvalConfig, InMemoryData, MapConfig, MapDevice, MapRecipe, Scan, ScanSubject, TrainedMap,
+    Trainer, evaluate_on_frames,
 };
 use usanet::math::Vec3;
 use usanet::scene::{GroundTruth, load_scene};
 use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, DatasetReader, NoiseConfig};
+use usanet::store::{ArtefactKey, ArtefactKind, ArtefactStore};
 
 /// Which text encoder embeds the object labels.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -24,13 +26,18 @@ pub enum Encoder {
     Hashed,
 }
 
-fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
-    let config = match kind {
+fn encoder_config(kind: Encoder) -> EncoderConfig {
+    match kind {
         Encoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
         Encoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
-    };
+    }
+}
+
+fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
     Ok(Box::new(
-        config.init_cached().context("loading the text encoder")?,
+        encoder_config(kind)
+            .init_cached()
+            .context("loading the text encoder")?,
     ))
 }
 
@@ -79,10 +86,16 @@ pub struct CaptureArgs {
     encoder: Encoder,
 }
 
-/// The frames of a `usanet capture` dataset folder, or a fresh scan of a scene.
-fn training_data(path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData> {
+/// The frames of a `usanet capture` dataset folder, or the [`MapRecipe`] scan of a scene (in
+/// `store`: reused when stored) with its key.
+fn training_data(
+    path: &Path,
+    args: &CaptureArgs,
+    store: &ArtefactStore,
+) -> anyhow::Result<(InMemoryData, Option<ArtefactKey>)> {
     if !path.join(DATASET_MANIFEST).is_file() {
-        return capture(path, args);
+        let scan = capture(path, args, store)?;
+        return Ok((scan.data, Some(scan.record.key)));
     }
     let reader = DatasetReader::open(path)?;
     let data = InMemoryData::from_reader(&reader, path.display().to_string())?;
@@ -103,12 +116,11 @@ fn training_data(path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
             n.depth.sigma0_m
         );
     }
-    Ok(data)
+    Ok((data, None))
 }
 
-fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData> {
-    let scene = load_scene(scene_path, args.name.as_deref())
-        .with_context(|| format!("loading scene {}", scene_path.display()))?;
+/// The scan the capture options describe.
+fn capture_config(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     let (w, h) = args
         .resolution
         .split_once('x')
@@ -119,7 +131,7 @@ fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
                 args.resolution
             )
         })?;
-    let config = CaptureConfig {
+    Ok(CaptureConfig {
         frames: args.frames,
         width: w,
         height: h,
@@ -127,20 +139,39 @@ fn capture(scene_path: &Path, args: &CaptureArgs) -> anyhow::Result<InMemoryData
         look_up_every: args.look_up_every,
         noise: NoiseConfig::preset(&args.noise)?,
         ..CaptureConfig::default()
+    })
+}
+
+/// The recipe's scan of the scene at `scene_path`, from `store` or captured into it.
+fn capture(scene_path: &Path, args: &CaptureArgs, store: &ArtefactStore) -> anyhow::Result<Scan> {
+    let scene = Arc::new(
+        load_scene(scene_path, args.name.as_deref())
+            .with_context(|| format!("loading scene {}", scene_path.display()))?,
+    );
+    let recipe = MapRecipe {
+        capture: capture_config(args)?,
+        ..MapRecipe::default()
     };
     let t = Instant::now();
-    let data = InMemoryData::capture(
-        Arc::new(scene),
-        scene_path.display().to_string(),
-        &config,
-        &usanet::progress::Silent,
-    )?;
+    let source = scene_path.display().to_string();
+    let subject = ScanSubject {
+        scene: &scene,
+        source: &source,
+        name: args.name.as_deref(),
+    };
+    let scan = recipe.scan(subject, store, &crate::progress::Bars::new())?;
     eprintln!(
-        "captured {} frames in {:.1} s",
-        data.frames.len(),
-        t.elapsed().as_secs_f64()
+        "{} {} frames in {:.1} s ({})",
+        if scan.record.reused {
+            "read the stored scan of"
+        } else {
+            "captured"
+        },
+        scan.data.frames.len(),
+        t.elapsed().as_secs_f64(),
+        scan.record.dir.display()
     );
-    Ok(data)
+    Ok(scan)
 }
 
 /// `usanet train SCENE --out MAP`.
@@ -172,8 +203,20 @@ pub struct TrainArgs {
     /// Where to train: cpu (burn flex) or gpu (burn wgpu; needs a build with `--features gpu`).
     #[arg(long, value_enum, default_value = "cpu")]
     device: DeviceArg,
+    /// The artefact store scans (and finished CPU maps of a scene) are kept in, shared with
+    /// the env's map expert and the demo [default: ~/.cache/usanet/store].
+    #[arg(long)]
+    cache: Option<PathBuf>,
     #[command(flatten)]
     capture: CaptureArgs,
+}
+
+fn store_at(dir: Option<&Path>) -> anyhow::Result<ArtefactStore> {
+    Ok(ArtefactStore::at(match dir {
+        Some(d) => d.to_path_buf(),
+        None => ArtefactStore::default_root()
+            .context("no cache folder: set $HOME or $XDG_CACHE_HOME, or pass --cache DIR")?,
+    }))
 }
 
 /// Runs `usanet train`.
@@ -185,7 +228,8 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     if let Some(s) = args.steps {
         config.steps = s;
     }
-    let mut data = training_data(&args.scene, &args.capture)?;
+    let store = store_at(args.cache.as_deref())?;
+    let (mut data, scan_key) = training_data(&args.scene, &args.capture, &store)?;
     let held_out: Vec<usize> = match args.hold_out_every {
         Some(k) if k >= 2 => {
             if !args.scene.join(DATASET_MANIFEST).is_file() {
@@ -204,7 +248,8 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         None => Vec::new(),
     };
     let enc = encoder(args.capture.encoder)?;
-    let mut trainer = if !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists() {
+    let resumed = !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists();
+    let mut trainer = if resumed {
         let t = Trainer::resume_on(&args.out, &data, enc.as_ref(), args.device.into())?;
         eprintln!("resuming {} at step {}", args.out.display(), t.step_count());
         t
@@ -231,10 +276,32 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", file.display()))?;
     }
     let secs = t.elapsed().as_secs_f64();
+    // A scene's map trained in one go on the CPU is the recipe's map: stored where the env's
+    // expert and the demo look for it.
+    let stored = match scan_key {
+        Some(scan_key)
+            if !resumed
+                && held_out.is_empty()
+                && matches!(args.device, DeviceArg::Cpu)
+                && trainer.step_count() == steps =>
+        {
+            let recipe = MapRecipe {
+                capture: capture_config(&args.capture)?,
+                map: config.clone(),
+                encoder: encoder_config(args.capture.encoder),
+            };
+            let key = recipe.map_key(&scan_key, enc.as_ref())?;
+            let record = store.import(ArtefactKind::Map, &key, &args.out)?;
+            eprintln!("stored as {}", record.dir.display());
+            Some(record.dir.display().to_string())
+        }
+        _ => None,
+    };
     println!(
         "{}",
         serde_json::json!({
             "out": args.out.display().to_string(),
+            "stored": stored,
             "steps": trainer.step_count(),
             "seconds": secs,
             "steps_per_s": (trainer.step_count() - start) as f64 / secs.max(1e-9),
@@ -493,7 +560,7 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         Some(p) => MapConfig::from_file(p)?,
         None => MapConfig::default(),
     };
-    let data = training_data(&args.scene, &args.capture)?;
+    let (data, _) = training_data(&args.scene, &args.capture, &store_at(None)?)?;
     let enc = encoder(args.capture.encoder)?;
     let mut trainer = Trainer::new_on(config.clone(), &data, enc.as_ref(), args.device.into())?;
     for _ in 0..args.warmup {
