@@ -184,6 +184,104 @@ fn train_on_a_scene_stores_the_map_the_env_then_reuses() {
     assert_eq!(entry.dir, stored);
 }
 
+/// Files below `dir` (recursively).
+fn files_below(dir: &std::path::Path) -> usize {
+    std::fs::read_dir(dir).map_or(0, |entries| {
+        entries
+            .flatten()
+            .map(|e| {
+                let p = e.path();
+                if p.is_dir() { files_below(&p) } else { 1 }
+            })
+            .sum()
+    })
+}
+
+/// `kill -9` of a run that is writing a scan into the store leaves no entry a later run would
+/// take for complete (only a hidden staging folder), and the next run makes a whole one.
+#[test]
+fn the_store_is_atomic_under_kill_9() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("store");
+    let config = dir.path().join("map.json");
+    std::fs::write(&config, r#"{"hidden_width": 32, "steps": 1}"#).unwrap();
+    let run = |out: &str| {
+        let mut c = usanet();
+        c.arg("train")
+            .arg(KITCHEN)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .arg("--config")
+            .arg(&config)
+            .arg("--cache")
+            .arg(&store)
+            .args([
+                "--encoder",
+                "hashed",
+                "--frames",
+                "90",
+                "--resolution",
+                "160x120",
+            ]);
+        c
+    };
+    let captures = store.join("captures");
+    let mut child = run("killed")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill once the staged dataset holds some files: mid-write.
+    let start = std::time::Instant::now();
+    loop {
+        let staged: usize = std::fs::read_dir(&captures)
+            .map(|d| d.flatten().map(|e| files_below(&e.path())).sum())
+            .unwrap_or(0);
+        if staged >= 3 {
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed mid-write"
+        );
+        assert!(start.elapsed().as_secs() < 120, "no staged files appeared");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let names: Vec<String> = std::fs::read_dir(&captures)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(!names.is_empty());
+    assert!(
+        names
+            .iter()
+            .all(|n| n.starts_with('.') && n.contains(".stage-")),
+        "only hidden staging is left after the kill: {names:?}"
+    );
+    // The next run does not take the leftovers for a scan: it captures a whole one.
+    let o = run("whole").output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("captured"), "{stderr}");
+    let entries: Vec<_> = std::fs::read_dir(&captures)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .collect();
+    assert_eq!(entries.len(), 1, "{entries:?}");
+    let reader = usanet::sensor::DatasetReader::open(&entries[0]).unwrap();
+    assert_eq!(
+        reader.len(),
+        120,
+        "90 downward frames and 30 look-up frames"
+    );
+    for i in [0, reader.len() - 1] {
+        reader.frame(i).unwrap();
+    }
+}
+
 const KITCHEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/assets/kitchen/kitchen_2.scene_dataset_config.json"
