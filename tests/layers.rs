@@ -104,3 +104,16 @@ fn the_checker_sees_an_upward_use_and_ignores_comments() {
         vec!["grid".to_string(), "map".to_string()]
     );
 }
+
+#[test]
+fn architecture_lists_the_layers_in_their_order() {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ARCHITECTURE.md"))
+            .unwrap();
+    let listed: Vec<&str> = doc
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once("` |").map(|(m, _)| m))
+        .collect();
+    assert_eq!(listed, LAYERS, "ARCHITECTURE.md's layer table");
+}
