@@ -2,83 +2,88 @@
 //! gymnasium classes live in the pure-Python package `usanet` on top.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use numpy::{PyArray1, PyArrayMethods};
-use pyo3::create_exception;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyType};
 
 use usanet::env::{
-    Action, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv, NavEpisode,
-    Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
+    Action, ActionMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv,
+    NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
 };
 
-create_exception!(
-    _native,
-    UsanetError,
-    PyException,
-    "Base of every usanet error."
-);
-create_exception!(
-    _native,
-    SpecError,
-    UsanetError,
-    "An env spec is missing or invalid."
-);
-create_exception!(
-    _native,
-    SceneError,
-    UsanetError,
-    "A scene could not be loaded or built."
-);
-create_exception!(
-    _native,
-    InvalidActionError,
-    UsanetError,
-    "An action is NaN, out of range, of the wrong mode or shape."
-);
-create_exception!(
-    _native,
-    GoalError,
-    UsanetError,
-    "A goal text names no object of the scene."
-);
-create_exception!(
-    _native,
-    ResetNeededError,
-    UsanetError,
-    "step() before reset() or after the episode ended."
-);
-create_exception!(
-    _native,
-    InternalError,
-    UsanetError,
-    "A bug in usanet (a Rust panic, caught)."
-);
+/// The exception families of `usanet.errors`: the classes are defined in Python (so that they
+/// can derive from `gymnasium.error`) and raised from here.
+#[derive(Clone, Copy, Debug)]
+enum ErrorKind {
+    Usanet,
+    Spec,
+    Scene,
+    InvalidAction,
+    Goal,
+    ResetNeeded,
+    Internal,
+}
 
-fn to_py(e: usanet::Error) -> PyErr {
-    let msg = e.to_string();
-    match e {
-        usanet::Error::Env(env) => match env {
-            EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => {
-                InvalidActionError::new_err(msg)
+/// Every class of [`ErrorKind`], imported from `usanet.errors` on first use.
+static ERROR_CLASSES: [PyOnceLock<Py<PyType>>; 7] = [const { PyOnceLock::new() }; 7];
+
+impl ErrorKind {
+    /// The class's name in `usanet.errors`.
+    fn class_name(self) -> &'static str {
+        match self {
+            ErrorKind::Usanet => "UsanetError",
+            ErrorKind::Spec => "SpecError",
+            ErrorKind::Scene => "SceneError",
+            ErrorKind::InvalidAction => "InvalidActionError",
+            ErrorKind::Goal => "GoalError",
+            ErrorKind::ResetNeeded => "ResetNeededError",
+            ErrorKind::Internal => "InternalError",
+        }
+    }
+
+    /// An exception of this family with `message`; a `RuntimeError` (with the import error
+    /// as its cause) only if `usanet.errors` cannot be imported, i.e. a broken install.
+    fn err(self, py: Python<'_>, message: impl Into<String>) -> PyErr {
+        let message = message.into();
+        let name = self.class_name();
+        match ERROR_CLASSES[self as usize].import(py, "usanet.errors", name) {
+            Ok(class) => PyErr::from_type(class.clone(), message),
+            Err(cause) => {
+                let e = PyRuntimeError::new_err(format!(
+                    "{message} (raised as RuntimeError: cannot import usanet.errors.{name}; \
+                     reinstall the usanet wheel)"
+                ));
+                e.set_cause(py, Some(cause));
+                e
             }
-            EnvError::NeedsReset(_) => ResetNeededError::new_err(msg),
+        }
+    }
+}
+
+fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
+    let msg = e.to_string();
+    let kind = match e {
+        usanet::Error::Env(env) => match env {
+            EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => ErrorKind::InvalidAction,
+            EnvError::NeedsReset(_) => ErrorKind::ResetNeeded,
             EnvError::UnknownGoal { .. }
             | EnvError::NoStart { .. }
-            | EnvError::ExpertNoPath { .. } => GoalError::new_err(msg),
-            EnvError::MissingScene { .. } => SceneError::new_err(msg),
-            _ => SpecError::new_err(msg),
+            | EnvError::ExpertNoPath { .. } => ErrorKind::Goal,
+            EnvError::MissingScene { .. } => ErrorKind::Scene,
+            _ => ErrorKind::Spec,
         },
         usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {
-            SceneError::new_err(msg)
+            ErrorKind::Scene
         }
-        usanet::Error::Plan(_) => GoalError::new_err(msg),
-        _ => UsanetError::new_err(msg),
-    }
+        usanet::Error::Plan(_) => ErrorKind::Goal,
+        _ => ErrorKind::Usanet,
+    };
+    kind.err(py, msg)
 }
 
 /// This process's rayon pool and the id of the process that built it.
@@ -91,7 +96,7 @@ fn to_py(e: usanet::Error) -> PyErr {
 static POOL: Mutex<Option<(u32, Arc<rayon::ThreadPool>)>> = Mutex::new(None);
 
 /// The rayon pool of the current process (see [`POOL`]); `RAYON_NUM_THREADS` sets its size.
-fn pool(_py: Python<'_>) -> PyResult<Arc<rayon::ThreadPool>> {
+fn pool(py: Python<'_>) -> PyResult<Arc<rayon::ThreadPool>> {
     let pid = std::process::id();
     let mut slot = POOL.lock().unwrap_or_else(PoisonError::into_inner);
     if let Some((owner, pool)) = slot.as_ref()
@@ -108,7 +113,9 @@ fn pool(_py: Python<'_>) -> PyResult<Arc<rayon::ThreadPool>> {
         .thread_name(|i| format!("usanet-{i}"))
         .build()
         .map(Arc::new)
-        .map_err(|e| InternalError::new_err(format!("cannot start the rayon thread pool: {e}")))?;
+        .map_err(|e| {
+            ErrorKind::Internal.err(py, format!("cannot start the rayon thread pool: {e}"))
+        })?;
     *slot = Some((pid, pool.clone()));
     Ok(pool)
 }
@@ -124,9 +131,42 @@ fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send
                 .cloned()
                 .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_default();
-            InternalError::new_err(format!("internal error (Rust panic): {what}"))
+            ErrorKind::Internal.err(py, format!("internal error (Rust panic): {what}"))
         })?
-        .map_err(to_py)
+        .map_err(|e| to_py(py, e))
+}
+
+/// Reads a spec file with the Rust loader ([`EnvSpec::from_toml`]), requiring a top-level
+/// `id`; every error names the file (and the field).
+fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
+    let text = std::fs::read_to_string(path).map_err(|source| EnvError::SpecIo {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let parse = |message: String| EnvError::SpecParse {
+        path: path.to_path_buf(),
+        message,
+    };
+    // The loader gives a missing `id` its default; a spec file must name its id.
+    let table: toml::Table = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
+    if !table.get("id").is_some_and(toml::Value::is_str) {
+        return Err(parse(
+            "missing the top-level field `id`: expected the env id as a string, e.g. \
+             `id = \"Mine-v0\"`"
+                .into(),
+        ));
+    }
+    EnvSpec::from_toml(&text, path).map_err(|e| match e {
+        EnvError::InvalidSpec {
+            id,
+            field,
+            value,
+            expected,
+        } => parse(format!(
+            "env `{id}`: field `{field}` = {value}: expected {expected}"
+        )),
+        other => other,
+    })
 }
 
 /// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`).
@@ -139,7 +179,7 @@ fn load_spec(
     encoder: Option<String>,
 ) -> usanet::Result<EnvSpec> {
     let (width, height) = size;
-    let mut spec = EnvSpec::from_file(&spec_path)?;
+    let mut spec = spec_from_file(&spec_path)?;
     if let Some(name) = encoder {
         spec.encoder = encoder_from_name(&spec.id, &name)?;
     }
@@ -182,9 +222,9 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     let d = PyDict::new(py);
     d.set_item("goal_text", &i.goal_text)?;
     d.set_item("goal_label", &i.goal_label)?;
-    d.set_item("geodesic_distance", i.geodesic_distance_m.map(f64::from))?;
-    d.set_item("start_geodesic_distance", f64::from(i.start_geodesic_m))?;
-    d.set_item("distance_to_goal", f64::from(i.distance_to_goal_m))?;
+    d.set_item("geodesic_distance_m", i.geodesic_distance_m.map(f64::from))?;
+    d.set_item("start_geodesic_distance_m", f64::from(i.start_geodesic_m))?;
+    d.set_item("distance_to_goal_m", f64::from(i.distance_to_goal_m))?;
     d.set_item("collisions", i.collisions)?;
     d.set_item("contacts", i.contacts)?;
     d.set_item("step_contacts", i.step_contacts)?;
@@ -192,8 +232,8 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("spl", f64::from(i.spl))?;
     d.set_item("soft_spl", f64::from(i.soft_spl))?;
     d.set_item("episode_step", i.episode_step)?;
-    d.set_item("path_length", f64::from(i.path_length_m))?;
-    d.set_item("sim_time", f64::from(i.sim_time_s))?;
+    d.set_item("path_length_m", f64::from(i.path_length_m))?;
+    d.set_item("sim_time_s", f64::from(i.sim_time_s))?;
     d.set_item("true_pose", PyArray1::from_vec(py, i.true_pose.to_vec()))?;
     d.set_item(
         "reported_pose",
@@ -202,19 +242,90 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-fn velocity(a: [f32; 3]) -> Action {
-    Action::Velocity {
-        linear_mps: a[0],
-        angular_radps: a[1],
-        stop: a[2] >= 0.5,
+/// What an env of `mode` takes as one action, for error messages.
+fn expected_action(mode: ActionMode) -> &'static str {
+    match mode {
+        ActionMode::Discrete => "an integer index: 0 (stop), 1 (forward), 2 (left) or 3 (right)",
+        ActionMode::Continuous => {
+            "3 finite numbers [linear_mps, angular_radps, stop (>= 0.5 stops)]"
+        }
+        ActionMode::Waypoint => "3 finite numbers [x_m, y_m, stop (>= 0.5 stops)]",
     }
 }
 
-fn waypoint(a: [f32; 3]) -> Action {
-    Action::Waypoint {
-        x_m: a[0],
-        y_m: a[1],
-        stop: a[2] >= 0.5,
+/// At most 80 characters of `obj`'s repr and its type's name, for error messages.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let repr = obj
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "<no repr>".into());
+    let repr = match repr.char_indices().nth(80) {
+        Some((cut, _)) => format!("{}...", &repr[..cut]),
+        None => repr,
+    };
+    let type_name = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    format!("{repr} (type {type_name})")
+}
+
+/// The [`Action`] of a Python action for an env of `mode` (`what` names it in errors): an
+/// integer index for a discrete env, 3 numbers `[linear_mps, angular_radps, stop]` for a
+/// continuous one, `[x_m, y_m, stop]` for a waypoint one (stop >= 0.5 ends the episode).
+/// Anything else raises `InvalidActionError` saying what was expected; ranges are checked
+/// by the env's step.
+fn action_from_py(
+    py: Python<'_>,
+    mode: ActionMode,
+    action: &Bound<'_, PyAny>,
+    what: &str,
+) -> PyResult<Action> {
+    let bad = || {
+        ErrorKind::InvalidAction.err(
+            py,
+            format!(
+                "invalid action: {what} = {} in a {}-action env: expected {}",
+                describe(action),
+                mode.name(),
+                expected_action(mode)
+            ),
+        )
+    };
+    // The three numbers of a continuous or waypoint action, the last one as the stop flag.
+    let three = || -> PyResult<(f32, f32, bool)> {
+        if action.is_instance_of::<PyString>() || action.is_instance_of::<PyBytes>() {
+            return Err(bad());
+        }
+        let [u, v, s]: [f32; 3] = action.extract().map_err(|_| bad())?;
+        if !s.is_finite() {
+            return Err(bad());
+        }
+        Ok((u, v, s >= 0.5))
+    };
+    match mode {
+        ActionMode::Discrete => {
+            if action.is_instance_of::<PyBool>() {
+                return Err(bad());
+            }
+            let index: i64 = action.extract().map_err(|_| bad())?;
+            DiscreteAction::from_index(index)
+                .map(Action::Discrete)
+                .map_err(|e| to_py(py, e.into()))
+        }
+        ActionMode::Continuous => {
+            let (linear_mps, angular_radps, stop) = three()?;
+            Ok(Action::Velocity {
+                linear_mps,
+                angular_radps,
+                stop,
+            })
+        }
+        ActionMode::Waypoint => {
+            let (x_m, y_m, stop) = three()?;
+            Ok(Action::Waypoint { x_m, y_m, stop })
+        }
     }
 }
 
@@ -246,10 +357,6 @@ fn episode_choice(
         (None, Some(i)) => Some(EpisodeChoice::Index(i)),
         (None, None) => None,
     })
-}
-
-fn discrete(a: i64) -> usanet::Result<Action> {
-    Ok(Action::Discrete(DiscreteAction::from_index(a)?))
 }
 
 /// One environment (see `usanet.LangNavEnv` for the gymnasium class).
@@ -286,8 +393,10 @@ impl NativeEnv {
         Ok(Self { env })
     }
 
-    /// `(width, height, embedding_dim, action_mode, max_linear, max_angular, max_depth,
-    /// max_episode_steps, id)`.
+    /// The env's settings: `id`, `width`, `height` (pixels), `embedding_dim`, `action_mode`,
+    /// `max_linear_mps`, `max_angular_radps`, `max_depth_m`, `bounds_m` (the scene's floor
+    /// `(xmin, ymin, xmax, ymax)`), `max_episode_steps`, `semantic`, `class`, `encoder`,
+    /// `encoder_warning`.
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         spec_dict(py, &self.env)
     }
@@ -316,21 +425,19 @@ impl NativeEnv {
         Ok((obs_dict(py, o)?, info_dict(py, &i)?))
     }
 
-    /// Discrete step: 0 stop, 1 forward, 2 left, 3 right.
-    fn step_discrete<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<Bound<'py, PyAny>> {
-        let env = &mut self.env;
-        let s = guarded(py, || env.step(&discrete(action)?))?;
-        step_tuple(py, s)
-    }
-
-    /// Continuous step: `[linear_mps, angular_radps, stop (>= 0.5)]`.
-    fn step_velocity<'py>(
+    /// One step with an action of the env's mode (physical units): an integer index for a
+    /// discrete env (0 stop, 1 forward, 2 left, 3 right), `[linear_mps, angular_radps, stop]`
+    /// for a continuous one, `[x_m, y_m, stop]` for a waypoint one (stop >= 0.5 ends the
+    /// episode). Returns `(obs, reward, terminated, truncated, info)`; a wrong type, shape or
+    /// range raises `InvalidActionError`, a step before reset `ResetNeededError`.
+    fn step<'py>(
         &mut self,
         py: Python<'py>,
-        action: [f32; 3],
+        action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let action = action_from_py(py, self.env.spec().action_mode, action, "action")?;
         let env = &mut self.env;
-        let s = guarded(py, || env.step(&velocity(action)))?;
+        let s = guarded(py, || env.step(&action))?;
         step_tuple(py, s)
     }
 
@@ -417,17 +524,6 @@ impl NativeEnv {
         let env = &mut self.env;
         guarded(py, || Ok(env.episode_set()?.map_or(0, |s| s.len())))
     }
-
-    /// Waypoint step: `[x_m, y_m, stop (>= 0.5)]`.
-    fn step_waypoint<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: [f32; 3],
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let env = &mut self.env;
-        let s = guarded(py, || env.step(&waypoint(action)))?;
-        step_tuple(py, s)
-    }
 }
 
 fn step_tuple<'py>(py: Python<'py>, s: usanet::env::StepResult) -> PyResult<Bound<'py, PyAny>> {
@@ -446,15 +542,15 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     let dim = env.embedding_dim();
     let (lo, hi) = env.context().physics().bounds();
     let d = PyDict::new(py);
-    d.set_item("bounds", (lo.x, lo.y, hi.x, hi.y))?;
+    d.set_item("bounds_m", (lo.x, lo.y, hi.x, hi.y))?;
     d.set_item("id", &spec.id)?;
     d.set_item("width", spec.sensor.width)?;
     d.set_item("height", spec.sensor.height)?;
     d.set_item("embedding_dim", dim)?;
     d.set_item("action_mode", spec.action_mode.name())?;
-    d.set_item("max_linear", spec.motion.max_linear_mps)?;
-    d.set_item("max_angular", spec.motion.max_angular_radps)?;
-    d.set_item("max_depth", spec.sensor.max_depth_m)?;
+    d.set_item("max_linear_mps", spec.motion.max_linear_mps)?;
+    d.set_item("max_angular_radps", spec.motion.max_angular_radps)?;
+    d.set_item("max_depth_m", spec.sensor.max_depth_m)?;
     d.set_item("max_episode_steps", spec.max_episode_steps)?;
     d.set_item("semantic", spec.sensor.semantic)?;
     d.set_item("class", spec.sensor.class)?;
@@ -556,7 +652,7 @@ impl NativeVecEnv {
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         match self.env.envs().first() {
             Some(env) => spec_dict(py, env),
-            None => Err(SpecError::new_err("a vector env needs at least one env")),
+            None => Err(ErrorKind::Spec.err(py, "a vector env needs at least one env")),
         }
     }
 
@@ -595,41 +691,44 @@ impl NativeVecEnv {
         batch(py, v, &self.spec, n)
     }
 
-    fn step_waypoint<'py>(
+    /// One step of every env: `actions` holds one action per env, each as
+    /// `NativeEnv.step` takes it. Returns `(obs, rewards, terminated, truncated, infos)`; a
+    /// wrong count, type, shape or range raises `InvalidActionError` naming the env.
+    fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: Vec<[f32; 3]>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.step_all(py, || Ok(actions.iter().map(|&a| waypoint(a)).collect()))
-    }
-
-    fn step_discrete<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: Vec<i64>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.step_all(py, || actions.iter().map(|&a| discrete(a)).collect())
-    }
-
-    fn step_velocity<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: Vec<[f32; 3]>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.step_all(py, || Ok(actions.iter().map(|&a| velocity(a)).collect()))
-    }
-}
-
-impl NativeVecEnv {
-    /// Converts the actions and steps every env with the GIL released.
-    fn step_all<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: impl FnOnce() -> usanet::Result<Vec<Action>> + Send,
+        actions: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
+        let mode = self.spec.action_mode;
+        let bad = |found: String| {
+            ErrorKind::InvalidAction.err(
+                py,
+                format!(
+                    "invalid actions: expected a sequence of {n} actions (one per env), each \
+                     {}; got {found}",
+                    expected_action(mode)
+                ),
+            )
+        };
+        if actions.is_instance_of::<PyString>() || actions.is_instance_of::<PyBytes>() {
+            return Err(bad(describe(actions)));
+        }
+        let items = actions
+            .try_iter()
+            .map_err(|_| bad(describe(actions)))?
+            .collect::<PyResult<Vec<_>>>()?;
+        if items.len() != n {
+            let plural = if items.len() == 1 { "" } else { "s" };
+            return Err(bad(format!("{} action{plural}", items.len())));
+        }
+        let actions = items
+            .iter()
+            .enumerate()
+            .map(|(i, a)| action_from_py(py, mode, a, &format!("actions[{i}]")))
+            .collect::<PyResult<Vec<_>>>()?;
         let env = &mut self.env;
-        let v = guarded(py, || env.step(&actions()?))?;
+        let v = guarded(py, || env.step(&actions))?;
         batch(py, v, &self.spec, n)
     }
 }
@@ -651,6 +750,17 @@ fn read_episodes(py: Python<'_>, path: PathBuf) -> PyResult<String> {
     })
 }
 
+/// `(id, max_episode_steps)` of an env spec file, read and checked with the Rust loader (the
+/// same as the env's constructor): a missing, unreadable or malformed file raises `SpecError`
+/// naming the file and the field.
+#[pyfunction]
+fn read_spec_header(py: Python<'_>, path: PathBuf) -> PyResult<(String, u32)> {
+    guarded(py, || {
+        let spec = spec_from_file(&path)?;
+        Ok((spec.id, spec.max_episode_steps))
+    })
+}
+
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -661,18 +771,11 @@ fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
-    m.add("UsanetError", py.get_type::<UsanetError>())?;
-    m.add("SpecError", py.get_type::<SpecError>())?;
-    m.add("SceneError", py.get_type::<SceneError>())?;
-    m.add("InvalidActionError", py.get_type::<InvalidActionError>())?;
-    m.add("GoalError", py.get_type::<GoalError>())?;
-    m.add("ResetNeededError", py.get_type::<ResetNeededError>())?;
-    m.add("InternalError", py.get_type::<InternalError>())?;
     m.add_class::<NativeEnv>()?;
     m.add_class::<NativeVecEnv>()?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(read_episodes, m)?)?;
+    m.add_function(wrap_pyfunction!(read_spec_header, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -5,9 +5,14 @@ Importing the package registers every shipped spec (``usanet/LangNav-v0``,
 the shipped kitchen unless given ``scene="path"``) and those of ``$USANET_ENVS_DIR`` with
 gymnasium, each with a ``vector_entry_point`` backed by the Rust vector env. The specs and
 their scenes are package data (:func:`shipped_envs_dir`, :func:`shipped_assets_dir`).
+
+Errors are :class:`UsanetError` s (a ``gymnasium.error.Error``), one subclass per family
+(:mod:`usanet.errors`): :class:`InvalidActionError` is also a
+``gymnasium.error.InvalidAction``, :class:`ResetNeededError` a ``gymnasium.error.ResetNeeded``.
 """
 
-from usanet._native import (
+from usanet._native import __version__
+from usanet.errors import (
     GoalError,
     InternalError,
     InvalidActionError,
@@ -15,7 +20,6 @@ from usanet._native import (
     SceneError,
     SpecError,
     UsanetError,
-    __version__,
 )
 from usanet.env import ENCODERS, ActionScaler, EncoderFallbackWarning, LangNavEnv, read_episodes
 from usanet.specs import (

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from usanet import _native
-from usanet._native import InvalidActionError
+from usanet.errors import InvalidActionError, SpecError
 from usanet.specs import envs_dirs, spec_files, spec_path
 
 
@@ -51,11 +51,11 @@ def physical_action_space(cfg: dict) -> spaces.Space:
     if cfg["action_mode"] == "discrete":
         return spaces.Discrete(4)
     if cfg["action_mode"] == "waypoint":
-        xlo, ylo, xhi, yhi = cfg["bounds"]
+        xlo, ylo, xhi, yhi = cfg["bounds_m"]
         lo, hi = [xlo, ylo, 0.0], [xhi, yhi, 1.0]
     else:
-        lo = [-cfg["max_linear"], -cfg["max_angular"], 0.0]
-        hi = [cfg["max_linear"], cfg["max_angular"], 1.0]
+        lo = [-cfg["max_linear_mps"], -cfg["max_angular_radps"], 0.0]
+        hi = [cfg["max_linear_mps"], cfg["max_angular_radps"], 1.0]
     return spaces.Box(low=np.array(lo, np.float32), high=np.array(hi, np.float32), dtype=np.float32)
 
 
@@ -64,7 +64,7 @@ def make_spaces(cfg: dict, action_scale: str = "normalized") -> tuple[spaces.Spa
     waypoint action space is ``Box(-1, 1, (3,))`` when ``action_scale`` is ``"normalized"``,
     :func:`physical_action_space` when ``"physical"``."""
     if action_scale not in ACTION_SCALES:
-        raise _native.SpecError(f"action_scale {action_scale!r}: expected one of {list(ACTION_SCALES)}")
+        raise SpecError(f"action_scale {action_scale!r}: expected one of {list(ACTION_SCALES)}")
     h, w, d = cfg["height"], cfg["width"], cfg["embedding_dim"]
     action_space = physical_action_space(cfg)
     if isinstance(action_space, spaces.Box) and action_scale == "normalized":
@@ -72,7 +72,7 @@ def make_spaces(cfg: dict, action_scale: str = "normalized") -> tuple[spaces.Spa
     obs = spaces.Dict(
         {
             "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
-            "depth": spaces.Box(0.0, np.float32(cfg["max_depth"]), (h, w, 1), np.float32),
+            "depth": spaces.Box(0.0, np.float32(cfg["max_depth_m"]), (h, w, 1), np.float32),
             "pose": pose_space(),
             "goal": spaces.Box(-1.0, 1.0, (d,), np.float32),
         }
@@ -122,10 +122,10 @@ class ActionScaler:
 
 def warn_if_outside(cfg: dict) -> None:
     """Warns when a scene switched in ``reset`` reaches beyond the pose bounds."""
-    xlo, ylo, xhi, yhi = cfg["bounds"]
+    xlo, ylo, xhi, yhi = cfg["bounds_m"]
     if max(-xlo, -ylo, xhi, yhi) > POSE_LIMIT_M:
         warnings.warn(
-            f"the scene switched in reset has floor bounds {cfg['bounds']} beyond the pose "
+            f"the scene switched in reset has floor bounds {cfg['bounds_m']} beyond the pose "
             f"observation's bounds (+-{POSE_LIMIT_M} m): poses there are outside the space",
             UserWarning,
             stacklevel=3,
@@ -154,9 +154,9 @@ def episode_pair(episode: Any, what: str = "episode") -> tuple[Optional[str], Op
         return json.dumps(episode), None
     if isinstance(episode, (int, np.integer)) and not isinstance(episode, bool):
         if int(episode) < 0:
-            raise _native.SpecError(f"reset option `{what}` = {episode}: expected an index >= 0")
+            raise SpecError(f"reset option `{what}` = {episode}: expected an index >= 0")
         return None, int(episode)
-    raise _native.SpecError(
+    raise SpecError(
         f"reset option `{what}` = {episode!r}: expected an episode dict or an index into the env's set"
     )
 
@@ -190,7 +190,7 @@ def reset_kwargs(
     allowed = RESET_OPTIONS if allow_episode else tuple(k for k in RESET_OPTIONS if k != "episode")
     unknown = sorted(set(options) - set(allowed))
     if unknown:
-        raise _native.SpecError(f"unknown reset option(s) {unknown}: expected any of {list(allowed)}")
+        raise SpecError(f"unknown reset option(s) {unknown}: expected any of {list(allowed)}")
     episode_json, episode_index = episode_pair(options.get("episode"), "episode")
     kwargs: dict = {}
     if episode_json is not None:
@@ -199,7 +199,7 @@ def reset_kwargs(
         kwargs["episode_index"] = episode_index
     scene = options.get("scene")
     if options.get("scene_name") is not None and scene is None:
-        raise _native.SpecError("reset option `scene_name` needs `scene` (the dataset's path)")
+        raise SpecError("reset option `scene_name` needs `scene` (the dataset's path)")
     return {
         "goal": options.get("goal", default_goal),
         "scene": None if scene is None else str(scene),
@@ -256,7 +256,9 @@ class LangNavEnv(gym.Env):
     stop >= 0.5) or ``Box([xmin, ymin, 0], [xmax, ymax, 1])`` (a world-frame target point
     and stop); :meth:`to_physical_action` / :meth:`from_physical_action` convert (e.g. to
     step to an expert waypoint). Out-of-range or NaN actions raise
-    :class:`usanet.InvalidActionError` (never clamped).
+    :class:`usanet.InvalidActionError` (a ``gymnasium.error.InvalidAction``; never clamped),
+    a step before ``reset`` :class:`usanet.ResetNeededError` (a
+    ``gymnasium.error.ResetNeeded``).
 
     ## Observation space
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
@@ -287,17 +289,18 @@ class LangNavEnv(gym.Env):
     per process — or ``"hashed"``, the weight-free n-gram fallback, which follows spelling
     rather than meaning and warns with :class:`EncoderFallbackWarning`).
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
-    ``geodesic_distance``, ``start_geodesic_distance``, ``distance_to_goal``, ``collisions``
-    (steps with a contact), ``contacts`` (every contact), ``step_contacts``, ``success``,
-    ``spl``, ``soft_spl``, ``episode_step``, ``path_length``, ``sim_time`` (seconds driven at
-    the Stretch limits), ``true_pose`` and ``reported_pose`` (float32 ``[x, y, yaw]``).
+    ``geodesic_distance_m`` (``None`` where the goal region is unreachable),
+    ``start_geodesic_distance_m``, ``distance_to_goal_m``, ``collisions`` (steps with a
+    contact), ``contacts`` (every contact), ``step_contacts``, ``success``, ``spl``,
+    ``soft_spl``, ``episode_step``, ``path_length_m``, ``sim_time_s`` (seconds driven at the
+    Stretch limits), ``true_pose`` and ``reported_pose`` (float32 ``[x_m, y_m, yaw_rad]``).
     Habitat-Lab's measures map as: its ``distance_to_goal`` (geodesic, to the goal's view
-    points) is ``geodesic_distance`` (geodesic, to the goal region: the free space within the
-    success distance of the goal object); ``distance_to_goal`` here is the straight-line
-    distance to the object's surface that ``success`` is judged by; ``spl`` =
+    points) is ``geodesic_distance_m`` (geodesic, to the goal region: the free space within
+    the success distance of the goal object); ``distance_to_goal_m`` here is the
+    straight-line distance to the object's surface that ``success`` is judged by; ``spl`` =
     ``success * l / max(l, p)`` and ``soft_spl`` = ``max(0, 1 - d / l) * l / max(l, p)`` with
-    ``l`` = ``start_geodesic_distance``, ``p`` = ``path_length``, ``d`` =
-    ``geodesic_distance`` (computed in Rust, as ``usanet rollout`` reports them).
+    ``l`` = ``start_geodesic_distance_m``, ``p`` = ``path_length_m``, ``d`` =
+    ``geodesic_distance_m`` (computed in Rust, as ``usanet rollout`` reports them).
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
@@ -327,7 +330,7 @@ class LangNavEnv(gym.Env):
         encoder: Optional[str] = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise _native.SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
+            raise SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
         self.render_mode = render_mode
         self._native = _native.NativeEnv(
             str(spec_path(env_id)),
@@ -399,13 +402,8 @@ class LangNavEnv(gym.Env):
 
     def step(self, action):
         a = self.to_physical_action(action)
-        if isinstance(a, int):
-            out = self._native.step_discrete(a)
-        elif self._cfg["action_mode"] == "waypoint":
-            out = self._native.step_waypoint(a.tolist())
-        else:
-            out = self._native.step_velocity(a.tolist())
-        obs, reward, terminated, truncated, info = out
+        # One native step for every action mode: Rust dispatches on the env's mode.
+        obs, reward, terminated, truncated, info = self._native.step(a if isinstance(a, int) else a.tolist())
         self._last_rgb = obs["rgb"]
         return obs, float(reward), bool(terminated), bool(truncated), info
 

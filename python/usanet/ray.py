@@ -73,7 +73,7 @@ class VecEnvWorker:
     def evaluate(self, episodes: Sequence[Any], policy: Optional[Policy] = None) -> list[dict]:
         """Runs each episode (a dict of ``usanet.read_episodes(...)["episodes"]`` or an index into
         the env file's set) to its first end, ``num_envs`` at a time: one row per episode with
-        ``episode_id``, ``success``, ``spl``, ``soft_spl``, ``steps``, ``path_length``."""
+        ``episode_id``, ``success``, ``spl``, ``soft_spl``, ``steps``, ``path_length_m``."""
         n = self.env.num_envs
         rows: list[dict] = []
         for start in range(0, len(episodes), n):
@@ -93,7 +93,7 @@ class VecEnvWorker:
                         "spl": float(info["spl"][i]),
                         "soft_spl": float(info["soft_spl"][i]),
                         "steps": int(info["episode_step"][i]),
-                        "path_length": float(info["path_length"][i]),
+                        "path_length_m": float(info["path_length_m"][i]),
                     }
                     done[i] = True
             rows.extend(r for r in out[:real] if r is not None)

@@ -12,12 +12,12 @@ User specs load from a file path (``gym.make("usanet/LangNav-v0")`` or
 from __future__ import annotations
 
 import os
-import re
 from importlib import resources
 from pathlib import Path
 from typing import Optional, Union
 
-from usanet._native import SpecError
+from usanet import _native
+from usanet.errors import SpecError
 
 #: Environment variable naming extra spec folders (``os.pathsep``-separated).
 ENVS_DIR_VAR = "USANET_ENVS_DIR"
@@ -65,17 +65,12 @@ def envs_dir() -> Path:
     return envs_dirs()[0]
 
 
-def read_header(path: Path) -> tuple[str, int]:
-    """``(id, max_episode_steps)`` of a spec file (the full file is checked in Rust)."""
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise SpecError(f"cannot read env spec {path}: {e}") from e
-    m = re.search(r'^id\s*=\s*"([^"]+)"', text, re.M)
-    if m is None:
-        raise SpecError(f"env spec {path} has no top-level `id = \"...\"` line")
-    s = re.search(r"^max_episode_steps\s*=\s*(\d+)", text, re.M)
-    return m.group(1), int(s.group(1)) if s else 500
+def read_header(path: Union[str, os.PathLike]) -> tuple[str, int]:
+    """``(id, max_episode_steps)`` of a spec file, read and checked in full by the Rust loader
+    (``_native.read_spec_header``; ``max_episode_steps`` is 500 when the file leaves it out);
+    raises :class:`usanet.SpecError` naming the file and field of a missing or malformed
+    spec."""
+    return _native.read_spec_header(str(path))
 
 
 def spec_files(folder: Path) -> list[tuple[Path, str, int]]:

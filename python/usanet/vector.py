@@ -10,8 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from usanet import _native
-from usanet._native import InvalidActionError
-from usanet._native import SpecError
+from usanet.errors import InvalidActionError, SpecError
 from usanet.env import (
     ActionScaler,
     check_action,
@@ -27,9 +26,9 @@ from usanet.specs import spec_path
 _INFO_KEYS = (
     "goal_text",
     "goal_label",
-    "geodesic_distance",
-    "start_geodesic_distance",
-    "distance_to_goal",
+    "geodesic_distance_m",
+    "start_geodesic_distance_m",
+    "distance_to_goal_m",
     "collisions",
     "contacts",
     "step_contacts",
@@ -37,8 +36,8 @@ _INFO_KEYS = (
     "spl",
     "soft_spl",
     "episode_step",
-    "path_length",
-    "sim_time",
+    "path_length_m",
+    "sim_time_s",
     "true_pose",
     "reported_pose",
 )
@@ -97,13 +96,12 @@ class LangNavVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._discrete = cfg["action_mode"] == "discrete"
-        self._waypoint = cfg["action_mode"] == "waypoint"
 
     def _infos(self, infos: list) -> dict:
         out: dict = {}
         for k in _INFO_KEYS:
             vals = [i[k] for i in infos]
-            arr = np.array(vals, dtype=object if k.startswith("goal_") or k == "geodesic_distance" else None)
+            arr = np.array(vals, dtype=object if k.startswith("goal_") or k == "geodesic_distance_m" else None)
             out[k] = arr
             out["_" + k] = np.ones(self.num_envs, dtype=bool)
         return out
@@ -148,7 +146,7 @@ class LangNavVectorEnv(VectorEnv):
                 raise InvalidActionError(
                     f"expected {self.num_envs} integer actions, got shape {a.shape} dtype {a.dtype}"
                 )
-            out = self._native.step_discrete([int(x) for x in a])
+            physical = [int(x) for x in a]
         else:
             a = np.asarray(actions)
             if a.shape != (self.num_envs, 3):
@@ -156,10 +154,9 @@ class LangNavVectorEnv(VectorEnv):
             checked = [check_action(self.single_action_space, x) for x in a]
             if self._scaler is not None:
                 checked = [self._scaler.to_physical(x) for x in checked]
-            checked = [x.tolist() for x in checked]
-            step = self._native.step_waypoint if self._waypoint else self._native.step_velocity
-            out = step(checked)
-        obs, rewards, terminated, truncated, infos = out
+            physical = [x.tolist() for x in checked]
+        # One native step for every action mode: Rust dispatches on the env's mode.
+        obs, rewards, terminated, truncated, infos = self._native.step(physical)
         return obs, rewards, terminated, truncated, self._infos(infos)
 
     def close_extras(self, **kwargs) -> None:
