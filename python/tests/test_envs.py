@@ -273,8 +273,8 @@ def test_waypoint_env_drives_to_the_target():
     obs, reward, term, trunc, info = env.step(env.unwrapped.from_physical_action(target))
     if info["step_contacts"] == 0:
         np.testing.assert_allclose(info["true_pose"][:2], target[:2], atol=2e-3)
-        assert abs(info["sim_time"] - 0.3 / 0.3) < 0.05
-    assert info["path_length"] <= 0.3 + 1e-3
+        assert abs(info["sim_time_s"] - 0.3 / 0.3) < 0.05
+    assert info["path_length_m"] <= 0.3 + 1e-3
     for bad in ([np.nan, 0, 0], [1e6, 0, 0], [0, 0, 2.0], [0, 0]):
         with pytest.raises(usanet.InvalidActionError):
             env.unwrapped.step(np.array(bad, dtype=np.float32))
@@ -299,7 +299,7 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypa
         usanet.LangNavEnv("OracleWaypoint-v0", **HERE_SIZE).plan()
     obs, info = env.reset(seed=3)
     for _ in range(30):
-        if info["distance_to_goal"] <= 1.0:
+        if info["distance_to_goal_m"] <= 1.0:
             break
         path = env.plan()
         assert path.dtype == np.float32 and path.ndim == 2 and path.shape[1] == 2
@@ -308,9 +308,9 @@ def test_expert_plan_followed_with_waypoints_reaches_the_goal(tmp_path, monkeypa
     obs, reward, term, trunc, info = env.step(np.array([0.0, 0.0, 1.0], np.float32))
     assert term and info["success"]
     # Habitat-Lab's measures of the finished episode.
-    l, p = info["start_geodesic_distance"], info["path_length"]
+    l, p = info["start_geodesic_distance_m"], info["path_length_m"]
     assert info["spl"] == pytest.approx(l / max(l, p), rel=1e-5) and 0 < info["spl"] <= 1
-    d = info["geodesic_distance"]
+    d = info["geodesic_distance_m"]
     assert info["soft_spl"] == pytest.approx(max(0.0, 1 - d / l) * l / max(l, p), rel=1e-5, abs=1e-6)
 
 
@@ -329,7 +329,7 @@ def test_habitat_metrics_in_info_every_step(env_id):
         _, _, term, trunc, info = env.step(a)
         assert not term
         assert info["spl"] == 0.0  # no success without a stop
-        l, p, d = info["start_geodesic_distance"], info["path_length"], info["geodesic_distance"]
+        l, p, d = info["start_geodesic_distance_m"], info["path_length_m"], info["geodesic_distance_m"]
         want = max(0.0, 1 - d / l) * l / max(l, p)
         assert info["soft_spl"] == pytest.approx(want, rel=1e-5, abs=1e-6)
         assert 0.0 <= info["soft_spl"] <= 1.0

@@ -47,6 +47,7 @@ def test_two_workers_evaluate_a_fixed_set_as_one_local_vector_env(local_ray, tmp
     local = usanet.ray.VecEnvWorker("usanet/LangNav-v0", 4, 0, KW).evaluate(episodes, face_east_and_go)
     assert rows == local
     assert all(1 <= r["steps"] <= 12 for r in rows)
+    assert all(set(r) == {"episode_id", "success", "spl", "soft_spl", "steps", "path_length_m"} for r in rows)
     # Both workers stepped (random actions: episodes end often).
     assert [s["env_steps"] for s in stats] == [40, 40]
     assert all(s["episodes"] > 0 for s in stats)
