@@ -11,7 +11,7 @@ env = gym.make("usanet/LangNav-v0", width=64, height=64)
 successes, collisions, steps = 0, 0, 0
 for episode in range(5):
     obs, info = env.reset(seed=episode)
-    print(f"episode {episode}: {info['goal_text']!r}, {info['geodesic_distance']:.2f} m away")
+    print(f"episode {episode}: {info['goal_text']!r}, {info['geodesic_distance_m']:.2f} m away")
     done = False
     while not done:
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
