@@ -136,8 +136,8 @@ fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send
         .map_err(|e| to_py(py, e))
 }
 
-/// Reads a spec file with the Rust loader ([`EnvSpec::from_toml`]), requiring a top-level
-/// `id`; every error names the file (and the field).
+/// Reads a spec file with the Rust loader ([`EnvSpec::from_toml`], which requires a top-level
+/// `id`); every error names the file (and the field).
 fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
     let text = std::fs::read_to_string(path).map_err(|source| EnvError::SpecIo {
         path: path.to_path_buf(),
@@ -147,15 +147,6 @@ fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
         path: path.to_path_buf(),
         message,
     };
-    // The loader gives a missing `id` its default; a spec file must name its id.
-    let table: toml::Table = toml::from_str(&text).map_err(|e| parse(e.to_string()))?;
-    if !table.get("id").is_some_and(toml::Value::is_str) {
-        return Err(parse(
-            "missing the top-level field `id`: expected the env id as a string, e.g. \
-             `id = \"Mine-v0\"`"
-                .into(),
-        ));
-    }
     EnvSpec::from_toml(&text, path).map_err(|e| match e {
         EnvError::InvalidSpec {
             id,

@@ -181,8 +181,8 @@ def test_read_spec_header_uses_the_rust_loader(tmp_path):
         ('id = "Bad-v0"\nmax_episode_stpes = 40\n', "max_episode_stpes"),
         ('id = "Bad-v0"\n[sensor]\nwidth = 0\n', "sensor.width/height"),
         ('id = "Bad-v0"\nmax_episode_steps = = 3\n', "line 2"),
-        ("max_episode_steps = 40\n", "missing the top-level field `id`"),
-        ("id = 3\n", "missing the top-level field `id`"),
+        ("max_episode_steps = 40\n", "expected a top-level `id"),
+        ("id = 3\n", "expected a top-level `id"),
     ],
 )
 def test_a_malformed_spec_is_a_spec_error_naming_file_and_field(tmp_path, text, expected):

@@ -205,10 +205,18 @@ impl EnvSpec {
     /// # Errors
     /// [`EnvError::SpecParse`] (naming the field) or [`EnvError::InvalidSpec`].
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, EnvError> {
-        let mut spec: EnvSpec = toml::from_str(text).map_err(|e| EnvError::SpecParse {
+        let parse_error = |message: String| EnvError::SpecParse {
             path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let table: toml::Table = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
+        // Every field but `id` has a default: a file without one must not become LangNav-v0.
+        if !table.get("id").is_some_and(toml::Value::is_str) {
+            return Err(parse_error(
+                "expected a top-level `id = \"...\"` (the env's id, e.g. \"LangNav-v0\")".into(),
+            ));
+        }
+        let mut spec: EnvSpec = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
         if let (Some(p), Some(dir)) = (&spec.scene.path, path.parent())
             && p.is_relative()
         {

@@ -442,7 +442,12 @@ fn every_shipped_spec_loads() {
     assert!(e.contains("motion.forward_m"), "{e}");
     std::fs::write(&bad, "id = \"x\"\n[sensor]\nwidht = 3\n").unwrap();
     let e = EnvSpec::from_file(&bad).unwrap_err().to_string();
-    assert!(e.contains("widht"), "{e}");
+    assert!(e.contains("widht"), "{e}"); // A file without an id is an error naming the file, not LangNav-v0 with defaults.
+    for text in ["[sensor]\nwidth = 64\n", "id = 3\n"] {
+        std::fs::write(&bad, text).unwrap();
+        let e = EnvSpec::from_file(&bad).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("`id"), "{e}");
+    }
 }
 
 #[test]
