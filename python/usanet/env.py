@@ -411,8 +411,8 @@ class LangNavEnv(gym.Env):
         """The expert's path from the robot to the goal region: float32 ``(N, 2)`` world-frame
         waypoints (metres), planned on the grid of the env file's expert source
         (``[expert] source = "ground_truth"`` or ``"map"``: the scene's USA-Net map, trained
-        once and cached under ``~/.cache/usanet/maps/``). In a waypoint env, stepping to
-        ``[*plan()[1], 0]`` follows it. Raises :class:`usanet.ResetNeededError` before
+        once and kept in the artefact store ``~/.cache/usanet/store/``). In a waypoint env,
+        stepping to ``[*plan()[1], 0]`` follows it. Raises :class:`usanet.ResetNeededError` before
         ``reset``, :class:`usanet.GoalError` when no plan exists."""
         return self._native.plan()
 
