@@ -304,12 +304,11 @@ fn label_distance(s: &SceneStage, query: &str, goal: Vec2) -> Result<Option<f32>
         .objects
         .iter()
         .filter(|o| o.label.to_lowercase() == q)
-        .cloned()
         .collect();
     if objects.is_empty() {
         return Ok(None);
     }
-    let truth = GroundTruth::new(&Scene::from_objects(objects))?;
+    let truth = GroundTruth::of_objects(objects)?;
     let floor = s.truth.floor_z();
     let d = [0.1f32, 0.5, 1.0]
         .iter()

@@ -106,7 +106,7 @@ impl SceneContext {
             {
                 continue;
             }
-            let truth = GroundTruth::new(&Scene::from_objects(vec![o.clone()]))?;
+            let truth = GroundTruth::of_objects([o])?;
             let cells = region_cells(&grid, &truth, o.bounds(), floor_z, success);
             let entry = match regions.iter_mut().find(|r| r.0 == o.label) {
                 Some(e) => e,

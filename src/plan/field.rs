@@ -94,11 +94,10 @@ impl GroundTruthField {
             if o.triangle_count() == 0 {
                 continue;
             }
-            let single = Scene::from_objects(vec![o.clone()]);
             objects.push((
                 o.label.clone(),
                 o.description.clone(),
-                GroundTruth::new(&single)?,
+                GroundTruth::of_objects([o])?,
             ));
         }
         Ok(Self {

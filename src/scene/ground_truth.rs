@@ -12,6 +12,7 @@ use crate::math::Vec3;
 
 use super::error::SceneError;
 use super::model::Scene;
+use super::object::SceneObject;
 
 /// The nearest surface to a query point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,6 +72,17 @@ impl std::fmt::Debug for GroundTruth {
 }
 
 impl GroundTruth {
+    /// The ground truth of some objects alone (one object, the objects of a label): what
+    /// goal regions, success radii and label distances are measured against.
+    ///
+    /// # Errors
+    /// [`SceneError::InvalidMesh`] when they have no triangles.
+    pub fn of_objects<'a>(
+        objects: impl IntoIterator<Item = &'a SceneObject>,
+    ) -> Result<Self, SceneError> {
+        Self::new(&Scene::from_objects(objects.into_iter().cloned().collect()))
+    }
+
     /// Builds the BVH over all triangles of `scene` and finds its closed parts.
     ///
     /// # Errors
