@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::progress::Progress;
 use crate::scene::SceneError;
 use crate::scene::glb_writer::{GlbNode, write_glb, y_up_from_z_up};
 
@@ -150,8 +151,40 @@ pub fn write_dataset(
     scene: &GeneratedScene,
     dir: &Path,
     overwrite: bool,
-    progress: &dyn crate::progress::Progress,
+    progress: &dyn Progress,
 ) -> Result<DatasetPaths, GenerateError> {
+    prepare_dir(dir, overwrite)?;
+    let total = 2 * scene.objects.len() as u64 + 5;
+    progress.begin(&format!("writing {}", scene.name), Some(total));
+    let out = DatasetFiles { dir, progress };
+    out.stage(scene)?;
+    let instances = out.objects(scene)?;
+    let lexicon_name = format!("{}_semantic_lexicon", scene.name);
+    let lexicon_rel = format!("semantics/{lexicon_name}.json");
+    out.json(&dir.join(&lexicon_rel), &lexicon_json())?;
+    let scene_instance = dir
+        .join("scenes")
+        .join(format!("{}.scene_instance.json", scene.name));
+    out.json(
+        &scene_instance,
+        &scene_instance_json(scene, instances, lexicon_name.clone()),
+    )?;
+    let dataset_config = dir.join(format!("{}.scene_dataset_config.json", scene.name));
+    out.json(&dataset_config, &dataset_json(lexicon_name, lexicon_rel))?;
+    progress.end();
+    Ok(DatasetPaths {
+        dataset_config,
+        scene_instance,
+        files: total as usize,
+    })
+}
+
+/// The dataset's sub-folders.
+const SUBFOLDERS: [&str; 4] = ["stages", "objects", "scenes", "semantics"];
+
+/// Makes `dir` ready for a dataset: refuses a non-empty `dir` unless `overwrite` (then clears
+/// the previous dataset from it), and creates it and its sub-folders.
+fn prepare_dir(dir: &Path, overwrite: bool) -> Result<(), SceneError> {
     if dir.exists() {
         let mut entries = fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))?;
         if entries.next().is_some() {
@@ -160,115 +193,147 @@ pub fn write_dataset(
                     dir,
                     "out",
                     "the output folder is not empty (pass --force to replace a previous dataset)",
-                )
-                .into());
+                ));
             }
-            for sub in ["stages", "objects", "scenes", "semantics"] {
-                let p = dir.join(sub);
-                if p.exists() {
-                    fs::remove_dir_all(&p).map_err(|e| SceneError::io(&p, e))?;
-                }
-            }
-            for entry in fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))? {
-                let p = entry.map_err(|e| SceneError::io(dir, e))?.path();
-                if p.to_string_lossy().ends_with(".scene_dataset_config.json") {
-                    fs::remove_file(&p).map_err(|e| SceneError::io(&p, e))?;
-                }
-            }
+            remove_previous_dataset(dir)?;
         }
     }
-    for sub in ["", "stages", "objects", "scenes", "semantics"] {
+    for sub in std::iter::once("").chain(SUBFOLDERS) {
         create_dir(&dir.join(sub))?;
     }
-    let total = 2 * scene.objects.len() as u64 + 5;
-    let bar = progress;
-    bar.begin(&format!("writing {}", scene.name), Some(total));
+    Ok(())
+}
 
-    let up = [0.0, 1.0, 0.0];
-    let front = [0.0, 0.0, -1.0];
-    let lexicon_name = format!("{}_semantic_lexicon", scene.name);
+/// Removes what a previous [`write_dataset`] into `dir` wrote: the sub-folders and the
+/// `*.scene_dataset_config.json` files; leaves everything else.
+fn remove_previous_dataset(dir: &Path) -> Result<(), SceneError> {
+    for sub in SUBFOLDERS {
+        let p = dir.join(sub);
+        if p.exists() {
+            fs::remove_dir_all(&p).map_err(|e| SceneError::io(&p, e))?;
+        }
+    }
+    for entry in fs::read_dir(dir).map_err(|e| SceneError::io(dir, e))? {
+        let p = entry.map_err(|e| SceneError::io(dir, e))?.path();
+        if p.to_string_lossy().ends_with(".scene_dataset_config.json") {
+            fs::remove_file(&p).map_err(|e| SceneError::io(&p, e))?;
+        }
+    }
+    Ok(())
+}
 
-    // Stage.
-    let stage = scene.stage_name();
-    let nodes: Vec<GlbNode<'_>> = scene
-        .stage
-        .iter()
-        .map(|p| GlbNode {
-            name: &p.name,
-            label: Some(&p.label),
-            description: Some(&p.description),
-            meshes: &p.meshes,
-        })
-        .collect();
-    let glb = format!("{stage}.glb");
-    write_glb(&dir.join("stages").join(&glb), &nodes)?;
-    bar.advance(1);
-    let stage_config = AssetConfigJson {
-        render_asset: glb.clone(),
-        collision_asset: glb,
-        up,
-        front,
-        scale: [1.0; 3],
-        units_to_meters: 1.0,
-        semantic_id: None,
-    };
-    write_json(
-        &dir.join("stages")
-            .join(format!("{stage}.stage_config.json")),
-        &stage_config,
-    )?;
-    bar.advance(1);
+/// Writes the files of one dataset folder, one progress step each.
+struct DatasetFiles<'a> {
+    /// The dataset folder.
+    dir: &'a Path,
+    progress: &'a dyn Progress,
+}
 
-    // Objects.
-    let mut instances = Vec::new();
-    for o in &scene.objects {
-        bar.status(&o.name);
-        let glb = format!("{}.glb", o.name);
-        let node = GlbNode {
-            name: &o.name,
-            label: Some(&o.label),
-            description: Some(&o.description),
-            meshes: &o.meshes,
-        };
-        write_glb(&dir.join("objects").join(&glb), &[node])?;
-        bar.advance(1);
+impl DatasetFiles<'_> {
+    /// Writes `value` as pretty JSON at `path`.
+    fn json<T: Serialize>(&self, path: &Path, value: &T) -> Result<(), SceneError> {
+        write_json(path, value)?;
+        self.progress.advance(1);
+        Ok(())
+    }
+
+    /// Writes `DIR/folder/stem.glb` holding `nodes` and its Habitat config
+    /// `DIR/folder/stem.config_suffix`.
+    fn asset(
+        &self,
+        folder: &str,
+        stem: &str,
+        config_suffix: &str,
+        nodes: &[GlbNode<'_>],
+        semantic_id: Option<u32>,
+    ) -> Result<(), SceneError> {
+        let glb = format!("{stem}.glb");
+        write_glb(&self.dir.join(folder).join(&glb), nodes)?;
+        self.progress.advance(1);
         let config = AssetConfigJson {
             render_asset: glb.clone(),
             collision_asset: glb,
-            up,
-            front,
+            up: [0.0, 1.0, 0.0],
+            front: [0.0, 0.0, -1.0],
             scale: [1.0; 3],
             units_to_meters: 1.0,
-            semantic_id: Some(o.semantic_id),
+            semantic_id,
         };
-        write_json(
-            &dir.join("objects")
-                .join(format!("{}.object_config.json", o.name)),
+        self.json(
+            &self
+                .dir
+                .join(folder)
+                .join(format!("{stem}.{config_suffix}")),
             &config,
-        )?;
-        bar.advance(1);
-        instances.push(InstanceJson {
-            template_name: o.name.clone(),
-            translation: y_up_from_z_up(o.translation).to_array(),
-            rotation: habitat_rotation(o.yaw),
-            motion_type: Some("STATIC"),
-            translation_origin: "asset_local",
-        });
+        )
     }
 
-    // Lexicon, scene instance, dataset config.
-    let lexicon = LexiconJson {
+    /// The stage: one GLB node per part, and its stage config.
+    fn stage(&self, scene: &GeneratedScene) -> Result<(), SceneError> {
+        let nodes: Vec<GlbNode<'_>> = scene
+            .stage
+            .iter()
+            .map(|p| GlbNode {
+                name: &p.name,
+                label: Some(&p.label),
+                description: Some(&p.description),
+                meshes: &p.meshes,
+            })
+            .collect();
+        let stage = scene.stage_name();
+        self.asset("stages", &stage, "stage_config.json", &nodes, None)
+    }
+
+    /// Every object's GLB and object config; returns the objects' scene instances.
+    fn objects(&self, scene: &GeneratedScene) -> Result<Vec<InstanceJson>, SceneError> {
+        let mut instances = Vec::with_capacity(scene.objects.len());
+        for o in &scene.objects {
+            self.progress.status(&o.name);
+            let node = GlbNode {
+                name: &o.name,
+                label: Some(&o.label),
+                description: Some(&o.description),
+                meshes: &o.meshes,
+            };
+            self.asset(
+                "objects",
+                &o.name,
+                "object_config.json",
+                &[node],
+                Some(o.semantic_id),
+            )?;
+            instances.push(InstanceJson {
+                template_name: o.name.clone(),
+                translation: y_up_from_z_up(o.translation).to_array(),
+                rotation: habitat_rotation(o.yaw),
+                motion_type: Some("STATIC"),
+                translation_origin: "asset_local",
+            });
+        }
+        Ok(instances)
+    }
+}
+
+/// The semantic lexicon: every class of [`semantic_classes`].
+fn lexicon_json() -> LexiconJson {
+    LexiconJson {
         classes: semantic_classes()
             .into_iter()
             .map(|(name, id)| ClassJson { name, id })
             .collect(),
-    };
-    let lexicon_rel = format!("semantics/{lexicon_name}.json");
-    write_json(&dir.join(&lexicon_rel), &lexicon)?;
-    bar.advance(1);
-    let instance = SceneInstanceJson {
+    }
+}
+
+/// The scene instance: the stage at the origin, the object `instances`, the lexicon named
+/// `lexicon_name`, and the generator's config and rooms under `user_defined`.
+fn scene_instance_json(
+    scene: &GeneratedScene,
+    instances: Vec<InstanceJson>,
+    lexicon_name: String,
+) -> SceneInstanceJson {
+    SceneInstanceJson {
         stage_instance: InstanceJson {
-            template_name: format!("stages/{stage}"),
+            template_name: format!("stages/{}", scene.stage_name()),
             translation: [0.0; 3],
             rotation: [1.0, 0.0, 0.0, 0.0],
             motion_type: None,
@@ -277,7 +342,7 @@ pub fn write_dataset(
         object_instances: instances,
         articulated_object_instances: Vec::new(),
         default_lighting: "",
-        semantic_scene_instance: lexicon_name.clone(),
+        semantic_scene_instance: lexicon_name,
         user_defined: UserDefined {
             generator: "usanet scene generate",
             preset: scene.config.preset.name(),
@@ -292,39 +357,23 @@ pub fn write_dataset(
                 })
                 .collect(),
         },
+    }
+}
+
+/// The dataset config: the stage, object and scene folders, and the lexicon `lexicon_name`
+/// at `lexicon_rel`.
+fn dataset_json(lexicon_name: String, lexicon_rel: String) -> DatasetJson {
+    let paths = |folder: &str| PathsJson {
+        paths: PathsInner {
+            json: vec![folder.into()],
+        },
     };
-    let scene_instance = dir
-        .join("scenes")
-        .join(format!("{}.scene_instance.json", scene.name));
-    write_json(&scene_instance, &instance)?;
-    bar.advance(1);
-    let dataset = DatasetJson {
-        stages: PathsJson {
-            paths: PathsInner {
-                json: vec!["stages".into()],
-            },
-        },
-        objects: PathsJson {
-            paths: PathsInner {
-                json: vec!["objects".into()],
-            },
-        },
-        scene_instances: PathsJson {
-            paths: PathsInner {
-                json: vec!["scenes".into()],
-            },
-        },
+    DatasetJson {
+        stages: paths("stages"),
+        objects: paths("objects"),
+        scene_instances: paths("scenes"),
         semantic_scene_descriptor_instances: [(lexicon_name, lexicon_rel)].into_iter().collect(),
-    };
-    let dataset_config = dir.join(format!("{}.scene_dataset_config.json", scene.name));
-    write_json(&dataset_config, &dataset)?;
-    bar.advance(1);
-    bar.end();
-    Ok(DatasetPaths {
-        dataset_config,
-        scene_instance,
-        files: total as usize,
-    })
+    }
 }
 
 #[cfg(test)]
@@ -355,5 +404,34 @@ mod tests {
             y_up_from_z_up(Vec3::new(1.0, 2.0, 3.0)),
             Vec3::new(1.0, 3.0, -2.0)
         );
+    }
+
+    #[test]
+    fn overwriting_clears_the_previous_dataset_and_keeps_other_files() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("out");
+        fs::create_dir_all(dir.join("stages")).unwrap();
+        fs::create_dir_all(dir.join("notes")).unwrap();
+        fs::write(dir.join("stages/old_stage.glb"), b"x").unwrap();
+        fs::write(dir.join("old.scene_dataset_config.json"), b"{}").unwrap();
+        fs::write(dir.join("README.txt"), b"mine").unwrap();
+        fs::write(dir.join("notes/a.scene_dataset_config.json"), b"{}").unwrap();
+        // Not empty: refused without `overwrite`, and nothing is touched.
+        let err = prepare_dir(&dir, false).unwrap_err();
+        assert!(err.to_string().contains("not empty"), "{err}");
+        assert!(dir.join("stages/old_stage.glb").exists());
+        prepare_dir(&dir, true).unwrap();
+        assert!(!dir.join("stages/old_stage.glb").exists());
+        assert!(!dir.join("old.scene_dataset_config.json").exists());
+        // Other files stay, also dataset-like names below other folders.
+        assert_eq!(fs::read(dir.join("README.txt")).unwrap(), b"mine");
+        assert!(dir.join("notes/a.scene_dataset_config.json").exists());
+        for sub in SUBFOLDERS {
+            assert!(dir.join(sub).is_dir(), "{sub}");
+        }
+        // An absent folder is created with its sub-folders.
+        let fresh = tmp.path().join("fresh/nested");
+        prepare_dir(&fresh, false).unwrap();
+        assert!(SUBFOLDERS.iter().all(|s| fresh.join(s).is_dir()));
     }
 }
