@@ -506,74 +506,31 @@ impl<R: Rng> Furnisher<'_, R> {
         let Some((desk, _)) = self.kind_against_wall(room, FurnitureKind::Desk) else {
             return false;
         };
-        let pc = self.build(FurnitureKind::Computer);
-        let dx = (self.placed[desk].furniture.size.x - pc.size.x) / 2.0 - 0.02;
-        let _ = self.on_top(desk, pc, dx.max(0.0));
-        let chair = self.build(FurnitureKind::OfficeChair);
-        let _ = self.in_front(desk, chair, 0.05, 0.1, true);
+        self.equip_desk(desk);
         true
     }
 
     /// A free-standing desk with a computer and an office chair, away from the walls.
     fn island_workstation(&mut self, room: usize) {
         let desk = self.build(FurnitureKind::Desk);
-        let Some(d) = self.free_standing(room, desk, 0.9) else {
-            return;
-        };
+        if let Some(d) = self.free_standing(room, desk, 0.9) {
+            self.equip_desk(d);
+        }
+    }
+
+    /// A computer at the right end of placed desk `desk` and an office chair in front of it.
+    fn equip_desk(&mut self, desk: usize) {
         let pc = self.build(FurnitureKind::Computer);
-        let dx = (self.placed[d].furniture.size.x - pc.size.x) / 2.0 - 0.02;
-        let _ = self.on_top(d, pc, dx.max(0.0));
+        let dx = (self.placed[desk].furniture.size.x - pc.size.x) / 2.0 - 0.02;
+        let _ = self.on_top(desk, pc, dx.max(0.0));
         let chair = self.build(FurnitureKind::OfficeChair);
-        let _ = self.in_front(d, chair, 0.05, 0.1, true);
+        let _ = self.in_front(desk, chair, 0.05, 0.1, true);
     }
 
     /// A kitchen counter run (counters, sink, stove) with a refrigerator at one end, wall
     /// cabinets above the counters and sometimes a microwave.
     fn kitchen_run(&mut self, room: usize, stove: bool) {
-        let interior = self.interior(room);
-        let mut sides = Side::ALL;
-        for k in (1..sides.len()).rev() {
-            sides.swap(k, self.rng.random_range(0..=k));
-        }
-        let mut fridge_placed = false;
-        let mut run = None;
-        for side in sides {
-            let len = side.length(&interior) - 0.1;
-            let fridge = self.build(FurnitureKind::Refrigerator);
-            let mut middle = vec![self.build(FurnitureKind::Sink)];
-            if stove {
-                middle.push(self.build(FurnitureKind::KitchenCounter));
-                middle.push(self.build(FurnitureKind::Stove));
-            }
-            let width = |v: &[Furniture]| v.iter().map(|f| f.size.x).sum::<f32>();
-            let with_fridge = width(&middle) + fridge.size.x + 0.6 <= len;
-            let budget = if with_fridge {
-                len - fridge.size.x
-            } else {
-                len
-            };
-            for _ in 0..3 {
-                let c = self.build(FurnitureKind::KitchenCounter);
-                if width(&middle) + c.size.x <= budget * 0.9 {
-                    middle.insert(0, c);
-                }
-            }
-            if width(&middle) > budget {
-                continue;
-            }
-            let mut pieces = middle;
-            if with_fridge {
-                pieces.insert(0, fridge);
-            }
-            if self.rng.random_bool(0.5) {
-                pieces.reverse();
-            }
-            if let Some(found) = self.against_wall_group(room, pieces, Some(side)) {
-                fridge_placed = with_fridge;
-                run = Some(found.0);
-                break;
-            }
-        }
+        let (run, fridge_placed) = self.counter_run(room, stove);
         if !fridge_placed {
             let _ = self.kind_against_wall(room, FurnitureKind::Refrigerator);
         }
@@ -585,21 +542,7 @@ impl<R: Rng> Furnisher<'_, R> {
             .filter(|&i| self.placed[i].furniture.kind == FurnitureKind::KitchenCounter)
             .collect();
         for &c in &counters {
-            let mut cab = self.build(FurnitureKind::Cabinet);
-            let cw = self.placed[c].furniture.size.x;
-            if cab.size.x > cw {
-                cab = scaled_width(cab, cw);
-            }
-            let a = self.placed[c].clone();
-            let q = Quat::from_rotation_z(a.yaw);
-            let back = -a.furniture.size.y / 2.0 + cab.size.y / 2.0;
-            let p = Placed {
-                furniture: cab,
-                position: snap(a.position + q * Vec3::new(0.0, back, 0.0)),
-                yaw: a.yaw,
-                room,
-            };
-            let _ = self.commit(vec![p], &[]);
+            self.wall_cabinet_above(c);
         }
         if let Some(&c) = counters.first()
             && self.chance(0.7)
@@ -607,6 +550,83 @@ impl<R: Rng> Furnisher<'_, R> {
             let m = self.build(FurnitureKind::Microwave);
             let _ = self.on_top(c, m, 0.0);
         }
+    }
+
+    /// The counter run against the first wall of a random order that takes it; returns the
+    /// index of its first piece (`None`: no wall took one) and whether it has the refrigerator.
+    fn counter_run(&mut self, room: usize, stove: bool) -> (Option<usize>, bool) {
+        let interior = self.interior(room);
+        let mut sides = Side::ALL;
+        for k in (1..sides.len()).rev() {
+            sides.swap(k, self.rng.random_range(0..=k));
+        }
+        for side in sides {
+            let len = side.length(&interior) - 0.1;
+            let Some((pieces, with_fridge)) = self.counter_pieces(len, stove) else {
+                continue;
+            };
+            if let Some((first, _)) = self.against_wall_group(room, pieces, Some(side)) {
+                return (Some(first), with_fridge);
+            }
+        }
+        (None, false)
+    }
+
+    /// The pieces of a counter run for a wall of `len` metres, in order: a sink (with a
+    /// counter and a stove when `stove`), up to three more counters, a refrigerator at one end
+    /// when there is room for it; `None` when they do not fit. Returns whether the
+    /// refrigerator is in.
+    fn counter_pieces(&mut self, len: f32, stove: bool) -> Option<(Vec<Furniture>, bool)> {
+        let fridge = self.build(FurnitureKind::Refrigerator);
+        let mut middle = vec![self.build(FurnitureKind::Sink)];
+        if stove {
+            middle.push(self.build(FurnitureKind::KitchenCounter));
+            middle.push(self.build(FurnitureKind::Stove));
+        }
+        let width = |v: &[Furniture]| v.iter().map(|f| f.size.x).sum::<f32>();
+        let with_fridge = width(&middle) + fridge.size.x + 0.6 <= len;
+        let budget = if with_fridge {
+            len - fridge.size.x
+        } else {
+            len
+        };
+        for _ in 0..3 {
+            let c = self.build(FurnitureKind::KitchenCounter);
+            if width(&middle) + c.size.x <= budget * 0.9 {
+                middle.insert(0, c);
+            }
+        }
+        if width(&middle) > budget {
+            return None;
+        }
+        let mut pieces = middle;
+        if with_fridge {
+            pieces.insert(0, fridge);
+        }
+        if self.rng.random_bool(0.5) {
+            pieces.reverse();
+        }
+        Some((pieces, with_fridge))
+    }
+
+    /// A wall cabinet above placed counter `counter` (narrowed to its width), back to the
+    /// same wall.
+    fn wall_cabinet_above(&mut self, counter: usize) {
+        let mut cab = self.build(FurnitureKind::Cabinet);
+        let cw = self.placed[counter].furniture.size.x;
+        if cab.size.x > cw {
+            cab = scaled_width(cab, cw);
+        }
+        let a = self.placed[counter].clone();
+        let q = Quat::from_rotation_z(a.yaw);
+        let back = -a.furniture.size.y / 2.0 + cab.size.y / 2.0;
+        let p = Placed {
+            furniture: cab,
+            position: snap(a.position + q * Vec3::new(0.0, back, 0.0)),
+            yaw: a.yaw,
+            room: a.room,
+        };
+        let _ = self.commit(vec![p], &[]);
     }
 
     fn some(&mut self, room: usize, kind: FurnitureKind, p: f64, max: usize) {
@@ -624,158 +644,216 @@ impl<R: Rng> Furnisher<'_, R> {
         }
     }
 
+    /// Furnishes `room` after its kind.
     fn furnish_room(&mut self, room: usize) {
-        use FurnitureKind as K;
         match self.layout.rooms[room].kind {
-            RoomKind::LivingRoom => {
-                self.rug(room, 0.8);
-                if let Some((sofa, side)) = self.kind_against_wall(room, K::Sofa) {
-                    if self.chance(0.85) {
-                        let t = self.build(K::CoffeeTable);
-                        let _ = self.in_front(sofa, t, 0.4, 0.0, false);
-                    }
-                    let stand = self.build(K::TvStand);
-                    if let Some((s, _)) = self.against_wall(room, stand, Some(side.opposite())) {
-                        let width = self.placed[s].furniture.size.x;
-                        for _ in 0..6 {
-                            let tv = self.build(K::Television);
-                            if tv.size.x <= width && self.on_top(s, tv, 0.0).is_some() {
-                                break;
-                            }
-                        }
-                    }
-                }
-                self.some(room, K::Armchair, 0.7, 2);
-                self.some(room, K::Bookshelf, 0.7, 2);
-                self.some(room, K::PottedPlant, 0.8, 3);
-                self.some(room, K::Lamp, 0.6, 2);
-                self.some(room, K::Dresser, 0.3, 1);
-                self.some(room, K::SideTable, 0.6, 2);
-                self.some(room, K::Piano, 0.2, 1);
-                self.some(room, K::ShoeRack, 0.5, 1);
-                if self.chance(0.4) {
-                    let o = self.build(K::Ottoman);
-                    let _ = self.free_standing(room, o, 0.3);
-                }
-                self.some(room, K::Bicycle, 0.3, 1);
-                self.some(room, K::TrashCan, 0.3, 1);
-            }
-            RoomKind::Kitchen => {
-                self.kitchen_run(room, true);
-                if self.chance(0.6) {
-                    self.table_with_chairs(room, K::DiningTable, K::Chair, 2);
-                }
-                self.some(room, K::TrashCan, 0.8, 1);
-                self.some(room, K::WashingMachine, 0.2, 1);
-                self.some(room, K::PottedPlant, 0.4, 2);
-            }
-            RoomKind::DiningRoom => {
-                self.rug(room, 0.4);
-                self.table_with_chairs(room, K::DiningTable, K::Chair, 3);
-                self.some(room, K::Dresser, 0.5, 1);
-                self.some(room, K::Bookshelf, 0.4, 1);
-                self.some(room, K::PottedPlant, 0.7, 2);
-                self.some(room, K::Lamp, 0.4, 1);
-            }
-            RoomKind::Bedroom => {
-                self.rug(room, 0.4);
-                if let Some((bed, side)) = self.kind_against_wall(room, K::Bed) {
-                    let b = self.placed[bed].clone();
-                    let q = Quat::from_rotation_z(b.yaw);
-                    for sx in [-1.0f32, 1.0] {
-                        if !self.chance(0.8) {
-                            continue;
-                        }
-                        let n = self.build(K::Nightstand);
-                        let x = sx * (b.furniture.size.x / 2.0 + 0.06 + n.size.x / 2.0);
-                        let y = -b.furniture.size.y / 2.0 + n.size.y / 2.0;
-                        let p = Placed {
-                            furniture: n,
-                            position: snap(b.position + q * Vec3::new(x, y, 0.0)),
-                            yaw: side.yaw(),
-                            room,
-                        };
-                        let _ = self.commit(vec![p], &[]);
-                    }
-                }
-                if self.rng.random_bool(0.5) {
-                    self.some(room, K::Closet, 1.0, 1);
-                } else {
-                    self.some(room, K::Wardrobe, 1.0, 1);
-                }
-                self.some(room, K::Dresser, 0.6, 1);
-                if self.chance(0.3) {
-                    self.workstation(room);
-                }
-                self.some(room, K::Bookshelf, 0.3, 1);
-                self.some(room, K::Lamp, 0.5, 1);
-                self.some(room, K::PottedPlant, 0.4, 1);
-                self.some(room, K::LaundryBasket, 0.4, 1);
-                self.some(room, K::Ottoman, 0.2, 1);
-                self.some(room, K::TrashCan, 0.3, 1);
-            }
-            RoomKind::Bathroom => {
-                self.some(room, K::Bathtub, 0.85, 1);
-                self.some(room, K::Toilet, 1.0, 1);
-                self.some(room, K::Washbasin, 1.0, 1);
-                self.some(room, K::WashingMachine, 0.3, 1);
-                self.some(room, K::LaundryBasket, 0.4, 1);
-                self.some(room, K::TrashCan, 0.5, 1);
-            }
-            RoomKind::Study => {
-                self.workstation(room);
-                self.some(room, K::Bookshelf, 0.8, 1);
-                self.some(room, K::FilingCabinet, 0.4, 1);
-                self.some(room, K::Bicycle, 0.4, 1);
-                self.some(room, K::Armchair, 0.3, 1);
-                self.some(room, K::SideTable, 0.3, 1);
-                self.some(room, K::Piano, 0.15, 1);
-                self.some(room, K::PottedPlant, 0.5, 1);
-                self.some(room, K::Lamp, 0.5, 1);
-            }
-            RoomKind::OpenOffice => {
-                let desks = self.rng.random_range(4..=7);
-                for _ in 0..desks {
-                    self.workstation(room);
-                }
-                for _ in 0..self.rng.random_range(1..=3) {
-                    self.island_workstation(room);
-                }
-                self.some(room, K::FilingCabinet, 0.8, 2);
-                self.some(room, K::Whiteboard, 0.6, 1);
-                self.some(room, K::Bookshelf, 0.5, 1);
-                self.some(room, K::PottedPlant, 0.8, 3);
-                self.some(room, K::TrashCan, 0.7, 2);
-            }
-            RoomKind::MeetingRoom => {
-                self.table_with_chairs(room, K::ConferenceTable, K::OfficeChair, 3);
-                self.some(room, K::Whiteboard, 0.9, 1);
-                if self.chance(0.5) {
-                    let stand = self.build(K::TvStand);
-                    if let Some((s, _)) = self.against_wall(room, stand, None) {
-                        let tv = self.build(K::Television);
-                        if tv.size.x <= self.placed[s].furniture.size.x {
-                            let _ = self.on_top(s, tv, 0.0);
-                        }
-                    }
-                }
-                self.some(room, K::PottedPlant, 0.6, 1);
-            }
-            RoomKind::BreakRoom => {
-                self.kitchen_run(room, false);
-                self.table_with_chairs(room, K::DiningTable, K::Chair, 2);
-                self.some(room, K::Sofa, 0.5, 1);
-                self.some(room, K::TrashCan, 0.9, 1);
-                self.some(room, K::PottedPlant, 0.6, 1);
-            }
-            RoomKind::Laundry => {
-                self.some(room, K::WashingMachine, 1.0, 2);
-                self.some(room, K::LaundryBasket, 0.8, 2);
-                self.some(room, K::Bookshelf, 0.5, 1);
-                self.some(room, K::TrashCan, 0.6, 1);
-                self.some(room, K::Bicycle, 0.3, 1);
+            RoomKind::LivingRoom => self.living_room(room),
+            RoomKind::Kitchen => self.kitchen(room),
+            RoomKind::DiningRoom => self.dining_room(room),
+            RoomKind::Bedroom => self.bedroom(room),
+            RoomKind::Bathroom => self.bathroom(room),
+            RoomKind::Study => self.study(room),
+            RoomKind::OpenOffice => self.open_office(room),
+            RoomKind::MeetingRoom => self.meeting_room(room),
+            RoomKind::BreakRoom => self.break_room(room),
+            RoomKind::Laundry => self.laundry(room),
+        }
+    }
+
+    /// A rug, a sofa corner, armchairs, shelves, plants, lamps and small pieces.
+    fn living_room(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.rug(room, 0.8);
+        self.sofa_corner(room);
+        self.some(room, K::Armchair, 0.7, 2);
+        self.some(room, K::Bookshelf, 0.7, 2);
+        self.some(room, K::PottedPlant, 0.8, 3);
+        self.some(room, K::Lamp, 0.6, 2);
+        self.some(room, K::Dresser, 0.3, 1);
+        self.some(room, K::SideTable, 0.6, 2);
+        self.some(room, K::Piano, 0.2, 1);
+        self.some(room, K::ShoeRack, 0.5, 1);
+        if self.chance(0.4) {
+            let o = self.build(K::Ottoman);
+            let _ = self.free_standing(room, o, 0.3);
+        }
+        self.some(room, K::Bicycle, 0.3, 1);
+        self.some(room, K::TrashCan, 0.3, 1);
+    }
+
+    /// A sofa against a wall, mostly with a coffee table in front, and a television stand
+    /// against the opposite wall with a television on it.
+    fn sofa_corner(&mut self, room: usize) {
+        let Some((sofa, side)) = self.kind_against_wall(room, FurnitureKind::Sofa) else {
+            return;
+        };
+        if self.chance(0.85) {
+            let t = self.build(FurnitureKind::CoffeeTable);
+            let _ = self.in_front(sofa, t, 0.4, 0.0, false);
+        }
+        let stand = self.build(FurnitureKind::TvStand);
+        if let Some((s, _)) = self.against_wall(room, stand, Some(side.opposite())) {
+            self.television_on(s, 6);
+        }
+    }
+
+    /// A television on top of placed stand `stand`: up to `tries` televisions are built until
+    /// one is no wider than the stand and fits.
+    fn television_on(&mut self, stand: usize, tries: usize) {
+        let width = self.placed[stand].furniture.size.x;
+        for _ in 0..tries {
+            let tv = self.build(FurnitureKind::Television);
+            if tv.size.x <= width && self.on_top(stand, tv, 0.0).is_some() {
+                break;
             }
         }
+    }
+
+    /// A counter run with a stove, often a dining table, a bin, sometimes a washing machine.
+    fn kitchen(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.kitchen_run(room, true);
+        if self.chance(0.6) {
+            self.table_with_chairs(room, K::DiningTable, K::Chair, 2);
+        }
+        self.some(room, K::TrashCan, 0.8, 1);
+        self.some(room, K::WashingMachine, 0.2, 1);
+        self.some(room, K::PottedPlant, 0.4, 2);
+    }
+
+    /// A dining table with up to three chairs a side, a dresser, shelves, plants, a lamp.
+    fn dining_room(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.rug(room, 0.4);
+        self.table_with_chairs(room, K::DiningTable, K::Chair, 3);
+        self.some(room, K::Dresser, 0.5, 1);
+        self.some(room, K::Bookshelf, 0.4, 1);
+        self.some(room, K::PottedPlant, 0.7, 2);
+        self.some(room, K::Lamp, 0.4, 1);
+    }
+
+    /// A bed with nightstands, a closet or a wardrobe, sometimes a workstation.
+    fn bedroom(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.rug(room, 0.4);
+        self.bed_with_nightstands(room);
+        if self.rng.random_bool(0.5) {
+            self.some(room, K::Closet, 1.0, 1);
+        } else {
+            self.some(room, K::Wardrobe, 1.0, 1);
+        }
+        self.some(room, K::Dresser, 0.6, 1);
+        if self.chance(0.3) {
+            self.workstation(room);
+        }
+        self.some(room, K::Bookshelf, 0.3, 1);
+        self.some(room, K::Lamp, 0.5, 1);
+        self.some(room, K::PottedPlant, 0.4, 1);
+        self.some(room, K::LaundryBasket, 0.4, 1);
+        self.some(room, K::Ottoman, 0.2, 1);
+        self.some(room, K::TrashCan, 0.3, 1);
+    }
+
+    /// A bed against a wall with, mostly, a nightstand on either side (backs to the same
+    /// wall, flush with the bed's head).
+    fn bed_with_nightstands(&mut self, room: usize) {
+        let Some((bed, side)) = self.kind_against_wall(room, FurnitureKind::Bed) else {
+            return;
+        };
+        let b = self.placed[bed].clone();
+        let q = Quat::from_rotation_z(b.yaw);
+        for sx in [-1.0f32, 1.0] {
+            if !self.chance(0.8) {
+                continue;
+            }
+            let n = self.build(FurnitureKind::Nightstand);
+            let x = sx * (b.furniture.size.x / 2.0 + 0.06 + n.size.x / 2.0);
+            let y = -b.furniture.size.y / 2.0 + n.size.y / 2.0;
+            let p = Placed {
+                furniture: n,
+                position: snap(b.position + q * Vec3::new(x, y, 0.0)),
+                yaw: side.yaw(),
+                room,
+            };
+            let _ = self.commit(vec![p], &[]);
+        }
+    }
+
+    /// Mostly a bathtub; a toilet and a washbasin; sometimes a washing machine.
+    fn bathroom(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.some(room, K::Bathtub, 0.85, 1);
+        self.some(room, K::Toilet, 1.0, 1);
+        self.some(room, K::Washbasin, 1.0, 1);
+        self.some(room, K::WashingMachine, 0.3, 1);
+        self.some(room, K::LaundryBasket, 0.4, 1);
+        self.some(room, K::TrashCan, 0.5, 1);
+    }
+
+    /// A workstation, shelves, filing cabinet, sometimes a bicycle or a piano.
+    fn study(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.workstation(room);
+        self.some(room, K::Bookshelf, 0.8, 1);
+        self.some(room, K::FilingCabinet, 0.4, 1);
+        self.some(room, K::Bicycle, 0.4, 1);
+        self.some(room, K::Armchair, 0.3, 1);
+        self.some(room, K::SideTable, 0.3, 1);
+        self.some(room, K::Piano, 0.15, 1);
+        self.some(room, K::PottedPlant, 0.5, 1);
+        self.some(room, K::Lamp, 0.5, 1);
+    }
+
+    /// Four to seven workstations along the walls, one to three free-standing ones, filing
+    /// cabinets, a whiteboard.
+    fn open_office(&mut self, room: usize) {
+        use FurnitureKind as K;
+        let desks = self.rng.random_range(4..=7);
+        for _ in 0..desks {
+            self.workstation(room);
+        }
+        for _ in 0..self.rng.random_range(1..=3) {
+            self.island_workstation(room);
+        }
+        self.some(room, K::FilingCabinet, 0.8, 2);
+        self.some(room, K::Whiteboard, 0.6, 1);
+        self.some(room, K::Bookshelf, 0.5, 1);
+        self.some(room, K::PottedPlant, 0.8, 3);
+        self.some(room, K::TrashCan, 0.7, 2);
+    }
+
+    /// A conference table with office chairs, a whiteboard, half the time a television.
+    fn meeting_room(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.table_with_chairs(room, K::ConferenceTable, K::OfficeChair, 3);
+        self.some(room, K::Whiteboard, 0.9, 1);
+        if self.chance(0.5) {
+            let stand = self.build(K::TvStand);
+            if let Some((s, _)) = self.against_wall(room, stand, None) {
+                self.television_on(s, 1);
+            }
+        }
+        self.some(room, K::PottedPlant, 0.6, 1);
+    }
+
+    /// A counter run without a stove, a dining table, sometimes a sofa.
+    fn break_room(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.kitchen_run(room, false);
+        self.table_with_chairs(room, K::DiningTable, K::Chair, 2);
+        self.some(room, K::Sofa, 0.5, 1);
+        self.some(room, K::TrashCan, 0.9, 1);
+        self.some(room, K::PottedPlant, 0.6, 1);
+    }
+
+    /// Washing machines and laundry baskets, shelves, a bin, sometimes a bicycle.
+    fn laundry(&mut self, room: usize) {
+        use FurnitureKind as K;
+        self.some(room, K::WashingMachine, 1.0, 2);
+        self.some(room, K::LaundryBasket, 0.8, 2);
+        self.some(room, K::Bookshelf, 0.5, 1);
+        self.some(room, K::TrashCan, 0.6, 1);
+        self.some(room, K::Bicycle, 0.3, 1);
     }
 }
 
