@@ -25,17 +25,16 @@ use crate::sensor::{DatasetReader, Frame, Intrinsics};
 
 use super::convention::{CameraConvention, WorldUp};
 use super::error::ImportError;
+use super::posed::{PosedScan, file_stem_name};
 use super::scan::{
     ImportOptions, ImportSummary, ScanSource, frame_from, import_scan, publish_dir, read_depth_png,
-    read_rgb, save_png16, save_rgb, stage_dir, write_text,
+    read_rgb, save_depth_png, save_rgb, stage_dir, write_text,
 };
 
 struct IsdfSource {
-    input: PathBuf,
-    intrinsics: Intrinsics,
+    scan: PosedScan,
     units_per_m: f32,
     frames: Vec<(PathBuf, PathBuf)>,
-    poses: Vec<Affine3A>,
 }
 
 fn camera_json(input: &Path, config: Option<&Path>) -> Result<(PathBuf, Value), ImportError> {
@@ -192,37 +191,27 @@ impl IsdfSource {
             ));
         }
         Ok(Self {
-            input: input.to_path_buf(),
-            intrinsics,
+            scan: PosedScan {
+                format: "isdf",
+                input: input.to_path_buf(),
+                intrinsics,
+                poses,
+            },
             units_per_m,
             frames: rgb.into_iter().zip(depth).collect(),
-            poses,
         })
     }
 }
 
 impl ScanSource for IsdfSource {
-    fn format(&self) -> &'static str {
-        "isdf"
-    }
-    fn input(&self) -> &Path {
-        &self.input
-    }
-    fn intrinsics(&self) -> Intrinsics {
-        self.intrinsics
-    }
-    fn poses(&self) -> &[Affine3A] {
-        &self.poses
+    fn scan(&self) -> &PosedScan {
+        &self.scan
     }
     fn frame_name(&self, i: usize) -> String {
-        self.frames[i]
-            .0
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
+        file_stem_name(&self.frames[i].0)
     }
     fn load(&self, i: usize) -> Result<Frame, ImportError> {
-        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let (w, h) = (self.scan.intrinsics.width, self.scan.intrinsics.height);
         let (rgb, depth) = &self.frames[i];
         let (_, _, depth_m) = read_depth_png(depth, self.units_per_m, Some((w, h)))?;
         Ok(frame_from(read_rgb(rgb, w, h)?, depth_m, w, h))
@@ -259,18 +248,7 @@ pub fn export_isdf(dataset: &DatasetReader, out: &Path) -> Result<(), ImportErro
     for i in 0..dataset.len() {
         let f = dataset.frame(i)?;
         save_rgb(&results.join(format!("frame{i:06}.png")), &f.frame)?;
-        let mm: Vec<u16> = f
-            .frame
-            .depth_m
-            .iter()
-            .map(|&d| (d * 1000.0).round().clamp(0.0, 65535.0) as u16)
-            .collect();
-        save_png16(
-            &results.join(format!("depth{i:06}.png")),
-            f.frame.width,
-            f.frame.height,
-            mm,
-        )?;
+        save_depth_png(&results.join(format!("depth{i:06}.png")), &f.frame, 1000.0)?;
         let m = Mat4::from(CameraConvention::OpenCv.from_usanet_pose(f.world_from_camera));
         let rows: Vec<String> = m
             .transpose()

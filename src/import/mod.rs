@@ -39,6 +39,7 @@ mod error;
 mod features;
 mod isdf;
 mod npy;
+mod posed;
 mod r3d;
 mod scan;
 mod tum;

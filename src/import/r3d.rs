@@ -22,19 +22,18 @@ use std::sync::Mutex;
 
 use serde_json::Value;
 
-use crate::math::{Affine3A, Mat3, Quat, Vec3};
+use crate::math::{Affine3A, Mat3, Quat};
 use crate::sensor::{DatasetReader, Frame, Intrinsics};
 
 use super::convention::{CameraConvention, WorldUp};
 use super::error::ImportError;
+use super::posed::{PoseRow, PosedScan, quaternion_pose};
 use super::scan::{ImportOptions, ImportSummary, ScanSource, frame_from, import_scan, rgb_at};
 
 struct R3dSource {
-    input: PathBuf,
+    scan: PosedScan,
     archive: Mutex<zip::ZipArchive<std::fs::File>>,
-    intrinsics: Intrinsics,
     rgb_size: (u32, u32),
-    poses: Vec<Affine3A>,
     min_confidence: u8,
 }
 
@@ -171,73 +170,58 @@ impl R3dSource {
                         .collect()
                 })
                 .unwrap_or_default();
-            let q = (v.len() == 7).then(|| Quat::from_xyzw(v[0], v[1], v[2], v[3]));
-            let Some(q) = q.filter(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-2) else {
-                return Err(ImportError::field(
-                    &mpath,
-                    format!("metadata.poses[{n}]"),
-                    "expected [qx, qy, qz, qw, px, py, pz] with a unit quaternion",
-                ));
+            let row = PoseRow {
+                path: &mpath,
+                field: format!("metadata.poses[{n}]"),
+                layout: "[qx, qy, qz, qw, px, py, pz]",
             };
-            let t = Vec3::new(v[4], v[5], v[6]);
-            if !t.is_finite() {
-                return Err(ImportError::field(
-                    &mpath,
-                    format!("metadata.poses[{n}]"),
-                    "position is not finite",
-                ));
-            }
-            poses.push(Affine3A::from_rotation_translation(q.normalize(), t));
+            let values = (v.len() == 7).then(|| ([v[0], v[1], v[2], v[3]], [v[4], v[5], v[6]]));
+            let (q, t) = quaternion_pose(&row, values)?;
+            poses.push(Affine3A::from_rotation_translation(q, t));
         }
         Ok(Self {
-            input: input.to_path_buf(),
+            scan: PosedScan {
+                format: "r3d",
+                input: input.to_path_buf(),
+                intrinsics,
+                poses,
+            },
             archive: Mutex::new(archive),
-            intrinsics,
             rgb_size: (w, h),
-            poses,
             min_confidence: options.min_confidence,
         })
     }
 }
 
 impl ScanSource for R3dSource {
-    fn format(&self) -> &'static str {
-        "r3d"
-    }
-    fn input(&self) -> &Path {
-        &self.input
-    }
-    fn intrinsics(&self) -> Intrinsics {
-        self.intrinsics
-    }
-    fn poses(&self) -> &[Affine3A] {
-        &self.poses
+    fn scan(&self) -> &PosedScan {
+        &self.scan
     }
     fn frame_name(&self, i: usize) -> String {
         i.to_string()
     }
     fn load(&self, i: usize) -> Result<Frame, ImportError> {
-        let (dw, dh) = (self.intrinsics.width, self.intrinsics.height);
+        let (dw, dh) = (self.scan.intrinsics.width, self.scan.intrinsics.height);
         let n = dw as usize * dh as usize;
+        let input = &self.scan.input;
         let mut archive = self
             .archive
             .lock()
-            .map_err(|_| ImportError::field(&self.input, "zip archive", "reader poisoned"))?;
+            .map_err(|_| ImportError::field(input, "zip archive", "reader poisoned"))?;
         let name = |ext: &str| format!("rgbd/{i}.{ext}");
         let missing = |ext: &str| {
             ImportError::field(
-                entry_path(&self.input, &name(ext)),
+                entry_path(input, &name(ext)),
                 "zip entry",
                 format!("frame {i} has a pose but no {ext} file"),
             )
         };
-        let jpg =
-            read_entry(&mut archive, &self.input, &name("jpg"))?.ok_or_else(|| missing("jpg"))?;
-        let depth = read_entry(&mut archive, &self.input, &name("depth"))?
-            .ok_or_else(|| missing("depth"))?;
-        let conf = read_entry(&mut archive, &self.input, &name("conf"))?;
+        let jpg = read_entry(&mut archive, input, &name("jpg"))?.ok_or_else(|| missing("jpg"))?;
+        let depth =
+            read_entry(&mut archive, input, &name("depth"))?.ok_or_else(|| missing("depth"))?;
+        let conf = read_entry(&mut archive, input, &name("conf"))?;
         drop(archive);
-        let jpath = entry_path(&self.input, &name("jpg"));
+        let jpath = entry_path(input, &name("jpg"));
         let rgb = image::load_from_memory(&jpg)
             .map_err(|e| ImportError::field(&jpath, "rgb", e.to_string()))?
             .to_rgb8();
@@ -254,7 +238,7 @@ impl ScanSource for R3dSource {
                 ),
             ));
         }
-        let dpath = entry_path(&self.input, &name("depth"));
+        let dpath = entry_path(input, &name("depth"));
         let raw = lzfse(&depth, &dpath, "depth", n * 4)?;
         let mut depth_m: Vec<f32> = raw
             .chunks_exact(4)
@@ -262,7 +246,7 @@ impl ScanSource for R3dSource {
             .map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 })
             .collect();
         if let Some(conf) = conf {
-            let cpath = entry_path(&self.input, &name("conf"));
+            let cpath = entry_path(input, &name("conf"));
             let c = lzfse(&conf, &cpath, "conf", n)?;
             for (d, &c) in depth_m.iter_mut().zip(&c) {
                 if c < self.min_confidence {

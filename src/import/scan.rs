@@ -7,8 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::math::{Affine3A, Vec3};
 use crate::sensor::{
-    CapturedFrame, DATASET_VERSION, DatasetWriter, Frame, ImportRecord, Intrinsics, Manifest,
-    ObjectEntry,
+    CapturedFrame, DATASET_VERSION, DatasetWriter, Frame, ImportRecord, Manifest, ObjectEntry,
 };
 use crate::store::{OnExisting, StagedDir};
 
@@ -17,6 +16,7 @@ use super::convention::{
 };
 use super::error::ImportError;
 use super::features::{PixelCodebook, instance_features, pixel_feature_file};
+use super::posed::PosedScan;
 
 /// Where the semantic images of an imported scan come from.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -125,14 +125,8 @@ pub struct ImportSummary {
 
 /// A scan as a format reader sees it: intrinsics, poses and frames read on demand.
 pub(crate) trait ScanSource {
-    /// The format name (`r3d`, `tum`, `isdf`).
-    fn format(&self) -> &'static str;
-    /// The input file or folder.
-    fn input(&self) -> &Path;
-    /// Intrinsics of the depth images (usanet convention: pixel centres at `+0.5`).
-    fn intrinsics(&self) -> Intrinsics;
-    /// Camera-to-world poses in the format's camera convention and input world.
-    fn poses(&self) -> &[Affine3A];
+    /// The format, input, intrinsics and poses.
+    fn scan(&self) -> &PosedScan;
     /// The name of frame `i` in the input (masks may be named after it).
     fn frame_name(&self, i: usize) -> String;
     /// Frame `i`: RGB and depth at the intrinsics' size, instance ids 0.
@@ -165,21 +159,22 @@ pub(crate) fn import_scan(
 ) -> Result<ImportSummary, ImportError> {
     let camera = options.camera.unwrap_or(camera);
     let world_up = options.world_up.unwrap_or(world_up);
-    let intrinsics = src.intrinsics();
+    let scan = src.scan();
+    let intrinsics = scan.intrinsics;
     intrinsics.validate()?;
-    let picks: Vec<usize> = (0..src.poses().len())
+    let picks: Vec<usize> = (0..scan.poses.len())
         .step_by(options.stride.max(1))
         .take(options.max_frames.unwrap_or(usize::MAX))
         .collect();
     if picks.is_empty() {
         return Err(ImportError::Empty {
-            path: src.input().to_path_buf(),
+            path: scan.input.clone(),
             message: "the input lists no posed frame".into(),
         });
     }
     let in_camera: Vec<Affine3A> = picks
         .iter()
-        .map(|&i| camera.to_usanet_pose(src.poses()[i]))
+        .map(|&i| camera.to_usanet_pose(scan.poses[i]))
         .collect();
     let levelling = world_up.levelling(&in_camera);
     let input_up = levelling.transpose() * Vec3::Z;
@@ -256,7 +251,7 @@ pub(crate) fn import_scan(
     );
     let manifest = Manifest {
         version: DATASET_VERSION,
-        scene: src.input().display().to_string(),
+        scene: scan.input.display().to_string(),
         scene_name: None,
         noise: None,
         intrinsics,
@@ -265,8 +260,8 @@ pub(crate) fn import_scan(
         objects: objects.clone(),
         seed: 0,
         import: Some(ImportRecord {
-            format: src.format().to_string(),
-            input: src.input().display().to_string(),
+            format: scan.format.to_string(),
+            input: scan.input.display().to_string(),
             pose_convention: pose_convention.clone(),
             semantics: match (&options.semantics, &features_from) {
                 (Semantics::None, _) => "none",
@@ -474,8 +469,23 @@ pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), ImportError> {
     std::fs::write(path, text).map_err(|e| ImportError::io(path, e))
 }
 
+/// Saves the depth of `frame` as a 16-bit grey PNG of `units_per_m` units per metre (rounded,
+/// clamped to 0..=65535; 0 = invalid), the inverse of [`read_depth_png`].
+pub(crate) fn save_depth_png(
+    path: &Path,
+    frame: &Frame,
+    units_per_m: f32,
+) -> Result<(), ImportError> {
+    let units: Vec<u16> = frame
+        .depth_m
+        .iter()
+        .map(|&d| (d * units_per_m).round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    save_png16(path, frame.width, frame.height, units)
+}
+
 /// Saves a 16-bit grey PNG.
-pub(crate) fn save_png16(path: &Path, w: u32, h: u32, data: Vec<u16>) -> Result<(), ImportError> {
+fn save_png16(path: &Path, w: u32, h: u32, data: Vec<u16>) -> Result<(), ImportError> {
     let img: image::ImageBuffer<image::Luma<u16>, Vec<u16>> =
         image::ImageBuffer::from_raw(w, h, data).ok_or_else(|| {
             ImportError::field(path, "depth", "buffer size does not match the image")

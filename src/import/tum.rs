@@ -19,16 +19,17 @@
 //! ([`WorldUp::Auto`]). Intrinsics: [`ImportOptions::pinhole`], else the Freiburg camera the
 //! folder's name mentions, else `camera.json`, else TUM's ROS default.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::math::{Affine3A, Quat, Vec3};
 use crate::sensor::{DatasetReader, Frame, Intrinsics};
 
 use super::convention::{CameraConvention, WorldUp};
 use super::error::ImportError;
+use super::posed::{PoseRow, PosedScan, file_stem_name, quaternion_pose};
 use super::scan::{
     ImportOptions, ImportSummary, ScanSource, frame_from, import_scan, publish_dir, read_depth_png,
-    read_rgb, save_png16, save_rgb, stage_dir, write_text,
+    read_rgb, save_depth_png, save_rgb, stage_dir, write_text,
 };
 
 /// TUM's depth units per metre.
@@ -90,23 +91,15 @@ fn ground_truth(path: &Path) -> Result<Vec<(f64, Vec3, Quat)>, ImportError> {
     let mut out = Vec::new();
     for (line, cols) in read_lines(path)? {
         let v: Vec<f32> = cols.iter().skip(1).filter_map(|c| c.parse().ok()).collect();
-        let q = (cols.len() == 8 && v.len() == 7).then(|| Quat::from_xyzw(v[3], v[4], v[5], v[6]));
-        let Some(q) = q.filter(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-2) else {
-            return Err(ImportError::field(
-                path,
-                format!("line {line}"),
-                "expected \"timestamp tx ty tz qx qy qz qw\" with a unit quaternion",
-            ));
+        let row = PoseRow {
+            path,
+            field: format!("line {line}"),
+            layout: "\"timestamp tx ty tz qx qy qz qw\"",
         };
-        let t = Vec3::new(v[0], v[1], v[2]);
-        if !t.is_finite() {
-            return Err(ImportError::field(
-                path,
-                format!("line {line}"),
-                "position is not finite",
-            ));
-        }
-        out.push((stamp(path, line, &cols[0])?, t, q.normalize()));
+        let values = (cols.len() == 8 && v.len() == 7)
+            .then(|| ([v[3], v[4], v[5], v[6]], [v[0], v[1], v[2]]));
+        let (q, t) = quaternion_pose(&row, values)?;
+        out.push((stamp(path, line, &cols[0])?, t, q));
     }
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
@@ -140,10 +133,9 @@ fn nearest(list: &[(f64, String)], t: f64) -> Option<&(f64, String)> {
 }
 
 struct TumSource {
-    input: PathBuf,
-    intrinsics: Intrinsics,
+    scan: PosedScan,
+    /// `(rgb, depth)` file names relative to the input folder.
     frames: Vec<(String, String)>,
-    poses: Vec<Affine3A>,
 }
 
 fn pinhole(input: &Path, options: &ImportOptions) -> Result<[f32; 4], ImportError> {
@@ -203,39 +195,31 @@ impl TumSource {
         let [fx, fy, cx, cy] = pinhole(input, options)?;
         let intrinsics = Intrinsics::new(fx, fy, cx + 0.5, cy + 0.5, w, h)?;
         Ok(Self {
-            input: input.to_path_buf(),
-            intrinsics,
+            scan: PosedScan {
+                format: "tum",
+                input: input.to_path_buf(),
+                intrinsics,
+                poses,
+            },
             frames,
-            poses,
         })
     }
 }
 
 impl ScanSource for TumSource {
-    fn format(&self) -> &'static str {
-        "tum"
-    }
-    fn input(&self) -> &Path {
-        &self.input
-    }
-    fn intrinsics(&self) -> Intrinsics {
-        self.intrinsics
-    }
-    fn poses(&self) -> &[Affine3A] {
-        &self.poses
+    fn scan(&self) -> &PosedScan {
+        &self.scan
     }
     fn frame_name(&self, i: usize) -> String {
-        Path::new(&self.frames[i].0)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
+        file_stem_name(Path::new(&self.frames[i].0))
     }
     fn load(&self, i: usize) -> Result<Frame, ImportError> {
-        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let (w, h) = (self.scan.intrinsics.width, self.scan.intrinsics.height);
         let (rgb, depth) = &self.frames[i];
+        let input = &self.scan.input;
         let (_, _, depth_m) =
-            read_depth_png(&self.input.join(depth), TUM_DEPTH_UNITS_PER_M, Some((w, h)))?;
-        let rgb = read_rgb(&self.input.join(rgb), w, h)?;
+            read_depth_png(&input.join(depth), TUM_DEPTH_UNITS_PER_M, Some((w, h)))?;
+        let rgb = read_rgb(&input.join(rgb), w, h)?;
         Ok(frame_from(rgb, depth_m, w, h))
     }
 }
@@ -275,13 +259,7 @@ pub fn export_tum(dataset: &DatasetReader, out: &Path) -> Result<(), ImportError
         let t = format!("{:.6}", 1000.0 + i as f64 / 30.0);
         let (rgb, depth) = (format!("rgb/{t}.png"), format!("depth/{t}.png"));
         save_rgb(&root.join(&rgb), &f.frame)?;
-        let units: Vec<u16> = f
-            .frame
-            .depth_m
-            .iter()
-            .map(|&d| (d * TUM_DEPTH_UNITS_PER_M).round().clamp(0.0, 65535.0) as u16)
-            .collect();
-        save_png16(&root.join(&depth), f.frame.width, f.frame.height, units)?;
+        save_depth_png(&root.join(&depth), &f.frame, TUM_DEPTH_UNITS_PER_M)?;
         let pose = CameraConvention::OpenCv.from_usanet_pose(f.world_from_camera);
         let q = Quat::from_mat3a(&pose.matrix3).normalize();
         let p = pose.translation;
