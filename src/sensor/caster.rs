@@ -416,19 +416,24 @@ mod tests {
         best
     }
 
+    /// A caster of `scene` with the BVH `layout` and the default config otherwise.
+    fn caster_with(scene: &Scene, layout: BvhLayout) -> RayCaster {
+        RayCaster::with_config(
+            scene,
+            RayCasterConfig {
+                layout,
+                ..Default::default()
+            },
+        )
+    }
+
     #[test]
     fn matches_brute_force_for_both_layouts() {
         use rand::{Rng, SeedableRng};
         let scene = random_scene(2000, 1);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
-            let caster = RayCaster::with_config(
-                &scene,
-                RayCasterConfig {
-                    layout,
-                    ..Default::default()
-                },
-            );
+            let caster = caster_with(&scene, layout);
             assert_eq!(caster.triangle_count(), 2000);
             let mut hits = 0;
             for _ in 0..2000 {
@@ -476,13 +481,7 @@ mod tests {
         let scene = random_scene(3000, 4);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
-            let caster = RayCaster::with_config(
-                &scene,
-                RayCasterConfig {
-                    layout,
-                    ..Default::default()
-                },
-            );
+            let caster = caster_with(&scene, layout);
             let origin = Vec3::new(-0.5, 0.4, 0.6);
             // Coherent bundles and scattered directions, 1003 rays (a partial last packet).
             let dirs: Vec<Vec3> = (0..1003)
