@@ -11,7 +11,7 @@ use usanet::eval::{MapEvalConfig, evaluate_map_with_uncorrected, write_heat_png}
 use usanet::map::{
     FrameEvalConfig, InMemoryData, MapConfig, MapDevice, TrainedMap, Trainer, evaluate_on_frames,
 };
-use usanet::math::Vec3;
+use usanet::math::{Vec2, Vec3};
 use usanet::plan::SceneField;
 use usanet::scene::{GroundTruth, load_scene};
 use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, DatasetReader, NoiseConfig};
@@ -321,6 +321,39 @@ pub fn run_map(cmd: MapCommand) -> anyhow::Result<()> {
 /// The frames `usanet train --hold-out-every K` left out, in the map folder.
 const HELD_OUT_FILE: &str = "held_out.json";
 
+/// Cell size of the slice pictures, metres.
+const SLICE_CELL_M: f32 = 0.05;
+
+/// Writes `dir/sdf_slice.png`: the map's SDF on the horizontal slice at
+/// height `z` over `lo..hi`, -0.2 to 1.5 m. Returns the slice's cell centres (row by row from
+/// `lo`) and its width and height in cells, for more pictures of the same slice.
+fn write_sdf_slice(
+    map: &TrainedMap,
+    dir: &Path,
+    lo: Vec2,
+    hi: Vec2,
+    z: f32,
+) -> anyhow::Result<(Vec<Vec3>, u32, u32)> {
+    let cell = SLICE_CELL_M;
+    let (w, h) = (
+        ((hi.x - lo.x) / cell).ceil() as u32,
+        ((hi.y - lo.y) / cell).ceil() as u32,
+    );
+    let pts: Vec<Vec3> = (0..h)
+        .flat_map(|j| {
+            (0..w).map(move |i| {
+                Vec3::new(
+                    lo.x + (i as f32 + 0.5) * cell,
+                    lo.y + (j as f32 + 0.5) * cell,
+                    z,
+                )
+            })
+        })
+        .collect();
+    write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+    Ok((pts, w, h))
+}
+
 fn run_eval_without_mesh(args: &EvalArgs) -> anyhow::Result<()> {
     let map = TrainedMap::load(&args.map, encoder(args.encoder)?)?;
     let dataset = args
@@ -370,24 +403,7 @@ fn run_eval_without_mesh(args: &EvalArgs) -> anyhow::Result<()> {
     if let (Some(dir), Some(o)) = (&args.pictures, map.observed()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let (lo, hi) = o.bounds();
-        let cell = 0.05f32;
-        let (w, h) = (
-            ((hi.x - lo.x) / cell).ceil() as u32,
-            ((hi.y - lo.y) / cell).ceil() as u32,
-        );
-        let z = o.floor_z + 0.5;
-        let pts: Vec<Vec3> = (0..h)
-            .flat_map(|j| {
-                (0..w).map(move |i| {
-                    Vec3::new(
-                        lo.x + (i as f32 + 0.5) * cell,
-                        lo.y + (j as f32 + 0.5) * cell,
-                        z,
-                    )
-                })
-            })
-            .collect();
-        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+        write_sdf_slice(&map, dir, lo, hi, o.floor_z + 0.5)?;
     }
     if args.json {
         let mut v = serde_json::to_value(&report)?;
@@ -433,24 +449,13 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let truth = GroundTruth::new(&scene)?;
         let (lo, hi) = truth.bounds();
-        let cell = 0.05f32;
-        let (w, h) = (
-            ((hi.x - lo.x) / cell).ceil() as u32,
-            ((hi.y - lo.y) / cell).ceil() as u32,
-        );
-        let z = truth.floor_z() + 0.5;
-        let pts: Vec<Vec3> = (0..h)
-            .flat_map(|j| {
-                (0..w).map(move |i| {
-                    Vec3::new(
-                        lo.x + (i as f32 + 0.5) * cell,
-                        lo.y + (j as f32 + 0.5) * cell,
-                        z,
-                    )
-                })
-            })
-            .collect();
-        write_heat_png(&dir.join("sdf_slice.png"), &map.sdf(&pts), w, h, -0.2, 1.5)?;
+        let (pts, w, h) = write_sdf_slice(
+            &map,
+            dir,
+            lo.truncate(),
+            hi.truncate(),
+            truth.floor_z() + 0.5,
+        )?;
         let sim = map.try_similarity(&pts, &args.query)?;
         let (mn, mx) = sim
             .iter()
