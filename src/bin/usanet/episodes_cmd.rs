@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use usanet::env::{EnvSpec, EpisodeSet, NavEnv};
+use usanet::env::{EpisodeSet, NavEnv};
+
+use crate::spec_args::SpecArgs;
 
 /// `usanet episodes ...`.
 #[derive(Subcommand, Debug)]
@@ -30,15 +32,9 @@ pub struct GenerateArgs {
     /// Output file (`*.json.gz`), written atomically.
     #[arg(long)]
     out: PathBuf,
-    /// Directory of the env specs.
-    #[arg(long)]
-    envs_dir: Option<PathBuf>,
-    /// Scene path for envs without one (e.g. LangNavCustom-v0).
-    #[arg(long)]
-    scene: Option<PathBuf>,
-    /// Scene name inside a dataset (with --scene).
-    #[arg(long)]
-    scene_name: Option<String>,
+    // --envs-dir, --scene, --scene-name.
+    #[command(flatten)]
+    spec: SpecArgs,
 }
 
 /// Runs an `episodes` command.
@@ -49,11 +45,7 @@ pub fn run(cmd: EpisodesCommand) -> anyhow::Result<()> {
 }
 
 fn generate(args: GenerateArgs) -> anyhow::Result<()> {
-    let dir = args.envs_dir.clone().unwrap_or_else(EnvSpec::shipped_dir);
-    let mut spec = EnvSpec::find(&args.env, &dir)?;
-    if let Some(scene) = &args.scene {
-        spec = spec.with_scene(scene.clone(), args.scene_name.clone());
-    }
+    let mut spec = args.spec.find(&args.env)?;
     // Episodes are drawn, not replayed.
     spec.task.episodes_file = None;
     // Episodes hold goal texts, not embeddings: the weight-free encoder draws the same set

@@ -13,6 +13,7 @@ mod rollout_cmd;
 mod scene_cmd;
 mod scene_generate_cmd;
 mod sensor_cmd;
+mod spec_args;
 
 use clap::{Parser, Subcommand};
 

@@ -5,8 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use usanet::env::{EnvSpec, EpisodeSet, NavEnv, RolloutPolicy, rollout_env, rollout_episodes};
+use usanet::env::{EpisodeSet, NavEnv, RolloutPolicy, rollout_env, rollout_episodes};
 use usanet::progress::{Progress, Silent};
+
+use crate::spec_args::SpecArgs;
 
 /// The policy to roll out.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -37,15 +39,9 @@ pub struct RolloutArgs {
     /// a recorded seed); seeds the random policy.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Directory of the env specs.
-    #[arg(long)]
-    envs_dir: Option<PathBuf>,
-    /// Scene path for envs without one (e.g. LangNavCustom-v0).
-    #[arg(long)]
-    scene: Option<PathBuf>,
-    /// Scene name inside a dataset (with --scene).
-    #[arg(long)]
-    scene_name: Option<String>,
+    // --envs-dir, --scene, --scene-name.
+    #[command(flatten)]
+    spec: SpecArgs,
     /// The expert plans on the exact scene (the oracle) instead of the spec's source (by
     /// default the scene's USA-Net map).
     #[arg(long)]
@@ -61,11 +57,7 @@ pub struct RolloutArgs {
 
 /// Runs the rollout.
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
-    let dir = args.envs_dir.clone().unwrap_or_else(EnvSpec::shipped_dir);
-    let mut spec = EnvSpec::find(&args.env, &dir)?;
-    if let Some(scene) = &args.scene {
-        spec = spec.with_scene(scene.clone(), args.scene_name.clone());
-    }
+    let mut spec = args.spec.find(&args.env)?;
     if args.oracle {
         spec.expert.source = usanet::env::ExpertSource::GroundTruth;
     }
