@@ -122,25 +122,34 @@ impl<'a> Fields<'a> {
         }
     }
 
+    /// The elements of the array `items` at `key`, each read by `element` (from its index
+    /// and value; `None`: it is not `expected`, an error naming the element).
+    fn elements<T>(
+        &self,
+        key: &str,
+        items: &'a [Value],
+        expected: &str,
+        element: impl Fn(usize, &'a Value) -> Option<T>,
+    ) -> Result<Vec<T>, SceneError> {
+        items
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                element(i, v).ok_or_else(|| {
+                    self.err(key, format!("element {i}: expected {expected}, found {v}"))
+                })
+            })
+            .collect()
+    }
+
     /// An optional array of sub-objects.
     pub(crate) fn objects(&self, key: &str) -> Result<Vec<Fields<'a>>, SceneError> {
         match self.value.get(key) {
             None | Some(Value::Null) => Ok(Vec::new()),
-            Some(Value::Array(items)) => items
-                .iter()
-                .enumerate()
-                .map(|(i, v)| {
-                    if v.is_object() {
-                        Ok(Fields::new(
-                            self.path,
-                            format!("{}[{i}]", self.name(key)),
-                            v,
-                        ))
-                    } else {
-                        Err(self.err(key, format!("element {i}: expected an object, found {v}")))
-                    }
-                })
-                .collect(),
+            Some(Value::Array(items)) => self.elements(key, items, "an object", |i, v| {
+                v.is_object()
+                    .then(|| Fields::new(self.path, format!("{}[{i}]", self.name(key)), v))
+            }),
             Some(other) => Err(self.err(key, format!("expected an array, found {other}"))),
         }
     }
@@ -149,19 +158,52 @@ impl<'a> Fields<'a> {
     pub(crate) fn strings(&self, key: &str) -> Result<Vec<&'a str>, SceneError> {
         match self.value.get(key) {
             None | Some(Value::Null) => Ok(Vec::new()),
-            Some(Value::Array(items)) => items
-                .iter()
-                .enumerate()
-                .map(|(i, v)| {
-                    v.as_str().ok_or_else(|| {
-                        self.err(key, format!("element {i}: expected a string, found {v}"))
-                    })
-                })
-                .collect(),
+            Some(Value::Array(items)) => self.elements(key, items, "a string", |_, v| v.as_str()),
             Some(Value::String(s)) => Ok(vec![s.as_str()]),
             Some(other) => {
                 Err(self.err(key, format!("expected an array of strings, found {other}")))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrays_read_element_by_element_and_name_the_bad_element() {
+        let value = serde_json::json!({
+            "objs": [{"a": 1}, {"b": 2}],
+            "mixed": [{"a": 1}, 3],
+            "names": ["sofa", "bed"],
+            "one": "sofa",
+            "bad_names": ["sofa", 7],
+        });
+        let path = Path::new("scene.json");
+        let f = Fields::new(path, "root", &value);
+        let objs = f.objects("objs").unwrap();
+        assert_eq!(objs.len(), 2);
+        assert_eq!(objs[1].prefix, "root.objs[1]");
+        assert!(objs[1].value.get("b").is_some());
+        assert!(f.objects("absent").unwrap().is_empty());
+        let err = f.objects("mixed").err().unwrap().to_string();
+        assert!(
+            err.contains("scene.json") && err.contains("root.mixed"),
+            "{err}"
+        );
+        assert!(
+            err.contains("element 1: expected an object, found 3"),
+            "{err}"
+        );
+        assert_eq!(f.strings("names").unwrap(), ["sofa", "bed"]);
+        assert_eq!(f.strings("one").unwrap(), ["sofa"]);
+        let err = f.strings("bad_names").unwrap_err().to_string();
+        assert!(
+            err.contains("element 1: expected a string, found 7"),
+            "{err}"
+        );
+        let err = f.strings("objs").unwrap_err().to_string();
+        assert!(err.contains("element 0: expected a string"), "{err}");
     }
 }
