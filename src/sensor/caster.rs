@@ -416,24 +416,29 @@ mod tests {
         best
     }
 
-    /// A caster of `scene` with the BVH `layout` and the default config otherwise.
-    fn caster_with(scene: &Scene, layout: BvhLayout) -> RayCaster {
-        RayCaster::with_config(
-            scene,
-            RayCasterConfig {
+    /// Runs `check` on a caster of `scene` for each BVH layout (the default config
+    /// otherwise), with one `rng` seeded `seed` for all of them.
+    fn for_each_layout(
+        scene: &Scene,
+        seed: u64,
+        mut check: impl FnMut(&RayCaster, &mut rand_chacha::ChaCha8Rng),
+    ) {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
+            let config = RayCasterConfig {
                 layout,
                 ..Default::default()
-            },
-        )
+            };
+            check(&RayCaster::with_config(scene, config), &mut rng);
+        }
     }
 
     #[test]
     fn matches_brute_force_for_both_layouts() {
-        use rand::{Rng, SeedableRng};
+        use rand::Rng;
         let scene = random_scene(2000, 1);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-        for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
-            let caster = caster_with(&scene, layout);
+        for_each_layout(&scene, 2, |caster, rng| {
             assert_eq!(caster.triangle_count(), 2000);
             let mut hits = 0;
             for _ in 0..2000 {
@@ -472,16 +477,14 @@ mod tests {
                 }
             }
             assert!(hits > 200, "too few hits to be a test: {hits}");
-        }
+        });
     }
 
     #[test]
     fn packets_match_single_rays() {
-        use rand::{Rng, SeedableRng};
+        use rand::Rng;
         let scene = random_scene(3000, 4);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for layout in [BvhLayout::Cwbvh, BvhLayout::Bvh2] {
-            let caster = caster_with(&scene, layout);
+        for_each_layout(&scene, 5, |caster, rng| {
             let origin = Vec3::new(-0.5, 0.4, 0.6);
             // Coherent bundles and scattered directions, 1003 rays (a partial last packet).
             let dirs: Vec<Vec3> = (0..1003)
@@ -510,7 +513,7 @@ mod tests {
                 }
             }
             assert!(hits > 300, "{hits}");
-        }
+        });
     }
 
     #[test]
