@@ -73,6 +73,7 @@ fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
             EnvError::NeedsReset(_) => ErrorKind::ResetNeeded,
             EnvError::UnknownGoal { .. }
             | EnvError::NoStart { .. }
+            | EnvError::Unreachable { .. }
             | EnvError::ExpertNoPath { .. } => ErrorKind::Goal,
             EnvError::MissingScene { .. } => ErrorKind::Scene,
             _ => ErrorKind::Spec,

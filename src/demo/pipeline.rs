@@ -211,12 +211,7 @@ fn capture_stage(
 fn bias_stage(config: &DemoConfig, out: &Path) -> Result<(BiasSummary, Picture)> {
     let b = &config.bias;
     let est = SdfBias::from_noise(&config.capture.noise, b.typical_depth_m, b.points_per_m2)?;
-    let decades = (b.max_points as f64).log10();
-    let steps = (decades * 20.0).ceil().max(1.0) as usize;
-    let mut ns: Vec<u64> = (0..=steps)
-        .map(|i| 10f64.powf(decades * i as f64 / steps as f64).round() as u64)
-        .collect();
-    ns.dedup();
+    let ns = crate::sensor::log_spaced_counts(b.max_points, 20.0);
     let mut curve = Vec::with_capacity(ns.len());
     for n in ns {
         let e = expected_nearest_distance(est.sigma_c_m, b.distance_m, n)?;

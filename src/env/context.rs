@@ -456,10 +456,16 @@ impl SceneContext {
     /// `field + |p - cell centre|` over the cells within 2 cells of `p` (so poses just off the
     /// free grid still get a distance); `None` when none is reachable.
     pub fn geodesic_m(&self, field: &Grid2<f32>, p: Vec2) -> Option<f32> {
+        self.nearest_geodesic_cell(field, p).map(|(_, d)| d)
+    }
+
+    /// The cell within 2 cells of `p` with the smallest `field + |p - cell centre|`, and that
+    /// sum (see [`Self::geodesic_m`]); `None` when none is reachable.
+    pub fn nearest_geodesic_cell(&self, field: &Grid2<f32>, p: Vec2) -> Option<(Cell, f32)> {
         let g = &self.grid;
         let fx = ((p.x - g.origin.x) / g.cell_m).floor() as i64;
         let fy = ((p.y - g.origin.y) / g.cell_m).floor() as i64;
-        let mut best = f32::INFINITY;
+        let mut best: Option<(Cell, f32)> = None;
         for dy in -2..=2i64 {
             for dx in -2..=2i64 {
                 let (x, y) = (fx + dx, fy + dy);
@@ -468,12 +474,13 @@ impl SceneContext {
                 }
                 let c = (x as usize, y as usize);
                 let d = field.data[g.index(c)];
-                if d.is_finite() {
-                    best = best.min(d + (g.cell_center(c) - p).length());
+                let total = d + (g.cell_center(c) - p).length();
+                if d.is_finite() && best.is_none_or(|b| total < b.1) {
+                    best = Some((c, total));
                 }
             }
         }
-        best.is_finite().then_some(best)
+        best
     }
 }
 

@@ -69,6 +69,18 @@ pub enum EnvError {
         /// How many poses were tried.
         tries: usize,
     },
+    /// No free cell reaches the goal region: none of the whole grid (`from` is `None`, when
+    /// sampling a start) or none within 2 cells of the robot at `from`.
+    #[error("{}reaches the goal region of `{label}`", match from {
+        Some([x, y]) => format!("no free cell within 2 cells of ({x:.2}, {y:.2}) "),
+        None => "no free cell of the env's grid ".to_string(),
+    })]
+    Unreachable {
+        /// The goal class.
+        label: String,
+        /// The robot's floor position, when the search was around it.
+        from: Option<[f32; 2]>,
+    },
     /// A vector env's per-env reset options were not one per env.
     #[error("expected {expected} per-env reset options (one per env), got {found}")]
     ResetBatchSize {

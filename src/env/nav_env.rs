@@ -541,7 +541,10 @@ impl NavEnv {
             .map(|i| grid.cell_of_index(i))
             .collect();
         if candidates.is_empty() {
-            return Err(EnvError::NoStart { tries: 0 });
+            return Err(EnvError::Unreachable {
+                label: goal.label.clone(),
+                from: None,
+            });
         }
         let success = self.spec.task.success_distance_m;
         for _ in 0..START_TRIES {
@@ -742,35 +745,21 @@ impl NavEnv {
             .episode
             .as_ref()
             .ok_or(EnvError::NeedsReset("before reset"))?;
-        let grid = self.ctx.grid();
-        let field = &e.goal.field;
-        let fx = ((p.x - grid.origin.x) / grid.cell_m).floor() as i64;
-        let fy = ((p.y - grid.origin.y) / grid.cell_m).floor() as i64;
-        let mut best: Option<(Cell, f32)> = None;
-        for dy in -2..=2i64 {
-            for dx in -2..=2i64 {
-                let (x, y) = (fx + dx, fy + dy);
-                if x < 0 || y < 0 || x >= grid.width as i64 || y >= grid.height as i64 {
-                    continue;
-                }
-                let c = (x as usize, y as usize);
-                let d = field.data[grid.index(c)];
-                let total = d + (grid.cell_center(c) - p).length();
-                if d.is_finite() && best.is_none_or(|b| total < b.1) {
-                    best = Some((c, total));
-                }
-            }
-        }
-        best.map(|(c, _)| grid.cell_center(c))
-            .ok_or(EnvError::NoStart { tries: 0 })
+        self.ctx
+            .nearest_geodesic_cell(&e.goal.field, p)
+            .map(|(c, _)| self.ctx.grid().cell_center(c))
+            .ok_or_else(|| EnvError::Unreachable {
+                label: e.goal.label.clone(),
+                from: Some([p.x, p.y]),
+            })
     }
 
     /// The point of the goal region geodesically nearest to the robot (followed down the
     /// distance field).
     ///
     /// # Errors
-    /// [`EnvError::NeedsReset`] before the first reset, [`EnvError::NoStart`] when the robot
-    /// has no reachable cell.
+    /// [`EnvError::NeedsReset`] before the first reset, [`EnvError::Unreachable`] when the
+    /// robot has no reachable cell.
     pub fn goal_point(&self) -> Result<Vec2, EnvError> {
         let e = self
             .episode
@@ -780,7 +769,10 @@ impl NavEnv {
         let field = &e.goal.field;
         let p = Vec2::new(e.pose.x, e.pose.y);
         let start = self.nearest_reachable_cell(p)?;
-        let mut c = grid.cell_at(start).ok_or(EnvError::NoStart { tries: 0 })?;
+        let mut c = grid.cell_at(start).ok_or_else(|| EnvError::Unreachable {
+            label: e.goal.label.clone(),
+            from: Some([p.x, p.y]),
+        })?;
         while field.data[grid.index(c)] > 0.0 {
             let here = field.data[grid.index(c)];
             let next = grid

@@ -68,6 +68,18 @@ fn ln_survival(r: f64, lambda: f64) -> f64 {
     }
 }
 
+/// Point counts from 1 to `max_points`, `per_decade` to a decade on a log scale, without
+/// repeats: the x axis of the SDF-bias curve (`usanet bias`, the demo's `bias.png`).
+pub fn log_spaced_counts(max_points: u64, per_decade: f64) -> Vec<u64> {
+    let decades = (max_points.max(1) as f64).log10();
+    let steps = (decades * per_decade).ceil().max(1.0) as usize;
+    let mut ns: Vec<u64> = (0..=steps)
+        .map(|i| 10f64.powf(decades * i as f64 / steps as f64).round() as u64)
+        .collect();
+    ns.dedup();
+    ns
+}
+
 /// Expected nearest distance (metres) from a query point to `n` points drawn from
 /// `N(c, sigma_c^2 I_3)`, where `|c - q| = distance_m`.
 ///
@@ -336,6 +348,17 @@ impl SdfBias {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_spaced_counts_span_one_to_max_without_repeats() {
+        let ns = log_spaced_counts(10_000, 20.0);
+        assert_eq!((ns[0], *ns.last().unwrap()), (1, 10_000));
+        assert!(ns.windows(2).all(|w| w[0] < w[1]), "{ns:?}");
+        // 4 decades at 20 a decade, less the repeats among the small counts.
+        assert!((60..=81).contains(&ns.len()), "{}", ns.len());
+        assert!(ns.contains(&10) && ns.contains(&100) && ns.contains(&1000));
+        assert_eq!(log_spaced_counts(1, 20.0), vec![1]);
+    }
 
     #[test]
     fn erfc_known_values() {

@@ -24,8 +24,9 @@ mod trajectory;
 
 pub use self::anchor_poses::AnchorPose;
 pub use self::bias::{
-    SdfBias, SurfaceCloudBias, erfc, expected_nearest_distance, monte_carlo_nearest_distance,
-    monte_carlo_plane_nearest_distance, plane_nearest_distance, surface_density_from_neighbours,
+    SdfBias, SurfaceCloudBias, erfc, expected_nearest_distance, log_spaced_counts,
+    monte_carlo_nearest_distance, monte_carlo_plane_nearest_distance, plane_nearest_distance,
+    surface_density_from_neighbours,
 };
 pub use self::camera::{Camera, D435_HFOV_DEG, D435_VFOV_DEG, Intrinsics, STRETCH_HEAD_HEIGHT_M};
 pub use self::capture::{

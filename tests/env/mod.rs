@@ -72,6 +72,65 @@ fn room_spec(mode: ActionMode, collision: CollisionMode) -> EnvSpec {
     spec
 }
 
+/// A robot shut in a closet (beside the wall at x = 2) has no cell that reaches the goal: the
+/// goal point is an `Unreachable` error naming the goal and where the robot stands.
+#[test]
+fn a_robot_shut_off_from_the_goal_gets_an_unreachable_error() {
+    let mut scene = room();
+    let wall = |id: u32, lo: Vec3, hi: Vec3| SceneObject {
+        name: format!("closet_wall_{id}"),
+        label: "wall".into(),
+        instance_id: id,
+        meshes: vec![box_mesh(lo, hi)],
+        ..Default::default()
+    };
+    // A 1.2 m square closet (inside 1.0 m), walls 2 m high.
+    let (x0, y0) = (0.0f32, 2.4f32);
+    scene.objects.extend([
+        wall(
+            10,
+            Vec3::new(x0 - 0.6, y0 - 0.6, 0.0),
+            Vec3::new(x0 + 0.6, y0 - 0.5, 2.0),
+        ),
+        wall(
+            11,
+            Vec3::new(x0 - 0.6, y0 + 0.5, 0.0),
+            Vec3::new(x0 + 0.6, y0 + 0.6, 2.0),
+        ),
+        wall(
+            12,
+            Vec3::new(x0 - 0.6, y0 - 0.5, 0.0),
+            Vec3::new(x0 - 0.5, y0 + 0.5, 2.0),
+        ),
+        wall(
+            13,
+            Vec3::new(x0 + 0.5, y0 - 0.5, 0.0),
+            Vec3::new(x0 + 0.6, y0 + 0.5, 2.0),
+        ),
+    ]);
+    let spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
+    let ctx = SceneContext::from_scene(scene, &spec).unwrap();
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+    let opts = ResetOptions {
+        goal: Some("go to the chest".into()),
+        ..Default::default()
+    };
+    env.reset(Some(1), &opts).unwrap();
+    env.goal_point()
+        .expect("a reachable start has a goal point");
+    env.set_pose(RobotPose::new(x0, y0, 0.0)).unwrap();
+    match env.goal_point() {
+        Err(e @ EnvError::Unreachable { .. }) => {
+            let text = e.to_string();
+            assert!(
+                text.contains("`chest`") && text.contains("(0.00, 2.40)"),
+                "{text}"
+            );
+        }
+        other => panic!("expected Unreachable, got {other:?}"),
+    }
+}
+
 fn room_env(mode: ActionMode, collision: CollisionMode) -> NavEnv {
     let spec = room_spec(mode, collision);
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();

@@ -257,7 +257,7 @@ pub struct BiasArgs {
 /// Runs `usanet bias`: the SDF-bias curve (CSV + PNG) and optionally the estimator.
 pub fn run_bias(args: BiasArgs) -> anyhow::Result<()> {
     use usanet::sensor::{
-        LinePlot, NoiseConfig, SdfBias, Series, expected_nearest_distance,
+        LinePlot, NoiseConfig, SdfBias, Series, expected_nearest_distance, log_spaced_counts,
         monte_carlo_nearest_distance,
     };
     if args.max_points == 0 {
@@ -265,13 +265,7 @@ pub fn run_bias(args: BiasArgs) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    // ~20 points per decade, deduplicated.
-    let decades = (args.max_points as f64).log10();
-    let steps = (decades * 20.0).ceil().max(1.0) as usize;
-    let mut ns: Vec<u64> = (0..=steps)
-        .map(|i| 10f64.powf(decades * i as f64 / steps as f64).round() as u64)
-        .collect();
-    ns.dedup();
+    let ns = log_spaced_counts(args.max_points, 20.0);
     let mut csv =
         String::from("n_points,expected_nearest_m,expected_bias_m,mc_nearest_m,mc_stderr_m\n");
     let mut curve = Vec::new();
