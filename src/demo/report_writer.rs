@@ -9,8 +9,8 @@ use crate::env::RolloutReport;
 use crate::eval::MapEvalReport;
 
 use super::{
-    BiasSummary, CaptureSummary, DemoError, DemoReport, RolloutSummary, Stage, StageStatus,
-    TrainingSummary,
+    BiasSummary, CaptureSummary, DemoError, DemoReport, PlannerEvalSummary, RolloutSummary, Stage,
+    StageStatus, TrainingSummary,
 };
 
 /// Files the writer produces inside the report folder.
@@ -60,17 +60,16 @@ fn section(title: &str, blocks: Vec<Block>) -> Section {
     }
 }
 
-/// The section of an optional result: `blocks` of it, else why `stage` gave none.
-fn result_section<T>(
+/// The section of an optional result: its `blocks`, else why `stage` gave none.
+fn result_section(
     r: &DemoReport,
     title: &str,
     stage: Stage,
-    value: Option<&T>,
-    blocks: impl FnOnce(&T) -> Vec<Block>,
+    blocks: Option<Vec<Block>>,
 ) -> Section {
     section(
         title,
-        value.map_or_else(|| vec![skipped_text(r, stage)], blocks),
+        blocks.unwrap_or_else(|| vec![skipped_text(r, stage)]),
     )
 }
 
@@ -80,6 +79,7 @@ fn table(head: &[&str], rows: Vec<Vec<String>>) -> Block {
 
 /// The report as sections (shared by the Markdown and HTML renderings).
 fn sections(r: &DemoReport) -> Vec<Section> {
+    let planners = |p: &PlannerEvalSummary| vec![Block::Markdown(p.markdown.clone())];
     vec![
         summary_section(r),
         stages_section(r),
@@ -87,44 +87,38 @@ fn sections(r: &DemoReport) -> Vec<Section> {
             r,
             "Capture",
             Stage::Capture,
-            r.capture.as_ref(),
-            capture_blocks,
+            r.capture.as_ref().map(capture_blocks),
         ),
         result_section(
             r,
             "SDF bias",
             Stage::BiasCurve,
-            r.bias.as_ref(),
-            bias_blocks,
+            r.bias.as_ref().map(bias_blocks),
         ),
         result_section(
             r,
             "Map training",
             Stage::TrainMap,
-            r.training.as_ref(),
-            training_blocks,
+            r.training.as_ref().map(training_blocks),
         ),
         result_section(
             r,
             "Map vs ground truth",
             Stage::MapEval,
-            r.map_eval.as_ref(),
-            map_eval_blocks,
+            r.map_eval.as_ref().map(map_eval_blocks),
         ),
         paths_section(r),
         result_section(
             r,
             "Planner evaluation",
             Stage::PlannerEval,
-            r.planners.as_ref(),
-            |p| vec![Block::Markdown(p.markdown.clone())],
+            r.planners.as_ref().map(planners),
         ),
         result_section(
             r,
             "Expert rollout",
             Stage::Rollout,
-            r.rollout.as_ref(),
-            rollout_blocks,
+            r.rollout.as_ref().map(rollout_blocks),
         ),
         pictures_section(r),
     ]
