@@ -69,11 +69,12 @@ pub enum EnvError {
         /// How many poses were tried.
         tries: usize,
     },
-    /// No free cell reaches the goal region: none of the whole grid (`from` is `None`, when
-    /// sampling a start) or none within 2 cells of the robot at `from`.
-    #[error("{}reaches the goal region of `{label}`", match from {
-        Some([x, y]) => format!("no free cell within 2 cells of ({x:.2}, {y:.2}) "),
-        None => "no free cell of the env's grid ".to_string(),
+    /// No free cell reaches the goal region: none of the grid outside the region (`from` is
+    /// `None`, when sampling a start: e.g. a scene that is one merged mesh, all of it goal) or
+    /// none within 2 cells of the robot at `from`.
+    #[error("{} reaches the goal region of `{label}`", match from {
+        Some([x, y]) => format!("no free cell within 2 cells of ({x:.2}, {y:.2})"),
+        None => "no start: no free cell of the env's grid outside it".to_string(),
     })]
     Unreachable {
         /// The goal class.

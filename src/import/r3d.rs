@@ -82,15 +82,28 @@ fn size(meta: &Value, path: &Path, field: &str) -> Result<u32, ImportError> {
     Ok(v as u32)
 }
 
+/// Decompresses an LZFSE entry that must hold exactly `expected` bytes. The output is cut off
+/// one byte past `expected`, so a small stream that expands to gigabytes (a corrupt or hostile
+/// file) is an error, not an out-of-memory abort.
 fn lzfse(bytes: &[u8], path: &Path, field: &str, expected: usize) -> Result<Vec<u8>, ImportError> {
-    let mut out = Vec::with_capacity(expected);
-    lzfse_rust::decode_bytes(bytes, &mut out)
+    use std::io::Read;
+    let mut out = Vec::with_capacity(expected.min(1 << 26));
+    let mut decoder = lzfse_rust::LzfseRingDecoder::default();
+    decoder
+        .reader_bytes(bytes)
+        .take(expected as u64 + 1)
+        .read_to_end(&mut out)
         .map_err(|e| ImportError::field(path, field, format!("LZFSE stream: {e}")))?;
     if out.len() != expected {
+        let found = if out.len() > expected {
+            "more".to_string()
+        } else {
+            out.len().to_string()
+        };
         return Err(ImportError::field(
             path,
             field,
-            format!("{} bytes decompressed, expected {expected}", out.len()),
+            format!("{found} bytes decompressed, expected {expected}"),
         ));
     }
     Ok(out)
@@ -342,4 +355,41 @@ pub fn export_r3d(dataset: &DatasetReader, out: &Path) -> Result<(), ImportError
         zip.finish().map_err(zerr)?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn packed(raw: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
+        lzfse_rust::encode_bytes(raw, &mut out).unwrap();
+        out
+    }
+
+    #[test]
+    fn lzfse_entries_must_hold_exactly_the_expected_bytes() {
+        let p = Path::new("scan.r3d/rgbd/0.depth");
+        let raw: Vec<u8> = (0..4000u32).flat_map(|i| (i % 7).to_le_bytes()).collect();
+        assert_eq!(lzfse(&packed(&raw), p, "depth", raw.len()).unwrap(), raw);
+        // A bomb: 64 MB of zeros in a few kB, where 16 bytes are expected.
+        let bomb = packed(&vec![0u8; 64 << 20]);
+        assert!(bomb.len() < 1 << 20, "{}", bomb.len());
+        let e = lzfse(&bomb, p, "depth", 16).unwrap_err().to_string();
+        assert!(
+            e.contains("more bytes decompressed, expected 16") && e.contains("0.depth"),
+            "{e}"
+        );
+        let e = lzfse(&packed(&raw), p, "depth", raw.len() + 4)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("{} bytes decompressed", raw.len())),
+            "{e}"
+        );
+        let e = lzfse(&packed(&raw)[..20], p, "depth", raw.len())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("depth"), "{e}");
+    }
 }

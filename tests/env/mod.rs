@@ -573,7 +573,11 @@ fn custom_scene_from_real_assets() {
             }
             // One merged mesh (a whole room as one object) leaves no start outside the goal
             // region: a typed error, not a panic.
-            Err(usanet::Error::Env(EnvError::NoStart { .. } | EnvError::UnknownGoal { .. })) => {
+            Err(usanet::Error::Env(
+                EnvError::NoStart { .. }
+                | EnvError::Unreachable { from: None, .. }
+                | EnvError::UnknownGoal { .. },
+            )) => {
                 eprintln!("{rel}: no goal episode possible (merged mesh)");
             }
             Err(e) => panic!("{rel}: {e}"),
