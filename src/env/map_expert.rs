@@ -37,14 +37,14 @@ pub enum ExpertSource {
 pub struct ExpertSpec {
     /// `map` or `ground_truth` (the oracle) [map].
     pub source: ExpertSource,
-    /// The scan the map is trained on [`CaptureConfig::default`]: 240 downward frames at
-    /// 160x120 with RealSense noise, every third pose also looking up, as `usanet train` and
-    /// the demo].
+    /// The scan the map is trained on, `[expert.capture]` [`CaptureConfig::default`, as
+    /// `usanet train` and the demo: 240 downward frames at 160x120 with RealSense noise, every
+    /// third pose also looking up].
     pub capture: CaptureConfig,
     /// The map's training config [`MapConfig::default`] (3000 steps).
     pub map: MapConfig,
-    /// The artefact store's folder, shared with the demo's `--cache` [`$XDG_CACHE_HOME/usanet/store`
-    /// or `~/.cache/usanet/store`].
+    /// The artefact store's folder, shared with the demo's `--cache` and `usanet train
+    /// --cache` [`$XDG_CACHE_HOME/usanet/store` or `~/.cache/usanet/store`].
     pub cache_dir: Option<PathBuf>,
     /// A map folder of this scene written by `usanet train` (or the demo) to plan on instead
     /// of training one; relative to the spec file's directory. The capture and map tables

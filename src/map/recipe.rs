@@ -29,7 +29,7 @@ use super::{CheckpointMeta, InMemoryData, MapConfig, MapError, TrainedMap, Train
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapRecipe {
-    /// The simulated scan [`CaptureConfig::default`]: 240 downward frames at 160x120 with
+    /// The simulated scan [`CaptureConfig::default`: 240 downward frames at 160x120 with
     /// RealSense noise, every third pose also looking up].
     pub capture: CaptureConfig,
     /// The network and its training [`MapConfig::default`].
