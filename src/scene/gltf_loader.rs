@@ -54,8 +54,13 @@ pub fn read_gltf_bytes(bytes: &[u8], path: &Path) -> Result<Vec<GltfObject>, Sce
         path: path.to_path_buf(),
         message,
     };
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(bytes).map_err(|e| gltf_err(e.to_string()))?;
+    // Validated in two steps: gltf's own validation indexes `accessors` with a primitive's
+    // POSITION index unchecked (a panic on an out-of-range index), so the indices go first.
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| gltf_err(e.to_string()))?;
+    validate_attribute_indices(document.as_json()).map_err(gltf_err)?;
+    let document = gltf::Document::from_json(document.into_json())
+        .map_err(|e| gltf_err(e.to_string()))?;
     validate_views(&document).map_err(gltf_err)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     for buffer in document.buffers() {
@@ -352,6 +357,26 @@ fn validate_views(doc: &gltf::Document) -> Result<(), String> {
                 view.buffer().index(),
                 view.buffer().length()
             ));
+        }
+    }
+    Ok(())
+}
+
+/// Every primitive attribute names an existing accessor.
+fn validate_attribute_indices(root: &gltf::json::Root) -> Result<(), String> {
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= root.accessors.len() {
+                    return Err(format!(
+                        "meshes[{m}].primitives[{p}].attributes.{}: accessor {} out of range \
+                         ({} accessors)",
+                        semantic.to_string(),
+                        index.value(),
+                        root.accessors.len()
+                    ));
+                }
+            }
         }
     }
     Ok(())

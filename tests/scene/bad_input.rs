@@ -104,6 +104,27 @@ fn gltf_with_bad_references_and_values() {
     assert!(e.to_string().contains("index 9 out of range"), "{e}");
 }
 
+/// Found by the `load_glb` fuzz target: gltf's own validation indexed `accessors` with the
+/// POSITION index unchecked and panicked.
+#[test]
+fn position_accessor_out_of_range_is_an_error() {
+    let path = Path::new("/nonexistent/fuzz.gltf");
+    for json in [
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#,
+        r#"{"asset":{"version":"2.0"},"accessors":[{"componentType":5126,"count":0,"type":"VEC3"}],
+            "meshes":[{"primitives":[{"attributes":{"NORMAL":0,"POSITION":3}}]}]}"#,
+    ] {
+        let e = usanet::scene::read_gltf_bytes(json.as_bytes(), path).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, SceneError::Gltf { .. }), "{msg}");
+        assert!(msg.contains("fuzz.gltf"), "{msg}");
+        assert!(
+            msg.contains("meshes[0].primitives[0].attributes.POSITION"),
+            "{msg}"
+        );
+    }
+}
+
 #[test]
 fn habitat_json_errors_name_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
