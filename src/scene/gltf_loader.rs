@@ -256,6 +256,7 @@ impl Reader<'_> {
             ) {
                 continue;
             }
+            check_accessor_types(&prim).map_err(bad)?;
             let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<Vec3> = reader
                 .read_positions()
@@ -377,6 +378,57 @@ fn validate_attribute_indices(root: &gltf::json::Root) -> Result<(), String> {
                     ));
                 }
             }
+        }
+    }
+    Ok(())
+}
+
+/// The accessors a primitive is read through have the component types and shapes glTF allows
+/// for them (gltf's readers assume so and panic otherwise): indices unsigned scalars, POSITION
+/// float vec3, TEXCOORD_n float or normalised unsigned vec2, COLOR_0 float or normalised
+/// unsigned vec3/vec4.
+fn check_accessor_types(prim: &gltf::Primitive) -> Result<(), String> {
+    use gltf::Semantic;
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    let check = |what: &str, acc: &gltf::Accessor, ok: bool, expected: &str| {
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} accessor {} holds {:?} {:?}: expected {expected}",
+                acc.index(),
+                acc.data_type(),
+                acc.dimensions()
+            ))
+        }
+    };
+    if let Some(acc) = prim.indices() {
+        let ok =
+            matches!(acc.data_type(), T::U8 | T::U16 | T::U32) && acc.dimensions() == D::Scalar;
+        check("indices", &acc, ok, "unsigned byte, short or int scalars")?;
+    }
+    for (semantic, acc) in prim.attributes() {
+        let (ty, dims) = (acc.data_type(), acc.dimensions());
+        match semantic {
+            Semantic::Positions => check(
+                "POSITION",
+                &acc,
+                ty == T::F32 && dims == D::Vec3,
+                "float vec3",
+            )?,
+            Semantic::TexCoords(_) => check(
+                "TEXCOORD",
+                &acc,
+                matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec2,
+                "float, unsigned byte or short vec2",
+            )?,
+            Semantic::Colors(_) => check(
+                "COLOR",
+                &acc,
+                matches!(ty, T::F32 | T::U8 | T::U16) && matches!(dims, D::Vec3 | D::Vec4),
+                "float, unsigned byte or short vec3 or vec4",
+            )?,
+            _ => {}
         }
     }
     Ok(())

@@ -125,6 +125,47 @@ fn position_accessor_out_of_range_is_an_error() {
     }
 }
 
+/// Found by the `load_glb` fuzz target: gltf's readers assume glTF's component types (float
+/// indices hit an `unreachable!`); an accessor of the wrong type is an error naming it.
+#[test]
+fn accessors_of_the_wrong_component_type_are_errors() {
+    let path = Path::new("/nonexistent/fuzz.gltf");
+    // Three vertices (f32 vec3) and three indices stored as floats.
+    let gltf = |indices_type: u32, position_type: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},
+            "buffers":[{{"byteLength":48,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAgD8AAABA"}}],
+            "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":12}}],
+            "accessors":[
+              {{"bufferView":0,"componentType":5126,"count":3,"type":"{position_type}","min":[0,0,0],"max":[1,1,0]}},
+              {{"bufferView":1,"componentType":{indices_type},"count":3,"type":"SCALAR"}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+            "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0}}"#
+        )
+    };
+    let e = usanet::scene::read_gltf_bytes(gltf(5126, "VEC3").as_bytes(), path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fuzz.gltf") && e.contains("indices accessor 1") && e.contains("unsigned"),
+        "{e}"
+    );
+    // A POSITION accessor that is not float vec3 is refused by name as well.
+    let e = usanet::scene::read_gltf_bytes(gltf(5125, "VEC2").as_bytes(), path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("POSITION accessor 0") && e.contains("float vec3"),
+        "{e}"
+    );
+    // With unsigned int indices (the same bytes read as three large indices) the loader
+    // reaches its own index check: the type check refuses only what gltf cannot read.
+    let e = usanet::scene::read_gltf_bytes(gltf(5125, "VEC3").as_bytes(), path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("out of range for 3 vertices"), "{e}");
+}
+
 #[test]
 fn habitat_json_errors_name_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
