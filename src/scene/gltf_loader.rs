@@ -256,6 +256,7 @@ impl Reader<'_> {
             ) {
                 continue;
             }
+            check_accessor_types(&prim).map_err(bad)?;
             let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<Vec3> = reader
                 .read_positions()
@@ -382,6 +383,41 @@ fn validate_attribute_indices(root: &gltf::json::Root) -> Result<(), String> {
     Ok(())
 }
 
+/// The accessors a primitive is read from have the component types and dimensions the spec
+/// allows (gltf's readers reach `unreachable!` or read past an element on any other).
+fn check_accessor_types(prim: &gltf::Primitive) -> Result<(), String> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::mesh::Semantic;
+    let check = |acc: gltf::Accessor, what: &str, types: &[T], dims: &[D]| {
+        if types.contains(&acc.data_type()) && dims.contains(&acc.dimensions()) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what}: accessors[{}] is {:?} {:?}, expected one of {types:?} x {dims:?}",
+                acc.index(),
+                acc.data_type(),
+                acc.dimensions()
+            ))
+        }
+    };
+    if let Some(acc) = prim.indices() {
+        check(acc, "indices", &[T::U8, T::U16, T::U32], &[D::Scalar])?;
+    }
+    for (semantic, acc) in prim.attributes() {
+        match semantic {
+            Semantic::Positions => check(acc, "POSITION", &[T::F32], &[D::Vec3])?,
+            Semantic::TexCoords(_) => {
+                check(acc, "TEXCOORD", &[T::U8, T::U16, T::F32], &[D::Vec2])?;
+            }
+            Semantic::Colors(_) => {
+                check(acc, "COLOR", &[T::U8, T::U16, T::F32], &[D::Vec3, D::Vec4])?;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Every accessor lies inside its buffer view and the loaded buffer data.
 fn validate_accessors(doc: &gltf::Document, buffers: &[gltf::buffer::Data]) -> Result<(), String> {
     for acc in doc.accessors() {
@@ -394,6 +430,14 @@ fn validate_accessors(doc: &gltf::Document, buffers: &[gltf::buffer::Data]) -> R
         let Some(view) = acc.view() else { continue };
         let elem = acc.size();
         let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(format!(
+                "accessors[{}]: bufferViews[{}].byteStride {stride} is less than the element \
+                 size {elem}",
+                acc.index(),
+                view.index()
+            ));
+        }
         let count = acc.count();
         let span = if count == 0 {
             0

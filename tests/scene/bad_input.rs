@@ -125,6 +125,34 @@ fn position_accessor_out_of_range_is_an_error() {
     }
 }
 
+/// Found by the `load_glb` fuzz target: gltf's readers hit `unreachable!` on FLOAT indices
+/// and read a short slice when a byteStride is below the element size.
+#[test]
+fn accessor_types_and_strides_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, from, to, expect) in [
+        (
+            "float_indices",
+            r#""componentType": 5123, "count": 6, "type": "SCALAR""#,
+            r#""componentType": 5126, "count": 3, "type": "SCALAR""#,
+            "indices: accessors[2] is F32 Scalar",
+        ),
+        (
+            "short_stride",
+            r#""byteOffset": 36, "byteLength": 48}"#,
+            r#""byteOffset": 36, "byteLength": 48, "byteStride": 4}"#,
+            "bufferViews[1].byteStride 4 is less than the element size 12",
+        ),
+    ] {
+        let p = write_gltf(dir.path(), name, r#"[{"name": "x", "mesh": 1}]"#, "[0]");
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.contains(from), "{name}");
+        std::fs::write(&p, text.replace(from, to)).unwrap();
+        let e = expect_err(&p, None);
+        assert!(e.to_string().contains(expect), "{name}: {e}");
+    }
+}
+
 #[test]
 fn habitat_json_errors_name_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
