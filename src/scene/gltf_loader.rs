@@ -56,11 +56,11 @@ pub fn read_gltf_bytes(bytes: &[u8], path: &Path) -> Result<Vec<GltfObject>, Sce
     };
     // Validated in two steps: gltf's own validation indexes `accessors` with a primitive's
     // POSITION index unchecked (a panic on an out-of-range index), so the indices go first.
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_err(e.to_string()))?;
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| gltf_err(e.to_string()))?;
     validate_attribute_indices(document.as_json()).map_err(gltf_err)?;
-    let document =
-        gltf::Document::from_json(document.into_json()).map_err(|e| gltf_err(e.to_string()))?;
+    let document = gltf::Document::from_json(document.into_json())
+        .map_err(|e| gltf_err(e.to_string()))?;
     validate_views(&document).map_err(gltf_err)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     for buffer in document.buffers() {
@@ -383,19 +383,17 @@ fn validate_attribute_indices(root: &gltf::json::Root) -> Result<(), String> {
     Ok(())
 }
 
-/// The accessors a primitive is read through have the component types and shapes glTF allows
-/// for them (gltf's readers assume so and panic otherwise): indices unsigned scalars, POSITION
-/// float vec3, TEXCOORD_n float or normalised unsigned vec2, COLOR_0 float or normalised
-/// unsigned vec3/vec4.
+/// The accessors a primitive is read from have the component types and dimensions the spec
+/// allows (gltf's readers reach `unreachable!` or read past an element on any other).
 fn check_accessor_types(prim: &gltf::Primitive) -> Result<(), String> {
-    use gltf::Semantic;
     use gltf::accessor::{DataType as T, Dimensions as D};
-    let check = |what: &str, acc: &gltf::Accessor, ok: bool, expected: &str| {
-        if ok {
+    use gltf::mesh::Semantic;
+    let check = |acc: gltf::Accessor, what: &str, types: &[T], dims: &[D]| {
+        if types.contains(&acc.data_type()) && dims.contains(&acc.dimensions()) {
             Ok(())
         } else {
             Err(format!(
-                "{what} accessor {} holds {:?} {:?}: expected {expected}",
+                "{what}: accessors[{}] is {:?} {:?}, expected one of {types:?} x {dims:?}",
                 acc.index(),
                 acc.data_type(),
                 acc.dimensions()
@@ -403,31 +401,17 @@ fn check_accessor_types(prim: &gltf::Primitive) -> Result<(), String> {
         }
     };
     if let Some(acc) = prim.indices() {
-        let ok =
-            matches!(acc.data_type(), T::U8 | T::U16 | T::U32) && acc.dimensions() == D::Scalar;
-        check("indices", &acc, ok, "unsigned byte, short or int scalars")?;
+        check(acc, "indices", &[T::U8, T::U16, T::U32], &[D::Scalar])?;
     }
     for (semantic, acc) in prim.attributes() {
-        let (ty, dims) = (acc.data_type(), acc.dimensions());
         match semantic {
-            Semantic::Positions => check(
-                "POSITION",
-                &acc,
-                ty == T::F32 && dims == D::Vec3,
-                "float vec3",
-            )?,
-            Semantic::TexCoords(_) => check(
-                "TEXCOORD",
-                &acc,
-                matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec2,
-                "float, unsigned byte or short vec2",
-            )?,
-            Semantic::Colors(_) => check(
-                "COLOR",
-                &acc,
-                matches!(ty, T::F32 | T::U8 | T::U16) && matches!(dims, D::Vec3 | D::Vec4),
-                "float, unsigned byte or short vec3 or vec4",
-            )?,
+            Semantic::Positions => check(acc, "POSITION", &[T::F32], &[D::Vec3])?,
+            Semantic::TexCoords(_) => {
+                check(acc, "TEXCOORD", &[T::U8, T::U16, T::F32], &[D::Vec2])?;
+            }
+            Semantic::Colors(_) => {
+                check(acc, "COLOR", &[T::U8, T::U16, T::F32], &[D::Vec3, D::Vec4])?;
+            }
             _ => {}
         }
     }
@@ -446,6 +430,14 @@ fn validate_accessors(doc: &gltf::Document, buffers: &[gltf::buffer::Data]) -> R
         let Some(view) = acc.view() else { continue };
         let elem = acc.size();
         let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(format!(
+                "accessors[{}]: bufferViews[{}].byteStride {stride} is less than the element \
+                 size {elem}",
+                acc.index(),
+                view.index()
+            ));
+        }
         let count = acc.count();
         let span = if count == 0 {
             0
