@@ -56,11 +56,11 @@ pub fn read_gltf_bytes(bytes: &[u8], path: &Path) -> Result<Vec<GltfObject>, Sce
     };
     // Validated in two steps: gltf's own validation indexes `accessors` with a primitive's
     // POSITION index unchecked (a panic on an out-of-range index), so the indices go first.
-    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)
-        .map_err(|e| gltf_err(e.to_string()))?;
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_err(e.to_string()))?;
     validate_attribute_indices(document.as_json()).map_err(gltf_err)?;
-    let document = gltf::Document::from_json(document.into_json())
-        .map_err(|e| gltf_err(e.to_string()))?;
+    let document =
+        gltf::Document::from_json(document.into_json()).map_err(|e| gltf_err(e.to_string()))?;
     validate_views(&document).map_err(gltf_err)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     for buffer in document.buffers() {
