@@ -15,6 +15,9 @@ pub const CHECKPOINT_META: &str = "map.json";
 pub const CHECKPOINT_WEIGHTS: &str = "weights.bpk";
 /// File of the optimizer state (burnpack).
 pub const CHECKPOINT_OPTIM: &str = "optimizer.bpk";
+/// File of the hash-grid tables' Adam moments (burnpack; hash-grid maps only, which train
+/// their tables outside burn's optimizer).
+pub const CHECKPOINT_GRID_OPTIM: &str = "grid_optimizer.bpk";
 
 /// One object of the training data, as stored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -26,6 +26,7 @@ mod data;
 mod encoding;
 mod error;
 mod frame_eval;
+mod grid_training;
 mod hash_grid;
 mod kdtree;
 mod lexicon;
@@ -42,7 +43,8 @@ mod vocabulary;
 
 pub use self::bias::BiasTable;
 pub use self::checkpoint::{
-    CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta, StoredObject,
+    CHECKPOINT_GRID_OPTIM, CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta,
+    StoredObject,
 };
 pub use self::config::{
     BiasCorrection, ContrastiveNegatives, EncodingConfig, MapConfig, SdfTargetSource,

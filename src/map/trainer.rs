@@ -17,12 +17,14 @@ use crate::sensor::SdfBias;
 use super::ObservedSpace;
 use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
+use super::grid_training::GridTraining;
+use super::hash_grid::{GridMoments, HashGrid};
 use super::semantic_targets::target_embeddings;
 use super::targets::{Batch, batch_targets, frame_cloud, sample_points};
 use super::{
-    BiasCorrection, BiasTable, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta,
-    ContrastiveNegatives, FieldNet, KdTree, MapConfig, MapError, SdfTargetSource, TrainingData,
-    contrastive_mask, map_loss, one_hot, sdf_softmax_weights,
+    BiasCorrection, BiasTable, CHECKPOINT_GRID_OPTIM, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS,
+    CheckpointMeta, ContrastiveNegatives, FieldNet, KdTree, MapConfig, MapError, SdfTargetSource,
+    TrainingData, contrastive_mask, map_loss, one_hot, sdf_softmax_weights,
 };
 
 /// Surface density the estimated bias correction of old checkpoints (without a measured
@@ -51,7 +53,8 @@ pub struct StepTimings {
     pub inputs_s: f64,
     /// Forward pass, loss, loss readback and backward pass.
     pub forward_backward_s: f64,
-    /// Adam update.
+    /// Adam update (of the network, and of the hash-grid tables with their gradient
+    /// scattered from the encoding's).
     pub optimizer_s: f64,
 }
 
@@ -111,8 +114,11 @@ pub struct StepStats {
 pub struct Trainer {
     config: MapConfig,
     device: Device,
+    /// The network; for a hash-grid encoding without its tables, which train in `grid`.
     model: FieldNet,
     optim: ModuleOptimizer,
+    /// The hash-grid tables and their Adam state, for a hash-grid encoding.
+    grid: Option<GridTraining>,
     step: u64,
     /// Target embedding per object index (last row: zeros, for unknown ids).
     embeddings: Vec<f32>,
@@ -181,6 +187,35 @@ impl BatchSources<'_> {
         let t2 = Instant::now();
         (batch, ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()))
     }
+}
+
+/// Moves `model`'s hash-grid tables (for a hash-grid `config`) out of burn into a
+/// [`GridTraining`] with `moments` after `steps` Adam steps.
+fn take_grid(
+    config: &MapConfig,
+    model: &mut FieldNet,
+    moments: Option<(Vec<f32>, Vec<f32>)>,
+    steps: u64,
+) -> Result<Option<GridTraining>, MapError> {
+    let (Some(shape), Some(grid)) = (config.encoding.hash_grid_shape(), model.grid.take()) else {
+        return Ok(None);
+    };
+    let table = grid
+        .table
+        .val()
+        .into_data()
+        .try_into_vec_as::<f32>()
+        .map_err(|e| MapError::Readback {
+            message: format!("hash-grid table: {e:?}"),
+        })?;
+    GridTraining::new(shape, table, moments, steps)
+        .map(Some)
+        .ok_or_else(|| {
+            MapError::config(
+                "encoding",
+                "hash-grid table or moments do not match its shape",
+            )
+        })
 }
 
 /// The bias table a config asks for, given the data's noise.
@@ -272,12 +307,14 @@ impl Trainer {
         };
         let device = device.training_device()?;
         device.seed(config.seed);
-        let model = FieldNet::new(&config, &device);
+        let mut model = FieldNet::new(&config, &device);
+        let grid = take_grid(&config, &mut model, None, 0)?;
         let optim = AdamConfig::new().init();
         let mut t = Self {
             device,
             model,
             optim,
+            grid,
             step: 0,
             embeddings,
             target_text,
@@ -374,13 +411,25 @@ impl Trainer {
         let meta = CheckpointMeta::load(dir)?;
         let mut t = Self::new_on(meta.config.clone(), data, embedder, device)?;
         let weights = dir.join(CHECKPOINT_WEIGHTS);
-        t.model = t
-            .model
+        let mut model = FieldNet::new(&t.config, &t.device)
             .try_load_file(&weights)
             .map_err(|e| MapError::Record {
                 path: weights.clone(),
                 message: format!("{e:?}"),
             })?;
+        let moments = match &t.grid {
+            None => None,
+            Some(_) => {
+                let path = dir.join(CHECKPOINT_GRID_OPTIM);
+                Some(GridMoments::load(
+                    &path,
+                    meta.config.encoding.hash_grid_shape(),
+                    &t.device,
+                )?)
+            }
+        };
+        t.grid = take_grid(&t.config, &mut model, moments, meta.step)?;
+        t.model = model;
         let optim = dir.join(CHECKPOINT_OPTIM);
         t.optim = t.optim.load(&optim).map_err(|e| MapError::Record {
             path: optim.clone(),
@@ -420,9 +469,17 @@ impl Trainer {
         self.timings = StepTimings::default();
     }
 
-    /// The network (on the autodiff device).
-    pub fn model(&self) -> &FieldNet {
-        &self.model
+    /// The network with its current hash-grid tables (a copy, on the autodiff device).
+    pub fn model(&self) -> FieldNet {
+        let mut model = self.model.clone();
+        if let Some(grid) = &self.grid {
+            model.grid = Some(HashGrid::from_table(
+                grid.shape(),
+                grid.table(),
+                &self.device,
+            ));
+        }
+        model
     }
 
     /// One optimisation step on batch number `step_count()`.
@@ -490,10 +547,22 @@ impl Trainer {
         let mut next = None;
         let network = rayon::in_place_scope(|scope| {
             scope.spawn(|_| next = Some(sources.batch(data, next_step)));
-            let x = self
-                .model
-                .encode(&c.encoding, &batch.points, None, &self.device);
-            let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x, m);
+            let (x, grid_encoding) = match &self.grid {
+                Some(grid) => {
+                    let mut encoding = grid.encode(&batch.points);
+                    let encoded = std::mem::take(&mut encoding.encoded);
+                    let width = encoded.len() / n.max(1);
+                    let x = Tensor::<2>::from_data(TensorData::new(encoded, [n, width]), dev)
+                        .require_grad();
+                    (x, Some(encoding))
+                }
+                None => (
+                    self.model
+                        .encode(&c.encoding, &batch.points, None, &self.device),
+                    None,
+                ),
+            };
+            let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x.clone(), m);
             let loss = map_loss(
                 pred_sdf,
                 target_sdf,
@@ -524,14 +593,35 @@ impl Trainer {
                 sdf_loss: scalar(loss.sdf)?,
                 semantic_loss: scalar(loss.semantic)?,
             };
-            let grads = GradientsParams::from_grads(loss.total.backward(), &self.model);
-            Ok::<_, MapError>((stats, grads))
+            let mut grads = loss.total.backward();
+            let grid_grad = match grid_encoding {
+                Some(encoding) => {
+                    let d = x
+                        .grad_remove(&mut grads)
+                        .ok_or_else(|| MapError::Readback {
+                            message: "no gradient reached the hash-grid encoding".into(),
+                        })?;
+                    let d =
+                        d.into_data()
+                            .try_into_vec_as::<f32>()
+                            .map_err(|e| MapError::Readback {
+                                message: format!("hash-grid encoding gradient: {e:?}"),
+                            })?;
+                    Some((encoding, d))
+                }
+                None => None,
+            };
+            let grads = GradientsParams::from_grads(grads, &self.model);
+            Ok::<_, MapError>((stats, grads, grid_grad))
         });
-        let (stats, grads) = network?;
+        let (stats, grads, grid_grad) = network?;
         self.prefetched = next.map(|(batch, split)| (next_step, batch, split));
         let t4 = Instant::now();
         let lr = self.config.learning_rate_at(self.step);
         self.model = self.optim.step(lr, self.model.clone(), grads);
+        if let (Some(grid), Some((encoding, d))) = (&mut self.grid, grid_grad) {
+            grid.step(&encoding, &d, lr as f32);
+        }
         let t5 = Instant::now();
         let tm = &mut self.timings;
         tm.steps += 1;
@@ -625,18 +715,25 @@ impl Trainer {
         };
         write_atomically(dir, |tmp| {
             let w = tmp.join(CHECKPOINT_WEIGHTS);
-            self.model
-                .clone()
-                .save_file(&w)
-                .map_err(|e| MapError::Record {
-                    path: w.clone(),
-                    message: format!("{e:?}"),
-                })?;
+            self.model().save_file(&w).map_err(|e| MapError::Record {
+                path: w.clone(),
+                message: format!("{e:?}"),
+            })?;
             let o = tmp.join(CHECKPOINT_OPTIM);
             self.optim.save(&o).map_err(|e| MapError::Record {
                 path: o.clone(),
                 message: format!("{e:?}"),
             })?;
+            if let Some(grid) = &self.grid {
+                let (m1, m2) = grid.moments();
+                GridMoments::save(
+                    grid.shape(),
+                    m1,
+                    m2,
+                    &tmp.join(CHECKPOINT_GRID_OPTIM),
+                    &self.device,
+                )?;
+            }
             if let Some(space) = &self.observed {
                 space.write(tmp)?;
             }
