@@ -25,8 +25,6 @@ const BETA_1: f32 = 0.9;
 const BETA_2: f32 = 0.999;
 /// Adam's epsilon (burn's `AdamConfig` default).
 const EPSILON: f32 = 1e-5;
-/// Points per parallel task of the encoding.
-const POINTS_PER_TASK: usize = 256;
 /// Values per parallel task of the Adam pass.
 const VALUES_PER_TASK: usize = 1 << 16;
 
