@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use burn::module::{Module, Param};
+use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use super::{MapConfig, MapError, ObjectInfo};
@@ -15,9 +17,9 @@ pub const CHECKPOINT_META: &str = "map.json";
 pub const CHECKPOINT_WEIGHTS: &str = "weights.bpk";
 /// File of the optimizer state (burnpack).
 pub const CHECKPOINT_OPTIM: &str = "optimizer.bpk";
-/// File of the hash-grid tables' Adam moments (burnpack; hash-grid maps only, which train
-/// their tables outside burn's optimizer).
-pub const CHECKPOINT_GRID_OPTIM: &str = "grid_optimizer.bpk";
+/// File of the Adam moments of what trains outside burn's optimizer (burnpack): the network
+/// when trained on the CPU, then the hash-grid tables.
+pub const CHECKPOINT_MOMENTS: &str = "moments.bpk";
 
 /// One object of the training data, as stored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -111,4 +113,92 @@ pub(crate) fn write_meta(dir: &Path, meta: &CheckpointMeta) -> Result<(), MapErr
         message: e.to_string(),
     })?;
     std::fs::write(&path, text).map_err(io(&path))
+}
+
+/// One tensor's Adam moments (first, second).
+pub(super) type MomentPair = (Vec<f32>, Vec<f32>);
+
+/// Adam's (first, second) moments of a list of tensors, as [`CHECKPOINT_MOMENTS`] holds them.
+#[derive(Module, Debug)]
+struct Moments {
+    first: Vec<Param<Tensor<1>>>,
+    second: Vec<Param<Tensor<1>>>,
+}
+
+impl Moments {
+    fn of(pairs: &[(&[f32], &[f32])], device: &Device) -> Self {
+        let t = |v: &[f32]| {
+            Param::from_tensor(Tensor::<1>::from_data(
+                TensorData::new(v.to_vec(), [v.len()]),
+                device,
+            ))
+        };
+        Self {
+            first: pairs.iter().map(|p| t(p.0)).collect(),
+            second: pairs.iter().map(|p| t(p.1)).collect(),
+        }
+    }
+}
+
+/// Writes the moments `pairs` (first, second) to `path`.
+pub(super) fn save_moments(
+    path: &Path,
+    pairs: &[(&[f32], &[f32])],
+    device: &Device,
+) -> Result<(), MapError> {
+    Moments::of(pairs, device)
+        .save_file(path)
+        .map_err(|e| MapError::Record {
+            path: path.to_path_buf(),
+            message: format!("{e:?}"),
+        })
+}
+
+/// Reads moments of tensors of `lengths` values from `path`.
+pub(super) fn load_moments(
+    path: &Path,
+    lengths: &[usize],
+    device: &Device,
+) -> Result<Vec<MomentPair>, MapError> {
+    let record = |message: String| MapError::Record {
+        path: path.to_path_buf(),
+        message,
+    };
+    if !path.exists() {
+        return Err(record(
+            "missing: the checkpoint was written by burn's optimizer (a GPU run or an older \
+             usanet); resume it with the device it was trained on, or retrain with --fresh"
+                .into(),
+        ));
+    }
+    let zeros: Vec<Vec<f32>> = lengths.iter().map(|&n| vec![0.0; n]).collect();
+    let pairs: Vec<(&[f32], &[f32])> = zeros.iter().map(|z| (&z[..], &z[..])).collect();
+    let loaded = Moments::of(&pairs, device)
+        .try_load_file(path)
+        .map_err(|e| record(format!("{e:?}")))?;
+    let read = |p: &Param<Tensor<1>>| {
+        p.val()
+            .into_data()
+            .try_into_vec_as::<f32>()
+            .map_err(|e| record(format!("{e:?}")))
+    };
+    let mut out = Vec::with_capacity(lengths.len());
+    for ((a, b), &n) in loaded.first.iter().zip(&loaded.second).zip(lengths) {
+        let (a, b) = (read(a)?, read(b)?);
+        if a.len() != n || b.len() != n {
+            return Err(record(format!(
+                "a moment of {} values where {n} were expected",
+                a.len()
+            )));
+        }
+        out.push((a, b));
+    }
+    if out.len() != lengths.len() {
+        return Err(record(format!(
+            "{} moment pairs where {} were expected",
+            out.len(),
+            lengths.len()
+        )));
+    }
+    Ok(out)
 }

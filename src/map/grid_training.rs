@@ -90,6 +90,16 @@ impl GridTraining {
         })
     }
 
+    /// Sets Adam's moments; `false` (and nothing changed) when a length differs.
+    pub fn set_moments(&mut self, moment_1: Vec<f32>, moment_2: Vec<f32>) -> bool {
+        if moment_1.len() != self.table.len() || moment_2.len() != self.table.len() {
+            return false;
+        }
+        self.moment_1 = moment_1;
+        self.moment_2 = moment_2;
+        true
+    }
+
     /// The tables' shape.
     pub fn shape(&self) -> &HashGridShape {
         &self.shape

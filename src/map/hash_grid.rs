@@ -12,13 +12,10 @@
 //! interpolation weights are tensor operations on the points, so gradients reach both the
 //! table and (when the points require them) the points.
 
-use std::path::Path;
-
 use burn::module::{Module, Param};
 use burn::nn::Initializer;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
-use super::MapError;
 use crate::math::Vec3;
 
 /// The hash grid's shape (see [`EncodingConfig::HashGrid`](super::EncodingConfig::HashGrid)).
@@ -194,63 +191,6 @@ impl HashGrid {
         (feats * weights.reshape([n, l, 8, 1]))
             .sum_dim(2)
             .reshape([n, l * f])
-    }
-}
-
-/// Adam's moments of the tables, as a checkpoint stores them
-/// ([`CHECKPOINT_GRID_OPTIM`](super::CHECKPOINT_GRID_OPTIM)).
-#[derive(Module, Debug)]
-pub(super) struct GridMoments {
-    moment_1: Param<Tensor<2>>,
-    moment_2: Param<Tensor<2>>,
-}
-
-impl GridMoments {
-    /// Writes the (first, second) moments of tables of `shape` to `path`.
-    pub(super) fn save(
-        shape: &HashGridShape,
-        moment_1: &[f32],
-        moment_2: &[f32],
-        path: &Path,
-        device: &Device,
-    ) -> Result<(), MapError> {
-        let moments = Self {
-            moment_1: HashGrid::from_table(shape, moment_1, device).table,
-            moment_2: HashGrid::from_table(shape, moment_2, device).table,
-        };
-        moments.save_file(path).map_err(|e| MapError::Record {
-            path: path.to_path_buf(),
-            message: format!("{e:?}"),
-        })
-    }
-
-    /// Reads the (first, second) moments of tables of `shape` from `path`.
-    pub(super) fn load(
-        path: &Path,
-        shape: Option<HashGridShape>,
-        device: &Device,
-    ) -> Result<(Vec<f32>, Vec<f32>), MapError> {
-        let record = |message: String| MapError::Record {
-            path: path.to_path_buf(),
-            message,
-        };
-        let shape =
-            shape.ok_or_else(|| record("the checkpoint's encoding is not a hash grid".into()))?;
-        let zeros = vec![0.0; shape.levels * shape.table_size() * shape.features_per_level];
-        let template = Self {
-            moment_1: HashGrid::from_table(&shape, &zeros, device).table,
-            moment_2: HashGrid::from_table(&shape, &zeros, device).table,
-        };
-        let loaded = template
-            .try_load_file(path)
-            .map_err(|e| record(format!("{e:?}")))?;
-        let read = |p: &Param<Tensor<2>>| {
-            p.val()
-                .into_data()
-                .try_into_vec_as::<f32>()
-                .map_err(|e| record(format!("{e:?}")))
-        };
-        Ok((read(&loaded.moment_1)?, read(&loaded.moment_2)?))
     }
 }
 

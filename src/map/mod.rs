@@ -23,6 +23,7 @@ mod bias;
 mod checkpoint;
 mod config;
 mod data;
+mod dense_training;
 mod encoding;
 mod error;
 mod frame_eval;
@@ -43,7 +44,7 @@ mod vocabulary;
 
 pub use self::bias::BiasTable;
 pub use self::checkpoint::{
-    CHECKPOINT_GRID_OPTIM, CHECKPOINT_META, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta,
+    CHECKPOINT_META, CHECKPOINT_MOMENTS, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS, CheckpointMeta,
     StoredObject,
 };
 pub use self::config::{

@@ -17,14 +17,17 @@ use crate::sensor::SdfBias;
 use super::ObservedSpace;
 use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
-use super::grid_training::GridTraining;
-use super::hash_grid::{GridMoments, HashGrid};
+use super::checkpoint::{load_moments, save_moments};
+use super::dense_training::{DenseLosses, DenseTraining, LossTargets};
+use super::grid_training::{GridEncoding, GridTraining};
+use super::hash_grid::HashGrid;
 use super::semantic_targets::target_embeddings;
 use super::targets::{Batch, batch_targets, frame_cloud, sample_points};
 use super::{
-    BiasCorrection, BiasTable, CHECKPOINT_GRID_OPTIM, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS,
-    CheckpointMeta, ContrastiveNegatives, FieldNet, KdTree, MapConfig, MapError, SdfTargetSource,
-    TrainingData, contrastive_mask, map_loss, one_hot, sdf_softmax_weights,
+    BiasCorrection, BiasTable, CHECKPOINT_MOMENTS, CHECKPOINT_OPTIM, CHECKPOINT_WEIGHTS,
+    CheckpointMeta, ContrastiveNegatives, EncodingConfig, FieldNet, KdTree, MapConfig, MapError,
+    SdfTargetSource, TrainingData, contrastive_mask, encode_positional, map_loss, one_hot,
+    sdf_softmax_weights,
 };
 
 /// Surface density the estimated bias correction of old checkpoints (without a measured
@@ -119,9 +122,10 @@ pub struct Trainer {
     optim: ModuleOptimizer,
     /// The hash-grid tables and their Adam state, for a hash-grid encoding.
     grid: Option<GridTraining>,
+    /// On the CPU: the network's layers and their Adam state, trained without burn's graph
+    /// (`model`'s layers and `optim` are then stale until synced by [`Trainer::model`]).
+    dense: Option<DenseTraining>,
     step: u64,
-    /// Target embedding per object index (last row: zeros, for unknown ids).
-    embeddings: Vec<f32>,
     /// Per object index (and the unknown row): the index of its target text among the
     /// distinct texts, so that samples of two objects with the same text (five floors, three
     /// nightstands) are not each other's negatives.
@@ -234,6 +238,185 @@ pub(crate) fn bias_table(
     })
 }
 
+/// A batch's loss targets as plain buffers (see [`LossTargets`]).
+struct LossInputs {
+    sdf_m: Vec<f32>,
+    contrastive: usize,
+    /// The distinct targets `[d, e]`.
+    targets: Vec<f32>,
+    /// With batch negatives: the row of `targets` of each of the `m` logit columns.
+    columns: Option<Vec<u32>>,
+    /// `[m, k]`.
+    mask: Vec<f32>,
+    /// `[m, k]`.
+    positives: Vec<f32>,
+    /// `[m]`.
+    weights: Vec<f32>,
+}
+
+impl LossInputs {
+    fn targets<'a>(&'a self, c: &MapConfig) -> LossTargets<'a> {
+        LossTargets {
+            sdf_m: &self.sdf_m,
+            contrastive: self.contrastive,
+            targets: &self.targets,
+            columns: self.columns.as_deref(),
+            mask: &self.mask,
+            positives: &self.positives,
+            weights: &self.weights,
+            temperature: c.temperature,
+            sdf_weight: c.sdf_weight,
+            semantic_weight: c.semantic_weight,
+        }
+    }
+}
+
+/// What one network pass updates (borrowed from the [`Trainer`] beside the batch prefetch).
+struct NetworkState<'a> {
+    config: &'a MapConfig,
+    device: &'a Device,
+    model: &'a mut FieldNet,
+    optim: &'a mut ModuleOptimizer,
+    dense: Option<&'a mut DenseTraining>,
+    grid: Option<&'a mut GridTraining>,
+}
+
+impl NetworkState<'_> {
+    /// Forward, loss, backward and Adam on `points`; returns the losses and the seconds the
+    /// optimizer took.
+    fn pass(
+        self,
+        points: &[Vec3],
+        inputs: &LossInputs,
+        lr: f64,
+    ) -> Result<(DenseLosses, f64), MapError> {
+        let c = self.config;
+        let n = points.len();
+        let grid_encoding = self.grid.as_ref().map(|g| g.encode(points));
+        let encoded = |encoding: Option<&mut GridEncoding>| match encoding {
+            Some(e) => std::mem::take(&mut e.encoded),
+            None => match c.encoding {
+                EncodingConfig::Positional { frequencies } => {
+                    encode_positional(points, frequencies)
+                }
+                EncodingConfig::HashGrid { .. } => vec![0.0; n * c.encoding.width()],
+            },
+        };
+        let mut grid_encoding = grid_encoding;
+        let x = encoded(grid_encoding.as_mut());
+        let (losses, d_x, t_opt) = match self.dense {
+            Some(dense) => {
+                let (losses, d_x) =
+                    dense.gradients(x, &inputs.targets(c), grid_encoding.is_some())?;
+                let t = Instant::now();
+                dense.apply(lr as f32);
+                (losses, d_x, t)
+            }
+            None => {
+                let (losses, d_x, grads) = burn_pass(
+                    self.model,
+                    self.device,
+                    x,
+                    n,
+                    inputs,
+                    c,
+                    grid_encoding.is_some(),
+                )?;
+                let t = Instant::now();
+                *self.model = self.optim.step(lr, self.model.clone(), grads);
+                (losses, d_x, t)
+            }
+        };
+        if let (Some(grid), Some(encoding), Some(d)) = (self.grid, grid_encoding, d_x) {
+            grid.step(&encoding, &d, lr as f32);
+        }
+        Ok((losses, t_opt.elapsed().as_secs_f64()))
+    }
+}
+
+/// The step through burn's autodiff (the GPU backend): losses, the encoding's gradient
+/// (with `input_gradient`) and the network's gradients.
+fn burn_pass(
+    model: &FieldNet,
+    dev: &Device,
+    x: Vec<f32>,
+    n: usize,
+    inputs: &LossInputs,
+    c: &MapConfig,
+    input_gradient: bool,
+) -> Result<(DenseLosses, Option<Vec<f32>>, GradientsParams), MapError> {
+    let m = inputs.contrastive;
+    let e = c.embedding_dim;
+    // burn reads one target row per logit column.
+    let targets: Vec<f32> = match &inputs.columns {
+        Some(columns) => columns
+            .iter()
+            .flat_map(|&r| {
+                inputs.targets[r as usize * e..(r as usize + 1) * e]
+                    .iter()
+                    .copied()
+            })
+            .collect(),
+        None => inputs.targets.clone(),
+    };
+    let k = targets.len() / e.max(1);
+    let t2 = |v: &[f32], shape: [usize; 2]| {
+        Tensor::<2>::from_data(TensorData::new(v.to_vec(), shape), dev)
+    };
+    let t1 = |v: &[f32]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [v.len()]), dev);
+    let width = x.len() / n.max(1);
+    let mut x = Tensor::<2>::from_data(TensorData::new(x, [n, width]), dev);
+    if input_gradient {
+        x = x.require_grad();
+    }
+    let (pred_sdf, pred_emb) = model.forward_sdf_and_head(x.clone(), m);
+    let loss = map_loss(
+        pred_sdf,
+        t1(&inputs.sdf_m),
+        pred_emb,
+        t2(&targets, [k, e]),
+        t2(&inputs.mask, [m, k]),
+        t2(&inputs.positives, [m, k]),
+        t1(&inputs.weights),
+        c.temperature,
+        c.sdf_weight,
+        c.semantic_weight,
+    );
+    let read = |t: Tensor<1>, what: &str| -> Result<Vec<f32>, MapError> {
+        t.into_data()
+            .try_into_vec_as::<f32>()
+            .map_err(|e| MapError::Readback {
+                message: format!("{what}: {e:?}"),
+            })
+    };
+    let scalar = |t: Tensor<1>| -> Result<f32, MapError> {
+        read(t, "loss")?
+            .first()
+            .copied()
+            .ok_or_else(|| MapError::Readback {
+                message: "empty loss".into(),
+            })
+    };
+    let losses = DenseLosses {
+        total: scalar(loss.total.clone())?,
+        sdf: scalar(loss.sdf)?,
+        semantic: scalar(loss.semantic)?,
+    };
+    let mut grads = loss.total.backward();
+    let d_x = if input_gradient {
+        let d = x
+            .grad_remove(&mut grads)
+            .ok_or_else(|| MapError::Readback {
+                message: "no gradient reached the hash-grid encoding".into(),
+            })?;
+        let len: usize = d.dims().iter().product();
+        Some(read(d.reshape([len]), "hash-grid encoding gradient")?)
+    } else {
+        None
+    };
+    Ok((losses, d_x, GradientsParams::from_grads(grads, model)))
+}
+
 impl Trainer {
     /// A fresh trainer for `data`: weights drawn from `config.seed`, object texts embedded
     /// with `embedder` (whose dimension must equal `config.embedding_dim`).
@@ -287,11 +470,6 @@ impl Trainer {
         target_text.push(vectors.len() as u32);
         let mut distinct_targets: Vec<f32> = vectors.iter().flatten().copied().collect();
         distinct_targets.extend(std::iter::repeat_n(0.0, config.embedding_dim));
-        let mut embeddings: Vec<f32> = target_text[..objects.len()]
-            .iter()
-            .flat_map(|&t| vectors[t as usize].iter().copied())
-            .collect();
-        embeddings.extend(std::iter::repeat_n(0.0, config.embedding_dim));
         let id_to_object = objects
             .iter()
             .enumerate()
@@ -305,18 +483,24 @@ impl Trainer {
         } else {
             bias_table(&config, data.noise())?
         };
+        let on_cpu = device == MapDevice::Cpu;
         let device = device.training_device()?;
         device.seed(config.seed);
         let mut model = FieldNet::new(&config, &device);
         let grid = take_grid(&config, &mut model, None, 0)?;
+        let dense = if on_cpu {
+            Some(DenseTraining::from_net(&model, 0)?)
+        } else {
+            None
+        };
         let optim = AdamConfig::new().init();
         let mut t = Self {
             device,
             model,
             optim,
             grid,
+            dense,
             step: 0,
-            embeddings,
             target_text,
             distinct_targets,
             id_to_object,
@@ -417,24 +601,45 @@ impl Trainer {
                 path: weights.clone(),
                 message: format!("{e:?}"),
             })?;
-        let moments = match &t.grid {
-            None => None,
-            Some(_) => {
-                let path = dir.join(CHECKPOINT_GRID_OPTIM);
-                Some(GridMoments::load(
-                    &path,
-                    meta.config.encoding.hash_grid_shape(),
-                    &t.device,
-                )?)
-            }
-        };
-        t.grid = take_grid(&t.config, &mut model, moments, meta.step)?;
+        t.grid = take_grid(&t.config, &mut model, None, meta.step)?;
+        if t.dense.is_some() {
+            t.dense = Some(DenseTraining::from_net(&model, meta.step)?);
+        } else {
+            let optim = dir.join(CHECKPOINT_OPTIM);
+            t.optim = t.optim.load(&optim).map_err(|e| MapError::Record {
+                path: optim.clone(),
+                message: format!("{e:?}"),
+            })?;
+        }
         t.model = model;
-        let optim = dir.join(CHECKPOINT_OPTIM);
-        t.optim = t.optim.load(&optim).map_err(|e| MapError::Record {
-            path: optim.clone(),
-            message: format!("{e:?}"),
-        })?;
+        let lengths: Vec<usize> = t
+            .dense
+            .iter()
+            .flat_map(|d| d.tensors().map(|x| x.value.len()))
+            .chain(t.grid.iter().map(|g| g.table().len()))
+            .collect();
+        if !lengths.is_empty() {
+            let path = dir.join(CHECKPOINT_MOMENTS);
+            let mut moments = load_moments(&path, &lengths, &t.device)?.into_iter();
+            let mismatch = || MapError::Record {
+                path: path.clone(),
+                message: "the moments do not fit the network".into(),
+            };
+            if let Some(dense) = &mut t.dense {
+                for x in dense.tensors_mut() {
+                    let (a, b) = moments.next().ok_or_else(mismatch)?;
+                    if !x.set_moments(a, b) {
+                        return Err(mismatch());
+                    }
+                }
+            }
+            if let Some(grid) = &mut t.grid {
+                let (a, b) = moments.next().ok_or_else(mismatch)?;
+                if !grid.set_moments(a, b) {
+                    return Err(mismatch());
+                }
+            }
+        }
         t.step = meta.step;
         t.last_loss = meta.last_loss;
         Ok(t)
@@ -472,6 +677,9 @@ impl Trainer {
     /// The network with its current hash-grid tables (a copy, on the autodiff device).
     pub fn model(&self) -> FieldNet {
         let mut model = self.model.clone();
+        if let Some(dense) = &self.dense {
+            dense.write_into(&mut model, &self.device);
+        }
         if let Some(grid) = &self.grid {
             model.grid = Some(HashGrid::from_table(
                 grid.shape(),
@@ -492,148 +700,84 @@ impl Trainer {
             Some((step, batch, split)) if step == self.step => (batch, split),
             _ => self.batch_sources().batch(data, self.step),
         };
-        let c = &self.config;
         let t2 = Instant::now();
-        let n = batch.points.len();
-        let m = c.contrastive_samples.min(n);
-        let e = c.embedding_dim;
-        let dev = &self.device;
-        let target_sdf = Tensor::<1>::from_data(TensorData::new(batch.sdf_m.clone(), [n]), dev);
-        let classes: Vec<u32> = batch.object[..m]
-            .iter()
-            .map(|&o| self.target_text[o as usize])
-            .collect();
-        let (target_emb, mask, positives) = match c.contrastive_negatives {
-            ContrastiveNegatives::Batch => {
-                // Each sample's own target: the batch's rows are each other's negatives.
-                let mut target_emb = Vec::with_capacity(m * e);
-                for &o in &batch.object[..m] {
-                    let o = o as usize;
-                    target_emb.extend_from_slice(&self.embeddings[o * e..(o + 1) * e]);
-                }
-                (
-                    Tensor::<2>::from_data(TensorData::new(target_emb, [m, e]), dev),
-                    Tensor::<2>::from_data(
-                        TensorData::new(contrastive_mask(&classes), [m, m]),
-                        dev,
-                    ),
-                    Tensor::<2>::eye(m, dev),
-                )
-            }
-            ContrastiveNegatives::Vocabulary => {
-                let k = self.distinct_targets.len() / e;
-                (
-                    Tensor::<2>::from_data(
-                        TensorData::new(self.distinct_targets.clone(), [k, e]),
-                        dev,
-                    ),
-                    Tensor::<2>::zeros([m, k], dev),
-                    Tensor::<2>::from_data(TensorData::new(one_hot(&classes, k), [m, k]), dev),
-                )
-            }
-        };
-        let weights = Tensor::<1>::from_data(
-            TensorData::new(
-                sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
-                [m],
-            ),
-            dev,
-        );
+        let inputs = self.loss_inputs(&batch);
+        let lr = self.config.learning_rate_at(self.step);
         let t3 = Instant::now();
         // The next step's batch (its samples and nearest-point targets depend only on the
         // seed and the step) is drawn on the pool while this thread runs the network.
-        let sources = self.batch_sources();
+        let sources = BatchSources {
+            config: &self.config,
+            global: self.global.as_ref(),
+            clouds: &self.clouds,
+            bias: &self.bias,
+        };
         let next_step = self.step + 1;
         let mut next = None;
+        let net = NetworkState {
+            config: &self.config,
+            device: &self.device,
+            model: &mut self.model,
+            optim: &mut self.optim,
+            dense: self.dense.as_mut(),
+            grid: self.grid.as_mut(),
+        };
         let network = rayon::in_place_scope(|scope| {
             scope.spawn(|_| next = Some(sources.batch(data, next_step)));
-            let (x, grid_encoding) = match &self.grid {
-                Some(grid) => {
-                    let mut encoding = grid.encode(&batch.points);
-                    let encoded = std::mem::take(&mut encoding.encoded);
-                    let width = encoded.len() / n.max(1);
-                    let x = Tensor::<2>::from_data(TensorData::new(encoded, [n, width]), dev)
-                        .require_grad();
-                    (x, Some(encoding))
-                }
-                None => (
-                    self.model
-                        .encode(&c.encoding, &batch.points, None, &self.device),
-                    None,
-                ),
-            };
-            let (pred_sdf, pred_emb) = self.model.forward_sdf_and_head(x.clone(), m);
-            let loss = map_loss(
-                pred_sdf,
-                target_sdf,
-                pred_emb,
-                target_emb,
-                mask,
-                positives,
-                weights,
-                c.temperature,
-                c.sdf_weight,
-                c.semantic_weight,
-            );
-            let scalar = |t: Tensor<1>| -> Result<f32, MapError> {
-                t.into_data()
-                    .try_into_vec_as::<f32>()
-                    .map_err(|e| MapError::Readback {
-                        message: format!("{e:?}"),
-                    })?
-                    .first()
-                    .copied()
-                    .ok_or_else(|| MapError::Readback {
-                        message: "empty loss".into(),
-                    })
-            };
-            let stats = StepStats {
-                step: self.step,
-                loss: scalar(loss.total.clone())?,
-                sdf_loss: scalar(loss.sdf)?,
-                semantic_loss: scalar(loss.semantic)?,
-            };
-            let mut grads = loss.total.backward();
-            let grid_grad = match grid_encoding {
-                Some(encoding) => {
-                    let d = x
-                        .grad_remove(&mut grads)
-                        .ok_or_else(|| MapError::Readback {
-                            message: "no gradient reached the hash-grid encoding".into(),
-                        })?;
-                    let d =
-                        d.into_data()
-                            .try_into_vec_as::<f32>()
-                            .map_err(|e| MapError::Readback {
-                                message: format!("hash-grid encoding gradient: {e:?}"),
-                            })?;
-                    Some((encoding, d))
-                }
-                None => None,
-            };
-            let grads = GradientsParams::from_grads(grads, &self.model);
-            Ok::<_, MapError>((stats, grads, grid_grad))
+            net.pass(&batch.points, &inputs, lr)
         });
-        let (stats, grads, grid_grad) = network?;
+        let (losses, optimizer_s) = network?;
         self.prefetched = next.map(|(batch, split)| (next_step, batch, split));
         let t4 = Instant::now();
-        let lr = self.config.learning_rate_at(self.step);
-        self.model = self.optim.step(lr, self.model.clone(), grads);
-        if let (Some(grid), Some((encoding, d))) = (&mut self.grid, grid_grad) {
-            grid.step(&encoding, &d, lr as f32);
-        }
-        let t5 = Instant::now();
+        let stats = StepStats {
+            step: self.step,
+            loss: losses.total,
+            sdf_loss: losses.sdf,
+            semantic_loss: losses.semantic,
+        };
         let tm = &mut self.timings;
         tm.steps += 1;
         tm.sampling_s += split.0;
         tm.targets_s += split.1;
         tm.waiting_s += (t2 - t0).as_secs_f64();
         tm.inputs_s += (t3 - t2).as_secs_f64();
-        tm.forward_backward_s += (t4 - t3).as_secs_f64();
-        tm.optimizer_s += (t5 - t4).as_secs_f64();
+        tm.forward_backward_s += (t4 - t3).as_secs_f64() - optimizer_s;
+        tm.optimizer_s += optimizer_s;
         self.step += 1;
         self.last_loss = Some(stats.loss);
         Ok(stats)
+    }
+
+    /// What the loss compares batch `batch`'s outputs with.
+    fn loss_inputs(&self, batch: &Batch) -> LossInputs {
+        let c = &self.config;
+        let n = batch.points.len();
+        let m = c.contrastive_samples.min(n);
+        let e = c.embedding_dim;
+        let classes: Vec<u32> = batch.object[..m]
+            .iter()
+            .map(|&o| self.target_text[o as usize])
+            .collect();
+        let k = self.distinct_targets.len() / e.max(1);
+        let (mask, positives, columns) = match c.contrastive_negatives {
+            ContrastiveNegatives::Batch => {
+                // Each sample's own target (its distinct text's row): the batch's rows are
+                // each other's negatives.
+                let mut eye = vec![0.0; m * m];
+                (0..m).for_each(|i| eye[i * m + i] = 1.0);
+                (contrastive_mask(&classes), eye, Some(classes))
+            }
+            ContrastiveNegatives::Vocabulary => (vec![0.0; m * k], one_hot(&classes, k), None),
+        };
+        LossInputs {
+            sdf_m: batch.sdf_m.clone(),
+            contrastive: m,
+            targets: self.distinct_targets.clone(),
+            columns,
+            mask,
+            positives,
+            weights: sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
+        }
     }
 
     /// Trains until `steps` steps are done in total, reporting to `progress`,
@@ -719,20 +863,21 @@ impl Trainer {
                 path: w.clone(),
                 message: format!("{e:?}"),
             })?;
-            let o = tmp.join(CHECKPOINT_OPTIM);
-            self.optim.save(&o).map_err(|e| MapError::Record {
-                path: o.clone(),
-                message: format!("{e:?}"),
-            })?;
-            if let Some(grid) = &self.grid {
-                let (m1, m2) = grid.moments();
-                GridMoments::save(
-                    grid.shape(),
-                    m1,
-                    m2,
-                    &tmp.join(CHECKPOINT_GRID_OPTIM),
-                    &self.device,
-                )?;
+            if self.dense.is_none() {
+                let o = tmp.join(CHECKPOINT_OPTIM);
+                self.optim.save(&o).map_err(|e| MapError::Record {
+                    path: o.clone(),
+                    message: format!("{e:?}"),
+                })?;
+            }
+            let moments: Vec<(&[f32], &[f32])> = self
+                .dense
+                .iter()
+                .flat_map(|d| d.tensors().map(|x| (&x.moment_1[..], &x.moment_2[..])))
+                .chain(self.grid.iter().map(|g| g.moments()))
+                .collect();
+            if !moments.is_empty() {
+                save_moments(&tmp.join(CHECKPOINT_MOMENTS), &moments, &self.device)?;
             }
             if let Some(space) = &self.observed {
                 space.write(tmp)?;
