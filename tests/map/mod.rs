@@ -291,6 +291,36 @@ fn checkpoint_round_trip_and_resume_equal_uninterrupted_training() {
     assert!(err.to_string().contains("embedding_dim"), "{err}");
 }
 
+/// The positional network resumes bit for bit too (its Adam moments are in `moments.bpk`,
+/// beside the hash grid's), and a checkpoint without that file is a typed error naming it.
+#[test]
+fn positional_resume_equals_uninterrupted_training_and_needs_its_moments() {
+    let scene = room();
+    let data = frames(&scene);
+    let enc = hashed(32);
+    let config = MapConfig {
+        encoding: usanet::map::EncodingConfig::default(),
+        ..small_config(32)
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (full, half) = (dir.path().join("full"), dir.path().join("half"));
+    let mut a = Trainer::new(config.clone(), &data, &enc).unwrap();
+    let sa = a
+        .train(&data, 4, &usanet::progress::Silent, Some(&full))
+        .unwrap();
+    let mut b = Trainer::new(config.clone(), &data, &enc).unwrap();
+    b.train(&data, 2, &usanet::progress::Silent, Some(&half))
+        .unwrap();
+    let mut c = Trainer::resume(&half, &data, &enc).unwrap();
+    let sc = c.train(&data, 4, &usanet::progress::Silent, None).unwrap();
+    for (x, y) in sa[2..].iter().zip(&sc) {
+        assert_eq!(x.loss.to_bits(), y.loss.to_bits(), "step {}", x.step);
+    }
+    std::fs::remove_file(half.join(usanet::map::CHECKPOINT_MOMENTS)).unwrap();
+    let err = Trainer::resume(&half, &data, &enc).unwrap_err();
+    assert!(err.to_string().contains("moments.bpk"), "{err}");
+}
+
 #[test]
 fn metrics_of_the_exact_field_are_perfect() {
     let scene = room();
