@@ -3,10 +3,10 @@
 //! The network ([`FieldNet`]'s linear layers with ReLU between them), the loss of
 //! [`map_loss`](super::map_loss) and their gradients written out by hand: one `gemm` call per
 //! matrix product of the forward and backward passes (the kernels burn's flex backend calls,
-//! with the same threading rule), the bias additions, ReLU masks and the loss's softmax in
-//! single passes over buffers that are reused, and one fused pass of burn's Adam (defaults:
-//! beta1 0.9, beta2 0.999, epsilon 1e-5) per tensor. Through burn the same step built a
-//! graph of ~60 tensors and spent about as long outside the matrix products as in them.
+//! cut into blocks on the rayon pool), the bias additions, ReLU masks and the loss's softmax
+//! in single passes over plain buffers, and one fused pass of burn's Adam
+//! ([`AdamTensor`]) per tensor. Through burn's autodiff graph the paper network's step took
+//! 105 ms of network pass on the apartment; this takes 64 ms (BENCHMARKS.md "Faster maps").
 //!
 //! What the loss reads decides what is computed: the SDF column for every sample, the
 //! embedding only for the first `m` (contrastive) rows, as
@@ -20,73 +20,13 @@ use burn::tensor::{Device, Tensor, TensorData};
 use gemm::Parallelism;
 use rayon::prelude::*;
 
+use super::adam::AdamTensor;
 use super::{FieldNet, MapError};
 
-/// Adam's first-moment decay (burn's `AdamConfig` default).
-const BETA_1: f32 = 0.9;
-/// Adam's second-moment decay (burn's `AdamConfig` default).
-const BETA_2: f32 = 0.999;
-/// Adam's epsilon (burn's `AdamConfig` default).
-const EPSILON: f32 = 1e-5;
 /// Products of at least this many multiply-adds run on the rayon pool (burn flex's rule).
 const PARALLEL_MACS: usize = 192 * 192 * 192;
 /// Smallest norm an embedding is divided by (as [`map_loss`](super::map_loss)).
 const MIN_NORM: f32 = 1e-12;
-
-/// One tensor and its Adam moments.
-#[derive(Clone, Debug, PartialEq)]
-pub(super) struct AdamTensor {
-    /// The values.
-    pub value: Vec<f32>,
-    /// First moments.
-    pub moment_1: Vec<f32>,
-    /// Second moments.
-    pub moment_2: Vec<f32>,
-    /// The gradient of the current step.
-    grad: Vec<f32>,
-}
-
-impl AdamTensor {
-    /// `value` with zero moments.
-    pub fn new(value: Vec<f32>) -> Self {
-        let n = value.len();
-        Self {
-            value,
-            moment_1: vec![0.0; n],
-            moment_2: vec![0.0; n],
-            grad: vec![0.0; n],
-        }
-    }
-
-    /// Sets the moments; `false` (and nothing changed) when a length differs.
-    pub fn set_moments(&mut self, moment_1: Vec<f32>, moment_2: Vec<f32>) -> bool {
-        if moment_1.len() != self.value.len() || moment_2.len() != self.value.len() {
-            return false;
-        }
-        self.moment_1 = moment_1;
-        self.moment_2 = moment_2;
-        true
-    }
-
-    /// burn's Adam step number `time` (1-based) at `lr` with `self.grad`.
-    fn adam(&mut self, time: u64, lr: f32) {
-        let time = i32::try_from(time).unwrap_or(i32::MAX);
-        let bias_correction2_sqrt = (1.0 - BETA_2.powi(time)).sqrt();
-        let combined_factor = bias_correction2_sqrt / (1.0 - BETA_1.powi(time));
-        let eps = EPSILON * bias_correction2_sqrt;
-        for (((p, m), v), g) in self
-            .value
-            .iter_mut()
-            .zip(&mut self.moment_1)
-            .zip(&mut self.moment_2)
-            .zip(&self.grad)
-        {
-            *m = *m * BETA_1 + *g * (1.0 - BETA_1);
-            *v = *v * BETA_2 + (*g * *g) * (1.0 - BETA_2);
-            *p -= (*m * combined_factor) / (v.sqrt() + eps) * lr;
-        }
-    }
-}
 
 /// One linear layer: `weight` row-major `[inputs, outputs]` (burn's `Linear` layout), `bias`.
 #[derive(Clone, Debug, PartialEq)]

@@ -16,15 +16,10 @@
 
 use rayon::prelude::*;
 
+use super::adam::AdamStep;
 use super::hash_grid::{CORNER_BITS, HashGridShape};
 use crate::math::Vec3;
 
-/// Adam's first-moment decay (burn's `AdamConfig` default).
-const BETA_1: f32 = 0.9;
-/// Adam's second-moment decay (burn's `AdamConfig` default).
-const BETA_2: f32 = 0.999;
-/// Adam's epsilon (burn's `AdamConfig` default).
-const EPSILON: f32 = 1e-5;
 /// Values per parallel task of the Adam pass.
 const VALUES_PER_TASK: usize = 1 << 16;
 
@@ -226,22 +221,15 @@ impl GridTraining {
     /// burn's Adam on every value, then clears the gradient.
     fn adam(&mut self, lr: f32) {
         self.steps += 1;
-        let time = i32::try_from(self.steps).unwrap_or(i32::MAX);
-        let bias_correction2_sqrt = (1.0 - BETA_2.powi(time)).sqrt();
-        let combined_factor = bias_correction2_sqrt / (1.0 - BETA_1.powi(time));
-        let eps = EPSILON * bias_correction2_sqrt;
+        let adam = AdamStep::new(self.steps, lr);
         self.table
             .par_chunks_mut(VALUES_PER_TASK)
             .zip(self.moment_1.par_chunks_mut(VALUES_PER_TASK))
             .zip(self.moment_2.par_chunks_mut(VALUES_PER_TASK))
             .zip(self.grad.par_chunks_mut(VALUES_PER_TASK))
             .for_each(|(((p, m), v), g)| {
-                for (((p, m), v), g) in p.iter_mut().zip(m).zip(v).zip(g) {
-                    *m = *m * BETA_1 + *g * (1.0 - BETA_1);
-                    *v = *v * BETA_2 + (*g * *g) * (1.0 - BETA_2);
-                    *p -= (*m * combined_factor) / (v.sqrt() + eps) * lr;
-                    *g = 0.0;
-                }
+                adam.apply(p, m, v, g);
+                g.iter_mut().for_each(|x| *x = 0.0);
             });
     }
 }

@@ -19,6 +19,7 @@
 //! - [`ObservedSpace`]: free space carved along the scan's rays, obstacle points and the floor
 //!   height, saved beside the map so planners need no mesh.
 
+mod adam;
 mod bias;
 mod checkpoint;
 mod config;
