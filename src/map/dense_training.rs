@@ -56,6 +56,10 @@ pub(super) struct LossTargets<'a> {
     /// negatives repeat a few texts over hundreds of samples: the logits are then computed
     /// against the distinct texts once.
     pub columns: Option<&'a [u32]>,
+    /// In-batch negatives: column `j` is sample `j` (of text `columns[j]`), each row's positive
+    /// is its own column and the other samples of its text are masked, which is what `mask`
+    /// and `positives` then hold; the loss is computed per text ([`in_batch_semantic`]).
+    pub in_batch: bool,
     /// `[m, k]`, added to the logits.
     pub mask: &'a [f32],
     /// `[m, k]`, the positive targets of each row.
@@ -465,6 +469,39 @@ fn loss_and_gradient(
     // logits [m, k] = p tn^T / temperature + mask (through the distinct rows with `columns`).
     let mut by_row = vec![0.0f32; m * rows];
     matmul(m, rows, e, &p, false, &tn, true, &mut by_row, false);
+    let (semantic, d_rows) = match (t.in_batch, t.columns) {
+        (true, Some(columns)) => in_batch_semantic(&by_row, rows, columns, t),
+        _ => dense_semantic(by_row, rows, k, t),
+    };
+    let mut d_p = vec![0.0f32; m * e];
+    matmul(m, e, rows, &d_rows, false, &tn, false, &mut d_p, false);
+    for ((g, u), norm) in d_p
+        .chunks_exact_mut(e.max(1))
+        .zip(p.chunks_exact(e.max(1)))
+        .zip(&norms)
+    {
+        if *norm > MIN_NORM {
+            let dot: f32 = g.iter().zip(u).map(|(a, b)| a * b).sum();
+            for (a, b) in g.iter_mut().zip(u) {
+                *a = (*a - b * dot) / norm;
+            }
+        } else {
+            g.iter_mut().for_each(|a| *a /= MIN_NORM);
+        }
+    }
+    let losses = DenseLosses {
+        total: sdf_loss * t.sdf_weight + semantic * t.semantic_weight,
+        sdf: sdf_loss,
+        semantic,
+    };
+    (losses, d_sdf, d_p)
+}
+
+/// The contrastive term and its gradient with respect to `by_row` (`[m, rows]`, the
+/// normalised embeddings against the distinct targets), logit by logit: the general form, any
+/// mask and positives.
+fn dense_semantic(by_row: Vec<f32>, rows: usize, k: usize, t: &LossTargets<'_>) -> (f32, Vec<f32>) {
+    let m = t.contrastive;
     let mut logits = match t.columns {
         None => by_row,
         Some(columns) => {
@@ -504,8 +541,7 @@ fn loss_and_gradient(
             *g = (scale * q - *g / sum * total) / t.temperature;
         }
     }
-    // d p = d_logits tn (summed per distinct row with `columns`); d emb = (d p - p (p . d p))
-    // / norm.
+    // Summed per distinct row with `columns`.
     let d_rows = match t.columns {
         None => d_logits,
         Some(columns) => {
@@ -521,28 +557,53 @@ fn loss_and_gradient(
             d
         }
     };
-    let mut d_p = vec![0.0f32; m * e];
-    matmul(m, e, rows, &d_rows, false, &tn, false, &mut d_p, false);
-    for ((g, u), norm) in d_p
-        .chunks_exact_mut(e.max(1))
-        .zip(p.chunks_exact(e.max(1)))
-        .zip(&norms)
-    {
-        if *norm > MIN_NORM {
-            let dot: f32 = g.iter().zip(u).map(|(a, b)| a * b).sum();
-            for (a, b) in g.iter_mut().zip(u) {
-                *a = (*a - b * dot) / norm;
-            }
-        } else {
-            g.iter_mut().for_each(|a| *a /= MIN_NORM);
-        }
+    (semantic, d_rows)
+}
+
+/// [`dense_semantic`] for in-batch negatives ([`LossTargets::in_batch`]), per distinct
+/// target instead of per logit: row `i`'s softmax runs over its own column and every column of
+/// another text, so it is a sum over the texts weighted by how many columns each has (the
+/// masked columns contribute `exp(-1e9) = 0` either way). `O(m x texts)` instead of `O(m^2)`.
+fn in_batch_semantic(
+    by_row: &[f32],
+    rows: usize,
+    columns: &[u32],
+    t: &LossTargets<'_>,
+) -> (f32, Vec<f32>) {
+    let m = t.contrastive;
+    let mut counts = vec![0.0f32; rows];
+    for &c in columns {
+        counts[c as usize] += 1.0;
     }
-    let losses = DenseLosses {
-        total: sdf_loss * t.sdf_weight + semantic * t.semantic_weight,
-        sdf: sdf_loss,
-        semantic,
-    };
-    (losses, d_sdf, d_p)
+    let mut semantic = 0.0f32;
+    let mut d_rows = vec![0.0f32; m * rows];
+    for (i, (z, d)) in by_row
+        .chunks_exact(rows.max(1))
+        .zip(d_rows.chunks_exact_mut(rows.max(1)))
+        .enumerate()
+        .take(m)
+    {
+        let own = columns[i] as usize;
+        let own_logit = z[own] / t.temperature;
+        let others = |c: usize| c != own && counts[c] > 0.0;
+        let max = (0..rows)
+            .filter(|&c| others(c))
+            .map(|c| z[c] / t.temperature)
+            .fold(own_logit, f32::max);
+        let mut sum = (own_logit - max).exp();
+        for c in (0..rows).filter(|&c| others(c)) {
+            d[c] = (z[c] / t.temperature - max).exp();
+            sum += counts[c] * d[c];
+        }
+        let lse = max + sum.ln();
+        semantic -= (own_logit - lse) * t.weights[i];
+        let scale = -t.semantic_weight * t.weights[i];
+        for c in (0..rows).filter(|&c| others(c)) {
+            d[c] = -(counts[c] * d[c] / sum) * scale / t.temperature;
+        }
+        d[own] = (scale - (own_logit - max).exp() / sum * scale) / t.temperature;
+    }
+    (semantic, d_rows)
 }
 
 /// `out[j] = sum_i x[i, j]` over the rows of the row-major `x` with `width` columns, summed
@@ -741,6 +802,7 @@ mod tests {
             contrastive: m,
             targets: if batch_negatives { &distinct } else { &targets },
             columns: batch_negatives.then_some(&classes[..]),
+            in_batch: batch_negatives,
             mask: &mask,
             positives: &positives,
             weights: &weights,
@@ -827,6 +889,7 @@ mod tests {
             contrastive: m,
             targets: &targets,
             columns: None,
+            in_batch: false,
             mask: &mask,
             positives: &positives,
             weights: &weights,
@@ -885,6 +948,7 @@ mod tests {
                         contrastive: m,
                         targets: &targets,
                         columns: None,
+                        in_batch: false,
                         mask: &mask,
                         positives: &positives,
                         weights: &weights,
@@ -919,6 +983,7 @@ mod tests {
             contrastive: 2,
             targets: &[0.0; 4],
             columns: None,
+            in_batch: false,
             mask: &[0.0; 2],
             positives: &[1.0, 1.0],
             weights: &[0.5, 0.5],

@@ -261,6 +261,7 @@ impl LossInputs {
             contrastive: self.contrastive,
             targets: &self.targets,
             columns: self.columns.as_deref(),
+            in_batch: self.columns.is_some(),
             mask: &self.mask,
             positives: &self.positives,
             weights: &self.weights,
