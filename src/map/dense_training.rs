@@ -49,17 +49,15 @@ pub(super) struct LossTargets<'a> {
     pub sdf_m: &'a [f32],
     /// Contrastive rows `m` (the first `m` samples).
     pub contrastive: usize,
-    /// Target embeddings (not yet normalised): `[k, e]`, or with `columns` the distinct
-    /// targets `[d, e]` of which column `j` of the logits uses row `columns[j]`.
+    /// Target embeddings (not yet normalised): `[k, e]`, or with `in_batch` the distinct
+    /// targets `[d, e]`.
     pub targets: &'a [f32],
-    /// For each of the `k` logit columns, its row of `targets` (`None`: row `j`). Batch
-    /// negatives repeat a few texts over hundreds of samples: the logits are then computed
-    /// against the distinct texts once.
-    pub columns: Option<&'a [u32]>,
-    /// In-batch negatives: column `j` is sample `j` (of text `columns[j]`), each row's positive
-    /// is its own column and the other samples of its text are masked, which is what `mask`
-    /// and `positives` then hold; the loss is computed per text ([`in_batch_semantic`]).
-    pub in_batch: bool,
+    /// In-batch negatives: for each of the `m` samples, its row of `targets` (its text).
+    /// Column `j` of the logits is then sample `j`, each row's positive is its own column and
+    /// the other samples of its text are masked; `mask` and `positives` are not read (may be
+    /// empty) and the loss is computed per text ([`in_batch_semantic`]). `None`: the logits
+    /// are against the `k` rows of `targets`, with `mask` and `positives`.
+    pub in_batch: Option<&'a [u32]>,
     /// `[m, k]`, added to the logits.
     pub mask: &'a [f32],
     /// `[m, k]`, the positive targets of each row.
@@ -210,15 +208,15 @@ impl DenseTraining {
         let m = t.contrastive;
         let e = last.outputs.saturating_sub(1);
         let rows = t.targets.len().checked_div(e).unwrap_or(0);
-        let k = t.columns.map_or(rows, <[u32]>::len);
+        let contrast_ok = match t.in_batch {
+            Some(texts) => texts.len() == m && texts.iter().all(|&r| (r as usize) < rows),
+            None => t.mask.len() == m * rows && t.positives.len() == m * rows,
+        };
         let ok = x.len() == n * first.inputs
             && m <= n
             && e > 0
             && t.targets.len() == rows * e
-            && t.columns
-                .is_none_or(|c| c.iter().all(|&r| (r as usize) < rows))
-            && t.mask.len() == m * k
-            && t.positives.len() == m * k
+            && contrast_ok
             && t.weights.len() == m
             && self.layers.windows(2).all(|w| w[0].outputs == w[1].inputs);
         if ok {
@@ -445,7 +443,6 @@ fn loss_and_gradient(
     let m = t.contrastive;
     let e = emb.len().checked_div(m).unwrap_or(0);
     let rows = t.targets.len().checked_div(e).unwrap_or(0);
-    let k = t.columns.map_or(rows, <[u32]>::len);
     let mut sdf_loss = 0.0f32;
     let mut d_sdf = vec![0.0f32; n];
     for ((d, p), y) in d_sdf.iter_mut().zip(sdf).zip(t.sdf_m) {
@@ -466,12 +463,12 @@ fn loss_and_gradient(
     };
     let (p, norms) = normalise(emb);
     let (tn, _) = normalise(t.targets);
-    // logits [m, k] = p tn^T / temperature + mask (through the distinct rows with `columns`).
+    // [m, rows]: every contrastive sample against every target row.
     let mut by_row = vec![0.0f32; m * rows];
     matmul(m, rows, e, &p, false, &tn, true, &mut by_row, false);
-    let (semantic, d_rows) = match (t.in_batch, t.columns) {
-        (true, Some(columns)) => in_batch_semantic(&by_row, rows, columns, t),
-        _ => dense_semantic(by_row, rows, k, t),
+    let (semantic, d_rows) = match t.in_batch {
+        Some(texts) => in_batch_semantic(&by_row, rows, texts, t),
+        None => dense_semantic(by_row, rows, t),
     };
     let mut d_p = vec![0.0f32; m * e];
     matmul(m, e, rows, &d_rows, false, &tn, false, &mut d_p, false);
@@ -497,26 +494,11 @@ fn loss_and_gradient(
     (losses, d_sdf, d_p)
 }
 
-/// The contrastive term and its gradient with respect to `by_row` (`[m, rows]`, the
-/// normalised embeddings against the distinct targets), logit by logit: the general form, any
-/// mask and positives.
-fn dense_semantic(by_row: Vec<f32>, rows: usize, k: usize, t: &LossTargets<'_>) -> (f32, Vec<f32>) {
+/// The contrastive term and its gradient with respect to the logits `[m, k]` (the normalised
+/// embeddings against the `k` target rows, before temperature and mask), logit by logit: the
+/// general form, any mask and positives.
+fn dense_semantic(mut logits: Vec<f32>, k: usize, t: &LossTargets<'_>) -> (f32, Vec<f32>) {
     let m = t.contrastive;
-    let mut logits = match t.columns {
-        None => by_row,
-        Some(columns) => {
-            let mut l = vec![0.0f32; m * k];
-            for (dst, src) in l
-                .chunks_exact_mut(k.max(1))
-                .zip(by_row.chunks_exact(rows.max(1)))
-            {
-                for (d, &c) in dst.iter_mut().zip(columns) {
-                    *d = src[c as usize];
-                }
-            }
-            l
-        }
-    };
     let mut semantic = 0.0f32;
     let mut d_logits = vec![0.0f32; m * k];
     for i in 0..m {
@@ -541,38 +523,22 @@ fn dense_semantic(by_row: Vec<f32>, rows: usize, k: usize, t: &LossTargets<'_>) 
             *g = (scale * q - *g / sum * total) / t.temperature;
         }
     }
-    // Summed per distinct row with `columns`.
-    let d_rows = match t.columns {
-        None => d_logits,
-        Some(columns) => {
-            let mut d = vec![0.0f32; m * rows];
-            for (dst, src) in d
-                .chunks_exact_mut(rows.max(1))
-                .zip(d_logits.chunks_exact(k.max(1)))
-            {
-                for (g, &c) in src.iter().zip(columns) {
-                    dst[c as usize] += g;
-                }
-            }
-            d
-        }
-    };
-    (semantic, d_rows)
+    (semantic, d_logits)
 }
 
 /// [`dense_semantic`] for in-batch negatives ([`LossTargets::in_batch`]), per distinct
-/// target instead of per logit: row `i`'s softmax runs over its own column and every column of
+/// target (`by_row`, `[m, rows]`) instead of per logit: row `i`'s softmax runs over its own column and every column of
 /// another text, so it is a sum over the texts weighted by how many columns each has (the
 /// masked columns contribute `exp(-1e9) = 0` either way). `O(m x texts)` instead of `O(m^2)`.
 fn in_batch_semantic(
     by_row: &[f32],
     rows: usize,
-    columns: &[u32],
+    texts: &[u32],
     t: &LossTargets<'_>,
 ) -> (f32, Vec<f32>) {
     let m = t.contrastive;
     let mut counts = vec![0.0f32; rows];
-    for &c in columns {
+    for &c in texts {
         counts[c as usize] += 1.0;
     }
     let mut semantic = 0.0f32;
@@ -583,7 +549,7 @@ fn in_batch_semantic(
         .enumerate()
         .take(m)
     {
-        let own = columns[i] as usize;
+        let own = texts[i] as usize;
         let own_logit = z[own] / t.temperature;
         let others = |c: usize| c != own && counts[c] > 0.0;
         let max = (0..rows)
@@ -778,7 +744,7 @@ mod tests {
             .collect();
         let sdf: Vec<f32> = (0..n).map(|i| (i % 17) as f32 * 0.05 - 0.2).collect();
         let classes: Vec<u32> = (0..m as u32).map(|i| i % 5).collect();
-        // Batch negatives: ours reads 5 distinct rows through `columns`, burn the m rows.
+        // Batch negatives: ours reads 5 distinct rows through `in_batch`, burn the m rows.
         let distinct: Vec<f32> = (0..5 * e)
             .map(|i| ((i / e) * 3 + i % e) as f32 % 7.0 - 3.0)
             .collect();
@@ -801,8 +767,7 @@ mod tests {
             sdf_m: &sdf,
             contrastive: m,
             targets: if batch_negatives { &distinct } else { &targets },
-            columns: batch_negatives.then_some(&classes[..]),
-            in_batch: batch_negatives,
+            in_batch: batch_negatives.then_some(&classes[..]),
             mask: &mask,
             positives: &positives,
             weights: &weights,
@@ -888,8 +853,7 @@ mod tests {
             sdf_m: &sdf,
             contrastive: m,
             targets: &targets,
-            columns: None,
-            in_batch: false,
+            in_batch: None,
             mask: &mask,
             positives: &positives,
             weights: &weights,
@@ -947,8 +911,7 @@ mod tests {
                         sdf_m: &sdf,
                         contrastive: m,
                         targets: &targets,
-                        columns: None,
-                        in_batch: false,
+                        in_batch: None,
                         mask: &mask,
                         positives: &positives,
                         weights: &weights,
@@ -982,8 +945,7 @@ mod tests {
             sdf_m: &sdf,
             contrastive: 2,
             targets: &[0.0; 4],
-            columns: None,
-            in_batch: false,
+            in_batch: None,
             mask: &[0.0; 2],
             positives: &[1.0, 1.0],
             weights: &[0.5, 0.5],

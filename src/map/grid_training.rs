@@ -16,7 +16,7 @@
 
 use rayon::prelude::*;
 
-use super::adam::AdamStep;
+use super::adam::{AdamStep, AdamTensor};
 use super::hash_grid::{CORNER_BITS, HashGridShape};
 use crate::math::Vec3;
 
@@ -28,14 +28,9 @@ const VALUES_PER_TASK: usize = 1 << 16;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridTraining {
     shape: HashGridShape,
-    /// The tables.
-    table: Vec<f32>,
-    /// Adam's first moments.
-    moment_1: Vec<f32>,
-    /// Adam's second moments.
-    moment_2: Vec<f32>,
-    /// The gradient of the current step (zeroed by each Adam pass).
-    grad: Vec<f32>,
+    /// The tables, their moments and the gradient of the current step (which the scatter
+    /// adds to and each Adam pass clears).
+    table: AdamTensor,
     /// Adam steps taken.
     steps: u64,
 }
@@ -55,44 +50,24 @@ pub struct GridEncoding {
 
 impl GridTraining {
     /// Training state for `table` (row-major, `shape.levels * shape.table_size()` rows of
-    /// `shape.features_per_level`), with moments `moments` (first, second) after `steps`
-    /// Adam steps, or fresh ones.
+    /// `shape.features_per_level`) with fresh moments, after `steps` Adam steps.
     ///
-    /// Returns `None` when a length does not match the shape.
-    pub fn new(
-        shape: HashGridShape,
-        table: Vec<f32>,
-        moments: Option<(Vec<f32>, Vec<f32>)>,
-        steps: u64,
-    ) -> Option<Self> {
-        let len = shape.levels * shape.table_size() * shape.features_per_level;
+    /// Returns `None` when the length does not match the shape.
+    pub fn new(shape: HashGridShape, table: Vec<f32>, steps: u64) -> Option<Self> {
         let rows = shape.levels * shape.table_size();
-        if table.len() != len || u32::try_from(rows).is_err() {
+        if table.len() != rows * shape.features_per_level || u32::try_from(rows).is_err() {
             return None;
         }
-        let (moment_1, moment_2) = match moments {
-            Some((m, v)) if m.len() == len && v.len() == len => (m, v),
-            Some(_) => return None,
-            None => (vec![0.0; len], vec![0.0; len]),
-        };
         Some(Self {
             shape,
-            table,
-            moment_1,
-            moment_2,
-            grad: vec![0.0; len],
+            table: AdamTensor::new(table),
             steps,
         })
     }
 
     /// Sets Adam's moments; `false` (and nothing changed) when a length differs.
     pub fn set_moments(&mut self, moment_1: Vec<f32>, moment_2: Vec<f32>) -> bool {
-        if moment_1.len() != self.table.len() || moment_2.len() != self.table.len() {
-            return false;
-        }
-        self.moment_1 = moment_1;
-        self.moment_2 = moment_2;
-        true
+        self.table.set_moments(moment_1, moment_2)
     }
 
     /// The tables' shape.
@@ -102,12 +77,12 @@ impl GridTraining {
 
     /// The tables.
     pub fn table(&self) -> &[f32] {
-        &self.table
+        &self.table.value
     }
 
     /// Adam's (first, second) moments.
     pub fn moments(&self) -> (&[f32], &[f32]) {
-        (&self.moment_1, &self.moment_2)
+        (&self.table.moment_1, &self.table.moment_2)
     }
 
     /// Encodes `points` (the same arithmetic as [`HashGrid::encode`](super::HashGrid::encode)
@@ -119,7 +94,7 @@ impl GridTraining {
         let n = points.len();
         let scales = sh.scales();
         let mask = (sh.table_size() - 1) as u32;
-        let table = &self.table;
+        let table = &self.table.value;
         let mut rows = vec![0u32; n * l * 8];
         let mut weights = vec![0.0f32; n * l * 8];
         let mut by_level = vec![0.0f32; l * n * f];
@@ -198,7 +173,8 @@ impl GridTraining {
         let sh = self.shape;
         let (l, f) = (sh.levels, sh.features_per_level);
         let n = encoding.points;
-        self.grad
+        self.table
+            .grad
             .par_chunks_mut(sh.table_size() * f)
             .zip(encoding.rows.par_chunks(n * 8))
             .zip(encoding.weights.par_chunks(n * 8))
@@ -222,11 +198,12 @@ impl GridTraining {
     fn adam(&mut self, lr: f32) {
         self.steps += 1;
         let adam = AdamStep::new(self.steps, lr);
-        self.table
+        let t = &mut self.table;
+        t.value
             .par_chunks_mut(VALUES_PER_TASK)
-            .zip(self.moment_1.par_chunks_mut(VALUES_PER_TASK))
-            .zip(self.moment_2.par_chunks_mut(VALUES_PER_TASK))
-            .zip(self.grad.par_chunks_mut(VALUES_PER_TASK))
+            .zip(t.moment_1.par_chunks_mut(VALUES_PER_TASK))
+            .zip(t.moment_2.par_chunks_mut(VALUES_PER_TASK))
+            .zip(t.grad.par_chunks_mut(VALUES_PER_TASK))
             .for_each(|(((p, m), v), g)| {
                 adam.apply(p, m, v, g);
                 g.iter_mut().for_each(|x| *x = 0.0);
@@ -288,7 +265,7 @@ mod tests {
             .into_data()
             .try_to_vec::<f32>()
             .unwrap();
-        let got = GridTraining::new(sh, t, None, 0).unwrap().encode(&pts);
+        let got = GridTraining::new(sh, t, 0).unwrap().encode(&pts);
         assert_eq!(got.encoded.len(), want.len());
         for (a, b) in got.encoded.iter().zip(&want) {
             assert!((a - b).abs() <= 1e-6 * (1.0 + b.abs()), "{a} vs {b}");
@@ -320,7 +297,7 @@ mod tests {
             },
         };
         let mut optim = AdamConfig::new().init();
-        let mut ours = GridTraining::new(sh, t, None, 0).unwrap();
+        let mut ours = GridTraining::new(sh, t, 0).unwrap();
         let pts = points(300);
         let c: Vec<f32> = (0..300 * 6)
             .map(|i| ((i % 13) as f32 - 6.0) / 7.0)
@@ -359,7 +336,7 @@ mod tests {
                 .unwrap()
                 .install(|| {
                     let sh = shape();
-                    let mut g = GridTraining::new(sh, table(&sh), None, 0).unwrap();
+                    let mut g = GridTraining::new(sh, table(&sh), 0).unwrap();
                     let pts = points(2000);
                     for _ in 0..3 {
                         let enc = g.encode(&pts);
@@ -375,8 +352,9 @@ mod tests {
     #[test]
     fn mismatched_lengths_are_refused() {
         let sh = shape();
-        assert!(GridTraining::new(sh, vec![0.0; 3], None, 0).is_none());
+        assert!(GridTraining::new(sh, vec![0.0; 3], 0).is_none());
         let t = table(&sh);
-        assert!(GridTraining::new(sh, t, Some((vec![0.0; 2], vec![0.0; 2])), 1).is_none());
+        let mut g = GridTraining::new(sh, t, 1).unwrap();
+        assert!(!g.set_moments(vec![0.0; 2], vec![0.0; 2]));
     }
 }

@@ -19,7 +19,7 @@ use super::bias::measure_surface_bias;
 use super::checkpoint::{StoredObject, write_atomically, write_meta};
 use super::checkpoint::{load_moments, save_moments};
 use super::dense_training::{DenseLosses, DenseTraining, LossTargets};
-use super::grid_training::{GridEncoding, GridTraining};
+use super::grid_training::GridTraining;
 use super::hash_grid::HashGrid;
 use super::semantic_targets::target_embeddings;
 use super::targets::{Batch, batch_targets, frame_cloud, sample_points};
@@ -194,11 +194,10 @@ impl BatchSources<'_> {
 }
 
 /// Moves `model`'s hash-grid tables (for a hash-grid `config`) out of burn into a
-/// [`GridTraining`] with `moments` after `steps` Adam steps.
+/// [`GridTraining`] (fresh moments) after `steps` Adam steps.
 fn take_grid(
     config: &MapConfig,
     model: &mut FieldNet,
-    moments: Option<(Vec<f32>, Vec<f32>)>,
     steps: u64,
 ) -> Result<Option<GridTraining>, MapError> {
     let (Some(shape), Some(grid)) = (config.encoding.hash_grid_shape(), model.grid.take()) else {
@@ -212,14 +211,9 @@ fn take_grid(
         .map_err(|e| MapError::Readback {
             message: format!("hash-grid table: {e:?}"),
         })?;
-    GridTraining::new(shape, table, moments, steps)
+    GridTraining::new(shape, table, steps)
         .map(Some)
-        .ok_or_else(|| {
-            MapError::config(
-                "encoding",
-                "hash-grid table or moments do not match its shape",
-            )
-        })
+        .ok_or_else(|| MapError::config("encoding", "the hash-grid table does not match its shape"))
 }
 
 /// The bias table a config asks for, given the data's noise.
@@ -244,11 +238,12 @@ struct LossInputs {
     contrastive: usize,
     /// The distinct targets `[d, e]`.
     targets: Vec<f32>,
-    /// With batch negatives: the row of `targets` of each of the `m` logit columns.
-    columns: Option<Vec<u32>>,
-    /// `[m, k]`.
+    /// With batch negatives: the row of `targets` of each of the `m` samples
+    /// ([`LossTargets::in_batch`]).
+    in_batch: Option<Vec<u32>>,
+    /// `[m, k]` (empty with `in_batch`).
     mask: Vec<f32>,
-    /// `[m, k]`.
+    /// `[m, k]` (empty with `in_batch`).
     positives: Vec<f32>,
     /// `[m]`.
     weights: Vec<f32>,
@@ -260,8 +255,7 @@ impl LossInputs {
             sdf_m: &self.sdf_m,
             contrastive: self.contrastive,
             targets: &self.targets,
-            columns: self.columns.as_deref(),
-            in_batch: self.columns.is_some(),
+            in_batch: self.in_batch.as_deref(),
             mask: &self.mask,
             positives: &self.positives,
             weights: &self.weights,
@@ -293,18 +287,15 @@ impl NetworkState<'_> {
     ) -> Result<(DenseLosses, f64), MapError> {
         let c = self.config;
         let n = points.len();
-        let grid_encoding = self.grid.as_ref().map(|g| g.encode(points));
-        let encoded = |encoding: Option<&mut GridEncoding>| match encoding {
-            Some(e) => std::mem::take(&mut e.encoded),
-            None => match c.encoding {
-                EncodingConfig::Positional { frequencies } => {
-                    encode_positional(points, frequencies)
-                }
-                EncodingConfig::HashGrid { .. } => vec![0.0; n * c.encoding.width()],
-            },
+        let mut grid_encoding = self.grid.as_ref().map(|g| g.encode(points));
+        let x = match (&mut grid_encoding, &c.encoding) {
+            (Some(e), _) => std::mem::take(&mut e.encoded),
+            (None, &EncodingConfig::Positional { frequencies }) => {
+                encode_positional(points, frequencies)
+            }
+            // Not reached: a hash-grid config always has its tables in `grid`.
+            (None, EncodingConfig::HashGrid { .. }) => vec![0.0; n * c.encoding.width()],
         };
-        let mut grid_encoding = grid_encoding;
-        let x = encoded(grid_encoding.as_mut());
         let (losses, d_x, t_opt) = match self.dense {
             Some(dense) => {
                 let (losses, d_x) =
@@ -348,17 +339,26 @@ fn burn_pass(
 ) -> Result<(DenseLosses, Option<Vec<f32>>, GradientsParams), MapError> {
     let m = inputs.contrastive;
     let e = c.embedding_dim;
-    // burn reads one target row per logit column.
-    let targets: Vec<f32> = match &inputs.columns {
-        Some(columns) => columns
-            .iter()
-            .flat_map(|&r| {
-                inputs.targets[r as usize * e..(r as usize + 1) * e]
-                    .iter()
-                    .copied()
-            })
-            .collect(),
-        None => inputs.targets.clone(),
+    // burn reads one target row per logit column, and the in-batch mask and positives.
+    let (targets, mask, positives) = match &inputs.in_batch {
+        Some(texts) => {
+            let targets = texts
+                .iter()
+                .flat_map(|&r| {
+                    inputs.targets[r as usize * e..(r as usize + 1) * e]
+                        .iter()
+                        .copied()
+                })
+                .collect();
+            let mut eye = vec![0.0; m * m];
+            (0..m).for_each(|i| eye[i * m + i] = 1.0);
+            (targets, contrastive_mask(texts), eye)
+        }
+        None => (
+            inputs.targets.clone(),
+            inputs.mask.clone(),
+            inputs.positives.clone(),
+        ),
     };
     let k = targets.len() / e.max(1);
     let t2 = |v: &[f32], shape: [usize; 2]| {
@@ -376,8 +376,8 @@ fn burn_pass(
         t1(&inputs.sdf_m),
         pred_emb,
         t2(&targets, [k, e]),
-        t2(&inputs.mask, [m, k]),
-        t2(&inputs.positives, [m, k]),
+        t2(&mask, [m, k]),
+        t2(&positives, [m, k]),
         t1(&inputs.weights),
         c.temperature,
         c.sdf_weight,
@@ -488,7 +488,7 @@ impl Trainer {
         let device = device.training_device()?;
         device.seed(config.seed);
         let mut model = FieldNet::new(&config, &device);
-        let grid = take_grid(&config, &mut model, None, 0)?;
+        let grid = take_grid(&config, &mut model, 0)?;
         let dense = if on_cpu {
             Some(DenseTraining::from_net(&model, 0)?)
         } else {
@@ -602,7 +602,7 @@ impl Trainer {
                 path: weights.clone(),
                 message: format!("{e:?}"),
             })?;
-        t.grid = take_grid(&t.config, &mut model, None, meta.step)?;
+        t.grid = take_grid(&t.config, &mut model, meta.step)?;
         if t.dense.is_some() {
             t.dense = Some(DenseTraining::from_net(&model, meta.step)?);
         } else {
@@ -760,21 +760,17 @@ impl Trainer {
             .map(|&o| self.target_text[o as usize])
             .collect();
         let k = self.distinct_targets.len() / e.max(1);
-        let (mask, positives, columns) = match c.contrastive_negatives {
-            ContrastiveNegatives::Batch => {
-                // Each sample's own target (its distinct text's row): the batch's rows are
-                // each other's negatives.
-                let mut eye = vec![0.0; m * m];
-                (0..m).for_each(|i| eye[i * m + i] = 1.0);
-                (contrastive_mask(&classes), eye, Some(classes))
-            }
+        let (mask, positives, in_batch) = match c.contrastive_negatives {
+            // Each sample's own target (its text's row): the batch's rows are each other's
+            // negatives.
+            ContrastiveNegatives::Batch => (Vec::new(), Vec::new(), Some(classes)),
             ContrastiveNegatives::Vocabulary => (vec![0.0; m * k], one_hot(&classes, k), None),
         };
         LossInputs {
             sdf_m: batch.sdf_m.clone(),
             contrastive: m,
             targets: self.distinct_targets.clone(),
-            columns,
+            in_batch,
             mask,
             positives,
             weights: sdf_softmax_weights(&batch.sdf_m[..m], c.sdf_weight_temperature_m),
