@@ -221,15 +221,22 @@ impl RayCaster {
     /// allows it.
     #[inline]
     pub(crate) fn cast_tile(&self, origin: Vec3, dirs: &[Vec3; LANES]) -> TileHits {
+        let mut d = [[0.0; LANES]; 3];
+        for (l, v) in dirs.iter().enumerate() {
+            d[0][l] = v.x;
+            d[1][l] = v.y;
+            d[2][l] = v.z;
+        }
+        self.cast_tile_lanes(origin, &d)
+    }
+
+    /// [`RayCaster::cast_tile`] with the directions as lanes, `[x, y, z][lane]` (the packet's
+    /// own layout).
+    #[inline(always)]
+    pub(crate) fn cast_tile_lanes(&self, origin: Vec3, dirs: &[[f32; LANES]; 3]) -> TileHits {
         match &self.packet {
             Some(bvh) => {
-                let mut d = [[0.0; LANES]; 3];
-                for (l, v) in dirs.iter().enumerate() {
-                    d[0][l] = v.x;
-                    d[1][l] = v.y;
-                    d[2][l] = v.z;
-                }
-                let mut p = Packet::new(origin.to_array(), d);
+                let mut p = Packet::new(origin.to_array(), *dirs);
                 bvh.traverse(&mut p);
                 TileHits {
                     t: p.t,
@@ -243,8 +250,8 @@ impl RayCaster {
                     slot: [u32::MAX; LANES],
                     bary: [[0.0; LANES]; 2],
                 };
-                for (l, d) in dirs.iter().enumerate() {
-                    let ray = Ray::new(origin, *d);
+                for l in 0..LANES {
+                    let ray = Ray::new(origin, Vec3::new(dirs[0][l], dirs[1][l], dirs[2][l]));
                     if let Some((t, slot)) = self.closest(&ray) {
                         let uv = self.barycentric(&ray, slot);
                         hits.t[l] = t;

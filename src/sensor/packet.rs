@@ -112,20 +112,25 @@ fn reduce(mut x: [f32; LANES], op: impl Fn(f32, f32) -> f32) -> f32 {
     x[0]
 }
 
+/// Whether this CPU has AVX2 and FMA (the AVX2 code paths; detected once, then cached).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn has_avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+/// `1 / x`, or `±1 / EPSILON` (the sign of `x`) where `|x| <= EPSILON`; a select, not a
+/// branch, so that a packet's reciprocals vectorise.
+#[inline(always)]
 fn safe_inverse(x: f32) -> f32 {
-    if x.abs() <= f32::EPSILON {
-        if x.is_sign_negative() {
-            -1.0 / f32::EPSILON
-        } else {
-            1.0 / f32::EPSILON
-        }
-    } else {
-        1.0 / x
-    }
+    let small = (1.0 / f32::EPSILON).copysign(x);
+    let inv = 1.0 / x;
+    if x.abs() <= f32::EPSILON { small } else { inv }
 }
 
 impl Packet {
     /// A packet from a common origin and [`LANES`] directions, each ray unbounded.
+    #[inline(always)]
     pub(crate) fn new(origin: [f32; 3], dir: [[f32; LANES]; 3]) -> Self {
         let mut inv = [[0.0; LANES]; 3];
         for a in 0..3 {
@@ -316,9 +321,7 @@ impl PacketBvh {
                 unsafe { self.traverse_avx512(p) };
                 return;
             }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
+            if has_avx2_fma() {
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 unsafe { self.traverse_avx2(p) };
                 return;
@@ -525,9 +528,7 @@ mod tests {
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_kernel_equals_the_portable_one_bit_for_bit() {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
+        if !has_avx2_fma() {
             eprintln!("skipped: this CPU has no AVX2 + FMA");
             return;
         }

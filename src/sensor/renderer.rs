@@ -11,6 +11,8 @@ use crate::scene::Scene;
 use super::camera::Camera;
 use super::caster::{RayCaster, RayCasterConfig, TileHits};
 use super::frame::Frame;
+#[cfg(target_arch = "x86_64")]
+use super::packet::has_avx2_fma;
 use super::packet::{LANES, TILE_H, TILE_W};
 use super::ray::RayHit;
 use super::surface::{SurfaceTable, lambert, lambert_lanes};
@@ -131,7 +133,8 @@ impl Renderer {
                 normals: normals.as_mut().and_then(Iterator::next),
             })
             .collect();
-        let shade_band = |(k, band): (usize, Band<'_>)| self.render_band(camera, k * TILE_H, band);
+        let rays = PixelRays::new(camera);
+        let shade_band = |(k, band): (usize, Band<'_>)| self.render_band(&rays, k * TILE_H, band);
         if parallel {
             bands.into_par_iter().enumerate().for_each(shade_band);
         } else {
@@ -142,10 +145,27 @@ impl Renderer {
 
     /// Casts and shades the [`TILE_H`] image rows from row `v0` into `band` (pixels without a
     /// hit keep the band's background values).
-    fn render_band(&self, camera: &Camera, v0: usize, band: Band<'_>) {
-        let w = camera.intrinsics.width as usize;
+    fn render_band(&self, rays: &PixelRays, v0: usize, band: Band<'_>) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.render_band_avx2(rays, v0, band) };
+        }
+        self.render_band_with(rays, v0, band);
+    }
+
+    /// [`Renderer::render_band`] compiled for AVX2 (the same results: no operation is fused or
+    /// reordered, only the vector width differs).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn render_band_avx2(&self, rays: &PixelRays, v0: usize, band: Band<'_>) {
+        self.render_band_with(rays, v0, band);
+    }
+
+    #[inline(always)]
+    fn render_band_with(&self, rays: &PixelRays, v0: usize, band: Band<'_>) {
+        let w = rays.left.len();
         let rows_here = band.depth_m.len() / w;
-        let origin = camera.position();
         let (ambient, headlight) = (self.config.ambient, self.config.headlight);
         let Band {
             depth_m,
@@ -154,17 +174,15 @@ impl Renderer {
             mut normals,
         } = band;
         for u0 in (0..w).step_by(TILE_W) {
-            let dirs = tile_directions(camera, u0, v0, rows_here);
-            let hits = self.caster.cast_tile(origin, &dirs);
+            let dir = rays.tile(u0, v0, rows_here);
+            let hits = self.caster.cast_tile_lanes(rays.origin, &dir);
             // Gather the hit surfaces (misses keep zeros, their results are not written), then
             // shade every lane as a flat surface at once.
             let mut normal = [[0.0f32; LANES]; 3];
             let mut color = [[0.0f32; LANES]; 3];
-            let mut dir = [[0.0f32; LANES]; 3];
             let mut ids = [0u32; LANES];
             let mut flat = [true; LANES];
-            for (l, d) in dirs.iter().enumerate() {
-                (dir[0][l], dir[1][l], dir[2][l]) = (d.x, d.y, d.z);
+            for l in 0..LANES {
                 let slot = hits.slot[l];
                 if slot == u32::MAX {
                     continue;
@@ -180,7 +198,7 @@ impl Renderer {
             }
             let face_normal = normal;
             let lit = lambert_lanes(&color, &mut normal, &dir, ambient, headlight);
-            for (l, &d) in dirs.iter().enumerate() {
+            for l in 0..LANES {
                 let (du, dv) = (l % TILE_W, l / TILE_W);
                 let slot = hits.slot[l];
                 if u0 + du >= w || dv >= rows_here || slot == u32::MAX {
@@ -196,7 +214,7 @@ impl Renderer {
                     let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
                     let hit = self.caster.hit_record(hits.t[l], slot, bary);
                     let face = Vec3::new(face_normal[0][l], face_normal[1][l], face_normal[2][l]);
-                    self.shade(&hit, face, d)
+                    self.shade(&hit, face, Vec3::new(dir[0][l], dir[1][l], dir[2][l]))
                 };
                 depth_m[i] = hits.t[l];
                 rgb[i] = c;
@@ -214,7 +232,7 @@ impl Renderer {
     /// # Shapes
     /// `out` has `width * height` elements, row-major: `(depth_m, triangle)`.
     pub fn render_depth_into(&self, camera: &Camera, out: &mut [(f32, u32)]) {
-        self.for_each_tile_row(camera, out, |o, _dir, hits, l| {
+        self.for_each_tile_row(camera, out, |o, hits, l| {
             *o = if hits.slot[l] == u32::MAX {
                 (0.0, u32::MAX)
             } else {
@@ -224,32 +242,55 @@ impl Renderer {
     }
 
     /// Casts every pixel ray of `camera` in tiles (parallel over rows of tiles) and calls
-    /// `f(out[pixel], direction, hits, lane)` for each pixel (`hits.slot[lane] == u32::MAX`:
-    /// no hit).
+    /// `f(out[pixel], hits, lane)` for each pixel (`hits.slot[lane] == u32::MAX`: no hit).
     fn for_each_tile_row<T: Send, F>(&self, camera: &Camera, out: &mut [T], f: F)
     where
-        F: Fn(&mut T, Vec3, &TileHits, usize) + Sync,
+        F: Fn(&mut T, &TileHits, usize) + Sync,
     {
         let w = camera.intrinsics.width as usize;
         let h = camera.intrinsics.height as usize;
-        let origin = camera.position();
+        let rays = PixelRays::new(camera);
         out[..w * h]
             .par_chunks_mut(TILE_H * w)
             .enumerate()
             .for_each(|(tile_row, rows)| {
-                let v0 = tile_row * TILE_H;
-                let rows_here = rows.len() / w;
-                for u0 in (0..w).step_by(TILE_W) {
-                    let dirs = tile_directions(camera, u0, v0, rows_here);
-                    let hits = self.caster.cast_tile(origin, &dirs);
-                    for (l, dir) in dirs.iter().enumerate() {
-                        let (du, dv) = (l % TILE_W, l / TILE_W);
-                        if u0 + du < w && dv < rows_here {
-                            f(&mut rows[dv * w + u0 + du], *dir, &hits, l);
-                        }
-                    }
+                #[cfg(target_arch = "x86_64")]
+                if has_avx2_fma() {
+                    // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                    return unsafe { self.tile_row_avx2(&rays, tile_row * TILE_H, rows, &f) };
                 }
+                self.tile_row(&rays, tile_row * TILE_H, rows, &f);
             });
+    }
+
+    /// One band of [`Renderer::for_each_tile_row`]: the tiles of rows `v0..` into `rows`.
+    #[inline(always)]
+    fn tile_row<T, F>(&self, rays: &PixelRays, v0: usize, rows: &mut [T], f: &F)
+    where
+        F: Fn(&mut T, &TileHits, usize),
+    {
+        let w = rays.left.len();
+        let rows_here = rows.len() / w;
+        for u0 in (0..w).step_by(TILE_W) {
+            let dir = rays.tile(u0, v0, rows_here);
+            let hits = self.caster.cast_tile_lanes(rays.origin, &dir);
+            for l in 0..LANES {
+                let (du, dv) = (l % TILE_W, l / TILE_W);
+                if u0 + du < w && dv < rows_here {
+                    f(&mut rows[dv * w + u0 + du], &hits, l);
+                }
+            }
+        }
+    }
+
+    /// [`Renderer::tile_row`] compiled for AVX2 (the same results).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tile_row_avx2<T, F>(&self, rays: &PixelRays, v0: usize, rows: &mut [T], f: &F)
+    where
+        F: Fn(&mut T, &TileHits, usize),
+    {
+        self.tile_row(rays, v0, rows, f);
     }
 
     /// Colour and camera-facing unit normal of a hit seen along `dir`.
@@ -290,18 +331,62 @@ struct Band<'a> {
     normals: Option<&'a mut [Vec3]>,
 }
 
-/// The pixel rays of the tile at column `u0`, row `v0` of a band of `rows_here` rows; lanes
-/// outside the image repeat the last pixel (their results are ignored).
-#[inline]
-fn tile_directions(camera: &Camera, u0: usize, v0: usize, rows_here: usize) -> [Vec3; LANES] {
-    let w = camera.intrinsics.width as usize;
-    let mut dirs = [Vec3::ZERO; LANES];
-    for (l, d) in dirs.iter_mut().enumerate() {
-        let u = (u0 + l % TILE_W).min(w - 1);
-        let v = (v0 + l / TILE_W).min(v0 + rows_here - 1);
-        *d = camera.pixel_direction(u as u32, v as u32);
+/// The pixel rays of one camera, separable: [`Camera::pixel_direction`] of pixel `(u, v)` is
+/// `forward + left[u] * y_axis + up[v] * z_axis` (the camera frame's axes in the world), so a
+/// frame costs `width + height` divisions instead of two per pixel, and a tile's directions are
+/// a few multiply-adds per lane, laid out as the packet wants them. The same values, bit for
+/// bit, as `pixel_direction` (the same operations in the same order).
+struct PixelRays {
+    origin: Vec3,
+    /// Camera-frame `y` of every image column.
+    left: Vec<f32>,
+    /// Camera-frame `z` of every image row.
+    up: Vec<f32>,
+    /// World-frame camera axes: `[x, y, z][world axis]`.
+    axes: [[f32; 3]; 3],
+}
+
+impl PixelRays {
+    fn new(camera: &Camera) -> Self {
+        let i = &camera.intrinsics;
+        // As `Intrinsics::pixel_direction`.
+        let left = (0..i.width)
+            .map(|u| -((u as f32 + 0.5 - i.cx) / i.fx))
+            .collect();
+        let up = (0..i.height)
+            .map(|v| -((v as f32 + 0.5 - i.cy) / i.fy))
+            .collect();
+        let m = &camera.world_from_camera.matrix3;
+        Self {
+            origin: camera.position(),
+            left,
+            up,
+            axes: [m.x_axis, m.y_axis, m.z_axis].map(|a| a.to_array()),
+        }
     }
-    dirs
+
+    /// The directions of the tile at column `u0`, row `v0` of a band of `rows_here` rows, as
+    /// `[x, y, z][lane]`; lanes outside the image repeat the last pixel (their results are
+    /// ignored).
+    #[inline]
+    fn tile(&self, u0: usize, v0: usize, rows_here: usize) -> [[f32; LANES]; 3] {
+        let w = self.left.len();
+        let mut y = [0.0f32; LANES];
+        let mut z = [0.0f32; LANES];
+        for l in 0..LANES {
+            y[l] = self.left[(u0 + l % TILE_W).min(w - 1)];
+            z[l] = self.up[(v0 + l / TILE_W).min(v0 + rows_here - 1)];
+        }
+        let [x_axis, y_axis, z_axis] = self.axes;
+        let mut dir = [[0.0f32; LANES]; 3];
+        for (k, out) in dir.iter_mut().enumerate() {
+            for l in 0..LANES {
+                // `Affine3A::transform_vector3` of `(1, y, z)`: `(x_axis * 1 + y_axis * y) + ...`.
+                out[l] = (x_axis[k] + y_axis[k] * y[l]) + z_axis[k] * z[l];
+            }
+        }
+        dir
+    }
 }
 
 #[cfg(test)]
