@@ -250,8 +250,9 @@ impl RayCaster {
                     slot: [u32::MAX; LANES],
                     bary: [[0.0; LANES]; 2],
                 };
-                for l in 0..LANES {
-                    let ray = Ray::new(origin, Vec3::new(dirs[0][l], dirs[1][l], dirs[2][l]));
+                let [xs, ys, zs] = dirs;
+                for (l, ((&x, &y), &z)) in xs.iter().zip(ys).zip(zs).enumerate() {
+                    let ray = Ray::new(origin, Vec3::new(x, y, z));
                     if let Some((t, slot)) = self.closest(&ray) {
                         let uv = self.barycentric(&ray, slot);
                         hits.t[l] = t;
