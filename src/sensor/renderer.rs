@@ -181,7 +181,7 @@ impl Renderer {
             let mut normal = [[0.0f32; LANES]; 3];
             let mut color = [[0.0f32; LANES]; 3];
             let mut ids = [0u32; LANES];
-            let mut flat = [true; LANES];
+            let mut all_flat = true;
             for l in 0..LANES {
                 let slot = hits.slot[l];
                 if slot == u32::MAX {
@@ -194,33 +194,62 @@ impl Renderer {
                     color[k][l] = mesh.base_color[k];
                 }
                 ids[l] = mesh.instance_id;
-                flat[l] = mesh.flat;
+                all_flat &= mesh.flat;
             }
             let face_normal = normal;
             let lit = lambert_lanes(&color, &mut normal, &dir, ambient, headlight);
-            for l in 0..LANES {
-                let (du, dv) = (l % TILE_W, l / TILE_W);
-                let slot = hits.slot[l];
-                if u0 + du >= w || dv >= rows_here || slot == u32::MAX {
-                    continue;
+            // Every pixel of the tile inside the image is written, misses with the frame's
+            // background values (what an unwritten pixel holds): straight runs of one tile row.
+            let cols = TILE_W.min(w - u0);
+            let background = self.config.background_rgb;
+            for dv in 0..rows_here {
+                let row = dv * w + u0;
+                let lanes = dv * TILE_W..dv * TILE_W + cols;
+                let hit = |l: usize| hits.slot[l] != u32::MAX;
+                for (out, l) in depth_m[row..row + cols].iter_mut().zip(lanes.clone()) {
+                    *out = if hit(l) { hits.t[l] } else { 0.0 };
                 }
-                let i = dv * w + u0 + du;
-                let (c, n) = if flat[l] {
-                    (
-                        [lit[0][l], lit[1][l], lit[2][l]],
-                        Vec3::new(normal[0][l], normal[1][l], normal[2][l]),
-                    )
-                } else {
+                for (out, l) in instance_id[row..row + cols].iter_mut().zip(lanes.clone()) {
+                    *out = if hit(l) { ids[l] } else { 0 };
+                }
+                for (out, l) in rgb[row..row + cols].iter_mut().zip(lanes.clone()) {
+                    *out = if hit(l) {
+                        [lit[0][l], lit[1][l], lit[2][l]]
+                    } else {
+                        background
+                    };
+                }
+                if let Some(out) = normals.as_deref_mut() {
+                    for (out, l) in out[row..row + cols].iter_mut().zip(lanes) {
+                        *out = if hit(l) {
+                            Vec3::new(normal[0][l], normal[1][l], normal[2][l])
+                        } else {
+                            Vec3::ZERO
+                        };
+                    }
+                }
+            }
+            if all_flat {
+                continue;
+            }
+            // Vertex colours or a texture: those pixels again, interpolated.
+            for dv in 0..rows_here {
+                for du in 0..cols {
+                    let l = dv * TILE_W + du;
+                    let slot = hits.slot[l];
+                    if slot == u32::MAX || self.surfaces.slot_is_flat(slot) {
+                        continue;
+                    }
+                    let i = dv * w + u0 + du;
                     let bary = Vec2::new(hits.bary[0][l], hits.bary[1][l]);
                     let hit = self.caster.hit_record(hits.t[l], slot, bary);
                     let face = Vec3::new(face_normal[0][l], face_normal[1][l], face_normal[2][l]);
-                    self.shade(&hit, face, Vec3::new(dir[0][l], dir[1][l], dir[2][l]))
-                };
-                depth_m[i] = hits.t[l];
-                rgb[i] = c;
-                instance_id[i] = ids[l];
-                if let Some(out) = normals.as_deref_mut() {
-                    out[i] = n;
+                    let d = Vec3::new(dir[0][l], dir[1][l], dir[2][l]);
+                    let (c, n) = self.shade(&hit, face, d);
+                    rgb[i] = c;
+                    if let Some(out) = normals.as_deref_mut() {
+                        out[i] = n;
+                    }
                 }
             }
         }
@@ -371,11 +400,14 @@ impl PixelRays {
     #[inline]
     fn tile(&self, u0: usize, v0: usize, rows_here: usize) -> [[f32; LANES]; 3] {
         let w = self.left.len();
+        let cols: [f32; TILE_W] = std::array::from_fn(|du| self.left[(u0 + du).min(w - 1)]);
+        let rows: [f32; TILE_H] =
+            std::array::from_fn(|dv| self.up[v0 + dv.min(rows_here.saturating_sub(1))]);
         let mut y = [0.0f32; LANES];
         let mut z = [0.0f32; LANES];
         for l in 0..LANES {
-            y[l] = self.left[(u0 + l % TILE_W).min(w - 1)];
-            z[l] = self.up[(v0 + l / TILE_W).min(v0 + rows_here - 1)];
+            y[l] = cols[l % TILE_W];
+            z[l] = rows[l / TILE_W];
         }
         let [x_axis, y_axis, z_axis] = self.axes;
         let mut dir = [[0.0f32; LANES]; 3];

@@ -69,6 +69,14 @@ impl SurfaceTable {
     }
 }
 
+impl SurfaceTable {
+    /// Whether BVH slot `slot`'s mesh is shaded by its base colour alone.
+    #[inline]
+    pub(crate) fn slot_is_flat(&self, slot: u32) -> bool {
+        self.meshes[self.slots[slot as usize].mesh as usize].flat
+    }
+}
+
 /// The colour of a flat surface of colour `color` with unit normal `face_normal` (either
 /// orientation) seen along `dir`, lit by `ambient + headlight * cos`, and the normal turned
 /// towards the camera.
@@ -89,6 +97,16 @@ pub(crate) fn lambert(
     let rgb =
         [color.x, color.y, color.z].map(|x| ((x * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8);
     (rgb, normal)
+}
+
+/// `x as u8` for `x` in `[0.5, 255.5]` or NaN (both give `0` for NaN), written so that it
+/// vectorises: Rust's saturating `as` does not, and costs more than the rest of the shading.
+#[inline(always)]
+fn to_u8(x: f32) -> u8 {
+    let x = if x >= 0.0 { x } else { 0.0 }; // NaN -> 0
+    let x = if x <= 255.0 { x } else { 255.0 }; // (255, 255.5] truncates to 255 either way
+    // SAFETY: `x` is finite and in [0, 255] here, so it truncates to an `i32` in range.
+    (unsafe { x.to_int_unchecked::<i32>() }) as u8
 }
 
 /// [`lambert`] for [`LANES`] pixels at once, structure-of-arrays, with the same arithmetic in
@@ -125,9 +143,36 @@ pub(crate) fn lambert_lanes(
         let cos = (-((nx * ux) + (ny * uy) + (nz * uz))).max(0.0);
         let light = ambient + headlight * cos;
         for k in 0..3 {
-            rgb[k][l] = ((color[k][l] * light).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            rgb[k][l] = to_u8((color[k][l] * light).clamp(0.0, 1.0) * 255.0 + 0.5);
         }
         (normal[0][l], normal[1][l], normal[2][l]) = (nx, ny, nz);
     }
     rgb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn to_u8_is_the_saturating_cast_on_its_domain() {
+        // Every f32 in [0.5, 255.5] (about 1.1e9 values would take long: every 97th bit
+        // pattern, plus both ends, the half-way points and NaN).
+        let (lo, hi) = (0.5f32.to_bits(), 255.5f32.to_bits());
+        let mut checked = 0;
+        for bits in (lo..=hi).step_by(97).chain([lo, hi]) {
+            let x = f32::from_bits(bits);
+            assert_eq!(to_u8(x), x as u8, "{x}");
+            checked += 1;
+        }
+        for k in 0..=255u8 {
+            for x in [f32::from(k) + 0.5, f32::from(k) + 0.499_99] {
+                if (0.5..=255.5).contains(&x) {
+                    assert_eq!(to_u8(x), x as u8, "{x}");
+                }
+            }
+        }
+        assert_eq!(to_u8(f32::NAN), 0, "NaN as u8 is 0");
+        assert!(checked > 100_000);
+    }
 }
