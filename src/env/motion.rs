@@ -236,15 +236,126 @@ fn translate(
     let desired = Vector::new(distance * pose.yaw.cos(), distance * pose.yaw.sin(), 0.0);
     let start = pose.to_pose(physics.floor_z());
     let mut contacts = 0u32;
-    let moved = controller.move_shape(
-        1.0,
-        &queries,
-        physics.robot_shape().as_ref(),
-        &start,
-        desired,
-        |_| contacts += 1,
-    );
-    let t = moved.translation;
+    let shape = physics.robot_shape();
+    let t = match block_translation(&controller, &queries, shape.as_ref(), &start, desired) {
+        Some((t, hit)) => {
+            contacts += u32::from(hit);
+            t
+        }
+        None => {
+            controller
+                .move_shape(1.0, &queries, shape.as_ref(), &start, desired, |_| {
+                    contacts += 1
+                })
+                .translation
+        }
+    };
     let next = RobotPose::new(pose.x + t.x, pose.y + t.y, pose.yaw);
     (next, contacts, (t.x * t.x + t.y * t.y).sqrt())
+}
+
+/// What [`KinematicCharacterController::move_shape`] computes for a blocking controller (no
+/// slide, steps or snapping, static scene) moving by `desired`: one shape cast towards it,
+/// stopping at the first obstacle (`(translation, whether it hit)`), the same operations in
+/// the same order, so the same bits. Without the controller's ground detection (contact
+/// manifolds with every nearby collider, twice, whose result only friction against kinematic
+/// bodies and snapping would use) it is about half the cost of a step's motion. `None` where
+/// `move_shape` takes another path: a sliding controller, or a move too short to cast.
+fn block_translation(
+    controller: &KinematicCharacterController,
+    queries: &QueryPipeline,
+    shape: &dyn Shape,
+    start: &Pose,
+    desired: Vector,
+) -> Option<(Vector, bool)> {
+    let CharacterLength::Absolute(offset) = controller.offset else {
+        return None;
+    };
+    if controller.slide || controller.autostep.is_some() || controller.snap_to_ground.is_some() {
+        return None;
+    }
+    let (dir, dist) = rapier3d::utils::try_normalize_and_get_length(desired, 1.0e-5)?;
+    let at = Pose::from_translation(Vector::ZERO) * *start;
+    let cast = rapier3d::parry::query::ShapeCastOptions {
+        target_distance: offset,
+        stop_at_penetration: false,
+        max_time_of_impact: dist,
+        compute_impact_geometry_on_penetration: true,
+    };
+    Some(match queries.cast_shape(&at, dir, shape, cast) {
+        Some((_, hit)) => (Vector::ZERO + dir * hit.time_of_impact, true),
+        None => (Vector::ZERO + desired, false),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::RobotConfig;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn block_translation_is_move_shape_bit_for_bit() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/apartment/apartment_1.scene_dataset_config.json");
+        let scene = crate::scene::load_scene(&path, None).unwrap();
+        let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
+        let controller = KinematicCharacterController {
+            up: Vector::Z,
+            offset: CharacterLength::Absolute(0.005),
+            slide: false,
+            autostep: None,
+            snap_to_ground: None,
+            max_slope_climb_angle: 0.0,
+            min_slope_slide_angle: std::f32::consts::FRAC_PI_2,
+            ..KinematicCharacterController::default()
+        };
+        let world = physics.world();
+        let not_floor =
+            |_h: ColliderHandle, c: &Collider| c.user_data != u128::from(FLOOR_COLLIDER_ID);
+        let queries =
+            world.query_pipeline_with_filter(QueryFilter::default().predicate(&not_floor));
+        let shape = physics.robot_shape();
+        let (lo, hi) = physics.bounds();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut hits, mut free) = (0, 0);
+        for _ in 0..400 {
+            let pose = RobotPose::new(
+                rng.random_range(lo.x..hi.x),
+                rng.random_range(lo.y..hi.y),
+                rng.random_range(-3.1..3.1),
+            );
+            let distance = rng.random_range(0.02f32..1.5);
+            let desired = Vector::new(distance * pose.yaw.cos(), distance * pose.yaw.sin(), 0.0);
+            let start = pose.to_pose(physics.floor_z());
+            let mut events = 0u32;
+            let want = controller
+                .move_shape(1.0, &queries, shape.as_ref(), &start, desired, |_| {
+                    events += 1
+                })
+                .translation;
+            let (got, hit) =
+                block_translation(&controller, &queries, shape.as_ref(), &start, desired).unwrap();
+            assert_eq!(
+                got.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits)
+            );
+            assert_eq!(u32::from(hit), events);
+            (hits, free) = (hits + usize::from(hit), free + usize::from(!hit));
+        }
+        assert!(
+            hits > 50 && free > 50,
+            "both cases exercised: {hits} hits, {free} free"
+        );
+        let sliding = KinematicCharacterController {
+            slide: true,
+            ..controller
+        };
+        let start = RobotPose::new(0.0, 0.0, 0.0).to_pose(physics.floor_z());
+        assert!(block_translation(&sliding, &queries, shape.as_ref(), &start, Vector::X).is_none());
+        assert!(
+            block_translation(&controller, &queries, shape.as_ref(), &start, Vector::ZERO)
+                .is_none()
+        );
+    }
 }
