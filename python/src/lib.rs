@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyType};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyString, PyType};
 
 use usanet::env::{
     Action, ActionMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv,
@@ -231,6 +231,74 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
         "reported_pose",
         PyArray1::from_vec(py, i.reported_pose.to_vec()),
     )?;
+    Ok(d)
+}
+
+/// The infos of a batch as gymnasium's vector envs hold them: every key of [`info_dict`] as an
+/// array over the envs, in the same order and with the dtypes `numpy.array` gives the values
+/// of the single-env dicts (object arrays for the texts and the optional geodesic distance,
+/// int64, bool, float64, `(n, 3)` float32 poses), each followed by its `_key` mask (every env
+/// has every key). Built here rather than in Python: a step of 8 envs spent as long on the
+/// 8 dicts and their transposition as the Rust step spends on its parallel work's tail.
+fn info_columns<'py>(py: Python<'py>, infos: &[StepInfo]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = infos.len();
+    let objects = |f: &dyn Fn(&StepInfo) -> PyResult<Bound<'py, PyAny>>| -> PyResult<_> {
+        let v = infos
+            .iter()
+            .map(|i| f(i).map(Bound::unbind))
+            .collect::<PyResult<Vec<Py<PyAny>>>>()?;
+        Ok(PyArray1::from_vec(py, v).into_any())
+    };
+    let floats = |f: fn(&StepInfo) -> f32| {
+        PyArray1::from_vec(py, infos.iter().map(|i| f64::from(f(i))).collect()).into_any()
+    };
+    let counts = |f: fn(&StepInfo) -> u32| {
+        PyArray1::from_vec(py, infos.iter().map(|i| i64::from(f(i))).collect()).into_any()
+    };
+    let poses = |f: fn(&StepInfo) -> [f32; 3]| -> PyResult<Bound<'py, PyAny>> {
+        let flat: Vec<f32> = infos.iter().flat_map(f).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?.into_any())
+    };
+    let columns: [(&str, Bound<'py, PyAny>); 16] = [
+        (
+            "goal_text",
+            objects(&|i| Ok(PyString::new(py, &i.goal_text).into_any()))?,
+        ),
+        (
+            "goal_label",
+            objects(&|i| Ok(PyString::new(py, &i.goal_label).into_any()))?,
+        ),
+        (
+            "geodesic_distance_m",
+            objects(&|i| {
+                Ok(i.geodesic_distance_m
+                    .map(f64::from)
+                    .into_pyobject(py)?
+                    .into_any())
+            })?,
+        ),
+        ("start_geodesic_distance_m", floats(|i| i.start_geodesic_m)),
+        ("distance_to_goal_m", floats(|i| i.distance_to_goal_m)),
+        ("collisions", counts(|i| i.collisions)),
+        ("contacts", counts(|i| i.contacts)),
+        ("step_contacts", counts(|i| i.step_contacts)),
+        (
+            "success",
+            PyArray1::from_vec(py, infos.iter().map(|i| i.success).collect()).into_any(),
+        ),
+        ("spl", floats(|i| i.spl)),
+        ("soft_spl", floats(|i| i.soft_spl)),
+        ("episode_step", counts(|i| i.episode_step)),
+        ("path_length_m", floats(|i| i.path_length_m)),
+        ("sim_time_s", floats(|i| i.sim_time_s)),
+        ("true_pose", poses(|i| i.true_pose)?),
+        ("reported_pose", poses(|i| i.reported_pose)?),
+    ];
+    for (key, column) in columns {
+        d.set_item(key, column)?;
+        d.set_item(format!("_{key}"), PyArray1::from_vec(py, vec![true; n]))?;
+    }
     Ok(d)
 }
 
@@ -596,10 +664,7 @@ fn batch<'py>(
             PyArray1::from_vec(py, v.class_id).reshape([n, h, w, 1])?,
         )?;
     }
-    let infos = PyList::empty(py);
-    for i in &v.infos {
-        infos.append(info_dict(py, i)?)?;
-    }
+    let infos = info_columns(py, &v.infos)?;
     let rewards: Vec<f64> = v.reward.iter().map(|r| f64::from(*r)).collect();
     let t = (
         d,

@@ -69,8 +69,8 @@ class NativeVecEnv:
         scene: Optional[str] = None,
         scene_name: Optional[str] = None,
         episodes: Optional[Sequence[tuple[Optional[str], Optional[int]]]] = None,
-    ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, list[_Info]]: ...
-    def step(self, actions: Sequence[_Action]) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, list[_Info]]:
+    ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]: ...
+    def step(self, actions: Sequence[_Action]) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """One step of every env, one action per env as :meth:`NativeEnv.step` takes it."""
         ...
 

@@ -23,26 +23,6 @@ from usanet.env import (
 )
 from usanet.specs import spec_path
 
-_INFO_KEYS = (
-    "goal_text",
-    "goal_label",
-    "geodesic_distance_m",
-    "start_geodesic_distance_m",
-    "distance_to_goal_m",
-    "collisions",
-    "contacts",
-    "step_contacts",
-    "success",
-    "spl",
-    "soft_spl",
-    "episode_step",
-    "path_length_m",
-    "sim_time_s",
-    "true_pose",
-    "reported_pose",
-)
-
-
 class LangNavVectorEnv(VectorEnv):
     """``num_envs`` :class:`usanet.LangNavEnv` s stepped in parallel in Rust (rayon), one
     batched buffer per observation key, autoreset ``NEXT_STEP``; env ``i`` is seeded
@@ -97,15 +77,6 @@ class LangNavVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._discrete = cfg["action_mode"] == "discrete"
 
-    def _infos(self, infos: list) -> dict:
-        out: dict = {}
-        for k in _INFO_KEYS:
-            vals = [i[k] for i in infos]
-            arr = np.array(vals, dtype=object if k.startswith("goal_") or k == "geodesic_distance_m" else None)
-            out[k] = arr
-            out["_" + k] = np.ones(self.num_envs, dtype=bool)
-        return out
-
     def reset(self, *, seed=None, options=None):
         if isinstance(seed, (list, tuple)):
             seed = seed[0]
@@ -113,7 +84,7 @@ class LangNavVectorEnv(VectorEnv):
         obs, _, _, _, infos = self._native.reset(seed=seed, **self._reset_kwargs(options))
         if options and options.get("scene") is not None:
             warn_if_outside(self._native.config())
-        return obs, self._infos(infos)
+        return obs, infos
 
     def _reset_kwargs(self, options) -> dict:
         """The ``_native`` reset arguments: those of :func:`usanet.env.reset_kwargs` with the
@@ -157,7 +128,7 @@ class LangNavVectorEnv(VectorEnv):
             physical = [x.tolist() for x in checked]
         # One native step for every action mode: Rust dispatches on the env's mode.
         obs, rewards, terminated, truncated, infos = self._native.step(physical)
-        return obs, rewards, terminated, truncated, self._infos(infos)
+        return obs, rewards, terminated, truncated, infos
 
     def close_extras(self, **kwargs) -> None:
         pass

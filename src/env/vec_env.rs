@@ -50,47 +50,57 @@ pub struct VecStep {
 }
 
 impl VecStep {
-    /// Room for `n` envs whose first observation is `first` (each buffer is filled once, no
-    /// reallocation).
-    fn with_capacity(n: usize, first: Option<&Observation>) -> Self {
-        let len = |f: fn(&Observation) -> usize| first.map_or(0, |o| n * f(o));
-        Self {
-            rgb: Vec::with_capacity(len(|o| o.rgb.len())),
-            depth_m: Vec::with_capacity(len(|o| o.depth_m.len())),
-            pose: Vec::with_capacity(3 * n),
-            goal_embedding: Vec::with_capacity(len(|o| o.goal_embedding.len())),
+    /// The batch of `steps`, in order: every observation buffer concatenated, the copies made
+    /// in parallel (one env's part per task), so a batch costs its envs' steps and little more.
+    fn gather(steps: Vec<EnvStep>) -> Self {
+        let rgb = concat(&steps, |o| &o.rgb);
+        let depth_m = concat(&steps, |o| &o.depth_m);
+        let pose = concat(&steps, |o| &o.pose);
+        let goal_embedding = concat(&steps, |o| &o.goal_embedding);
+        let semantic = concat(&steps, |o| o.semantic.as_deref().unwrap_or(&[]));
+        let class_id = concat(&steps, |o| o.class_id.as_deref().unwrap_or(&[]));
+        let n = steps.len();
+        let mut out = Self {
+            rgb,
+            depth_m,
+            pose,
+            goal_embedding,
             reward: Vec::with_capacity(n),
             terminated: Vec::with_capacity(n),
             truncated: Vec::with_capacity(n),
             infos: Vec::with_capacity(n),
-            semantic: Vec::with_capacity(len(|o| o.semantic.as_ref().map_or(0, Vec::len))),
-            class_id: Vec::with_capacity(len(|o| o.class_id.as_ref().map_or(0, Vec::len))),
+            semantic,
+            class_id,
+        };
+        for (_, reward, terminated, truncated, info) in steps {
+            out.reward.push(reward);
+            out.terminated.push(terminated);
+            out.truncated.push(truncated);
+            out.infos.push(info);
         }
+        out
     }
+}
 
-    fn push(
-        &mut self,
-        o: Observation,
-        reward: f32,
-        terminated: bool,
-        truncated: bool,
-        info: StepInfo,
-    ) {
-        self.rgb.extend_from_slice(&o.rgb);
-        self.depth_m.extend_from_slice(&o.depth_m);
-        self.pose.extend_from_slice(&o.pose);
-        self.goal_embedding.extend_from_slice(&o.goal_embedding);
-        if let Some(ids) = &o.semantic {
-            self.semantic.extend_from_slice(ids);
-        }
-        if let Some(ids) = &o.class_id {
-            self.class_id.extend_from_slice(ids);
-        }
-        self.reward.push(reward);
-        self.terminated.push(terminated);
-        self.truncated.push(truncated);
-        self.infos.push(info);
+/// `part` of every step's observation, concatenated in order; parts of one length (one spec, so
+/// always) are copied in parallel into a buffer allocated once.
+fn concat<T, F>(steps: &[EnvStep], part: F) -> Vec<T>
+where
+    T: Copy + Default + Send + Sync,
+    F: Fn(&Observation) -> &[T] + Sync,
+{
+    let len = steps.first().map_or(0, |s| part(&s.0).len());
+    if len == 0 || steps.iter().any(|s| part(&s.0).len() != len) {
+        return steps
+            .iter()
+            .flat_map(|s| part(&s.0).iter().copied())
+            .collect();
     }
+    let mut out = vec![T::default(); len * steps.len()];
+    out.par_chunks_mut(len)
+        .zip(steps.par_iter())
+        .for_each(|(dst, s)| dst.copy_from_slice(part(&s.0)));
+    out
 }
 
 /// N [`NavEnv`]s sharing one [`SceneContext`], stepped in parallel.
@@ -228,14 +238,12 @@ impl VecEnv {
             .enumerate()
             .map(|(i, (env, o))| env.reset(seed.map(|s| s.wrapping_add(i as u64)), o))
             .collect();
-        let first = results.iter().find_map(|r| r.as_ref().ok().map(|(o, _)| o));
-        let mut out = VecStep::with_capacity(n, first);
-        for r in results {
-            let (o, info) = r?;
-            out.push(o, 0.0, false, false, info);
-        }
+        let steps = results
+            .into_iter()
+            .map(|r| r.map(|(o, info)| (o, 0.0, false, false, info)))
+            .collect::<Result<Vec<EnvStep>>>()?;
         self.needs_reset = vec![false; n];
-        Ok(out)
+        Ok(VecStep::gather(steps))
     }
 
     /// Steps every env with its action (or auto-resets it, see the type docs). Every action is
@@ -274,13 +282,12 @@ impl VecEnv {
                 }
             })
             .collect();
-        let first = results.iter().find_map(|r| r.as_ref().ok().map(|s| &s.0));
-        let mut out = VecStep::with_capacity(n, first);
+        let mut steps = Vec::with_capacity(n);
         for (i, r) in results.into_iter().enumerate() {
-            let (o, reward, term, trunc, info) = r?;
-            self.needs_reset[i] = term || trunc;
-            out.push(o, reward, term, trunc, info);
+            let step = r?;
+            self.needs_reset[i] = step.2 || step.3;
+            steps.push(step);
         }
-        Ok(out)
+        Ok(VecStep::gather(steps))
     }
 }
