@@ -1,10 +1,14 @@
 //! Packet traversal: coherent rays with a common origin (a [`TILE_W`] x [`TILE_H`] pixel tile of a
-//! pinhole camera) traverse a binary BVH together, all lanes at once: plain loops over lane
-//! arrays that the compiler vectorises, compiled for AVX-512 and for AVX2 + FMA and picked at
-//! run time (portable code otherwise). Lane results are blended with bit masks, not branches.
+//! pinhole camera) traverse a binary BVH together, all lanes at once. The per-node and
+//! per-triangle work is a [`Kernel`]: AVX2 intrinsics (`packet/avx2.rs`) where the CPU has AVX2
+//! and FMA, plain loops over lane arrays otherwise (compiled for AVX-512 where the CPU has it);
+//! every kernel computes the same bits. Lane results are blended with bit masks, not branches.
 //!
 //! For primary camera rays this visits each node once per tile instead of once per pixel, which
-//! is what makes the renderer faster than single-ray traversal (see `BENCHMARKS.md`).
+//! is what makes the renderer faster than single-ray traversal. A node's two children share a
+//! cache line ([`Pair`]), and boxes that no lane can hit are rejected from the packet's bounds
+//! before the per-lane test (see `BENCHMARKS.md`, "Environment throughput, session of
+//! 2026-12-18").
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
