@@ -15,7 +15,7 @@ STAGES = ["scene", "text encoder", "capture", "bias curve", "train map", "map ev
 MD_SECTIONS = ["# usanet demo report", "## Summary", "## Stages", "## Capture", "## SDF bias",
                "## Map training", "## Map vs ground truth", "## Paths to the queries",
                "## Planner evaluation", "## Expert rollout", "## Pictures"]
-UNIT = ["nav_iou", "nav_iou_uncorrected", "semantic_top1", "label_hit_rate"]
+UNIT = ["nav_iou", "nav_iou_planner", "nav_iou_uncorrected", "semantic_top1", "label_hit_rate"]
 PLANNER_UNIT = ["success", "spl", "collision_rate"]
 
 errors = []

@@ -180,6 +180,10 @@ fn tiny_demo_reports_every_stage_and_reuses_its_cache() {
     {
         assert!((0.0..=1.0).contains(&v), "{e:?}");
     }
+    let planner = e
+        .nav_iou_planner
+        .expect("the demo's map has a planner grid");
+    assert!((0.0..=1.0).contains(&planner), "{e:?}");
     let b = r.bias.as_ref().unwrap();
     // The bias model: the underestimate grows with the number of points.
     assert!(

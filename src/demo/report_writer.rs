@@ -289,6 +289,12 @@ fn map_eval_blocks(e: &MapEvalReport) -> Vec<Block> {
                     "navigable-area IoU, bias correction on",
                 ),
                 row(
+                    "nav_iou_planner",
+                    e.nav_iou_planner
+                        .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),
+                    "the same for the planner's grid over the map (SDF and observed space)",
+                ),
+                row(
                     "nav_iou_uncorrected",
                     e.nav_iou_uncorrected
                         .map_or_else(|| "not measured".to_string(), |v| f(f64::from(v), 3)),

@@ -31,7 +31,8 @@ pub struct MapEvalConfig {
     /// The free-space definition of the navigable area: exactly the grid planner's
     /// occupancy grid ([`GridPlannerConfig`] defaults: 0.1 m cells, SDF at the cell centre
     /// and 4 corners at 0.5 / 0.8 / 1.1 / 1.35 m above the floor must reach robot radius
-    /// 0.28 m + buffer 0.05 m).
+    /// 0.28 m + buffer 0.05 m), over the map's SDF alone (`nav_iou`) and over the map as the
+    /// planner reads it, SDF and observed space (`nav_iou_planner`).
     pub planner: GridPlannerConfig,
     /// A label's best point is a hit within this distance of an object with the label [0.5].
     pub hit_radius_m: f32,
@@ -63,11 +64,18 @@ pub struct MapEvalReport {
     /// The same for points within `near_m`.
     pub sdf_mae_near_m: f32,
     /// Navigable-area IoU over the cells of the scene's footprint: free cells of the grid
-    /// planner's occupancy grid built from the map vs from the exact SDF.
+    /// planner's occupancy rule applied to the map's SDF alone vs to the exact SDF (what the
+    /// network has learnt of the free space; a planner on the map also uses its observed
+    /// space, see `nav_iou_planner`).
     pub nav_iou: f32,
     /// The same for a second map trained with the bias correction off on the same data
     /// (`null` when no such map was given).
     pub nav_iou_uncorrected: Option<f32>,
+    /// Navigable-area IoU of the grid the planner builds over the map itself: the SDF and,
+    /// for a learned map, its observed space (free space seen by the scan opens what the SDF
+    /// closed; observed obstacles block) (`null` for the exact field, where it is `nav_iou`).
+    #[serde(default)]
+    pub nav_iou_planner: Option<f32>,
     /// Fraction of surface points whose most similar label is their object's label.
     pub semantic_top1: f32,
     /// Fraction of labels whose most similar surface point lies within `hit_radius_m` of an
@@ -149,9 +157,18 @@ fn navigable(
     grid: &NavGrid,
     planner: &GridPlannerConfig,
 ) -> Result<Vec<bool>, MapError> {
-    let field = SdfField(sdf);
+    navigable_in(&SdfField(sdf), grid, planner)
+}
+
+/// Free flags of the footprint cells in the planner's occupancy grid over `field` (for a
+/// learned map: with the observed space the planner uses beside the SDF).
+fn navigable_in<F: SceneField>(
+    field: &F,
+    grid: &NavGrid,
+    planner: &GridPlannerConfig,
+) -> Result<Vec<bool>, MapError> {
     let p =
-        GridPlanner::new(&field, grid.lo, grid.hi, grid.floor_z, planner.clone()).map_err(|e| {
+        GridPlanner::new(field, grid.lo, grid.hi, grid.floor_z, planner.clone()).map_err(|e| {
             MapError::config(
                 "planner",
                 format!("the grid planner refused the config: {e}"),
@@ -187,6 +204,7 @@ fn iou(a: &[bool], b: &[bool]) -> f32 {
 fn evaluate_parts(
     sdf: &SdfFn<'_>,
     sdf_uncorrected: Option<&SdfFn<'_>>,
+    planner_field: Option<&TrainedMap>,
     embed: &EmbedFn<'_>,
     scene: &Scene,
     labels: &[String],
@@ -240,10 +258,32 @@ fn evaluate_parts(
         Some(f) => Some(navigable(f, &grid, &config.planner)?),
         None => None,
     };
+    let planner_free = match planner_field {
+        Some(f) => Some(navigable_in(f, &grid, &config.planner)?),
+        None => None,
+    };
+    if let Some(p) = &planner_free {
+        counts.insert(
+            "nav_free_cells_planner".into(),
+            p.iter().filter(|f| **f).count(),
+        );
+    }
     counts.insert("nav_cells".into(), truth_free.len());
     counts.insert(
         "nav_free_cells_truth".into(),
         truth_free.iter().filter(|f| **f).count(),
+    );
+    counts.insert(
+        "nav_free_cells_map".into(),
+        map_free.iter().filter(|f| **f).count(),
+    );
+    counts.insert(
+        "nav_free_cells_both".into(),
+        map_free
+            .iter()
+            .zip(&truth_free)
+            .filter(|(m, t)| **m && **t)
+            .count(),
     );
 
     // Semantics on surface points: closest points of random points near surfaces.
@@ -324,6 +364,7 @@ fn evaluate_parts(
         sdf_mae_near_m: ratio(sum_near, n_near),
         nav_iou: iou(&map_free, &truth_free),
         nav_iou_uncorrected: raw_free.map(|r| iou(&r, &truth_free)),
+        nav_iou_planner: planner_free.map(|p| iou(&p, &truth_free)),
         semantic_top1: ratio(correct as f64, surface.len()),
         label_hit_rate: ratio(hits as f64, present),
         counts,
@@ -369,6 +410,7 @@ pub fn evaluate_map_with_uncorrected(
     evaluate_parts(
         &|p| map.try_sdf(p),
         raw.as_ref().map(|f| f as &SdfFn<'_>),
+        Some(map),
         &|p| map.embedding(p),
         scene,
         &labels,
@@ -402,6 +444,7 @@ pub fn evaluate_map_ground_truth(
     evaluate_parts(
         &exact_sdf(&gt),
         Some(&exact_sdf(&gt)),
+        None,
         &|p| {
             Ok(truth
                 .distances(p)

@@ -225,8 +225,9 @@ pub enum BiasCorrection {
 /// measurement (BENCHMARKS.md "Map training"): a hash-grid encoding with 3 linear layers of
 /// 128, Adam 3e-3 decaying to 3e-4, global targets with the measured bias correction,
 /// contrastive samples near surfaces, label-and-description semantic targets. On the noisy
-/// apartment scan it trains in 5 minutes on two CPU cores to 3.8 cm SDF error, navigable IoU
-/// 0.91 and semantic top-1 0.97. [`MapConfig::usa_net`] gives the USA-Net implementation's
+/// apartment scan it trains in 68 s on two CPU cores to 3.1 cm SDF error, semantic top-1 0.98
+/// and navigable IoU 0.97 on the planner's grid over the map (0.70 from the SDF alone;
+/// `eval::MapEvalReport`). [`MapConfig::usa_net`] gives the USA-Net implementation's
 /// network and training (positional encoding, 4 linear layers of 256, constant Adam 3e-4,
 /// batch targets).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -380,6 +380,19 @@ fn tiny_training_reduces_sdf_error_against_ground_truth() {
         before.sdf_mae_m,
         after.sdf_mae_m
     );
+    // The planner's grid over the map (its SDF and the scan's observed space) against the
+    // exact one: the scan saw the whole room free, so that grid is at least as good as the
+    // network's SDF alone.
+    let planner = after
+        .nav_iou_planner
+        .expect("a learned map has a planner grid");
+    eprintln!("nav IoU: SDF {} planner {planner}", after.nav_iou);
+    assert!(
+        planner >= after.nav_iou && planner > 0.8,
+        "planner IoU {planner}, SDF IoU {}",
+        after.nav_iou
+    );
+    assert!(after.counts["nav_free_cells_planner"] > 0);
     let q = map
         .try_similarity(&[Vec3::new(3.2, 2.2, 0.76)], "table")
         .unwrap();

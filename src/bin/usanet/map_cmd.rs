@@ -543,6 +543,9 @@ fn run_eval(args: EvalArgs) -> anyhow::Result<()> {
         println!("sdf MAE (within 2 m)      {:.4} m", report.sdf_mae_m);
         println!("sdf MAE (within 0.3 m)    {:.4} m", report.sdf_mae_near_m);
         println!("navigable IoU             {:.3}", report.nav_iou);
+        if let Some(v) = report.nav_iou_planner {
+            println!("navigable IoU (planner)   {v:.3}");
+        }
         match report.nav_iou_uncorrected {
             Some(v) => println!("navigable IoU (no corr.)  {v:.3}"),
             None => println!("navigable IoU (no corr.)  n/a (pass --uncorrected MAP_OFF)"),
