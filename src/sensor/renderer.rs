@@ -144,7 +144,7 @@ impl Renderer {
     }
 
     /// Casts and shades the [`TILE_H`] image rows from row `v0` into `band` (pixels without a
-    /// hit keep the band's background values).
+    /// hit get the frame's background values).
     fn render_band(&self, rays: &PixelRays, v0: usize, band: Band<'_>) {
         #[cfg(target_arch = "x86_64")]
         if has_avx2_fma() {
@@ -176,8 +176,8 @@ impl Renderer {
         for u0 in (0..w).step_by(TILE_W) {
             let dir = rays.tile(u0, v0, rows_here);
             let hits = self.caster.cast_tile_lanes(rays.origin, &dir);
-            // Gather the hit surfaces (misses keep zeros, their results are not written), then
-            // shade every lane as a flat surface at once.
+            // Gather the hit surfaces (misses keep zeros; their pixels get the background
+            // below), then shade every lane as a flat surface at once.
             let mut normal = [[0.0f32; LANES]; 3];
             let mut color = [[0.0f32; LANES]; 3];
             let mut ids = [0u32; LANES];
