@@ -213,13 +213,10 @@ fn rotate(physics: &PhysicsScene, pose: RobotPose, angle: f32) -> (RobotPose, u3
     }
 }
 
-fn translate(
-    physics: &PhysicsScene,
-    config: &MotionConfig,
-    pose: RobotPose,
-    distance: f32,
-) -> (RobotPose, u32, f32) {
-    let controller = KinematicCharacterController {
+/// The character controller of `config`: flat floor, no steps, slopes or snapping; sliding
+/// along obstacles only in [`CollisionMode::Slide`].
+fn controller(config: &MotionConfig) -> KinematicCharacterController {
+    KinematicCharacterController {
         up: Vector::Z,
         offset: CharacterLength::Absolute(config.skin_m),
         slide: config.collision == CollisionMode::Slide,
@@ -228,7 +225,16 @@ fn translate(
         max_slope_climb_angle: 0.0,
         min_slope_slide_angle: std::f32::consts::FRAC_PI_2,
         ..KinematicCharacterController::default()
-    };
+    }
+}
+
+fn translate(
+    physics: &PhysicsScene,
+    config: &MotionConfig,
+    pose: RobotPose,
+    distance: f32,
+) -> (RobotPose, u32, f32) {
+    let controller = controller(config);
     let world = physics.world();
     let not_floor = |_h: ColliderHandle, c: &Collider| c.user_data != u128::from(FLOOR_COLLIDER_ID);
     let filter = QueryFilter::default().predicate(&not_floor);
@@ -300,16 +306,8 @@ mod tests {
             .join("assets/apartment/apartment_1.scene_dataset_config.json");
         let scene = crate::scene::load_scene(&path, None).unwrap();
         let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
-        let controller = KinematicCharacterController {
-            up: Vector::Z,
-            offset: CharacterLength::Absolute(0.005),
-            slide: false,
-            autostep: None,
-            snap_to_ground: None,
-            max_slope_climb_angle: 0.0,
-            min_slope_slide_angle: std::f32::consts::FRAC_PI_2,
-            ..KinematicCharacterController::default()
-        };
+        let controller = controller(&MotionConfig::default());
+        assert!(!controller.slide, "the default motion blocks");
         let world = physics.world();
         let not_floor =
             |_h: ColliderHandle, c: &Collider| c.user_data != u128::from(FLOOR_COLLIDER_ID);
