@@ -5,6 +5,7 @@ use crate::embed::EmbedError;
 use crate::env::EnvError;
 use crate::eval::EvalError;
 use crate::import::ImportError;
+use crate::language::LanguageError;
 use crate::map::MapError;
 use crate::physics::PhysicsError;
 use crate::plan::PlanError;
@@ -38,6 +39,9 @@ pub enum Error {
     /// A text encoder could not be loaded, fetched or run.
     #[error(transparent)]
     Embed(#[from] EmbedError),
+    /// A goal text could not be resolved, or a lexicon read.
+    #[error(transparent)]
+    Language(#[from] LanguageError),
     /// A USA-Net map could not be trained, saved, loaded or evaluated.
     #[error(transparent)]
     Map(#[from] MapError),

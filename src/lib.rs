@@ -17,6 +17,7 @@ pub mod error;
 pub mod eval;
 pub mod grid;
 pub mod import;
+pub mod language;
 pub mod map;
 pub mod math;
 pub mod physics;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// (the crate's error enum wrapping every module's) and `lib.rs` sit above all of them.
 const LAYERS: &[&str] = &[
     "store", "progress", "viz", "math", "scene", "physics", "grid", "sensor", "import", "embed",
-    "map", "plan", "eval", "env", "demo",
+    "language", "map", "plan", "eval", "env", "demo",
 ];
 
 /// Every `.rs` file under `dir`.

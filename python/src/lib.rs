@@ -72,6 +72,7 @@ fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
             EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => ErrorKind::InvalidAction,
             EnvError::NeedsReset(_) => ErrorKind::ResetNeeded,
             EnvError::UnknownGoal { .. }
+            | EnvError::UnresolvedGoal { .. }
             | EnvError::NoStart { .. }
             | EnvError::Unreachable { .. }
             | EnvError::ExpertNoPath { .. } => ErrorKind::Goal,
@@ -81,7 +82,7 @@ fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
         usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {
             ErrorKind::Scene
         }
-        usanet::Error::Plan(_) => ErrorKind::Goal,
+        usanet::Error::Plan(_) | usanet::Error::Language(_) => ErrorKind::Goal,
         _ => ErrorKind::Usanet,
     };
     kind.err(py, msg)

@@ -7,7 +7,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 use parry3d::shape::CompositeShapeRef;
 
 use crate::Result;
+use crate::embed::Embedder;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
+use crate::language::{GoalCandidate, GoalResolver};
 use crate::map::TrainedMap;
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
@@ -51,6 +53,9 @@ pub struct SceneContext {
     /// Held while the expert is built, so concurrent envs train one map.
     expert_build: Mutex<()>,
     map_cache: OnceLock<MapCacheEntry>,
+    /// The goal resolvers over the classes, one per encoder they were built with (kept alive
+    /// beside it), built on first use ([`SceneContext::goal_resolver`]).
+    resolvers: Mutex<Vec<(Arc<dyn Embedder>, Arc<GoalResolver>)>>,
 }
 
 impl std::fmt::Debug for SceneContext {
@@ -159,6 +164,7 @@ impl SceneContext {
             expert: OnceLock::new(),
             expert_build: Mutex::new(()),
             map_cache: OnceLock::new(),
+            resolvers: Mutex::new(Vec::new()),
         }))
     }
 
@@ -330,29 +336,83 @@ impl SceneContext {
             })
     }
 
-    /// The goal class for a goal text: the union of every class whose label occurs in the text
-    /// (case-insensitive; underscores read as spaces).
+    /// The goal candidates of the scene: one per goal class (label and descriptions).
+    pub fn goal_candidates(&self) -> Vec<GoalCandidate> {
+        self.classes
+            .iter()
+            .map(|c| GoalCandidate::new(&c.label).with_descriptions(c.descriptions.clone()))
+            .collect()
+    }
+
+    /// The resolver of goal texts over the goal classes ([`crate::language`], the spec's
+    /// `task.resolver`) for `encoder`: built on first use with that encoder (its texts
+    /// embedded once) and kept for the envs that share this context and encoder.
     ///
     /// # Errors
-    /// [`EnvError::UnknownGoal`] when no label occurs in it.
-    pub fn class_for_text(&self, text: &str) -> Result<GoalClass, EnvError> {
-        let q = text.to_lowercase();
+    /// [`EnvError::Resolver`]: no goal class, a bad `task.resolver`, the encoder failing.
+    pub fn goal_resolver(
+        &self,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<Arc<GoalResolver>, EnvError> {
+        let mut resolvers = self
+            .resolvers
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((_, r)) = resolvers.iter().find(|(e, _)| Arc::ptr_eq(e, encoder)) {
+            return Ok(r.clone());
+        }
+        let resolver = GoalResolver::new(
+            &self.goal_candidates(),
+            encoder.as_ref(),
+            self.spec.task.resolver.clone(),
+        )
+        .map_err(|source| EnvError::Resolver {
+            id: self.spec.id.clone(),
+            source,
+        })?;
+        let resolver = Arc::new(resolver);
+        resolvers.push((encoder.clone(), resolver.clone()));
+        Ok(resolver)
+    }
+
+    /// The goal class for a goal text, resolved by meaning ([`Self::goal_resolver`]): the
+    /// class of the label it means, or the union of several when it means more than one ("a
+    /// place to wash my hands": sink and washbasin).
+    ///
+    /// # Errors
+    /// [`EnvError::UnresolvedGoal`] when nothing matches well enough (naming the nearest
+    /// labels and their scores) or the text is empty; [`EnvError::Resolver`].
+    pub fn class_for_text(
+        &self,
+        text: &str,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<GoalClass, EnvError> {
+        let resolution = self
+            .goal_resolver(encoder)?
+            .resolve(text, encoder.as_ref())
+            .map_err(|source| EnvError::UnresolvedGoal {
+                goal: text.to_string(),
+                source,
+            })?;
         let matching: Vec<&GoalClass> = self
             .classes
             .iter()
-            .filter(|c| {
-                let l = c.label.to_lowercase();
-                q.contains(&l) || q.contains(&l.replace('_', " "))
-            })
+            .filter(|c| resolution.labels.contains(&c.label))
             .collect();
-        if matching.is_empty() {
-            return Err(EnvError::UnknownGoal {
+        self.union_of(&matching)
+            .ok_or_else(|| EnvError::UnknownGoal {
                 goal: text.into(),
                 labels: self.labels().join(", "),
-            });
-        }
-        if matching.len() == 1 {
-            return Ok(matching[0].clone());
+            })
+    }
+
+    /// One goal class made of `classes` (their regions merged, labels joined by `|`); `None`
+    /// for none.
+    fn union_of(&self, matching: &[&GoalClass]) -> Option<GoalClass> {
+        match matching {
+            [] => return None,
+            [one] => return Some((*one).clone()),
+            _ => {}
         }
         let (region, region_distance_m) = merge_region(
             matching
@@ -365,7 +425,7 @@ impl SceneContext {
                 })
                 .collect(),
         );
-        Ok(GoalClass {
+        Some(GoalClass {
             label: matching
                 .iter()
                 .map(|c| c.label.as_str())

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use crate::language::LanguageError;
+
 /// An error while building, resetting or stepping an environment.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
@@ -62,6 +64,24 @@ pub enum EnvError {
         goal: String,
         /// The labels of the scene's goal objects.
         labels: String,
+    },
+    /// A goal text matches nothing of the scene well enough (or is empty).
+    #[error("{source}")]
+    UnresolvedGoal {
+        /// The goal text.
+        goal: String,
+        /// Why: the nearest candidates and their scores.
+        #[source]
+        source: LanguageError,
+    },
+    /// The env's goal resolver could not be built.
+    #[error("env `{id}`: goal resolver: {source}")]
+    Resolver {
+        /// The env id.
+        id: String,
+        /// The cause.
+        #[source]
+        source: LanguageError,
     },
     /// No free start pose could be found.
     #[error("no free start pose with a reachable goal after {tries} tries")]

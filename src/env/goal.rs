@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::eval::QuerySpec;
 use crate::grid::{Cell, Grid2};
 
 use super::episodes::NavEpisode;
@@ -61,6 +62,30 @@ pub struct GoalClass {
 }
 
 impl GoalClass {
+    /// A goal text for this class: one of `phrasings` that lists its label when there is any
+    /// (drawn uniformly), else one drawn from `templates` (see [`Self::sample_text`]).
+    pub fn sample_phrasing(
+        &self,
+        phrasings: &[QuerySpec],
+        templates: &[String],
+        rng: &mut impl Rng,
+    ) -> String {
+        let label = self.label.to_lowercase();
+        let usable: Vec<&QuerySpec> = phrasings
+            .iter()
+            .filter(|q| {
+                q.labels
+                    .iter()
+                    .flatten()
+                    .any(|l| l.trim().to_lowercase() == label)
+            })
+            .collect();
+        if usable.is_empty() {
+            return self.sample_text(templates, rng);
+        }
+        usable[rng.random_range(0..usable.len())].text.clone()
+    }
+
     /// A goal text for this class drawn from `templates`.
     pub fn sample_text(&self, templates: &[String], rng: &mut impl Rng) -> String {
         let usable: Vec<&String> = templates

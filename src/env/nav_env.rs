@@ -28,6 +28,7 @@ use super::metrics::{soft_spl, spl};
 use super::motion::apply_motion;
 use super::observation::{Observation, StepInfo};
 use super::spec::EnvSpec;
+use crate::eval::QuerySpec;
 
 /// The `scene_id` of episodes of an env whose scene has no path (built from a [`Scene`] in
 /// memory): replayed in the env's current scene.
@@ -93,6 +94,9 @@ pub struct NavEnv {
     episodes: Option<Arc<EpisodeSet>>,
     /// The set's episode the next walking reset replays.
     next_episode: usize,
+    /// The phrasings sampled goal texts are drawn from (spec field `task.phrasings`; empty:
+    /// the templates).
+    phrasings: Vec<QuerySpec>,
 }
 
 impl std::fmt::Debug for NavEnv {
@@ -124,7 +128,14 @@ impl NavEnv {
     pub fn with_context(spec: EnvSpec, ctx: Arc<SceneContext>, encoder: Arc<dyn Embedder>) -> Self {
         let intrinsics = Intrinsics::d435(spec.sensor.width, spec.sensor.height);
         let rng = ChaCha8Rng::seed_from_u64(spec.seed);
+        // Built-in files, parsed by `EnvSpec::validate` and guarded by a test.
+        let phrasings = spec
+            .task
+            .phrasings
+            .and_then(|p| p.queries().ok())
+            .unwrap_or_default();
         Self {
+            phrasings,
             spec,
             ctx,
             encoder,
@@ -392,7 +403,7 @@ impl NavEnv {
             Some(c) => c.clone(),
             None => {
                 let text = ep.goal_text().unwrap_or(&ep.object_category);
-                match ctx.class_for_text(text) {
+                match ctx.class_for_text(text, &self.encoder) {
                     Ok(c) if c.label == ep.object_category => c,
                     _ => {
                         return Err(EnvError::UnknownGoal {
@@ -406,7 +417,7 @@ impl NavEnv {
         };
         let text = match ep.goal_text() {
             Some(t) => t.to_string(),
-            None => goal.sample_text(&self.spec.task.templates, &mut self.rng),
+            None => goal.sample_phrasing(&self.phrasings, &self.spec.task.templates, &mut self.rng),
         };
         Ok((goal, text, ep.start_pose()))
     }
@@ -415,33 +426,35 @@ impl NavEnv {
     /// the spec's goal, else a class drawn uniformly; a start drawn uniformly).
     fn draw_episode(&mut self, options: &ResetOptions) -> Result<(GoalClass, String, RobotPose)> {
         let ctx = self.ctx.clone();
-        let (goal, goal_text) =
-            if let Some(text) = options.goal.as_ref().or(self.spec.task.goal.as_ref()) {
-                (ctx.class_for_text(text)?, text.clone())
+        let (goal, goal_text) = if let Some(text) =
+            options.goal.as_ref().or(self.spec.task.goal.as_ref())
+        {
+            (ctx.class_for_text(text, &self.encoder)?, text.clone())
+        } else {
+            let class = if let Some(label) = &options.goal_label {
+                ctx.classes()
+                    .iter()
+                    .find(|c| &c.label == label)
+                    .cloned()
+                    .ok_or_else(|| EnvError::UnknownGoal {
+                        goal: label.clone(),
+                        labels: ctx.labels().join(", "),
+                    })?
             } else {
-                let class = if let Some(label) = &options.goal_label {
-                    ctx.classes()
-                        .iter()
-                        .find(|c| &c.label == label)
-                        .cloned()
-                        .ok_or_else(|| EnvError::UnknownGoal {
-                            goal: label.clone(),
-                            labels: ctx.labels().join(", "),
-                        })?
-                } else {
-                    let classes = ctx.classes();
-                    if classes.is_empty() {
-                        return Err(EnvError::UnknownGoal {
-                            goal: "<sampled>".into(),
-                            labels: String::new(),
-                        }
-                        .into());
+                let classes = ctx.classes();
+                if classes.is_empty() {
+                    return Err(EnvError::UnknownGoal {
+                        goal: "<sampled>".into(),
+                        labels: String::new(),
                     }
-                    classes[self.rng.random_range(0..classes.len())].clone()
-                };
-                let text = class.sample_text(&self.spec.task.templates, &mut self.rng);
-                (class, text)
+                    .into());
+                }
+                classes[self.rng.random_range(0..classes.len())].clone()
             };
+            let text =
+                class.sample_phrasing(&self.phrasings, &self.spec.task.templates, &mut self.rng);
+            (class, text)
+        };
         let pose = self.sample_start(&goal)?;
         Ok((goal, goal_text, pose))
     }

@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::embed::EncoderConfig;
+use crate::eval::PhrasingSet;
+use crate::language::ResolverConfig;
 use crate::physics::RobotConfig;
 
 use super::action::ActionMode;
@@ -99,6 +101,14 @@ pub struct TaskSpec {
     /// option then walk it in order (a reset with a seed `s` restarts at episode
     /// `s mod len`) [none: episodes are sampled].
     pub episodes_file: Option<PathBuf>,
+    /// How goal texts are resolved to the scene's objects ([`crate::language`]) [its
+    /// defaults: lexicon on].
+    pub resolver: ResolverConfig,
+    /// Draw sampled goal texts from a shipped phrasing set instead of `templates`: `"train"`
+    /// (`assets/queries/paraphrases.jsonl`) or `"heldout"` (`paraphrases-heldout.jsonl`, for
+    /// measuring generalisation to phrasings a policy never saw); a class the set has no
+    /// phrasing for falls back to `templates` [none: `templates`].
+    pub phrasings: Option<PhrasingSet>,
 }
 
 impl Default for TaskSpec {
@@ -115,6 +125,8 @@ impl Default for TaskSpec {
             grid_cell_m: 0.1,
             goal: None,
             episodes_file: None,
+            resolver: ResolverConfig::default(),
+            phrasings: None,
         }
     }
 }
@@ -309,6 +321,16 @@ impl EnvSpec {
             value,
             expected: expected.into(),
         };
+        if let Some(message) = self.task.resolver.problem() {
+            return Err(bad("task.resolver", message, "finite weights >= 0"));
+        }
+        if let Some(Err(e)) = self.task.phrasings.map(PhrasingSet::queries) {
+            return Err(bad(
+                "task.phrasings",
+                e.to_string(),
+                "a well-formed shipped set",
+            ));
+        }
         let s = &self.sensor;
         if s.width == 0 || s.height == 0 || s.width > 4096 || s.height > 4096 {
             return Err(bad(

@@ -24,6 +24,9 @@ pub enum EvalError {
         /// What is missing.
         message: String,
     },
+    /// A goal text could not be resolved (nothing matched, the encoder failed).
+    #[error("goal resolution: {0}")]
+    Goal(#[from] crate::language::LanguageError),
     /// A planner could not be built (a plan that fails is counted, not an error).
     #[error(transparent)]
     Plan(#[from] PlanError),

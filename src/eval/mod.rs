@@ -7,7 +7,8 @@
 //! [`baseline_grid`] builds the baseline's occupancy grid from captured frames. Queries:
 //! [`QuerySpec`] (label queries and paraphrases with their target labels), queries files
 //! ([`read_queries`]), the shipped paraphrases ([`shipped_paraphrases`]) and a scene's query
-//! set ([`resolve_queries`]).
+//! set ([`resolve_queries`]). Goal resolution alone: [`evaluate_resolution`] (queries with
+//! known labels through a [`crate::language::GoalResolver`]), [`label_plain_queries`].
 
 mod baseline_grid;
 mod config;
@@ -18,6 +19,7 @@ mod metrics;
 mod plot;
 mod queries;
 mod report;
+mod resolution;
 
 pub use self::baseline_grid::baseline_grid;
 pub use self::config::HarnessConfig;
@@ -30,7 +32,11 @@ pub use self::map_quality::{
 pub use self::metrics::{PathCollisions, path_collisions, spl};
 pub use self::plot::write_paths_png;
 pub use self::queries::{
-    PARAPHRASES_PATH, QueryLine, QuerySpec, ResolvedQuery, is_paraphrase, object_labels,
-    parse_queries, read_queries, resolve_queries, shipped_paraphrases,
+    HELDOUT_PARAPHRASES_PATH, PARAPHRASES_PATH, PhrasingSet, QueryLine, QuerySpec, ResolvedQuery,
+    is_paraphrase, object_labels, parse_queries, read_queries, resolve_queries,
+    shipped_paraphrases, shipped_phrasings,
 };
 pub use self::report::{HarnessReport, PairRecord, PlannerRow, QueryRecord};
+pub use self::resolution::{
+    ResolutionCounts, ResolutionRecord, ResolutionReport, evaluate_resolution, label_plain_queries,
+};

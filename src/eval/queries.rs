@@ -23,6 +23,46 @@ pub const PARAPHRASES_PATH: &str = "assets/queries/paraphrases.jsonl";
 /// The shipped paraphrases, built into the binary.
 const PARAPHRASES: &str = include_str!("../../assets/queries/paraphrases.jsonl");
 
+/// Where the shipped held-out paraphrases live in the repository (named in their errors).
+pub const HELDOUT_PARAPHRASES_PATH: &str = "assets/queries/paraphrases-heldout.jsonl";
+
+/// The shipped held-out paraphrases, built into the binary.
+const HELDOUT_PARAPHRASES: &str = include_str!("../../assets/queries/paraphrases-heldout.jsonl");
+
+/// A shipped set of goal phrasings that name no label ("a place to take a nap").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhrasingSet {
+    /// `assets/queries/paraphrases.jsonl`: the phrasings the lexicon and resolver were
+    /// written and tuned beside (for training a policy on language).
+    Train,
+    /// `assets/queries/paraphrases-heldout.jsonl`: written without seeing the lexicon, for
+    /// measuring how a policy generalises to phrasings it never trained on.
+    Heldout,
+}
+
+impl PhrasingSet {
+    /// Its file in the repository and its built-in text.
+    fn source(self) -> (&'static str, &'static str) {
+        match self {
+            Self::Train => (PARAPHRASES_PATH, PARAPHRASES),
+            Self::Heldout => (HELDOUT_PARAPHRASES_PATH, HELDOUT_PARAPHRASES),
+        }
+    }
+
+    /// Every phrasing of the set with its labels.
+    ///
+    /// # Errors
+    /// [`EvalError::Queries`] when the built-in file is malformed (a test guards both).
+    pub fn queries(self) -> Result<Vec<QuerySpec>, EvalError> {
+        let (path, text) = self.source();
+        Ok(parse_queries(text, &PathBuf::from(path))?
+            .into_iter()
+            .map(|q| q.spec)
+            .collect())
+    }
+}
+
 /// One text goal. In a JSON config either a plain string (`"the sofa"`: its targets are the
 /// scene's labels contained in the text) or an object `{"text": ..., "labels": [...]}`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
@@ -32,6 +72,10 @@ pub struct QuerySpec {
     /// Labels of the objects that satisfy it [none: the scene's labels the text contains].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub labels: Option<Vec<String>>,
+    /// What kind of phrasing it is (`synonym`, `use`, `description`, `misspelling`, `label`),
+    /// for reports broken down by kind [none].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
 }
 
 /// The object form of a [`QuerySpec`].
@@ -41,6 +85,8 @@ struct QuerySpecObject {
     text: String,
     #[serde(default)]
     labels: Option<Vec<String>>,
+    #[serde(default)]
+    kind: Option<String>,
 }
 
 /// A string or an object (serde's untagged choice, with a message saying what was expected).
@@ -48,11 +94,12 @@ impl<'de> Deserialize<'de> for QuerySpec {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         let value = serde_json::Value::deserialize(deserializer)?;
         match value {
-            serde_json::Value::String(text) => Ok(Self { text, labels: None }),
+            serde_json::Value::String(text) => Ok(Self::new(text)),
             other => serde_json::from_value::<QuerySpecObject>(other)
                 .map(|o| Self {
                     text: o.text,
                     labels: o.labels,
+                    kind: o.kind,
                 })
                 .map_err(|e| {
                     serde::de::Error::custom(format!(
@@ -82,6 +129,7 @@ impl QuerySpec {
         Self {
             text: text.into(),
             labels: None,
+            kind: None,
         }
     }
 
@@ -93,6 +141,7 @@ impl QuerySpec {
         Self {
             text: text.into(),
             labels: Some(labels.into_iter().map(Into::into).collect()),
+            kind: None,
         }
     }
 
@@ -218,12 +267,13 @@ pub fn parse_queries(text: &str, path: &Path) -> Result<Vec<QueryLine>, EvalErro
             let o: QuerySpecObject = serde_json::from_str(trimmed).map_err(|e| {
                 error(format!(
                     "expected a JSON object {{\"text\": \"...\", \"labels\": [\"...\"]}} \
-                     (labels optional): {e}"
+                     (labels and kind optional): {e}"
                 ))
             })?;
             QuerySpec {
                 text: o.text.trim().to_string(),
                 labels: o.labels,
+                kind: o.kind,
             }
         } else {
             QuerySpec::new(trimmed)
@@ -278,19 +328,29 @@ pub fn read_queries(path: &Path, scene_labels: &[String]) -> Result<Vec<QuerySpe
 /// # Errors
 /// [`EvalError::Queries`] when the built-in file is malformed (a test guards it).
 pub fn shipped_paraphrases(scene_labels: &[String]) -> Result<Vec<QuerySpec>, EvalError> {
-    let lines = parse_queries(PARAPHRASES, &PathBuf::from(PARAPHRASES_PATH))?;
-    Ok(lines
+    shipped_phrasings(PhrasingSet::Train, scene_labels)
+}
+
+/// The phrasings of `set` that fit a scene with `scene_labels` (as [`shipped_paraphrases`]).
+///
+/// # Errors
+/// As [`shipped_paraphrases`].
+pub fn shipped_phrasings(
+    set: PhrasingSet,
+    scene_labels: &[String],
+) -> Result<Vec<QuerySpec>, EvalError> {
+    Ok(set
+        .queries()?
         .into_iter()
         .filter_map(|q| {
             let labels: Vec<String> = q
-                .spec
                 .labels
                 .unwrap_or_default()
                 .iter()
                 .filter_map(|l| scene_labels.iter().find(|s| s.eq_ignore_ascii_case(l)))
                 .cloned()
                 .collect();
-            (!labels.is_empty()).then(|| QuerySpec::with_labels(q.spec.text, labels))
+            (!labels.is_empty()).then(|| QuerySpec::with_labels(q.text, labels))
         })
         .collect())
 }

@@ -1,14 +1,13 @@
 //! [`AffordanceLexicon`]: the other names of household objects and what they are for, which
-//! the map's semantic targets carry beside an object's label and description (the
-//! "affordance" half of USA-Net) so that goals phrased by use ("somewhere to nap") find the
-//! object.
-
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+//! goal resolution and the map's semantic targets carry beside an object's label and
+//! description (the "affordance" half of USA-Net) so that goals phrased by use ("somewhere to
+//! nap") find the object. A scene label is looked up by the entry's label or by one of its
+//! aliases, so a scene that calls its fridge `fridge` gets the `refrigerator` entry.
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 
-use super::MapError;
+use super::LanguageError;
 
 /// The lexicon shipped in `assets/lexicon/affordances.jsonl`.
 const SHIPPED: &str = include_str!("../../assets/lexicon/affordances.jsonl");
@@ -16,8 +15,21 @@ const SHIPPED: &str = include_str!("../../assets/lexicon/affordances.jsonl");
 /// Texts per label: aliases ("fridge") and uses ("keeps food and drinks cold").
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AffordanceLexicon {
-    /// Normalised label (lower case, `_` as a space, trimmed) -> its texts, aliases first.
-    entries: BTreeMap<String, Vec<String>>,
+    /// Normalised label (lower case, `_` as a space, trimmed) -> its entry.
+    entries: BTreeMap<String, LexiconEntry>,
+    /// Normalised alias -> the normalised labels that list it.
+    by_alias: BTreeMap<String, Vec<String>>,
+}
+
+/// One label's line of the lexicon.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LexiconEntry {
+    /// The entry's label, as written.
+    pub label: String,
+    /// Other names of the object ("fridge", "icebox").
+    pub aliases: Vec<String>,
+    /// What one does with it or where it is.
+    pub uses: Vec<String>,
 }
 
 /// One line of the lexicon's JSON-lines file.
@@ -35,8 +47,9 @@ impl AffordanceLexicon {
     /// The lexicon shipped with the crate (45 household categories, ReplicaCAD-like).
     ///
     /// # Errors
-    /// None in a release (a test parses it); [`MapError::Json`] if the file were malformed.
-    pub fn shipped() -> Result<Self, MapError> {
+    /// None in a release (a test parses it); [`LanguageError::Lexicon`] if the file were
+    /// malformed.
+    pub fn shipped() -> Result<Self, LanguageError> {
         Self::parse(SHIPPED, "assets/lexicon/affordances.jsonl")
     }
 
@@ -44,12 +57,14 @@ impl AffordanceLexicon {
     /// lines starting with `#` are skipped. `source` names the text in errors.
     ///
     /// # Errors
-    /// [`MapError::Json`] naming `source` and the line: malformed JSON, an unknown field, an
-    /// empty label or text, or a label given twice.
-    pub fn parse(text: &str, source: &str) -> Result<Self, MapError> {
+    /// [`LanguageError::Lexicon`] naming `source` and the line: malformed JSON, an unknown
+    /// field, an empty label or text, or a label given twice.
+    pub fn parse(text: &str, source: &str) -> Result<Self, LanguageError> {
         let mut entries = BTreeMap::new();
-        let error = |n: usize, message: String| MapError::Json {
-            path: PathBuf::from(format!("{source}:{}", n + 1)),
+        let mut by_alias: BTreeMap<String, Vec<String>> = BTreeMap::new();
+        let error = |n: usize, message: String| LanguageError::Lexicon {
+            source_name: source.to_string(),
+            line: n + 1,
             message,
         };
         for (n, line) in text.lines().enumerate() {
@@ -59,26 +74,63 @@ impl AffordanceLexicon {
             }
             let parsed: Line = serde_json::from_str(line).map_err(|e| error(n, e.to_string()))?;
             let label = normalise(&parsed.label);
-            let texts: Vec<String> = parsed.aliases.into_iter().chain(parsed.uses).collect();
-            if label.is_empty() || texts.iter().any(|t| t.trim().is_empty()) {
+            let texts = parsed.aliases.iter().chain(&parsed.uses);
+            if label.is_empty() || texts.clone().any(|t| t.trim().is_empty()) {
                 return Err(error(
                     n,
                     "expected a non-empty label and non-empty texts".into(),
                 ));
             }
-            if entries.insert(label.clone(), texts).is_some() {
+            for alias in &parsed.aliases {
+                let labels = by_alias.entry(normalise(alias)).or_default();
+                if !labels.contains(&label) {
+                    labels.push(label.clone());
+                }
+            }
+            let entry = LexiconEntry {
+                label: parsed.label.trim().to_string(),
+                aliases: parsed.aliases,
+                uses: parsed.uses,
+            };
+            if entries.insert(label.clone(), entry).is_some() {
                 return Err(error(n, format!("label `{label}` is given twice")));
             }
         }
-        Ok(Self { entries })
+        Ok(Self { entries, by_alias })
     }
 
-    /// The texts of `label` (case-insensitive, `_` read as a space); empty when the lexicon
-    /// does not know it.
-    pub fn texts(&self, label: &str) -> &[String] {
+    /// The entry of `label` (case-insensitive, `_` read as a space): the one whose label it
+    /// is, else the one entry that lists it as an alias (a scene's `fridge` gets
+    /// `refrigerator`'s entry; an alias two entries share picks neither).
+    pub fn entry(&self, label: &str) -> Option<&LexiconEntry> {
+        let key = normalise(label);
         self.entries
-            .get(&normalise(label))
-            .map_or(&[], |t| t.as_slice())
+            .get(&key)
+            .or_else(|| match self.by_alias.get(&key) {
+                Some(labels) if labels.len() == 1 => self.entries.get(&labels[0]),
+                _ => None,
+            })
+    }
+
+    /// The texts of `label`'s [`Self::entry`], aliases then uses; an entry found through an
+    /// alias also gives its own label ("refrigerator" for a scene's `fridge`), and never
+    /// `label` itself. Empty when the lexicon does not know it.
+    pub fn texts(&self, label: &str) -> Vec<String> {
+        let key = normalise(label);
+        let Some(entry) = self.entry(label) else {
+            return Vec::new();
+        };
+        std::iter::once(&entry.label)
+            .chain(&entry.aliases)
+            .chain(&entry.uses)
+            .filter(|t| normalise(t) != key)
+            .cloned()
+            .collect()
+    }
+
+    /// Every entry, in label order.
+    pub fn entries(&self) -> impl Iterator<Item = &LexiconEntry> {
+        self.entries.values()
     }
 
     /// How many labels the lexicon knows.
@@ -92,7 +144,8 @@ impl AffordanceLexicon {
     }
 }
 
-fn normalise(label: &str) -> String {
+/// A label as the lexicon compares it: trimmed, lower case, `_` read as a space.
+pub fn normalise(label: &str) -> String {
     label.trim().replace('_', " ").to_lowercase()
 }
 
@@ -110,6 +163,17 @@ mod tests {
             lexicon.texts("kitchen counter")
         );
         assert!(lexicon.texts("espresso machine").is_empty());
+        // A scene label that is one of an entry's aliases gets that entry, with its label.
+        let fridge = lexicon.texts("Fridge");
+        assert!(fridge.iter().any(|t| t == "refrigerator"), "{fridge:?}");
+        assert!(!fridge.iter().any(|t| t == "fridge"), "{fridge:?}");
+        assert_eq!(lexicon.entry("telly").unwrap().label, "television");
+        assert!(
+            lexicon
+                .texts("refrigerator")
+                .iter()
+                .all(|t| t != "refrigerator")
+        );
     }
 
     #[test]

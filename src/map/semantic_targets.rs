@@ -2,7 +2,9 @@
 
 use crate::embed::Embedder;
 
-use super::{AffordanceLexicon, MapError, ObjectInfo, SemanticTarget};
+use crate::language::AffordanceLexicon;
+
+use super::{MapError, ObjectInfo, SemanticTarget};
 
 /// The distinct unit target embeddings of `objects` under `target` and, per object, the index
 /// of its target among them (objects with the same texts share one, and are not each other's
@@ -22,7 +24,11 @@ pub fn target_embeddings(
     embedder: &dyn Embedder,
 ) -> Result<(Vec<Vec<f32>>, Vec<u32>), MapError> {
     let lexicon = match target {
-        SemanticTarget::LabelDescriptionAndAffordances => AffordanceLexicon::shipped()?,
+        SemanticTarget::LabelDescriptionAndAffordances => {
+            AffordanceLexicon::shipped().map_err(|e| MapError::Data {
+                message: e.to_string(),
+            })?
+        }
         _ => AffordanceLexicon::default(),
     };
     let texts = |o: &ObjectInfo| -> Vec<String> {
@@ -35,7 +41,7 @@ pub fn target_embeddings(
             }
             (SemanticTarget::LabelDescriptionAndAffordances, d) => std::iter::once(label)
                 .chain(d.clone())
-                .chain(lexicon.texts(&o.label).iter().cloned())
+                .chain(lexicon.texts(&o.label))
                 .collect(),
         }
     };

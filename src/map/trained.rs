@@ -2,13 +2,14 @@
 //! [`SceneField`](crate::plan::SceneField) through `plan`).
 
 use std::path::Path;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use crate::embed::{Embedder, cosine_similarity};
+use crate::language::{GoalCandidate, GoalResolver, LanguageError, ResolverConfig};
 use crate::math::Vec3;
 
 use super::{
@@ -141,10 +142,24 @@ impl TrainedMap {
                     labels[k as usize] = o.label.clone();
                     keys[k as usize] = with_lexicon[l as usize].clone();
                 }
+                let candidates: Vec<GoalCandidate> = objects
+                    .iter()
+                    .map(|o| GoalCandidate::new(&o.label).with_descriptions(o.description.clone()))
+                    .collect();
+                let resolver = match GoalResolver::new(
+                    &candidates,
+                    self.embedder.as_ref(),
+                    ResolverConfig::default(),
+                ) {
+                    Ok(r) => Some(Arc::new(r)),
+                    Err(LanguageError::NoCandidates) => None,
+                    Err(e) => return Err(e.to_string()),
+                };
                 Ok(Vocabulary {
                     labels,
                     vectors,
                     keys,
+                    resolver,
                 })
             })
             .as_ref()
@@ -163,7 +178,7 @@ impl TrainedMap {
             return Ok(q);
         }
         let vocabulary = self.vocabulary()?;
-        Ok(match vocabulary.decode_index(&q) {
+        Ok(match vocabulary.decode_text_index(text, &q) {
             Some(k) => vocabulary.vectors[k].clone(),
             None => q,
         })

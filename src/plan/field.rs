@@ -210,6 +210,7 @@ mod tests {
                 vec![0.0, 1.0, 0.0],
                 vec![1.0, 0.0, 0.0],
             ],
+            resolver: None,
         }
     }
 
@@ -235,7 +236,8 @@ mod tests {
             Vocabulary {
                 labels: vec![],
                 vectors: vec![],
-                keys: vec![]
+                keys: vec![],
+                resolver: None,
             }
             .decode(&[1.0]),
             None

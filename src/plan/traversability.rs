@@ -519,7 +519,7 @@ impl SurfaceSemantics {
             Self::Classified { vocabulary, scores } => {
                 let label = query_embedding()?
                     .as_deref()
-                    .and_then(|q| vocabulary.decode(q))
+                    .and_then(|q| vocabulary.decode_text(query, q))
                     .map(str::to_string);
                 match label {
                     Some(label) => Ok(vocabulary.margins(scores, &label)),

@@ -2,6 +2,7 @@
 //! vector env, typed errors and the shipped specs.
 
 mod episodes;
+mod goals;
 mod sensors;
 
 use std::sync::{Arc, OnceLock};
@@ -462,7 +463,7 @@ fn bad_actions_are_typed_errors() {
     };
     assert!(matches!(
         fresh.reset(Some(0), &unknown),
-        Err(usanet::Error::Env(EnvError::UnknownGoal { .. }))
+        Err(usanet::Error::Env(EnvError::UnresolvedGoal { .. }))
     ));
 }
 
@@ -704,11 +705,11 @@ fn reset_options_choose_the_scene_and_the_goal() {
         ..Default::default()
     };
     match env.reset(Some(0), &bad) {
-        Err(usanet::Error::Env(EnvError::UnknownGoal { goal, labels })) => {
+        Err(usanet::Error::Env(EnvError::UnresolvedGoal { goal, source })) => {
             assert_eq!(goal, "go to the piano");
-            assert_eq!(labels, "cube");
+            assert!(source.to_string().contains("cube"), "{source}");
         }
-        other => panic!("expected UnknownGoal, got {other:?}"),
+        other => panic!("expected UnresolvedGoal, got {other:?}"),
     }
     // A named scene of a dataset (the shipped apartment, Habitat format).
     let apartment =

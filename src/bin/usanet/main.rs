@@ -5,6 +5,7 @@ mod demo_cmd;
 mod embed_cmd;
 mod episodes_cmd;
 mod eval_cmd;
+mod goal_cmd;
 mod import_cmd;
 mod map_cmd;
 mod plan_cmd;
@@ -57,6 +58,9 @@ enum Command {
     /// Evaluate and benchmark USA-Net maps.
     #[command(subcommand)]
     Map(map_cmd::MapCommand),
+    /// What goal texts mean in a scene (the resolver of the env, eval and planners), or how
+    /// many queries of a file resolve to their labels.
+    Goal(goal_cmd::GoalArgs),
     /// Plan a path on a trained map (baseline, grid or gradient planner).
     Plan(plan_cmd::PlanArgs),
     /// Evaluate every planner on a scene and its map: Tables I and II, collisions, SPL.
@@ -77,6 +81,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Models(args) => embed_cmd::run_models(args),
         Command::Train(args) => map_cmd::run_train(args),
         Command::Map(cmd) => map_cmd::run_map(cmd),
+        Command::Goal(args) => goal_cmd::run(args),
         Command::Plan(args) => plan_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
         Command::Rollout(args) => rollout_cmd::run(args),

@@ -33,7 +33,7 @@ fn encoder_config(kind: Encoder) -> EncoderConfig {
     }
 }
 
-fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
+pub fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
     Ok(Box::new(
         encoder_config(kind)
             .init_cached()
