@@ -286,13 +286,14 @@ pub fn parse_queries(text: &str, path: &Path) -> Result<Vec<QueryLine>, EvalErro
     Ok(out)
 }
 
-/// Reads the queries file `path` and checks every query against `scene_labels` (see
-/// [`object_labels`]).
+/// Reads the queries file `path` and checks every query that gives its labels against
+/// `scene_labels` (see [`object_labels`]); plain lines ("go to the fridge") are kept as they
+/// are, for a [`crate::language::GoalResolver`] to label ([`super::label_plain_queries`]).
 ///
 /// # Errors
 /// [`EvalError::Queries`] naming the file and the line: unreadable, malformed (see
-/// [`parse_queries`]), a label not in the scene or a plain line naming none (listing the
-/// scene's labels), or no query at all.
+/// [`parse_queries`]), a label not in the scene (listing the scene's labels), or no query at
+/// all.
 pub fn read_queries(path: &Path, scene_labels: &[String]) -> Result<Vec<QuerySpec>, EvalError> {
     let text = std::fs::read_to_string(path).map_err(|e| EvalError::Queries {
         path: path.to_path_buf(),
@@ -310,13 +311,15 @@ pub fn read_queries(path: &Path, scene_labels: &[String]) -> Result<Vec<QuerySpe
     lines
         .into_iter()
         .map(|q| {
-            q.spec
-                .resolve(scene_labels)
-                .map_err(|message| EvalError::Queries {
-                    path: path.to_path_buf(),
-                    line: q.line,
-                    message,
-                })?;
+            if q.spec.labels.is_some() {
+                q.spec
+                    .resolve(scene_labels)
+                    .map_err(|message| EvalError::Queries {
+                        path: path.to_path_buf(),
+                        line: q.line,
+                        message,
+                    })?;
+            }
             Ok(q.spec)
         })
         .collect()
@@ -392,7 +395,7 @@ pub fn resolve_queries(
     let mut specs: Vec<QuerySpec> = if config.queries.is_empty() {
         labels
             .iter()
-            .map(|l| QuerySpec::new(format!("the {l}")))
+            .map(|l| QuerySpec::with_labels(format!("the {l}"), [l.clone()]))
             .collect()
     } else {
         config.queries.clone()

@@ -247,7 +247,6 @@ fn a_query_label_missing_from_the_scene_is_an_error_listing_the_scene_labels() {
             "the table\n{\"text\": \"the couch\", \"labels\": [\"sofa\"]}\n",
             "label `sofa` is not in the scene",
         ),
-        ("the table\nthe couch\n", "names no object label"),
     ] {
         let file = dir.path().join("queries.jsonl");
         std::fs::write(&file, text).unwrap();
@@ -259,6 +258,25 @@ fn a_query_label_missing_from_the_scene_is_an_error_listing_the_scene_labels() {
             "{msg}"
         );
     }
+    // Plain lines are read as they are and labelled by the goal resolver over the scene:
+    // by name ("go to the table"), or an error naming the nearest labels.
+    let file = dir.path().join("plain.jsonl");
+    std::fs::write(&file, "go to the table\nxyzzy plugh\n").unwrap();
+    let plain = read_queries(&file, &scene_labels).unwrap();
+    assert!(plain.iter().all(|q| q.labels.is_none()));
+    let encoder = usanet::embed::HashedConfig::default().init().unwrap();
+    let resolver = usanet::language::GoalResolver::new(
+        &usanet::language::scene_candidates(&two_rooms_with_a_bed()),
+        &encoder,
+        usanet::language::ResolverConfig::default(),
+    )
+    .unwrap();
+    let labelled = usanet::eval::label_plain_queries(&plain[..1], &resolver, &encoder).unwrap();
+    assert_eq!(labelled[0].labels, Some(strings(&["table"])));
+    let msg = usanet::eval::label_plain_queries(&plain, &resolver, &encoder)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("xyzzy plugh") && msg.contains("nearest candidates"), "{msg}");
     // The harness checks a config's queries too.
     let config = HarnessConfig {
         queries: vec![QuerySpec::with_labels("the couch", ["sofa"])],

@@ -9,10 +9,12 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use usanet::embed::{Embedder, EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::eval::{
-    HarnessConfig, HarnessInputs, baseline_grid, object_labels, read_queries, resolve_queries,
+    HarnessConfig, HarnessInputs, baseline_grid, label_plain_queries, object_labels, read_queries,
+    resolve_queries,
     run_harness,
 };
 use usanet::grid::OccupancyGrid;
+use usanet::language::{GoalResolver, ResolverConfig, scene_candidates};
 use usanet::map::{MapRecipe, ScanSubject, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::plan::GroundTruthField;
@@ -47,15 +49,21 @@ impl From<QueryDecodingArg> for usanet::map::QueryDecoding {
     }
 }
 
-/// Loads the map folder with the given text encoder.
-pub fn load_map(dir: &Path, encoder: MapEncoder) -> anyhow::Result<TrainedMap> {
+/// The text encoder of that kind (embeddings cached).
+fn encoder_of(encoder: MapEncoder) -> anyhow::Result<Box<dyn Embedder>> {
     let config = match encoder {
         MapEncoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
         MapEncoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
     };
-    let embedder: Box<dyn Embedder> =
-        Box::new(config.init_cached().context("loading the text encoder")?);
-    TrainedMap::load(dir, embedder).with_context(|| format!("loading the map {}", dir.display()))
+    Ok(Box::new(
+        config.init_cached().context("loading the text encoder")?,
+    ))
+}
+
+/// Loads the map folder with the given text encoder.
+pub fn load_map(dir: &Path, encoder: MapEncoder) -> anyhow::Result<TrainedMap> {
+    TrainedMap::load(dir, encoder_of(encoder)?)
+        .with_context(|| format!("loading the map {}", dir.display()))
 }
 
 /// The scene: `scene` when given, else the map's training source.
@@ -197,7 +205,21 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let scene = load_scene(&args.scene, args.name.as_deref())
         .with_context(|| format!("loading the scene {}", args.scene.display()))?;
     if let Some(q) = &args.queries {
-        config.queries = read_queries(q, &object_labels(&scene))?;
+        // Plain lines ("go to the fridge") get their labels from the goal resolver over the
+        // true scene's labels: what the env would take the text to mean.
+        let queries = read_queries(q, &object_labels(&scene))?;
+        if queries.iter().any(|q| q.labels.is_none()) {
+            let encoder = encoder_of(args.encoder)?;
+            let resolver = GoalResolver::new(
+                &scene_candidates(&scene),
+                encoder.as_ref(),
+                ResolverConfig::default(),
+            )?;
+            config.queries = label_plain_queries(&queries, &resolver, encoder.as_ref())
+                .with_context(|| format!("resolving the queries of {}", q.display()))?;
+        } else {
+            config.queries = queries;
+        }
     }
     let scene_name = args
         .name
