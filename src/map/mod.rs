@@ -31,6 +31,7 @@ mod frame_eval;
 mod grid_training;
 mod hash_grid;
 mod kdtree;
+#[path = "../language/lexicon.rs"]
 mod lexicon;
 mod loss;
 mod model;
