@@ -2,6 +2,7 @@
 //! the bias command.
 
 mod capture;
+mod depth_reference;
 mod golden;
 mod render;
 pub mod trajectory;
