@@ -497,3 +497,140 @@ fn text_goals_ignore_what_the_scan_never_saw_behind_the_walls() {
         .distance_m();
     assert!(d < 1.0, "goal {goal:?} is {d} m from the table");
 }
+
+/// The webxr garage's property (issue 34) in a 6 m x 2.6 m corridor: floor clutter between the
+/// robot's 2 cm ground clearance and the observed space's 3 cm step height, here a closed
+/// 40 x 40 cm plate 2.5 cm above the floor, sunk 3 cm into it (the garage's pieces reach
+/// 1.0-2.7 cm above its floor from below it).
+fn corridor_with_a_floor_plate() -> usanet::scene::Scene {
+    crate::common::scene_of_boxes(&[
+        (
+            "floor",
+            Vec3::new(-0.1, -0.1, -0.1),
+            Vec3::new(6.1, 2.7, 0.0),
+        ),
+        ("wall", Vec3::new(-0.1, -0.1, 0.0), Vec3::new(6.1, 0.0, 2.5)),
+        ("wall", Vec3::new(-0.1, 2.6, 0.0), Vec3::new(6.1, 2.7, 2.5)),
+        ("wall", Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.0, 2.6, 2.5)),
+        ("wall", Vec3::new(6.0, 0.0, 0.0), Vec3::new(6.1, 2.6, 2.5)),
+        (
+            "plate",
+            Vec3::new(2.8, 1.1, -0.03),
+            Vec3::new(3.2, 1.5, 0.025),
+        ),
+    ])
+}
+
+#[test]
+fn renderer_exact_field_rapier_and_a_clean_scan_agree_on_floor_clutter_above_the_clearance() {
+    use usanet::physics::RobotPose;
+    use usanet::sensor::{Camera, Intrinsics, Renderer};
+    let scene = corridor_with_a_floor_plate();
+    let plate_id = scene
+        .objects
+        .iter()
+        .find(|o| o.label == "plate")
+        .unwrap()
+        .instance_id;
+    let plate = Vec2::new(3.0, 1.3);
+    // rapier: the robot over the plate touches it, and so does the straight corridor path.
+    let physics = PhysicsScene::new(&scene, RobotConfig::cylinder(0.28)).unwrap();
+    let over = RobotPose {
+        x: plate.x,
+        y: plate.y,
+        yaw: 0.0,
+    };
+    assert!(
+        physics.collides_at(over).unwrap(),
+        "rapier misses the plate"
+    );
+    let (start, goal) = (Vec2::new(0.7, 1.3), Vec2::new(5.3, 1.3));
+    assert!(
+        physics
+            .first_collision_along(&[start.to_array(), goal.to_array()])
+            .unwrap()
+            .is_some()
+    );
+    // The renderer sees the plate from the scan's head height, with the exact ray casts' depth.
+    let exact = usanet::scene::GroundTruth::new(&scene).unwrap();
+    let renderer = Renderer::new(Arc::new(scene.clone()));
+    let eye = Vec3::new(1.2, 1.3, 1.32);
+    let camera = Camera::look_at(Intrinsics::d435(64, 48), eye, Vec3::new(3.0, 1.3, 0.0)).unwrap();
+    let frame = renderer.render(&camera);
+    let mut plate_pixels = 0;
+    for (i, (&depth, &id)) in frame.depth_m.iter().zip(&frame.instance_id).enumerate() {
+        let (u, v) = (i as u32 % frame.width, i as u32 / frame.width);
+        let hit = exact
+            .cast_ray(eye, camera.pixel_direction(u, v), 100.0)
+            .unwrap();
+        assert!(
+            (depth - hit.t).abs() < 1e-4 * hit.t.max(1.0),
+            "pixel ({u}, {v})"
+        );
+        assert_eq!(id, hit.instance_id, "pixel ({u}, {v})");
+        plate_pixels += usize::from(id == plate_id);
+    }
+    assert!(plate_pixels > 20, "{plate_pixels} pixels see the plate");
+    // The exact field's grid blocks the plate, and its path touches nothing.
+    let field = GroundTruthField::new(&scene).unwrap();
+    let (lo, hi) = (Vec2::new(-0.1, -0.1), Vec2::new(6.1, 2.7));
+    let planner = GridPlanner::new(&field, lo, hi, 0.0, GridPlannerConfig::default()).unwrap();
+    assert!(
+        !planner
+            .grid()
+            .is_free(planner.grid().cell_at(plate).unwrap())
+    );
+    let path = planner.plan(start, &Goal::Point(goal)).unwrap();
+    assert!(
+        physics
+            .first_collision_along(&path.as_arrays())
+            .unwrap()
+            .is_none()
+    );
+}
+
+/// What is left of issue 34: a clean scan sees the plate (the test above), but the observed
+/// space a map plans on does not keep it. Its hits must clear the step height (3 cm, above the
+/// robot's 2 cm clearance) by three floor sigmas, and even at a 2 cm step the plate's voxel
+/// (2-12 cm) gets 2 hits against 18 misses of rays that graze over it on their way to the floor
+/// beyond, below the 0.35 occupied share. The webxr garage's floor clutter (1.0-2.7 cm) is lost
+/// the same way, and every straight map path through it touches it in rapier.
+#[test]
+#[ignore = "issue 34: the observed space drops floor clutter between the robot's clearance and 3 cm"]
+fn a_clean_scans_observed_space_keeps_floor_clutter_above_the_clearance() {
+    let scene = corridor_with_a_floor_plate();
+    let plate = Vec2::new(3.0, 1.3);
+    let physics = PhysicsScene::new(&scene, RobotConfig::cylinder(0.28)).unwrap();
+    let data = InMemoryData::capture(
+        Arc::new(scene.clone()),
+        "corridor with a plate",
+        &CaptureConfig {
+            frames: 60,
+            width: 64,
+            height: 48,
+            noise: NoiseConfig::none(),
+            ..CaptureConfig::default()
+        },
+        &usanet::progress::Silent,
+    )
+    .unwrap();
+    let observed = ObservedSpace::from_data(&data, ObservedSpaceConfig::default()).unwrap();
+    let i = observed.index_at(plate).unwrap();
+    assert!(
+        observed.column_occupied(i, 2, 0.35),
+        "the plate's column is not occupied"
+    );
+    // A map whose SDF misses the plate (the exact one 3 cm too optimistic) must plan around it
+    // on the scan's evidence.
+    let optimistic = ShiftedField {
+        exact: GroundTruthField::new(&scene).unwrap(),
+        offset_m: 0.03,
+        observed: Some(observed),
+    };
+    let (lo, hi) = (Vec2::new(-0.1, -0.1), Vec2::new(6.1, 2.7));
+    let planner = GridPlanner::new(&optimistic, lo, hi, 0.0, GridPlannerConfig::default()).unwrap();
+    let (start, goal) = (Vec2::new(0.7, 1.3), Vec2::new(5.3, 1.3));
+    let path = planner.plan(start, &Goal::Point(goal)).unwrap();
+    let hit = physics.first_collision_along(&path.as_arrays()).unwrap();
+    assert!(hit.is_none(), "the map's path touches the plate: {hit:?}");
+}
