@@ -3,16 +3,23 @@
 
 use std::path::PathBuf;
 
+/// Skips a test with `message`, or fails it when `USANET_REQUIRE_SHARED=1` (CI: the tests on
+/// `../shared` must run there).
+fn skip(message: String) -> Option<PathBuf> {
+    if std::env::var("USANET_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
+        panic!("USANET_REQUIRE_SHARED=1 but {message}");
+    }
+    eprintln!("SKIPPED: {message}");
+    None
+}
+
 /// `../shared` beside the repository, or `None` (with a message) when it is absent.
 pub fn shared_dir() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!(
-            "SKIPPED: ../shared is absent (it holds the real third-party scenes and golden data)"
-        );
-        None
+        skip("../shared is absent (it holds the real third-party scenes and golden data)".into())
     }
 }
 
@@ -22,8 +29,7 @@ pub fn real_scene(rel: &str) -> Option<PathBuf> {
     if path.exists() {
         Some(path)
     } else {
-        eprintln!("SKIPPED: {} is absent", path.display());
-        None
+        skip(format!("{} is absent", path.display()))
     }
 }
 
