@@ -167,4 +167,14 @@ pub enum EnvError {
         /// Episodes in the set (0 when the spec names no file).
         count: usize,
     },
+    /// The scene has no object an episode can use as its goal (checked by `NavEnv::new`).
+    #[error(
+        "env `{id}`: the scene has no usable goal object, so no episode can be made; labels found: {labels}"
+    )]
+    NoUsableGoal {
+        /// The env id.
+        id: String,
+        /// Every label of the scene with the reason it is no goal.
+        labels: String,
+    },
 }

@@ -18,6 +18,7 @@ mod error;
 mod expert;
 mod expert_planner;
 mod goal;
+mod goal_check;
 mod map_expert;
 mod metrics;
 mod motion;

@@ -109,11 +109,13 @@ impl NavEnv {
     /// encoder ([`super::encoder_for`]).
     ///
     /// # Errors
-    /// Spec, scene and physics errors.
+    /// Spec, scene and physics errors; [`EnvError::NoUsableGoal`] when no object of the scene
+    /// can be an episode's goal (only structure, or the whole room as one object).
     pub fn new(spec: EnvSpec) -> Result<Self> {
         spec.validate()?;
         let encoder = encoder_for(&spec.id, &spec.encoder)?;
         let ctx = SceneContext::from_spec(&spec)?;
+        super::goal_check::check_usable_goals(&ctx, &spec)?;
         let mut env = Self::with_context(spec, ctx, encoder);
         env.episode_set()?;
         Ok(env)

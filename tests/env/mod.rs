@@ -1289,3 +1289,56 @@ fn a_spec_file_names_its_map_folder_relative_to_itself() {
         Some(std::path::Path::new("/srv/maps/apartment"))
     );
 }
+
+/// A scene with no object an episode can use as its goal fails at `NavEnv::new` with the
+/// labels it found and why none is a goal: only structure (a floor and walls), or the whole
+/// room as one object (the webxr garage, one merged mesh).
+#[test]
+fn an_env_without_usable_goals_says_which_labels_it_found_and_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bare-room.glb");
+    let floor = box_mesh(Vec3::new(-3.0, -3.0, -0.1), Vec3::new(3.0, 3.0, 0.0));
+    let wall = box_mesh(Vec3::new(-3.0, 2.8, 0.0), Vec3::new(3.0, 3.0, 2.5));
+    let node = |name, label, meshes| usanet::scene::GlbNode {
+        name,
+        label: Some(label),
+        description: None,
+        meshes,
+    };
+    usanet::scene::write_glb(
+        &path,
+        &[
+            node("floor_0", "floor", std::slice::from_ref(&floor)),
+            node("wall_0", "wall", std::slice::from_ref(&wall)),
+        ],
+    )
+    .unwrap();
+    let custom = |path| {
+        let mut spec = EnvSpec::find("LangNavCustom-v0", &EnvSpec::shipped_dir())
+            .unwrap()
+            .with_scene(path, None);
+        spec.sensor.width = 16;
+        spec.sensor.height = 16;
+        spec
+    };
+    let e = NavEnv::new(custom(path)).unwrap_err();
+    assert!(
+        matches!(e, usanet::Error::Env(EnvError::NoUsableGoal { .. })),
+        "{e}"
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("`floor`: structural") && msg.contains("`wall`: structural"),
+        "{msg}"
+    );
+    // The garage: one object labelled `mesh` whose goal region is the whole floor.
+    let Some(garage) = crate::common::real_scene("webxr-samples/media/gltf/garage/garage.gltf")
+    else {
+        return;
+    };
+    let msg = NavEnv::new(custom(garage)).unwrap_err().to_string();
+    assert!(
+        msg.contains("`mesh`: its goal region") && msg.contains("covers all"),
+        "{msg}"
+    );
+}
