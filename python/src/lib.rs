@@ -15,6 +15,7 @@ use usanet::env::{
     Action, ActionMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv,
     NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
 };
+use usanet::eval::PhrasingSet;
 
 /// The exception families of `usanet.errors`: the classes are defined in Python (so that they
 /// can derive from `gymnasium.error`) and raised from here.
@@ -162,7 +163,8 @@ fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
     })
 }
 
-/// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`).
+/// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`;
+/// `phrasings`: `"train"` or `"heldout"`, the shipped set sampled goal texts come from).
 fn load_spec(
     spec_path: PathBuf,
     scene: Option<PathBuf>,
@@ -170,11 +172,24 @@ fn load_spec(
     size: (Option<u32>, Option<u32>),
     max_episode_steps: Option<u32>,
     encoder: Option<String>,
+    phrasings: Option<String>,
 ) -> usanet::Result<EnvSpec> {
     let (width, height) = size;
     let mut spec = spec_from_file(&spec_path)?;
     if let Some(name) = encoder {
         spec.encoder = encoder_from_name(&spec.id, &name)?;
+    }
+    if let Some(set) = phrasings {
+        spec.task.phrasings = Some(
+            serde_json::from_value::<PhrasingSet>(serde_json::Value::String(set.clone())).map_err(
+                |_| EnvError::InvalidSpec {
+                    id: spec.id.clone(),
+                    field: "phrasings",
+                    value: format!("{set:?}"),
+                    expected: "\"train\" or \"heldout\"".into(),
+                },
+            )?,
+        );
     }
     if let Some(s) = scene {
         spec = spec.with_scene(s, scene_name);
@@ -429,7 +444,7 @@ struct NativeEnv {
 #[pymethods]
 impl NativeEnv {
     #[new]
-    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None))]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -440,6 +455,7 @@ impl NativeEnv {
         height: Option<u32>,
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
+        phrasings: Option<String>,
     ) -> PyResult<Self> {
         let env = guarded(py, || {
             NavEnv::new(load_spec(
@@ -449,6 +465,7 @@ impl NativeEnv {
                 (width, height),
                 max_episode_steps,
                 encoder,
+                phrasings,
             )?)
         })?;
         Ok(Self { env })
@@ -681,7 +698,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -692,6 +709,7 @@ impl NativeVecEnv {
         height: Option<u32>,
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
+        phrasings: Option<String>,
     ) -> PyResult<Self> {
         let (env, spec) = guarded(py, || {
             let spec = load_spec(
@@ -701,6 +719,7 @@ impl NativeVecEnv {
                 (width, height),
                 max_episode_steps,
                 encoder,
+                phrasings,
             )?;
             Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
         })?;

@@ -25,6 +25,7 @@ class NativeEnv:
         height: Optional[int] = None,
         max_episode_steps: Optional[int] = None,
         encoder: Optional[str] = None,
+        phrasings: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(
@@ -60,6 +61,7 @@ class NativeVecEnv:
         height: Optional[int] = None,
         max_episode_steps: Optional[int] = None,
         encoder: Optional[str] = None,
+        phrasings: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(

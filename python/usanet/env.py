@@ -287,7 +287,11 @@ class LangNavEnv(gym.Env):
     which is ``"minilm"`` for every shipped id — all-MiniLM-L6-v2, fetched once into
     ``~/.cache/usanet/models`` on first use as ``usanet models fetch`` does, then loaded once
     per process — or ``"hashed"``, the weight-free n-gram fallback, which follows spelling
-    rather than meaning and warns with :class:`EncoderFallbackWarning`).
+    rather than meaning and warns with :class:`EncoderFallbackWarning`), ``phrasings``
+    (``"train"`` or ``"heldout"``: sampled goal texts come from the shipped phrasing set of
+    that name — ``assets/queries/paraphrases.jsonl`` or ``paraphrases-heldout.jsonl``, "a
+    place to take a nap" — instead of the templates, so a policy trained on one set can be
+    measured on the other).
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance_m`` (``None`` where the goal region is unreachable),
     ``start_geodesic_distance_m``, ``distance_to_goal_m``, ``collisions`` (steps with a
@@ -304,7 +308,9 @@ class LangNavEnv(gym.Env):
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
     supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
-    ``goal`` (goal text; one naming no object of the scene raises :class:`usanet.GoalError`)
+    ``goal`` (goal text, resolved by meaning: "go to the fridge", "the couch", "somewhere to
+    take a nap" find the scene's ``refrigerator``, ``sofa``, ``bed``; one matching nothing well
+    enough raises :class:`usanet.GoalError` naming the nearest labels and their scores)
     and ``episode``: a fixed episode to replay (its scene, start pose, goal category and
     text) — a dict in Habitat's ObjectNav format (an element of
     ``usanet.read_episodes(path)["episodes"]``) or an index into the env file's episode set.
@@ -328,6 +334,7 @@ class LangNavEnv(gym.Env):
         render_mode: Optional[str] = None,
         action_scale: str = "normalized",
         encoder: Optional[str] = None,
+        phrasings: Optional[str] = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
@@ -339,6 +346,7 @@ class LangNavEnv(gym.Env):
             width=width,
             height=height,
             encoder=encoder,
+            phrasings=phrasings,
         )
         self._cfg = self._native.config()
         warn_encoder(self._cfg)

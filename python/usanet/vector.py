@@ -50,6 +50,7 @@ class LangNavVectorEnv(VectorEnv):
         max_episode_steps: Optional[int] = None,
         action_scale: str = "normalized",
         encoder: Optional[str] = None,
+        phrasings: Optional[str] = None,
         **_: object,
     ) -> None:
         self.num_envs = num_envs
@@ -63,6 +64,7 @@ class LangNavVectorEnv(VectorEnv):
             height=height,
             max_episode_steps=max_episode_steps,
             encoder=encoder,
+            phrasings=phrasings,
         )
         cfg = self._native.config()
         warn_encoder(cfg)

@@ -32,6 +32,9 @@ const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
 /// Label, instance ids, descriptions and goal cells of one class under construction.
 type ClassParts = (String, Vec<u32>, Vec<String>, Vec<(Cell, f32)>);
 
+/// A goal resolver with the encoder it was built with.
+type ResolverFor = (Arc<dyn Embedder>, Arc<GoalResolver>);
+
 /// Shared, immutable per-scene data.
 pub struct SceneContext {
     scene: Arc<Scene>,
@@ -55,7 +58,7 @@ pub struct SceneContext {
     map_cache: OnceLock<MapCacheEntry>,
     /// The goal resolvers over the classes, one per encoder they were built with (kept alive
     /// beside it), built on first use ([`SceneContext::goal_resolver`]).
-    resolvers: Mutex<Vec<(Arc<dyn Embedder>, Arc<GoalResolver>)>>,
+    resolvers: Mutex<Vec<ResolverFor>>,
 }
 
 impl std::fmt::Debug for SceneContext {

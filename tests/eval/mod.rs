@@ -242,22 +242,19 @@ fn a_malformed_queries_line_is_an_error_naming_the_file_and_the_line() {
 fn a_query_label_missing_from_the_scene_is_an_error_listing_the_scene_labels() {
     let dir = tempfile::tempdir().unwrap();
     let scene_labels = object_labels(&two_rooms_with_a_bed());
-    for (text, expected) in [
-        (
-            "the table\n{\"text\": \"the couch\", \"labels\": [\"sofa\"]}\n",
-            "label `sofa` is not in the scene",
-        ),
-    ] {
-        let file = dir.path().join("queries.jsonl");
-        std::fs::write(&file, text).unwrap();
-        let msg = read_queries(&file, &scene_labels).unwrap_err().to_string();
-        assert!(
-            msg.contains(&format!("{} line 2", file.display()))
-                && msg.contains(expected)
-                && msg.contains("labels: bed, table"),
-            "{msg}"
-        );
-    }
+    let file = dir.path().join("queries.jsonl");
+    std::fs::write(
+        &file,
+        "the table\n{\"text\": \"the couch\", \"labels\": [\"sofa\"]}\n",
+    )
+    .unwrap();
+    let msg = read_queries(&file, &scene_labels).unwrap_err().to_string();
+    assert!(
+        msg.contains(&format!("{} line 2", file.display()))
+            && msg.contains("label `sofa` is not in the scene")
+            && msg.contains("labels: bed, table"),
+        "{msg}"
+    );
     // Plain lines are read as they are and labelled by the goal resolver over the scene:
     // by name ("go to the table"), or an error naming the nearest labels.
     let file = dir.path().join("plain.jsonl");
@@ -276,7 +273,10 @@ fn a_query_label_missing_from_the_scene_is_an_error_listing_the_scene_labels() {
     let msg = usanet::eval::label_plain_queries(&plain, &resolver, &encoder)
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("xyzzy plugh") && msg.contains("nearest candidates"), "{msg}");
+    assert!(
+        msg.contains("xyzzy plugh") && msg.contains("nearest candidates"),
+        "{msg}"
+    );
     // The harness checks a config's queries too.
     let config = HarnessConfig {
         queries: vec![QuerySpec::with_labels("the couch", ["sofa"])],

@@ -10,8 +10,7 @@ use clap::{Args, ValueEnum};
 use usanet::embed::{Embedder, EncoderConfig, HashedConfig, MiniLmConfig};
 use usanet::eval::{
     HarnessConfig, HarnessInputs, baseline_grid, label_plain_queries, object_labels, read_queries,
-    resolve_queries,
-    run_harness,
+    resolve_queries, run_harness,
 };
 use usanet::grid::OccupancyGrid;
 use usanet::language::{GoalResolver, ResolverConfig, scene_candidates};
