@@ -9,7 +9,7 @@ use parry3d::shape::CompositeShapeRef;
 use crate::Result;
 use crate::embed::Embedder;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
-use crate::language::{GoalCandidate, GoalResolver};
+use crate::language::{GoalCandidate, GoalResolver, LanguageError, MatchKind, parse_relation};
 use crate::map::TrainedMap;
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
@@ -32,6 +32,10 @@ const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
 /// Label, instance ids, descriptions and goal cells of one class under construction.
 type ClassParts = (String, Vec<u32>, Vec<String>, Vec<(Cell, f32)>);
 
+/// One goal object's instance id, label, bounds centre (x, y), free cells within the success
+/// distance and their distances to it.
+type ObjectRegion = (u32, String, Vec2, Vec<Cell>, Vec<f32>);
+
 /// A goal resolver with the encoder it was built with.
 type ResolverFor = (Arc<dyn Embedder>, Arc<GoalResolver>);
 
@@ -45,7 +49,7 @@ pub struct SceneContext {
     floor_z: f32,
     object_truth: Vec<(u32, GroundTruth)>,
     /// Per goal object: its instance id and the free cells within the success distance.
-    object_regions: Vec<(u32, Vec<Cell>)>,
+    object_regions: Vec<ObjectRegion>,
     classes: Vec<GoalClass>,
     class_table: ClassTable,
     success_distance_m: f32,
@@ -129,7 +133,17 @@ impl SceneContext {
                 entry.2.push(d.clone());
             }
             entry.3.extend(cells.iter().copied());
-            object_regions.push((o.instance_id, cells.into_iter().map(|(c, _)| c).collect()));
+            let centre = o
+                .bounds()
+                .map_or(Vec2::ZERO, |(lo, hi)| ((lo + hi) * 0.5).truncate());
+            let (region_cells, region_m): (Vec<Cell>, Vec<f32>) = cells.iter().copied().unzip();
+            object_regions.push((
+                o.instance_id,
+                o.label.clone(),
+                centre,
+                region_cells,
+                region_m,
+            ));
             object_truth.push((o.instance_id, truth));
         }
         regions.sort_by(|a, b| a.0.cmp(&b.0));
@@ -316,8 +330,8 @@ impl SceneContext {
     pub fn object_region(&self, instance_id: u32) -> &[Cell] {
         self.object_regions
             .iter()
-            .find(|(id, _)| *id == instance_id)
-            .map_or(&[], |(_, c)| c.as_slice())
+            .find(|r| r.0 == instance_id)
+            .map_or(&[], |r| r.3.as_slice())
     }
 
     /// The success distance the regions were built with, metres.
@@ -378,9 +392,10 @@ impl SceneContext {
         Ok(resolver)
     }
 
-    /// The goal class for a goal text, resolved by meaning ([`Self::goal_resolver`]): the
-    /// class of the label it means, or the union of several when it means more than one ("a
-    /// place to wash my hands": sink and washbasin).
+    /// The goal class for a goal text, resolved by meaning ([`Self::goal_resolver`]): one
+    /// object for an instance goal ("the lamp next to the bed": the lamp nearest a bed), else
+    /// the class of the label it means, or the union of several when it means more than one
+    /// ("a place to wash my hands": sink and washbasin).
     ///
     /// # Errors
     /// [`EnvError::UnresolvedGoal`] when nothing matches well enough (naming the nearest
@@ -390,13 +405,16 @@ impl SceneContext {
         text: &str,
         encoder: &Arc<dyn Embedder>,
     ) -> Result<GoalClass, EnvError> {
-        let resolution = self
-            .goal_resolver(encoder)?
-            .resolve(text, encoder.as_ref())
-            .map_err(|source| EnvError::UnresolvedGoal {
+        let resolver = self.goal_resolver(encoder)?;
+        if let Some(instance) = self.instance_for_text(text, &resolver, encoder)? {
+            return Ok(instance);
+        }
+        let resolution = resolver.resolve(text, encoder.as_ref()).map_err(|source| {
+            EnvError::UnresolvedGoal {
                 goal: text.to_string(),
                 source,
-            })?;
+            }
+        })?;
         let matching: Vec<&GoalClass> = self
             .classes
             .iter()
@@ -407,6 +425,83 @@ impl SceneContext {
                 goal: text.into(),
                 labels: self.labels().join(", "),
             })
+    }
+
+    /// An instance goal ("the lamp next to the bed", [`parse_relation`]): when the target part
+    /// names its label (a [`MatchKind::Name`] or typo of one) and the anchor part resolves to
+    /// another label, the goal object of the target's label whose bounds centre
+    /// is nearest (in the floor plane) to an object of the anchor's; `None` otherwise (the
+    /// text is then resolved as a whole).
+    ///
+    /// # Errors
+    /// The encoder's, as [`EnvError::UnresolvedGoal`].
+    fn instance_for_text(
+        &self,
+        text: &str,
+        resolver: &GoalResolver,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<Option<GoalClass>, EnvError> {
+        let Some(relation) = parse_relation(text) else {
+            return Ok(None);
+        };
+        // The target must name its category ("the lamp"); "the place by the door" is a
+        // description of one thing, read as a whole.
+        let part = |t: &str, named: bool| match resolver.resolve(t, encoder.as_ref()) {
+            Ok(r) if named && !matches!(r.ranking[0].kind, MatchKind::Name | MatchKind::Typo) => {
+                Ok(None)
+            }
+            Ok(r) => Ok(Some(r.labels)),
+            Err(LanguageError::NoMatch { .. } | LanguageError::EmptyGoal) => Ok(None),
+            Err(source) => Err(EnvError::UnresolvedGoal {
+                goal: text.to_string(),
+                source,
+            }),
+        };
+        let (Some(targets), Some(anchors)) = (
+            part(&relation.target, true)?,
+            part(&relation.anchor, false)?,
+        ) else {
+            return Ok(None);
+        };
+        if targets.iter().any(|t| anchors.contains(t)) {
+            return Ok(None);
+        }
+        let anchor_centres: Vec<Vec2> = self
+            .object_regions
+            .iter()
+            .filter(|r| anchors.contains(&r.1))
+            .map(|r| r.2)
+            .collect();
+        let nearest = self
+            .object_regions
+            .iter()
+            .filter(|r| targets.contains(&r.1) && !r.3.is_empty())
+            .map(|r| {
+                let d = anchor_centres
+                    .iter()
+                    .map(|a| a.distance(r.2))
+                    .fold(f32::INFINITY, f32::min);
+                (d, r)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.0.cmp(&b.1.0)));
+        let Some((_, (id, label, _, cells, cells_m))) = nearest else {
+            return Ok(None);
+        };
+        let descriptions = self
+            .scene
+            .objects
+            .iter()
+            .filter(|o| o.instance_id == *id)
+            .filter_map(|o| o.description.clone())
+            .collect();
+        Ok(Some(GoalClass {
+            label: label.clone(),
+            instance_ids: vec![*id],
+            descriptions,
+            field: distance_field(&self.grid, cells),
+            region: cells.clone(),
+            region_distance_m: cells_m.clone(),
+        }))
     }
 
     /// One goal class made of `classes` (their regions merged, labels joined by `|`); `None`

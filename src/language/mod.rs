@@ -9,15 +9,18 @@
 //!   its weights and the "none of these" threshold.
 //! - [`AffordanceLexicon`]: other names and uses of household objects (shipped in
 //!   `assets/lexicon/affordances.jsonl`), looked up by label or alias.
+//! - [`parse_relation`]: an instance goal's parts ("the lamp" next to "the bed").
 //! - [`words`], [`exact_spans`], [`typo_spans`]: how a text's words are read.
 
 mod error;
 mod lexicon;
+mod relation;
 mod resolver;
 mod words;
 
 pub use self::error::LanguageError;
 pub use self::lexicon::{AffordanceLexicon, LexiconEntry, normalise};
+pub use self::relation::{RelationalGoal, parse_relation};
 pub use self::resolver::{
     GoalCandidate, GoalResolver, LabelFeatures, LabelScore, MatchKind, Resolution, ResolverConfig,
     candidate_texts, nearest, scene_candidates,

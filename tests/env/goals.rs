@@ -155,3 +155,70 @@ fn sampled_goals_come_from_the_chosen_phrasing_set() {
     // Every label of the apartment with a held-out phrasing draws from the set.
     assert!(from_set >= 15, "{from_set} of 20 from the held-out set");
 }
+
+/// The object of `label` whose bounds centre is nearest (floor plane) to one of `anchor`'s.
+fn nearest_instance(scene: &usanet::scene::Scene, label: &str, anchor: &str) -> u32 {
+    let centre = |o: &usanet::scene::SceneObject| {
+        let (lo, hi) = o.bounds().unwrap();
+        ((lo + hi) * 0.5).truncate()
+    };
+    let anchors: Vec<_> = scene
+        .objects
+        .iter()
+        .filter(|o| o.label == anchor)
+        .map(centre)
+        .collect();
+    scene
+        .objects
+        .iter()
+        .filter(|o| o.label == label)
+        .min_by(|a, b| {
+            let d = |o| {
+                anchors
+                    .iter()
+                    .map(|c| c.distance(centre(o)))
+                    .fold(f32::INFINITY, f32::min)
+            };
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap()
+        .instance_id
+}
+
+#[test]
+fn instance_goals_pick_the_object_nearest_the_anchor() {
+    let (spec, ctx) = super::apartment();
+    let scene = ctx.scene().clone();
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+    let mut chosen = Vec::new();
+    for (text, label, anchor) in [
+        (
+            "go to the trash can next to the toilet",
+            "trash can",
+            "toilet",
+        ),
+        ("the trash can closest to the stove", "trash can", "stove"),
+        ("the nightstand by the sofa", "nightstand", "sofa"),
+    ] {
+        let (_, info) = env.reset(Some(3), &goal(text)).unwrap();
+        assert_eq!(info.goal_label, label, "{text}");
+        let want = nearest_instance(&scene, label, anchor);
+        let goal_class = env.goal().unwrap();
+        assert_eq!(goal_class.instance_ids, [want], "{text}");
+        // Success is judged against that one object.
+        let pose = env.pose().unwrap();
+        let d = env
+            .context()
+            .distance_to_objects(usanet::math::Vec2::new(pose.x, pose.y), &[want]);
+        assert_eq!(info.distance_to_goal_m, d, "{text}");
+        chosen.push(want);
+    }
+    // The apartment has three trash cans: the anchor decides which one.
+    assert_ne!(chosen[0], chosen[1]);
+    // A relation whose anchor is nothing in the scene is read as a whole: any trash can.
+    let (_, info) = env
+        .reset(Some(3), &goal("the trash can near xyzzy"))
+        .unwrap();
+    assert_eq!(info.goal_label, "trash can");
+    assert_eq!(env.goal().unwrap().instance_ids.len(), 3);
+}
