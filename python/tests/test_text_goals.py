@@ -60,16 +60,19 @@ def test_everyday_words_resolve_to_the_scene_labels(env, text, label):
 
 
 def test_every_shipped_heldout_paraphrase_resolves_to_its_objects(env):
+    queries = _queries(HELDOUT)
+    present = {l for q in queries for l in q["labels"] if _has_label(env, l)}
+    assert {"refrigerator", "bed", "sofa", "toilet"} <= present, present
     wrong, checked = [], 0
-    for q in _queries(HELDOUT):
+    for q in queries:
+        if not present & set(q["labels"]):
+            continue  # the apartment has none of its objects
+        checked += 1
         try:
             _, info = env.reset(seed=0, options={"goal": q["text"]})
         except usanet.GoalError as e:
-            # Only a goal whose objects the apartment lacks may fail.
-            if any(_has_label(env, label) for label in q["labels"]):
-                wrong.append(f"{q['text']!r}: {e}")
+            wrong.append(f"{q['text']!r}: {e}")
             continue
-        checked += 1
         got = info["goal_label"].split("|")
         if not all(g in q["labels"] for g in got):
             wrong.append(f"{q['text']!r} -> {info['goal_label']} (expected {q['labels']})")
@@ -78,6 +81,7 @@ def test_every_shipped_heldout_paraphrase_resolves_to_its_objects(env):
 
 
 def _has_label(env, label):
+    """Whether the scene has a goal object labelled ``label`` (its own name resolves to it)."""
     try:
         _, info = env.reset(seed=0, options={"goal": f"go to the {label}"})
     except usanet.GoalError:

@@ -169,6 +169,41 @@ pub fn scan_trajectory(
         });
     }
     let free = free_space_grid(physics, config.cell_m, config.margin_m)?;
+    // A doorway that fits the robot but not the robot with the full margin cuts the rooms
+    // behind it off the scan (a fresh apartment lost two of its four rooms that way): when a
+    // thinner margin reaches clearly more of the floor, the scan plans on that grid, and falls
+    // back to the full margin if a motion there touches anything.
+    let thin_m = config.margin_m * THIN_MARGIN_SHARE;
+    if thin_m < config.margin_m {
+        let thin = free_space_grid(physics, config.cell_m, thin_m)?;
+        if free_count(&thin) as f32 > free_count(&free) as f32 * (1.0 + MORE_FLOOR_SHARE) {
+            match plan_on(physics, thin, min_frames, config) {
+                Err(TrajectoryError::Collision { .. }) => {}
+                other => return other,
+            }
+        }
+    }
+    plan_on(physics, free, min_frames, config)
+}
+
+/// The share of [`ScanConfig::margin_m`] the thinner grid keeps (see [`scan_trajectory`]).
+const THIN_MARGIN_SHARE: f32 = 0.2;
+
+/// How much more floor (as a share) the thinner grid must reach to be planned on.
+const MORE_FLOOR_SHARE: f32 = 0.05;
+
+/// Free cells of a grid.
+fn free_count(grid: &OccupancyGrid) -> usize {
+    grid.data.iter().filter(|b| !**b).count()
+}
+
+/// The tour, legs and poses of a scan on the free-space grid `free`, verified in rapier.
+fn plan_on(
+    physics: &PhysicsScene,
+    free: OccupancyGrid,
+    min_frames: usize,
+    config: &ScanConfig,
+) -> Result<ScanTrajectory, TrajectoryError> {
     let free_cells: Vec<Cell> = (0..free.data.len())
         .map(|i| free.cell_of_index(i))
         .filter(|&c| free.is_free(c))

@@ -148,10 +148,11 @@ pub struct EvalArgs {
     /// Random start/goal pairs (Table I).
     #[arg(long)]
     pairs: Option<usize>,
-    /// Queries file, one query a line: plain text containing an object label of the scene
-    /// ("go to the sofa"), or a JSON object with the target labels, for paraphrases that name
-    /// none: {"text": "a place to take a nap", "labels": ["bed"]}. Blank lines and `#`
-    /// comments are skipped. Default: "the <label>" for every label of the scene.
+    /// Queries file, one query a line: plain text ("go to the fridge"; its target labels are
+    /// what the goal resolver, as in the env, takes it to mean in the true scene), or a JSON
+    /// object with the target labels: {"text": "a place to take a nap", "labels": ["bed"],
+    /// "kind": "use"} (kind optional). Blank lines and `#` comments are skipped. Default: "the
+    /// <label>" for every label of the scene.
     #[arg(long)]
     queries: Option<PathBuf>,
     /// Also evaluate the shipped open-vocabulary paraphrases (assets/queries/paraphrases.jsonl,
