@@ -176,7 +176,7 @@ pub fn scan_trajectory(
     let thin_m = config.margin_m * THIN_MARGIN_SHARE;
     if thin_m < config.margin_m {
         let thin = free_space_grid(physics, config.cell_m, thin_m)?;
-        if free_count(&thin) as f32 > free_count(&free) as f32 * (1.0 + MORE_FLOOR_SHARE) {
+        if cut_off_cells(&thin, &free) as f32 > free_count(&thin) as f32 * CUT_OFF_SHARE {
             match plan_on(physics, thin, min_frames, config) {
                 Err(TrajectoryError::Collision { .. }) => {}
                 other => return other,
@@ -189,12 +189,27 @@ pub fn scan_trajectory(
 /// The share of [`ScanConfig::margin_m`] the thinner grid keeps (see [`scan_trajectory`]).
 const THIN_MARGIN_SHARE: f32 = 0.2;
 
-/// How much more floor (as a share) the thinner grid must reach to be planned on.
-const MORE_FLOOR_SHARE: f32 = 0.05;
+/// The share of the thinner grid's free cells that must be cut off from the full-margin
+/// grid's region for the scan to plan on the thinner one.
+const CUT_OFF_SHARE: f32 = 0.05;
 
 /// Free cells of a grid.
 fn free_count(grid: &OccupancyGrid) -> usize {
     grid.data.iter().filter(|b| !**b).count()
+}
+
+/// Free cells of `thin` with no free cell of `full` within two cells (the margins differ by
+/// less than a cell, so a cell farther than that lies in a room `full` does not reach).
+fn cut_off_cells(thin: &OccupancyGrid, full: &OccupancyGrid) -> usize {
+    let near_full = |x: usize, y: usize| {
+        let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
+        let (x1, y1) = ((x + 2).min(full.width - 1), (y + 2).min(full.height - 1));
+        (y0..=y1).any(|j| (x0..=x1).any(|i| full.is_free((i, j))))
+    };
+    (0..thin.data.len())
+        .map(|i| thin.cell_of_index(i))
+        .filter(|&c| thin.is_free(c) && !near_full(c.0, c.1))
+        .count()
 }
 
 /// The tour, legs and poses of a scan on the free-space grid `free`, verified in rapier.
