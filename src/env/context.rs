@@ -9,12 +9,14 @@ use parry3d::shape::CompositeShapeRef;
 use crate::Result;
 use crate::embed::Embedder;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
-use crate::language::{GoalCandidate, GoalResolver, LanguageError, MatchKind, parse_relation};
+use crate::language::{
+    GoalCandidate, GoalResolver, LanguageError, MatchKind, exact_spans, parse_relation, words,
+};
 use crate::map::TrainedMap;
 use crate::math::{Vec2, Vec3};
 use crate::physics::PhysicsScene;
 use crate::plan::{GridPlanner, GridPlannerConfig, GroundTruthField, SceneField};
-use crate::scene::{GroundTruth, Scene, is_structural, load_scene};
+use crate::scene::{GroundTruth, Scene, SceneRoom, is_structural, load_scene};
 use crate::sensor::Renderer;
 
 use super::classes::ClassTable;
@@ -63,6 +65,8 @@ pub struct SceneContext {
     /// The goal resolvers over the classes, one per encoder they were built with (kept alive
     /// beside it), built on first use ([`SceneContext::goal_resolver`]).
     resolvers: Mutex<Vec<ResolverFor>>,
+    /// The same for the scene's room kinds ([`SceneContext::room_kinds`]).
+    room_resolvers: Mutex<Vec<ResolverFor>>,
 }
 
 impl std::fmt::Debug for SceneContext {
@@ -160,6 +164,7 @@ impl SceneContext {
                     region,
                     region_distance_m,
                     field,
+                    rooms: Vec::new(),
                 }
             })
             .collect();
@@ -182,6 +187,7 @@ impl SceneContext {
             expert_build: Mutex::new(()),
             map_cache: OnceLock::new(),
             resolvers: Mutex::new(Vec::new()),
+            room_resolvers: Mutex::new(Vec::new()),
         }))
     }
 
@@ -353,6 +359,20 @@ impl SceneContext {
             })
     }
 
+    /// Distance from `p` to `goal`, metres: to its objects' surfaces
+    /// ([`Self::distance_to_objects`]), or for a room goal to the nearest of its rooms (0
+    /// inside).
+    pub fn distance_to_goal(&self, p: Vec2, goal: &GoalClass) -> f32 {
+        if goal.rooms.is_empty() {
+            self.distance_to_objects(p, &goal.instance_ids)
+        } else {
+            goal.rooms
+                .iter()
+                .map(|r| r.distance(p))
+                .fold(f32::INFINITY, f32::min)
+        }
+    }
+
     /// The goal candidates of the scene: one per goal class (label and descriptions).
     pub fn goal_candidates(&self) -> Vec<GoalCandidate> {
         self.classes
@@ -409,6 +429,9 @@ impl SceneContext {
         if let Some(instance) = self.instance_for_text(text, &resolver, encoder)? {
             return Ok(instance);
         }
+        if let Some(room) = self.room_for_text(text, &resolver, encoder)? {
+            return Ok(room);
+        }
         let resolution = resolver.resolve(text, encoder.as_ref()).map_err(|source| {
             EnvError::UnresolvedGoal {
                 goal: text.to_string(),
@@ -425,6 +448,127 @@ impl SceneContext {
                 goal: text.into(),
                 labels: self.labels().join(", "),
             })
+    }
+
+    /// The distinct room kinds of the scene ([`crate::scene::SceneRoom::kind`]), sorted.
+    pub fn room_kinds(&self) -> Vec<String> {
+        let mut kinds: Vec<String> = self.scene.rooms.iter().map(|r| r.kind()).collect();
+        kinds.sort();
+        kinds.dedup();
+        kinds
+    }
+
+    /// The resolver of room kinds for `encoder` (names only, no lexicon), built on first use;
+    /// `None` for a scene without rooms.
+    fn room_resolver(
+        &self,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<Option<Arc<GoalResolver>>, EnvError> {
+        let kinds = self.room_kinds();
+        if kinds.is_empty() {
+            return Ok(None);
+        }
+        let mut resolvers = self
+            .room_resolvers
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((_, r)) = resolvers.iter().find(|(e, _)| Arc::ptr_eq(e, encoder)) {
+            return Ok(Some(r.clone()));
+        }
+        let candidates: Vec<GoalCandidate> = kinds.iter().map(GoalCandidate::new).collect();
+        let config = self.spec.task.resolver.clone().with_lexicon(false);
+        let resolver =
+            GoalResolver::new(&candidates, encoder.as_ref(), config).map_err(|source| {
+                EnvError::Resolver {
+                    id: self.spec.id.clone(),
+                    source,
+                }
+            })?;
+        let resolver = Arc::new(resolver);
+        resolvers.push((encoder.clone(), resolver.clone()));
+        Ok(Some(resolver))
+    }
+
+    /// The room kind `text` asks for by name ("go to the kitchen"), when the scene knows rooms
+    /// and the text does not ask for an object by name.
+    fn named_room(
+        &self,
+        text: &str,
+        objects: &GoalResolver,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<Option<String>, EnvError> {
+        let Some(rooms) = self.room_resolver(encoder)? else {
+            return Ok(None);
+        };
+        let named = |r: &GoalResolver| -> Result<Option<String>, EnvError> {
+            let ranking =
+                r.rank(text, encoder.as_ref())
+                    .map_err(|source| EnvError::UnresolvedGoal {
+                        goal: text.to_string(),
+                        source,
+                    })?;
+            Ok(ranking
+                .first()
+                .filter(|s| matches!(s.kind, MatchKind::Name | MatchKind::Typo))
+                .map(|s| s.label.clone()))
+        };
+        // The room must end the request ("go to the kitchen, please"), not describe what
+        // follows it ("the bathroom basin under the mirror").
+        let text_words = words(text);
+        let tail_ok = |kind: &str| {
+            let name = words(kind);
+            exact_spans(&text_words, &name).iter().any(|&i| {
+                text_words[i + name.len()..].iter().all(|w| {
+                    ["please", "now", "thanks", "quickly", "for", "me"].contains(&w.as_str())
+                })
+            })
+        };
+        match named(&rooms)? {
+            Some(kind) if tail_ok(&kind) && named(objects)?.is_none() => Ok(Some(kind)),
+            _ => Ok(None),
+        }
+    }
+
+    /// A room goal ("go to the kitchen", [`Self::named_room`]): the free cells inside every
+    /// room of that kind; success is stopping inside one.
+    ///
+    /// # Errors
+    /// The encoder's, as [`EnvError::UnresolvedGoal`].
+    fn room_for_text(
+        &self,
+        text: &str,
+        objects: &GoalResolver,
+        encoder: &Arc<dyn Embedder>,
+    ) -> Result<Option<GoalClass>, EnvError> {
+        let Some(kind) = self.named_room(text, objects, encoder)? else {
+            return Ok(None);
+        };
+        let rooms: Vec<SceneRoom> = self
+            .scene
+            .rooms
+            .iter()
+            .filter(|r| r.kind() == kind)
+            .cloned()
+            .collect();
+        let region: Vec<Cell> = (0..self.grid.data.len())
+            .map(|i| self.grid.cell_of_index(i))
+            .filter(|&c| {
+                let centre = self.grid.cell_center(c);
+                self.grid.is_free(c) && rooms.iter().any(|r| r.contains(centre))
+            })
+            .collect();
+        if region.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(GoalClass {
+            label: kind,
+            instance_ids: Vec::new(),
+            descriptions: Vec::new(),
+            field: distance_field(&self.grid, &region),
+            region_distance_m: vec![0.0; region.len()],
+            region,
+            rooms,
+        }))
     }
 
     /// An instance goal ("the lamp next to the bed", [`parse_relation`]): when the target part
@@ -457,6 +601,9 @@ impl SceneContext {
                 source,
             }),
         };
+        if relation.relation == "in" || relation.relation == "inside" {
+            return self.instances_in_room(&relation, resolver, encoder, &part);
+        }
         let (Some(targets), Some(anchors)) = (
             part(&relation.target, true)?,
             part(&relation.anchor, false)?,
@@ -501,6 +648,61 @@ impl SceneContext {
             field: distance_field(&self.grid, cells),
             region: cells.clone(),
             region_distance_m: cells_m.clone(),
+            rooms: Vec::new(),
+        }))
+    }
+
+    /// "The plant in the bedroom": the objects of the named target label whose bounds centre
+    /// lies inside a room of the named kind (their union); `None` when the anchor names no
+    /// room kind or no such object is inside one.
+    fn instances_in_room(
+        &self,
+        relation: &crate::language::RelationalGoal,
+        objects: &GoalResolver,
+        encoder: &Arc<dyn Embedder>,
+        part: &dyn Fn(&str, bool) -> Result<Option<Vec<String>>, EnvError>,
+    ) -> Result<Option<GoalClass>, EnvError> {
+        let Some(targets) = part(&relation.target, true)? else {
+            return Ok(None);
+        };
+        let Some(kind) = self.named_room(&relation.anchor, objects, encoder)? else {
+            return Ok(None);
+        };
+        let inside: Vec<&ObjectRegion> = self
+            .object_regions
+            .iter()
+            .filter(|r| targets.contains(&r.1) && !r.3.is_empty())
+            .filter(|r| {
+                self.scene
+                    .rooms
+                    .iter()
+                    .any(|room| room.kind() == kind && room.contains(r.2))
+            })
+            .collect();
+        if inside.is_empty() {
+            return Ok(None);
+        }
+        let ids: Vec<u32> = inside.iter().map(|r| r.0).collect();
+        let (region, region_distance_m) = merge_region(
+            inside
+                .iter()
+                .flat_map(|r| r.3.iter().copied().zip(r.4.iter().copied()))
+                .collect(),
+        );
+        Ok(Some(GoalClass {
+            label: inside[0].1.clone(),
+            descriptions: self
+                .scene
+                .objects
+                .iter()
+                .filter(|o| ids.contains(&o.instance_id))
+                .filter_map(|o| o.description.clone())
+                .collect(),
+            instance_ids: ids,
+            field: distance_field(&self.grid, &region),
+            region,
+            region_distance_m,
+            rooms: Vec::new(),
         }))
     }
 
@@ -540,6 +742,7 @@ impl SceneContext {
             field: distance_field(&self.grid, &region),
             region,
             region_distance_m,
+            rooms: Vec::new(),
         })
     }
 

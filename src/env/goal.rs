@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::eval::QuerySpec;
 use crate::grid::{Cell, Grid2};
+use crate::scene::SceneRoom;
 
 use super::episodes::NavEpisode;
 
@@ -42,10 +43,12 @@ pub enum EpisodeChoice {
     Episode(Box<NavEpisode>),
 }
 
-/// Every object of one label: a goal class.
+/// What an episode's goal is: every object of one label (a goal class), one object (an
+/// instance goal, "the lamp next to the bed") or the rooms of one kind (a room goal, "go to the
+/// kitchen": `rooms` non-empty, `instance_ids` empty).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GoalClass {
-    /// The label.
+    /// The label (a room goal: the room kind, "kitchen").
     pub label: String,
     /// Instance ids of its objects.
     pub instance_ids: Vec<u32>,
@@ -59,9 +62,21 @@ pub struct GoalClass {
     pub region_distance_m: Vec<f32>,
     /// Geodesic distance (metres) from every cell to the region; infinite where unreachable.
     pub field: Grid2<f32>,
+    /// A room goal's rooms (success: stopping inside one); empty for an object goal.
+    pub rooms: Vec<SceneRoom>,
 }
 
 impl GoalClass {
+    /// How far from the goal (its objects' surfaces, or a room goal's rooms) a stop succeeds:
+    /// `success_distance_m` for objects, 0 (inside) for rooms.
+    pub fn success_radius_m(&self, success_distance_m: f32) -> f32 {
+        if self.rooms.is_empty() {
+            success_distance_m
+        } else {
+            0.0
+        }
+    }
+
     /// A goal text for this class: one of `phrasings` that lists its label when there is any
     /// (drawn uniformly), else one drawn from `templates` (see [`Self::sample_text`]).
     pub fn sample_phrasing(

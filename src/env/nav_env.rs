@@ -220,7 +220,7 @@ impl NavEnv {
         e.info.true_pose = [pose.x, pose.y, pose.yaw];
         let p = Vec2::new(pose.x, pose.y);
         e.info.geodesic_distance_m = ctx.geodesic_m(&e.goal.field, p);
-        e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
+        e.info.distance_to_goal_m = ctx.distance_to_goal(p, &e.goal);
         Ok(())
     }
 
@@ -480,7 +480,7 @@ impl NavEnv {
             goal_label: goal.label.clone(),
             geodesic_distance_m: geodesic,
             start_geodesic_m: geodesic.unwrap_or(0.0),
-            distance_to_goal_m: ctx.distance_to_objects(p, &goal.instance_ids),
+            distance_to_goal_m: ctx.distance_to_goal(p, &goal),
             ..StepInfo::default()
         };
         self.episode = Some(Episode {
@@ -579,10 +579,7 @@ impl NavEnv {
                 .map(|c| c.is_empty())
                 .unwrap_or(false);
             if free
-                && self
-                    .ctx
-                    .distance_to_objects(Vec2::new(x, y), &goal.instance_ids)
-                    > success
+                && self.ctx.distance_to_goal(Vec2::new(x, y), goal) > goal.success_radius_m(success)
                 && self.ctx.geodesic_m(&goal.field, Vec2::new(x, y)).is_some()
             {
                 return Ok(pose);
@@ -642,7 +639,7 @@ impl NavEnv {
         e.info.step_contacts = 0;
         if action.is_stop() {
             terminated = true;
-            e.info.success = e.info.distance_to_goal_m <= success_m;
+            e.info.success = e.info.distance_to_goal_m <= e.goal.success_radius_m(success_m);
             if e.info.success {
                 reward += r.success_bonus;
             }
@@ -666,7 +663,7 @@ impl NavEnv {
             if after.is_some() {
                 e.info.geodesic_distance_m = after;
             }
-            e.info.distance_to_goal_m = ctx.distance_to_objects(p, &e.goal.instance_ids);
+            e.info.distance_to_goal_m = ctx.distance_to_goal(p, &e.goal);
         }
         e.info.episode_step += 1;
         e.info.spl = spl(

@@ -1,5 +1,6 @@
 //! Instance goals: one object named by its relation to another ("the lamp next to the bed",
-//! "the chair at the desk", "the nightstand closest to the sofa"). [`parse_relation`] splits
+//! "the chair at the desk", "the nightstand closest to the sofa") or to a room ("the plant in
+//! the bedroom"). [`parse_relation`] splits
 //! such a text into what is asked for and what it is near; resolving both parts and picking
 //! the instance is the caller's (the env knows where objects are).
 
@@ -18,9 +19,11 @@ const NEAR_PHRASES: &[&str] = &[
     "besides",
     "nearest",
     "closest",
+    "inside",
     "near",
     "by",
     "at",
+    "in",
 ];
 
 /// A goal named by its relation to an anchor object.

@@ -13,7 +13,7 @@ use crate::math::{Mat4, Vec2, Vec3, Vec4, z_up_from_y_up};
 use super::error::SceneError;
 use super::label::label_from_name;
 use super::mesh::{Material, Mesh, Texture};
-use super::model::Scene;
+use super::model::{Scene, SceneRoom};
 use super::object::SceneObject;
 
 /// One object of a glTF file: the meshes under a node, in the file's own frame and units.
@@ -151,7 +151,65 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
         objects,
         source: Some(path.to_path_buf()),
         semantic_lexicon: Default::default(),
+        rooms: sidecar_rooms(path)?,
     })
+}
+
+/// The rooms of a glTF file from its sidecar `<file>.rooms.json`, when there is one:
+/// `{"rooms": [{"name": "kitchen", "min": [x, z], "max": [x, z]}]}`, floor rectangles in the
+/// file's own Y-up frame (x and z), converted to the Z-up world.
+///
+/// # Errors
+/// [`SceneError::Json`] naming the sidecar when it is unreadable or malformed.
+fn sidecar_rooms(path: &Path) -> Result<Vec<SceneRoom>, SceneError> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct File {
+        rooms: Vec<RoomLine>,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RoomLine {
+        name: String,
+        min: [f32; 2],
+        max: [f32; 2],
+    }
+    let mut sidecar = path.as_os_str().to_owned();
+    sidecar.push(".rooms.json");
+    let sidecar = std::path::PathBuf::from(sidecar);
+    if !sidecar.is_file() {
+        return Ok(Vec::new());
+    }
+    let error = |message: String| SceneError::Json {
+        path: sidecar.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&sidecar).map_err(|e| error(e.to_string()))?;
+    let file: File = serde_json::from_str(&text).map_err(|e| {
+        error(format!(
+            "expected {{\"rooms\": [{{\"name\", \"min\": [x, z], \"max\": [x, z]}}]}}: {e}"
+        ))
+    })?;
+    file.rooms
+        .into_iter()
+        .map(|r| {
+            let ok = r.min.iter().chain(&r.max).all(|v| v.is_finite())
+                && r.min[0] <= r.max[0]
+                && r.min[1] <= r.max[1];
+            if !ok {
+                return Err(error(format!(
+                    "room `{}`: expected finite bounds with min <= max",
+                    r.name
+                )));
+            }
+            // glTF (x, y, z) is (x, -z, y) in the Z-up world.
+            Ok(SceneRoom {
+                name: r.name,
+                min: Vec2::new(r.min[0], -r.max[1]),
+                max: Vec2::new(r.max[0], -r.min[1]),
+            })
+        })
+        .collect()
 }
 
 /// Maximum node depth followed (guards against cyclic hierarchies in malformed files).
@@ -513,4 +571,43 @@ fn to_rgba8(image: gltf::image::Data) -> Texture {
 /// Groups of meshes by object name, for callers that merge a whole file into one object.
 pub(crate) fn merge_meshes(objects: Vec<GltfObject>) -> Vec<Mesh> {
     objects.into_iter().flat_map(|o| o.meshes).collect()
+}
+
+#[cfg(test)]
+mod sidecar_tests {
+    use super::*;
+
+    #[test]
+    fn a_sidecar_gives_rooms_in_the_z_up_world_and_bad_ones_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let glb = dir.path().join("flat.glb");
+        assert!(sidecar_rooms(&glb).unwrap().is_empty());
+        let sidecar = dir.path().join("flat.glb.rooms.json");
+        std::fs::write(
+            &sidecar,
+            r#"{"rooms": [{"name": "kitchen", "min": [0.0, 1.0], "max": [3.5, 2.8]}]}"#,
+        )
+        .unwrap();
+        let rooms = sidecar_rooms(&glb).unwrap();
+        assert_eq!(rooms.len(), 1);
+        // glTF z in [1.0, 2.8] is world y in [-2.8, -1.0].
+        assert_eq!(rooms[0].min, Vec2::new(0.0, -2.8));
+        assert_eq!(rooms[0].max, Vec2::new(3.5, -1.0));
+        std::fs::write(
+            &sidecar,
+            r#"{"rooms": [{"name": "k", "min": [2, 0], "max": [1, 1]}]}"#,
+        )
+        .unwrap();
+        let e = sidecar_rooms(&glb).unwrap_err().to_string();
+        assert!(
+            e.contains("flat.glb.rooms.json") && e.contains("min <= max"),
+            "{e}"
+        );
+        std::fs::write(&sidecar, r#"{"room": []}"#).unwrap();
+        let e = sidecar_rooms(&glb).unwrap_err().to_string();
+        assert!(
+            e.contains("flat.glb.rooms.json") && e.contains("expected"),
+            "{e}"
+        );
+    }
 }

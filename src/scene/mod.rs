@@ -25,5 +25,5 @@ pub use self::ground_truth::{GroundTruth, RayHit, SurfaceDistance};
 pub use self::label::{STRUCTURAL_LABELS, is_structural, label_from_name};
 pub use self::load::load_scene;
 pub use self::mesh::{Material, Mesh, Texture};
-pub use self::model::Scene;
+pub use self::model::{Scene, SceneRoom};
 pub use self::object::SceneObject;

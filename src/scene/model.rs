@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use crate::math::Vec3;
+use crate::math::{Vec2, Vec3};
 
 use super::object::SceneObject;
 
@@ -18,6 +18,47 @@ pub struct Scene {
     /// The semantic lexicon of the Habitat dataset the scene came from (class id -> class
     /// name, the dataset's `*semantic_lexicon.json`); empty for other formats.
     pub semantic_lexicon: BTreeMap<u32, String>,
+    /// The rooms, where the source knows them (the generator's, in a scene instance's
+    /// `user_defined.rooms`; a glTF file's `<file>.rooms.json`); empty otherwise.
+    pub rooms: Vec<SceneRoom>,
+}
+
+/// One room of a scene: a name such as `bedroom_2` and its floor rectangle (Z-up world).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneRoom {
+    /// Its name, unique in the scene (`living_room`, `bedroom_2`).
+    pub name: String,
+    /// The rectangle's lower corner `(x, y)`, metres.
+    pub min: Vec2,
+    /// Its upper corner, metres.
+    pub max: Vec2,
+}
+
+impl SceneRoom {
+    /// What kind of room it is, in words: the name without a trailing `_<number>`, `_` read as
+    /// a space (`bedroom_2` -> `bedroom`, `living_room` -> `living room`).
+    pub fn kind(&self) -> String {
+        let name = self.name.trim();
+        let base = match name.rsplit_once('_') {
+            Some((head, tail)) if !tail.is_empty() && tail.chars().all(|c| c.is_ascii_digit()) => {
+                head
+            }
+            _ => name,
+        };
+        base.replace('_', " ").to_lowercase()
+    }
+
+    /// Whether `p` lies inside the rectangle (edges included).
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
+    /// Distance from `p` to the rectangle, metres (0 inside).
+    pub fn distance(&self, p: Vec2) -> f32 {
+        let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
+        let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
+        (dx * dx + dy * dy).sqrt()
+    }
 }
 
 impl Scene {
@@ -27,6 +68,7 @@ impl Scene {
             objects,
             source: None,
             semantic_lexicon: BTreeMap::new(),
+            rooms: Vec::new(),
         }
     }
 
@@ -90,5 +132,27 @@ impl Scene {
             },
         );
         Some(mm as f32 / 1000.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rooms_have_a_kind_and_a_rectangle() {
+        let room = |name: &str| SceneRoom {
+            name: name.into(),
+            min: Vec2::new(0.0, 0.0),
+            max: Vec2::new(4.0, 3.0),
+        };
+        assert_eq!(room("bedroom_2").kind(), "bedroom");
+        assert_eq!(room("living_room").kind(), "living room");
+        assert_eq!(room("Kitchen").kind(), "kitchen");
+        assert_eq!(room("room_").kind(), "room ");
+        let r = room("bathroom");
+        assert!(r.contains(Vec2::new(4.0, 3.0)) && !r.contains(Vec2::new(4.1, 1.0)));
+        assert_eq!(r.distance(Vec2::new(2.0, 1.0)), 0.0);
+        assert!((r.distance(Vec2::new(7.0, 7.0)) - 5.0).abs() < 1e-6);
     }
 }

@@ -222,3 +222,74 @@ fn instance_goals_pick_the_object_nearest_the_anchor() {
     assert_eq!(info.goal_label, "trash can");
     assert_eq!(env.goal().unwrap().instance_ids.len(), 3);
 }
+
+#[test]
+fn room_goals_end_inside_the_room_and_objects_can_be_asked_for_by_room() {
+    let (spec, ctx) = super::apartment();
+    assert_eq!(
+        ctx.room_kinds(),
+        ["bathroom", "bedroom", "kitchen", "living room"]
+    );
+    let mut env = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
+    // A room by name: its rooms, a start outside them, success exactly when stopping inside.
+    let ctx = env.context().clone();
+    let planner = ctx.grid_planner(env.spec()).unwrap();
+    let mut successes = 0;
+    for seed in 5..9 {
+        let (_, info) = env.reset(Some(seed), &goal("go to the kitchen")).unwrap();
+        assert_eq!(info.goal_label, "kitchen");
+        let kitchen = env.goal().unwrap().rooms.clone();
+        assert_eq!(kitchen.len(), 1);
+        assert!(env.goal().unwrap().instance_ids.is_empty());
+        assert!(info.distance_to_goal_m > 0.0, "{info:?}");
+        let mut last = info;
+        for _ in 0..300 {
+            let at_goal = last.distance_to_goal_m <= env.goal().unwrap().success_radius_m(1.0);
+            let path = env.plan(&planner).unwrap();
+            let a = usanet::env::expert_action(
+                usanet::env::ActionMode::Discrete,
+                &env.spec().motion,
+                env.pose().unwrap(),
+                &path,
+                at_goal,
+            );
+            let s = env.step(&a).unwrap();
+            last = s.info;
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        let pose = env.pose().unwrap();
+        let inside = kitchen[0].contains(usanet::math::Vec2::new(pose.x, pose.y));
+        assert_eq!(last.success, inside && last.episode_step < 300, "{last:?}");
+        assert_eq!(last.distance_to_goal_m == 0.0, inside);
+        successes += usize::from(last.success);
+    }
+    assert!(
+        successes >= 3,
+        "the expert reached the kitchen {successes}/4 times"
+    );
+    let kitchen = env.goal().unwrap().rooms.clone();
+    // Both bedrooms are "bedroom".
+    env.reset(Some(5), &goal("take me to the bedroom")).unwrap();
+    assert_eq!(env.goal().unwrap().rooms.len(), 2);
+    // An object by room: only the trash can inside the kitchen.
+    let (_, info) = env
+        .reset(Some(5), &goal("the trash can in the kitchen"))
+        .unwrap();
+    assert_eq!(info.goal_label, "trash can");
+    let ids = env.goal().unwrap().instance_ids.clone();
+    assert_eq!(ids.len(), 1, "{ids:?}");
+    let scene = env.context().scene().clone();
+    let can = scene
+        .objects
+        .iter()
+        .find(|o| o.instance_id == ids[0])
+        .unwrap();
+    let (lo, hi) = can.bounds().unwrap();
+    assert!(kitchen[0].contains(((lo + hi) * 0.5).truncate()));
+    // A room the scene lacks is not a room goal; an object named beside a room word stays one.
+    let (_, info) = env.reset(Some(5), &goal("go to the sofa")).unwrap();
+    assert_eq!(info.goal_label, "sofa");
+    assert!(env.goal().unwrap().rooms.is_empty());
+}

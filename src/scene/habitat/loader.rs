@@ -415,15 +415,65 @@ fn load_instance(dataset: &Dataset, instance_path: &Path) -> Result<Scene, Scene
             message: "the scene has no geometry".into(),
         });
     }
+    let rooms = instance_rooms(&root, instance_path)?;
     Ok(Scene {
         objects,
         source: Some(instance_path.to_path_buf()),
+        rooms,
         semantic_lexicon: dataset
             .lexicon
             .iter()
             .filter_map(|(&id, name)| Some((u32::try_from(id).ok()?, name.clone())))
             .collect(),
     })
+}
+
+/// The rooms of a scene instance's `user_defined.rooms` (`[{"name", "bounds_z_up": [x_min,
+/// y_min, x_max, y_max]}]`, what `usanet scene generate` writes); none when absent.
+///
+/// # Errors
+/// [`SceneError::Json`] naming the file and the room when an entry is malformed.
+fn instance_rooms(
+    root: &serde_json::Value,
+    instance_path: &Path,
+) -> Result<Vec<crate::scene::SceneRoom>, SceneError> {
+    let Some(rooms) = root.pointer("/user_defined/rooms") else {
+        return Ok(Vec::new());
+    };
+    let error = |message: String| SceneError::Json {
+        path: instance_path.to_path_buf(),
+        message,
+    };
+    let list = rooms
+        .as_array()
+        .ok_or_else(|| error("user_defined.rooms: expected an array of rooms".into()))?;
+    list.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let name = r.get("name").and_then(serde_json::Value::as_str);
+            let b: Option<Vec<f32>> = r.get("bounds_z_up").and_then(|b| {
+                b.as_array()?
+                    .iter()
+                    .map(|v| v.as_f64().map(|x| x as f32))
+                    .collect()
+            });
+            match (name, b.as_deref()) {
+                (Some(name), Some(&[x0, y0, x1, y1]))
+                    if [x0, y0, x1, y1].iter().all(|v| v.is_finite()) && x0 <= x1 && y0 <= y1 =>
+                {
+                    Ok(crate::scene::SceneRoom {
+                        name: name.to_string(),
+                        min: crate::math::Vec2::new(x0, y0),
+                        max: crate::math::Vec2::new(x1, y1),
+                    })
+                }
+                _ => Err(error(format!(
+                    "user_defined.rooms[{i}]: expected {{\"name\": string, \"bounds_z_up\": \
+                     [x_min, y_min, x_max, y_max]}} with finite, ordered bounds"
+                ))),
+            }
+        })
+        .collect()
 }
 
 /// The names of the scene instances a dataset config lists.
@@ -500,5 +550,6 @@ pub fn load_habitat_asset_config(config_path: &Path) -> Result<Scene, SceneError
         }],
         source: Some(config_path.to_path_buf()),
         semantic_lexicon: Default::default(),
+        rooms: Vec::new(),
     })
 }
