@@ -38,6 +38,10 @@ type ClassParts = (String, Vec<u32>, Vec<String>, Vec<(Cell, f32)>);
 /// distance and their distances to it.
 type ObjectRegion = (u32, String, Vec2, Vec<Cell>, Vec<f32>);
 
+/// Resolves one part of a relational goal to labels (`true`: it must name them); `None` when
+/// it does not resolve.
+type PartResolver<'a> = dyn Fn(&str, bool) -> Result<Option<Vec<String>>, EnvError> + 'a;
+
 /// A goal resolver with the encoder it was built with.
 type ResolverFor = (Arc<dyn Embedder>, Arc<GoalResolver>);
 
@@ -660,7 +664,7 @@ impl SceneContext {
         relation: &crate::language::RelationalGoal,
         objects: &GoalResolver,
         encoder: &Arc<dyn Embedder>,
-        part: &dyn Fn(&str, bool) -> Result<Option<Vec<String>>, EnvError>,
+        part: &PartResolver<'_>,
     ) -> Result<Option<GoalClass>, EnvError> {
         let Some(targets) = part(&relation.target, true)? else {
             return Ok(None);
