@@ -395,25 +395,17 @@ impl SceneContext {
         &self,
         encoder: &Arc<dyn Embedder>,
     ) -> Result<Arc<GoalResolver>, EnvError> {
-        let mut resolvers = self
-            .resolvers
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some((_, r)) = resolvers.iter().find(|(e, _)| Arc::ptr_eq(e, encoder)) {
-            return Ok(r.clone());
-        }
-        let resolver = GoalResolver::new(
-            &self.goal_candidates(),
-            encoder.as_ref(),
-            self.spec.task.resolver.clone(),
-        )
-        .map_err(|source| EnvError::Resolver {
-            id: self.spec.id.clone(),
-            source,
-        })?;
-        let resolver = Arc::new(resolver);
-        resolvers.push((encoder.clone(), resolver.clone()));
-        Ok(resolver)
+        cached_resolver(&self.resolvers, encoder, || {
+            GoalResolver::new(
+                &self.goal_candidates(),
+                encoder.as_ref(),
+                self.spec.task.resolver.clone(),
+            )
+            .map_err(|source| EnvError::Resolver {
+                id: self.spec.id.clone(),
+                source,
+            })
+        })
     }
 
     /// The goal class for a goal text, resolved by meaning ([`Self::goal_resolver`]): one
@@ -472,25 +464,17 @@ impl SceneContext {
         if kinds.is_empty() {
             return Ok(None);
         }
-        let mut resolvers = self
-            .room_resolvers
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some((_, r)) = resolvers.iter().find(|(e, _)| Arc::ptr_eq(e, encoder)) {
-            return Ok(Some(r.clone()));
-        }
         let candidates: Vec<GoalCandidate> = kinds.iter().map(GoalCandidate::new).collect();
         let config = self.spec.task.resolver.clone().with_lexicon(false);
-        let resolver =
+        cached_resolver(&self.room_resolvers, encoder, || {
             GoalResolver::new(&candidates, encoder.as_ref(), config).map_err(|source| {
                 EnvError::Resolver {
                     id: self.spec.id.clone(),
                     source,
                 }
-            })?;
-        let resolver = Arc::new(resolver);
-        resolvers.push((encoder.clone(), resolver.clone()));
-        Ok(Some(resolver))
+            })
+        })
+        .map(Some)
     }
 
     /// The room kind `text` asks for by name ("go to the kitchen"), when the scene knows rooms
@@ -851,6 +835,23 @@ impl SceneContext {
 
 /// The smaller of `best` and the unsigned distance from the points at [`PROBE_HEIGHTS_M`] above
 /// `p` to `truth`'s surfaces.
+/// The resolver of `cache` built with `encoder`, or a new one from `build`, kept there.
+fn cached_resolver(
+    cache: &Mutex<Vec<ResolverFor>>,
+    encoder: &Arc<dyn Embedder>,
+    build: impl FnOnce() -> Result<GoalResolver, EnvError>,
+) -> Result<Arc<GoalResolver>, EnvError> {
+    let mut resolvers = cache
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((_, r)) = resolvers.iter().find(|(e, _)| Arc::ptr_eq(e, encoder)) {
+        return Ok(r.clone());
+    }
+    let resolver = Arc::new(build()?);
+    resolvers.push((encoder.clone(), resolver.clone()));
+    Ok(resolver)
+}
+
 fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32, mut best: f32) -> f32 {
     let mesh = CompositeShapeRef(truth.trimesh());
     for h in PROBE_HEIGHTS_M {

@@ -46,27 +46,18 @@ impl Vocabulary {
         };
         let ranking = resolver.rank_embedded(text, query_embedding);
         let label = &ranking.first()?.label;
-        let n = query_embedding
-            .iter()
-            .map(|x| x * x)
-            .sum::<f32>()
-            .sqrt()
-            .max(1e-12);
-        self.keys
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| self.labels[*k] == *label)
-            .map(|(k, t)| {
-                let dot: f32 = t.iter().zip(query_embedding).map(|(a, b)| a * b).sum();
-                (dot / n, k)
-            })
-            .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
-            .map(|(_, k)| k)
+        self.nearest_key(query_embedding, |k| self.labels[k] == *label)
             .or_else(|| self.decode_index(query_embedding))
     }
 
     /// The target whose key is nearest (cosine) to `query_embedding`.
     pub fn decode_index(&self, query_embedding: &[f32]) -> Option<usize> {
+        self.nearest_key(query_embedding, |_| true)
+    }
+
+    /// Of the targets `keep` accepts, the one whose key is nearest (cosine) to
+    /// `query_embedding` (ties: the first).
+    fn nearest_key(&self, query_embedding: &[f32], keep: impl Fn(usize) -> bool) -> Option<usize> {
         let n = query_embedding
             .iter()
             .map(|x| x * x)
@@ -76,6 +67,7 @@ impl Vocabulary {
         self.keys
             .iter()
             .enumerate()
+            .filter(|(k, _)| keep(*k))
             .map(|(k, t)| {
                 let dot: f32 = t.iter().zip(query_embedding).map(|(a, b)| a * b).sum();
                 (dot / n, k)
