@@ -34,9 +34,18 @@ const PROBE_HEIGHTS_M: [f32; 5] = [0.05, 0.35, 0.65, 0.95, 1.25];
 /// Label, instance ids, descriptions and goal cells of one class under construction.
 type ClassParts = (String, Vec<u32>, Vec<String>, Vec<(Cell, f32)>);
 
-/// One goal object's instance id, label, bounds centre (x, y), free cells within the success
-/// distance and their distances to it.
-type ObjectRegion = (u32, String, Vec2, Vec<Cell>, Vec<f32>);
+/// One goal object: where it is and the free cells from which it counts as reached.
+#[derive(Clone, Debug)]
+struct ObjectRegion {
+    instance_id: u32,
+    label: String,
+    /// Its bounds centre in the floor plane, metres.
+    centre: Vec2,
+    /// Free cells within the success distance of its surface.
+    cells: Vec<Cell>,
+    /// Per cell, that distance, metres.
+    cells_m: Vec<f32>,
+}
 
 /// Resolves one part of a relational goal to labels (`true`: it must name them); `None` when
 /// it does not resolve.
@@ -54,7 +63,7 @@ pub struct SceneContext {
     grid: OccupancyGrid,
     floor_z: f32,
     object_truth: Vec<(u32, GroundTruth)>,
-    /// Per goal object: its instance id and the free cells within the success distance.
+    /// Per goal object: where it is and its free cells within the success distance.
     object_regions: Vec<ObjectRegion>,
     classes: Vec<GoalClass>,
     class_table: ClassTable,
@@ -109,21 +118,12 @@ impl SceneContext {
         let floor_z = physics.floor_z();
         let (lo, hi) = physics.bounds();
         let grid = planner_grids(&field, spec, (lo, hi), floor_z, 0.0)?.coarse;
-        let excluded: Vec<String> = spec
-            .task
-            .excluded_labels
-            .iter()
-            .map(|l| l.to_lowercase())
-            .collect();
         let mut object_truth = Vec::new();
         let mut object_regions = Vec::new();
         let mut regions: Vec<ClassParts> = Vec::new();
         let success = spec.task.success_distance_m;
         for o in &scene.objects {
-            if o.triangle_count() == 0
-                || is_structural(&o.label)
-                || excluded.contains(&o.label.to_lowercase())
-            {
+            if o.triangle_count() == 0 || is_structural(&o.label) || spec.task.excludes(&o.label) {
                 continue;
             }
             let truth = GroundTruth::of_objects([o])?;
@@ -144,14 +144,14 @@ impl SceneContext {
             let centre = o
                 .bounds()
                 .map_or(Vec2::ZERO, |(lo, hi)| ((lo + hi) * 0.5).truncate());
-            let (region_cells, region_m): (Vec<Cell>, Vec<f32>) = cells.iter().copied().unzip();
-            object_regions.push((
-                o.instance_id,
-                o.label.clone(),
+            let (region_cells, cells_m): (Vec<Cell>, Vec<f32>) = cells.iter().copied().unzip();
+            object_regions.push(ObjectRegion {
+                instance_id: o.instance_id,
+                label: o.label.clone(),
                 centre,
-                region_cells,
-                region_m,
-            ));
+                cells: region_cells,
+                cells_m,
+            });
             object_truth.push((o.instance_id, truth));
         }
         regions.sort_by(|a, b| a.0.cmp(&b.0));
@@ -340,8 +340,8 @@ impl SceneContext {
     pub fn object_region(&self, instance_id: u32) -> &[Cell] {
         self.object_regions
             .iter()
-            .find(|r| r.0 == instance_id)
-            .map_or(&[], |r| r.3.as_slice())
+            .find(|r| r.instance_id == instance_id)
+            .map_or(&[], |r| r.cells.as_slice())
     }
 
     /// The success distance the regions were built with, metres.
@@ -604,40 +604,25 @@ impl SceneContext {
         let anchor_centres: Vec<Vec2> = self
             .object_regions
             .iter()
-            .filter(|r| anchors.contains(&r.1))
-            .map(|r| r.2)
+            .filter(|r| anchors.contains(&r.label))
+            .map(|r| r.centre)
             .collect();
         let nearest = self
             .object_regions
             .iter()
-            .filter(|r| targets.contains(&r.1) && !r.3.is_empty())
+            .filter(|r| targets.contains(&r.label) && !r.cells.is_empty())
             .map(|r| {
                 let d = anchor_centres
                     .iter()
-                    .map(|a| a.distance(r.2))
+                    .map(|a| a.distance(r.centre))
                     .fold(f32::INFINITY, f32::min);
                 (d, r)
             })
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.0.cmp(&b.1.0)));
-        let Some((_, (id, label, _, cells, cells_m))) = nearest else {
-            return Ok(None);
-        };
-        let descriptions = self
-            .scene
-            .objects
-            .iter()
-            .filter(|o| o.instance_id == *id)
-            .filter_map(|o| o.description.clone())
-            .collect();
-        Ok(Some(GoalClass {
-            label: label.clone(),
-            instance_ids: vec![*id],
-            descriptions,
-            field: distance_field(&self.grid, cells),
-            region: cells.clone(),
-            region_distance_m: cells_m.clone(),
-            rooms: Vec::new(),
-        }))
+            .min_by(|a, b| {
+                a.0.total_cmp(&b.0)
+                    .then(a.1.instance_id.cmp(&b.1.instance_id))
+            });
+        Ok(nearest.map(|(_, r)| self.objects_goal(&[r])))
     }
 
     /// "The plant in the bedroom": the objects of the named target label whose bounds centre
@@ -659,26 +644,32 @@ impl SceneContext {
         let inside: Vec<&ObjectRegion> = self
             .object_regions
             .iter()
-            .filter(|r| targets.contains(&r.1) && !r.3.is_empty())
+            .filter(|r| targets.contains(&r.label) && !r.cells.is_empty())
             .filter(|r| {
                 self.scene
                     .rooms
                     .iter()
-                    .any(|room| room.kind() == kind && room.contains(r.2))
+                    .any(|room| room.kind() == kind && room.contains(r.centre))
             })
             .collect();
-        if inside.is_empty() {
-            return Ok(None);
-        }
-        let ids: Vec<u32> = inside.iter().map(|r| r.0).collect();
-        let (region, region_distance_m) = merge_region(
-            inside
-                .iter()
-                .flat_map(|r| r.3.iter().copied().zip(r.4.iter().copied()))
-                .collect(),
-        );
-        Ok(Some(GoalClass {
-            label: inside[0].1.clone(),
+        Ok((!inside.is_empty()).then(|| self.objects_goal(&inside)))
+    }
+
+    /// The goal made of these objects (one label, that of the first): their regions merged
+    /// (one object's kept as it is), their descriptions.
+    fn objects_goal(&self, objects: &[&ObjectRegion]) -> GoalClass {
+        let (region, region_distance_m) = match objects {
+            [one] => (one.cells.clone(), one.cells_m.clone()),
+            _ => merge_region(
+                objects
+                    .iter()
+                    .flat_map(|r| r.cells.iter().copied().zip(r.cells_m.iter().copied()))
+                    .collect(),
+            ),
+        };
+        let ids: Vec<u32> = objects.iter().map(|r| r.instance_id).collect();
+        GoalClass {
+            label: objects.first().map(|r| r.label.clone()).unwrap_or_default(),
             descriptions: self
                 .scene
                 .objects
@@ -691,7 +682,7 @@ impl SceneContext {
             region,
             region_distance_m,
             rooms: Vec::new(),
-        }))
+        }
     }
 
     /// One goal class made of `classes` (their regions merged, labels joined by `|`); `None`
@@ -833,8 +824,6 @@ impl SceneContext {
     }
 }
 
-/// The smaller of `best` and the unsigned distance from the points at [`PROBE_HEIGHTS_M`] above
-/// `p` to `truth`'s surfaces.
 /// The resolver of `cache` built with `encoder`, or a new one from `build`, kept there.
 fn cached_resolver(
     cache: &Mutex<Vec<ResolverFor>>,
@@ -852,6 +841,8 @@ fn cached_resolver(
     Ok(resolver)
 }
 
+/// The smaller of `best` and the unsigned distance from the points at [`PROBE_HEIGHTS_M`] above
+/// `p` to `truth`'s surfaces.
 fn probe_distance(truth: &GroundTruth, p: Vec2, floor_z: f32, mut best: f32) -> f32 {
     let mesh = CompositeShapeRef(truth.trimesh());
     for h in PROBE_HEIGHTS_M {

@@ -44,19 +44,13 @@ pub(crate) fn check_usable_goals(ctx: &SceneContext, spec: &EnvSpec) -> Result<(
         };
         reasons.insert(class.label.clone(), reason);
     }
-    let excluded: Vec<String> = spec
-        .task
-        .excluded_labels
-        .iter()
-        .map(|l| l.to_lowercase())
-        .collect();
     for o in &ctx.scene().objects {
         if reasons.contains_key(&o.label) {
             continue;
         }
         let reason = if is_structural(&o.label) {
             "structural (walls, floors and stage parts are never goals)".to_string()
-        } else if excluded.contains(&o.label.to_lowercase()) {
+        } else if spec.task.excludes(&o.label) {
             "excluded by the spec (task.excluded_labels)".to_string()
         } else if o.triangle_count() == 0 {
             "no triangles".to_string()

@@ -111,6 +111,16 @@ pub struct TaskSpec {
     pub phrasings: Option<PhrasingSet>,
 }
 
+impl TaskSpec {
+    /// Whether `label` is one of [`Self::excluded_labels`] (case-insensitive).
+    pub fn excludes(&self, label: &str) -> bool {
+        let label = label.to_lowercase();
+        self.excluded_labels
+            .iter()
+            .any(|l| l.to_lowercase() == label)
+    }
+}
+
 impl Default for TaskSpec {
     fn default() -> Self {
         Self {

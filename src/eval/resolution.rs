@@ -104,8 +104,9 @@ pub fn evaluate_resolution(
             report.skipped += 1;
             continue;
         }
-        let ranking = resolver.rank(&q.text, encoder)?;
-        let resolved = match resolver.resolve(&q.text, encoder) {
+        let embedding = encoder.embed(&q.text).map_err(LanguageError::from)?;
+        let ranking = resolver.rank_embedded(&q.text, &embedding);
+        let resolved = match resolver.resolve_embedded(&q.text, &embedding) {
             Ok(r) => r.labels,
             Err(LanguageError::NoMatch { .. }) => Vec::new(),
             Err(e) => return Err(e.into()),

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use usanet::eval::{ResolutionReport, evaluate_resolution, parse_queries};
-use usanet::language::{GoalResolver, ResolverConfig, nearest, scene_candidates};
+use usanet::language::{GoalResolver, LanguageError, ResolverConfig, nearest, scene_candidates};
 use usanet::scene::load_scene;
 
 use crate::map_cmd::{Encoder, encoder};
@@ -90,8 +90,12 @@ pub fn run(args: GoalArgs) -> anyhow::Result<()> {
     }
     let mut out = Vec::new();
     for text in &args.texts {
-        let ranking = resolver.rank(text, encoder.as_ref())?;
-        let resolved = resolver.resolve(text, encoder.as_ref());
+        let embedding = encoder.embed(text)?;
+        let ranking = resolver.rank_embedded(text, &embedding);
+        let resolved = resolver.resolve_embedded(text, &embedding);
+        if let Err(e @ LanguageError::EmptyGoal) = resolved {
+            return Err(e.into());
+        }
         if args.json {
             out.push(serde_json::json!({
                 "text": text,
