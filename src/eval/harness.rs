@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::math::{Vec2, Vec3};
-use crate::physics::{PhysicsScene, RobotConfig, RobotPose};
+use crate::physics::{FLOOR_COLLIDER_ID, PhysicsScene, RobotConfig, RobotPose};
 use crate::plan::{
     BaselinePlanner, DifferentiableField, Goal, GradientPlanner, GradientPlannerConfig,
     GridPlanner, GridPlannerConfig, Planner, Traversability,
@@ -23,7 +23,7 @@ use super::error::EvalError;
 use super::metrics::{path_collisions, spl};
 use super::plot::{PlotData, QueryPlot};
 use super::queries::resolve_queries;
-use super::report::{HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord};
+use super::report::{FirstContact, HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord};
 
 /// Length of the pieces paths are swept in, metres.
 const SWEEP_PIECE_M: f32 = 0.1;
@@ -77,6 +77,7 @@ pub fn run_harness<F: DifferentiableField>(
     )?;
     let scorer = Scorer {
         scene_name: &inputs.scene_name,
+        scene: inputs.scene,
         map: inputs.map,
         config,
         space: &space,
@@ -341,6 +342,8 @@ fn grid_planners<'a, F: DifferentiableField>(
 struct Scorer<'a, F: DifferentiableField> {
     /// For errors.
     scene_name: &'a str,
+    /// The true scene: labels of what a path touches.
+    scene: &'a Scene,
     /// The field whose similarity scores where a query's paths end.
     map: &'a F,
     config: &'a HarnessConfig,
@@ -475,6 +478,12 @@ impl<F: DifferentiableField> Scorer<'_, F> {
                     waypoints: path.waypoints.clone(),
                     length_m: Some(path.length_m()),
                     collisions: c.collisions,
+                    first_contact: c.first_contact_at.map(|at| FirstContact {
+                        at,
+                        label: c
+                            .first_contact_instance
+                            .map_or_else(String::new, |id| self.label_of(id)),
+                    }),
                     error: None,
                     seconds,
                 }
@@ -483,10 +492,23 @@ impl<F: DifferentiableField> Scorer<'_, F> {
                 waypoints: Vec::new(),
                 length_m: None,
                 collisions: 0,
+                first_contact: None,
                 error: Some(e.to_string()),
                 seconds,
             },
         })
+    }
+
+    /// The label of instance `id` in the true scene (`floor` for the floor plane).
+    fn label_of(&self, id: u32) -> String {
+        if id == FLOOR_COLLIDER_ID {
+            return "floor".into();
+        }
+        self.scene
+            .objects
+            .iter()
+            .find(|o| o.instance_id == id)
+            .map_or_else(|| format!("instance {id}"), |o| o.label.clone())
     }
 
     /// The points above `end` at the grid's sample heights over the floor.
@@ -840,6 +862,7 @@ mod tests {
             waypoints: Vec::new(),
             length_m: length,
             collisions,
+            first_contact: None,
             error: None,
             seconds: 0.5,
         }

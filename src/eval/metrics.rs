@@ -13,6 +13,10 @@ pub struct PathCollisions {
     pub collisions: usize,
     /// Distance along the path of the first contact, metres.
     pub first_contact_m: Option<f32>,
+    /// The robot's position `(x, y)` at the first contact, metres.
+    pub first_contact_at: Option<[f32; 2]>,
+    /// Instance id of the object the robot first touches.
+    pub first_contact_instance: Option<u32>,
     /// Path length, metres.
     pub length_m: f32,
 }
@@ -35,14 +39,17 @@ pub fn path_collisions(
     }
     let mut collisions = 0;
     let mut first_contact_m = None;
+    let mut first_contact = None;
     let mut travelled = 0.0f32;
     let mut in_contact = false;
     if waypoints.len() == 1 {
         let p = waypoints[0];
-        if physics.first_collision_along(&[[p.x, p.y]])?.is_some() {
+        if let Some(hit) = physics.first_collision_along(&[[p.x, p.y]])? {
             return Ok(PathCollisions {
                 collisions: 1,
                 first_contact_m: Some(0.0),
+                first_contact_at: Some([p.x, p.y]),
+                first_contact_instance: Some(hit.instance_id),
                 length_m: 0.0,
             });
         }
@@ -60,6 +67,7 @@ pub fn path_collisions(
                     if !in_contact {
                         collisions += 1;
                         first_contact_m.get_or_insert(travelled + h.distance_m);
+                        first_contact.get_or_insert(h);
                     }
                     in_contact = true;
                 }
@@ -71,6 +79,8 @@ pub fn path_collisions(
     Ok(PathCollisions {
         collisions,
         first_contact_m,
+        first_contact_at: first_contact.map(|h| [h.pose.x, h.pose.y]),
+        first_contact_instance: first_contact.map(|h| h.instance_id),
         length_m: travelled,
     })
 }

@@ -36,7 +36,9 @@ pub use self::queries::{
     is_paraphrase, object_labels, parse_queries, read_queries, resolve_queries,
     shipped_paraphrases, shipped_phrasings,
 };
-pub use self::report::{HarnessReport, PairRecord, PlannerRow, QueryRecord};
+pub use self::report::{
+    FirstContact, HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord,
+};
 pub use self::resolution::{
     ResolutionCounts, ResolutionRecord, ResolutionReport, evaluate_resolution, label_plain_queries,
 };

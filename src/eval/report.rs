@@ -21,10 +21,22 @@ pub struct PlanRecord {
     pub length_m: Option<f32>,
     /// Separate collisions of the path in the true scene (rapier sweep).
     pub collisions: usize,
+    /// Where the path first touches the true scene, and what.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_contact: Option<FirstContact>,
     /// Why the plan failed.
     pub error: Option<String>,
     /// Planning time, seconds.
     pub seconds: f64,
+}
+
+/// The first contact of a path with the true scene.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FirstContact {
+    /// The robot's position `(x, y)` at the contact, metres.
+    pub at: [f32; 2],
+    /// Label of the object touched (`floor` for the floor plane).
+    pub label: String,
 }
 
 /// One start/goal pair of Table I.

@@ -44,6 +44,11 @@ pub struct ObservedSpaceConfig {
     /// standard deviations of its depth noise (from the capture's noise model) and of the
     /// measured floor spread [3].
     pub noise_sigmas: f32,
+    /// Depth points within this height of the floor (either side) are the column's floor
+    /// points, whose mean height tells a raised floor (a plate, a pedestal foot, clutter
+    /// lower than the step height that still touches the robot) from the floor
+    /// ([`ObservedSpace::raised_columns`]), metres [0.1].
+    pub floor_band_m: f32,
 }
 
 impl Default for ObservedSpaceConfig {
@@ -55,6 +60,7 @@ impl Default for ObservedSpaceConfig {
             robot_top_m: 1.45,
             low_band_top_m: 0.3,
             noise_sigmas: 3.0,
+            floor_band_m: 0.1,
         }
     }
 }
@@ -70,6 +76,7 @@ impl ObservedSpaceConfig {
             ("observed.bin_m", self.bin_m),
             ("observed.robot_top_m", self.robot_top_m),
             ("observed.low_band_top_m", self.low_band_top_m),
+            ("observed.floor_band_m", self.floor_band_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(MapError::config(
@@ -131,19 +138,40 @@ pub struct ObservedSpace {
     /// stood.
     #[serde(default)]
     pub camera_xy: Vec<[f32; 2]>,
+    /// Per column: its floor points (within [`ObservedSpaceConfig::floor_band_m`] of
+    /// `floor_z`). Empty in files written before it existed.
+    #[serde(default)]
+    pub floor_points: Vec<u32>,
+    /// Per column: the sum of its floor points' heights above `floor_z`, in tenths of a
+    /// millimetre (integers, so that the sums do not depend on the thread count).
+    #[serde(default)]
+    pub floor_sum: Vec<i64>,
+    /// Per column: the sum of the squares of those heights, in (tenths of a millimetre)^2.
+    #[serde(default)]
+    pub floor_sq_sum: Vec<u64>,
 }
+
+/// Floor heights are summed in tenths of a millimetre.
+const FLOOR_UNITS_PER_M: f32 = 10_000.0;
 
 /// Counts of one pass over the rays.
 struct Counts {
     hits: Vec<u32>,
     misses: Vec<u32>,
+    floor_points: Vec<u32>,
+    floor_sum: Vec<i64>,
+    floor_sq_sum: Vec<u64>,
 }
 
 impl Counts {
-    fn zeros(n: usize) -> Self {
+    /// Zero counts for `voxels` voxels over `columns` columns.
+    fn zeros(voxels: usize, columns: usize) -> Self {
         Self {
-            hits: vec![0; n],
-            misses: vec![0; n],
+            hits: vec![0; voxels],
+            misses: vec![0; voxels],
+            floor_points: vec![0; columns],
+            floor_sum: vec![0; columns],
+            floor_sq_sum: vec![0; columns],
         }
     }
 
@@ -151,10 +179,17 @@ impl Counts {
         for (a, b) in [
             (&mut self.hits, &other.hits),
             (&mut self.misses, &other.misses),
+            (&mut self.floor_points, &other.floor_points),
         ] {
             for (x, y) in a.iter_mut().zip(b) {
                 *x = x.saturating_add(*y);
             }
+        }
+        for (x, y) in self.floor_sum.iter_mut().zip(&other.floor_sum) {
+            *x = x.saturating_add(*y);
+        }
+        for (x, y) in self.floor_sq_sum.iter_mut().zip(&other.floor_sq_sum) {
+            *x = x.saturating_add(*y);
         }
         self
     }
@@ -199,28 +234,55 @@ impl ObservedSpace {
             height,
             hits: Vec::new(),
             misses: Vec::new(),
+            floor_points: Vec::new(),
+            floor_sum: Vec::new(),
+            floor_sq_sum: Vec::new(),
             camera_xy: frames
                 .iter()
                 .map(|f| f.origin.truncate().to_array())
                 .collect(),
         };
         let noise = data.noise().copied();
-        let n = width * height * space.config.bins();
+        let columns = width * height;
+        let n = columns * space.config.bins();
         let counts = frames
             .par_iter()
             .fold(
-                || Counts::zeros(n),
+                || Counts::zeros(n, columns),
                 |mut acc, f| {
+                    let offset = space.frame_floor_offset(f);
                     for p in &f.points {
-                        space.count_ray(&mut acc, f.origin, *p, noise.as_ref());
+                        space.count_ray(&mut acc, f.origin, *p, offset, noise.as_ref());
                     }
                     acc
                 },
             )
-            .reduce(|| Counts::zeros(n), Counts::add);
+            .reduce(|| Counts::zeros(n, columns), Counts::add);
         space.hits = counts.hits;
         space.misses = counts.misses;
+        space.floor_points = counts.floor_points;
+        space.floor_sum = counts.floor_sum;
+        space.floor_sq_sum = counts.floor_sq_sum;
         Ok(space)
+    }
+
+    /// Where frame `f` puts the floor, relative to `floor_z`: the median height of its points
+    /// within the floor band (0 without any). A frame's pose error moves all its points
+    /// together, so that a column seen by few frames would rise or sink with them; its floor
+    /// points count relative to this.
+    fn frame_floor_offset(&self, f: &super::data::PreparedFrame) -> f32 {
+        let band = self.config.floor_band_m;
+        let mut low: Vec<f32> = f
+            .points
+            .iter()
+            .map(|p| p.z - self.floor_z)
+            .filter(|h| h.abs() < band)
+            .collect();
+        if low.is_empty() {
+            return 0.0;
+        }
+        let mid = low.len() / 2;
+        *low.select_nth_unstable_by(mid, f32::total_cmp).1
     }
 
     /// Depth noise sigma at range `r_m` (0 without a noise model).
@@ -237,7 +299,17 @@ impl ObservedSpace {
 
     /// Counts one ray from `origin` to the depth point `point`: a hit in the point's voxel (when
     /// it is clear of the floor's noise), a miss in every voxel the ray crossed before it.
-    fn count_ray(&self, acc: &mut Counts, origin: Vec3, point: Vec3, noise: Option<&NoiseConfig>) {
+    ///
+    /// Its height counts among the column's floor points (less `floor_offset`, the frame's own
+    /// floor height) when it lies within the floor band.
+    fn count_ray(
+        &self,
+        acc: &mut Counts,
+        origin: Vec3,
+        point: Vec3,
+        floor_offset: f32,
+        noise: Option<&NoiseConfig>,
+    ) {
         let c = &self.config;
         let bins = c.bins();
         let range = (point - origin).length();
@@ -249,6 +321,15 @@ impl ObservedSpace {
         let floor_noise = (sigma * sigma + self.floor_sigma_m * self.floor_sigma_m).sqrt();
         let end_cell = self.index_at(point.truncate());
         let end_bin = self.bin_of(h);
+        let floor_h = h - floor_offset;
+        if let Some(i) = end_cell
+            && floor_h.abs() < c.floor_band_m
+        {
+            let units = (floor_h * FLOOR_UNITS_PER_M).round() as i64;
+            acc.floor_points[i] = acc.floor_points[i].saturating_add(1);
+            acc.floor_sum[i] = acc.floor_sum[i].saturating_add(units);
+            acc.floor_sq_sum[i] = acc.floor_sq_sum[i].saturating_add(units.unsigned_abs().pow(2));
+        }
         if h > c.step_height_m + c.noise_sigmas * floor_noise
             && let (Some(i), Some(b)) = (end_cell, end_bin)
         {
@@ -308,6 +389,68 @@ impl ObservedSpace {
             let (h, m) = (self.hits[i * bins + b], self.misses[i * bins + b]);
             h >= min_hits.max(1) && h as f32 >= occupied_ratio * (h + m) as f32
         })
+    }
+
+    /// Per column, whether its floor is raised: the mean height of its floor points lies at
+    /// least `min_rise_m` above the floor around it (the median of the column means within
+    /// `window_m`, so that a floor that slopes or sags does not count), from at least
+    /// `min_points` points, and `sigmas` standard errors above it. Drivable-looking clutter
+    /// lower than the step height (a plate, a pedestal's foot) lands here: its points are
+    /// not hits, and the rays that graze over it count as misses of its voxel. All `false`
+    /// for files written without floor points.
+    pub fn raised_columns(
+        &self,
+        min_rise_m: f32,
+        min_points: u32,
+        sigmas: f32,
+        window_m: f32,
+    ) -> Vec<bool> {
+        let n = self.width * self.height;
+        if self.floor_points.len() != n || self.floor_sum.len() != n || self.floor_sq_sum.len() != n
+        {
+            return vec![false; n];
+        }
+        let min_points = min_points.max(2);
+        // Mean and standard error per column, metres.
+        let stats: Vec<Option<(f32, f32)>> = (0..n)
+            .map(|i| {
+                let k = self.floor_points[i];
+                (k >= min_points).then(|| {
+                    let k = f64::from(k);
+                    let mean = self.floor_sum[i] as f64 / k;
+                    let var = (self.floor_sq_sum[i] as f64 / k - mean * mean).max(0.0);
+                    let se = (var / (k - 1.0)).sqrt();
+                    let units = f64::from(FLOOR_UNITS_PER_M);
+                    ((mean / units) as f32, (se / units) as f32)
+                })
+            })
+            .collect();
+        let r = (window_m / (2.0 * self.config.cell_m)).round().max(1.0) as i64;
+        let (w, h) = (self.width as i64, self.height as i64);
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let Some((mean, se)) = stats[i] else {
+                    return false;
+                };
+                if mean < min_rise_m {
+                    return false;
+                }
+                let (x, y) = ((i % self.width) as i64, (i / self.width) as i64);
+                let mut around: Vec<f32> = Vec::new();
+                for cy in (y - r).max(0)..=(y + r).min(h - 1) {
+                    for cx in (x - r).max(0)..=(x + r).min(w - 1) {
+                        if let Some((m, _)) = stats[(cy * w + cx) as usize] {
+                            around.push(m);
+                        }
+                    }
+                }
+                let mid = around.len() / 2;
+                let local = *around.select_nth_unstable_by(mid, f32::total_cmp).1;
+                let rise = mean - local;
+                rise >= min_rise_m && rise >= sigmas * se
+            })
+            .collect()
     }
 
     /// Whether column `i` was seen free: every voxel has fewer than `min_hits` hits or at most
@@ -435,6 +578,22 @@ impl ObservedSpace {
                     ),
                 });
             }
+        }
+        let columns = self.width * self.height;
+        if !(self.floor_points.is_empty()
+            && self.floor_sum.is_empty()
+            && self.floor_sq_sum.is_empty())
+            && !(self.floor_points.len() == columns
+                && self.floor_sum.len() == columns
+                && self.floor_sq_sum.len() == columns)
+        {
+            return Err(MapError::Json {
+                path: path.to_path_buf(),
+                message: format!(
+                    "`floor_points`, `floor_sum` and `floor_sq_sum` must each have width x \
+                     height = {columns} entries (or none)"
+                ),
+            });
         }
         if !(self.floor_z.is_finite() && self.config.cell_m > 0.0) {
             return Err(MapError::Json {

@@ -77,6 +77,9 @@ pub struct TraversabilityConfig {
     /// Rays that must cross a column of the observed space in its low and in its high band
     /// (with no occupied voxel) for it to count as seen free [2].
     pub min_free_rays: u32,
+    /// Columns of the observed space whose floor points lie higher than the floor around
+    /// them block like occupied voxels ([`ObservedSpace::raised_columns`]); `None`: off.
+    pub raised_floor: Option<RaisedFloorConfig>,
     /// Heights above the floor where text goals are also scored, above the robot's body,
     /// metres [1.6, 1.9: wall cabinets, the tops of wardrobes and shelves].
     pub goal_heights_m: Vec<f32>,
@@ -104,8 +107,39 @@ impl Default for TraversabilityConfig {
             hit_buffer_m: 0.04,
             trajectory_free_radius_m: 0.1,
             min_free_rays: 2,
+            raised_floor: Some(RaisedFloorConfig::default()),
             goal_heights_m: vec![1.6, 1.9],
             goal_min_ray_share: 0.0,
+        }
+    }
+}
+
+/// When a column of the observed space counts as a raised floor (see
+/// [`ObservedSpace::raised_columns`]). Defaults in brackets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RaisedFloorConfig {
+    /// Least rise of the column's mean floor height over the floor around it, metres [0.015:
+    /// the robot's 2 cm ground clearance ([`crate::physics::RobotConfig::ground_clearance_m`])
+    /// less 5 mm; a 1 cm rug stays drivable, the webxr garage's 2-2.7 cm clutter and a 3 cm
+    /// pedestal foot do not].
+    pub min_rise_m: f32,
+    /// Least floor points in the column [8].
+    pub min_points: u32,
+    /// The rise must also be this many standard errors of the column's mean [3: depth noise
+    /// of 1-3 cm on a far floor does not raise it].
+    pub sigmas: f32,
+    /// Width of the window whose median column is the floor around, metres [1.0].
+    pub window_m: f32,
+}
+
+impl Default for RaisedFloorConfig {
+    fn default() -> Self {
+        Self {
+            min_rise_m: 0.015,
+            min_points: 8,
+            sigmas: 3.0,
+            window_m: 1.0,
         }
     }
 }
@@ -146,6 +180,19 @@ impl TraversabilityConfig {
                 return Err(PlanError::Invalid(format!(
                     "traversability `{name}` must be finite and >= 0, found {v}"
                 )));
+            }
+        }
+        if let Some(r) = &self.raised_floor {
+            for (name, v) in [
+                ("raised_floor.min_rise_m", r.min_rise_m),
+                ("raised_floor.sigmas", r.sigmas),
+                ("raised_floor.window_m", r.window_m),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(PlanError::Invalid(format!(
+                        "traversability `{name}` must be finite and >= 0, found {v}"
+                    )));
+                }
             }
         }
         Ok(())
@@ -702,9 +749,18 @@ fn observed_layers(
         g
     };
     let ratio = config.occupied_ratio;
-    let hits = layer(&|i| observed.column_occupied(i, min_hits, ratio));
+    let occupied: Vec<bool> = (0..observed.width * observed.height)
+        .map(|i| observed.column_occupied(i, min_hits, ratio))
+        .collect();
+    let raised = config
+        .raised_floor
+        .as_ref()
+        .map(|r| raised_floor(observed, r, &occupied));
+    let is_raised = |i: usize| raised.as_ref().is_some_and(|r| r[i]);
+    let hits = layer(&|i| is_raised(i) || occupied[i]);
     let unseen = layer(&|i| {
-        !observed.column_seen_free(i, config.min_free_rays, min_hits, config.free_ratio)
+        is_raised(i)
+            || !observed.column_seen_free(i, config.min_free_rays, min_hits, config.free_ratio)
     });
     let mut hit_blocked: OccupancyGrid =
         Grid2::filled(origin, cell, observed.width, observed.height, false);
@@ -715,6 +771,37 @@ fn observed_layers(
         .map(|b| !b)
         .collect();
     (hit_blocked, open)
+}
+
+/// Per column of `observed`, whether a raised floor blocks it: a raised column
+/// ([`ObservedSpace::raised_columns`]) that is not next to an occupied one (where depth
+/// noise scatters the points of a wall's foot onto the floor in front of it, and the wall
+/// blocks anyway), and the eight neighbours of such a column (its mean rises with the share
+/// of it the surface covers: a column raised by half the surface's height is half covered,
+/// and so may its neighbours be).
+fn raised_floor(
+    observed: &ObservedSpace,
+    config: &RaisedFloorConfig,
+    occupied: &[bool],
+) -> Vec<bool> {
+    let raised = observed.raised_columns(
+        config.min_rise_m,
+        config.min_points,
+        config.sigmas,
+        config.window_m,
+    );
+    let (w, h) = (observed.width as i64, observed.height as i64);
+    let any_around = |flags: &dyn Fn(usize) -> bool, i: usize| {
+        let (x, y) = (i as i64 % w, i as i64 / w);
+        ((y - 1).max(0)..=(y + 1).min(h - 1))
+            .any(|cy| ((x - 1).max(0)..=(x + 1).min(w - 1)).any(|cx| flags((cy * w + cx) as usize)))
+    };
+    let clear: Vec<bool> = (0..raised.len())
+        .map(|i| raised[i] && !any_around(&|j| occupied[j], i))
+        .collect();
+    (0..raised.len())
+        .map(|i| any_around(&|j| clear[j], i))
+        .collect()
 }
 
 #[cfg(test)]

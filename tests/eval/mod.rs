@@ -37,6 +37,11 @@ fn collision_sweep_counts_known_obstacles() {
     // First contact when the robot's edge reaches the post: 2.0 - 0.28 = 1.72 m.
     let first = c.first_contact_m.unwrap();
     assert!((first - 1.72).abs() < 0.01, "first contact at {first}");
+    // Where and what: the robot's centre 0.28 m before the first post.
+    let [x, y] = c.first_contact_at.unwrap();
+    assert!((x - 1.72).abs() < 0.01 && y.abs() < 1e-4, "at ({x}, {y})");
+    let first_post = scene.objects.iter().find(|o| o.label == "post").unwrap();
+    assert_eq!(c.first_contact_instance, Some(first_post.instance_id));
     assert!((c.length_m - 6.0).abs() < 1e-4);
     // 0.4 m beside the posts' side (radius 0.28 + 0.1 half width < 0.4): free.
     let beside = [Vec2::new(0.0, 0.4), Vec2::new(6.0, 0.4)];

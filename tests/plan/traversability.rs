@@ -589,14 +589,14 @@ fn renderer_exact_field_rapier_and_a_clean_scan_agree_on_floor_clutter_above_the
     );
 }
 
-/// What is left of issue 34: a clean scan sees the plate (the test above), but the observed
-/// space a map plans on does not keep it. Its hits must clear the step height (3 cm, above the
-/// robot's 2 cm clearance) by three floor sigmas, and even at a 2 cm step the plate's voxel
-/// (2-12 cm) gets 2 hits against 18 misses of rays that graze over it on their way to the floor
-/// beyond, below the 0.35 occupied share. The webxr garage's floor clutter (1.0-2.7 cm) is lost
-/// the same way, and every straight map path through it touches it in rapier.
+/// Issue 34: a clean scan sees the plate (the test above), and the observed space a map plans
+/// on keeps it. Its points are no hits (they do not clear the 3 cm step height), and its voxel
+/// (3-13 cm) would get few hits against many misses of the rays that graze over it anyway; the
+/// plate's columns are a raised floor: their floor points' mean height lies above the
+/// floor around them. The webxr garage's floor clutter (1.0-2.7 cm) and the trimesh
+/// apartment's 3 cm pedestal foot were lost the same way, and map paths touched them in
+/// rapier.
 #[test]
-#[ignore = "issue 34: the observed space drops floor clutter between the robot's clearance and 3 cm"]
 fn a_clean_scans_observed_space_keeps_floor_clutter_above_the_clearance() {
     let scene = corridor_with_a_floor_plate();
     let plate = Vec2::new(3.0, 1.3);
@@ -606,8 +606,8 @@ fn a_clean_scans_observed_space_keeps_floor_clutter_above_the_clearance() {
         "corridor with a plate",
         &CaptureConfig {
             frames: 60,
-            width: 64,
-            height: 48,
+            width: 160,
+            height: 120,
             noise: NoiseConfig::none(),
             ..CaptureConfig::default()
         },
@@ -616,10 +616,17 @@ fn a_clean_scans_observed_space_keeps_floor_clutter_above_the_clearance() {
     .unwrap();
     let observed = ObservedSpace::from_data(&data, ObservedSpaceConfig::default()).unwrap();
     let i = observed.index_at(plate).unwrap();
-    assert!(
-        observed.column_occupied(i, 2, 0.35),
-        "the plate's column is not occupied"
+    let raised_floor = usanet::plan::RaisedFloorConfig::default();
+    let raised = observed.raised_columns(
+        raised_floor.min_rise_m,
+        raised_floor.min_points,
+        raised_floor.sigmas,
+        raised_floor.window_m,
     );
+    assert!(raised[i], "the plate's column is not a raised floor");
+    // The open floor of the corridor is not.
+    let floor = observed.index_at(Vec2::new(1.5, 1.3)).unwrap();
+    assert!(!raised[floor], "the corridor's floor counts as raised");
     // A map whose SDF misses the plate (the exact one 3 cm too optimistic) must plan around it
     // on the scan's evidence.
     let optimistic = ShiftedField {
@@ -633,4 +640,42 @@ fn a_clean_scans_observed_space_keeps_floor_clutter_above_the_clearance() {
     let path = planner.plan(start, &Goal::Point(goal)).unwrap();
     let hit = physics.first_collision_along(&path.as_arrays()).unwrap();
     assert!(hit.is_none(), "the map's path touches the plate: {hit:?}");
+}
+
+/// The raised-floor test under the capture's default depth and pose noise (1-3 cm at the
+/// ranges of the corridor): the 2.5 cm plate is still found from the mean of its floor
+/// points, and no column of the open floor is raised.
+#[test]
+fn a_noisy_scan_finds_the_plate_and_raises_no_open_floor() {
+    let scene = corridor_with_a_floor_plate();
+    let data = InMemoryData::capture(
+        Arc::new(scene),
+        "corridor with a plate, noisy",
+        &CaptureConfig {
+            frames: 120,
+            width: 160,
+            height: 120,
+            ..CaptureConfig::default()
+        },
+        &usanet::progress::Silent,
+    )
+    .unwrap();
+    let observed = ObservedSpace::from_data(&data, ObservedSpaceConfig::default()).unwrap();
+    let r = usanet::plan::RaisedFloorConfig::default();
+    let raised = observed.raised_columns(r.min_rise_m, r.min_points, r.sigmas, r.window_m);
+    let plate = observed.index_at(Vec2::new(3.0, 1.3)).unwrap();
+    assert!(raised[plate], "the plate's column is not a raised floor");
+    // Open floor: 0.3 m or more from the walls and from the plate (x 2.8-3.2, y 1.1-1.5).
+    let mut open = 0;
+    for i in 0..raised.len() {
+        let p = observed.cell_center(i);
+        let from_walls = p.x.min(6.0 - p.x).min(p.y).min(2.6 - p.y);
+        let dx = (2.8 - p.x).max(p.x - 3.2).max(0.0);
+        let dy = (1.1 - p.y).max(p.y - 1.5).max(0.0);
+        if from_walls >= 0.3 && dx.hypot(dy) >= 0.3 {
+            open += 1;
+            assert!(!raised[i], "open floor at {p:?} counts as raised");
+        }
+    }
+    assert!(open > 1000, "{open} open-floor columns");
 }

@@ -318,6 +318,24 @@ pub enum MapCommand {
     Eval(EvalArgs),
     /// Time training steps (JSON): the given network on a capture of the scene.
     Bench(BenchArgs),
+    /// Rebuild a map's observed space (`observed.json`: free space, obstacle points, floor
+    /// heights) from its scan, as the current version computes it; the network is kept.
+    Observe(ObserveArgs),
+}
+
+/// `usanet map observe MAP SCENE`.
+#[derive(Args, Debug)]
+pub struct ObserveArgs {
+    /// Map folder written by `usanet train`.
+    map: PathBuf,
+    /// The scene or dataset the map was trained on (with the capture options it was trained
+    /// with: the scan is read from the cache when stored).
+    scene: PathBuf,
+    /// Artefact store (default: `$USANET_CACHE` or `~/.cache/usanet/store`).
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    #[command(flatten)]
+    capture: CaptureArgs,
 }
 
 /// `usanet map eval MAP --scene SCENE`.
@@ -381,7 +399,40 @@ pub fn run_map(cmd: MapCommand) -> anyhow::Result<()> {
     match cmd {
         MapCommand::Eval(a) => run_eval(a),
         MapCommand::Bench(a) => run_bench(a),
+        MapCommand::Observe(a) => run_observe(a),
     }
+}
+
+/// `usanet map observe`: the observed space of `args.map`'s config, rebuilt from the scan and
+/// written atomically (a temporary file renamed over `observed.json`).
+fn run_observe(args: ObserveArgs) -> anyhow::Result<()> {
+    let meta = args.map.join("map.json");
+    let text = std::fs::read_to_string(&meta)
+        .with_context(|| format!("reading {} (is it a map folder?)", meta.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", meta.display()))?;
+    let config: usanet::map::ObservedSpaceConfig = match value.pointer("/config/observed") {
+        Some(v) => serde_json::from_value(v.clone())
+            .with_context(|| format!("{}: `config.observed`", meta.display()))?,
+        None => usanet::map::ObservedSpaceConfig::default(),
+    };
+    let store = store_at(args.cache.as_deref())?;
+    let (data, _) = training_data(&args.scene, &args.capture, &store)?;
+    let t = Instant::now();
+    let space = usanet::map::ObservedSpace::from_data(&data, config)?;
+    let tmp = tempfile::tempdir_in(&args.map)
+        .with_context(|| format!("a temporary folder in {}", args.map.display()))?;
+    space.write(tmp.path())?;
+    let file = usanet::map::OBSERVED_FILE;
+    std::fs::rename(tmp.path().join(file), args.map.join(file))
+        .with_context(|| format!("replacing {}", args.map.join(file).display()))?;
+    eprintln!(
+        "rebuilt {} from {} frames in {:.1} s",
+        args.map.join(file).display(),
+        data.frames.len(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
 }
 
 /// The frames `usanet train --hold-out-every K` left out, in the map folder.
