@@ -391,6 +391,26 @@ impl ObservedSpace {
         })
     }
 
+    /// Whether column `i` holds an occupied voxel (as [`Self::column_occupied`]) starting
+    /// below `top_m` above the floor: the foot of a wall or a cabinet, not a screen or a table
+    /// top above the floor.
+    pub fn column_occupied_below(
+        &self,
+        i: usize,
+        min_hits: u32,
+        occupied_ratio: f32,
+        top_m: f32,
+    ) -> bool {
+        let c = &self.config;
+        let bins = c.bins();
+        (0..bins)
+            .take_while(|&b| c.step_height_m + b as f32 * c.bin_m < top_m)
+            .any(|b| {
+                let (h, m) = (self.hits[i * bins + b], self.misses[i * bins + b]);
+                h >= min_hits.max(1) && h as f32 >= occupied_ratio * (h + m) as f32
+            })
+    }
+
     /// Per column, whether its floor is raised: the mean height of its floor points lies at
     /// least `min_rise_m` above the floor around it (the median of the column means within
     /// `window_m`, so that a floor that slopes or sags does not count), from at least

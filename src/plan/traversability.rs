@@ -131,6 +131,14 @@ pub struct RaisedFloorConfig {
     pub sigmas: f32,
     /// Width of the window whose median column is the floor around, metres [1.0].
     pub window_m: f32,
+    /// Raised neighbours (of eight) a raised column needs to count [2: a surface some 10 cm
+    /// across; on a generated apartment single columns rose by 1.5-2 cm where a few far,
+    /// tilted frames saw the floor].
+    pub min_neighbours: u32,
+    /// A raised column within this distance of one occupied in its low band (an obstacle's
+    /// foot) does not count (the obstacle blocks there anyway), metres [0.1: twice the depth
+    /// noise at 2 m].
+    pub clear_of_occupied_m: f32,
 }
 
 impl Default for RaisedFloorConfig {
@@ -140,6 +148,8 @@ impl Default for RaisedFloorConfig {
             min_points: 8,
             sigmas: 3.0,
             window_m: 1.0,
+            min_neighbours: 2,
+            clear_of_occupied_m: 0.1,
         }
     }
 }
@@ -187,6 +197,7 @@ impl TraversabilityConfig {
                 ("raised_floor.min_rise_m", r.min_rise_m),
                 ("raised_floor.sigmas", r.sigmas),
                 ("raised_floor.window_m", r.window_m),
+                ("raised_floor.clear_of_occupied_m", r.clear_of_occupied_m),
             ] {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(PlanError::Invalid(format!(
@@ -752,10 +763,14 @@ fn observed_layers(
     let occupied: Vec<bool> = (0..observed.width * observed.height)
         .map(|i| observed.column_occupied(i, min_hits, ratio))
         .collect();
-    let raised = config
-        .raised_floor
-        .as_ref()
-        .map(|r| raised_floor(observed, r, &occupied));
+    let raised = config.raised_floor.as_ref().map(|r| {
+        let feet: Vec<bool> = (0..occupied.len())
+            .map(|i| {
+                observed.column_occupied_below(i, min_hits, ratio, observed.config.low_band_top_m)
+            })
+            .collect();
+        raised_floor(observed, r, &feet)
+    });
     let is_raised = |i: usize| raised.as_ref().is_some_and(|r| r[i]);
     let hits = layer(&|i| is_raised(i) || occupied[i]);
     let unseen = layer(&|i| {
@@ -774,16 +789,14 @@ fn observed_layers(
 }
 
 /// Per column of `observed`, whether a raised floor blocks it: a raised column
-/// ([`ObservedSpace::raised_columns`]) that is not next to an occupied one (where depth
-/// noise scatters the points of a wall's foot onto the floor in front of it, and the wall
-/// blocks anyway), and the eight neighbours of such a column (its mean rises with the share
-/// of it the surface covers: a column raised by half the surface's height is half covered,
-/// and so may its neighbours be).
-fn raised_floor(
-    observed: &ObservedSpace,
-    config: &RaisedFloorConfig,
-    occupied: &[bool],
-) -> Vec<bool> {
+/// ([`ObservedSpace::raised_columns`]) with at least [`RaisedFloorConfig::min_neighbours`]
+/// raised neighbours (a surface, not one column's stray points) and no column occupied in
+/// its low band (`feet`) within [`RaisedFloorConfig::clear_of_occupied_m`] (depth noise
+/// scatters the points of a wall's or a cabinet's foot onto the floor in front of it, which
+/// that obstacle blocks anyway; a screen above a pedestal's foot does not count), and the eight neighbours of such a column (its mean rises with the share of it
+/// the surface covers: a column raised by half the surface's height is half covered, and so
+/// may its neighbours be).
+fn raised_floor(observed: &ObservedSpace, config: &RaisedFloorConfig, feet: &[bool]) -> Vec<bool> {
     let raised = observed.raised_columns(
         config.min_rise_m,
         config.min_points,
@@ -791,16 +804,27 @@ fn raised_floor(
         config.window_m,
     );
     let (w, h) = (observed.width as i64, observed.height as i64);
-    let any_around = |flags: &dyn Fn(usize) -> bool, i: usize| {
+    // Flagged columns within `r` columns of `i` (Chebyshev), `i` itself included.
+    let count_around = |flags: &[bool], i: usize, r: i64| {
         let (x, y) = (i as i64 % w, i as i64 / w);
-        ((y - 1).max(0)..=(y + 1).min(h - 1))
-            .any(|cy| ((x - 1).max(0)..=(x + 1).min(w - 1)).any(|cx| flags((cy * w + cx) as usize)))
+        ((y - r).max(0)..=(y + r).min(h - 1))
+            .map(|cy| {
+                ((x - r).max(0)..=(x + r).min(w - 1))
+                    .filter(|&cx| flags[(cy * w + cx) as usize])
+                    .count()
+            })
+            .sum::<usize>()
     };
-    let clear: Vec<bool> = (0..raised.len())
-        .map(|i| raised[i] && !any_around(&|j| occupied[j], i))
+    let gap = (config.clear_of_occupied_m / observed.cell_m()).round() as i64;
+    let surface: Vec<bool> = (0..raised.len())
+        .map(|i| {
+            raised[i]
+                && count_around(&raised, i, 1) > config.min_neighbours as usize
+                && count_around(feet, i, gap) == 0
+        })
         .collect();
     (0..raised.len())
-        .map(|i| any_around(&|j| clear[j], i))
+        .map(|i| count_around(&surface, i, 1) > 0)
         .collect()
 }
 
