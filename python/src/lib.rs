@@ -12,8 +12,9 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyString, PyType};
 
 use usanet::env::{
-    Action, ActionMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv,
-    NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
+    Action, ActionMode, AutoresetMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice,
+    EpisodeSet, NavEnv, NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep,
+    encoder_from_name,
 };
 use usanet::eval::PhrasingSet;
 
@@ -226,11 +227,17 @@ fn obs_dict<'py>(py: Python<'py>, o: Observation) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
+/// The geodesic distance of an info, NaN where the goal region is unreachable (a float either
+/// way, so that vector infos are float arrays).
+fn geodesic_or_nan(i: &StepInfo) -> f64 {
+    i.geodesic_distance_m.map_or(f64::NAN, f64::from)
+}
+
 fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("goal_text", &i.goal_text)?;
     d.set_item("goal_label", &i.goal_label)?;
-    d.set_item("geodesic_distance_m", i.geodesic_distance_m.map(f64::from))?;
+    d.set_item("geodesic_distance_m", geodesic_or_nan(i))?;
     d.set_item("start_geodesic_distance_m", f64::from(i.start_geodesic_m))?;
     d.set_item("distance_to_goal_m", f64::from(i.distance_to_goal_m))?;
     d.set_item("collisions", i.collisions)?;
@@ -287,12 +294,7 @@ fn info_columns<'py>(py: Python<'py>, infos: &[StepInfo]) -> PyResult<Bound<'py,
         ),
         (
             "geodesic_distance_m",
-            objects(&|i| {
-                Ok(i.geodesic_distance_m
-                    .map(f64::from)
-                    .into_pyobject(py)?
-                    .into_any())
-            })?,
+            PyArray1::from_vec(py, infos.iter().map(geodesic_or_nan).collect()).into_any(),
         ),
         ("start_geodesic_distance_m", floats(|i| i.start_geodesic_m)),
         ("distance_to_goal_m", floats(|i| i.distance_to_goal_m)),
@@ -644,7 +646,7 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-/// N environments stepped in parallel in Rust (auto-reset NEXT_STEP).
+/// N environments stepped in parallel in Rust (auto-reset NEXT_STEP, SAME_STEP or DISABLED).
 #[pyclass(module = "usanet._native")]
 struct NativeVecEnv {
     env: VecEnv,
@@ -658,6 +660,7 @@ fn batch<'py>(
     n: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (h, w) = (spec.sensor.height as usize, spec.sensor.width as usize);
+    let n = n.min(v.env_index.len());
     let d = PyDict::new(py);
     let dim = v.goal_embedding.len().checked_div(n).unwrap_or(0);
     d.set_item("rgb", PyArray1::from_vec(py, v.rgb).reshape([n, h, w, 3])?)?;
@@ -684,12 +687,18 @@ fn batch<'py>(
     }
     let infos = info_columns(py, &v.infos)?;
     let rewards: Vec<f64> = v.reward.iter().map(|r| f64::from(*r)).collect();
+    let finals = v
+        .finals
+        .into_iter()
+        .map(|f| Ok((f.env, obs_dict(py, f.observation)?, info_dict(py, &f.info)?)))
+        .collect::<PyResult<Vec<_>>>()?;
     let t = (
         d,
         PyArray1::from_vec(py, rewards),
         PyArray1::from_vec(py, v.terminated),
         PyArray1::from_vec(py, v.truncated),
         infos,
+        finals,
     );
     Ok(t.into_pyobject(py)?.into_any())
 }
@@ -698,7 +707,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -710,8 +719,14 @@ impl NativeVecEnv {
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
         phrasings: Option<String>,
+        autoreset_mode: Option<String>,
+        goal: Option<String>,
     ) -> PyResult<Self> {
         let (env, spec) = guarded(py, || {
+            let mode = match autoreset_mode {
+                Some(name) => AutoresetMode::from_name(&name)?,
+                None => AutoresetMode::default(),
+            };
             let spec = load_spec(
                 spec_path,
                 scene,
@@ -721,7 +736,10 @@ impl NativeVecEnv {
                 encoder,
                 phrasings,
             )?;
-            Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
+            let env = VecEnv::new(spec.clone(), num_envs)?
+                .with_autoreset(mode)
+                .with_autoreset_goal(goal);
+            Ok((env, spec))
         })?;
         Ok(Self { env, spec })
     }
@@ -733,27 +751,45 @@ impl NativeVecEnv {
         }
     }
 
-    /// `(obs, rewards, terminated, truncated, infos)` with zero rewards; `scene` (+
-    /// `scene_name`) switches every env's scene, `goal` fixes every env's goal text;
-    /// `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a sampled
-    /// episode), replays a fixed episode in each env.
-    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None, episodes=None))]
+    /// The autoreset mode's gymnasium value (`"NextStep"`, `"SameStep"`, `"Disabled"`).
+    fn autoreset_mode(&self) -> &'static str {
+        self.env.autoreset().gymnasium_name()
+    }
+
+    /// Which envs must be reset before they step (see `VecEnv::needs_reset`).
+    fn needs_reset(&self) -> Vec<bool> {
+        self.env.needs_reset().to_vec()
+    }
+
+    /// `(obs, rewards, terminated, truncated, infos, [])` with zero rewards, a row per reset
+    /// env; `seeds` (one per env, each `None` or an int; `None`: no seeds) seeds them;
+    /// `scene` (+ `scene_name`) switches every env's scene, `goal` fixes every env's goal
+    /// text; `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a
+    /// sampled episode), replays a fixed episode in each env; `mask` (one bool per env)
+    /// resets only the envs where it is true (the rows are theirs, in order).
+    #[pyo3(signature = (seeds=None, goal=None, scene=None, scene_name=None, episodes=None, mask=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seeds: Option<Vec<Option<u64>>>,
         goal: Option<String>,
         scene: Option<PathBuf>,
         scene_name: Option<String>,
         episodes: Option<Vec<(Option<String>, Option<usize>)>>,
+        mask: Option<Vec<bool>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
         let opts = reset_options(goal, scene, scene_name);
-        let v = guarded(py, || match episodes {
-            None => env.reset_with(seed, &opts),
-            Some(eps) => {
-                let each = eps
+        let v = guarded(py, || {
+            if let Some(path) = &opts.scene {
+                // One scene load for every env; the resets below find it current.
+                env.switch_scene(path.clone(), opts.scene_name.clone())?;
+            }
+            let each = match episodes {
+                None => vec![opts.clone(); n],
+                Some(eps) => eps
                     .into_iter()
                     .map(|(json, index)| {
                         Ok(ResetOptions {
@@ -761,16 +797,20 @@ impl NativeVecEnv {
                             ..opts.clone()
                         })
                     })
-                    .collect::<usanet::Result<Vec<_>>>()?;
-                env.reset_each(seed, &each)
-            }
+                    .collect::<usanet::Result<Vec<_>>>()?,
+            };
+            let seeds = seeds.unwrap_or_else(|| vec![None; n]);
+            env.reset_masked(&seeds, &each, mask.as_deref())
         })?;
         batch(py, v, &self.spec, n)
     }
 
     /// One step of every env: `actions` holds one action per env, each as
-    /// `NativeEnv.step` takes it. Returns `(obs, rewards, terminated, truncated, infos)`; a
-    /// wrong count, type, shape or range raises `InvalidActionError` naming the env.
+    /// `NativeEnv.step` takes it. Returns `(obs, rewards, terminated, truncated, infos,
+    /// finals)`, `finals` holding `(env, last_obs, last_info)` of every episode a SAME_STEP
+    /// step ended and reset; a wrong count, type, shape or range raises
+    /// `InvalidActionError` naming the env, a step of an ended env with autoreset DISABLED
+    /// `ResetNeededError`.
     fn step<'py>(
         &mut self,
         py: Python<'py>,

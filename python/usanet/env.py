@@ -12,6 +12,7 @@ from gymnasium import spaces
 
 from usanet import _native
 from usanet.errors import InvalidActionError, SpecError
+from usanet.options import ObservationFormat, check_kwargs, observation_kwargs
 from usanet.specs import envs_dirs, spec_files, spec_path
 
 
@@ -291,9 +292,15 @@ class LangNavEnv(gym.Env):
     (``"train"`` or ``"heldout"``: sampled goal texts come from the shipped phrasing set of
     that name — ``assets/queries/paraphrases.jsonl`` or ``paraphrases-heldout.jsonl``, "a
     place to take a nap" — instead of the templates, so a policy trained on one set can be
-    measured on the other).
+    measured on the other), ``max_episode_steps`` (the spec's unless given; ``gym.make``
+    takes it itself), ``depth_format`` (``"float"``: float32 metres, the default, or
+    ``"uint8"``: ``round(depth_m / max_depth_m * 255)``, 0 = invalid, an image for SB3's CNN
+    policies), ``rgbd`` (``True``: one uint8 ``rgbd`` image ``(H, W, 4)`` instead of ``rgb`` and
+    ``depth``, depth scaled as ``"uint8"``), ``goal_format`` (``"embedding"``, the default, or
+    ``"text"``: ``goal`` is the goal text, a ``gymnasium.spaces.Text`` of up to 256 printable
+    ASCII characters). Any other keyword argument is a ``TypeError`` naming the accepted ones.
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
-    ``geodesic_distance_m`` (``None`` where the goal region is unreachable),
+    ``geodesic_distance_m`` (NaN where the goal region is unreachable),
     ``start_geodesic_distance_m``, ``distance_to_goal_m``, ``collisions`` (steps with a
     contact), ``contacts`` (every contact), ``step_contacts``, ``success``, ``spl``,
     ``soft_spl``, ``episode_step``, ``path_length_m``, ``sim_time_s`` (seconds driven at the
@@ -323,6 +330,13 @@ class LangNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
+    #: Every keyword argument the constructor takes (any other is a ``TypeError``).
+    ARGUMENTS = (
+        "env_id", "scene", "scene_name", "width", "height", "goal", "render_mode",
+        "max_episode_steps", "action_scale", "encoder", "phrasings", "depth_format", "rgbd",
+        "goal_format",
+    )
+
     def __init__(
         self,
         env_id: str = "LangNav-v0",
@@ -332,26 +346,35 @@ class LangNavEnv(gym.Env):
         height: Optional[int] = None,
         goal: Optional[str] = None,
         render_mode: Optional[str] = None,
+        max_episode_steps: Optional[int] = None,
         action_scale: str = "normalized",
         encoder: Optional[str] = None,
         phrasings: Optional[str] = None,
+        depth_format: Optional[str] = None,
+        rgbd: Optional[bool] = None,
+        goal_format: Optional[str] = None,
+        **unknown: Any,
     ) -> None:
+        check_kwargs(type(self).__name__, unknown, self.ARGUMENTS)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SpecError(f"render_mode {render_mode!r}: expected 'rgb_array' or None")
         self.render_mode = render_mode
+        self._format = observation_kwargs(depth_format, rgbd, goal_format)
         self._native = _native.NativeEnv(
             str(spec_path(env_id)),
             scene=None if scene is None else str(scene),
             scene_name=scene_name,
             width=width,
             height=height,
+            max_episode_steps=max_episode_steps,
             encoder=encoder,
             phrasings=phrasings,
         )
         self._cfg = self._native.config()
         warn_encoder(self._cfg)
         self._goal = goal
-        self.action_space, self.observation_space = make_spaces(self._cfg, action_scale)
+        self.action_space, native_space = make_spaces(self._cfg, action_scale)
+        self.observation_space = self._format.space(native_space, self._cfg["max_depth_m"])
         physical = physical_action_space(self._cfg)
         self._scaler = (
             ActionScaler(physical)
@@ -406,13 +429,14 @@ class LangNavEnv(gym.Env):
         if options and options.get("scene") is not None:
             warn_if_outside(self._native.config())
         self._last_rgb = obs["rgb"]
-        return obs, info
+        return self._format.apply(obs, info["goal_text"]), info
 
     def step(self, action):
         a = self.to_physical_action(action)
         # One native step for every action mode: Rust dispatches on the env's mode.
         obs, reward, terminated, truncated, info = self._native.step(a if isinstance(a, int) else a.tolist())
         self._last_rgb = obs["rgb"]
+        obs = self._format.apply(obs, info["goal_text"])
         return obs, float(reward), bool(terminated), bool(truncated), info
 
     def plan(self) -> np.ndarray:

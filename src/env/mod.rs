@@ -50,5 +50,5 @@ pub use self::rollout::{
     EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env, rollout_episodes,
 };
 pub use self::spec::{EnvSpec, RewardConfig, SensorSpec, TaskSpec};
-pub use self::vec_env::{VecEnv, VecStep};
+pub use self::vec_env::{AutoresetMode, FinalStep, VecEnv, VecStep};
 pub use crate::scene::STRUCTURAL_LABELS;
