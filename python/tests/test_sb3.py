@@ -97,13 +97,14 @@ def test_adapter_methods():
 def test_sb3_check_env_without_warnings_on_uint8_depth():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        sb3_check_env(gym.make("usanet/LangNav-v0", **SIZE, depth_format="uint8"), warn=True)
+        # 64x64: SB3's CNN needs at least 36x36 (it warns below that).
+        sb3_check_env(gym.make("usanet/LangNav-v0", width=64, height=64, depth_format="uint8"), warn=True)
 
 
 def test_ppo_learns_a_few_steps_on_the_adapter():
     from stable_baselines3 import PPO
 
-    env = make_vec_env("usanet/LangNav-v0", 2, seed=0, **SIZE)
+    env = make_vec_env("usanet/LangNav-v0", 2, seed=0, width=64, height=64)
     model = PPO("MultiInputPolicy", env, n_steps=16, batch_size=16, n_epochs=1, seed=0, device="cpu")
     model.learn(total_timesteps=64)
     assert model.num_timesteps >= 64
