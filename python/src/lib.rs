@@ -164,8 +164,17 @@ fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
     })
 }
 
+/// The constructor's overrides of the spec's stopping rule (`task.stop_hold_steps`,
+/// `task.success_on_arrival`).
+#[derive(Clone, Copy, Debug, Default)]
+struct StopOverrides {
+    hold_steps: Option<u32>,
+    on_arrival: Option<bool>,
+}
+
 /// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`;
 /// `phrasings`: `"train"` or `"heldout"`, the shipped set sampled goal texts come from).
+#[allow(clippy::too_many_arguments)]
 fn load_spec(
     spec_path: PathBuf,
     scene: Option<PathBuf>,
@@ -174,9 +183,16 @@ fn load_spec(
     max_episode_steps: Option<u32>,
     encoder: Option<String>,
     phrasings: Option<String>,
+    stop: StopOverrides,
 ) -> usanet::Result<EnvSpec> {
     let (width, height) = size;
     let mut spec = spec_from_file(&spec_path)?;
+    if let Some(k) = stop.hold_steps {
+        spec.task.stop_hold_steps = k;
+    }
+    if let Some(on) = stop.on_arrival {
+        spec.task.success_on_arrival = on;
+    }
     if let Some(name) = encoder {
         spec.encoder = encoder_from_name(&spec.id, &name)?;
     }
@@ -446,7 +462,7 @@ struct NativeEnv {
 #[pymethods]
 impl NativeEnv {
     #[new]
-    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, stop_hold_steps=None, success_on_arrival=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -458,7 +474,13 @@ impl NativeEnv {
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
         phrasings: Option<String>,
+        stop_hold_steps: Option<u32>,
+        success_on_arrival: Option<bool>,
     ) -> PyResult<Self> {
+        let stop = StopOverrides {
+            hold_steps: stop_hold_steps,
+            on_arrival: success_on_arrival,
+        };
         let env = guarded(py, || {
             NavEnv::new(load_spec(
                 spec_path,
@@ -468,6 +490,7 @@ impl NativeEnv {
                 max_episode_steps,
                 encoder,
                 phrasings,
+                stop,
             )?)
         })?;
         Ok(Self { env })
@@ -634,6 +657,8 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     d.set_item("max_episode_steps", spec.max_episode_steps)?;
     d.set_item("semantic", spec.sensor.semantic)?;
     d.set_item("class", spec.sensor.class)?;
+    d.set_item("stop_hold_steps", spec.task.stop_hold_steps)?;
+    d.set_item("success_on_arrival", spec.task.success_on_arrival)?;
     let encoder = match spec.encoder {
         usanet::embed::EncoderConfig::MiniLm(_) => "minilm",
         usanet::embed::EncoderConfig::Hashed(_) => "hashed",
@@ -707,7 +732,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None, stop_hold_steps=None, success_on_arrival=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -721,7 +746,13 @@ impl NativeVecEnv {
         phrasings: Option<String>,
         autoreset_mode: Option<String>,
         goal: Option<String>,
+        stop_hold_steps: Option<u32>,
+        success_on_arrival: Option<bool>,
     ) -> PyResult<Self> {
+        let stop = StopOverrides {
+            hold_steps: stop_hold_steps,
+            on_arrival: success_on_arrival,
+        };
         let (env, spec) = guarded(py, || {
             let mode = match autoreset_mode {
                 Some(name) => AutoresetMode::from_name(&name)?,
@@ -735,6 +766,7 @@ impl NativeVecEnv {
                 max_episode_steps,
                 encoder,
                 phrasings,
+                stop,
             )?;
             let env = VecEnv::new(spec.clone(), num_envs)?
                 .with_autoreset(mode)

@@ -133,7 +133,8 @@ def test_native_step_rejects_a_wrong_action_naming_what_it_expects(env_id, bad, 
 def test_native_vector_step_checks_the_count_and_each_action():
     vec = usanet.LangNavVectorEnv(num_envs=2, env_id="LangNav-v0", **SIZE)
     vec.reset(seed=0)
-    obs, rewards, term, trunc, infos = vec._native.step([1, np.int64(2)])
+    obs, rewards, term, trunc, infos, finals = vec._native.step([1, np.int64(2)])
+    assert finals == []  # NEXT_STEP: no final observations
     assert obs["rgb"].shape == (2, 32, 32, 3) and infos["episode_step"].shape == (2,)
     for bad, expected in [
         ([1], "expected a sequence of 2 actions (one per env)"),

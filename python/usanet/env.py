@@ -298,7 +298,11 @@ class LangNavEnv(gym.Env):
     policies), ``rgbd`` (``True``: one uint8 ``rgbd`` image ``(H, W, 4)`` instead of ``rgb`` and
     ``depth``, depth scaled as ``"uint8"``), ``goal_format`` (``"embedding"``, the default, or
     ``"text"``: ``goal`` is the goal text, a ``gymnasium.spaces.Text`` of up to 256 printable
-    ASCII characters). Any other keyword argument is a ``TypeError`` naming the accepted ones.
+    ASCII characters), ``stop_hold_steps`` / ``success_on_arrival`` (the env file's ``[task]``
+    stopping rule: ``k`` stops in a row end an episode, the first ``k - 1`` keep the robot in
+    place — 1, Habitat's STOP, by default; ``True`` ends an episode with success on arriving
+    within the success distance, no stop needed). Any other keyword argument is a
+    ``TypeError`` naming the accepted ones.
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance_m`` (NaN where the goal region is unreachable),
     ``start_geodesic_distance_m``, ``distance_to_goal_m``, ``collisions`` (steps with a
@@ -334,7 +338,7 @@ class LangNavEnv(gym.Env):
     ARGUMENTS = (
         "env_id", "scene", "scene_name", "width", "height", "goal", "render_mode",
         "max_episode_steps", "action_scale", "encoder", "phrasings", "depth_format", "rgbd",
-        "goal_format",
+        "goal_format", "stop_hold_steps", "success_on_arrival",
     )
 
     def __init__(
@@ -353,6 +357,8 @@ class LangNavEnv(gym.Env):
         depth_format: Optional[str] = None,
         rgbd: Optional[bool] = None,
         goal_format: Optional[str] = None,
+        stop_hold_steps: Optional[int] = None,
+        success_on_arrival: Optional[bool] = None,
         **unknown: Any,
     ) -> None:
         check_kwargs(type(self).__name__, unknown, self.ARGUMENTS)
@@ -369,6 +375,8 @@ class LangNavEnv(gym.Env):
             max_episode_steps=max_episode_steps,
             encoder=encoder,
             phrasings=phrasings,
+            stop_hold_steps=stop_hold_steps,
+            success_on_arrival=success_on_arrival,
         )
         self._cfg = self._native.config()
         warn_encoder(self._cfg)

@@ -131,6 +131,8 @@ class LangNavVectorEnv(VectorEnv):
         depth_format: Optional[str] = None,
         rgbd: Optional[bool] = None,
         goal_format: Optional[str] = None,
+        stop_hold_steps: Optional[int] = None,
+        success_on_arrival: Optional[bool] = None,
         **unknown: Any,
     ) -> None:
         check_kwargs(type(self).__name__, unknown, self.ARGUMENTS)
@@ -157,6 +159,8 @@ class LangNavVectorEnv(VectorEnv):
             phrasings=phrasings,
             autoreset_mode=mode.value,
             goal=goal,
+            stop_hold_steps=stop_hold_steps,
+            success_on_arrival=success_on_arrival,
         )
         cfg = self._native.config()
         warn_encoder(cfg)

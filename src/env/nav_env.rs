@@ -71,6 +71,8 @@ struct Episode {
     noise_active: bool,
     info: StepInfo,
     done: bool,
+    /// Stop actions in a row so far (spec field `task.stop_hold_steps`).
+    stop_streak: u32,
 }
 
 /// A text-goal navigation environment (ObjectNav with language goals).
@@ -492,6 +494,7 @@ impl NavEnv {
             noise_active,
             info,
             done: false,
+            stop_streak: 0,
         });
         let obs = self.observe()?;
         let info = self
@@ -637,13 +640,20 @@ impl NavEnv {
         let mut reward = -r.time_penalty;
         let mut terminated = false;
         e.info.step_contacts = 0;
+        let hold = self.spec.task.stop_hold_steps.max(1);
+        let on_arrival = self.spec.task.success_on_arrival;
         if action.is_stop() {
-            terminated = true;
-            e.info.success = e.info.distance_to_goal_m <= e.goal.success_radius_m(success_m);
-            if e.info.success {
-                reward += r.success_bonus;
+            e.stop_streak += 1;
+            // A stop short of `task.stop_hold_steps` in a row keeps the robot where it is.
+            if e.stop_streak >= hold {
+                terminated = true;
+                e.info.success = e.info.distance_to_goal_m <= e.goal.success_radius_m(success_m);
+                if e.info.success {
+                    reward += r.success_bonus;
+                }
             }
         } else {
+            e.stop_streak = 0;
             let out = apply_motion(ctx.physics(), &m, e.pose, action);
             e.pose = out.pose;
             e.info.step_contacts = out.contacts;
@@ -664,6 +674,11 @@ impl NavEnv {
                 e.info.geodesic_distance_m = after;
             }
             e.info.distance_to_goal_m = ctx.distance_to_goal(p, &e.goal);
+            if on_arrival && e.info.distance_to_goal_m <= e.goal.success_radius_m(success_m) {
+                terminated = true;
+                e.info.success = true;
+                reward += r.success_bonus;
+            }
         }
         e.info.episode_step += 1;
         e.info.spl = spl(

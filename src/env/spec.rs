@@ -109,6 +109,15 @@ pub struct TaskSpec {
     /// measuring generalisation to phrasings a policy never saw); a class the set has no
     /// phrasing for falls back to `templates` [none: `templates`].
     pub phrasings: Option<PhrasingSet>,
+    /// How many stop actions in a row end an episode: `1` is Habitat's STOP; with `k > 1` the
+    /// first `k - 1` stops of a streak keep the robot where it is (a step with the time
+    /// penalty and no motion) and only the `k`-th ends the episode, so stopping is held on
+    /// purpose, not drawn by chance (a random policy stops with probability `p^k` a step) [1].
+    pub stop_hold_steps: u32,
+    /// End the episode with success as soon as a step brings the robot within
+    /// `success_distance_m` of the goal (the success bonus paid then), without a stop; a stop
+    /// still ends the episode as before [false: success needs a stop, as in Habitat].
+    pub success_on_arrival: bool,
 }
 
 impl TaskSpec {
@@ -137,6 +146,8 @@ impl Default for TaskSpec {
             episodes_file: None,
             resolver: ResolverConfig::default(),
             phrasings: None,
+            stop_hold_steps: 1,
+            success_on_arrival: false,
         }
     }
 }
@@ -333,6 +344,13 @@ impl EnvSpec {
         };
         if let Some(message) = self.task.resolver.problem() {
             return Err(bad("task.resolver", message, "finite weights >= 0"));
+        }
+        if !(1..=1000).contains(&self.task.stop_hold_steps) {
+            return Err(bad(
+                "task.stop_hold_steps",
+                self.task.stop_hold_steps.to_string(),
+                "an integer in 1..=1000 (1: a single stop ends the episode)",
+            ));
         }
         if let Some(Err(e)) = self.task.phrasings.map(PhrasingSet::queries) {
             return Err(bad(
