@@ -14,6 +14,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
+import usanet  # noqa: F401  (registers the ids)
+
 SETTINGS = [
     {"stop_hold_steps": 1},
     {"stop_hold_steps": 2},
