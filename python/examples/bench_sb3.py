@@ -21,15 +21,14 @@ from usanet.sb3 import make_vec_env
 
 
 def steps_per_s(env, steps: int, seed: int = 0) -> float:
-    """Env steps per second (``steps`` vector steps of ``env.num_envs`` envs) after a warm-up."""
+    """Env steps per second (``steps`` vector steps of ``env.num_envs`` envs, seeded resets
+    and random actions drawn beforehand)."""
     env.seed(seed)
     env.reset()
     env.action_space.seed(seed)
-    actions = [np.stack([env.action_space.sample() for _ in range(env.num_envs)]) for _ in range(steps + 10)]
-    for a in actions[:10]:
-        env.step(a)
+    actions = [np.stack([env.action_space.sample() for _ in range(env.num_envs)]) for _ in range(steps)]
     t0 = time.perf_counter()
-    for a in actions[10:]:
+    for a in actions:
         env.step(a)
     return steps * env.num_envs / (time.perf_counter() - t0)
 
@@ -40,14 +39,25 @@ def main() -> None:
     p.add_argument("--n-envs", type=int, default=4)
     p.add_argument("--size", type=int, default=128)
     p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--rounds", type=int, default=5, help="interleaved rounds; the median is reported")
     args = p.parse_args()
     kw = {"width": args.size, "height": args.size, "depth_format": "uint8"}
     native = make_vec_env(args.env, args.n_envs, monitor=False, **kw)
     dummy = DummyVecEnv([lambda: gym.make(args.env, **kw) for _ in range(args.n_envs)])
+    # A warm-up round each (lazily built per-goal fields, caches), then interleaved rounds so
+    # that both see the same load; the median of each.
+    for env in (native, dummy):
+        steps_per_s(env, args.steps)
+    rounds = {"native": [], "dummy": []}
+    for r in range(args.rounds):
+        rounds["native"].append(steps_per_s(native, args.steps, seed=r + 1))
+        rounds["dummy"].append(steps_per_s(dummy, args.steps, seed=r + 1))
     result = {
         "env": args.env, "n_envs": args.n_envs, "size": args.size, "steps": args.steps,
-        "usanet_sb3_steps_per_s": steps_per_s(native, args.steps),
-        "dummy_vec_env_steps_per_s": steps_per_s(dummy, args.steps),
+        "rounds": args.rounds,
+        "usanet_sb3_steps_per_s": float(np.median(rounds["native"])),
+        "dummy_vec_env_steps_per_s": float(np.median(rounds["dummy"])),
+        "all_rounds": rounds,
     }
     result["speedup"] = result["usanet_sb3_steps_per_s"] / result["dummy_vec_env_steps_per_s"]
     print(json.dumps(result, indent=2))

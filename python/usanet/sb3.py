@@ -48,20 +48,22 @@ def _python(value: Any) -> Any:
 
 
 def _rows(infos: dict, n: int) -> list[dict]:
-    """Gymnasium's batched infos as one dict per env (keys whose ``_key`` mask is set)."""
+    """Gymnasium's batched infos as one dict per env (keys whose ``_key`` mask is set), with
+    the Python types a single env's info holds (a column's ``tolist``, arrays copied)."""
     out: list[dict] = [{} for _ in range(n)]
     for key, column in infos.items():
         if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
-        mask = infos.get(f"_{key}", np.ones(n, dtype=bool))
+        mask = infos.get(f"_{key}")
         if isinstance(column, dict):
-            for i, sub in enumerate(_rows(column, n)):
-                if mask[i]:
-                    out[i][key] = sub
-            continue
+            values = _rows(column, n)
+        elif isinstance(column, np.ndarray) and column.ndim == 1:
+            values = column.tolist()
+        else:
+            values = [_python(v) for v in column]
         for i in range(n):
-            if mask[i]:
-                out[i][key] = _python(column[i])
+            if mask is None or mask[i]:
+                out[i][key] = values[i]
     return out
 
 
