@@ -362,9 +362,13 @@ impl VecEnv {
         mask: Option<&[bool]>,
     ) -> Result<VecStep> {
         let n = self.envs.len();
-        for found in [Some(seeds.len()), Some(options.len()), mask.map(<[bool]>::len)]
-            .into_iter()
-            .flatten()
+        for found in [
+            Some(seeds.len()),
+            Some(options.len()),
+            mask.map(<[bool]>::len),
+        ]
+        .into_iter()
+        .flatten()
         {
             if found != n {
                 return Err(EnvError::ResetBatchSize { expected: n, found }.into());

@@ -1,6 +1,7 @@
 //! The navigation environment: motion against rapier, success, rewards, determinism, the
 //! vector env, typed errors and the shipped specs.
 
+mod autoreset;
 mod episodes;
 mod goals;
 mod sensors;
