@@ -219,6 +219,16 @@ impl NavEpisode {
         }
     }
 
+    /// Whether the episode's scene is the scene at `path` (`name` inside a dataset) by its id,
+    /// wherever the episode file came from: the same dataset scene name (`scene_id`) in a
+    /// dataset file of the same file name, or, for a scene outside a dataset, a scene file of
+    /// the same file name. An env that holds that scene replays the episode on it instead of
+    /// loading the episode's path (which may point into another checkout).
+    pub fn names_scene(&self, path: &Path, name: Option<&str>) -> bool {
+        let (own_path, own_name) = self.scene();
+        own_name.as_deref() == name && own_path.file_name().is_some() && own_path.file_name() == path.file_name()
+    }
+
     /// Habitat's key into [`EpisodeSet::goals_by_category`]:
     /// `"<basename of scene_id>_<object_category>"`.
     pub fn goals_key(&self) -> String {

@@ -394,10 +394,14 @@ impl NavEnv {
     fn replay_setup(&mut self, ep: &NavEpisode) -> Result<(GoalClass, String, RobotPose)> {
         if ep.scene_id != IN_MEMORY_SCENE {
             let (path, name) = ep.scene();
+            let held = self.spec.scene.name.as_deref();
             let current = self.spec.scene.path.as_deref().is_some_and(|p| {
-                p == path
-                    || matches!((p.canonicalize(), path.canonicalize()), (Ok(a), Ok(b)) if a == b)
-            }) && self.spec.scene.name == name;
+                (p == path
+                    || matches!((p.canonicalize(), path.canonicalize()), (Ok(a), Ok(b)) if a == b))
+                    && self.spec.scene.name == name
+                    // By id: the held scene, whichever folder the episode file names it in.
+                    || ep.names_scene(p, held)
+            });
             if !current {
                 self.switch_scene(path, name)?;
             }
