@@ -226,7 +226,9 @@ impl NavEpisode {
     /// loading the episode's path (which may point into another checkout).
     pub fn names_scene(&self, path: &Path, name: Option<&str>) -> bool {
         let (own_path, own_name) = self.scene();
-        own_name.as_deref() == name && own_path.file_name().is_some() && own_path.file_name() == path.file_name()
+        own_name.as_deref() == name
+            && own_path.file_name().is_some()
+            && own_path.file_name() == path.file_name()
     }
 
     /// Habitat's key into [`EpisodeSet::goals_by_category`]:

@@ -80,6 +80,37 @@ impl Default for RewardConfig {
     }
 }
 
+/// Environment variable naming the usanet data folder ([`EnvSpec::data_dir`]).
+pub const DATA_DIR_VAR: &str = "USANET_DATA";
+
+/// [`EnvSpec::data_dir`] from its inputs: the variable's value, the running executable, the
+/// build checkout and the home folder.
+fn data_dir_from(
+    var: Option<PathBuf>,
+    exe: Option<PathBuf>,
+    checkout: &Path,
+    home: Option<PathBuf>,
+) -> PathBuf {
+    if let Some(dir) = var.filter(|d| !d.as_os_str().is_empty()) {
+        return dir;
+    }
+    let installed = exe
+        .as_deref()
+        .and_then(Path::parent)
+        .and_then(Path::parent)
+        .map(|prefix| prefix.join("share").join("usanet"));
+    if let Some(dir) = installed.filter(|d| d.join("envs").is_dir()) {
+        return dir;
+    }
+    if checkout.join("envs").is_dir() {
+        return checkout.to_path_buf();
+    }
+    home.map_or_else(
+        || PathBuf::from("usanet-data"),
+        |h| h.join(".local").join("share").join("usanet"),
+    )
+}
+
 /// The task: goals and success. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -313,9 +344,23 @@ impl EnvSpec {
             })
     }
 
-    /// The directory of the specs shipped with the crate (`envs/`).
+    /// The directory of the shipped specs: `envs/` of [`Self::data_dir`].
     pub fn shipped_dir() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("envs")
+        Self::data_dir().join("envs")
+    }
+
+    /// The usanet data folder (holding `envs/` and the `assets/` its specs name):
+    /// `$USANET_DATA` ([`DATA_DIR_VAR`]) when set; else `<executable's folder>/../share/usanet`
+    /// when it holds `envs/` (an installed layout: copy the repository's `envs/` and `assets/`
+    /// there); else the checkout the crate was built from, when it still exists (a development
+    /// build); else `$USANET_DATA`'s documented default, `~/.local/share/usanet`.
+    pub fn data_dir() -> PathBuf {
+        data_dir_from(
+            std::env::var_os(DATA_DIR_VAR).map(PathBuf::from),
+            std::env::current_exe().ok(),
+            Path::new(env!("CARGO_MANIFEST_DIR")),
+            std::env::var_os("HOME").map(PathBuf::from),
+        )
     }
 
     /// The same spec with the scene at `path` (and optional dataset scene `name`).
@@ -439,5 +484,65 @@ impl EnvSpec {
             .validate()
             .map_err(|e| bad("robot", format!("{:?}", self.robot), &e))?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh folder under the system temp dir (no tempfile dependency).
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("usanet-spec-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn data_dir_prefers_the_variable_then_the_installed_layout_then_the_checkout() {
+        let root = scratch("data-dir");
+        let (prefix, checkout) = (root.join("prefix"), root.join("checkout"));
+        let exe = prefix.join("bin").join("usanet");
+        std::fs::create_dir_all(exe.parent().unwrap()).unwrap();
+        std::fs::create_dir_all(checkout.join("envs")).unwrap();
+        let home = Some(root.join("home"));
+        let var = Some(root.join("mine"));
+        assert_eq!(
+            data_dir_from(var.clone(), Some(exe.clone()), &checkout, home.clone()),
+            root.join("mine")
+        );
+        // No installed data yet: the checkout.
+        assert_eq!(
+            data_dir_from(None, Some(exe.clone()), &checkout, home.clone()),
+            checkout
+        );
+        let installed = prefix.join("share").join("usanet");
+        std::fs::create_dir_all(installed.join("envs")).unwrap();
+        assert_eq!(
+            data_dir_from(None, Some(exe.clone()), &checkout, home.clone()),
+            installed
+        );
+        // The checkout removed and nothing installed: the documented default.
+        std::fs::remove_dir_all(&installed).unwrap();
+        std::fs::remove_dir_all(&checkout).unwrap();
+        assert_eq!(
+            data_dir_from(Some(PathBuf::new()), Some(exe), &checkout, home),
+            root.join("home")
+                .join(".local")
+                .join("share")
+                .join("usanet")
+        );
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn stop_hold_steps_is_checked() {
+        let mut spec = EnvSpec::find("LangNav-v0", &EnvSpec::shipped_dir()).unwrap();
+        spec.task.stop_hold_steps = 0;
+        let e = spec.validate().unwrap_err().to_string();
+        assert!(e.contains("task.stop_hold_steps"), "{e}");
+        spec.task.stop_hold_steps = 3;
+        spec.validate().unwrap();
     }
 }

@@ -5,9 +5,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use usanet::env::{
-    Action, AutoresetMode, DiscreteAction, EnvError, NavEnv, ResetOptions, VecEnv,
-};
+use usanet::env::{Action, AutoresetMode, DiscreteAction, EnvError, NavEnv, ResetOptions, VecEnv};
 
 use super::{STOP, apartment};
 
@@ -42,7 +40,10 @@ fn same_step_equals_single_envs_reset_at_once() {
         for (i, env) in singles.iter_mut().enumerate() {
             let s = env.step(&actions[i]).unwrap();
             assert_eq!(v.reward[i].to_bits(), s.reward.to_bits());
-            assert_eq!((v.terminated[i], v.truncated[i]), (s.terminated, s.truncated));
+            assert_eq!(
+                (v.terminated[i], v.truncated[i]),
+                (s.terminated, s.truncated)
+            );
             if s.terminated || s.truncated {
                 ends += 1;
                 let last = finals.next().expect("a final step for every ended env");
@@ -89,7 +90,10 @@ fn disabled_refuses_an_ended_env_until_a_masked_reset() {
     assert_eq!(r.infos.len(), 1);
     assert_eq!(vec.envs()[1].info().unwrap().episode_step, steps_before);
     vec.step(&[fwd, fwd]).unwrap();
-    assert!(vec.reset_masked(&[None, None], &opts, Some(&[false, false])).is_err());
+    assert!(
+        vec.reset_masked(&[None, None], &opts, Some(&[false, false]))
+            .is_err()
+    );
 }
 
 #[test]
@@ -101,8 +105,13 @@ fn autoreset_mode_names() {
         AutoresetMode::from_name("SAME_STEP").unwrap(),
         AutoresetMode::SameStep
     );
-    let e = AutoresetMode::from_name("sometimes").unwrap_err().to_string();
-    assert!(e.contains("autoreset_mode") && e.contains("SameStep"), "{e}");
+    let e = AutoresetMode::from_name("sometimes")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("autoreset_mode") && e.contains("SameStep"),
+        "{e}"
+    );
 }
 
 #[test]
