@@ -26,6 +26,8 @@ class NativeEnv:
         max_episode_steps: Optional[int] = None,
         encoder: Optional[str] = None,
         phrasings: Optional[str] = None,
+        stop_hold_steps: Optional[int] = None,
+        success_on_arrival: Optional[bool] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(
@@ -62,18 +64,33 @@ class NativeVecEnv:
         max_episode_steps: Optional[int] = None,
         encoder: Optional[str] = None,
         phrasings: Optional[str] = None,
+        autoreset_mode: Optional[str] = None,
+        goal: Optional[str] = None,
+        stop_hold_steps: Optional[int] = None,
+        success_on_arrival: Optional[bool] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
+    def autoreset_mode(self) -> str:
+        """gymnasium's AutoresetMode value: ``"NextStep"``, ``"SameStep"`` or ``"Disabled"``."""
+        ...
+    def needs_reset(self) -> list[bool]: ...
     def reset(
         self,
-        seed: Optional[int] = None,
+        seeds: Optional[Sequence[Optional[int]]] = None,
         goal: Optional[str] = None,
         scene: Optional[str] = None,
         scene_name: Optional[str] = None,
         episodes: Optional[Sequence[tuple[Optional[str], Optional[int]]]] = None,
-    ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]: ...
-    def step(self, actions: Sequence[_Action]) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """One step of every env, one action per env as :meth:`NativeEnv.step` takes it."""
+        mask: Optional[Sequence[bool]] = None,
+    ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray], list[Any]]:
+        """A row per reset env (every env, or those where ``mask`` is true)."""
+        ...
+    def step(
+        self, actions: Sequence[_Action]
+    ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray], list[tuple[int, _Obs, dict[str, Any]]]]:
+        """One step of every env, one action per env as :meth:`NativeEnv.step` takes it; the
+        last element holds ``(env, final_obs, final_info)`` of each episode a SAME_STEP step
+        ended and reset."""
         ...
 
 def read_episodes(path: str) -> str: ...
