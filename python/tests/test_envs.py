@@ -171,14 +171,13 @@ def test_vector_env_equals_single_envs(env_id):
         np.testing.assert_array_equal(r1[1], r2[1])
         np.testing.assert_array_equal(r1[2], r2[2])
         np.testing.assert_array_equal(r1[3], r2[3])
-        # The infos too, key for key, as numbers of the same dtype (the geodesic distance is an
-        # object array here, None where a pose has none; gymnasium types it by its first value).
+        # The infos too, key for key, as numbers of the same dtype (the geodesic distance is a
+        # float64 array, NaN where a pose has none).
         assert set(r1[4]) == set(r2[4])
         for k, want in r2[4].items():
             got = r1[4][k]
             np.testing.assert_array_equal(got, want, err_msg=k)
-            if k != "geodesic_distance_m":
-                assert got.dtype == want.dtype, (k, got.dtype, want.dtype)
+            assert got.dtype == want.dtype, (k, got.dtype, want.dtype)
     vec.close()
     sync.close()
 
