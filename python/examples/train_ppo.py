@@ -64,18 +64,26 @@ def flat_obs(obs: dict, max_depth: float) -> np.ndarray:
     ).astype(np.float32)
 
 
-class FlatObservation(gym.ObservationWrapper):
-    """One env's dict observation as the flat vector of :func:`flat_obs`."""
+class FlatObservation(gym.vector.VectorWrapper):
+    """A vector env's dict observations as the flat vectors of :func:`flat_obs` (a plain
+    ``VectorWrapper``: gymnasium's observation wrappers refuse ``SAME_STEP`` envs, whose
+    ``final_obs`` they would leave untransformed; skrl does not read it)."""
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.vector.VectorEnv) -> None:
         super().__init__(env)
-        self.max_depth = float(env.observation_space["depth"].high.max())
-        sample = {k: v[None] for k, v in env.observation_space.sample().items()}
+        self.max_depth = float(env.single_observation_space["depth"].high.max())
+        sample = {k: v[None] for k, v in env.single_observation_space.sample().items()}
         dim = flat_obs(sample, self.max_depth).shape[1]
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
+        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, env.num_envs)
 
-    def observation(self, obs: dict) -> np.ndarray:
-        return flat_obs({k: v[None] for k, v in obs.items()}, self.max_depth)[0]
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return flat_obs(obs, self.max_depth), info
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.env.step(actions)
+        return flat_obs(obs, self.max_depth), reward, terminated, truncated, info
 
 
 def make_episode_sets(size: int, goals: tuple, max_distance: float, eval_count: int, pool: int,
@@ -163,13 +171,12 @@ def main() -> None:
                                             args.eval_episodes, args.pool, args.out)
 
     # skrl records (obs, action, reward, next_obs, done) and expects the reset to happen in the
-    # same step as the end (gymnasium's SAME_STEP autoreset); the Rust vector env resets on the
-    # next step (NEXT_STEP), so training runs on gymnasium's SyncVectorEnv in SAME_STEP mode.
-    def make_one():
-        return FlatObservation(usanet.LangNavEnv(str(spec), width=args.size, height=args.size))
-
-    train_env = gym.vector.SyncVectorEnv([make_one] * args.num_envs,
-                                         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    # same step as the end: the Rust vector env in gymnasium's SAME_STEP autoreset mode (what a
+    # SyncVectorEnv of single envs gives in that mode, python/tests/test_autoreset.py), its
+    # observations flattened by a vector wrapper.
+    train_env = FlatObservation(usanet.LangNavVectorEnv(
+        num_envs=args.num_envs, env_id=str(spec), width=args.size, height=args.size,
+        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP))
     env = wrap_env(train_env, wrapper="gymnasium")
 
     class Policy(CategoricalMixin, Model):
