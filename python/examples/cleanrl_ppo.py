@@ -1,7 +1,7 @@
 """A CleanRL-style PPO loop (one file, torch, discrete actions) over the Rust vector env in
 gymnasium's SAME_STEP autoreset mode, on the easy task of ``train_ppo.py``.
 
-Run with: python python/examples/cleanrl_ppo.py [--timesteps 150000] [--out runs/cleanrl]
+Run with: python python/examples/cleanrl_ppo.py [--timesteps 450000] [--out runs/cleanrl]
 Needs:    torch (pip install "./python[sb3]" brings it; or pip install torch)
 CI runs:  nothing (the SB3 example is CI's torch smoke test); a short run:
           python python/examples/cleanrl_ppo.py --timesteps 2048 --pool 400 --eval-episodes 8
@@ -12,6 +12,8 @@ reset step. Truncated episodes bootstrap from ``infos["final_obs"]`` (reward += 
 Task, episode sets, observation (pose, MiniLM goal embedding, 4x4 min-pooled depth) and the
 held-out evaluation are ``train_ppo.py``'s (imported from it). The output folder gets
 ``curve.json``: held-out success of the greedy policy along training and the random policy's.
+The documented run (the defaults; ``docs/cleanrl_ppo_curve.json``, BENCHMARKS.md): held-out
+success 0.00 -> 0.34 (0.37 at its best evaluation) in 450k env steps, 4.5 min on 2 shared cores.
 """
 
 from __future__ import annotations
@@ -77,14 +79,14 @@ class Agent(nn.Module):
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--timesteps", type=int, default=150_000)
+    p.add_argument("--timesteps", type=int, default=450_000)
     p.add_argument("--num-envs", type=int, default=8)
     p.add_argument("--num-steps", type=int, default=128)
     p.add_argument("--size", type=int, default=16)
     p.add_argument("--pool", type=int, default=20000)
     p.add_argument("--max-distance", type=float, default=3.0)
     p.add_argument("--eval-episodes", type=int, default=100)
-    p.add_argument("--eval-every", type=int, default=25_000)
+    p.add_argument("--eval-every", type=int, default=50_000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/cleanrl"))
     args = p.parse_args()
