@@ -12,8 +12,9 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyString, PyType};
 
 use usanet::env::{
-    Action, ActionMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice, EpisodeSet, NavEnv,
-    NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep, encoder_from_name,
+    Action, ActionMode, AutoresetMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice,
+    EpisodeSet, NavEnv, NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep,
+    encoder_from_name,
 };
 use usanet::eval::PhrasingSet;
 
@@ -163,8 +164,17 @@ fn spec_from_file(path: &Path) -> Result<EnvSpec, EnvError> {
     })
 }
 
+/// The constructor's overrides of the spec's stopping rule (`task.stop_hold_steps`,
+/// `task.success_on_arrival`).
+#[derive(Clone, Copy, Debug, Default)]
+struct StopOverrides {
+    hold_steps: Option<u32>,
+    on_arrival: Option<bool>,
+}
+
 /// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`;
 /// `phrasings`: `"train"` or `"heldout"`, the shipped set sampled goal texts come from).
+#[allow(clippy::too_many_arguments)]
 fn load_spec(
     spec_path: PathBuf,
     scene: Option<PathBuf>,
@@ -173,9 +183,16 @@ fn load_spec(
     max_episode_steps: Option<u32>,
     encoder: Option<String>,
     phrasings: Option<String>,
+    stop: StopOverrides,
 ) -> usanet::Result<EnvSpec> {
     let (width, height) = size;
     let mut spec = spec_from_file(&spec_path)?;
+    if let Some(k) = stop.hold_steps {
+        spec.task.stop_hold_steps = k;
+    }
+    if let Some(on) = stop.on_arrival {
+        spec.task.success_on_arrival = on;
+    }
     if let Some(name) = encoder {
         spec.encoder = encoder_from_name(&spec.id, &name)?;
     }
@@ -226,11 +243,17 @@ fn obs_dict<'py>(py: Python<'py>, o: Observation) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
+/// The geodesic distance of an info, NaN where the goal region is unreachable (a float either
+/// way, so that vector infos are float arrays).
+fn geodesic_or_nan(i: &StepInfo) -> f64 {
+    i.geodesic_distance_m.map_or(f64::NAN, f64::from)
+}
+
 fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("goal_text", &i.goal_text)?;
     d.set_item("goal_label", &i.goal_label)?;
-    d.set_item("geodesic_distance_m", i.geodesic_distance_m.map(f64::from))?;
+    d.set_item("geodesic_distance_m", geodesic_or_nan(i))?;
     d.set_item("start_geodesic_distance_m", f64::from(i.start_geodesic_m))?;
     d.set_item("distance_to_goal_m", f64::from(i.distance_to_goal_m))?;
     d.set_item("collisions", i.collisions)?;
@@ -287,12 +310,7 @@ fn info_columns<'py>(py: Python<'py>, infos: &[StepInfo]) -> PyResult<Bound<'py,
         ),
         (
             "geodesic_distance_m",
-            objects(&|i| {
-                Ok(i.geodesic_distance_m
-                    .map(f64::from)
-                    .into_pyobject(py)?
-                    .into_any())
-            })?,
+            PyArray1::from_vec(py, infos.iter().map(geodesic_or_nan).collect()).into_any(),
         ),
         ("start_geodesic_distance_m", floats(|i| i.start_geodesic_m)),
         ("distance_to_goal_m", floats(|i| i.distance_to_goal_m)),
@@ -444,7 +462,7 @@ struct NativeEnv {
 #[pymethods]
 impl NativeEnv {
     #[new]
-    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, stop_hold_steps=None, success_on_arrival=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -456,7 +474,13 @@ impl NativeEnv {
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
         phrasings: Option<String>,
+        stop_hold_steps: Option<u32>,
+        success_on_arrival: Option<bool>,
     ) -> PyResult<Self> {
+        let stop = StopOverrides {
+            hold_steps: stop_hold_steps,
+            on_arrival: success_on_arrival,
+        };
         let env = guarded(py, || {
             NavEnv::new(load_spec(
                 spec_path,
@@ -466,6 +490,7 @@ impl NativeEnv {
                 max_episode_steps,
                 encoder,
                 phrasings,
+                stop,
             )?)
         })?;
         Ok(Self { env })
@@ -632,6 +657,8 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     d.set_item("max_episode_steps", spec.max_episode_steps)?;
     d.set_item("semantic", spec.sensor.semantic)?;
     d.set_item("class", spec.sensor.class)?;
+    d.set_item("stop_hold_steps", spec.task.stop_hold_steps)?;
+    d.set_item("success_on_arrival", spec.task.success_on_arrival)?;
     let encoder = match spec.encoder {
         usanet::embed::EncoderConfig::MiniLm(_) => "minilm",
         usanet::embed::EncoderConfig::Hashed(_) => "hashed",
@@ -644,7 +671,7 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-/// N environments stepped in parallel in Rust (auto-reset NEXT_STEP).
+/// N environments stepped in parallel in Rust (auto-reset NEXT_STEP, SAME_STEP or DISABLED).
 #[pyclass(module = "usanet._native")]
 struct NativeVecEnv {
     env: VecEnv,
@@ -658,6 +685,7 @@ fn batch<'py>(
     n: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (h, w) = (spec.sensor.height as usize, spec.sensor.width as usize);
+    let n = n.min(v.env_index.len());
     let d = PyDict::new(py);
     let dim = v.goal_embedding.len().checked_div(n).unwrap_or(0);
     d.set_item("rgb", PyArray1::from_vec(py, v.rgb).reshape([n, h, w, 3])?)?;
@@ -684,12 +712,18 @@ fn batch<'py>(
     }
     let infos = info_columns(py, &v.infos)?;
     let rewards: Vec<f64> = v.reward.iter().map(|r| f64::from(*r)).collect();
+    let finals = v
+        .finals
+        .into_iter()
+        .map(|f| Ok((f.env, obs_dict(py, f.observation)?, info_dict(py, &f.info)?)))
+        .collect::<PyResult<Vec<_>>>()?;
     let t = (
         d,
         PyArray1::from_vec(py, rewards),
         PyArray1::from_vec(py, v.terminated),
         PyArray1::from_vec(py, v.truncated),
         infos,
+        finals,
     );
     Ok(t.into_pyobject(py)?.into_any())
 }
@@ -698,7 +732,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None, stop_hold_steps=None, success_on_arrival=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -710,8 +744,20 @@ impl NativeVecEnv {
         max_episode_steps: Option<u32>,
         encoder: Option<String>,
         phrasings: Option<String>,
+        autoreset_mode: Option<String>,
+        goal: Option<String>,
+        stop_hold_steps: Option<u32>,
+        success_on_arrival: Option<bool>,
     ) -> PyResult<Self> {
+        let stop = StopOverrides {
+            hold_steps: stop_hold_steps,
+            on_arrival: success_on_arrival,
+        };
         let (env, spec) = guarded(py, || {
+            let mode = match autoreset_mode {
+                Some(name) => AutoresetMode::from_name(&name)?,
+                None => AutoresetMode::default(),
+            };
             let spec = load_spec(
                 spec_path,
                 scene,
@@ -720,8 +766,12 @@ impl NativeVecEnv {
                 max_episode_steps,
                 encoder,
                 phrasings,
+                stop,
             )?;
-            Ok((VecEnv::new(spec.clone(), num_envs)?, spec))
+            let env = VecEnv::new(spec.clone(), num_envs)?
+                .with_autoreset(mode)
+                .with_autoreset_goal(goal);
+            Ok((env, spec))
         })?;
         Ok(Self { env, spec })
     }
@@ -733,27 +783,45 @@ impl NativeVecEnv {
         }
     }
 
-    /// `(obs, rewards, terminated, truncated, infos)` with zero rewards; `scene` (+
-    /// `scene_name`) switches every env's scene, `goal` fixes every env's goal text;
-    /// `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a sampled
-    /// episode), replays a fixed episode in each env.
-    #[pyo3(signature = (seed=None, goal=None, scene=None, scene_name=None, episodes=None))]
+    /// The autoreset mode's gymnasium value (`"NextStep"`, `"SameStep"`, `"Disabled"`).
+    fn autoreset_mode(&self) -> &'static str {
+        self.env.autoreset().gymnasium_name()
+    }
+
+    /// Which envs must be reset before they step (see `VecEnv::needs_reset`).
+    fn needs_reset(&self) -> Vec<bool> {
+        self.env.needs_reset().to_vec()
+    }
+
+    /// `(obs, rewards, terminated, truncated, infos, [])` with zero rewards, a row per reset
+    /// env; `seeds` (one per env, each `None` or an int; `None`: no seeds) seeds them;
+    /// `scene` (+ `scene_name`) switches every env's scene, `goal` fixes every env's goal
+    /// text; `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a
+    /// sampled episode), replays a fixed episode in each env; `mask` (one bool per env)
+    /// resets only the envs where it is true (the rows are theirs, in order).
+    #[pyo3(signature = (seeds=None, goal=None, scene=None, scene_name=None, episodes=None, mask=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seeds: Option<Vec<Option<u64>>>,
         goal: Option<String>,
         scene: Option<PathBuf>,
         scene_name: Option<String>,
         episodes: Option<Vec<(Option<String>, Option<usize>)>>,
+        mask: Option<Vec<bool>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
         let opts = reset_options(goal, scene, scene_name);
-        let v = guarded(py, || match episodes {
-            None => env.reset_with(seed, &opts),
-            Some(eps) => {
-                let each = eps
+        let v = guarded(py, || {
+            if let Some(path) = &opts.scene {
+                // One scene load for every env; the resets below find it current.
+                env.switch_scene(path.clone(), opts.scene_name.clone())?;
+            }
+            let each = match episodes {
+                None => vec![opts.clone(); n],
+                Some(eps) => eps
                     .into_iter()
                     .map(|(json, index)| {
                         Ok(ResetOptions {
@@ -761,16 +829,20 @@ impl NativeVecEnv {
                             ..opts.clone()
                         })
                     })
-                    .collect::<usanet::Result<Vec<_>>>()?;
-                env.reset_each(seed, &each)
-            }
+                    .collect::<usanet::Result<Vec<_>>>()?,
+            };
+            let seeds = seeds.unwrap_or_else(|| vec![None; n]);
+            env.reset_masked(&seeds, &each, mask.as_deref())
         })?;
         batch(py, v, &self.spec, n)
     }
 
     /// One step of every env: `actions` holds one action per env, each as
-    /// `NativeEnv.step` takes it. Returns `(obs, rewards, terminated, truncated, infos)`; a
-    /// wrong count, type, shape or range raises `InvalidActionError` naming the env.
+    /// `NativeEnv.step` takes it. Returns `(obs, rewards, terminated, truncated, infos,
+    /// finals)`, `finals` holding `(env, last_obs, last_info)` of every episode a SAME_STEP
+    /// step ended and reset; a wrong count, type, shape or range raises
+    /// `InvalidActionError` naming the env, a step of an ended env with autoreset DISABLED
+    /// `ResetNeededError`.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
