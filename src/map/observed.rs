@@ -600,13 +600,12 @@ impl ObservedSpace {
             }
         }
         let columns = self.width * self.height;
-        if !(self.floor_points.is_empty()
-            && self.floor_sum.is_empty()
-            && self.floor_sq_sum.is_empty())
-            && !(self.floor_points.len() == columns
-                && self.floor_sum.len() == columns
-                && self.floor_sq_sum.len() == columns)
-        {
+        let lengths = [
+            self.floor_points.len(),
+            self.floor_sum.len(),
+            self.floor_sq_sum.len(),
+        ];
+        if !(lengths == [0; 3] || lengths == [columns; 3]) {
             return Err(MapError::Json {
                 path: path.to_path_buf(),
                 message: format!(

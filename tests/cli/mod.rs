@@ -112,6 +112,34 @@ fn train_reads_a_captured_dataset() {
     assert_eq!(meta["step"], 2, "{meta}");
     // The checkpoint refers to the dataset it was trained from.
     assert_eq!(meta["source"], ds.display().to_string(), "{meta}");
+
+    // `map observe` rebuilds the observed space from the same frames: the same bytes (the
+    // counts are integer sums), also when the file was gone.
+    let observed = map.join(usanet::map::OBSERVED_FILE);
+    let trained = std::fs::read(&observed).unwrap();
+    std::fs::remove_file(&observed).unwrap();
+    let out = usanet()
+        .args(["map", "observe"])
+        .arg(&map)
+        .arg(&ds)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read(&observed).unwrap(), trained);
+    // A folder that is no map: an error naming the file it looked for.
+    let out = usanet()
+        .args(["map", "observe"])
+        .arg(&ds)
+        .arg(&ds)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("map.json"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }
 
 /// `usanet train SCENE` scans through the artefact store and stores its finished map there,

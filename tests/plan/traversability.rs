@@ -667,14 +667,14 @@ fn a_noisy_scan_finds_the_plate_and_raises_no_open_floor() {
     assert!(raised[plate], "the plate's column is not a raised floor");
     // Open floor: 0.3 m or more from the walls and from the plate (x 2.8-3.2, y 1.1-1.5).
     let mut open = 0;
-    for i in 0..raised.len() {
+    for (i, &is_raised) in raised.iter().enumerate() {
         let p = observed.cell_center(i);
         let from_walls = p.x.min(6.0 - p.x).min(p.y).min(2.6 - p.y);
         let dx = (2.8 - p.x).max(p.x - 3.2).max(0.0);
         let dy = (1.1 - p.y).max(p.y - 1.5).max(0.0);
         if from_walls >= 0.3 && dx.hypot(dy) >= 0.3 {
             open += 1;
-            assert!(!raised[i], "open floor at {p:?} counts as raised");
+            assert!(!is_raised, "open floor at {p:?} counts as raised");
         }
     }
     assert!(open > 1000, "{open} open-floor columns");
