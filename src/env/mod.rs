@@ -12,6 +12,7 @@
 mod action;
 mod classes;
 mod context;
+mod embedded_data;
 mod encoder;
 mod episodes;
 mod error;
@@ -31,6 +32,7 @@ mod vec_env;
 pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::classes::ClassTable;
 pub use self::context::SceneContext;
+pub use self::embedded_data::install_embedded_data;
 pub use self::encoder::{default_encoder, encoder_for, encoder_from_name, encoder_warning};
 pub use self::episodes::{
     AgentState, DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,

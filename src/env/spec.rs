@@ -353,14 +353,23 @@ impl EnvSpec {
     /// `$USANET_DATA` ([`DATA_DIR_VAR`]) when set; else `<executable's folder>/../share/usanet`
     /// when it holds `envs/` (an installed layout: copy the repository's `envs/` and `assets/`
     /// there); else the checkout the crate was built from, when it still exists (a development
-    /// build); else `$USANET_DATA`'s documented default, `~/.local/share/usanet`.
+    /// build); else `$USANET_DATA`'s documented default, `~/.local/share/usanet`, written from
+    /// the copy of `envs/` and `assets/` the binary carries the first time it is needed
+    /// ([`super::install_embedded_data`]; delete the folder to refresh it after an upgrade).
+    /// When that write fails, the folder is returned all the same, and reading a spec from it
+    /// fails naming the file.
     pub fn data_dir() -> PathBuf {
-        data_dir_from(
+        let dir = data_dir_from(
             std::env::var_os(DATA_DIR_VAR).map(PathBuf::from),
             std::env::current_exe().ok(),
             Path::new(env!("CARGO_MANIFEST_DIR")),
             std::env::var_os("HOME").map(PathBuf::from),
-        )
+        );
+        if !dir.join("envs").is_dir() && std::env::var_os(DATA_DIR_VAR).is_none() {
+            // The error resurfaces, with the file's name, when a spec is read from `dir`.
+            let _ = super::install_embedded_data(&dir);
+        }
+        dir
     }
 
     /// The same spec with the scene at `path` (and optional dataset scene `name`).
