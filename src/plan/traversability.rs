@@ -176,7 +176,7 @@ impl TraversabilityConfig {
                 )));
             }
         }
-        for (name, v) in [
+        let mut non_negative = vec![
             ("step_height_m", self.step_height_m),
             ("hit_buffer_m", self.hit_buffer_m),
             ("trajectory_free_radius_m", self.trajectory_free_radius_m),
@@ -185,25 +185,20 @@ impl TraversabilityConfig {
             ("floor_margin_m", self.floor_margin_m),
             ("floor_error_sigmas", self.floor_error_sigmas),
             ("goal_min_ray_share", self.goal_min_ray_share),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(PlanError::Invalid(format!(
-                    "traversability `{name}` must be finite and >= 0, found {v}"
-                )));
-            }
-        }
+        ];
         if let Some(r) = &self.raised_floor {
-            for (name, v) in [
+            non_negative.extend([
                 ("raised_floor.min_rise_m", r.min_rise_m),
                 ("raised_floor.sigmas", r.sigmas),
                 ("raised_floor.window_m", r.window_m),
                 ("raised_floor.clear_of_occupied_m", r.clear_of_occupied_m),
-            ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(PlanError::Invalid(format!(
-                        "traversability `{name}` must be finite and >= 0, found {v}"
-                    )));
-                }
+            ]);
+        }
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PlanError::Invalid(format!(
+                    "traversability `{name}` must be finite and >= 0, found {v}"
+                )));
             }
         }
         Ok(())
@@ -831,6 +826,19 @@ fn raised_floor(observed: &ObservedSpace, config: &RaisedFloorConfig, feet: &[bo
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_raised_floor_config_names_its_field() {
+        let mut config = TraversabilityConfig::default();
+        config.validate().unwrap();
+        if let Some(r) = config.raised_floor.as_mut() {
+            r.window_m = f32::NAN;
+        }
+        let e = config.validate().unwrap_err().to_string();
+        assert!(e.contains("raised_floor.window_m"), "{e}");
+        config.raised_floor = None;
+        config.validate().unwrap();
+    }
 
     #[test]
     fn the_disc_test_blocks_exactly_within_the_radius() {
