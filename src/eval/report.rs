@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::store::write_file;
+
 use crate::math::Vec2;
 
 use super::config::HarnessConfig;
@@ -269,11 +271,12 @@ impl HarnessReport {
         std::fs::create_dir_all(dir).map_err(|e| EvalError::write(dir, e))?;
         let mut files = Vec::new();
         let md = dir.join("report.md");
-        std::fs::write(&md, self.markdown()).map_err(|e| EvalError::write(&md, e))?;
+        write_file(&md, self.markdown().as_bytes())
+            .map_err(|e| EvalError::write(&e.path, e.source))?;
         files.push(md);
         let json = dir.join("report.json");
         let text = serde_json::to_string_pretty(self).map_err(|e| EvalError::write(&json, e))?;
-        std::fs::write(&json, text).map_err(|e| EvalError::write(&json, e))?;
+        write_file(&json, text.as_bytes()).map_err(|e| EvalError::write(&e.path, e.source))?;
         files.push(json);
         files.extend(write_pictures(&self.plot, dir)?);
         Ok(files)

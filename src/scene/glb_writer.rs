@@ -435,7 +435,7 @@ pub fn glb_bytes(path: &Path, nodes: &[GlbNode<'_>]) -> Result<Vec<u8>, SceneErr
 /// As [`glb_bytes`], plus [`SceneError::Io`] when the file cannot be written.
 pub fn write_glb(path: &Path, nodes: &[GlbNode<'_>]) -> Result<(), SceneError> {
     let bytes = glb_bytes(path, nodes)?;
-    std::fs::write(path, bytes).map_err(|e| SceneError::io(path, e))
+    crate::store::write_file(path, &bytes).map_err(|e| SceneError::io(&e.path, e.source))
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! [`save_png`]: an image written to a file, with an error naming it.
+//! [`save_png`]: an image written to a file atomically, with an error naming it.
 
 use std::path::{Path, PathBuf};
 
@@ -13,13 +13,21 @@ pub struct VizError {
     pub source: image::ImageError,
 }
 
-/// Writes `img` to `path` (the format from the extension: PNG for `.png`).
+/// Writes `img` to `path` as a PNG, atomically ([`crate::store::write_file`]: a reader never
+/// sees half a picture).
 ///
 /// # Errors
 /// [`VizError`] naming the file.
 pub fn save_png(img: &image::RgbImage, path: &Path) -> Result<(), VizError> {
-    img.save(path).map_err(|source| VizError {
+    let error = |source| VizError {
         path: path.to_path_buf(),
         source,
+    };
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(error)?;
+    crate::store::write_file(path, bytes.get_ref()).map_err(|e| VizError {
+        path: e.path,
+        source: image::ImageError::IoError(e.source),
     })
 }

@@ -268,10 +268,11 @@ pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
     )?;
     if !held_out.is_empty() {
         let file = args.out.join(HELD_OUT_FILE);
-        std::fs::write(
+        usanet::store::write_file(
             &file,
             serde_json::json!({"dataset": args.scene.display().to_string(), "frames": held_out})
-                .to_string(),
+                .to_string()
+                .as_bytes(),
         )
         .with_context(|| format!("writing {}", file.display()))?;
     }

@@ -116,9 +116,7 @@ fn write_evidence_png(
         let blocked = truth.is_some_and(|t| t.cell_at(p).is_none_or(|c| !t.is_free(c)));
         image::Rgb(if blocked { rgb.map(|v| v / 3) } else { rgb })
     });
-    image
-        .save(file)
-        .with_context(|| format!("writing {}", file.display()))
+    usanet::viz::save_png(&image, file).with_context(|| format!("writing {}", file.display()))
 }
 
 /// The grid planner config of `--grid-config`, or the default.

@@ -193,7 +193,8 @@ fn bench_render(args: BenchRenderArgs) -> anyhow::Result<()> {
                 bytes.extend_from_slice(&tri.to_le_bytes());
             }
         }
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        usanet::store::write_file(path, &bytes)
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     let out = serde_json::json!({
         "scene": args.scene,
@@ -292,7 +293,8 @@ pub fn run_bias(args: BiasArgs) -> anyhow::Result<()> {
         curve.push((n as f64, args.distance - e));
     }
     let csv_path = args.out.join("bias.csv");
-    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+    usanet::store::write_file(&csv_path, csv.as_bytes())
+        .with_context(|| format!("writing {}", csv_path.display()))?;
     let png_path = args.out.join("bias.png");
     LinePlot {
         width: 720,

@@ -122,7 +122,7 @@ fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), SceneError> {
         message: e.to_string(),
     })?;
     text.push('\n');
-    fs::write(path, text).map_err(|e| SceneError::io(path, e))
+    crate::store::write_file(path, text.as_bytes()).map_err(|e| SceneError::io(&e.path, e.source))
 }
 
 fn create_dir(path: &Path) -> Result<(), SceneError> {
