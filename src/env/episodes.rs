@@ -463,17 +463,16 @@ impl EpisodeSet {
             }
         }
         let json = serde_json::to_vec(&out).map_err(|e| io(std::io::Error::other(e)))?;
-        let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
-        {
-            // No file name and mtime 0 in the gzip header: the bytes depend on the set only.
-            let mut gz = flate2::GzBuilder::new()
-                .mtime(0)
-                .write(tmp.as_file_mut(), flate2::Compression::default());
-            gz.write_all(&json).map_err(io)?;
-            gz.finish().map_err(io)?;
-        }
-        tmp.as_file().sync_all().map_err(io)?;
-        tmp.persist(path).map_err(|e| io(e.error))?;
+        // No file name and mtime 0 in the gzip header: the bytes depend on the set only.
+        let mut gz = flate2::GzBuilder::new()
+            .mtime(0)
+            .write(Vec::new(), flate2::Compression::default());
+        gz.write_all(&json).map_err(io)?;
+        let bytes = gz.finish().map_err(io)?;
+        crate::store::write_file(path, &bytes).map_err(|e| EnvError::EpisodesIo {
+            path: e.path,
+            source: e.source,
+        })?;
         Ok(())
     }
 
