@@ -78,7 +78,9 @@ fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
             | EnvError::NoStart { .. }
             | EnvError::Unreachable { .. }
             | EnvError::ExpertNoPath { .. } => ErrorKind::Goal,
-            EnvError::MissingScene { .. } => ErrorKind::Scene,
+            EnvError::MissingScene { .. } | EnvError::EpisodeSceneMissing { .. } => {
+                ErrorKind::Scene
+            }
             _ => ErrorKind::Spec,
         },
         usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {

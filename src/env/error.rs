@@ -35,6 +35,17 @@ pub enum EnvError {
         /// What was expected.
         expected: String,
     },
+    /// An episode's scene is at none of the places it may be.
+    #[error(
+        "episode scene `{scene}` not found; tried: {tried} (replay on the env's own scene needs \
+         the same file name; or set the spec's `scene.scenes_dir` to the folder holding it)"
+    )]
+    EpisodeSceneMissing {
+        /// The scene path the episode gives.
+        scene: PathBuf,
+        /// Every path tried, comma-separated.
+        tried: String,
+    },
     /// No env spec with this id in the directory.
     #[error("no env spec with id `{id}` in `{dir}` (known: {known})")]
     UnknownEnv {

@@ -391,6 +391,38 @@ impl NavEnv {
     }
 
     /// Switches to `ep`'s scene unless it is the current one; its goal class, text and start.
+    /// Where the scene file `path` of an episode is: `path` itself when it exists, else below
+    /// the spec's [`super::spec::SceneSpec::scenes_dir`] (the path, then its file name).
+    ///
+    /// # Errors
+    /// [`EnvError::EpisodeSceneMissing`] naming every place tried.
+    fn locate_episode_scene(&self, path: &Path) -> Result<PathBuf> {
+        let mut tried = vec![path.to_path_buf()];
+        if let Some(root) = &self.spec.scene.scenes_dir {
+            let below: PathBuf = path
+                .components()
+                .filter(|c| matches!(c, std::path::Component::Normal(_)))
+                .collect();
+            tried.push(root.join(below));
+            if let Some(file) = path.file_name() {
+                tried.push(root.join(file));
+            }
+        }
+        tried.dedup();
+        match tried.iter().find(|p| p.is_file()) {
+            Some(found) => Ok(found.clone()),
+            None => Err(EnvError::EpisodeSceneMissing {
+                scene: path.to_path_buf(),
+                tried: tried
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }
+            .into()),
+        }
+    }
+
     fn replay_setup(&mut self, ep: &NavEpisode) -> Result<(GoalClass, String, RobotPose)> {
         if ep.scene_id != IN_MEMORY_SCENE {
             let (path, name) = ep.scene();
@@ -403,6 +435,7 @@ impl NavEnv {
                     || ep.names_scene(p, held)
             });
             if !current {
+                let path = self.locate_episode_scene(&path)?;
                 self.switch_scene(path, name)?;
             }
         }

@@ -193,6 +193,10 @@ pub struct SceneSpec {
     pub path: Option<PathBuf>,
     /// Scene name inside a dataset [none: the only/first one].
     pub name: Option<String>,
+    /// Where an episode's scene is looked up when the path its file gives does not exist (as
+    /// Habitat's `scenes_dir`): the episode's path below this folder, then its file name
+    /// there; relative to the spec file's directory [none].
+    pub scenes_dir: Option<PathBuf>,
 }
 
 /// A registered environment. Every field but `id` has a default.
@@ -285,6 +289,11 @@ impl EnvSpec {
             && p.is_relative()
         {
             spec.scene.path = Some(dir.join(p));
+        }
+        if let (Some(p), Some(dir)) = (&spec.scene.scenes_dir, path.parent())
+            && p.is_relative()
+        {
+            spec.scene.scenes_dir = Some(dir.join(p));
         }
         if let (Some(p), Some(dir)) = (&spec.expert.map_dir, path.parent())
             && p.is_relative()

@@ -338,3 +338,37 @@ fn rollouts_run_each_episode_of_a_set_once() {
         );
     }
 }
+
+/// An episode whose scene file is not where its file says (another machine's folder), and not
+/// the env's own scene: an error naming every place tried, and with the spec's
+/// `scene.scenes_dir` (Habitat's `scenes_dir`) the scene found there by file name.
+#[test]
+fn an_episode_scene_elsewhere_is_found_under_scenes_dir_or_named_in_the_error() {
+    let set = set_of(5, 1);
+    let mut ep = set.episodes[0].clone();
+    let moved = "/nowhere/apartment/apartment_1.scene_dataset_config.json";
+    ep.scene_dataset_config = moved.into();
+    let choice = || ResetOptions {
+        episode: Some(EpisodeChoice::Episode(Box::new(ep.clone()))),
+        ..Default::default()
+    };
+    let mut spec = EnvSpec::find("LangNavCustom-v0", &EnvSpec::shipped_dir()).unwrap();
+    spec.sensor.width = 32;
+    spec.sensor.height = 32;
+    let mut env = NavEnv::new(spec.clone()).unwrap();
+    let e = env.reset(None, &choice()).unwrap_err().to_string();
+    assert!(e.contains(moved) && e.contains("scenes_dir"), "{e}");
+    spec.scene.scenes_dir = Some(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join("apartment"),
+    );
+    let mut env = NavEnv::new(spec).unwrap();
+    let (_, info) = env.reset(None, &choice()).unwrap();
+    assert_eq!(info.goal_label, ep.object_category);
+    let p = env.pose().unwrap();
+    assert_eq!(
+        [p.x.to_bits(), p.y.to_bits()],
+        [ep.start_pose().x.to_bits(), ep.start_pose().y.to_bits()]
+    );
+}
