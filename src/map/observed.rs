@@ -384,11 +384,7 @@ impl ObservedSpace {
     /// Whether column `i` holds an occupied voxel: at least `min_hits` hits, and hits at least
     /// `occupied_ratio` of its hits and misses.
     pub fn column_occupied(&self, i: usize, min_hits: u32, occupied_ratio: f32) -> bool {
-        let bins = self.config.bins();
-        (0..bins).any(|b| {
-            let (h, m) = (self.hits[i * bins + b], self.misses[i * bins + b]);
-            h >= min_hits.max(1) && h as f32 >= occupied_ratio * (h + m) as f32
-        })
+        self.column_occupied_below(i, min_hits, occupied_ratio, f32::INFINITY)
     }
 
     /// Whether column `i` holds an occupied voxel (as [`Self::column_occupied`]) starting

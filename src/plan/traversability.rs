@@ -788,9 +788,10 @@ fn observed_layers(
 /// raised neighbours (a surface, not one column's stray points) and no column occupied in
 /// its low band (`feet`) within [`RaisedFloorConfig::clear_of_occupied_m`] (depth noise
 /// scatters the points of a wall's or a cabinet's foot onto the floor in front of it, which
-/// that obstacle blocks anyway; a screen above a pedestal's foot does not count), and the eight neighbours of such a column (its mean rises with the share of it
-/// the surface covers: a column raised by half the surface's height is half covered, and so
-/// may its neighbours be).
+/// that obstacle blocks anyway; a screen above a pedestal's foot does not count), and the
+/// eight neighbours of such a column (its mean rises with the share of it the surface
+/// covers: a column raised by half the surface's height is half covered, and so may its
+/// neighbours be).
 fn raised_floor(observed: &ObservedSpace, config: &RaisedFloorConfig, feet: &[bool]) -> Vec<bool> {
     let raised = observed.raised_columns(
         config.min_rise_m,
