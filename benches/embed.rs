@@ -1,6 +1,6 @@
 //! Text-encoder throughput: a single goal query and batches of object labels.
 //!
-//! Run with: `cargo bench --bench embed` (one core: `taskset -c 0 cargo bench --bench embed`).
+//! Run with: `cargo bench -p usanet-benches --bench embed` (one core: `taskset -c 0 cargo bench -p usanet-benches --bench embed`).
 //! The MiniLM groups need the model files (`usanet models fetch`); without them only the
 //! hashed encoder is measured.
 #![allow(clippy::unwrap_used)]

@@ -2,7 +2,7 @@
 //! (LangNav-v0, apartment, discrete turn/forward actions, auto-reset), with the renderer alone
 //! (`render_only`, one 128x128 frame) as the baseline of the same run.
 //!
-//! Run with: `cargo bench --bench env` (throughput is reported as elements = env steps).
+//! Run with: `cargo bench -p usanet-benches --bench env` (throughput is reported as elements = env steps).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use usanet::env::{Action, DiscreteAction, EnvSpec, NavEnv, ResetOptions, SceneContext, VecEnv};

@@ -1,7 +1,7 @@
 //! Map training: one train step per encoding (positional 4x256 as the JAX anchor, hash grid
 //! 3x128), batch sampling + nearest-neighbour targets, k-d tree build and queries.
 //!
-//! Run with: `cargo bench --bench map` (needs `assets/apartment`; the train-step and
+//! Run with: `cargo bench -p usanet-benches --bench map` (needs `assets/apartment`; the train-step and
 //! batch benches skip with a message when it is missing). Hashed text embeddings stand in
 //! for MiniLM (the encoder does not enter a step).
 
@@ -20,6 +20,7 @@ use usanet::sensor::CaptureConfig;
 /// The apartment captured as `usanet train` does (160x120, pitch -20 deg, noise realsense).
 fn apartment() -> Option<InMemoryData> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
         .join("assets/apartment/apartment_1.scene_dataset_config.json");
     let scene = load_scene(&path, None).ok()?;
     InMemoryData::capture(

@@ -1,7 +1,7 @@
 #!/bin/bash
 # The map's train step beside the JAX anchor, in one invocation on the same machine: JAX
 # (../shared/anchors/mlp_bench.py: the paper network, batch 4096, 2 threads), then
-# `cargo bench --bench map -- train_step` (criterion: the paper network and the default hash
+# `cargo bench -p usanet-benches --bench map -- train_step` (criterion: the paper network and the default hash
 # grid, real targets), then JAX again. Prints steps/s and usanet / JAX.
 #
 # usage: benches/map_vs_jax.sh            env: ANCHOR_VENV (default ~/.cache/anchors-venv, with
@@ -18,7 +18,7 @@ jax() {
 }
 read -r J1 O1 < <(jax)
 echo "jax (before): $J1 steps/s, others_cpu $O1"
-(cd "$ROOT" && cargo bench --bench map -- train_step > /dev/null)
+(cd "$ROOT" && cargo bench -p usanet-benches --bench map -- train_step > /dev/null)
 read -r J2 O2 < <(jax)
 echo "jax (after):  $J2 steps/s, others_cpu $O2"
 python3 - "$TARGET" "$J1" "$J2" <<'PY'

@@ -2,7 +2,7 @@
 //! synthetic apartment-like scene of ~200k triangles (a room of boxes and 18 UV spheres, like
 //! the Embree anchor's scene in `../shared/anchors/`).
 //!
-//! Run with: `cargo bench --bench render` (add `-- depth` to filter). For the like-for-like
+//! Run with: `cargo bench -p usanet-benches --bench render` (add `-- depth` to filter). For the like-for-like
 //! comparison with Embree on the anchor scene use `usanet bench render` (see BENCHMARKS.md).
 
 #![allow(clippy::unwrap_used)] // a benchmark: a failed set-up should abort loudly

@@ -1,6 +1,6 @@
 //! Scene loading and world building on the largest shipped scene.
 //!
-//! Run with: `cargo bench --bench scene`
+//! Run with: `cargo bench -p usanet-benches --bench scene`
 //!
 //! Measures, on the shipped scene with the most triangles (`assets/*/`):
 //! - `load`: `load_scene` of its Habitat dataset (JSON, GLBs, transforms);
@@ -16,7 +16,7 @@ use usanet::physics::{PhysicsScene, RobotConfig};
 use usanet::scene::{GroundTruth, Scene, load_scene};
 
 fn largest_shipped_scene() -> Option<(PathBuf, Scene)> {
-    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets");
     let mut best: Option<(PathBuf, Scene)> = None;
     for entry in std::fs::read_dir(&assets).ok()?.flatten() {
         let Ok(files) = std::fs::read_dir(entry.path()) else {

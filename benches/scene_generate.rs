@@ -1,6 +1,6 @@
 //! Procedural scene generation and dataset writing.
 //!
-//! Run with: `cargo bench --bench scene_generate`
+//! Run with: `cargo bench -p usanet-benches --bench scene_generate`
 //!
 //! Sizes: SMALL = kitchen (2 rooms), MEDIUM = apartment (4-5 rooms), LARGE = office (3-4 rooms,
 //! most objects).
