@@ -23,7 +23,6 @@
 //! ```
 
 mod config;
-mod encoder;
 mod error;
 mod pictures;
 mod pipeline;
@@ -32,7 +31,6 @@ mod report_writer;
 mod stage;
 
 pub use self::config::{BiasCurveConfig, DemoConfig, RolloutSettings, demo_harness_config};
-pub use self::encoder::{EncoderSummary, ResolvedEncoder, resolve_encoder};
 pub use self::error::DemoError;
 pub use self::pictures::{
     PATH_COLORS, Raster, TopViewPath, write_heat_map, write_side_by_side, write_top_view,

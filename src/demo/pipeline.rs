@@ -10,6 +10,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::Result;
+use crate::embed::{EncoderFallback, ResolvedEncoder, resolve_encoder};
 use crate::map::{MapRecipe, Scan, ScanSubject, TrainedMap};
 use crate::math::{Vec2, Vec3};
 use crate::physics::{PhysicsScene, RobotConfig};
@@ -25,8 +26,8 @@ use super::pictures::{
 };
 use super::{
     BiasSummary, CacheSummary, CaptureSummary, DemoConfig, DemoError, DemoReport, PathSummary,
-    Picture, PlannerEvalSummary, ResolvedEncoder, RolloutSummary, SceneSummary, Stage,
-    StageContext, StageRunner, TrainingSummary, resolve_encoder, write_report,
+    Picture, PlannerEvalSummary, RolloutSummary, SceneSummary, Stage, StageContext, StageRunner,
+    TrainingSummary, write_report,
 };
 
 /// The shipped apartment, relative to the crate root.
@@ -264,12 +265,7 @@ fn train_stage(
     options: &DemoOptions,
     ctx: &mut StageContext,
 ) -> Result<(TrainedMap, TrainingSummary)> {
-    let built = recipe(config, Some(enc)).train(
-        scan,
-        enc.embedder.clone(),
-        &options.cache,
-        ctx.progress(),
-    )?;
+    let built = recipe(config, Some(enc)).train(scan, &options.cache, ctx.progress())?;
     if built.record.reused {
         ctx.note(format!(
             "reusing the cached map {}",
@@ -706,9 +702,11 @@ pub fn run_demo(
     });
     let encoder = runner.run(Stage::TextEncoder, |ctx| {
         let mut notes = Vec::new();
-        let r = resolve_encoder(&config.encoder, config.allow_encoder_fallback, &mut |n| {
-            notes.push(n)
-        });
+        let r = resolve_encoder(
+            &config.encoder,
+            EncoderFallback::allowed(config.allow_encoder_fallback),
+            &mut |n| notes.push(n),
+        );
         for n in notes {
             ctx.note(n);
         }

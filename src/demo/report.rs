@@ -7,7 +7,9 @@ use crate::env::RolloutReport;
 use crate::eval::{MapEvalReport, PlannerRow};
 use crate::sensor::NoiseConfig;
 
-use super::{DemoConfig, EncoderSummary, Stage, StageRecord};
+use crate::embed::EncoderSummary;
+
+use super::{DemoConfig, Stage, StageRecord};
 
 /// The scene the demo ran on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -20,7 +20,6 @@ use crate::scene::{GroundTruth, Scene, SceneRoom, is_structural, load_scene};
 use crate::sensor::Renderer;
 
 use super::classes::ClassTable;
-use super::encoder::encoder_for;
 use super::error::EnvError;
 use super::expert_planner::ExpertPlanner;
 use super::goal::GoalClass;
@@ -281,8 +280,7 @@ impl SceneContext {
                 .with_step_grid(buffered.fine)
             }
             ExpertSource::Map => {
-                let encoder = encoder_for(&spec.id, &spec.encoder)?;
-                let (map, entry) = cached_map(&self.scene, &spec.expert, &spec.encoder, encoder)?;
+                let (map, entry) = cached_map(&self.scene, &spec.expert, &spec.encoder)?;
                 let name = format!(
                     "grid {:.0} cm over the USA-Net map {}",
                     spec.task.grid_cell_m * 100.0,

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::Result;
-use crate::embed::{Embedder, EncoderConfig};
+use crate::embed::EncoderConfig;
 use crate::map::{MapConfig, MapRecipe, ScanSubject, TrainedMap};
 use crate::scene::Scene;
 use crate::sensor::CaptureConfig;
@@ -111,11 +111,11 @@ pub struct MapCacheEntry {
 pub fn cached_map(
     scene: &Arc<Scene>,
     spec: &ExpertSpec,
-    encoder_config: &EncoderConfig,
-    encoder: Arc<dyn Embedder>,
+    encoder: &EncoderConfig,
 ) -> Result<(TrainedMap, MapCacheEntry)> {
+    let recipe = spec.recipe(encoder);
     if let Some(dir) = &spec.map_dir {
-        let map = TrainedMap::load(dir, Box::new(encoder))?;
+        let map = TrainedMap::load(dir, Box::new(recipe.encoder()?.embedder))?;
         let entry = MapCacheEntry {
             key: "map_dir".into(),
             dir: dir.clone(),
@@ -135,14 +135,13 @@ pub fn cached_map(
     } else {
         &crate::progress::Silent
     };
-    let built = spec.recipe(encoder_config).build(
+    let built = recipe.build(
         ScanSubject {
             scene,
             source: &source,
             name: None,
         },
         &store,
-        encoder,
         progress,
     )?;
     let entry = MapCacheEntry {

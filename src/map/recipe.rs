@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::embed::{Embedder, EncoderConfig, fingerprint};
+use crate::embed::{EncoderConfig, EncoderFallback, ResolvedEncoder, resolve_encoder};
 use crate::math::Vec2;
 use crate::physics::{PhysicsScene, RobotConfig};
 use crate::progress::{Progress, Silent};
@@ -34,8 +34,9 @@ pub struct MapRecipe {
     pub capture: CaptureConfig,
     /// The network and its training [`MapConfig::default`].
     pub map: MapConfig,
-    /// The text encoder [MiniLM, fetched on first use]. The map's key holds the
-    /// [`fingerprint`] of the encoder actually used (a fallback differs from MiniLM).
+    /// The text encoder [MiniLM, fetched on first use], resolved by
+    /// [`MapRecipe::encoder`]. The map's key holds its
+    /// [`fingerprint`](crate::embed::fingerprint).
     pub encoder: EncoderConfig,
 }
 
@@ -102,17 +103,26 @@ impl MapRecipe {
             .map_err(key_error("capture"))
     }
 
-    /// The key of the map trained from the scan `scan_key` with `encoder`.
+    /// The recipe's text encoder ([`resolve_encoder`], no fallback): the instance every user
+    /// of this config in the process shares.
     ///
     /// # Errors
-    /// The encoder's error on its probe texts; [`MapError::InvalidConfig`] when the map config
-    /// cannot be serialised.
-    pub fn map_key(
-        &self,
-        scan_key: &ArtefactKey,
-        encoder: &dyn Embedder,
-    ) -> Result<ArtefactKey, MapError> {
-        let print = fingerprint(encoder)?;
+    /// The encoder's loading or fetching error.
+    pub fn encoder(&self) -> Result<ResolvedEncoder, MapError> {
+        Ok(resolve_encoder(
+            &self.encoder,
+            EncoderFallback::Fail,
+            &mut |note| log::info!("{note}"),
+        )?)
+    }
+
+    /// The key of the map trained from the scan `scan_key` with the recipe's encoder.
+    ///
+    /// # Errors
+    /// The encoder's errors; [`MapError::InvalidConfig`] when the map config cannot be
+    /// serialised.
+    pub fn map_key(&self, scan_key: &ArtefactKey) -> Result<ArtefactKey, MapError> {
+        let print = self.encoder()?.summary.fingerprint;
         scan_key
             .derive("map", &(&self.map, &print))
             .map_err(key_error("map"))
@@ -150,19 +160,19 @@ impl MapRecipe {
         read_scan(record, subject.source)
     }
 
-    /// The map trained on `scan` with `encoder`: loaded from `store` when stored, else
-    /// trained (`map.steps` steps on `progress`) and published.
+    /// The map trained on `scan` with the recipe's encoder: loaded from `store` when stored,
+    /// else trained (`map.steps` steps on `progress`) and published.
     ///
     /// # Errors
-    /// Training, checkpoint and store errors.
+    /// Encoder, training, checkpoint and store errors.
     pub fn train(
         &self,
         scan: &Scan,
-        encoder: Arc<dyn Embedder>,
         store: &ArtefactStore,
         progress: &dyn Progress,
     ) -> Result<BuiltMap, MapError> {
-        let key = self.map_key(&scan.record.key, encoder.as_ref())?;
+        let encoder = self.encoder()?.embedder;
+        let key = self.map_key(&scan.record.key)?;
         let mut seconds = None;
         let record = store.get_or_make(ArtefactKind::Map, &key, |tmp| {
             let t = Instant::now();
@@ -183,26 +193,25 @@ impl MapRecipe {
         &self,
         subject: ScanSubject<'_>,
         store: &ArtefactStore,
-        encoder: Arc<dyn Embedder>,
         progress: &dyn Progress,
     ) -> Result<BuiltMap, MapError> {
-        let key = self.map_key(&self.scan_key(subject.scene)?, encoder.as_ref())?;
+        let key = self.map_key(&self.scan_key(subject.scene)?)?;
         if let Some(dir) = store.lookup(ArtefactKind::Map, &key) {
             let record = ArtefactRecord {
                 key,
                 dir,
                 reused: true,
             };
-            return load(record, encoder, None);
+            return load(record, self.encoder()?.embedder, None);
         }
         let scan = self.scan(subject, store, progress)?;
-        self.train(&scan, encoder, store, progress)
+        self.train(&scan, store, progress)
     }
 }
 
 fn load(
     record: ArtefactRecord,
-    encoder: Arc<dyn Embedder>,
+    encoder: Arc<dyn crate::embed::Embedder>,
     training_seconds: Option<f64>,
 ) -> Result<BuiltMap, MapError> {
     let meta = CheckpointMeta::load(&record.dir)?;

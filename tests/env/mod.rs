@@ -1013,15 +1013,10 @@ fn map_expert_is_trained_once_cached_and_close_to_the_truth() {
             .collect();
         assert_eq!(entries.len(), 1, "{kind}: {entries:?}");
     }
-    let encoder = usanet::env::encoder_for(&spec.id, &spec.encoder).unwrap();
     let key_of = |s: &EnvSpec, scene: &usanet::scene::Scene| {
         let recipe = s.expert.recipe(&s.encoder);
         let scan = recipe.scan_key(scene).unwrap();
-        recipe
-            .map_key(&scan, encoder.as_ref())
-            .unwrap()
-            .short()
-            .to_string()
+        recipe.map_key(&scan).unwrap().short().to_string()
     };
     assert_eq!(key_of(&spec, &room()), entry.key);
     let mut other = spec.clone();

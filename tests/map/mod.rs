@@ -17,6 +17,7 @@ mod bias;
 mod determinism;
 mod gradient;
 mod semantics;
+mod train_run;
 
 fn scalar(t: Tensor<1>) -> f64 {
     f64::from(t.into_data().try_into_vec_as::<f32>().unwrap()[0])

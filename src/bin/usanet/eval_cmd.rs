@@ -6,8 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
-use usanet::embed::{Embedder, EncoderConfig, HashedConfig, MiniLmConfig};
+use clap::Args;
 use usanet::eval::{
     HarnessConfig, HarnessInputs, baseline_grid, label_plain_queries, object_labels, read_queries,
     resolve_queries, run_harness,
@@ -22,13 +21,7 @@ use usanet::sensor::{CaptureConfig, NoiseConfig, OccupancyConfig};
 use usanet::store::ArtefactStore;
 
 /// Which text encoder the map was trained with.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum MapEncoder {
-    /// all-MiniLM-L6-v2 (needs `usanet models fetch`).
-    Minilm,
-    /// Hashed character n-grams.
-    Hashed,
-}
+pub use crate::map_cmd::Encoder as MapEncoder;
 
 /// [`QueryDecoding`](usanet::map::QueryDecoding) on the command line.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -48,16 +41,7 @@ impl From<QueryDecodingArg> for usanet::map::QueryDecoding {
     }
 }
 
-/// The text encoder of that kind (embeddings cached).
-fn encoder_of(encoder: MapEncoder) -> anyhow::Result<Box<dyn Embedder>> {
-    let config = match encoder {
-        MapEncoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
-        MapEncoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
-    };
-    Ok(Box::new(
-        config.init_cached().context("loading the text encoder")?,
-    ))
-}
+use crate::map_cmd::encoder as encoder_of;
 
 /// Loads the map folder with the given text encoder.
 pub fn load_map(dir: &Path, encoder: MapEncoder) -> anyhow::Result<TrainedMap> {

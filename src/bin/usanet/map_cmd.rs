@@ -6,16 +6,16 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
-use usanet::embed::{EncoderConfig, HashedConfig, MiniLmConfig};
+use usanet::embed::{EncoderConfig, EncoderFallback, HashedConfig, MiniLmConfig, resolve_encoder};
 use usanet::eval::{MapEvalConfig, evaluate_map_with_uncorrected, write_heat_png};
 use usanet::map::{
-    FrameEvalConfig, InMemoryData, MapConfig, MapDevice, MapRecipe, Scan, ScanSubject, TrainedMap,
-    Trainer, evaluate_on_frames,
+    FrameEvalConfig, HELD_OUT_FILE, InMemoryData, MapConfig, MapDevice, MapRecipe, ScanSubject,
+    TrainRunOptions, TrainedMap, Trainer, TrainingSource, evaluate_on_frames,
 };
 use usanet::math::{Vec2, Vec3};
 use usanet::scene::{GroundTruth, load_scene};
 use usanet::sensor::{CaptureConfig, DATASET_MANIFEST, DatasetReader, NoiseConfig};
-use usanet::store::{ArtefactKey, ArtefactKind, ArtefactStore};
+use usanet::store::{ArtefactKey, ArtefactStore};
 
 /// Which text encoder embeds the object labels.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -33,12 +33,13 @@ fn encoder_config(kind: Encoder) -> EncoderConfig {
     }
 }
 
+/// The encoder of that kind ([`usanet::embed::resolve_encoder`]: one instance per process).
 pub fn encoder(kind: Encoder) -> anyhow::Result<Box<dyn usanet::embed::Embedder>> {
-    Ok(Box::new(
-        encoder_config(kind)
-            .init_cached()
-            .context("loading the text encoder")?,
-    ))
+    let resolved = resolve_encoder(&encoder_config(kind), EncoderFallback::Fail, &mut |n| {
+        eprintln!("{n}")
+    })
+    .context("loading the text encoder")?;
+    Ok(Box::new(resolved.embedder))
 }
 
 /// Training device.
@@ -86,39 +87,6 @@ pub struct CaptureArgs {
     encoder: Encoder,
 }
 
-/// The frames of a `usanet capture` dataset folder, or the [`MapRecipe`] scan of a scene (in
-/// `store`: reused when stored) with its key.
-fn training_data(
-    path: &Path,
-    args: &CaptureArgs,
-    store: &ArtefactStore,
-) -> anyhow::Result<(InMemoryData, Option<ArtefactKey>)> {
-    if !path.join(DATASET_MANIFEST).is_file() {
-        let scan = capture(path, args, store)?;
-        return Ok((scan.data, Some(scan.record.key)));
-    }
-    let reader = DatasetReader::open(path)?;
-    let data = InMemoryData::from_reader(&reader, path.display().to_string())?;
-    eprintln!(
-        "read {} frames from the dataset {}",
-        data.frames.len(),
-        path.display()
-    );
-    if data.objects.is_empty() {
-        eprintln!(
-            "no labelled objects (geometry only): the semantic head trains on nothing, so text \
-             queries on this map mean nothing"
-        );
-    }
-    if let (None, Some(n)) = (reader.manifest.noise, data.noise) {
-        eprintln!(
-            "no noise model (a real scan): point scatter {:.3} m estimated from the data",
-            n.depth.sigma0_m
-        );
-    }
-    Ok((data, None))
-}
-
 /// The scan the capture options describe.
 fn capture_config(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     let (w, h) = args
@@ -142,36 +110,48 @@ fn capture_config(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     })
 }
 
-/// The recipe's scan of the scene at `scene_path`, from `store` or captured into it.
-fn capture(scene_path: &Path, args: &CaptureArgs, store: &ArtefactStore) -> anyhow::Result<Scan> {
-    let scene = Arc::new(
-        load_scene(scene_path, args.name.as_deref())
-            .with_context(|| format!("loading scene {}", scene_path.display()))?,
-    );
-    let recipe = MapRecipe {
+/// The recipe of the capture options (the default map config).
+fn capture_recipe(args: &CaptureArgs) -> anyhow::Result<MapRecipe> {
+    Ok(MapRecipe {
         capture: capture_config(args)?,
+        encoder: encoder_config(args.encoder),
         ..MapRecipe::default()
-    };
-    let t = Instant::now();
-    let source = scene_path.display().to_string();
-    let subject = ScanSubject {
+    })
+}
+
+/// Calls `f` with what `path` is to train from: a dataset folder, or the scene there (loaded
+/// with the capture options' scene name).
+fn with_training_source<T>(
+    path: &Path,
+    args: &CaptureArgs,
+    f: impl FnOnce(TrainingSource<'_>) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    if let Some(dataset) = TrainingSource::dataset(path) {
+        return f(dataset);
+    }
+    let scene = Arc::new(
+        load_scene(path, args.name.as_deref())
+            .with_context(|| format!("loading scene {}", path.display()))?,
+    );
+    let source = path.display().to_string();
+    f(TrainingSource::Scene(ScanSubject {
         scene: &scene,
         source: &source,
         name: args.name.as_deref(),
-    };
-    let scan = recipe.scan(subject, store, &crate::progress::Bars::new())?;
-    eprintln!(
-        "{} {} frames in {:.1} s ({})",
-        if scan.record.reused {
-            "read the stored scan of"
-        } else {
-            "captured"
-        },
-        scan.data.frames.len(),
-        t.elapsed().as_secs_f64(),
-        scan.record.dir.display()
-    );
-    Ok(scan)
+    }))
+}
+
+/// The frames of a dataset folder, or the capture options' scan of a scene (in `store`:
+/// reused when stored) with its key.
+fn training_data(
+    path: &Path,
+    args: &CaptureArgs,
+    store: &ArtefactStore,
+) -> anyhow::Result<(InMemoryData, Option<ArtefactKey>)> {
+    let recipe = capture_recipe(args)?;
+    with_training_source(path, args, |source| {
+        Ok(recipe.training_data(source, store, &crate::progress::Bars::new())?)
+    })
 }
 
 /// `usanet train SCENE --out MAP`.
@@ -219,94 +199,40 @@ fn store_at(dir: Option<&Path>) -> anyhow::Result<ArtefactStore> {
     }))
 }
 
-/// Runs `usanet train`.
+/// Runs `usanet train`: [`MapRecipe::train_run`] with the arguments.
 pub fn run_train(args: TrainArgs) -> anyhow::Result<()> {
-    let mut config = match &args.config {
+    let mut map = match &args.config {
         Some(p) => MapConfig::from_file(p)?,
         None => MapConfig::default(),
     };
     if let Some(s) = args.steps {
-        config.steps = s;
+        map.steps = s;
     }
+    let recipe = MapRecipe {
+        capture: capture_config(&args.capture)?,
+        map,
+        encoder: encoder_config(args.capture.encoder),
+    };
+    let options = TrainRunOptions {
+        resume: !args.fresh,
+        time_limit_s: args.time_limit_s,
+        device: args.device.into(),
+        hold_out_every: args.hold_out_every,
+    };
     let store = store_at(args.cache.as_deref())?;
-    let (mut data, scan_key) = training_data(&args.scene, &args.capture, &store)?;
-    let held_out: Vec<usize> = match args.hold_out_every {
-        Some(k) if k >= 2 => {
-            if !args.scene.join(DATASET_MANIFEST).is_file() {
-                anyhow::bail!("--hold-out-every needs a dataset folder to train from");
-            }
-            let held: Vec<usize> = (0..data.frames.len()).filter(|i| i % k == k - 1).collect();
-            let mut i = 0;
-            data.frames.retain(|_| {
-                i += 1;
-                (i - 1) % k != k - 1
-            });
-            eprintln!("holding out {} frames for evaluation", held.len());
-            held
-        }
-        Some(k) => anyhow::bail!("--hold-out-every {k}: expected at least 2"),
-        None => Vec::new(),
-    };
-    let enc = encoder(args.capture.encoder)?;
-    let resumed = !args.fresh && args.out.join(usanet::map::CHECKPOINT_META).exists();
-    let mut trainer = if resumed {
-        let t = Trainer::resume_on(&args.out, &data, enc.as_ref(), args.device.into())?;
-        eprintln!("resuming {} at step {}", args.out.display(), t.step_count());
-        t
-    } else {
-        Trainer::new_on(config.clone(), &data, enc.as_ref(), args.device.into())?
-    };
-    let steps = config.steps as u64;
-    let t = Instant::now();
-    let start = trainer.step_count();
-    let stats = trainer.train_for(
-        &data,
-        steps,
-        args.time_limit_s,
-        &crate::progress::Bars::new(),
-        Some(&args.out),
-    )?;
-    if !held_out.is_empty() {
-        let file = args.out.join(HELD_OUT_FILE);
-        usanet::store::write_file(
-            &file,
-            serde_json::json!({"dataset": args.scene.display().to_string(), "frames": held_out})
-                .to_string()
-                .as_bytes(),
-        )
-        .with_context(|| format!("writing {}", file.display()))?;
-    }
-    let secs = t.elapsed().as_secs_f64();
-    // A scene's map trained in one go on the CPU is the recipe's map: stored where the env's
-    // expert and the demo look for it.
-    let stored = match scan_key {
-        Some(scan_key)
-            if !resumed
-                && held_out.is_empty()
-                && matches!(args.device, DeviceArg::Cpu)
-                && trainer.step_count() == steps =>
-        {
-            let recipe = MapRecipe {
-                capture: capture_config(&args.capture)?,
-                map: config.clone(),
-                encoder: encoder_config(args.capture.encoder),
-            };
-            let key = recipe.map_key(&scan_key, enc.as_ref())?;
-            let record = store.import(ArtefactKind::Map, &key, &args.out)?;
-            eprintln!("stored as {}", record.dir.display());
-            Some(record.dir.display().to_string())
-        }
-        _ => None,
-    };
+    let progress = crate::progress::Bars::new();
+    let report = with_training_source(&args.scene, &args.capture, |source| {
+        Ok(recipe.train_run(source, &args.out, &store, &options, &progress)?)
+    })?;
     println!(
         "{}",
         serde_json::json!({
-            "out": args.out.display().to_string(),
-            "stored": stored,
-            "steps": trainer.step_count(),
-            "seconds": secs,
-            "steps_per_s": (trainer.step_count() - start) as f64 / secs.max(1e-9),
-            "final_loss": stats.last().map(|s| s.loss),
+            "out": report.out.display().to_string(),
+            "stored": report.stored.as_ref().map(|d| d.display().to_string()),
+            "steps": report.steps,
+            "seconds": report.seconds,
+            "steps_per_s": report.steps_per_s(),
+            "final_loss": report.final_loss,
         })
     );
     Ok(())
@@ -435,9 +361,6 @@ fn run_observe(args: ObserveArgs) -> anyhow::Result<()> {
     );
     Ok(())
 }
-
-/// The frames `usanet train --hold-out-every K` left out, in the map folder.
-const HELD_OUT_FILE: &str = "held_out.json";
 
 /// Cell size of the slice pictures, metres.
 const SLICE_CELL_M: f32 = 0.05;
