@@ -67,27 +67,27 @@ impl ErrorKind {
     }
 }
 
-fn to_py(py: Python<'_>, e: usanet::Error) -> PyErr {
+fn to_py(py: Python<'_>, e: EnvError) -> PyErr {
     let msg = e.to_string();
     let kind = match e {
-        usanet::Error::Env(env) => match env {
-            EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => ErrorKind::InvalidAction,
-            EnvError::NeedsReset(_) => ErrorKind::ResetNeeded,
-            EnvError::UnknownGoal { .. }
-            | EnvError::UnresolvedGoal { .. }
-            | EnvError::NoStart { .. }
-            | EnvError::Unreachable { .. }
-            | EnvError::ExpertNoPath { .. } => ErrorKind::Goal,
-            EnvError::MissingScene { .. } | EnvError::EpisodeSceneMissing { .. } => {
-                ErrorKind::Scene
-            }
-            _ => ErrorKind::Spec,
-        },
-        usanet::Error::Scene(_) | usanet::Error::Physics(_) | usanet::Error::Generate(_) => {
-            ErrorKind::Scene
+        EnvError::InvalidAction(_) | EnvError::BatchSize { .. } => ErrorKind::InvalidAction,
+        EnvError::NeedsReset(_) => ErrorKind::ResetNeeded,
+        EnvError::UnknownGoal { .. }
+        | EnvError::UnresolvedGoal { .. }
+        | EnvError::NoStart { .. }
+        | EnvError::Unreachable { .. }
+        | EnvError::ExpertNoPath { .. }
+        | EnvError::Plan(_)
+        | EnvError::Language(_) => ErrorKind::Goal,
+        EnvError::MissingScene { .. }
+        | EnvError::EpisodeSceneMissing { .. }
+        | EnvError::Scene(_)
+        | EnvError::Physics(_)
+        | EnvError::Generate(_) => ErrorKind::Scene,
+        EnvError::Sensor(_) | EnvError::Embed(_) | EnvError::Map(_) | EnvError::Store(_) => {
+            ErrorKind::Usanet
         }
-        usanet::Error::Plan(_) | usanet::Error::Language(_) => ErrorKind::Goal,
-        _ => ErrorKind::Usanet,
+        _ => ErrorKind::Spec,
     };
     kind.err(py, msg)
 }
@@ -128,7 +128,7 @@ fn pool(py: Python<'_>) -> PyResult<Arc<rayon::ThreadPool>> {
 
 /// Runs `f` without the GIL in this process's rayon pool, turning errors and panics into
 /// Python exceptions.
-fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> usanet::Result<T> + Send) -> PyResult<T> {
+fn guarded<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, EnvError> + Send) -> PyResult<T> {
     let pool = pool(py)?;
     py.detach(|| pool.install(|| catch_unwind(AssertUnwindSafe(f))))
         .map_err(|p| {
@@ -186,7 +186,7 @@ fn load_spec(
     encoder: Option<String>,
     phrasings: Option<String>,
     stop: StopOverrides,
-) -> usanet::Result<EnvSpec> {
+) -> Result<EnvSpec, EnvError> {
     let (width, height) = size;
     let mut spec = spec_from_file(&spec_path)?;
     if let Some(k) = stop.hold_steps {
@@ -444,7 +444,7 @@ fn reset_options(
 fn episode_choice(
     episode_json: Option<String>,
     episode_index: Option<usize>,
-) -> usanet::Result<Option<EpisodeChoice>> {
+) -> Result<Option<EpisodeChoice>, EnvError> {
     Ok(match (episode_json, episode_index) {
         (Some(text), _) => Some(EpisodeChoice::Episode(Box::new(NavEpisode::from_json(
             &text,
@@ -831,7 +831,7 @@ impl NativeVecEnv {
                             ..opts.clone()
                         })
                     })
-                    .collect::<usanet::Result<Vec<_>>>()?,
+                    .collect::<Result<Vec<_>, EnvError>>()?,
             };
             let seeds = seeds.unwrap_or_else(|| vec![None; n]);
             env.reset_masked(&seeds, &each, mask.as_deref())
@@ -890,13 +890,10 @@ impl NativeVecEnv {
 fn read_episodes(py: Python<'_>, path: PathBuf) -> PyResult<String> {
     guarded(py, || {
         let set = EpisodeSet::read(&path)?;
-        serde_json::to_string(&set).map_err(|e| {
-            EnvError::EpisodeFormat {
-                path: path.clone(),
-                field: "<root>".into(),
-                message: e.to_string(),
-            }
-            .into()
+        serde_json::to_string(&set).map_err(|e| EnvError::EpisodeFormat {
+            path: path.clone(),
+            field: "<root>".into(),
+            message: e.to_string(),
         })
     })
 }
@@ -915,7 +912,7 @@ fn read_spec_header(py: Python<'_>, path: PathBuf) -> PyResult<(String, u32)> {
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
-    guarded(py, || -> usanet::Result<()> {
+    guarded(py, || -> Result<(), EnvError> {
         panic!("deliberate test panic")
     })
 }

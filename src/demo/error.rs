@@ -40,7 +40,43 @@ pub enum DemoError {
     /// No cache folder could be chosen (no `$HOME`, no `--cache`).
     #[error("no cache folder: set $HOME or $XDG_CACHE_HOME, or pass --cache DIR")]
     NoCacheDir,
+    /// A scene could not be loaded or generated.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// The apartment could not be generated.
+    #[error(transparent)]
+    Generate(#[from] crate::scene::generate::GenerateError),
+    /// The physics world could not be built.
+    #[error(transparent)]
+    Physics(#[from] crate::physics::PhysicsError),
+    /// The capture or the bias curve failed.
+    #[error(transparent)]
+    Sensor(#[from] crate::sensor::SensorError),
+    /// The text encoder could not be loaded.
+    #[error(transparent)]
+    Embed(#[from] crate::embed::EmbedError),
+    /// A query could not be resolved.
+    #[error(transparent)]
+    Language(#[from] crate::language::LanguageError),
+    /// The map could not be trained, loaded or measured.
+    #[error(transparent)]
+    Map(#[from] crate::map::MapError),
+    /// A path could not be planned.
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
+    /// The planner evaluation failed.
+    #[error(transparent)]
+    Eval(#[from] crate::eval::EvalError),
+    /// The rollout's env failed.
+    #[error(transparent)]
+    Env(#[from] crate::env::EnvError),
+    /// A picture could not be drawn.
+    #[error(transparent)]
+    Viz(#[from] crate::viz::VizError),
 }
+
+/// `Result` with [`DemoError`], what the demo's stages return.
+pub type Result<T, E = DemoError> = std::result::Result<T, E>;
 
 impl DemoError {
     /// An [`DemoError::Io`] for `path`.

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::{EncoderFallback, ResolvedEncoder, resolve_encoder};
 use crate::map::{MapRecipe, Scan, ScanSubject, TrainedMap};
 use crate::math::{Vec2, Vec3};
@@ -134,7 +134,7 @@ fn default_scene(store: &ArtefactStore, note: &mut dyn FnMut(String)) -> Result<
     let dir = store.publish(ArtefactKind::Scene, &key, |tmp| {
         crate::scene::generate::write_dataset(&generated, tmp, false, &crate::progress::Silent)
             .map(|_| ())
-            .map_err(crate::Error::from)
+            .map_err(DemoError::from)
     })?;
     Ok(dir.join(file))
 }
@@ -627,6 +627,7 @@ fn rollout_stage(
             r.seed,
             ctx.counting(r.episodes as u64),
         )
+        .map_err(DemoError::from)
     };
     let mut on_map = None;
     // On the demo's map first (what the product does), then on the exact scene (the oracle).
@@ -717,7 +718,7 @@ pub fn run_demo(
         Some(s) => runner.run(Stage::Capture, |ctx| {
             let (c, summary) = capture_stage(s, config, &options.cache, ctx)?;
             capture_summary = Some(summary);
-            Ok::<_, crate::Error>(c)
+            Ok::<_, DemoError>(c)
         }),
         None => {
             runner.skip(Stage::Capture, "needs the scene, which failed to load");
@@ -728,14 +729,14 @@ pub fn run_demo(
     let bias = runner.run(Stage::BiasCurve, |_| {
         let (b, pic) = bias_stage(config, &out)?;
         pictures.push(pic);
-        Ok::<_, crate::Error>(b)
+        Ok::<_, DemoError>(b)
     });
     let mut training = None;
     let map = match (&capture, &encoder) {
         (Some(c), Some(e)) => runner.run(Stage::TrainMap, |ctx| {
             let (m, s) = train_stage(c, e, config, &options, ctx)?;
             training = Some(s);
-            Ok::<_, crate::Error>(m)
+            Ok::<_, DemoError>(m)
         }),
         (None, _) => {
             runner.skip(Stage::TrainMap, "needs the capture, which did not run");
@@ -779,7 +780,7 @@ pub fn run_demo(
         (Some(s), Some(m), Some(c)) => runner.run(Stage::PlannerEval, |ctx| {
             let (summary, pics) = planner_eval_stage(s, m, c, config, &options, ctx)?;
             pictures.extend(pics);
-            Ok::<_, crate::Error>(summary)
+            Ok::<_, DemoError>(summary)
         }),
         _ => {
             runner.skip(Stage::PlannerEval, "needs the trained map and the capture");

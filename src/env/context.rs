@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use parry3d::shape::CompositeShapeRef;
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::Embedder;
 use crate::grid::{Cell, Grid2, OccupancyGrid, distance_field};
 use crate::language::{

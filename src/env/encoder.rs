@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::{
     EmbedError, Embedder, EncoderConfig, EncoderFallback, HashedConfig, MiniLmConfig,
     resolve_encoder,
@@ -126,10 +126,7 @@ mod tests {
         let Err(e) = encoder_for("X-v0", &c) else {
             panic!("expected an error without model files");
         };
-        assert!(
-            matches!(e, crate::Error::Env(EnvError::EncoderModelMissing { .. })),
-            "{e}"
-        );
+        assert!(matches!(e, EnvError::EncoderModelMissing { .. }), "{e}");
         assert!(e.to_string().contains("usanet models fetch"), "{e}");
     }
 }

@@ -1,5 +1,5 @@
 //! Fixed episode sets in Habitat-Lab's ObjectNav dataset format: [`EpisodeSet`] (read, write,
-//! generate), [`NavEpisode`] (one episode), replayed by [`super::NavEnv::reset`] through
+//! generate), [`NavEpisode`] (one episode), replayed by `NavEnv::reset` through
 //! [`super::ResetOptions::episode`] or the spec field `task.episodes_file`.
 //!
 //! # Format
@@ -38,7 +38,12 @@ use crate::math::Vec3;
 use crate::physics::RobotPose;
 
 use super::error::EnvError;
-use super::nav_env::{IN_MEMORY_SCENE, NavEnv};
+
+/// The `scene_id` of episodes of an env whose scene has no path (built from a [`Scene`] in
+/// memory): replayed in the env's current scene.
+///
+/// [`Scene`]: crate::scene::Scene
+pub const IN_MEMORY_SCENE: &str = "<in-memory>";
 
 /// The `scene_dataset_config` of a scene that is not part of a dataset (Habitat's value).
 pub const DEFAULT_DATASET: &str = "default";
@@ -308,41 +313,6 @@ fn parse_field<T: serde::de::DeserializeOwned>(
 }
 
 impl EpisodeSet {
-    /// `count` episodes drawn by `env`'s own reset sampling: episode `i` is what
-    /// `reset(Some(seed + i))` starts in an env without an episode set
-    /// ([`NavEnv::sample_episode`]; the seeds of `usanet rollout --seed`). Goals go to
-    /// [`EpisodeSet::goals_by_category`], as Habitat writes them; the category maps hold the
-    /// sorted categories' indices and the scene's category ids
-    /// ([`super::SceneContext::class_table`]; 0 for a `a|b` category).
-    ///
-    /// # Errors
-    /// As [`NavEnv::reset`].
-    pub fn generate(env: &mut NavEnv, count: usize, seed: u64) -> crate::Result<Self> {
-        let mut set = EpisodeSet::default();
-        for i in 0..count {
-            let mut ep = env.sample_episode(seed.wrapping_add(i as u64))?;
-            ep.episode_id = i.to_string();
-            let goals = std::mem::take(&mut ep.goals);
-            set.goals_by_category.entry(ep.goals_key()).or_insert(goals);
-            set.episodes.push(ep);
-        }
-        let mut categories: Vec<&str> = set
-            .episodes
-            .iter()
-            .map(|e| e.object_category.as_str())
-            .collect();
-        categories.sort_unstable();
-        categories.dedup();
-        let table = env.context().class_table();
-        for (i, c) in categories.iter().enumerate() {
-            set.category_to_task_category_id
-                .insert(c.to_string(), i as u32);
-            set.category_to_scene_annotation_category_id
-                .insert(c.to_string(), table.class_id_of_label(c).unwrap_or(0));
-        }
-        Ok(set)
-    }
-
     /// Reads a set (gzipped or plain JSON), validating every episode and goal; relative scene
     /// paths are made relative to the file's folder.
     ///

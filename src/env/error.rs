@@ -208,4 +208,34 @@ pub enum EnvError {
         /// Every label of the scene with the reason it is no goal.
         labels: String,
     },
+    /// A scene could not be loaded or written.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// A house could not be generated.
+    #[error(transparent)]
+    Generate(#[from] crate::scene::generate::GenerateError),
+    /// The physics world could not be built or queried.
+    #[error(transparent)]
+    Physics(#[from] crate::physics::PhysicsError),
+    /// A sensor (camera, renderer, noise) operation failed.
+    #[error(transparent)]
+    Sensor(#[from] crate::sensor::SensorError),
+    /// A plan could not be made.
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
+    /// The goal text encoder could not be loaded or run.
+    #[error(transparent)]
+    Embed(#[from] crate::embed::EmbedError),
+    /// A lexicon or goal resolver could not be built.
+    #[error(transparent)]
+    Language(#[from] LanguageError),
+    /// The expert's map could not be built, loaded or queried.
+    #[error(transparent)]
+    Map(#[from] crate::map::MapError),
+    /// A file could not be written atomically.
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
 }
+
+/// `Result` with [`EnvError`], what the env module returns.
+pub type Result<T, E = EnvError> = std::result::Result<T, E>;

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::EncoderConfig;
 use crate::map::{MapConfig, MapRecipe, ScanSubject, TrainedMap};
 use crate::scene::Scene;

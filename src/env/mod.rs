@@ -14,6 +14,7 @@ mod classes;
 mod context;
 mod embedded_data;
 mod encoder;
+mod episode_generation;
 mod episodes;
 mod error;
 mod expert;
@@ -35,9 +36,9 @@ pub use self::context::SceneContext;
 pub use self::embedded_data::install_embedded_data;
 pub use self::encoder::{default_encoder, encoder_for, encoder_from_name, encoder_warning};
 pub use self::episodes::{
-    AgentState, DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,
-    ObjectViewLocation, habitat_from_usanet, habitat_rotation_from_yaw, usanet_from_habitat,
-    yaw_from_habitat_rotation,
+    AgentState, DEFAULT_DATASET, EpisodeInfo, EpisodeSet, IN_MEMORY_SCENE, Instruction, NavEpisode,
+    ObjectGoal, ObjectViewLocation, habitat_from_usanet, habitat_rotation_from_yaw,
+    usanet_from_habitat, yaw_from_habitat_rotation,
 };
 pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
@@ -46,7 +47,7 @@ pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions};
 pub use self::map_expert::{ExpertSource, ExpertSpec, MapCacheEntry, cached_map};
 pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
-pub use self::nav_env::{IN_MEMORY_SCENE, NavEnv, SCENE_CACHE_SIZE, StepResult};
+pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};
 pub use self::rollout::{
     EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env, rollout_episodes,

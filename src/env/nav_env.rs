@@ -6,7 +6,7 @@ use std::sync::Arc;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::Embedder;
 use crate::grid::Cell;
 use crate::math::Affine3A;
@@ -19,7 +19,7 @@ use super::action::Action;
 use super::context::SceneContext;
 use super::encoder::encoder_for;
 use super::episodes::{
-    DEFAULT_DATASET, EpisodeInfo, EpisodeSet, Instruction, NavEpisode, ObjectGoal,
+    DEFAULT_DATASET, EpisodeInfo, EpisodeSet, IN_MEMORY_SCENE, Instruction, NavEpisode, ObjectGoal,
     habitat_from_usanet, habitat_rotation_from_yaw, view_points,
 };
 use super::error::EnvError;
@@ -29,12 +29,6 @@ use super::motion::apply_motion;
 use super::observation::{Observation, StepInfo};
 use super::spec::EnvSpec;
 use crate::eval::QuerySpec;
-
-/// The `scene_id` of episodes of an env whose scene has no path (built from a [`Scene`] in
-/// memory): replayed in the env's current scene.
-///
-/// [`Scene`]: crate::scene::Scene
-pub const IN_MEMORY_SCENE: &str = "<in-memory>";
 
 /// Tries to find a free start pose.
 const START_TRIES: usize = 1000;
@@ -888,10 +882,9 @@ impl NavEnv {
         let expert = self.ctx.expert_planner()?;
         let first = self.expert_plan_on(expert.primary(), "its grid");
         let mut path = match (first, expert.fallback()) {
-            (
-                Err(crate::Error::Plan(_) | crate::Error::Env(EnvError::ExpertNoPath { .. })),
-                Some(fallback),
-            ) => self.expert_plan_on(fallback, "its fallback grid without the buffer"),
+            (Err(EnvError::Plan(_) | EnvError::ExpertNoPath { .. }), Some(fallback)) => {
+                self.expert_plan_on(fallback, "its fallback grid without the buffer")
+            }
             (r, _) => r,
         }?;
         extend_into_goal(expert.step_grid(), &mut path, GOAL_EXTENSION_M);

@@ -4,7 +4,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::Result;
+use super::error::Result;
 use crate::math::Vec2;
 use crate::physics::RobotPose;
 use crate::plan::PlannedPath;
@@ -209,10 +209,7 @@ fn run_episode(
                     Ok(action) => action,
                     // No plan on the expert's grid (a map may close a passage): the expert
                     // gives up and stops (a failed episode).
-                    Err(
-                        e @ (crate::Error::Plan(_)
-                        | crate::Error::Env(EnvError::ExpertNoPath { .. })),
-                    ) => {
+                    Err(e @ (EnvError::Plan(_) | EnvError::ExpertNoPath { .. })) => {
                         gave_up = true;
                         expert_error = Some(e.to_string());
                         let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;

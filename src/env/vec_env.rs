@@ -8,7 +8,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::Result;
+use super::error::Result;
 use crate::embed::Embedder;
 
 use super::action::Action;

@@ -3,10 +3,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::plan::{GradientPlannerConfig, GridPlannerConfig};
+use crate::scene::Scene;
 use crate::sensor::OccupancyConfig;
 
 use super::error::EvalError;
-use super::queries::QuerySpec;
+use super::queries::{QuerySpec, ResolvedQuery, is_paraphrase, object_labels, shipped_paraphrases};
 
 /// Harness settings. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -143,6 +144,60 @@ impl HarnessConfig {
         self.gradient.validate()?;
         Ok(())
     }
+}
+
+/// The queries `config` evaluates on `scene`, with their target labels: `config.queries`, or
+/// "the <label>" for every object label when empty; then, with `config.paraphrases`, every
+/// shipped paraphrase whose labels the scene has (see [`shipped_paraphrases`]) whose text is
+/// not already among them. Give an oracle ([`crate::plan::GroundTruthField::with_query_labels`])
+/// these labels so that it can score paraphrases.
+///
+/// # Errors
+/// [`EvalError::Scene`] when a query's label is not in the scene or a plain query names none
+/// (listing the scene's labels), or the scene has no object labels; [`EvalError::Queries`]
+/// when the built-in paraphrases are malformed.
+pub fn resolve_queries(
+    scene: &Scene,
+    scene_name: &str,
+    config: &HarnessConfig,
+) -> Result<Vec<ResolvedQuery>, EvalError> {
+    let scene_error = |message: String| EvalError::Scene {
+        scene: scene_name.to_string(),
+        message,
+    };
+    let labels = object_labels(scene);
+    if labels.is_empty() {
+        return Err(scene_error("no object labels to query".into()));
+    }
+    let mut specs: Vec<QuerySpec> = if config.queries.is_empty() {
+        labels
+            .iter()
+            .map(|l| QuerySpec::with_labels(format!("the {l}"), [l.clone()]))
+            .collect()
+    } else {
+        config.queries.clone()
+    };
+    if config.paraphrases {
+        for p in shipped_paraphrases(&labels)? {
+            let known = specs
+                .iter()
+                .any(|s| s.text.trim().eq_ignore_ascii_case(p.text.trim()));
+            if !known {
+                specs.push(p);
+            }
+        }
+    }
+    specs
+        .into_iter()
+        .map(|s| {
+            let targets = s.resolve(&labels).map_err(&scene_error)?;
+            Ok(ResolvedQuery {
+                paraphrase: is_paraphrase(&s.text, &targets),
+                text: s.text,
+                labels: targets,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -18,11 +18,10 @@ use crate::progress::Progress;
 use crate::scene::{GroundTruth, Scene};
 use crate::sensor::free_space_grid;
 
-use super::config::HarnessConfig;
+use super::config::{HarnessConfig, resolve_queries};
 use super::error::EvalError;
 use super::metrics::{path_collisions, spl};
 use super::plot::{PlotData, QueryPlot};
-use super::queries::resolve_queries;
 use super::report::{FirstContact, HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord};
 
 /// Length of the pieces paths are swept in, metres.
@@ -315,7 +314,7 @@ fn grid_planners<'a, F: DifferentiableField>(
         lo,
         hi,
         space.floor_z,
-        &config.grid,
+        &config.grid.footprint(),
     )?);
     let shared_build_s = t.elapsed().as_secs_f64();
     let mut grids = Vec::with_capacity(config.grid_cells_m.len());

@@ -22,7 +22,7 @@ mod report;
 mod resolution;
 
 pub use self::baseline_grid::baseline_grid;
-pub use self::config::HarnessConfig;
+pub use self::config::{HarnessConfig, resolve_queries};
 pub use self::error::EvalError;
 pub use self::harness::{HarnessInputs, run_harness};
 pub use self::map_quality::{
@@ -33,8 +33,8 @@ pub use self::metrics::{PathCollisions, path_collisions, spl};
 pub use self::plot::write_paths_png;
 pub use self::queries::{
     HELDOUT_PARAPHRASES_PATH, PARAPHRASES_PATH, PhrasingSet, QueryLine, QuerySpec, ResolvedQuery,
-    is_paraphrase, object_labels, parse_queries, read_queries, resolve_queries,
-    shipped_paraphrases, shipped_phrasings,
+    is_paraphrase, object_labels, parse_queries, read_queries, shipped_paraphrases,
+    shipped_phrasings,
 };
 pub use self::report::{
     FirstContact, HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord,

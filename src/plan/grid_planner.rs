@@ -16,7 +16,7 @@ use super::error::PlanError;
 use super::field::SceneField;
 use super::grid_search::{free_cell, search};
 use super::planner::{Goal, PlannedPath, Planner};
-use super::traversability::{Traversability, TraversabilityConfig};
+use super::traversability::{Footprint, Traversability, TraversabilityConfig};
 
 /// Rounds of corner cutting in [`GridPlanner::smoothed`] (each halves what is left to cut).
 pub(crate) const TAUT_ROUNDS: usize = 4;
@@ -62,6 +62,19 @@ pub struct GridPlannerConfig {
     /// In that search, a metre where the full buffer does not fit costs as much as this many
     /// metres of open floor [4.0; at least 1], so the path squeezes only where it must.
     pub narrow_cost: f32,
+}
+
+impl GridPlannerConfig {
+    /// The robot and clearances of these settings, as the traversability grid takes them.
+    pub fn footprint(&self) -> Footprint<'_> {
+        Footprint {
+            robot_radius_m: self.robot_radius_m,
+            buffer_m: self.buffer_m,
+            narrow_buffer_m: self.narrow_buffer_m,
+            sample_heights_m: &self.sample_heights_m,
+            traversability: &self.traversability,
+        }
+    }
 }
 
 impl Default for GridPlannerConfig {
@@ -113,7 +126,7 @@ impl<'a, F: SceneField> GridPlanner<'a, F> {
         config: GridPlannerConfig,
     ) -> Result<Self, PlanError> {
         validate(&config)?;
-        let traversability = Traversability::new(field, lo, hi, floor_z, &config)?;
+        let traversability = Traversability::new(field, lo, hi, floor_z, &config.footprint())?;
         Self::with_traversability(field, Arc::new(traversability), lo, hi, config)
     }
 

@@ -31,7 +31,8 @@ pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub(crate) use self::grid_search::free_cell;
 pub use self::planner::{Goal, PlannedPath, Planner};
 pub use self::traversability::{
-    CellEvidence, RaisedFloorConfig, Traversability, TraversabilityConfig, TraversabilityStats,
+    CellEvidence, Footprint, RaisedFloorConfig, Traversability, TraversabilityConfig,
+    TraversabilityStats,
 };
 /// Re-exported from [`crate::map`], where maps build it.
 pub use crate::map::Vocabulary;

@@ -27,7 +27,6 @@ use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
 use super::field::SceneField;
-use super::grid_planner::GridPlannerConfig;
 use crate::map::Vocabulary;
 
 /// Settings of the fine traversability grid. Defaults in brackets.
@@ -315,6 +314,22 @@ fn median_spread(mut values: Vec<f32>) -> Option<(f32, f32)> {
     Some((median, 1.4826 * dev[dev.len() / 2]))
 }
 
+/// The robot and clearances a [`Traversability`] grid is built for (the grid planner's
+/// settings, [`crate::plan::GridPlannerConfig::footprint`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Footprint<'a> {
+    /// Robot radius, metres.
+    pub robot_radius_m: f32,
+    /// Extra clearance added to the radius, metres.
+    pub buffer_m: f32,
+    /// The narrow clearance of passages the buffer closes, metres (`None`: not searched).
+    pub narrow_buffer_m: Option<f32>,
+    /// Heights above the low heights covering the robot's body, metres.
+    pub sample_heights_m: &'a [f32],
+    /// The fine grid's settings.
+    pub traversability: &'a TraversabilityConfig,
+}
+
 impl Traversability {
     /// Builds the fine grid of `field` over the floor rectangle `lo..hi` for a floor at
     /// `floor_z`, with the planner's robot: radius `robot_radius_m` keeping `buffer_m` of
@@ -329,11 +344,10 @@ impl Traversability {
         lo: Vec2,
         hi: Vec2,
         floor_z: f32,
-        planner: &GridPlannerConfig,
+        planner: &Footprint<'_>,
     ) -> Result<Self, PlanError> {
-        let config = &planner.traversability;
-        let (robot_radius_m, sample_heights_m) =
-            (planner.robot_radius_m, &planner.sample_heights_m);
+        let config = planner.traversability;
+        let (robot_radius_m, sample_heights_m) = (planner.robot_radius_m, planner.sample_heights_m);
         config.validate()?;
         let radius_m = robot_radius_m + planner.buffer_m;
         if !(radius_m.is_finite() && radius_m > 0.0 && robot_radius_m >= 0.0) {

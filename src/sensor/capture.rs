@@ -11,7 +11,7 @@ use crate::physics::PhysicsScene;
 use crate::scene::Scene;
 
 use super::camera::{Camera, Intrinsics};
-use super::dataset::CapturedFrame;
+use super::dataset::{CapturedFrame, DATASET_VERSION, Manifest, ObjectEntry};
 use super::error::SensorError;
 use super::noise::{NoiseConfig, NoiseModel};
 use super::renderer::Renderer;
@@ -232,4 +232,29 @@ pub fn fuse_point_cloud(
         .into_iter()
         .flatten()
         .collect()
+}
+impl Manifest {
+    /// The manifest of `frames` frames captured from `scene` (read from the file `scene_path`,
+    /// scene `scene_name` inside it) with `config`: millimetre depth, the noise seed as the
+    /// capture seed.
+    pub fn for_capture(
+        scene_path: String,
+        scene_name: Option<String>,
+        scene: &crate::scene::Scene,
+        config: &CaptureConfig,
+        frames: usize,
+    ) -> Self {
+        Self {
+            version: DATASET_VERSION,
+            scene: scene_path,
+            scene_name,
+            noise: Some(config.noise),
+            intrinsics: config.intrinsics(),
+            frames,
+            depth_scale_m: 0.001,
+            objects: scene.objects.iter().map(ObjectEntry::from).collect(),
+            seed: config.noise.seed,
+            import: None,
+        }
+    }
 }

@@ -169,32 +169,6 @@ pub struct ImportRecord {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub features: Option<String>,
 }
-impl Manifest {
-    /// The manifest of `frames` frames captured from `scene` (read from the file `scene_path`,
-    /// scene `scene_name` inside it) with `config`: millimetre depth, the noise seed as the
-    /// capture seed.
-    pub fn for_capture(
-        scene_path: String,
-        scene_name: Option<String>,
-        scene: &crate::scene::Scene,
-        config: &super::CaptureConfig,
-        frames: usize,
-    ) -> Self {
-        Self {
-            version: DATASET_VERSION,
-            scene: scene_path,
-            scene_name,
-            noise: Some(config.noise),
-            intrinsics: config.intrinsics(),
-            frames,
-            depth_scale_m: 0.001,
-            objects: scene.objects.iter().map(ObjectEntry::from).collect(),
-            seed: config.noise.seed,
-            import: None,
-        }
-    }
-}
-
 /// One line of `frames.jsonl`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

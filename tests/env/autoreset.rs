@@ -70,7 +70,7 @@ fn disabled_refuses_an_ended_env_until_a_masked_reset() {
     let fwd = Action::Discrete(DiscreteAction::MoveForward);
     assert!(matches!(
         vec.step(&[fwd, fwd]),
-        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
+        Err(EnvError::NeedsReset(_))
     ));
     vec.reset(Some(1)).unwrap();
     let v = vec.step(&[STOP, fwd]).unwrap();
@@ -79,7 +79,7 @@ fn disabled_refuses_an_ended_env_until_a_masked_reset() {
     assert_eq!(vec.needs_reset(), &[true, false]);
     assert!(matches!(
         vec.step(&[fwd, fwd]),
-        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
+        Err(EnvError::NeedsReset(_))
     ));
     let steps_before = vec.envs()[1].info().unwrap().episode_step;
     let opts = vec![ResetOptions::default(); 2];

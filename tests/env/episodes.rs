@@ -127,10 +127,10 @@ fn vector_envs_replay_one_episode_per_env() {
     assert!(
         matches!(
             e,
-            usanet::Error::Env(EnvError::ResetBatchSize {
+            EnvError::ResetBatchSize {
                 expected: 3,
                 found: 2
-            })
+            }
         ),
         "{e}"
     );
@@ -217,7 +217,7 @@ fn malformed_files_are_typed_errors_naming_the_field() {
     };
     assert!(matches!(
         env.reset(None, &opts),
-        Err(usanet::Error::Env(EnvError::EpisodeFormat { .. }))
+        Err(EnvError::EpisodeFormat { .. })
     ));
     let mut ep = good.episodes[0].clone();
     ep.object_category = "piano".into();
@@ -228,7 +228,7 @@ fn malformed_files_are_typed_errors_naming_the_field() {
     };
     assert!(matches!(
         env.reset(None, &opts),
-        Err(usanet::Error::Env(EnvError::UnknownGoal { .. }))
+        Err(EnvError::UnknownGoal { .. })
     ));
     // No set: an index is a typed error.
     let opts = ResetOptions {
@@ -237,10 +237,7 @@ fn malformed_files_are_typed_errors_naming_the_field() {
     };
     assert!(matches!(
         env.reset(None, &opts),
-        Err(usanet::Error::Env(EnvError::NoSuchEpisode {
-            index: 0,
-            count: 0
-        }))
+        Err(EnvError::NoSuchEpisode { index: 0, count: 0 })
     ));
     env.reset(Some(0), &ResetOptions::default()).unwrap();
 }
@@ -296,10 +293,7 @@ fn the_spec_file_names_a_set_that_resets_walk_in_order() {
     };
     assert!(matches!(
         env.reset(None, &opts),
-        Err(usanet::Error::Env(EnvError::NoSuchEpisode {
-            index: 3,
-            count: 3
-        }))
+        Err(EnvError::NoSuchEpisode { index: 3, count: 3 })
     ));
     // Options naming a goal draw a fresh episode instead.
     let opts = ResetOptions {

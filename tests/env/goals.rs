@@ -101,7 +101,7 @@ fn a_goal_matching_nothing_names_the_nearest_candidates() {
         return;
     };
     match env.reset(Some(0), &goal("recite the periodic table of elements")) {
-        Err(usanet::Error::Env(EnvError::UnresolvedGoal {
+        Err(EnvError::UnresolvedGoal {
             goal,
             source:
                 LanguageError::NoMatch {
@@ -110,7 +110,7 @@ fn a_goal_matching_nothing_names_the_nearest_candidates() {
                     threshold,
                     ..
                 },
-        })) => {
+        }) => {
             assert_eq!(goal, "recite the periodic table of elements");
             assert!(best < threshold);
             // Three candidates with their scores.
@@ -127,10 +127,10 @@ fn a_goal_matching_nothing_names_the_nearest_candidates() {
     assert!(env.reset(Some(1), &goal("the sofa")).is_ok());
     assert!(matches!(
         env.reset(Some(1), &goal("  ")),
-        Err(usanet::Error::Env(EnvError::UnresolvedGoal {
+        Err(EnvError::UnresolvedGoal {
             source: LanguageError::EmptyGoal,
             ..
-        }))
+        })
     ));
 }
 

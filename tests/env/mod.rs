@@ -259,10 +259,7 @@ fn stop_near_the_goal_succeeds_and_far_fails() {
     let s = env.step(&STOP).unwrap();
     assert!(s.terminated && !s.truncated && s.info.success);
     assert!((s.reward - (2.5 - 0.01)).abs() < 1e-6);
-    assert!(matches!(
-        env.step(&FWD),
-        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
-    ));
+    assert!(matches!(env.step(&FWD), Err(EnvError::NeedsReset(_))));
 
     let mut env = room_env(ActionMode::Discrete, CollisionMode::Block);
     // 1.2 m from the surface: outside the 1.0 m success distance.
@@ -409,10 +406,7 @@ fn vec_env_equals_n_single_envs() {
         }
     }
     assert!(resets > 0, "auto-reset was exercised");
-    assert!(matches!(
-        vec.step(&[FWD]),
-        Err(usanet::Error::Env(EnvError::BatchSize { .. }))
-    ));
+    assert!(matches!(vec.step(&[FWD]), Err(EnvError::BatchSize { .. })));
 }
 
 #[test]
@@ -438,10 +432,7 @@ fn bad_actions_are_typed_errors() {
         FWD,
     ] {
         assert!(
-            matches!(
-                env.step(&a),
-                Err(usanet::Error::Env(EnvError::InvalidAction(_)))
-            ),
+            matches!(env.step(&a), Err(EnvError::InvalidAction(_))),
             "{a:?}"
         );
     }
@@ -454,17 +445,14 @@ fn bad_actions_are_typed_errors() {
     let spec = room_spec(ActionMode::Discrete, CollisionMode::Block);
     let ctx = SceneContext::from_scene(room(), &spec).unwrap();
     let mut fresh = NavEnv::with_context(spec, ctx, usanet::env::default_encoder().unwrap());
-    assert!(matches!(
-        fresh.step(&FWD),
-        Err(usanet::Error::Env(EnvError::NeedsReset(_)))
-    ));
+    assert!(matches!(fresh.step(&FWD), Err(EnvError::NeedsReset(_))));
     let unknown = ResetOptions {
         goal: Some("go to the spaceship".into()),
         ..Default::default()
     };
     assert!(matches!(
         fresh.reset(Some(0), &unknown),
-        Err(usanet::Error::Env(EnvError::UnresolvedGoal { .. }))
+        Err(EnvError::UnresolvedGoal { .. })
     ));
 }
 
@@ -493,7 +481,7 @@ fn every_shipped_spec_loads() {
     custom.scene.path = None;
     assert!(matches!(
         NavEnv::new(custom),
-        Err(usanet::Error::Env(EnvError::MissingScene { .. }))
+        Err(EnvError::MissingScene { .. })
     ));
     // Bad values name the field.
     let dir = tempfile::tempdir().unwrap();
@@ -575,11 +563,11 @@ fn custom_scene_from_real_assets() {
             }
             // One merged mesh (a whole room as one object) leaves no start outside the goal
             // region: a typed error, not a panic.
-            Err(usanet::Error::Env(
+            Err(
                 EnvError::NoStart { .. }
                 | EnvError::Unreachable { from: None, .. }
                 | EnvError::UnknownGoal { .. },
-            )) => {
+            ) => {
                 eprintln!("{rel}: no goal episode possible (merged mesh)");
             }
             Err(e) => panic!("{rel}: {e}"),
@@ -706,7 +694,7 @@ fn reset_options_choose_the_scene_and_the_goal() {
         ..Default::default()
     };
     match env.reset(Some(0), &bad) {
-        Err(usanet::Error::Env(EnvError::UnresolvedGoal { goal, source })) => {
+        Err(EnvError::UnresolvedGoal { goal, source }) => {
             assert_eq!(goal, "go to the piano");
             assert!(source.to_string().contains("cube"), "{source}");
         }
@@ -792,10 +780,7 @@ fn encoder_is_chosen_in_the_spec_file() {
     ));
     // No model files: a clear error that names the fetch command (and nothing is downloaded).
     let e = NavEnv::new(spec).unwrap_err();
-    assert!(
-        matches!(e, usanet::Error::Env(EnvError::EncoderModelMissing { .. })),
-        "{e}"
-    );
+    assert!(matches!(e, EnvError::EncoderModelMissing { .. }), "{e}");
     assert!(e.to_string().contains("usanet models fetch"), "{e}");
     // A bad encoder type names the field.
     std::fs::write(&file, "id = \"Enc-v0\"\n[encoder]\ntype = \"bert\"\n").unwrap();
@@ -904,7 +889,7 @@ fn bad_waypoints_are_typed_errors_and_change_nothing() {
         (FWD, "waypoint action"),
     ] {
         match env.step(&a) {
-            Err(usanet::Error::Env(EnvError::InvalidAction(m))) => {
+            Err(EnvError::InvalidAction(m)) => {
                 assert!(m.contains(what), "{a:?}: {m}")
             }
             other => panic!("{a:?}: expected InvalidAction, got {other:?}"),
@@ -1319,10 +1304,7 @@ fn an_env_without_usable_goals_says_which_labels_it_found_and_why() {
         spec
     };
     let e = NavEnv::new(custom(path)).unwrap_err();
-    assert!(
-        matches!(e, usanet::Error::Env(EnvError::NoUsableGoal { .. })),
-        "{e}"
-    );
+    assert!(matches!(e, EnvError::NoUsableGoal { .. }), "{e}");
     let msg = e.to_string();
     assert!(
         msg.contains("`floor`: structural") && msg.contains("`wall`: structural"),
