@@ -909,6 +909,23 @@ fn read_spec_header(py: Python<'_>, path: PathBuf) -> PyResult<(String, u32)> {
     })
 }
 
+/// The folders an env id is looked up in, `$USANET_ENVS_DIR`'s then `shipped`
+/// ([`EnvSpec::search_dirs`], the CLI's rule).
+#[pyfunction]
+fn spec_search_dirs(shipped: PathBuf) -> Vec<PathBuf> {
+    EnvSpec::search_dirs(&shipped)
+}
+
+/// The spec file of `id_or_path` (a `.toml` path, or an id looked up in
+/// [`spec_search_dirs`]): [`EnvSpec::locate`], the CLI's rule; `SpecError` naming the folders
+/// and the known ids otherwise.
+#[pyfunction]
+fn locate_spec(py: Python<'_>, id_or_path: String, shipped: PathBuf) -> PyResult<PathBuf> {
+    guarded(py, || {
+        EnvSpec::locate(&id_or_path, &EnvSpec::search_dirs(&shipped))
+    })
+}
+
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -924,6 +941,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(read_episodes, m)?)?;
     m.add_function(wrap_pyfunction!(read_spec_header, m)?)?;
+    m.add_function(wrap_pyfunction!(spec_search_dirs, m)?)?;
+    m.add_function(wrap_pyfunction!(locate_spec, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

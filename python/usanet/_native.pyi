@@ -94,6 +94,15 @@ class NativeVecEnv:
         ...
 
 def read_episodes(path: str) -> str: ...
+def spec_search_dirs(shipped: str) -> list[str]:
+    """The folders an env id is looked up in: ``$USANET_ENVS_DIR``'s, then ``shipped``."""
+    ...
+
+def locate_spec(id_or_path: str, shipped: str) -> str:
+    """The spec file of a ``.toml`` path or an id looked up in :func:`spec_search_dirs`; raises
+    ``SpecError`` naming the folders and the known ids."""
+    ...
+
 def read_spec_header(path: Union[str, PathLike[str]]) -> tuple[str, int]:
     """``(id, max_episode_steps)`` of a spec file, read and checked by the Rust loader; raises
     ``SpecError`` naming the file and field."""

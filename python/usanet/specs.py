@@ -49,15 +49,15 @@ def shipped_assets_dir() -> Path:
     return _package_dir("data", "assets")
 
 
+def envs_dirs() -> list[Path]:
+    """Every folder searched for a spec id: ``$USANET_ENVS_DIR``'s, then the shipped one (the
+    Rust rule ``EnvSpec::search_dirs``, which the ``usanet`` command line follows too)."""
+    return [Path(p) for p in _native.spec_search_dirs(str(shipped_envs_dir()))]
+
+
 def user_envs_dirs() -> list[Path]:
     """The spec folders named by ``$USANET_ENVS_DIR``, in order (empty when unset)."""
-    value = os.environ.get(ENVS_DIR_VAR, "")
-    return [Path(p) for p in value.split(os.pathsep) if p]
-
-
-def envs_dirs() -> list[Path]:
-    """Every folder searched for a spec id: ``$USANET_ENVS_DIR``'s, then the shipped one."""
-    return [*user_envs_dirs(), shipped_envs_dir()]
+    return envs_dirs()[:-1]
 
 
 def envs_dir() -> Path:
@@ -80,28 +80,12 @@ def spec_files(folder: Path) -> list[tuple[Path, str, int]]:
     return [(p, *read_header(p)) for p in sorted(folder.glob("*.toml"))]
 
 
-def _bare(env_id: str) -> str:
-    return env_id[len("usanet/"):] if env_id.startswith("usanet/") else env_id
-
-
 def spec_path(env_id: Union[str, os.PathLike]) -> Path:
     """The spec file of ``env_id``: a path to a ``.toml`` file, or an id (with or without the
-    ``usanet/`` prefix) looked up in :func:`envs_dirs`; raises :class:`usanet.SpecError`
-    listing the known ids."""
-    as_path = Path(env_id)
-    if as_path.suffix == ".toml":
-        if not as_path.is_file():
-            raise SpecError(f"env spec file {as_path} does not exist")
-        return as_path.resolve()
-    want = _bare(str(env_id))
-    known: list[str] = []
-    for folder in envs_dirs():
-        for path, found, _ in spec_files(folder):
-            if found == want:
-                return path
-            known.append(found)
-    dirs = ", ".join(str(d) for d in envs_dirs())
-    raise SpecError(f"no env spec with id `{want}` in {dirs}; known ids: {', '.join(known)}")
+    ``usanet/`` prefix) looked up in :func:`envs_dirs` (``EnvSpec::locate`` in Rust, the
+    command line's rule); raises :class:`usanet.SpecError` naming the folders and the known
+    ids."""
+    return Path(_native.locate_spec(os.fspath(env_id), str(shipped_envs_dir()))).resolve()
 
 
 def shipped_scene(name: str) -> tuple[Path, Optional[str]]:

@@ -46,13 +46,23 @@ pub enum EnvError {
         /// Every path tried, comma-separated.
         tried: String,
     },
-    /// No env spec with this id in the directory.
-    #[error("no env spec with id `{id}` in `{dir}` (known: {known})")]
+    /// A folder of env specs cannot be read.
+    #[error(
+        "env spec folder `{path}` cannot be read ({source}); check $USANET_ENVS_DIR or --envs-dir"
+    )]
+    SpecDir {
+        /// The folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// No env spec with this id in the folders searched.
+    #[error("no env spec with id `{id}` in {dirs} (known ids: {known})")]
     UnknownEnv {
         /// The id asked for.
         id: String,
-        /// The directory searched.
-        dir: PathBuf,
+        /// The folders searched, in order, comma-separated.
+        dirs: String,
         /// The ids found.
         known: String,
     },

@@ -52,6 +52,6 @@ pub use self::observation::{Observation, StepInfo};
 pub use self::rollout::{
     EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env, rollout_episodes,
 };
-pub use self::spec::{DATA_DIR_VAR, EnvSpec, RewardConfig, SensorSpec, TaskSpec};
+pub use self::spec::{DATA_DIR_VAR, ENVS_DIR_VAR, EnvSpec, RewardConfig, SensorSpec, TaskSpec};
 pub use self::vec_env::{AutoresetMode, FinalStep, VecEnv, VecStep};
 pub use crate::scene::STRUCTURAL_LABELS;

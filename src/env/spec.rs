@@ -83,6 +83,31 @@ impl Default for RewardConfig {
 /// Environment variable naming the usanet data folder ([`EnvSpec::data_dir`]).
 pub const DATA_DIR_VAR: &str = "USANET_DATA";
 
+/// Environment variable naming extra env spec folders, searched before the shipped one
+/// ([`EnvSpec::search_dirs`]).
+pub const ENVS_DIR_VAR: &str = "USANET_ENVS_DIR";
+
+/// `(path, spec)` of every `*.toml` file in `dir`, by file name.
+///
+/// # Errors
+/// [`EnvError::SpecDir`] when `dir` cannot be read; as [`EnvSpec::from_file`] for the first bad
+/// file.
+fn spec_files(dir: &Path) -> Result<Vec<(PathBuf, EnvSpec)>, EnvError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| EnvError::SpecDir {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| EnvSpec::from_file(&p).map(|s| (p, s)))
+        .collect()
+}
+
 /// [`EnvSpec::data_dir`] from its inputs: the variable's value, the running executable, the
 /// build checkout and the home folder.
 fn data_dir_from(
@@ -314,43 +339,76 @@ impl EnvSpec {
     /// # Errors
     /// As [`EnvSpec::from_file`], for the first bad file.
     pub fn all_in(dir: &Path) -> Result<Vec<Self>, EnvError> {
-        let entries = std::fs::read_dir(dir).map_err(|source| EnvError::SpecIo {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        let mut paths: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        paths.sort();
-        let mut specs = paths
-            .iter()
-            .map(|p| Self::from_file(p))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut specs: Vec<Self> = spec_files(dir)?.into_iter().map(|(_, s)| s).collect();
         specs.sort_by(|a, b| a.id.cmp(&b.id));
         Ok(specs)
     }
 
-    /// The spec with this id in `dir`.
+    /// The spec with this id in `dir` ([`EnvSpec::locate`] in that folder alone).
     ///
     /// # Errors
-    /// [`EnvError::UnknownEnv`] listing the ids found, or a file's error.
+    /// As [`EnvSpec::locate`].
     pub fn find(id: &str, dir: &Path) -> Result<Self, EnvError> {
-        let specs = Self::all_in(dir)?;
-        let known = specs
-            .iter()
-            .map(|s| s.id.as_str())
-            .collect::<Vec<_>>()
-            .join(", ");
-        specs
-            .iter()
-            .find(|s| s.id == id || format!("usanet/{}", s.id) == id)
-            .cloned()
-            .ok_or(EnvError::UnknownEnv {
-                id: id.into(),
-                dir: dir.to_path_buf(),
-                known,
+        Self::from_file(&Self::locate(id, &[dir.to_path_buf()])?)
+    }
+
+    /// The folders an env id is looked up in: those of `$USANET_ENVS_DIR` ([`ENVS_DIR_VAR`],
+    /// separated as `PATH` is), in order, then `shipped`. The CLI passes
+    /// [`EnvSpec::shipped_dir`], the Python package its own `usanet/data/envs`.
+    pub fn search_dirs(shipped: &Path) -> Vec<PathBuf> {
+        let mut dirs: Vec<PathBuf> = std::env::var_os(ENVS_DIR_VAR)
+            .map(|v| {
+                std::env::split_paths(&v)
+                    .filter(|p| !p.as_os_str().is_empty())
+                    .collect()
             })
+            .unwrap_or_default();
+        dirs.push(shipped.to_path_buf());
+        dirs
+    }
+
+    /// The spec file `id_or_path` names: a path ending in `.toml`, as it is; else an id, with
+    /// or without the `usanet/` prefix, looked up in `dirs` in order (the first folder holding
+    /// a spec of that id wins). The one lookup rule of the CLI and the Python package.
+    ///
+    /// # Errors
+    /// [`EnvError::SpecIo`] for a `.toml` path that is no file, [`EnvError::SpecDir`] for a folder
+    /// that cannot be read;
+    /// [`EnvError::UnknownEnv`] listing the folders searched and the ids found; a spec file's
+    /// own error.
+    pub fn locate(id_or_path: &str, dirs: &[PathBuf]) -> Result<PathBuf, EnvError> {
+        let as_path = Path::new(id_or_path);
+        if as_path.extension().is_some_and(|e| e == "toml") {
+            if !as_path.is_file() {
+                return Err(EnvError::SpecIo {
+                    path: as_path.to_path_buf(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::NotFound,
+                        "the file does not exist",
+                    ),
+                });
+            }
+            return Ok(as_path.to_path_buf());
+        }
+        let want = id_or_path.strip_prefix("usanet/").unwrap_or(id_or_path);
+        let mut known = Vec::new();
+        for dir in dirs {
+            for (path, spec) in spec_files(dir)? {
+                if spec.id == want {
+                    return Ok(path);
+                }
+                known.push(spec.id);
+            }
+        }
+        Err(EnvError::UnknownEnv {
+            id: want.into(),
+            dirs: dirs
+                .iter()
+                .map(|d| format!("`{}`", d.display()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            known: known.join(", "),
+        })
     }
 
     /// The directory of the shipped specs: `envs/` of [`Self::data_dir`].

@@ -503,3 +503,81 @@ fn plan_works_from_a_map_folder_alone() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--dataset"));
 }
+
+/// The command line finds env ids by the Python package's rule ([`usanet::env::EnvSpec::locate`]):
+/// a `.toml` path, else the folders of `$USANET_ENVS_DIR` in order, then the shipped specs;
+/// an unknown id names the folders searched and the ids known.
+#[test]
+fn env_ids_are_found_as_the_python_package_finds_them() {
+    use usanet::env::EnvSpec;
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = EnvSpec::shipped_dir();
+    let text = std::fs::read_to_string(shipped.join("LangNav-v0.toml")).unwrap();
+    let assets = shipped.parent().unwrap().join("assets");
+    let mine = text
+        .replace("id = \"LangNav-v0\"", "id = \"Mine-v0\"")
+        .replace(
+            "path = \"../assets/",
+            &format!("path = \"{}/", assets.display()),
+        );
+    std::fs::write(dir.path().join("Mine-v0.toml"), mine).unwrap();
+    let dirs = [dir.path().to_path_buf(), shipped.clone()];
+    assert_eq!(
+        EnvSpec::locate("usanet/Mine-v0", &dirs).unwrap(),
+        dir.path().join("Mine-v0.toml")
+    );
+    assert_eq!(
+        EnvSpec::locate("LangNav-v0", &dirs).unwrap().parent(),
+        Some(shipped.as_path())
+    );
+    let e = EnvSpec::locate("Nope-v0", &dirs).unwrap_err().to_string();
+    assert!(
+        e.contains("Nope-v0")
+            && e.contains("Mine-v0, LangNav")
+            && e.contains(&*dir.path().to_string_lossy()),
+        "{e}"
+    );
+    let e = EnvSpec::locate("absent.toml", &dirs)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("absent.toml") && e.contains("does not exist"),
+        "{e}"
+    );
+    let gone = dir.path().join("no-such-folder");
+    let e = EnvSpec::locate("LangNav-v0", &[gone])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no-such-folder") && e.contains("USANET_ENVS_DIR"),
+        "{e}"
+    );
+
+    let generate = |env: &str, var: Option<&std::path::Path>| {
+        let mut c = usanet();
+        c.args([
+            "episodes", "generate", "--env", env, "--count", "1", "--out",
+        ])
+        .arg(dir.path().join("eps.json.gz"));
+        match var {
+            Some(v) => c.env("USANET_ENVS_DIR", v),
+            None => c.env_remove("USANET_ENVS_DIR"),
+        };
+        c.output().unwrap()
+    };
+    let out = generate("usanet/Mine-v0", Some(dir.path()));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = generate(&dir.path().join("Mine-v0.toml").display().to_string(), None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = generate("Mine-v0", None);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("known ids"), "{err}");
+}

@@ -20,7 +20,8 @@ pub enum EpisodesCommand {
 /// Arguments of `usanet episodes generate`.
 #[derive(Args, Debug)]
 pub struct GenerateArgs {
-    /// Env id (`LangNav-v0` or `usanet/LangNav-v0`).
+    /// Env id (`LangNav-v0` or `usanet/LangNav-v0`, found in $USANET_ENVS_DIR then the shipped
+    /// specs) or a spec file (`.toml`).
     #[arg(long)]
     env: String,
     /// Number of episodes.

@@ -8,7 +8,8 @@ use usanet::env::EnvSpec;
 /// Where an env's spec is found, and the scene of an env without one.
 #[derive(Args, Debug)]
 pub struct SpecArgs {
-    /// Directory of the env specs.
+    /// Directory of the env specs [default: the folders of $USANET_ENVS_DIR, then the shipped
+    /// specs].
     #[arg(long)]
     envs_dir: Option<PathBuf>,
     /// Scene path for envs without one (e.g. LangNavCustom-v0).
@@ -20,11 +21,15 @@ pub struct SpecArgs {
 }
 
 impl SpecArgs {
-    /// The spec of env `env` (`LangNav-v0` or `usanet/LangNav-v0`) in `--envs-dir`, else
-    /// among the shipped specs, on `--scene` when given.
+    /// The spec of env `env` (`LangNav-v0`, `usanet/LangNav-v0` or a `.toml` path) in
+    /// `--envs-dir`, else by [`EnvSpec::locate`]'s rule (the Python package's), on `--scene`
+    /// when given.
     pub fn find(&self, env: &str) -> anyhow::Result<EnvSpec> {
-        let dir = self.envs_dir.clone().unwrap_or_else(EnvSpec::shipped_dir);
-        let mut spec = EnvSpec::find(env, &dir)?;
+        let dirs = match &self.envs_dir {
+            Some(dir) => vec![dir.clone()],
+            None => EnvSpec::search_dirs(&EnvSpec::shipped_dir()),
+        };
+        let mut spec = EnvSpec::from_file(&EnvSpec::locate(env, &dirs)?)?;
         if let Some(scene) = &self.scene {
             spec = spec.with_scene(scene.clone(), self.scene_name.clone());
         }
