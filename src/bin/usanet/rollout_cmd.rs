@@ -22,7 +22,8 @@ pub enum Policy {
 /// Arguments of `usanet rollout`.
 #[derive(Args, Debug)]
 pub struct RolloutArgs {
-    /// Env id (`LangNav-v0` or `usanet/LangNav-v0`).
+    /// Env id (`LangNav-v0` or `usanet/LangNav-v0`, found in $USANET_ENVS_DIR then the shipped
+    /// specs) or a spec file (`.toml`).
     #[arg(long)]
     env: String,
     /// Policy.
