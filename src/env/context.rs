@@ -93,13 +93,23 @@ impl std::fmt::Debug for SceneContext {
 }
 
 impl SceneContext {
-    /// Loads the spec's scene and builds the renderer, the physics world, the navigation grid
+    /// Loads the spec's scene (a generated house for a house name or a `[scene.houses]` spec,
+    /// see [`super::HousesSpec`]) and builds the renderer, the physics world, the navigation grid
     /// (the [`GridPlanner`]'s grid over the exact [`GroundTruthField`], robot bounding radius,
     /// no buffer) and the goal classes.
     ///
     /// # Errors
     /// [`EnvError::MissingScene`], scene loading and physics errors.
     pub fn from_spec(spec: &EnvSpec) -> Result<Arc<Self>> {
+        // A generated house: the one named, else the spec's first draw.
+        if let Some(path) = &spec.scene.path
+            && let Some(id) = super::houses::HouseId::of_scene(path, spec.scene.name.as_deref())
+        {
+            return super::houses::house_context(id, spec);
+        }
+        if spec.scene.path.is_none() && spec.scene.houses.is_some() {
+            return super::houses::first_house(spec).map(|(_, _, ctx)| ctx);
+        }
         let path = spec.scene.path.as_ref().ok_or(EnvError::MissingScene {
             id: spec.id.clone(),
         })?;

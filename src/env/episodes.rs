@@ -24,7 +24,8 @@
 //! # Paths
 //! `scene_id` is the dataset scene's name and `scene_dataset_config` the dataset's path, or,
 //! for a scene file that is not in a dataset, `scene_id` is its path and
-//! `scene_dataset_config` is `"default"`. Files hold paths relative to the episode file's
+//! `scene_dataset_config` is `"default"`; a generated house ([`super::HouseId`]) has its name as
+//! `scene_id` and [`super::HOUSES_DATASET`] as `scene_dataset_config`. Files hold paths relative to the episode file's
 //! folder; in memory (after [`EpisodeSet::read`]) they are absolute.
 
 use std::collections::BTreeMap;
@@ -38,6 +39,7 @@ use crate::math::Vec3;
 use crate::physics::RobotPose;
 
 use super::error::EnvError;
+use super::houses::HOUSES_DATASET;
 use super::nav_env::{IN_MEMORY_SCENE, NavEnv};
 
 /// The `scene_dataset_config` of a scene that is not part of a dataset (Habitat's value).
@@ -398,7 +400,7 @@ impl EpisodeSet {
             let field = format!("episodes[{i}]");
             let mut ep: NavEpisode = parse_field(v, path, &field)?;
             ep.validate(path, &field)?;
-            if ep.scene_id != IN_MEMORY_SCENE {
+            if ep.scene_id != IN_MEMORY_SCENE && ep.scene_dataset_config != HOUSES_DATASET {
                 if ep.scene_dataset_config == DEFAULT_DATASET {
                     ep.scene_id = join(dir, &ep.scene_id);
                 } else {
@@ -453,7 +455,7 @@ impl EpisodeSet {
         std::fs::create_dir_all(&dir).map_err(io)?;
         let mut out = self.clone();
         for ep in &mut out.episodes {
-            if ep.scene_id != IN_MEMORY_SCENE {
+            if ep.scene_id != IN_MEMORY_SCENE && ep.scene_dataset_config != HOUSES_DATASET {
                 if ep.scene_dataset_config == DEFAULT_DATASET {
                     ep.scene_id = relative_to(Path::new(&ep.scene_id), &dir);
                 } else {

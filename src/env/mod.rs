@@ -20,6 +20,7 @@ mod expert;
 mod expert_planner;
 mod goal;
 mod goal_check;
+mod houses;
 mod map_expert;
 mod metrics;
 mod motion;
@@ -43,6 +44,10 @@ pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions};
+pub use self::houses::{
+    GoalSplit, HOUSES_DATASET, HouseCache, HouseId, HouseSplit, HousesSpec, MAX_FIXED_SPLIT,
+    TEST_SEED_BASE, TRAIN_SEEDS, UNSEEN_ONE_IN, VAL_SEED_BASE, goal_split_of, house_context,
+};
 pub use self::map_expert::{ExpertSource, ExpertSpec, MapCacheEntry, cached_map};
 pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};

@@ -24,6 +24,7 @@ use super::episodes::{
 };
 use super::error::EnvError;
 use super::goal::{EpisodeChoice, GoalClass, ResetOptions};
+use super::houses::{HOUSES_DATASET, HouseCache, HouseDraw, HouseId};
 use super::metrics::{soft_spl, spl};
 use super::motion::apply_motion;
 use super::observation::{Observation, StepInfo};
@@ -99,6 +100,8 @@ pub struct NavEnv {
     /// The phrasings sampled goal texts are drawn from (spec field `task.phrasings`; empty:
     /// the templates).
     phrasings: Vec<QuerySpec>,
+    /// The house draws of a `[scene.houses]` spec ([`super::HousesSpec`]).
+    houses: Option<HouseDraw>,
 }
 
 impl std::fmt::Debug for NavEnv {
@@ -120,9 +123,19 @@ impl NavEnv {
     pub fn new(spec: EnvSpec) -> Result<Self> {
         spec.validate()?;
         let encoder = encoder_for(&spec.id, &spec.encoder)?;
-        let ctx = SceneContext::from_spec(&spec)?;
+        let (houses, ctx) = match spec.scene.houses {
+            Some(_) => {
+                let (draw, id, ctx) = super::houses::first_house(&spec)?;
+                (Some((draw, id)), ctx)
+            }
+            None => (None, SceneContext::from_spec(&spec)?),
+        };
         super::goal_check::check_usable_goals(&ctx, &spec)?;
         let mut env = Self::with_context(spec, ctx, encoder);
+        if let Some((draw, id)) = houses {
+            env.houses = Some(draw);
+            env.switch_house(id)?;
+        }
         env.episode_set()?;
         Ok(env)
     }
@@ -139,6 +152,7 @@ impl NavEnv {
             .and_then(|p| p.queries().ok())
             .unwrap_or_default();
         Self {
+            houses: HouseDraw::of_spec(&spec),
             phrasings,
             spec,
             ctx,
@@ -156,6 +170,35 @@ impl NavEnv {
     /// The spec.
     pub fn spec(&self) -> &EnvSpec {
         &self.spec
+    }
+
+    /// The generated house the env is in (`None` in a scene file).
+    pub fn house(&self) -> Option<HouseId> {
+        let path = self.spec.scene.path.as_deref()?;
+        HouseId::of_scene(path, self.spec.scene.name.as_deref())
+    }
+
+    /// The cache of built houses of a `[scene.houses]` env (`None` otherwise).
+    pub fn house_cache(&self) -> Option<&Arc<HouseCache>> {
+        self.houses.as_ref().map(HouseDraw::cache)
+    }
+
+    /// Makes `cache` the env's cache of built houses (a [`super::VecEnv`]'s envs share one);
+    /// nothing for an env without `[scene.houses]`.
+    pub fn set_house_cache(&mut self, cache: Arc<HouseCache>) {
+        if let Some(h) = self.houses.as_mut() {
+            h.set_cache(cache);
+        }
+    }
+
+    /// The `scene_id` of infos: the house's name, else the dataset scene's name or the scene
+    /// file's path.
+    fn scene_id(&self) -> String {
+        match (&self.spec.scene.path, &self.spec.scene.name) {
+            (_, Some(n)) => n.clone(),
+            (Some(p), None) => p.display().to_string(),
+            (None, None) => IN_MEMORY_SCENE.to_string(),
+        }
     }
 
     /// The shared scene context.
@@ -250,8 +293,9 @@ impl NavEnv {
         let (goal, goal_text, pose) = match self.episode_to_replay(seed, options)? {
             Some(ep) => self.replay_setup(&ep)?,
             None => {
-                if let Some(path) = &options.scene {
-                    self.switch_scene(path.clone(), options.scene_name.clone())?;
+                match &options.scene {
+                    Some(path) => self.switch_scene(path.clone(), options.scene_name.clone())?,
+                    None => self.draw_house(seed)?,
                 }
                 self.draw_episode(options)?
             }
@@ -279,6 +323,7 @@ impl NavEnv {
         };
         let (scene_id, scene_dataset_config) = match (&self.spec.scene.path, &self.spec.scene.name)
         {
+            _ if self.house().is_some() => (self.scene_id(), HOUSES_DATASET.to_string()),
             (None, _) => (IN_MEMORY_SCENE.to_string(), DEFAULT_DATASET.to_string()),
             (Some(p), None) => (canonical(p), DEFAULT_DATASET.into()),
             (Some(p), Some(n)) => (n.clone(), canonical(p)),
@@ -435,8 +480,13 @@ impl NavEnv {
                     || ep.names_scene(p, held)
             });
             if !current {
-                let path = self.locate_episode_scene(&path)?;
-                self.switch_scene(path, name)?;
+                match HouseId::of_scene(&path, name.as_deref()) {
+                    Some(id) => self.switch_house(id)?,
+                    None => {
+                        let path = self.locate_episode_scene(&path)?;
+                        self.switch_scene(path, name)?;
+                    }
+                }
             }
         }
         let ctx = self.ctx.clone();
@@ -520,6 +570,11 @@ impl NavEnv {
             geodesic_distance_m: geodesic,
             start_geodesic_m: geodesic.unwrap_or(0.0),
             distance_to_goal_m: ctx.distance_to_goal(p, &goal),
+            scene_id: self.scene_id(),
+            split: self
+                .house()
+                .map(|h| h.split.name().to_string())
+                .unwrap_or_default(),
             ..StepInfo::default()
         };
         self.episode = Some(Episode {
@@ -545,7 +600,40 @@ impl NavEnv {
     /// Makes `path` (dataset scene `name`) the env's scene, loading it unless it is the current
     /// one or cached.
     fn switch_scene(&mut self, path: PathBuf, name: Option<String>) -> Result<()> {
-        self.switch_scene_with(path, name, None)
+        match HouseId::of_scene(&path, name.as_deref()) {
+            Some(id) => self.switch_house(id),
+            None => self.switch_scene_with(path, name, None),
+        }
+    }
+
+    /// Makes house `id` the env's scene: from the house cache of a `[scene.houses]` env
+    /// (built into it unless there), else through the env's own scene cache.
+    fn switch_house(&mut self, id: HouseId) -> Result<()> {
+        if self.house() == Some(id) {
+            return Ok(());
+        }
+        let Some(draw) = &self.houses else {
+            return self.switch_scene_with(HOUSES_DATASET.into(), Some(id.name()), None);
+        };
+        let ctx = draw.cache().get_or_build(id, &self.spec)?;
+        self.ctx = ctx;
+        self.spec = self
+            .spec
+            .clone()
+            .with_scene(HOUSES_DATASET, Some(id.name()));
+        self.episode = None;
+        Ok(())
+    }
+
+    /// The house of the reset about to start ([`super::HousesSpec::switch_every_episodes`];
+    /// a reset with `seed` draws from it alone), switched to; nothing without
+    /// `[scene.houses]`.
+    fn draw_house(&mut self, seed: Option<u64>) -> Result<()> {
+        let Some(draw) = self.houses.as_mut() else {
+            return Ok(());
+        };
+        let id = draw.next(seed)?;
+        self.switch_house(id)
     }
 
     /// As a [`ResetOptions::scene`] switch, with an already built context of that scene (a

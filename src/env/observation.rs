@@ -71,4 +71,9 @@ pub struct StepInfo {
     pub true_pose: [f32; 3],
     /// The reported (noisy) pose `[x_m, y_m, yaw_rad]`, as in the observation.
     pub reported_pose: [f32; 3],
+    /// The scene: a generated house's name (`apartment-val-7`), a dataset scene's name or a
+    /// scene file's path.
+    pub scene_id: String,
+    /// The house split (`train`, `val`, `test`) of a generated house; empty otherwise.
+    pub split: String,
 }

@@ -11,6 +11,7 @@ use crate::physics::RobotConfig;
 
 use super::action::ActionMode;
 use super::error::EnvError;
+use super::houses::HousesSpec;
 use super::map_expert::ExpertSpec;
 use super::motion::MotionConfig;
 
@@ -197,6 +198,9 @@ pub struct SceneSpec {
     /// Habitat's `scenes_dir`): the episode's path below this folder, then its file name
     /// there; relative to the spec file's directory [none].
     pub scenes_dir: Option<PathBuf>,
+    /// Generated houses instead of a scene file (`[scene.houses]`): resets draw houses of a
+    /// split ([`super::HousesSpec`]); `path` is then ignored [none].
+    pub houses: Option<HousesSpec>,
 }
 
 /// A registered environment. Every field but `id` has a default.
@@ -405,6 +409,9 @@ impl EnvSpec {
             value,
             expected: expected.into(),
         };
+        if let Some(houses) = &self.scene.houses {
+            houses.validate(&self.id)?;
+        }
         if let Some(message) = self.task.resolver.problem() {
             return Err(bad("task.resolver", message, "finite weights >= 0"));
         }

@@ -224,10 +224,20 @@ impl VecEnv {
         encoder: Arc<dyn Embedder>,
         n: usize,
     ) -> Self {
+        // One cache of built houses for every env (each draws its own houses).
+        let houses = spec
+            .scene
+            .houses
+            .as_ref()
+            .map(|h| Arc::new(super::houses::HouseCache::new(h.cache_houses)));
         let envs = (0..n)
             .map(|i| {
                 let s = spec.clone().with_seed(spec.seed.wrapping_add(i as u64));
-                NavEnv::with_context(s, ctx.clone(), encoder.clone())
+                let mut env = NavEnv::with_context(s, ctx.clone(), encoder.clone());
+                if let Some(cache) = &houses {
+                    env.set_house_cache(cache.clone());
+                }
+                env
             })
             .collect();
         Self {
