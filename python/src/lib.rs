@@ -13,8 +13,8 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyString, PyType};
 
 use usanet::env::{
     Action, ActionMode, AutoresetMode, DiscreteAction, EnvError, EnvSpec, EpisodeChoice,
-    EpisodeSet, NavEnv, NavEpisode, Observation, ResetOptions, StepInfo, VecEnv, VecStep,
-    encoder_from_name,
+    EpisodeSet, HouseSplit, NavEnv, NavEpisode, Observation, ResetOptions, StepInfo, VecEnv,
+    VecStep, encoder_from_name,
 };
 use usanet::eval::PhrasingSet;
 
@@ -174,6 +174,26 @@ struct StopOverrides {
     on_arrival: Option<bool>,
 }
 
+/// The constructor's `split` (`"train"`, `"val"`, `"test"`) of a `[scene.houses]` spec.
+fn apply_split(spec: &mut EnvSpec, split: Option<String>) -> Result<(), EnvError> {
+    let Some(name) = split else {
+        return Ok(());
+    };
+    let id = spec.id.clone();
+    let Some(houses) = spec.scene.houses.as_mut() else {
+        return Err(EnvError::InvalidSpec {
+            id,
+            field: "split",
+            value: format!("{name:?}"),
+            expected: "no split: only an env with [scene.houses] (e.g. LangNavHouses-v0) has \
+                       house splits"
+                .into(),
+        });
+    };
+    houses.split = HouseSplit::from_name(&name, &id)?;
+    Ok(())
+}
+
 /// The spec file with the constructor's overrides (`encoder`: `"minilm"` or `"hashed"`;
 /// `phrasings`: `"train"` or `"heldout"`, the shipped set sampled goal texts come from).
 #[allow(clippy::too_many_arguments)]
@@ -272,6 +292,8 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
         "reported_pose",
         PyArray1::from_vec(py, i.reported_pose.to_vec()),
     )?;
+    d.set_item("scene_id", &i.scene_id)?;
+    d.set_item("split", &i.split)?;
     Ok(d)
 }
 
@@ -301,7 +323,7 @@ fn info_columns<'py>(py: Python<'py>, infos: &[StepInfo]) -> PyResult<Bound<'py,
         let flat: Vec<f32> = infos.iter().flat_map(f).collect();
         Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?.into_any())
     };
-    let columns: [(&str, Bound<'py, PyAny>); 16] = [
+    let columns: [(&str, Bound<'py, PyAny>); 18] = [
         (
             "goal_text",
             objects(&|i| Ok(PyString::new(py, &i.goal_text).into_any()))?,
@@ -330,6 +352,14 @@ fn info_columns<'py>(py: Python<'py>, infos: &[StepInfo]) -> PyResult<Bound<'py,
         ("sim_time_s", floats(|i| i.sim_time_s)),
         ("true_pose", poses(|i| i.true_pose)?),
         ("reported_pose", poses(|i| i.reported_pose)?),
+        (
+            "scene_id",
+            objects(&|i| Ok(PyString::new(py, &i.scene_id).into_any()))?,
+        ),
+        (
+            "split",
+            objects(&|i| Ok(PyString::new(py, &i.split).into_any()))?,
+        ),
     ];
     for (key, column) in columns {
         d.set_item(key, column)?;
@@ -464,7 +494,7 @@ struct NativeEnv {
 #[pymethods]
 impl NativeEnv {
     #[new]
-    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, stop_hold_steps=None, success_on_arrival=None))]
+    #[pyo3(signature = (spec_path, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, stop_hold_steps=None, success_on_arrival=None, split=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -478,13 +508,14 @@ impl NativeEnv {
         phrasings: Option<String>,
         stop_hold_steps: Option<u32>,
         success_on_arrival: Option<bool>,
+        split: Option<String>,
     ) -> PyResult<Self> {
         let stop = StopOverrides {
             hold_steps: stop_hold_steps,
             on_arrival: success_on_arrival,
         };
         let env = guarded(py, || {
-            NavEnv::new(load_spec(
+            let mut spec = load_spec(
                 spec_path,
                 scene,
                 scene_name,
@@ -493,7 +524,9 @@ impl NativeEnv {
                 encoder,
                 phrasings,
                 stop,
-            )?)
+            )?;
+            apply_split(&mut spec, split)?;
+            NavEnv::new(spec)
         })?;
         Ok(Self { env })
     }
@@ -734,7 +767,7 @@ fn batch<'py>(
 impl NativeVecEnv {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None, stop_hold_steps=None, success_on_arrival=None))]
+    #[pyo3(signature = (spec_path, num_envs, scene=None, scene_name=None, width=None, height=None, max_episode_steps=None, encoder=None, phrasings=None, autoreset_mode=None, goal=None, stop_hold_steps=None, success_on_arrival=None, split=None))]
     fn new(
         py: Python<'_>,
         spec_path: PathBuf,
@@ -750,6 +783,7 @@ impl NativeVecEnv {
         goal: Option<String>,
         stop_hold_steps: Option<u32>,
         success_on_arrival: Option<bool>,
+        split: Option<String>,
     ) -> PyResult<Self> {
         let stop = StopOverrides {
             hold_steps: stop_hold_steps,
@@ -760,7 +794,7 @@ impl NativeVecEnv {
                 Some(name) => AutoresetMode::from_name(&name)?,
                 None => AutoresetMode::default(),
             };
-            let spec = load_spec(
+            let mut spec = load_spec(
                 spec_path,
                 scene,
                 scene_name,
@@ -770,6 +804,7 @@ impl NativeVecEnv {
                 phrasings,
                 stop,
             )?;
+            apply_split(&mut spec, split)?;
             let env = VecEnv::new(spec.clone(), num_envs)?
                 .with_autoreset(mode)
                 .with_autoreset_goal(goal);
@@ -800,8 +835,9 @@ impl NativeVecEnv {
     /// `scene` (+ `scene_name`) switches every env's scene, `goal` fixes every env's goal
     /// text; `episodes`, one `(episode_json, episode_index)` pair per env (both `None`: a
     /// sampled episode), replays a fixed episode in each env; `mask` (one bool per env)
-    /// resets only the envs where it is true (the rows are theirs, in order).
-    #[pyo3(signature = (seeds=None, goal=None, scene=None, scene_name=None, episodes=None, mask=None))]
+    /// resets only the envs where it is true (the rows are theirs, in order); `scenes` (one
+    /// scene path or house name per env) switches each env to its own scene.
+    #[pyo3(signature = (seeds=None, goal=None, scene=None, scene_name=None, episodes=None, mask=None, scenes=None))]
     #[allow(clippy::too_many_arguments)]
     fn reset<'py>(
         &mut self,
@@ -812,6 +848,7 @@ impl NativeVecEnv {
         scene_name: Option<String>,
         episodes: Option<Vec<(Option<String>, Option<usize>)>>,
         mask: Option<Vec<bool>>,
+        scenes: Option<Vec<PathBuf>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.env.len();
         let env = &mut self.env;
@@ -833,6 +870,19 @@ impl NativeVecEnv {
                     })
                     .collect::<usanet::Result<Vec<_>>>()?,
             };
+            let mut each = each;
+            if let Some(scenes) = scenes {
+                if scenes.len() != n {
+                    return Err(EnvError::ResetBatchSize {
+                        expected: n,
+                        found: scenes.len(),
+                    }
+                    .into());
+                }
+                for (o, s) in each.iter_mut().zip(scenes) {
+                    o.scene = Some(s);
+                }
+            }
             let seeds = seeds.unwrap_or_else(|| vec![None; n]);
             env.reset_masked(&seeds, &each, mask.as_deref())
         })?;
@@ -912,6 +962,102 @@ fn read_spec_header(py: Python<'_>, path: PathBuf) -> PyResult<(String, u32)> {
     })
 }
 
+/// A generated house (`usanet.generate_scene`): a dict of `name`, `preset`, `seed`, `rooms`
+/// (`name`, `kind`, `area_m2`), `doors`, `objects` (`name`, `label`, `room`, `position`
+/// `[x, y, z]` metres Z-up, `yaw` radians, `description`) and `triangles`; with `out`, also
+/// written there as a Habitat scene dataset (`dataset_config`: its path).
+#[pyfunction]
+#[pyo3(signature = (preset, seed, out=None, force=false))]
+fn generate_scene<'py>(
+    py: Python<'py>,
+    preset: String,
+    seed: u64,
+    out: Option<PathBuf>,
+    force: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    use usanet::scene::generate::{GeneratorConfig, Preset, generate, write_dataset};
+    let (scene, written) = guarded(py, || {
+        let preset: Preset = preset.parse().map_err(|message: String| {
+            usanet::scene::generate::GenerateError::Config {
+                field: "preset".into(),
+                message,
+            }
+        })?;
+        let scene = generate(&GeneratorConfig::new(preset, seed))?;
+        let written = match &out {
+            Some(dir) => Some(
+                write_dataset(&scene, dir, force, &usanet::progress::Silent)?.dataset_config,
+            ),
+            None => None,
+        };
+        Ok((scene, written))
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("name", &scene.name)?;
+    d.set_item("preset", scene.config.preset.name())?;
+    d.set_item("seed", scene.config.seed)?;
+    let rooms = scene
+        .layout
+        .rooms
+        .iter()
+        .map(|r| {
+            let room = PyDict::new(py);
+            room.set_item("name", &r.name)?;
+            let kind = serde_json::to_value(r.kind).ok();
+            room.set_item("kind", kind.as_ref().and_then(|k| k.as_str()).unwrap_or("room"))?;
+            let size = r.rect.max - r.rect.min;
+            room.set_item("area_m2", size.x * size.y)?;
+            Ok(room)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    d.set_item("rooms", rooms)?;
+    d.set_item("doors", scene.layout.doors.len())?;
+    let objects = scene
+        .objects
+        .iter()
+        .map(|o| {
+            let obj = PyDict::new(py);
+            obj.set_item("name", &o.name)?;
+            obj.set_item("label", &o.label)?;
+            obj.set_item("room", &o.room)?;
+            obj.set_item("position", o.translation.to_array().to_vec())?;
+            obj.set_item("yaw", o.yaw)?;
+            obj.set_item("description", &o.description)?;
+            Ok(obj)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    d.set_item("objects", objects)?;
+    d.set_item("triangles", scene.triangle_count())?;
+    if let Some(path) = written {
+        d.set_item("dataset_config", path)?;
+    }
+    Ok(d)
+}
+
+/// The house names of a split of a `[scene.houses]` spec file (`"val"`, `"test"`: every
+/// house in index order; `"train"`, open-ended: the first `count`, default 100).
+#[pyfunction]
+#[pyo3(signature = (spec_path, split, count=None))]
+fn split_houses(
+    py: Python<'_>,
+    spec_path: PathBuf,
+    split: String,
+    count: Option<u64>,
+) -> PyResult<Vec<String>> {
+    guarded(py, || {
+        let mut spec = spec_from_file(&spec_path)?;
+        apply_split(&mut spec, Some(split))?;
+        let houses = spec.scene.houses.clone().unwrap_or_default();
+        let n = count
+            .or(houses.size(houses.split))
+            .unwrap_or(100)
+            .min(houses.size(houses.split).unwrap_or(u64::MAX));
+        (0..n)
+            .map(|i| Ok(houses.house(houses.split, i, &spec.id)?.name()))
+            .collect()
+    })
+}
+
 /// Raises a Rust panic inside a guarded call (tests that panics become exceptions).
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -927,6 +1073,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(read_episodes, m)?)?;
     m.add_function(wrap_pyfunction!(read_spec_header, m)?)?;
+    m.add_function(wrap_pyfunction!(generate_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(split_houses, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

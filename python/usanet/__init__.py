@@ -11,7 +11,7 @@ Errors are :class:`UsanetError` s (a ``gymnasium.error.Error``), one subclass pe
 ``gymnasium.error.InvalidAction``, :class:`ResetNeededError` a ``gymnasium.error.ResetNeeded``.
 """
 
-from usanet._native import __version__
+from usanet._native import __version__, generate_scene
 from usanet.errors import (
     GoalError,
     InternalError,
@@ -31,6 +31,7 @@ from usanet.specs import (
     spec_path,
 )
 from usanet.vector import LangNavVectorEnv
+from usanet.houses import split_houses
 from usanet.registration import ENV_IDS, register_envs
 
 register_envs()
@@ -51,6 +52,8 @@ __all__ = [
     "UsanetError",
     "__version__",
     "envs_dir",
+    "generate_scene",
+    "split_houses",
     "read_episodes",
     "envs_dirs",
     "register_envs",

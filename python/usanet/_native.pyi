@@ -28,6 +28,7 @@ class NativeEnv:
         phrasings: Optional[str] = None,
         stop_hold_steps: Optional[int] = None,
         success_on_arrival: Optional[bool] = None,
+        split: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def reset(
@@ -68,6 +69,7 @@ class NativeVecEnv:
         goal: Optional[str] = None,
         stop_hold_steps: Optional[int] = None,
         success_on_arrival: Optional[bool] = None,
+        split: Optional[str] = None,
     ) -> None: ...
     def config(self) -> dict[str, Any]: ...
     def autoreset_mode(self) -> str:
@@ -82,6 +84,7 @@ class NativeVecEnv:
         scene_name: Optional[str] = None,
         episodes: Optional[Sequence[tuple[Optional[str], Optional[int]]]] = None,
         mask: Optional[Sequence[bool]] = None,
+        scenes: Optional[Sequence[str]] = None,
     ) -> tuple[_Obs, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray], list[Any]]:
         """A row per reset env (every env, or those where ``mask`` is true)."""
         ...
@@ -98,4 +101,12 @@ def read_spec_header(path: Union[str, PathLike[str]]) -> tuple[str, int]:
     """``(id, max_episode_steps)`` of a spec file, read and checked by the Rust loader; raises
     ``SpecError`` naming the file and field."""
     ...
+def generate_scene(
+    preset: str, seed: int, out: Optional[Union[str, PathLike[str]]] = None, force: bool = False
+) -> dict[str, Any]:
+    """A generated house (``name``, ``preset``, ``seed``, ``rooms``, ``doors``, ``objects``,
+    ``triangles``), written as a Habitat scene dataset into ``out`` when given
+    (``dataset_config``: its path)."""
+    ...
+def split_houses(spec_path: str, split: str, count: Optional[int] = None) -> list[str]: ...
 def _panic_for_tests() -> None: ...

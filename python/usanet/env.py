@@ -301,14 +301,18 @@ class LangNavEnv(gym.Env):
     ASCII characters), ``stop_hold_steps`` / ``success_on_arrival`` (the env file's ``[task]``
     stopping rule: ``k`` stops in a row end an episode, the first ``k - 1`` keep the robot in
     place — 1, Habitat's STOP, by default; ``True`` ends an episode with success on arriving
-    within the success distance, no stop needed). Any other keyword argument is a
-    ``TypeError`` naming the accepted ones.
+    within the success distance, no stop needed), ``split`` (``"train"``, ``"val"`` or
+    ``"test"``: the house split of an env file with ``[scene.houses]``, e.g.
+    ``usanet/LangNavHouses-v0``; its resets draw generated houses of that split). Any other
+    keyword argument is a ``TypeError`` naming the accepted ones.
     The goal text is in ``info["goal_text"]``; ``info`` also holds ``goal_label``,
     ``geodesic_distance_m`` (NaN where the goal region is unreachable),
     ``start_geodesic_distance_m``, ``distance_to_goal_m``, ``collisions`` (steps with a
     contact), ``contacts`` (every contact), ``step_contacts``, ``success``, ``spl``,
     ``soft_spl``, ``episode_step``, ``path_length_m``, ``sim_time_s`` (seconds driven at the
-    Stretch limits), ``true_pose`` and ``reported_pose`` (float32 ``[x_m, y_m, yaw_rad]``).
+    Stretch limits), ``true_pose`` and ``reported_pose`` (float32 ``[x_m, y_m, yaw_rad]``),
+    ``scene_id`` (a generated house's name, ``apartment-val-7``, a dataset scene's name or a
+    scene file's path) and ``split`` (a house's split; ``""`` in a scene file).
     Habitat-Lab's measures map as: its ``distance_to_goal`` (geodesic, to the goal's view
     points) is ``geodesic_distance_m`` (geodesic, to the goal region: the free space within
     the success distance of the goal object); ``distance_to_goal_m`` here is the
@@ -318,7 +322,8 @@ class LangNavEnv(gym.Env):
     ``geodesic_distance_m`` (computed in Rust, as ``usanet rollout`` reports them).
 
     ``reset(seed=None, options=None)``: ``options`` may hold ``scene`` (a scene path, any
-    supported format; the env stays on it), ``scene_name`` (the scene inside a dataset) and
+    supported format, or a generated house's name such as ``"apartment-test-3"``; the env
+    stays on it), ``scene_name`` (the scene inside a dataset) and
     ``goal`` (goal text, resolved by meaning: "go to the fridge", "the couch", "somewhere to
     take a nap" find the scene's ``refrigerator``, ``sofa``, ``bed``; one matching nothing well
     enough raises :class:`usanet.GoalError` naming the nearest labels and their scores)
@@ -338,7 +343,7 @@ class LangNavEnv(gym.Env):
     ARGUMENTS = (
         "env_id", "scene", "scene_name", "width", "height", "goal", "render_mode",
         "max_episode_steps", "action_scale", "encoder", "phrasings", "depth_format", "rgbd",
-        "goal_format", "stop_hold_steps", "success_on_arrival",
+        "goal_format", "stop_hold_steps", "success_on_arrival", "split",
     )
 
     def __init__(
@@ -359,6 +364,7 @@ class LangNavEnv(gym.Env):
         goal_format: Optional[str] = None,
         stop_hold_steps: Optional[int] = None,
         success_on_arrival: Optional[bool] = None,
+        split: Optional[str] = None,
         **unknown: Any,
     ) -> None:
         check_kwargs(type(self).__name__, unknown, self.ARGUMENTS)
@@ -377,6 +383,7 @@ class LangNavEnv(gym.Env):
             phrasings=phrasings,
             stop_hold_steps=stop_hold_steps,
             success_on_arrival=success_on_arrival,
+            split=split,
         )
         self._cfg = self._native.config()
         warn_encoder(self._cfg)

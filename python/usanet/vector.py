@@ -93,7 +93,8 @@ class LangNavVectorEnv(VectorEnv):
 
     ``reset(options=...)`` takes the options of :meth:`usanet.LangNavEnv.reset` and, as
     gymnasium's ``SyncVectorEnv`` does with options, applies them to every env (a scene is
-    loaded once for all envs; a goal or an ``episode`` applies to every env), plus
+    loaded once for all envs; a goal or an ``episode`` applies to every env; ``scene`` may also
+    be a list of ``num_envs`` scenes — paths or house names — one per env), plus
     ``episodes``: one episode per env (a list of ``num_envs`` episode dicts, indices into the
     env file's set, or ``None`` for a sampled episode), e.g. a slice of
     ``usanet.read_episodes(path)["episodes"]`` to evaluate a fixed set ``num_envs`` at a time,
@@ -133,6 +134,7 @@ class LangNavVectorEnv(VectorEnv):
         goal_format: Optional[str] = None,
         stop_hold_steps: Optional[int] = None,
         success_on_arrival: Optional[bool] = None,
+        split: Optional[str] = None,
         **unknown: Any,
     ) -> None:
         check_kwargs(type(self).__name__, unknown, self.ARGUMENTS)
@@ -161,6 +163,7 @@ class LangNavVectorEnv(VectorEnv):
             goal=goal,
             stop_hold_steps=stop_hold_steps,
             success_on_arrival=success_on_arrival,
+            split=split,
         )
         cfg = self._native.config()
         warn_encoder(cfg)
@@ -230,6 +233,15 @@ class LangNavVectorEnv(VectorEnv):
         episode(s) as one ``(episode_json, episode_index)`` pair per env."""
         options = dict(options or {})
         episodes = options.pop("episodes", None)
+        scenes = None
+        if isinstance(options.get("scene"), (list, tuple)):
+            scenes = [str(s) for s in options.pop("scene")]
+            if len(scenes) != self.num_envs:
+                raise SpecError(
+                    f"reset option `scene` has {len(scenes)} entries: expected one scene per env ({self.num_envs})"
+                )
+            if options.get("scene_name") is not None:
+                raise SpecError("reset option `scene_name` needs one `scene` (a list of scenes takes none)")
         if episodes is not None and options.get("episode") is not None:
             raise SpecError("reset options `episode` (every env) and `episodes` (one per env) exclude each other")
         kwargs = reset_kwargs(options, self._goal)
@@ -247,6 +259,8 @@ class LangNavVectorEnv(VectorEnv):
             kwargs["episodes"] = [episode_pair(e, f"episodes[{i}]") for i, e in enumerate(episodes)]
         elif single != (None, None):
             kwargs["episodes"] = [single] * self.num_envs
+        if scenes is not None:
+            kwargs["scenes"] = scenes
         return kwargs
 
     def step(self, actions):

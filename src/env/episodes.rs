@@ -94,6 +94,14 @@ pub struct EpisodeInfo {
     /// The reset seed the episode was drawn with (`None` for episodes from elsewhere).
     #[serde(default)]
     pub seed: Option<u64>,
+    /// The geodesic distance bin, `easy`, `medium` or `hard` (episodes of generated houses,
+    /// [`super::house_episode_sets`]; absent elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difficulty: Option<String>,
+    /// The goal split, `seen`, `synonyms` or `unseen` ([`super::GoalSplit`]; absent
+    /// elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_split: Option<String>,
 }
 
 /// The goal text (Habitat's `InstructionData`).

@@ -20,6 +20,7 @@ mod expert;
 mod expert_planner;
 mod goal;
 mod goal_check;
+mod house_episodes;
 mod houses;
 mod map_expert;
 mod metrics;
@@ -44,6 +45,9 @@ pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions};
+pub use self::house_episodes::{
+    DIFFICULTIES, HouseEpisodesConfig, SYNONYM_TEMPLATES, house_episode_sets,
+};
 pub use self::houses::{
     GoalSplit, HOUSES_DATASET, HouseCache, HouseId, HouseSplit, HousesSpec, MAX_FIXED_SPLIT,
     TEST_SEED_BASE, TRAIN_SEEDS, UNSEEN_ONE_IN, VAL_SEED_BASE, goal_split_of, house_context,

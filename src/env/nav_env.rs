@@ -338,6 +338,7 @@ impl NavEnv {
             info: EpisodeInfo {
                 geodesic_distance: ctx.geodesic_m(&goal.field, Vec2::new(pose.x, pose.y)),
                 seed: Some(seed),
+                ..EpisodeInfo::default()
             },
             object_category: goal.label.clone(),
             instruction: Some(Instruction {

@@ -4,6 +4,7 @@
 mod autoreset;
 mod episodes;
 mod goals;
+mod houses;
 mod sensors;
 
 use std::sync::{Arc, OnceLock};

@@ -15,6 +15,9 @@ pub enum EpisodesCommand {
     /// Draw episodes with the env's reset sampling and write them (gzipped JSON, Habitat's
     /// ObjectNav format; episode i is what `reset(seed + i)` starts).
     Generate(GenerateArgs),
+    /// Fixed episode sets of a house split (`LangNavHouses-v0`): easy / medium / hard
+    /// geodesic bins, one file per goal split (`seen`, `synonyms`, `unseen`).
+    Houses(crate::houses_cmd::EpisodesHousesArgs),
 }
 
 /// Arguments of `usanet episodes generate`.
@@ -41,6 +44,7 @@ pub struct GenerateArgs {
 pub fn run(cmd: EpisodesCommand) -> anyhow::Result<()> {
     match cmd {
         EpisodesCommand::Generate(args) => generate(args),
+        EpisodesCommand::Houses(args) => crate::houses_cmd::episodes(args),
     }
 }
 

@@ -6,6 +6,7 @@ mod embed_cmd;
 mod episodes_cmd;
 mod eval_cmd;
 mod goal_cmd;
+mod houses_cmd;
 mod import_cmd;
 mod map_cmd;
 mod plan_cmd;

@@ -16,6 +16,9 @@ pub enum BenchCommand {
     /// Primary-ray throughput of the renderer on a scene and a pose file (the Embree anchor's
     /// workload: one ray per pixel centre, first hit only).
     Render(BenchRenderArgs),
+    /// The house distribution: a vector env with a house per env against one scene, the cost
+    /// of a house switch (generate + build) and its amortised share, memory per house.
+    Houses(crate::houses_cmd::BenchHousesArgs),
 }
 
 /// Arguments of `usanet bench render`.
@@ -71,6 +74,7 @@ enum QualityArg {
 pub fn run_bench(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Render(args) => bench_render(args),
+        BenchCommand::Houses(args) => crate::houses_cmd::bench(args),
     }
 }
 
