@@ -135,8 +135,8 @@ pub struct HousesSpec {
     /// preset is drawn from its seed by weight [apartment 2, kitchen 1, office 1].
     pub presets: BTreeMap<String, f32>,
     /// A reset draws a new house every this many episodes (a reset with a seed always draws
-    /// one) [20: a switch, generate + build, is then under 5 % of a step's time at 500-step
-    /// episodes; see `docs/bench/houses.md`].
+    /// one) [50: a switch, generate + build, 0.6-1.0 s on two cores, is then under 5 % of
+    /// the time of 500-step episodes; see `docs/bench/houses.md`].
     pub switch_every_episodes: u32,
     /// Built houses kept (least recently used dropped first), shared by the envs of a vector
     /// env [16].
@@ -159,7 +159,7 @@ impl Default for HousesSpec {
                 ("kitchen".to_string(), 1.0),
                 ("office".to_string(), 1.0),
             ]),
-            switch_every_episodes: 20,
+            switch_every_episodes: 50,
             cache_houses: 16,
             val_size: 100,
             test_size: 100,

@@ -207,3 +207,87 @@ fn bad_house_fields_name_the_field() {
     assert!(e.contains("scene.houses.split") && e.contains("\"train\""), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn house_episode_sets_replay_in_their_house_with_their_bins_and_goal_splits() {
+    use usanet::env::{
+        EpisodeChoice, EpisodeSet, GoalSplit, HouseEpisodesConfig, goal_split_of,
+        house_episode_sets,
+    };
+    let spec = houses_spec(HouseSplit::Val);
+    let config = HouseEpisodesConfig {
+        houses: Some(3),
+        per_house: 3,
+        ..HouseEpisodesConfig::default()
+    };
+    let sets = house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent)
+        .unwrap();
+    let again = house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent)
+        .unwrap();
+    assert_eq!(sets, again, "deterministic");
+    let dir = std::env::temp_dir().join(format!("usanet-house-eps-{}", std::process::id()));
+    let mut env = NavEnv::new(houses_spec(HouseSplit::Val)).unwrap();
+    let mut bins = BTreeSet::new();
+    for (goal_split, set) in &sets {
+        assert!(!set.is_empty(), "{goal_split:?}");
+        let path = dir.join(format!("{}.json.gz", goal_split.name()));
+        set.write(&path).unwrap();
+        let read = EpisodeSet::read(&path).unwrap();
+        assert_eq!(&read, set, "house scene ids survive the file");
+        for ep in &read.episodes {
+            let id = HouseId::parse(&ep.scene_id).unwrap();
+            assert_eq!(id.split, HouseSplit::Val);
+            assert!(id.index < 3);
+            let want = match goal_split {
+                GoalSplit::Unseen => GoalSplit::Unseen,
+                _ => GoalSplit::Seen,
+            };
+            assert_eq!(goal_split_of(&ep.object_category), want, "{ep:?}");
+            let text = ep.goal_text().unwrap();
+            if *goal_split == GoalSplit::Synonyms {
+                assert!(!text.contains(&ep.object_category), "{text}");
+            }
+            let d = ep.info.geodesic_distance.unwrap();
+            let bin = ep.info.difficulty.as_deref().unwrap();
+            assert_eq!(config.difficulty(d), bin);
+            bins.insert(bin.to_string());
+            assert_eq!(ep.info.goal_split.as_deref(), Some(goal_split.name()));
+            // Replayed: its house, its start, its goal, its distance.
+            let options = ResetOptions {
+                episode: Some(EpisodeChoice::Episode(Box::new(ep.clone()))),
+                ..ResetOptions::default()
+            };
+            let (_, info) = env.reset(Some(1), &options).unwrap();
+            assert_eq!(info.scene_id, ep.scene_id);
+            assert_eq!(info.goal_label, ep.object_category);
+            assert_eq!(info.goal_text, text);
+            assert!((info.start_geodesic_m - d).abs() < 1e-4, "{} vs {d}", info.start_geodesic_m);
+            let pose = env.pose().unwrap();
+            assert_eq!(pose, ep.start_pose());
+        }
+    }
+    assert!(bins.len() >= 2, "{bins:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn train_houses_never_make_an_unseen_category_a_goal() {
+    use usanet::env::{GoalSplit, goal_split_of};
+    let mut env = NavEnv::new(houses_spec(HouseSplit::Train)).unwrap();
+    let mut val = NavEnv::new(houses_spec(HouseSplit::Val)).unwrap();
+    let mut unseen_in_val = 0;
+    for seed in 0..4 {
+        env.reset(Some(seed), &ResetOptions::default()).unwrap();
+        for c in env.context().classes() {
+            assert_ne!(goal_split_of(&c.label), GoalSplit::Unseen, "{}", c.label);
+        }
+        val.reset(Some(seed), &ResetOptions::default()).unwrap();
+        unseen_in_val += val
+            .context()
+            .classes()
+            .iter()
+            .filter(|c| goal_split_of(&c.label) == GoalSplit::Unseen)
+            .count();
+    }
+    assert!(unseen_in_val > 0, "val houses hold unseen categories");
+}
