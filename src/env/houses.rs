@@ -132,7 +132,8 @@ pub struct HousesSpec {
     /// The split houses are drawn from: `train`, `val` or `test` [`train`].
     pub split: HouseSplit,
     /// Generator presets and their weights, e.g. `{ apartment = 2, kitchen = 1 }`; a house's
-    /// preset is drawn from its seed by weight [apartment 2, kitchen 1, office 1].
+    /// preset is drawn from its seed by weight [apartment 2, house 2, kitchen 1, office 1,
+    /// studio 1: 1 to 10 rooms].
     pub presets: BTreeMap<String, f32>,
     /// A reset draws a new house every this many episodes (a reset with a seed always draws
     /// one) [50: a switch, generate + build, 0.6-1.0 s on two cores, is then under 5 % of
@@ -156,8 +157,10 @@ impl Default for HousesSpec {
             split: HouseSplit::Train,
             presets: BTreeMap::from([
                 ("apartment".to_string(), 2.0),
+                ("house".to_string(), 2.0),
                 ("kitchen".to_string(), 1.0),
                 ("office".to_string(), 1.0),
+                ("studio".to_string(), 1.0),
             ]),
             switch_every_episodes: 50,
             cache_houses: 16,
@@ -226,7 +229,12 @@ impl HousesSpec {
         for (name, &w) in &self.presets {
             let preset: Preset = name
                 .parse()
-                .map_err(|_| bad(format!("{name:?}"), "apartment, kitchen or office"))?;
+                .map_err(|_| {
+                    bad(
+                        format!("{name:?}"),
+                        "apartment, kitchen, office, studio or house",
+                    )
+                })?;
             if !(w.is_finite() && w >= 0.0) {
                 return Err(bad(format!("{name} = {w}"), "a finite weight >= 0"));
             }

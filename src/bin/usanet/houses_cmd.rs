@@ -210,3 +210,120 @@ pub fn episodes(args: EpisodesHousesArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// Arguments of `usanet scene stats`.
+#[derive(Args, Debug)]
+pub struct StatsArgs {
+    /// The house split: `train` (the first --houses houses), `val` or `test`.
+    #[arg(long)]
+    split: String,
+    /// Output folder: `<split>.md` and `<split>_<quantity>.png` are written there.
+    #[arg(long, default_value = "docs/houses")]
+    out: PathBuf,
+    /// Env id of a `[scene.houses]` spec.
+    #[arg(long, default_value = "LangNavHouses-v0")]
+    env: String,
+    /// Houses, from index 0 [every house of val/test; 100 of train].
+    #[arg(long)]
+    houses: Option<u64>,
+}
+
+/// A histogram of `values` over bins `[lo + k w, lo + (k + 1) w)`, `bins` of them (values
+/// beyond go to the last), as a PNG of bars (no text: the Markdown gives the bins).
+fn histogram_png(values: &[f32], lo: f32, w: f32, bins: usize, path: &std::path::Path) -> anyhow::Result<Vec<usize>> {
+    let mut counts = vec![0usize; bins];
+    for &v in values {
+        let k = (((v - lo) / w).floor().max(0.0) as usize).min(bins - 1);
+        counts[k] += 1;
+    }
+    let (bar, gap, h) = (24u32, 4u32, 160u32);
+    let width = bins as u32 * (bar + gap) + gap;
+    let mut img = image::RgbImage::from_pixel(width, h + 8, image::Rgb([255, 255, 255]));
+    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f32;
+    for (k, &c) in counts.iter().enumerate() {
+        let bh = (c as f32 / top * h as f32).round() as u32;
+        let x0 = gap + k as u32 * (bar + gap);
+        for x in x0..x0 + bar {
+            for y in (h + 4 - bh)..(h + 4) {
+                img.put_pixel(x, y, image::Rgb(usanet::viz::heat_rgb(0.25)));
+            }
+        }
+    }
+    for x in 0..width {
+        img.put_pixel(x, h + 4, image::Rgb([0, 0, 0]));
+    }
+    usanet::viz::save_png(&img, path)?;
+    Ok(counts)
+}
+
+/// Runs `usanet scene stats`.
+pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
+    use std::collections::BTreeMap;
+    use std::fmt::Write as _;
+    let spec = EnvSpec::find(&args.env, &EnvSpec::shipped_dir())?;
+    let split = HouseSplit::from_name(&args.split, &spec.id)?;
+    let houses = spec.scene.houses.clone().unwrap_or_default();
+    let n = args
+        .houses
+        .or(houses.size(split))
+        .unwrap_or(100)
+        .min(houses.size(split).unwrap_or(u64::MAX));
+    let mut rows = Vec::new();
+    for i in 0..n {
+        let id = houses.house(split, i, &spec.id)?;
+        rows.push((id, id.generate()?.stats()));
+    }
+    let col = |f: &dyn Fn(&usanet::scene::generate::SceneStats) -> f32| -> Vec<f32> {
+        rows.iter().map(|(_, s)| f(s)).collect()
+    };
+    let quantities: [(&str, Vec<f32>, f32, f32, usize); 5] = [
+        ("rooms", col(&|s| s.rooms as f32), 1.0, 1.0, 10),
+        ("floor_area_m2", col(&|s| s.floor_area_m2), 0.0, 20.0, 12),
+        ("objects", col(&|s| s.objects as f32), 0.0, 10.0, 12),
+        ("categories", col(&|s| s.categories.len() as f32), 0.0, 3.0, 12),
+        ("colours", col(&|s| s.colours as f32), 0.0, 5.0, 12),
+    ];
+    std::fs::create_dir_all(&args.out)?;
+    let mut md = String::new();
+    writeln!(
+        md,
+        "# House statistics: `{}` split ({n} houses of `{}`)\n\nWritten by `usanet scene stats --split {}`; every house generated from its seed (`usanet.generate_scene(preset, seed)`).\n",
+        split.name(),
+        spec.id,
+        split.name()
+    )?;
+    let mut presets: BTreeMap<&str, usize> = BTreeMap::new();
+    for (_, s) in &rows {
+        *presets.entry(s.preset).or_default() += 1;
+    }
+    writeln!(md, "Presets: {}\n", presets.iter().map(|(p, c)| format!("{p} {c}")).collect::<Vec<_>>().join(", "))?;
+    writeln!(md, "| per house | min | median | mean | max | histogram (bins) |\n|---|---|---|---|---|---|")?;
+    for (name, values, lo, w, bins) in &quantities {
+        let mut sorted = values.clone();
+        sorted.sort_by(f32::total_cmp);
+        let file = format!("{}_{name}.png", split.name());
+        let counts = histogram_png(values, *lo, *w, *bins, &args.out.join(&file))?;
+        let mean = values.iter().sum::<f32>() / values.len().max(1) as f32;
+        writeln!(
+            md,
+            "| {name} | {:.0} | {:.0} | {mean:.1} | {:.0} | [{file}]({file}): bins of {w} from {lo}, counts {counts:?} |",
+            sorted.first().copied().unwrap_or(0.0),
+            sorted.get(sorted.len() / 2).copied().unwrap_or(0.0),
+            sorted.last().copied().unwrap_or(0.0),
+        )?;
+    }
+    let mut per_category: BTreeMap<&str, usize> = BTreeMap::new();
+    for (_, s) in &rows {
+        for c in &s.categories {
+            *per_category.entry(c.as_str()).or_default() += 1;
+        }
+    }
+    writeln!(md, "\n## Houses holding each category\n\n| category | goal split | houses |\n|---|---|---|")?;
+    for (c, k) in &per_category {
+        writeln!(md, "| {c} | {} | {k} |", usanet::env::goal_split_of(c).name())?;
+    }
+    let path = args.out.join(format!("{}.md", split.name()));
+    usanet::store::write_file(&path, md.as_bytes())?;
+    eprintln!("wrote {} and {} histograms", path.display(), quantities.len());
+    Ok(())
+}

@@ -14,6 +14,9 @@ pub enum SceneCommand {
     Info(InfoArgs),
     /// Generate a procedural ReplicaCAD-like Habitat scene dataset.
     Generate(crate::scene_generate_cmd::GenerateArgs),
+    /// Dataset statistics of a house split (rooms, floor area, objects, categories, colours):
+    /// a Markdown table and histogram PNGs.
+    Stats(crate::houses_cmd::StatsArgs),
 }
 
 /// Arguments of `usanet scene info`.
@@ -34,6 +37,7 @@ pub fn run(command: SceneCommand) -> anyhow::Result<()> {
     match command {
         SceneCommand::Info(args) => info(args),
         SceneCommand::Generate(args) => crate::scene_generate_cmd::run(args),
+        SceneCommand::Stats(args) => crate::houses_cmd::stats(args),
     }
 }
 

@@ -16,6 +16,10 @@ pub enum PresetArg {
     Kitchen,
     /// Open-plan office, meeting room, break room, sometimes a private office.
     Office,
+    /// One open-plan room, sometimes with a bathroom.
+    Studio,
+    /// Five to ten rooms: living room, kitchen, dining room, bedrooms, bathrooms, ...
+    House,
 }
 
 impl From<PresetArg> for Preset {
@@ -24,6 +28,8 @@ impl From<PresetArg> for Preset {
             PresetArg::Apartment => Preset::Apartment,
             PresetArg::Kitchen => Preset::Kitchen,
             PresetArg::Office => Preset::Office,
+            PresetArg::Studio => Preset::Studio,
+            PresetArg::House => Preset::House,
         }
     }
 }

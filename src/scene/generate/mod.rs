@@ -20,6 +20,7 @@ mod placement;
 mod preset;
 mod primitives;
 mod reachability;
+mod stats;
 mod writer;
 
 pub use self::error::GenerateError;
@@ -34,4 +35,5 @@ pub use self::primitives::{
     rotate_z, sphere, torus, translate,
 };
 pub use self::reachability::OccupancyGrid;
+pub use self::stats::SceneStats;
 pub use self::writer::{DatasetPaths, write_dataset};

@@ -22,18 +22,31 @@ pub enum Preset {
     Kitchen,
     /// An office floor: open-plan office, meeting room, break room, sometimes a private office.
     Office,
+    /// A studio: one open-plan room, sometimes with a bathroom.
+    Studio,
+    /// A house of five to ten rooms: living room, kitchen, dining room, bedrooms, bathrooms,
+    /// sometimes a study and a laundry room.
+    House,
 }
 
 impl Preset {
     /// Every preset.
-    pub const ALL: [Preset; 3] = [Preset::Apartment, Preset::Kitchen, Preset::Office];
+    pub const ALL: [Preset; 5] = [
+        Preset::Apartment,
+        Preset::Kitchen,
+        Preset::Office,
+        Preset::Studio,
+        Preset::House,
+    ];
 
-    /// The lower-case name (`apartment`, `kitchen`, `office`).
+    /// The lower-case name (`apartment`, `kitchen`, `office`, `studio`, `house`).
     pub fn name(self) -> &'static str {
         match self {
             Preset::Apartment => "apartment",
             Preset::Kitchen => "kitchen",
             Preset::Office => "office",
+            Preset::Studio => "studio",
+            Preset::House => "house",
         }
     }
 
@@ -86,6 +99,37 @@ impl Preset {
                 }
                 (size, kinds)
             }
+            Preset::Studio => {
+                let bath = rng.random_bool(0.5);
+                let size = Vec2::new(
+                    round(rng.random_range(if bath { 6.5..8.0 } else { 5.0..6.5 })),
+                    round(rng.random_range(4.5..5.8)),
+                );
+                let mut kinds = vec![RoomKind::LivingRoom];
+                if bath {
+                    kinds.push(RoomKind::Bathroom);
+                }
+                (size, kinds)
+            }
+            Preset::House => {
+                let bedrooms = rng.random_range(1..=3);
+                let bathrooms = rng.random_range(1..=2);
+                let mut kinds = vec![RoomKind::LivingRoom, RoomKind::Kitchen];
+                kinds.extend(std::iter::repeat_n(RoomKind::Bedroom, bedrooms));
+                kinds.push(RoomKind::DiningRoom);
+                if rng.random_bool(0.5) {
+                    kinds.push(RoomKind::Study);
+                }
+                if rng.random_bool(0.4) {
+                    kinds.push(RoomKind::Laundry);
+                }
+                kinds.extend(std::iter::repeat_n(RoomKind::Bathroom, bathrooms));
+                // Some 11 m2 a room.
+                let area = 11.0 * kinds.len() as f32 * rng.random_range(0.95..1.2);
+                let aspect = rng.random_range(1.2..1.5);
+                let size = Vec2::new(round((area * aspect).sqrt()), round((area / aspect).sqrt()));
+                (size, kinds)
+            }
         }
     }
 }
@@ -97,7 +141,11 @@ impl FromStr for Preset {
         Preset::ALL
             .into_iter()
             .find(|p| p.name() == s)
-            .ok_or_else(|| format!("unknown preset `{s}` (expected apartment, kitchen or office)"))
+            .ok_or_else(|| {
+                format!(
+                    "unknown preset `{s}` (expected apartment, kitchen, office, studio or house)"
+                )
+            })
     }
 }
 
