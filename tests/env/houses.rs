@@ -291,3 +291,29 @@ fn train_houses_never_make_an_unseen_category_a_goal() {
     }
     assert!(unseen_in_val > 0, "val houses hold unseen categories");
 }
+
+#[test]
+fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
+    let h = HousesSpec::default();
+    let categories: Vec<String> = usanet::scene::generate::semantic_classes()
+        .into_iter()
+        .map(|c| c.0)
+        .filter(|l| !usanet::scene::is_structural(l))
+        .collect();
+    for split in [HouseSplit::Val, HouseSplit::Test] {
+        let mut rooms = BTreeSet::new();
+        let mut houses_of = std::collections::BTreeMap::<String, usize>::new();
+        for id in h.houses(split, "t").unwrap().unwrap() {
+            let s = id.generate().unwrap().stats();
+            rooms.insert(s.rooms);
+            for c in s.categories {
+                *houses_of.entry(c).or_default() += 1;
+            }
+        }
+        assert!(rooms.contains(&1) && rooms.iter().any(|&r| r >= 9), "{split}: {rooms:?}");
+        for c in &categories {
+            let n = houses_of.get(c).copied().unwrap_or(0);
+            assert!(n >= 5, "{split}: `{c}` in {n} houses");
+        }
+    }
+}
