@@ -985,9 +985,9 @@ fn generate_scene<'py>(
         })?;
         let scene = generate(&GeneratorConfig::new(preset, seed))?;
         let written = match &out {
-            Some(dir) => Some(
-                write_dataset(&scene, dir, force, &usanet::progress::Silent)?.dataset_config,
-            ),
+            Some(dir) => {
+                Some(write_dataset(&scene, dir, force, &usanet::progress::Silent)?.dataset_config)
+            }
             None => None,
         };
         Ok((scene, written))
@@ -1004,7 +1004,10 @@ fn generate_scene<'py>(
             let room = PyDict::new(py);
             room.set_item("name", &r.name)?;
             let kind = serde_json::to_value(r.kind).ok();
-            room.set_item("kind", kind.as_ref().and_then(|k| k.as_str()).unwrap_or("room"))?;
+            room.set_item(
+                "kind",
+                kind.as_ref().and_then(|k| k.as_str()).unwrap_or("room"),
+            )?;
             let size = r.rect.max - r.rect.min;
             room.set_item("area_m2", size.x * size.y)?;
             Ok(room)

@@ -180,12 +180,17 @@ pub fn house_episode_sets(
                 let text = match goal_split {
                     GoalSplit::Synonyms => {
                         let alias = aliases.choose(&mut rng).cloned().unwrap_or_default();
-                        let t = SYNONYM_TEMPLATES.choose(&mut rng).copied().unwrap_or("{alias}");
+                        let t = SYNONYM_TEMPLATES
+                            .choose(&mut rng)
+                            .copied()
+                            .unwrap_or("{alias}");
                         t.replace("{alias}", &alias)
                     }
                     _ => info.goal_text.clone(),
                 };
-                let set = sets.get_mut(&goal_split).ok_or(EnvError::NoStart { tries: 0 })?;
+                let set = sets
+                    .get_mut(&goal_split)
+                    .ok_or(EnvError::NoStart { tries: 0 })?;
                 let ep = episode_here(&env, &name, seed, text, bin, goal_split, set.len())?;
                 let goals = env.goal().map(|g| env.goals_of(g)).unwrap_or_default();
                 set.goals_by_category.entry(ep.goals_key()).or_insert(goals);

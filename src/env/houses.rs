@@ -227,14 +227,12 @@ impl HousesSpec {
         };
         let mut out = Vec::new();
         for (name, &w) in &self.presets {
-            let preset: Preset = name
-                .parse()
-                .map_err(|_| {
-                    bad(
-                        format!("{name:?}"),
-                        "apartment, kitchen, office, studio or house",
-                    )
-                })?;
+            let preset: Preset = name.parse().map_err(|_| {
+                bad(
+                    format!("{name:?}"),
+                    "apartment, kitchen, office, studio or house",
+                )
+            })?;
             if !(w.is_finite() && w >= 0.0) {
                 return Err(bad(format!("{name} = {w}"), "a finite weight >= 0"));
             }
@@ -324,7 +322,12 @@ impl HouseId {
 
     /// The name, `<preset>-<split>-<index>` (`apartment-train-123`).
     pub fn name(&self) -> String {
-        format!("{}-{}-{}", self.preset.name(), self.split.name(), self.index)
+        format!(
+            "{}-{}-{}",
+            self.preset.name(),
+            self.split.name(),
+            self.index
+        )
     }
 
     /// The house a name (`apartment-val-7`) names; `None` for any other text.
@@ -612,7 +615,7 @@ pub fn goal_split_of(label: &str) -> GoalSplit {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
-    if h % UNSEEN_ONE_IN == 0 {
+    if h.is_multiple_of(UNSEEN_ONE_IN) {
         GoalSplit::Unseen
     } else {
         GoalSplit::Seen
@@ -638,15 +641,23 @@ mod tests {
         let id = h.house(HouseSplit::Val, 7, "t").unwrap();
         assert_eq!(HouseId::parse(&id.name()), Some(id));
         assert_eq!(HouseId::parse("apartment-train-12").unwrap().seed(), 12);
-        for bad in ["apartment-dev-1", "castle-val-1", "apartment-val-x", "x", "a-b"] {
+        for bad in [
+            "apartment-dev-1",
+            "castle-val-1",
+            "apartment-val-x",
+            "x",
+            "a-b",
+        ] {
             assert_eq!(HouseId::parse(bad), None, "{bad}");
         }
     }
 
     #[test]
     fn presets_follow_their_weights() {
-        let mut h = HousesSpec::default();
-        h.presets = BTreeMap::from([("kitchen".into(), 1.0), ("office".into(), 0.0)]);
+        let mut h = HousesSpec {
+            presets: BTreeMap::from([("kitchen".into(), 1.0), ("office".into(), 0.0)]),
+            ..HousesSpec::default()
+        };
         for i in 0..20 {
             assert_eq!(
                 h.house(HouseSplit::Test, i, "t").unwrap().preset,
@@ -655,9 +666,15 @@ mod tests {
         }
         h.presets = BTreeMap::from([("castle".into(), 1.0)]);
         let e = h.validate("t").unwrap_err().to_string();
-        assert!(e.contains("scene.houses.presets") && e.contains("castle"), "{e}");
+        assert!(
+            e.contains("scene.houses.presets") && e.contains("castle"),
+            "{e}"
+        );
         let e = HouseSplit::from_name("valid", "t").unwrap_err().to_string();
-        assert!(e.contains("scene.houses.split") && e.contains("\"val\""), "{e}");
+        assert!(
+            e.contains("scene.houses.split") && e.contains("\"val\""),
+            "{e}"
+        );
     }
 
     #[test]
@@ -672,6 +689,10 @@ mod tests {
             .filter(|l| goal_split_of(l) == GoalSplit::Unseen)
             .count();
         // Some, but most categories remain training goals.
-        assert!(unseen >= 3 && unseen * 3 < labels.len(), "{unseen} of {}", labels.len());
+        assert!(
+            unseen >= 3 && unseen * 3 < labels.len(),
+            "{unseen} of {}",
+            labels.len()
+        );
     }
 }

@@ -57,7 +57,10 @@ fn house_splits_are_disjoint_by_construction_and_by_content() {
     for seed in 0..6 {
         let (_, info) = env.reset(Some(seed), &ResetOptions::default()).unwrap();
         let id = HouseId::parse(&info.scene_id).unwrap();
-        assert_eq!((info.split.as_str(), id.split), ("train", HouseSplit::Train));
+        assert_eq!(
+            (info.split.as_str(), id.split),
+            ("train", HouseSplit::Train)
+        );
         assert!(!val_seeds.contains(&id.seed()) && !test_seeds.contains(&id.seed()));
         assert_eq!(HouseSplit::of_seed(id.seed()), Some(HouseSplit::Train));
     }
@@ -79,7 +82,11 @@ fn house_splits_are_disjoint_by_construction_and_by_content() {
             let (_, info) = env.reset(Some(seed), &ResetOptions::default()).unwrap();
             let id = HouseId::parse(&info.scene_id).unwrap();
             assert_eq!(info.split, split.name());
-            let set = if split == HouseSplit::Val { &val } else { &test };
+            let set = if split == HouseSplit::Val {
+                &val
+            } else {
+                &test
+            };
             assert!(set.contains(&id), "{id}");
         }
     }
@@ -157,7 +164,8 @@ fn a_vector_env_holds_a_house_per_env_and_takes_per_env_scenes() {
     // One house per env (the vector env's first world is built outside the cache).
     assert_eq!(first.built(), 4);
     // Per-env scenes: houses by name and a scene file, as a reset option each.
-    let apartment = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/kitchen/kitchen_2.scene_dataset_config.json");
+    let apartment = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/kitchen/kitchen_2.scene_dataset_config.json");
     let names = ["apartment-val-3", "kitchen-test-0", "office-train-42"];
     let mut options: Vec<ResetOptions> = names
         .iter()
@@ -197,14 +205,20 @@ fn bad_house_fields_name_the_field() {
     )
     .unwrap();
     let e = EnvSpec::from_file(&file).unwrap_err().to_string();
-    assert!(e.contains("scene.houses.presets") && e.contains("castle"), "{e}");
+    assert!(
+        e.contains("scene.houses.presets") && e.contains("castle"),
+        "{e}"
+    );
     std::fs::write(&file, "id = \"H-v0\"\n[scene.houses]\nval_size = 0\n").unwrap();
     let e = EnvSpec::from_file(&file).unwrap_err().to_string();
     assert!(e.contains("scene.houses.val_size"), "{e}");
     let e = HouseSplit::from_name("training", "H-v0")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("scene.houses.split") && e.contains("\"train\""), "{e}");
+    assert!(
+        e.contains("scene.houses.split") && e.contains("\"train\""),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -220,10 +234,10 @@ fn house_episode_sets_replay_in_their_house_with_their_bins_and_goal_splits() {
         per_house: 3,
         ..HouseEpisodesConfig::default()
     };
-    let sets = house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent)
-        .unwrap();
-    let again = house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent)
-        .unwrap();
+    let sets =
+        house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent).unwrap();
+    let again =
+        house_episode_sets(&spec, HouseSplit::Val, &config, &usanet::progress::Silent).unwrap();
     assert_eq!(sets, again, "deterministic");
     let dir = std::env::temp_dir().join(format!("usanet-house-eps-{}", std::process::id()));
     let mut env = NavEnv::new(houses_spec(HouseSplit::Val)).unwrap();
@@ -261,7 +275,11 @@ fn house_episode_sets_replay_in_their_house_with_their_bins_and_goal_splits() {
             assert_eq!(info.scene_id, ep.scene_id);
             assert_eq!(info.goal_label, ep.object_category);
             assert_eq!(info.goal_text, text);
-            assert!((info.start_geodesic_m - d).abs() < 1e-4, "{} vs {d}", info.start_geodesic_m);
+            assert!(
+                (info.start_geodesic_m - d).abs() < 1e-4,
+                "{} vs {d}",
+                info.start_geodesic_m
+            );
             let pose = env.pose().unwrap();
             assert_eq!(pose, ep.start_pose());
         }
@@ -310,7 +328,10 @@ fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
                 *houses_of.entry(c).or_default() += 1;
             }
         }
-        assert!(rooms.contains(&1) && rooms.iter().any(|&r| r >= 9), "{split}: {rooms:?}");
+        assert!(
+            rooms.contains(&1) && rooms.iter().any(|&r| r >= 9),
+            "{split}: {rooms:?}"
+        );
         for c in &categories {
             let n = houses_of.get(c).copied().unwrap_or(0);
             assert!(n >= 5, "{split}: `{c}` in {n} houses");

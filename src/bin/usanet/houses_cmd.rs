@@ -100,7 +100,10 @@ pub fn bench(args: BenchHousesArgs) -> anyhow::Result<()> {
     let (mut generate_s, mut build_s) = (Vec::new(), Vec::new());
     let mut kept = Vec::new();
     // One house first, so the allocator's arenas are warm before memory is measured.
-    kept.push(house_context(spec.house(HouseSplit::Train, 999_999, "bench")?, &houses)?);
+    kept.push(house_context(
+        spec.house(HouseSplit::Train, 999_999, "bench")?,
+        &houses,
+    )?);
     let rss_before = rss_bytes();
     for i in 0..args.houses {
         let id = spec.house(HouseSplit::Train, 1000 + i, "bench")?;
@@ -230,7 +233,13 @@ pub struct StatsArgs {
 
 /// A histogram of `values` over bins `[lo + k w, lo + (k + 1) w)`, `bins` of them (values
 /// beyond go to the last), as a PNG of bars (no text: the Markdown gives the bins).
-fn histogram_png(values: &[f32], lo: f32, w: f32, bins: usize, path: &std::path::Path) -> anyhow::Result<Vec<usize>> {
+fn histogram_png(
+    values: &[f32],
+    lo: f32,
+    w: f32,
+    bins: usize,
+    path: &std::path::Path,
+) -> anyhow::Result<Vec<usize>> {
     let mut counts = vec![0usize; bins];
     for &v in values {
         let k = (((v - lo) / w).floor().max(0.0) as usize).min(bins - 1);
@@ -280,7 +289,13 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
         ("rooms", col(&|s| s.rooms as f32), 1.0, 1.0, 10),
         ("floor_area_m2", col(&|s| s.floor_area_m2), 0.0, 20.0, 12),
         ("objects", col(&|s| s.objects as f32), 0.0, 10.0, 12),
-        ("categories", col(&|s| s.categories.len() as f32), 0.0, 3.0, 12),
+        (
+            "categories",
+            col(&|s| s.categories.len() as f32),
+            0.0,
+            3.0,
+            12,
+        ),
         ("colours", col(&|s| s.colours as f32), 0.0, 5.0, 12),
     ];
     std::fs::create_dir_all(&args.out)?;
@@ -296,8 +311,19 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
     for (_, s) in &rows {
         *presets.entry(s.preset).or_default() += 1;
     }
-    writeln!(md, "Presets: {}\n", presets.iter().map(|(p, c)| format!("{p} {c}")).collect::<Vec<_>>().join(", "))?;
-    writeln!(md, "| per house | min | median | mean | max | histogram (bins) |\n|---|---|---|---|---|---|")?;
+    writeln!(
+        md,
+        "Presets: {}\n",
+        presets
+            .iter()
+            .map(|(p, c)| format!("{p} {c}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )?;
+    writeln!(
+        md,
+        "| per house | min | median | mean | max | histogram (bins) |\n|---|---|---|---|---|---|"
+    )?;
     for (name, values, lo, w, bins) in &quantities {
         let mut sorted = values.clone();
         sorted.sort_by(f32::total_cmp);
@@ -318,12 +344,23 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
             *per_category.entry(c.as_str()).or_default() += 1;
         }
     }
-    writeln!(md, "\n## Houses holding each category\n\n| category | goal split | houses |\n|---|---|---|")?;
+    writeln!(
+        md,
+        "\n## Houses holding each category\n\n| category | goal split | houses |\n|---|---|---|"
+    )?;
     for (c, k) in &per_category {
-        writeln!(md, "| {c} | {} | {k} |", usanet::env::goal_split_of(c).name())?;
+        writeln!(
+            md,
+            "| {c} | {} | {k} |",
+            usanet::env::goal_split_of(c).name()
+        )?;
     }
     let path = args.out.join(format!("{}.md", split.name()));
     usanet::store::write_file(&path, md.as_bytes())?;
-    eprintln!("wrote {} and {} histograms", path.display(), quantities.len());
+    eprintln!(
+        "wrote {} and {} histograms",
+        path.display(),
+        quantities.len()
+    );
     Ok(())
 }

@@ -66,7 +66,11 @@ mod tests {
         assert_eq!(s.objects, g.objects.len());
         assert!(s.categories.iter().any(|c| c == "refrigerator"));
         let area: f32 = g.layout.outer.area();
-        assert!((s.floor_area_m2 - area).abs() < 1e-3 * area, "{} vs {area}", s.floor_area_m2);
+        assert!(
+            (s.floor_area_m2 - area).abs() < 1e-3 * area,
+            "{} vs {area}",
+            s.floor_area_m2
+        );
         assert!(s.colours >= 3);
     }
 }
