@@ -374,7 +374,8 @@ impl std::fmt::Display for HouseId {
     }
 }
 
-/// The world of house `id` for `spec`: generated in memory and built (no disk). In `train`
+/// The world of house `id` for `spec`: generated in memory and built (no disk), its class
+/// ids those of [`crate::scene::generate::semantic_classes`] in every house. In `train`
 /// houses with [`HousesSpec::hold_out_unseen`] the `unseen` categories are no goal.
 ///
 /// # Errors
@@ -392,7 +393,14 @@ pub fn house_context(id: HouseId, spec: &EnvSpec) -> Result<Arc<SceneContext>> {
     }
     spec.scene.path = Some(HOUSES_DATASET.into());
     spec.scene.name = Some(id.name());
-    SceneContext::from_scene(id.generate()?.to_scene(), &spec)
+    let mut scene = id.generate()?.to_scene();
+    // The generator's fixed class ids (as its written datasets' lexicon holds them): a
+    // category has the same `class` observation id in every house.
+    scene.semantic_lexicon = crate::scene::generate::semantic_classes()
+        .into_iter()
+        .map(|(name, id)| (id, name))
+        .collect();
+    SceneContext::from_scene(scene, &spec)
 }
 
 /// The draws of an env of `spec` (a `[scene.houses]` spec) and the world of its first

@@ -338,3 +338,21 @@ fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
         }
     }
 }
+
+#[test]
+fn a_category_has_one_class_id_in_every_house() {
+    let mut env = NavEnv::new(houses_spec(HouseSplit::Test)).unwrap();
+    let want: std::collections::BTreeMap<u32, String> = usanet::scene::generate::semantic_classes()
+        .into_iter()
+        .map(|(n, i)| (i, n))
+        .collect();
+    for seed in 0..3 {
+        env.reset(Some(seed), &ResetOptions::default()).unwrap();
+        let table = env.context().class_table();
+        assert_eq!(table.labels(), &want);
+        for o in &env.context().scene().objects {
+            let id = table.class_of_instance(o.instance_id);
+            assert_eq!(want.get(&id), Some(&o.label), "{}", o.name);
+        }
+    }
+}
