@@ -83,3 +83,35 @@ def test_generate_scene_in_the_wheel(tmp_path):
     env.close()
     with pytest.raises(usanet.SceneError, match="preset"):
         usanet.generate_scene("castle", 1)
+
+
+def test_test_split_on_two_ray_workers_equals_one_process(tmp_path):
+    ray = pytest.importorskip("ray", reason="Ray is not installed: pip install ray")
+    import usanet.ray
+
+    env = usanet.LangNavEnv("LangNavHouses-v0", split="test", **SIZE)
+    episodes = []
+    for k, house in enumerate(usanet.split_houses("test")[:3]):
+        env.reset(seed=k, options={"scene": house})
+        env.generate_episodes(str(tmp_path / f"{k}.json.gz"), 2, seed=10 * k)
+        episodes += usanet.read_episodes(tmp_path / f"{k}.json.gz")["episodes"]
+    env.close()
+    assert len({e["scene_id"] for e in episodes}) == 3
+
+    def face_east_and_go(obs):
+        yaw = np.asarray(obs["pose"])[:, 2]
+        return np.where(np.abs(yaw) < 0.6, 1, 2).astype(np.int64)
+
+    kw = {"split": "test", "max_episode_steps": 12, **SIZE}
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    try:
+        pool = usanet.ray.VecEnvPool("usanet/LangNavHouses-v0", num_workers=2, envs_per_worker=2, **kw)
+        try:
+            rows = pool.evaluate(episodes, face_east_and_go)
+        finally:
+            pool.close()
+    finally:
+        ray.shutdown()
+    local = usanet.ray.VecEnvWorker("usanet/LangNavHouses-v0", 4, 0, kw).evaluate(episodes, face_east_and_go)
+    assert [r["episode_id"] for r in rows] == [e["episode_id"] for e in episodes]
+    assert rows == local
