@@ -2,7 +2,8 @@
 
 Importing the package registers every shipped spec (``usanet/LangNav-v0``,
 ``usanet/LangNavContinuous-v0``, ``usanet/LangNavWaypoint-v0``, ``usanet/LangNavCustom-v0``:
-the shipped kitchen unless given ``scene="path"``) and those of ``$USANET_ENVS_DIR`` with
+the shipped kitchen unless given ``scene="path"``; ``usanet/LangNavHouses-v0``: generated houses of
+a ``split``, :func:`split_houses`, :func:`generate_scene`) and those of ``$USANET_ENVS_DIR`` with
 gymnasium, each with a ``vector_entry_point`` backed by the Rust vector env. The specs and
 their scenes are package data (:func:`shipped_envs_dir`, :func:`shipped_assets_dir`).
 
