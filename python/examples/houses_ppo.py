@@ -78,6 +78,8 @@ def near_spec(folder: Path, max_steps: int) -> Path:
     text = re.sub(r"max_episode_steps = \d+", f"max_episode_steps = {max_steps}", text)
     text = text.replace("[sensor]\n", "[sensor]\nclass = true\n")
     text = text.replace("[task]\n", '[task]\nepisodes_file = "train.json.gz"\n')
+    if "[expert]" not in text:  # the exact-scene expert (no USA-Net map per house)
+        text += '\n[expert]\nsource = "ground_truth"\n'
     # Every training house stays built (some 11 MB each).
     text = re.sub(r"cache_houses = \d+", "cache_houses = 64", text)
     path = folder / "LangNavHousesNear-v0.toml"
