@@ -2,7 +2,8 @@
 
 Importing the package registers every shipped spec (``usanet/LangNav-v0``,
 ``usanet/LangNavContinuous-v0``, ``usanet/LangNavWaypoint-v0``, ``usanet/LangNavCustom-v0``:
-the shipped kitchen unless given ``scene="path"``) and those of ``$USANET_ENVS_DIR`` with
+the shipped kitchen unless given ``scene="path"``; ``usanet/LangNavHouses-v0``: generated houses of
+a ``split``, :func:`split_houses`, :func:`generate_scene`) and those of ``$USANET_ENVS_DIR`` with
 gymnasium, each with a ``vector_entry_point`` backed by the Rust vector env. The specs and
 their scenes are package data (:func:`shipped_envs_dir`, :func:`shipped_assets_dir`).
 
@@ -11,7 +12,7 @@ Errors are :class:`UsanetError` s (a ``gymnasium.error.Error``), one subclass pe
 ``gymnasium.error.InvalidAction``, :class:`ResetNeededError` a ``gymnasium.error.ResetNeeded``.
 """
 
-from usanet._native import __version__
+from usanet._native import __version__, generate_scene
 from usanet.errors import (
     GoalError,
     InternalError,
@@ -31,6 +32,7 @@ from usanet.specs import (
     spec_path,
 )
 from usanet.vector import LangNavVectorEnv
+from usanet.houses import split_houses
 from usanet.registration import ENV_IDS, register_envs
 
 register_envs()
@@ -51,6 +53,8 @@ __all__ = [
     "UsanetError",
     "__version__",
     "envs_dir",
+    "generate_scene",
+    "split_houses",
     "read_episodes",
     "envs_dirs",
     "register_envs",

@@ -23,6 +23,9 @@ use super::classes::ClassTable;
 use super::error::EnvError;
 use super::expert_planner::ExpertPlanner;
 use super::goal::GoalClass;
+use super::house_split::{
+    GoalSplit, HOUSES_DATASET, HouseId, HouseSplit, draw_house, goal_split_of, house_rng,
+};
 use super::map_expert::{ExpertSource, MapCacheEntry, cached_map};
 use super::spec::EnvSpec;
 
@@ -92,18 +95,59 @@ impl std::fmt::Debug for SceneContext {
 }
 
 impl SceneContext {
-    /// Loads the spec's scene and builds the renderer, the physics world, the navigation grid
+    /// Loads the spec's scene (a generated house for a house name or a `[scene.houses]` spec,
+    /// see [`super::HousesSpec`]) and builds the renderer, the physics world, the navigation grid
     /// (the [`GridPlanner`]'s grid over the exact [`GroundTruthField`], robot bounding radius,
     /// no buffer) and the goal classes.
     ///
     /// # Errors
     /// [`EnvError::MissingScene`], scene loading and physics errors.
     pub fn from_spec(spec: &EnvSpec) -> Result<Arc<Self>> {
+        // A generated house: the one named, else the spec's first draw.
+        if let Some(path) = &spec.scene.path
+            && let Some(id) = HouseId::of_scene(path, spec.scene.name.as_deref())
+        {
+            return Self::from_house(id, spec);
+        }
+        if let (None, Some(houses)) = (&spec.scene.path, &spec.scene.houses) {
+            // The house `reset(Some(spec.seed))` plays in (as the env's first draw).
+            let id = draw_house(houses, &mut house_rng(spec.seed), &spec.id)?;
+            return Self::from_house(id, spec);
+        }
         let path = spec.scene.path.as_ref().ok_or(EnvError::MissingScene {
             id: spec.id.clone(),
         })?;
         let scene = load_scene(path, spec.scene.name.as_deref())?;
         Self::from_scene(scene, spec)
+    }
+
+    /// The world of house `id` for `spec`: generated in memory and built (no disk), its class
+    /// ids those of [`crate::scene::generate::semantic_classes`] in every house. In `train`
+    /// houses with [`HousesSpec::hold_out_unseen`] the `unseen` categories are no goal.
+    ///
+    /// # Errors
+    /// Generator, physics and ground-truth errors.
+    pub fn from_house(id: HouseId, spec: &EnvSpec) -> Result<Arc<Self>> {
+        let mut spec = spec.clone();
+        let hold_out = spec.scene.houses.as_ref().is_none_or(|h| h.hold_out_unseen);
+        if id.split == HouseSplit::Train && hold_out {
+            spec.task.excluded_labels.extend(
+                crate::scene::generate::semantic_classes()
+                    .into_iter()
+                    .map(|(l, _)| l)
+                    .filter(|l| goal_split_of(l) == GoalSplit::Unseen),
+            );
+        }
+        spec.scene.path = Some(HOUSES_DATASET.into());
+        spec.scene.name = Some(id.name());
+        let mut scene = id.generate()?.to_scene();
+        // The generator's fixed class ids (as its written datasets' lexicon holds them): a
+        // category has the same `class` observation id in every house.
+        scene.semantic_lexicon = crate::scene::generate::semantic_classes()
+            .into_iter()
+            .map(|(name, id)| (id, name))
+            .collect();
+        Self::from_scene(scene, &spec)
     }
 
     /// As [`SceneContext::from_spec`] with an already loaded scene.

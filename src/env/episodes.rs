@@ -24,7 +24,8 @@
 //! # Paths
 //! `scene_id` is the dataset scene's name and `scene_dataset_config` the dataset's path, or,
 //! for a scene file that is not in a dataset, `scene_id` is its path and
-//! `scene_dataset_config` is `"default"`. Files hold paths relative to the episode file's
+//! `scene_dataset_config` is `"default"`; a generated house ([`super::HouseId`]) has its name as
+//! `scene_id` and [`super::HOUSES_DATASET`] as `scene_dataset_config`. Files hold paths relative to the episode file's
 //! folder; in memory (after [`EpisodeSet::read`]) they are absolute.
 
 use std::collections::BTreeMap;
@@ -38,6 +39,7 @@ use crate::math::Vec3;
 use crate::physics::RobotPose;
 
 use super::error::EnvError;
+use super::house_split::HOUSES_DATASET;
 
 /// The `scene_id` of episodes of an env whose scene has no path (built from a [`Scene`] in
 /// memory): replayed in the env's current scene.
@@ -97,6 +99,14 @@ pub struct EpisodeInfo {
     /// The reset seed the episode was drawn with (`None` for episodes from elsewhere).
     #[serde(default)]
     pub seed: Option<u64>,
+    /// The geodesic distance bin, `easy`, `medium` or `hard` (episodes of generated houses,
+    /// [`super::house_episode_sets`]; absent elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difficulty: Option<String>,
+    /// The goal split, `seen`, `synonyms` or `unseen` ([`super::GoalSplit`]; absent
+    /// elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_split: Option<String>,
 }
 
 /// The goal text (Habitat's `InstructionData`).
@@ -368,7 +378,7 @@ impl EpisodeSet {
             let field = format!("episodes[{i}]");
             let mut ep: NavEpisode = parse_field(v, path, &field)?;
             ep.validate(path, &field)?;
-            if ep.scene_id != IN_MEMORY_SCENE {
+            if ep.scene_id != IN_MEMORY_SCENE && ep.scene_dataset_config != HOUSES_DATASET {
                 if ep.scene_dataset_config == DEFAULT_DATASET {
                     ep.scene_id = join(dir, &ep.scene_id);
                 } else {
@@ -423,7 +433,7 @@ impl EpisodeSet {
         std::fs::create_dir_all(&dir).map_err(io)?;
         let mut out = self.clone();
         for ep in &mut out.episodes {
-            if ep.scene_id != IN_MEMORY_SCENE {
+            if ep.scene_id != IN_MEMORY_SCENE && ep.scene_dataset_config != HOUSES_DATASET {
                 if ep.scene_dataset_config == DEFAULT_DATASET {
                     ep.scene_id = relative_to(Path::new(&ep.scene_id), &dir);
                 } else {

@@ -21,6 +21,9 @@ mod expert;
 mod expert_planner;
 mod goal;
 mod goal_check;
+mod house_episodes;
+mod house_split;
+mod houses;
 mod map_expert;
 mod metrics;
 mod motion;
@@ -44,6 +47,14 @@ pub use self::error::EnvError;
 pub use self::expert::{expert_action, expert_action_checked};
 pub use self::expert_planner::ExpertPlanner;
 pub use self::goal::{EpisodeChoice, GoalClass, ResetOptions};
+pub use self::house_episodes::{
+    DIFFICULTIES, HouseEpisodesConfig, SYNONYM_TEMPLATES, house_episode_sets,
+};
+pub use self::house_split::{
+    GoalSplit, HOUSES_DATASET, HouseId, HouseSplit, HousesSpec, MAX_FIXED_SPLIT, TEST_SEED_BASE,
+    TRAIN_SEEDS, UNSEEN_ONE_IN, VAL_SEED_BASE, goal_split_of,
+};
+pub use self::houses::HouseCache;
 pub use self::map_expert::{ExpertSource, ExpertSpec, MapCacheEntry, cached_map};
 pub use self::metrics::{soft_spl, spl};
 pub use self::motion::{CollisionMode, MotionConfig, MotionOutcome};
