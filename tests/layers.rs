@@ -285,13 +285,10 @@ fn file_cycles(dir: &Path, module: &str) -> Vec<Vec<String>> {
         .map(|i| (0..n).map(|j| edges[i].contains(&j)).collect())
         .collect();
     for k in 0..n {
-        for i in 0..n {
-            if reach[i][k] {
-                for j in 0..n {
-                    if reach[k][j] {
-                        reach[i][j] = true;
-                    }
-                }
+        let via = reach[k].clone();
+        for row in reach.iter_mut().filter(|row| row[k]) {
+            for (to, &through) in row.iter_mut().zip(&via) {
+                *to |= through;
             }
         }
     }

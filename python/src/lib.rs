@@ -438,7 +438,7 @@ fn action_from_py(
             let index: i64 = action.extract().map_err(|_| bad())?;
             DiscreteAction::from_index(index)
                 .map(Action::Discrete)
-                .map_err(|e| to_py(py, e.into()))
+                .map_err(|e| to_py(py, e))
         }
         ActionMode::Continuous => {
             let (linear_mps, angular_radps, stop) = three()?;
@@ -652,9 +652,7 @@ impl NativeEnv {
         seed: u64,
     ) -> PyResult<()> {
         let env = &mut self.env;
-        guarded(py, || {
-            Ok(EpisodeSet::generate(env, count, seed)?.write(&path)?)
-        })
+        guarded(py, || EpisodeSet::generate(env, count, seed)?.write(&path))
     }
 
     /// Episodes in the spec's episode set (`task.episodes_file`; 0 without one).
@@ -876,8 +874,7 @@ impl NativeVecEnv {
                     return Err(EnvError::ResetBatchSize {
                         expected: n,
                         found: scenes.len(),
-                    }
-                    .into());
+                    });
                 }
                 for (o, s) in each.iter_mut().zip(scenes) {
                     o.scene = Some(s);

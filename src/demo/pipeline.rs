@@ -154,7 +154,7 @@ fn scene_stage(options: &DemoOptions, note: &mut dyn FnMut(String)) -> Result<Sc
     };
     let scene = load_scene(&path, name.as_deref())?;
     if scene.objects.is_empty() {
-        return Err(DemoError::EmptyScene { path }.into());
+        return Err(DemoError::EmptyScene { path });
     }
     let key = scene.content_key();
     let truth = GroundTruth::new(&scene)?;

@@ -414,7 +414,7 @@ mod tests {
 
     #[test]
     fn a_failure_reason_keeps_the_causes() {
-        let e = DemoError::from(no_data());
+        let e = no_data();
         let mut r = StageRunner::new(1, &crate::progress::Silent);
         assert!(r.run(Stage::Scene, |_| Err::<(), _>(e)).is_none());
         assert_eq!(

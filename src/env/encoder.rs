@@ -86,14 +86,12 @@ pub fn encoder_for(id: &str, config: &EncoderConfig) -> Result<Arc<dyn Embedder>
             Err(EnvError::EncoderModelMissing {
                 id: id.into(),
                 path,
-            }
-            .into())
+            })
         }
         Err(source) if fetching => Err(EnvError::EncoderFetch {
             id: id.into(),
             source,
-        }
-        .into()),
+        }),
         Err(e) => Err(e.into()),
     }
 }

@@ -459,8 +459,7 @@ impl NavEnv {
                     .map(|p| p.display().to_string())
                     .collect::<Vec<_>>()
                     .join(", "),
-            }
-            .into()),
+            }),
         }
     }
 
@@ -496,8 +495,7 @@ impl NavEnv {
                         return Err(EnvError::UnknownGoal {
                             goal: ep.object_category.clone(),
                             labels: ctx.labels().join(", "),
-                        }
-                        .into());
+                        });
                     }
                 }
             }
@@ -533,8 +531,7 @@ impl NavEnv {
                     return Err(EnvError::UnknownGoal {
                         goal: "<sampled>".into(),
                         labels: String::new(),
-                    }
-                    .into());
+                    });
                 }
                 classes[self.rng.random_range(0..classes.len())].clone()
             };
@@ -752,9 +749,9 @@ impl NavEnv {
         let r = self.spec.reward.clone();
         let success_m = self.spec.task.success_distance_m;
         let e = match self.episode.as_mut() {
-            None => return Err(EnvError::NeedsReset("before reset").into()),
+            None => return Err(EnvError::NeedsReset("before reset")),
             Some(e) if e.done => {
-                return Err(EnvError::NeedsReset("after the episode ended").into());
+                return Err(EnvError::NeedsReset("after the episode ended"));
             }
             Some(e) => e,
         };
@@ -1031,8 +1028,7 @@ impl NavEnv {
                 return Err(no_path(format!(
                     "has no free cell within 0.5 m of the robot at ({:.2}, {:.2})",
                     p.x, p.y
-                ))
-                .into());
+                )));
             }
         };
         let target = self.expert_goal_cell(grid, start)?.ok_or_else(|| {

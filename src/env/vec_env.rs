@@ -381,7 +381,7 @@ impl VecEnv {
         .flatten()
         {
             if found != n {
-                return Err(EnvError::ResetBatchSize { expected: n, found }.into());
+                return Err(EnvError::ResetBatchSize { expected: n, found });
             }
         }
         let chosen = |i: usize| mask.is_none_or(|m| m[i]);
@@ -392,8 +392,7 @@ impl VecEnv {
                 field: "reset_mask",
                 value: format!("{mask:?}"),
                 expected: "at least one env to reset (a true value)".into(),
-            }
-            .into());
+            });
         }
         self.set_frame_parallelism();
         let results: Vec<Option<Result<(Observation, StepInfo)>>> = self
@@ -427,16 +426,14 @@ impl VecEnv {
             return Err(EnvError::BatchSize {
                 expected: n,
                 found: actions.len(),
-            }
-            .into());
+            });
         }
         let mode = self.autoreset;
         if mode != AutoresetMode::NextStep && self.needs_reset.iter().any(|&r| r) {
             return Err(EnvError::NeedsReset(
                 "a step of an env whose episode ended (or was never reset): with autoreset \
                  DISABLED, reset ended envs with reset(options={\"reset_mask\": ...})",
-            )
-            .into());
+            ));
         }
         for (i, (env, a)) in self.envs.iter().zip(actions).enumerate() {
             if !self.needs_reset[i] {
