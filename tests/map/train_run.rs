@@ -36,11 +36,17 @@ fn tiny_recipe() -> MapRecipe {
     }
 }
 
-#[test]
-fn a_scene_run_stores_the_map_that_build_then_reuses_and_a_resumed_run_stores_nothing() {
+/// A temporary folder, an artefact store in it and the shipped kitchen.
+fn kitchen_in_a_store() -> (tempfile::TempDir, ArtefactStore, Arc<usanet::scene::Scene>) {
     let dir = tempfile::tempdir().unwrap();
     let store = ArtefactStore::at(dir.path().join("store"));
     let scene = Arc::new(usanet::scene::load_scene(Path::new(KITCHEN), None).unwrap());
+    (dir, store, scene)
+}
+
+#[test]
+fn a_scene_run_stores_the_map_that_build_then_reuses_and_a_resumed_run_stores_nothing() {
+    let (dir, store, scene) = kitchen_in_a_store();
     let subject = ScanSubject {
         scene: &scene,
         source: KITCHEN,
@@ -87,9 +93,7 @@ fn a_scene_run_stores_the_map_that_build_then_reuses_and_a_resumed_run_stores_no
 
 #[test]
 fn hold_outs_are_listed_for_datasets_and_refused_for_scenes_or_below_two() {
-    let dir = tempfile::tempdir().unwrap();
-    let store = ArtefactStore::at(dir.path().join("store"));
-    let scene = Arc::new(usanet::scene::load_scene(Path::new(KITCHEN), None).unwrap());
+    let (dir, store, scene) = kitchen_in_a_store();
     let subject = ScanSubject {
         scene: &scene,
         source: KITCHEN,

@@ -245,6 +245,19 @@ fn action(k: usize) -> Action {
     })
 }
 
+/// An info as the digests hash it. The digests predate the infos' `scene_id` and `split`
+/// (issue 30): those are checked here and left out, so the digests still show the steps
+/// unchanged.
+fn info_text(info: &usanet::env::StepInfo) -> String {
+    assert_eq!(
+        (info.scene_id.as_str(), info.split.as_str()),
+        ("apartment_1", "")
+    );
+    let mut info = info.clone();
+    info.scene_id.clear();
+    format!("{info:?}").replace(r#", scene_id: "", split: """#, "")
+}
+
 fn hash_step(h: &mut Sha256, s: &VecStep) {
     h.update(&s.rgb);
     for x in s.depth_m.iter().chain(&s.pose).chain(&s.reward) {
@@ -254,7 +267,7 @@ fn hash_step(h: &mut Sha256, s: &VecStep) {
         h.update([u8::from(a), u8::from(b)]);
     }
     for i in &s.infos {
-        h.update(format!("{i:?}").as_bytes());
+        h.update(info_text(i).as_bytes());
     }
 }
 
@@ -288,7 +301,7 @@ fn nav_rollout(noise: &str, steps: usize) -> String {
             h.update(x.to_bits().to_le_bytes());
         }
         h.update(s.reward.to_bits().to_le_bytes());
-        h.update(format!("{:?}", s.info).as_bytes());
+        h.update(info_text(&s.info).as_bytes());
         if s.terminated || s.truncated {
             env.reset(None, &ResetOptions::default()).unwrap();
         }
