@@ -692,11 +692,7 @@ fn spec_dict<'py>(py: Python<'py>, env: &NavEnv) -> PyResult<Bound<'py, PyDict>>
     d.set_item("class", spec.sensor.class)?;
     d.set_item("stop_hold_steps", spec.task.stop_hold_steps)?;
     d.set_item("success_on_arrival", spec.task.success_on_arrival)?;
-    let encoder = match spec.encoder {
-        usanet::embed::EncoderConfig::MiniLm(_) => "minilm",
-        usanet::embed::EncoderConfig::Hashed(_) => "hashed",
-    };
-    d.set_item("encoder", encoder)?;
+    d.set_item("encoder", spec.encoder.kind())?;
     d.set_item(
         "encoder_warning",
         usanet::env::encoder_warning(&spec.id, &spec.encoder),

@@ -4,11 +4,12 @@ use std::path::PathBuf;
 
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
-use tokenizers::{Encoding, Tokenizer, TruncationParams};
+use tokenizers::{Encoding, Tokenizer};
 
 use super::bert::{BertConfig, BertModel};
 use super::fetch::{ModelSource, ensure_model_files};
 use super::pooling::masked_mean_normalized;
+use super::sentence::{PaddedBatch, check_batching, embed_grouped, load_tokenizer, rows};
 use super::{EmbedError, Embedder, ModelFiles};
 
 /// Settings of the [`MiniLm`] encoder.
@@ -78,21 +79,7 @@ impl MiniLm {
     /// Loads the encoder from a complete model folder (no fetching).
     pub fn load(files: &ModelFiles, config: &MiniLmConfig) -> Result<Self, EmbedError> {
         files.check()?;
-        if config.max_seq_len < 2 {
-            return Err(EmbedError::InvalidConfig {
-                field: "max_seq_len",
-                message: format!(
-                    "must be at least 2 ([CLS] and [SEP]), got {}",
-                    config.max_seq_len
-                ),
-            });
-        }
-        if config.max_batch == 0 {
-            return Err(EmbedError::InvalidConfig {
-                field: "max_batch",
-                message: "must be at least 1".into(),
-            });
-        }
+        check_batching(config.max_seq_len, config.max_batch)?;
         let bert = BertConfig::from_file(&files.config())?;
         if config.max_seq_len > bert.max_position_embeddings {
             return Err(EmbedError::InvalidConfig {
@@ -105,21 +92,7 @@ impl MiniLm {
                 ),
             });
         }
-        let tok_path = files.tokenizer();
-        let tok_err = |message: String| EmbedError::Tokenizer {
-            path: tok_path.clone(),
-            message,
-        };
-        let mut tokenizer = Tokenizer::from_file(&tok_path).map_err(|e| tok_err(e.to_string()))?;
-        // tokenizer.json ships fixed 128-token padding and truncation; override both
-        // (batches are padded to their longest member in `embed_padded`).
-        tokenizer.with_padding(None);
-        tokenizer
-            .with_truncation(Some(TruncationParams {
-                max_length: config.max_seq_len,
-                ..TruncationParams::default()
-            }))
-            .map_err(|e| tok_err(e.to_string()))?;
+        let tokenizer = load_tokenizer(&files.tokenizer(), config.max_seq_len)?;
         let device = Device::flex();
         let model = bert.init(&device).load_safetensors(&files.weights())?;
         Ok(Self {
@@ -137,44 +110,14 @@ impl MiniLm {
     /// - `encodings`: unpadded token sequences (special tokens included)
     /// - output: one `dim`-vector per encoding
     fn embed_padded(&self, encodings: &[&Encoding]) -> Result<Vec<Vec<f32>>, EmbedError> {
-        let batch = encodings.len();
-        let seq = encodings.iter().map(|e| e.len()).max().unwrap_or(0);
-        let mut ids = vec![0i64; batch * seq];
-        let mut types = vec![0i64; batch * seq];
-        let mut mask = vec![0i64; batch * seq];
-        for (row, e) in encodings.iter().enumerate() {
-            let at = row * seq;
-            for (j, ((&id, &ty), &m)) in e
-                .get_ids()
-                .iter()
-                .zip(e.get_type_ids())
-                .zip(e.get_attention_mask())
-                .enumerate()
-            {
-                ids[at + j] = i64::from(id);
-                types[at + j] = i64::from(ty);
-                mask[at + j] = i64::from(m);
-            }
-        }
+        let b = PaddedBatch::new(encodings, 0);
         let int = |v: Vec<i64>| {
-            Tensor::<2, Int>::from_data(TensorData::new(v, [batch, seq]), &self.device)
+            Tensor::<2, Int>::from_data(TensorData::new(v, [b.batch, b.seq]), &self.device)
         };
-        let mask = int(mask);
-        let hidden = self.model.forward(int(ids), int(types), mask.clone());
-        let pooled = masked_mean_normalized(hidden, mask);
-        let flat: Vec<f32> =
-            pooled
-                .into_data()
-                .try_into_vec_as::<f32>()
-                .map_err(|e| EmbedError::Readback {
-                    message: format!("{e:?}"),
-                })?;
-        Ok(flat.chunks(self.dim).map(<[f32]>::to_vec).collect())
+        let mask = int(b.mask);
+        let hidden = self.model.forward(int(b.ids), int(b.types), mask.clone());
+        rows(masked_mean_normalized(hidden, mask), self.dim)
     }
-}
-
-fn shorten(text: &str) -> String {
-    text.chars().take(60).collect()
 }
 
 impl Embedder for MiniLm {
@@ -186,26 +129,8 @@ impl Embedder for MiniLm {
     /// grouping depends only on the inputs) into batches of at most `max_batch`, pads each
     /// batch to its longest member and returns the vectors in input order.
     fn embed_batch(&self, texts: &[&str]) -> Result<Vec<Vec<f32>>, EmbedError> {
-        let encodings = texts
-            .iter()
-            .map(|t| {
-                self.tokenizer
-                    .encode(*t, true)
-                    .map_err(|e| EmbedError::Tokenize {
-                        text: shorten(t),
-                        message: e.to_string(),
-                    })
-            })
-            .collect::<Result<Vec<Encoding>, _>>()?;
-        let mut order: Vec<usize> = (0..texts.len()).collect();
-        order.sort_by_key(|&i| encodings[i].len());
-        let mut out = vec![Vec::new(); texts.len()];
-        for chunk in order.chunks(self.max_batch) {
-            let group: Vec<&Encoding> = chunk.iter().map(|&i| &encodings[i]).collect();
-            for (&i, v) in chunk.iter().zip(self.embed_padded(&group)?) {
-                out[i] = v;
-            }
-        }
-        Ok(out)
+        embed_grouped(&self.tokenizer, texts, self.max_batch, |group| {
+            self.embed_padded(group)
+        })
     }
 }

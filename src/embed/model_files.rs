@@ -44,8 +44,13 @@ impl ModelFiles {
 
     /// `$XDG_CACHE_HOME/usanet/models/all-MiniLM-L6-v2`, or the same under `$HOME/.cache`.
     pub fn user_cache_dir() -> Result<PathBuf, EmbedError> {
+        Self::user_cache_dir_of(MODEL_NAME)
+    }
+
+    /// `$XDG_CACHE_HOME/usanet/models/<name>`, or the same under `$HOME/.cache`.
+    pub fn user_cache_dir_of(name: &str) -> Result<PathBuf, EmbedError> {
         let root = crate::store::cache_root().ok_or(EmbedError::NoModelDir)?;
-        Ok(root.join("models").join(MODEL_NAME))
+        Ok(root.join("models").join(name))
     }
 
     /// Path of `model.safetensors`.

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use super::error::Result;
 use crate::embed::{
-    EmbedError, Embedder, EncoderConfig, EncoderFallback, HashedConfig, MiniLmConfig,
+    EmbedError, Embedder, EncoderConfig, EncoderFallback, HashedConfig, MiniLmConfig, MpnetConfig,
     resolve_encoder,
 };
 
@@ -27,20 +27,23 @@ pub fn default_encoder() -> Result<Arc<dyn Embedder>> {
     Ok(Arc::new(HashedConfig::default().init()?))
 }
 
-/// The encoder config named `name`: `"minilm"` (the default config, fetched on first use) or
-/// `"hashed"` (the fallback, see [`encoder_warning`]).
+/// The encoder config named `name`: `"minilm"` (the default config, fetched on first use),
+/// `"mpnet"` (all-mpnet-base-v2, stronger and five times slower, about 405 MB fetched on first
+/// use) or `"hashed"` (the fallback, see [`encoder_warning`]).
 ///
 /// # Errors
 /// [`EnvError::InvalidSpec`] (field `encoder`) for any other name.
 pub fn encoder_from_name(id: &str, name: &str) -> Result<EncoderConfig, EnvError> {
     match name {
         "minilm" => Ok(EncoderConfig::MiniLm(MiniLmConfig::default())),
+        "mpnet" => Ok(EncoderConfig::Mpnet(MpnetConfig::default())),
         "hashed" => Ok(EncoderConfig::Hashed(HashedConfig::default())),
         other => Err(EnvError::InvalidSpec {
             id: id.into(),
             field: "encoder",
             value: format!("{other:?}"),
-            expected: "\"minilm\" (the default) or \"hashed\" (the named fallback)".into(),
+            expected: "\"minilm\" (the default), \"mpnet\" or \"hashed\" (the named fallback)"
+                .into(),
         }),
     }
 }
@@ -55,7 +58,7 @@ pub fn encoder_warning(id: &str, config: &EncoderConfig) -> Option<String> {
              \"sofa\"). Drop `encoder = hashed` to use MiniLM (fetched once with `usanet models \
              fetch`)"
         )),
-        EncoderConfig::MiniLm(_) => None,
+        EncoderConfig::MiniLm(_) | EncoderConfig::Mpnet(_) => None,
     }
 }
 

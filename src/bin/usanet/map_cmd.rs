@@ -22,6 +22,8 @@ use usanet::store::{ArtefactKey, ArtefactStore};
 pub enum Encoder {
     /// all-MiniLM-L6-v2 (needs `usanet models fetch`).
     Minilm,
+    /// all-mpnet-base-v2 (needs `usanet models fetch --model mpnet`; five times MiniLM's compute).
+    Mpnet,
     /// Hashed character n-grams (no model files; a fallback for tests).
     Hashed,
 }
@@ -29,6 +31,7 @@ pub enum Encoder {
 fn encoder_config(kind: Encoder) -> EncoderConfig {
     match kind {
         Encoder::Minilm => EncoderConfig::MiniLm(MiniLmConfig::default()),
+        Encoder::Mpnet => EncoderConfig::Mpnet(usanet::embed::MpnetConfig::default()),
         Encoder::Hashed => EncoderConfig::Hashed(HashedConfig::default()),
     }
 }

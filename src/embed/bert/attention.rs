@@ -45,6 +45,20 @@ impl BertSelfAttention {
     /// - `pad_mask`: `[batch, seq]`, `true` at padding tokens
     /// - output: `[batch, seq, hidden]`
     pub fn forward(&self, x: Tensor<3>, pad_mask: Tensor<2, Bool>) -> Tensor<3> {
+        self.forward_biased(x, pad_mask, None)
+    }
+
+    /// [`forward`](Self::forward) with `bias` added to the scaled scores before masking
+    /// (MPNet's relative-position bias).
+    ///
+    /// # Shapes
+    /// - `bias`: `[1, heads, seq, seq]` (or `[batch, heads, seq, seq]`)
+    pub fn forward_biased(
+        &self,
+        x: Tensor<3>,
+        pad_mask: Tensor<2, Bool>,
+        bias: Option<Tensor<4>>,
+    ) -> Tensor<3> {
         let [batch, seq, hidden] = x.dims();
         let heads = self.n_heads;
         let head_dim = hidden / heads;
@@ -52,10 +66,13 @@ impl BertSelfAttention {
         let q = split(self.query.forward(x.clone()));
         let k = split(self.key.forward(x.clone()));
         let v = split(self.value.forward(x));
-        let scores = q
+        let mut scores = q
             .matmul(k.swap_dims(2, 3))
-            .div_scalar((head_dim as f64).sqrt())
-            .mask_fill(pad_mask.reshape([batch, 1, 1, seq]), f32::MIN);
+            .div_scalar((head_dim as f64).sqrt());
+        if let Some(bias) = bias {
+            scores = scores + bias;
+        }
+        let scores = scores.mask_fill(pad_mask.reshape([batch, 1, 1, seq]), f32::MIN);
         let weights = softmax(scores, 3);
         weights
             .matmul(v)
@@ -71,7 +88,18 @@ impl BertAttention {
     /// - `x`: `[batch, seq, hidden]`, `pad_mask`: `[batch, seq]` (`true` at padding)
     /// - output: `[batch, seq, hidden]`
     pub fn forward(&self, x: Tensor<3>, pad_mask: Tensor<2, Bool>) -> Tensor<3> {
-        let context = self.self_attn.forward(x.clone(), pad_mask);
+        self.forward_biased(x, pad_mask, None)
+    }
+
+    /// [`forward`](Self::forward) with an additive attention-score bias (see
+    /// [`BertSelfAttention::forward_biased`]).
+    pub fn forward_biased(
+        &self,
+        x: Tensor<3>,
+        pad_mask: Tensor<2, Bool>,
+        bias: Option<Tensor<4>>,
+    ) -> Tensor<3> {
+        let context = self.self_attn.forward_biased(x.clone(), pad_mask, bias);
         self.output
             .layer_norm
             .forward(self.output.dense.forward(context) + x)

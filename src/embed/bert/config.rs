@@ -122,6 +122,37 @@ impl BertConfig {
         Ok(())
     }
 
+    /// One transformer layer of this shape with placeholder weights.
+    pub fn init_layer(&self, device: &Device) -> BertLayer {
+        let h = self.hidden_size;
+        let norm = || {
+            LayerNormConfig::new(h)
+                .with_epsilon(self.layer_norm_eps)
+                .init(device)
+        };
+        BertLayer {
+            attention: BertAttention {
+                self_attn: BertSelfAttention {
+                    query: LinearConfig::new(h, h).init(device),
+                    key: LinearConfig::new(h, h).init(device),
+                    value: LinearConfig::new(h, h).init(device),
+                    n_heads: self.num_attention_heads,
+                },
+                output: BertSelfOutput {
+                    dense: LinearConfig::new(h, h).init(device),
+                    layer_norm: norm(),
+                },
+            },
+            intermediate: BertIntermediate {
+                dense: LinearConfig::new(h, self.intermediate_size).init(device),
+            },
+            output: BertOutput {
+                dense: LinearConfig::new(self.intermediate_size, h).init(device),
+                layer_norm: norm(),
+            },
+        }
+    }
+
     /// Builds a network with this shape and placeholder weights (load real ones with
     /// [`BertModel::load_safetensors`]).
     pub fn init(&self, device: &Device) -> BertModel {
@@ -138,27 +169,7 @@ impl BertConfig {
             layer_norm: norm(),
         };
         let layer = (0..self.num_hidden_layers)
-            .map(|_| BertLayer {
-                attention: BertAttention {
-                    self_attn: BertSelfAttention {
-                        query: LinearConfig::new(h, h).init(device),
-                        key: LinearConfig::new(h, h).init(device),
-                        value: LinearConfig::new(h, h).init(device),
-                        n_heads: self.num_attention_heads,
-                    },
-                    output: BertSelfOutput {
-                        dense: LinearConfig::new(h, h).init(device),
-                        layer_norm: norm(),
-                    },
-                },
-                intermediate: BertIntermediate {
-                    dense: LinearConfig::new(h, self.intermediate_size).init(device),
-                },
-                output: BertOutput {
-                    dense: LinearConfig::new(self.intermediate_size, h).init(device),
-                    layer_norm: norm(),
-                },
-            })
+            .map(|_| self.init_layer(device))
             .collect();
         BertModel {
             embeddings,

@@ -47,7 +47,18 @@ impl BertLayer {
     /// - `x`: `[batch, seq, hidden]`, `pad_mask`: `[batch, seq]` (`true` at padding)
     /// - output: `[batch, seq, hidden]`
     pub fn forward(&self, x: Tensor<3>, pad_mask: Tensor<2, Bool>) -> Tensor<3> {
-        let attended = self.attention.forward(x, pad_mask);
+        self.forward_biased(x, pad_mask, None)
+    }
+
+    /// [`forward`](Self::forward) with an additive attention-score bias `[1, heads, seq, seq]`
+    /// (MPNet's relative-position bias).
+    pub fn forward_biased(
+        &self,
+        x: Tensor<3>,
+        pad_mask: Tensor<2, Bool>,
+        bias: Option<Tensor<4>>,
+    ) -> Tensor<3> {
+        let attended = self.attention.forward_biased(x, pad_mask, bias);
         let expanded = gelu(self.intermediate.dense.forward(attended.clone()));
         self.output
             .layer_norm
