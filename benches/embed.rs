@@ -1,14 +1,16 @@
 //! Text-encoder throughput: a single goal query and batches of object labels.
 //!
 //! Run with: `cargo bench -p usanet-benches --bench embed` (one core: `taskset -c 0 cargo bench -p usanet-benches --bench embed`).
-//! The MiniLM groups need the model files (`usanet models fetch`); without them only the
-//! hashed encoder is measured.
+//! The MiniLM groups need the model files (`usanet models fetch`), the MPNet group its own
+//! (`usanet models fetch --model mpnet`); without them only the hashed encoder is measured.
 #![allow(clippy::unwrap_used)]
 
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use usanet::embed::{CachedEmbedder, Embedder, HashedConfig, MiniLm, MiniLmConfig, ModelFiles};
+use usanet::embed::{
+    CachedEmbedder, Embedder, HashedConfig, MiniLm, MiniLmConfig, ModelFiles, Mpnet, MpnetConfig,
+};
 
 const QUERY: &str = "go open the brown cabinet over the sink";
 
@@ -74,6 +76,15 @@ fn bench_encoder(c: &mut Criterion, name: &str, enc: &dyn Embedder) {
 fn benches(c: &mut Criterion) {
     let hashed = HashedConfig::default().init().unwrap();
     bench_encoder(c, "hashed", &hashed);
+
+    let mpnet_config = MpnetConfig::default();
+    let mpnet_files = mpnet_config.model_files().unwrap();
+    if mpnet_files.is_complete() {
+        let mpnet = Mpnet::load(&mpnet_files, &mpnet_config).unwrap();
+        bench_encoder(c, "mpnet", &mpnet);
+    } else {
+        eprintln!("SKIPPED MPNet benches: model files missing (`usanet models fetch --model mpnet`)");
+    }
 
     let files = ModelFiles::locate().unwrap();
     if !files.is_complete() {
