@@ -83,7 +83,9 @@ fn benches(c: &mut Criterion) {
         let mpnet = Mpnet::load(&mpnet_files, &mpnet_config).unwrap();
         bench_encoder(c, "mpnet", &mpnet);
     } else {
-        eprintln!("SKIPPED MPNet benches: model files missing (`usanet models fetch --model mpnet`)");
+        eprintln!(
+            "SKIPPED MPNet benches: model files missing (`usanet models fetch --model mpnet`)"
+        );
     }
 
     let files = ModelFiles::locate().unwrap();

@@ -1,22 +1,8 @@
 //! MiniLM against sentence-transformers' reference vectors, and ranking.
 
-use serde::Deserialize;
 use usanet::embed::{Embedder, cosine_similarity, rank_by_similarity};
 
-use super::support::{minilm, shared_dir};
-
-#[derive(Deserialize)]
-struct Golden {
-    model_safetensors_sha256: String,
-    max_seq_length: usize,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    text: String,
-    embedding: Vec<f32>,
-}
+use super::support::{Case, Golden, minilm, shared_dir};
 
 fn golden() -> Option<Golden> {
     let Some(shared) = shared_dir() else {

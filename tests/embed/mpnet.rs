@@ -4,26 +4,12 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
 use usanet::embed::{
     EmbedError, Embedder, MpnetConfig, SplitZipSource, cosine_similarity, rank_by_similarity,
 };
 use zip::write::SimpleFileOptions;
 
-use super::support::mpnet;
-
-#[derive(Deserialize)]
-struct Golden {
-    model_safetensors_sha256: String,
-    max_seq_length: usize,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    text: String,
-    embedding: Vec<f32>,
-}
+use super::support::{Case, Golden, mpnet};
 
 fn golden() -> Golden {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mpnet_golden.json");

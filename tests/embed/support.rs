@@ -8,6 +8,27 @@ use usanet::embed::{
     ensure_model_files,
 };
 
+/// Reference vectors of an encoder (sentence-transformers' `encode`), as the golden files
+/// hold them.
+#[derive(serde::Deserialize)]
+pub struct Golden {
+    /// sha256 of the weights they were made with.
+    pub model_safetensors_sha256: String,
+    /// The encoder's token limit.
+    pub max_seq_length: usize,
+    /// Texts and their vectors.
+    pub cases: Vec<Case>,
+}
+
+/// One text and its reference vector.
+#[derive(serde::Deserialize)]
+pub struct Case {
+    /// The text.
+    pub text: String,
+    /// Its unit vector.
+    pub embedding: Vec<f32>,
+}
+
 /// Set this (as CI does after `usanet models fetch`) to turn a missing model into a failure.
 pub const REQUIRE_ENV: &str = "USANET_REQUIRE_MODEL";
 

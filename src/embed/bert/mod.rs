@@ -15,3 +15,4 @@ pub use self::config::BertConfig;
 pub use self::embeddings::BertEmbeddings;
 pub use self::layer::{BertEncoder, BertIntermediate, BertLayer, BertOutput};
 pub use self::model::BertModel;
+pub(crate) use self::model::load_checked;

@@ -5,11 +5,11 @@ use std::path::Path;
 
 use burn::module::Module;
 use burn::nn::{Embedding, LayerNorm};
-use burn::store::{ModuleSnapshot, PyTorchToBurnAdapter, SafetensorsStore};
 use burn::tensor::{Int, Tensor, TensorData};
 
 use crate::embed::EmbedError;
 use crate::embed::bert::BertLayer;
+use crate::embed::bert::load_checked;
 
 /// Checkpoint tensors that this encoder deliberately does not use.
 const UNUSED_OK: [&str; 3] = [
@@ -126,54 +126,25 @@ impl MpnetModel {
     ///
     /// Fails when a weight is missing, has the wrong shape or type, or when the file holds a
     /// tensor other than the pooler and `position_ids`, which are ignored on purpose.
-    pub fn load_safetensors(mut self, path: &Path) -> Result<Self, EmbedError> {
-        let weights_err = |message: String| EmbedError::Weights {
-            path: path.to_path_buf(),
-            message,
-        };
-        if !path.is_file() {
-            return Err(EmbedError::ModelFileMissing {
-                path: path.to_path_buf(),
-            });
-        }
-        let mut store = SafetensorsStore::from_file(path)
-            .with_from_adapter(PyTorchToBurnAdapter)
-            .with_key_remapping(r"^encoder\.layer\.", "layer.")
-            .with_key_remapping(
-                r"^encoder\.relative_attention_bias\.",
-                "relative_attention_bias.",
-            )
-            .with_key_remapping(r"\.attention\.attn\.q\.", ".attention.self_attn.query.")
-            .with_key_remapping(r"\.attention\.attn\.k\.", ".attention.self_attn.key.")
-            .with_key_remapping(r"\.attention\.attn\.v\.", ".attention.self_attn.value.")
-            .with_key_remapping(r"\.attention\.attn\.o\.", ".attention.output.dense.")
-            .with_key_remapping(r"\.attention\.LayerNorm\.", ".attention.output.layer_norm.")
-            .with_key_remapping(r"\.LayerNorm\.", ".layer_norm.")
-            .allow_partial(true);
-        let result = self
-            .load_from(&mut store)
-            .map_err(|e| weights_err(e.to_string()))?;
-        if !result.errors.is_empty() {
-            let list: Vec<String> = result.errors.iter().map(ToString::to_string).collect();
-            return Err(weights_err(list.join("; ")));
-        }
-        if !result.missing.is_empty() {
-            let list: Vec<&str> = result.missing.iter().map(|(p, _)| p.as_str()).collect();
-            return Err(weights_err(format!("missing tensors: {}", list.join(", "))));
-        }
-        let unexpected: Vec<&str> = result
-            .unused
-            .iter()
-            .map(String::as_str)
-            .filter(|name| !UNUSED_OK.contains(name))
-            .collect();
-        if !unexpected.is_empty() {
-            return Err(weights_err(format!(
-                "tensors the encoder does not know (another architecture?): {}",
-                unexpected.join(", ")
-            )));
-        }
-        Ok(self)
+    pub fn load_safetensors(self, path: &Path) -> Result<Self, EmbedError> {
+        load_checked(
+            self,
+            path,
+            &[
+                (r"^encoder\.layer\.", "layer."),
+                (
+                    r"^encoder\.relative_attention_bias\.",
+                    "relative_attention_bias.",
+                ),
+                (r"\.attention\.attn\.q\.", ".attention.self_attn.query."),
+                (r"\.attention\.attn\.k\.", ".attention.self_attn.key."),
+                (r"\.attention\.attn\.v\.", ".attention.self_attn.value."),
+                (r"\.attention\.attn\.o\.", ".attention.output.dense."),
+                (r"\.attention\.LayerNorm\.", ".attention.output.layer_norm."),
+                (r"\.LayerNorm\.", ".layer_norm."),
+            ],
+            &UNUSED_OK,
+        )
     }
 }
 
