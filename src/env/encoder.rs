@@ -28,7 +28,7 @@ pub fn default_encoder() -> Result<Arc<dyn Embedder>> {
 }
 
 /// The encoder config named `name`: `"minilm"` (the default config, fetched on first use),
-/// `"mpnet"` (all-mpnet-base-v2, stronger and five times slower, about 405 MB fetched on first
+/// `"mpnet"` (all-mpnet-base-v2, stronger and 6-7 times slower, about 405 MB fetched on first
 /// use) or `"hashed"` (the fallback, see [`encoder_warning`]).
 ///
 /// # Errors

@@ -14,7 +14,7 @@ use usanet::embed::{
 pub enum EncoderKind {
     /// all-MiniLM-L6-v2 (needs the model files; fetched on first use).
     Minilm,
-    /// all-mpnet-base-v2 (stronger, five times the compute; about 405 MB fetched on first use).
+    /// all-mpnet-base-v2 (stronger, 6-7 times the compute; about 405 MB fetched on first use).
     Mpnet,
     /// Character n-gram hashing: no model files, spelling only (explicit fallback).
     Hashed,

@@ -22,7 +22,7 @@ use usanet::store::{ArtefactKey, ArtefactStore};
 pub enum Encoder {
     /// all-MiniLM-L6-v2 (needs `usanet models fetch`).
     Minilm,
-    /// all-mpnet-base-v2 (needs `usanet models fetch --model mpnet`; five times MiniLM's compute).
+    /// all-mpnet-base-v2 (needs `usanet models fetch --model mpnet`; 6-7 times MiniLM's compute).
     Mpnet,
     /// Hashed character n-grams (no model files; a fallback for tests).
     Hashed,

@@ -65,8 +65,8 @@ impl MpnetConfig {
 
 /// The all-mpnet-base-v2 sentence encoder: word-piece tokens -> 12-layer MPNet -> masked mean
 /// pooling -> L2 normalisation, 768 dimensions. Reproduces sentence-transformers'
-/// `encode(normalize_embeddings=True)` (see the golden test). Five times MiniLM's weights and
-/// compute; the stronger of the two shipped encoders on meaning (the ablation in
+/// `encode(normalize_embeddings=True)` (see the golden test). Five times MiniLM's weights and 6-7
+/// times its compute; the stronger of the two shipped encoders on meaning (the ablation in
 /// `BENCHMARKS.md`, "Text goals").
 ///
 /// Batching is MiniLM's: grouped by length, padded to the longest; bit-identical across runs
