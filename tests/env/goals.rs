@@ -293,3 +293,36 @@ fn room_goals_end_inside_the_room_and_objects_can_be_asked_for_by_room() {
     assert_eq!(info.goal_label, "sofa");
     assert!(env.goal().unwrap().rooms.is_empty());
 }
+
+/// The same env with `encoder = "mpnet"` (the spec's name for all-mpnet-base-v2) resolves the
+/// everyday words by meaning too, through the same `reset(options={"goal": ...})`.
+#[test]
+fn an_env_with_the_mpnet_encoder_resolves_everyday_words() {
+    let config = usanet::env::encoder_from_name("test", "mpnet").unwrap();
+    assert_eq!(config.kind(), "mpnet");
+    let files = config.model_files().unwrap().unwrap();
+    if !files.is_complete() {
+        assert!(
+            std::env::var_os("USANET_REQUIRE_MODEL").is_none(),
+            "USANET_REQUIRE_MODEL is set but the MPNet files are missing"
+        );
+        eprintln!("SKIPPED: MPNet model files absent (run `usanet models fetch --model mpnet`)");
+        return;
+    }
+    let encoder = usanet::env::encoder_for("test", &config).unwrap();
+    assert_eq!(encoder.dim(), 768);
+    let (mut spec, ctx) = super::apartment();
+    spec.encoder = config;
+    let mut env = NavEnv::with_context(spec, ctx, encoder);
+    for (text, label) in [
+        ("go to the fridge", "refrigerator"),
+        ("the couch", "sofa"),
+        ("go to the tv", "television"),
+        ("I want to sleep", "bed"),
+    ] {
+        let (_, info) = env.reset(Some(0), &goal(text)).unwrap();
+        assert_eq!(info.goal_label, label, "{text}");
+    }
+    let err = env.reset(Some(0), &goal("the spaceship")).unwrap_err();
+    assert!(matches!(err, EnvError::UnresolvedGoal { .. }), "{err}");
+}
