@@ -2,6 +2,7 @@
 //! vector env, typed errors and the shipped specs.
 
 mod autoreset;
+mod demonstrations;
 mod episodes;
 mod goals;
 mod houses;

@@ -2,6 +2,7 @@
 
 mod capture_cmd;
 mod demo_cmd;
+mod demos_cmd;
 mod embed_cmd;
 mod episodes_cmd;
 mod eval_cmd;
@@ -48,6 +49,8 @@ enum Command {
     Episodes(episodes_cmd::EpisodesCommand),
     /// Run a policy in an environment: success, SPL, collision rate (JSON).
     Rollout(rollout_cmd::RolloutArgs),
+    /// Record expert demonstrations (episodes, actions, poses; observations on request).
+    Demos(demos_cmd::DemosArgs),
     /// The SDF bias of noisy point clouds: curve (CSV + PNG) and estimator.
     Bias(sensor_cmd::BiasArgs),
     /// Embed texts with the text encoder, or rank labels against a query.
@@ -80,6 +83,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bias(args) => sensor_cmd::run_bias(args),
         Command::Embed(args) => embed_cmd::run_embed(args),
         Command::Models(args) => embed_cmd::run_models(args),
+        Command::Demos(args) => demos_cmd::run(args),
         Command::Train(args) => map_cmd::run_train(args),
         Command::Map(cmd) => map_cmd::run_map(cmd),
         Command::Goal(args) => goal_cmd::run(args),
