@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::action::Action;
+use super::action::{Action, ActionMode, DiscreteAction};
 use super::episodes::{EpisodeSet, NavEpisode};
 use super::error::{EnvError, Result};
 use super::expert::expert_action;
@@ -23,6 +23,60 @@ use crate::plan::PlannedPath;
 /// The `format` field of a demonstrations file.
 pub const DEMONSTRATIONS_FORMAT: &str = "usanet-demonstrations-1";
 
+/// An action as gymnasium holds it: a discrete action's index (0 stop, 1 forward, 2 left,
+/// 3 right), or `[linear_mps, angular_radps, stop]` (continuous) / `[x_m, y_m, stop]`
+/// (waypoint) with `stop` 0 or 1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GymAction {
+    /// A discrete action's index.
+    Index(u8),
+    /// A continuous or waypoint action.
+    Vector([f32; 3]),
+}
+
+impl GymAction {
+    /// The gymnasium form of `action`.
+    pub fn of(action: &Action) -> Self {
+        let flag = |stop: bool| if stop { 1.0 } else { 0.0 };
+        match *action {
+            Action::Discrete(d) => Self::Index(d.index() as u8),
+            Action::Velocity {
+                linear_mps,
+                angular_radps,
+                stop,
+            } => Self::Vector([linear_mps, angular_radps, flag(stop)]),
+            Action::Waypoint { x_m, y_m, stop } => Self::Vector([x_m, y_m, flag(stop)]),
+        }
+    }
+
+    /// The action of an env in `mode`.
+    ///
+    /// # Errors
+    /// [`EnvError::InvalidAction`] when the form does not fit the mode.
+    pub fn action(self, mode: ActionMode) -> Result<Action> {
+        let invalid = |message: String| EnvError::InvalidAction(message);
+        match (self, mode) {
+            (Self::Index(i), ActionMode::Discrete) => {
+                Ok(Action::Discrete(DiscreteAction::from_index(i64::from(i))?))
+            }
+            (Self::Vector([a, b, stop]), ActionMode::Continuous) => Ok(Action::Velocity {
+                linear_mps: a,
+                angular_radps: b,
+                stop: stop != 0.0,
+            }),
+            (Self::Vector([a, b, stop]), ActionMode::Waypoint) => Ok(Action::Waypoint {
+                x_m: a,
+                y_m: b,
+                stop: stop != 0.0,
+            }),
+            (form, mode) => Err(invalid(format!(
+                "recorded action {form:?} does not fit the env's {mode:?} action mode"
+            ))),
+        }
+    }
+}
+
 /// One expert trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Demonstration {
@@ -30,8 +84,8 @@ pub struct Demonstration {
     pub episode: NavEpisode,
     /// The reset seed (sensor noise and the like are drawn from it).
     pub seed: u64,
-    /// The expert's actions, in order; the last one ends the episode.
-    pub actions: Vec<Action>,
+    /// The expert's actions in gymnasium's form, in order; the last one ends the episode.
+    pub actions: Vec<GymAction>,
     /// The true pose `[x, y, yaw]` before the first action and after each (one more than
     /// `actions`).
     pub poses: Vec<[f32; 3]>,
@@ -52,6 +106,8 @@ pub struct DemonstrationSet {
     pub env: String,
     /// The planner the expert followed.
     pub planner: String,
+    /// The env's action mode (how [`Demonstration::actions`] read).
+    pub action_mode: ActionMode,
     /// The trajectories, in the order of the episode set.
     pub demonstrations: Vec<Demonstration>,
 }
@@ -117,7 +173,7 @@ pub fn record_demonstrations(
             let (action, stopped) = expert_or_stop(env)?;
             gave_up |= stopped;
             let step = env.step(&action)?;
-            actions.push(action);
+            actions.push(GymAction::of(&action));
             poses.push(step.info.true_pose);
             on_step(i, actions.len(), &step.observation)?;
             if step.terminated || step.truncated {
@@ -139,6 +195,7 @@ pub fn record_demonstrations(
         format: DEMONSTRATIONS_FORMAT.into(),
         env: env.spec().id.clone(),
         planner: env.expert_planner_name(),
+        action_mode: env.spec().action_mode,
         demonstrations,
     })
 }
@@ -167,8 +224,9 @@ pub fn replay_demonstration(
     if demo.poses.first() != Some(&info.true_pose) {
         return Err(differs(0, info.true_pose));
     }
+    let mode = env.spec().action_mode;
     for (t, action) in demo.actions.iter().enumerate() {
-        let step = env.step(action)?;
+        let step = env.step(&action.action(mode)?)?;
         on_step(t + 1, &step.observation)?;
         if demo.poses.get(t + 1) != Some(&step.info.true_pose) {
             return Err(differs(t + 1, step.info.true_pose));
@@ -225,13 +283,17 @@ impl DemonstrationSet {
         } else {
             text = String::from_utf8(bytes).map_err(|e| format("<file>", e.to_string()))?;
         }
-        let set: Self = serde_json::from_str(&text).map_err(|e| format("<json>", e.to_string()))?;
-        if set.format != DEMONSTRATIONS_FORMAT {
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format("<json>", e.to_string()))?;
+        let found = value.get("format").and_then(serde_json::Value::as_str);
+        if found != Some(DEMONSTRATIONS_FORMAT) {
             return Err(format(
                 "format",
-                format!("expected {DEMONSTRATIONS_FORMAT:?}, got {:?}", set.format),
+                format!("expected {DEMONSTRATIONS_FORMAT:?}, got {found:?}"),
             ));
         }
+        let set: Self =
+            serde_json::from_value(value).map_err(|e| format("<json>", e.to_string()))?;
         for (i, d) in set.demonstrations.iter().enumerate() {
             if d.poses.len() != d.actions.len() + 1 {
                 return Err(format(

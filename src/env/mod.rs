@@ -38,8 +38,8 @@ pub use self::action::{Action, ActionMode, DiscreteAction};
 pub use self::classes::ClassTable;
 pub use self::context::SceneContext;
 pub use self::demonstrations::{
-    DEMONSTRATIONS_FORMAT, Demonstration, DemonstrationSet, expert_or_stop, record_demonstrations,
-    replay_demonstration,
+    DEMONSTRATIONS_FORMAT, Demonstration, DemonstrationSet, GymAction, expert_or_stop,
+    record_demonstrations, replay_demonstration,
 };
 pub use self::embedded_data::install_embedded_data;
 pub use self::encoder::{default_encoder, encoder_for, encoder_from_name, encoder_warning};

@@ -3,7 +3,7 @@
 
 use usanet::embed::{EncoderConfig, HashedConfig};
 use usanet::env::{
-    Action, DemonstrationSet, DiscreteAction, EnvError, EnvSpec, EpisodeSet, ExpertSource,
+    ActionMode, DemonstrationSet, EnvError, EnvSpec, EpisodeSet, ExpertSource, GymAction,
     HouseSplit, NavEnv, record_demonstrations, replay_demonstration,
 };
 
@@ -55,13 +55,10 @@ fn the_oracle_expert_succeeds_and_its_demonstrations_replay_to_the_same_poses() 
         );
         assert!(!d.expert_gave_up);
         assert_eq!(d.poses.len(), d.actions.len() + 1);
-        assert!(
-            matches!(
-                d.actions.last(),
-                Some(Action::Discrete(DiscreteAction::Stop))
-            ),
-            "a successful episode ends with the stop: {:?}",
-            d.actions.last()
+        assert_eq!(
+            d.actions.last(),
+            Some(&GymAction::Index(0)),
+            "a successful episode ends with the stop (index 0)"
         );
         // The robot moved: the path is not a standing stop.
         assert_ne!(d.poses.first(), d.poses.last());
@@ -90,10 +87,10 @@ fn the_oracle_expert_succeeds_and_its_demonstrations_replay_to_the_same_poses() 
     }
     // One action changed: the replay names the first pose that no longer follows.
     let mut tampered = read.demonstrations[0].clone();
-    tampered.actions[0] = Action::Discrete(match tampered.actions[0] {
-        Action::Discrete(DiscreteAction::TurnLeft) => DiscreteAction::TurnRight,
-        _ => DiscreteAction::TurnLeft,
-    });
+    tampered.actions[0] = match tampered.actions[0] {
+        GymAction::Index(2) => GymAction::Index(3),
+        _ => GymAction::Index(2),
+    };
     match replay_demonstration(&mut fresh, &tampered, &mut |_, _| Ok(())) {
         Err(EnvError::EpisodeFormat { field, .. }) => {
             assert_eq!(field, "demonstrations.poses[1]")
@@ -137,6 +134,12 @@ fn malformed_demonstration_files_are_errors_naming_the_field() {
     }
     let mut env = env();
     let mut demos = record(&mut env, 1);
+    assert_eq!(demos.action_mode, ActionMode::Discrete);
+    // A discrete index in a waypoint env is an action error, not a silent reinterpretation.
+    assert!(matches!(
+        GymAction::Index(1).action(ActionMode::Waypoint),
+        Err(EnvError::InvalidAction(_))
+    ));
     demos.demonstrations[0].poses.pop();
     demos.write(&path).unwrap();
     match DemonstrationSet::read(&path) {
