@@ -2,6 +2,7 @@
 //!
 //! Entry points: [`EnvSpec`] (declarative config, `envs/*.toml`), [`NavEnv`] (`reset` /
 //! `step`), [`VecEnv`] (N envs stepped in parallel, auto-reset, batched buffers), [`Action`],
+//! [`SpaceSpec`] (observation and action spaces, pose bounds, action scaling),
 //! [`expert_action`] (follows a grid plan), [`rollout`] (success, SPL, collision rate of a
 //! policy; [`rollout_episodes`] on a fixed [`EpisodeSet`]), [`spl`] / [`soft_spl`] (Habitat-Lab's measures, in every [`StepInfo`]).
 //!
@@ -30,6 +31,7 @@ mod motion;
 mod nav_env;
 mod observation;
 mod rollout;
+mod spaces;
 mod spec;
 mod vec_env;
 
@@ -62,6 +64,9 @@ pub use self::nav_env::{NavEnv, SCENE_CACHE_SIZE, StepResult};
 pub use self::observation::{Observation, StepInfo};
 pub use self::rollout::{
     EpisodeRow, RolloutPolicy, RolloutReport, random_action, rollout, rollout_env, rollout_episodes,
+};
+pub use self::spaces::{
+    ActionScale, ActionSpace, ActionValue, Dtype, ObservationSpace, POSE_LIMIT_M, SpaceSpec,
 };
 pub use self::spec::{DATA_DIR_VAR, ENVS_DIR_VAR, EnvSpec, RewardConfig, SensorSpec, TaskSpec};
 pub use self::vec_env::{AutoresetMode, FinalStep, VecEnv, VecStep};

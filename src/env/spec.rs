@@ -283,17 +283,29 @@ impl Default for EnvSpec {
 
 impl EnvSpec {
     /// Reads a spec file; a relative `scene.path` or `task.episodes_file` is made relative to
-    /// the file's directory.
+    /// the file's directory. Every error names the file (the CLI and the Python package read
+    /// spec files through this).
     ///
     /// # Errors
-    /// [`EnvError::SpecIo`], [`EnvError::SpecParse`] (naming the field), or
-    /// [`EnvError::InvalidSpec`].
+    /// [`EnvError::SpecIo`], or [`EnvError::SpecParse`] naming the field (an invalid value
+    /// as [`EnvError::InvalidSpec`] words it, with the file).
     pub fn from_file(path: &Path) -> Result<Self, EnvError> {
         let text = std::fs::read_to_string(path).map_err(|source| EnvError::SpecIo {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&text, path).map_err(|e| match e {
+            EnvError::InvalidSpec {
+                id,
+                field,
+                value,
+                expected,
+            } => EnvError::SpecParse {
+                path: path.to_path_buf(),
+                message: format!("env `{id}`: field `{field}` = {value}: expected {expected}"),
+            },
+            other => other,
+        })
     }
 
     /// Parses the text of a spec file read from `path` (which names it in errors and anchors

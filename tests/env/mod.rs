@@ -6,6 +6,7 @@ mod episodes;
 mod goals;
 mod houses;
 mod sensors;
+mod spaces;
 
 use std::sync::{Arc, OnceLock};
 

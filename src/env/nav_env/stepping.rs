@@ -6,10 +6,29 @@ use crate::env::error::{EnvError, Result};
 use crate::env::metrics::{soft_spl, spl};
 use crate::env::motion::apply_motion;
 use crate::env::observation::Observation;
+use crate::env::spaces::{ActionScale, SpaceSpec};
 use crate::math::{Affine3A, Vec2};
 use crate::physics::{RobotPose, wrap_angle};
 
 impl NavEnv {
+    /// The env's observation and action spaces with actions given on `scale` (the Python
+    /// package's gymnasium spaces; a waypoint env's action bounds are the current scene's
+    /// floor bounds).
+    pub fn space_spec(&self, scale: ActionScale) -> SpaceSpec {
+        let s = &self.spec;
+        let (lo, hi) = self.ctx.physics().bounds();
+        SpaceSpec::new(
+            (s.sensor.width, s.sensor.height),
+            self.embedding_dim(),
+            s.sensor.max_depth_m,
+            (s.sensor.semantic, s.sensor.class),
+            s.action_mode,
+            (s.motion.max_linear_mps, s.motion.max_angular_radps),
+            ([lo.x, lo.y], [hi.x, hi.y]),
+            scale,
+        )
+    }
+
     /// Checks `action` against the env's mode, velocity limits and (waypoints that are not a
     /// stop) the scene's floor bounds, without stepping.
     ///
