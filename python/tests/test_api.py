@@ -58,7 +58,7 @@ def test_rust_raises_the_python_classes():
         fresh.step(9)  # checked in Rust: the index is out of range
     assert type(e.value) is usanet.InvalidActionError and "expected 0 (stop)" in str(e.value)
     with pytest.raises(gym.error.InvalidAction):
-        fresh.step("forward")  # checked in Python
+        fresh.step("forward")  # converted in the binding
     with pytest.raises(usanet.InternalError):
         _native._panic_for_tests()
     with pytest.raises(gym.error.Error):
@@ -113,7 +113,7 @@ def test_one_native_step_for_every_action_mode(env_id):
         ("LangNavContinuous-v0", [0.1, 0.1], "3 finite numbers [linear_mps"),
         ("LangNavContinuous-v0", [0.1, 0.1, 0.0, 0.0], "3 finite numbers [linear_mps"),
         ("LangNavContinuous-v0", "abc", "3 finite numbers [linear_mps"),
-        ("LangNavContinuous-v0", [0.1, 0.1, float("nan")], "3 finite numbers [linear_mps"),
+        ("LangNavContinuous-v0", [0.1, 0.1, float("nan")], "stop = NaN: expected a finite stop component"),
         ("LangNavContinuous-v0", [9.0, 0.0, 0.0], "linear_mps = 9"),
         ("LangNavWaypoint-v0", [[1.0, 2.0, 0.0]], "3 finite numbers [x_m, y_m, stop"),
         ("LangNavWaypoint-v0", {"x": 1}, "3 finite numbers [x_m, y_m, stop"),
@@ -147,7 +147,7 @@ def test_native_vector_step_checks_the_count_and_each_action():
         with pytest.raises(usanet.InvalidActionError) as e:
             vec._native.step(bad)
         assert expected in str(e.value), (bad, str(e.value))
-    with pytest.raises(gym.error.InvalidAction, match="integer actions"):
+    with pytest.raises(gym.error.InvalidAction, match=r"actions\[0\] = 0\.5 .*an integer index"):
         vec.step(np.array([0.5, 1.0]))
     cont = usanet.LangNavVectorEnv(num_envs=2, env_id="LangNavContinuous-v0", action_scale="physical", **SIZE)
     cont.reset(seed=0)

@@ -11,17 +11,15 @@ import numpy as np
 from gymnasium import spaces
 
 from usanet import _native
-from usanet.errors import InvalidActionError, SpecError
+from usanet.errors import SpecError
 from usanet.options import ObservationFormat, check_kwargs, observation_kwargs
 from usanet.specs import envs_dirs, spec_files, spec_path
 
 
 #: Bound of the pose observation's x and y, metres: the world frame within +-1 km, the same
-#: for every scene (so that a scene switched in ``reset`` keeps the space).
-POSE_LIMIT_M = 1000.0
-
-#: Upper bound of the ``semantic`` and ``class`` observations (uint32 ids).
-ID_MAX = int(np.iinfo(np.uint32).max)
+#: for every scene (so that a scene switched in ``reset`` keeps the space). Rust's
+#: ``usanet::env::POSE_LIMIT_M``.
+POSE_LIMIT_M = float(_native.POSE_LIMIT_M)
 
 #: Action parameterisations: ``"normalized"`` (every component in [-1, 1], the default of
 #: the registered ids) or ``"physical"`` (SI units, as the Rust env takes them).
@@ -37,52 +35,35 @@ def read_spec_ids() -> list[tuple[str, int]]:
     return list(seen.items())
 
 
-def pose_space() -> spaces.Box:
-    """The pose observation's space: x and y within :data:`POSE_LIMIT_M`, yaw in [-pi, pi]."""
-    lim = POSE_LIMIT_M
-    return spaces.Box(
-        low=np.array([-lim, -lim, -np.pi], dtype=np.float32),
-        high=np.array([lim, lim, np.pi], dtype=np.float32),
-        dtype=np.float32,
-    )
+def _box(shape, dtype: str, low: list, high: list) -> spaces.Box:
+    """A gymnasium ``Box`` of a Rust ``ObservationSpace`` / action box: one bound for every
+    element, or one per element of the last axis."""
+    dt = np.dtype(dtype)
+
+    def bound(values: list):
+        if len(values) == 1:
+            return int(values[0]) if np.issubdtype(dt, np.integer) else dt.type(values[0])
+        return np.broadcast_to(np.array(values, dtype=dt), tuple(shape)).copy()
+
+    return spaces.Box(low=bound(low), high=bound(high), shape=tuple(shape), dtype=dt)
 
 
-def physical_action_space(cfg: dict) -> spaces.Space:
-    """The action space in physical units (see :class:`LangNavEnv`)."""
-    if cfg["action_mode"] == "discrete":
-        return spaces.Discrete(4)
-    if cfg["action_mode"] == "waypoint":
-        xlo, ylo, xhi, yhi = cfg["bounds_m"]
-        lo, hi = [xlo, ylo, 0.0], [xhi, yhi, 1.0]
-    else:
-        lo = [-cfg["max_linear_mps"], -cfg["max_angular_radps"], 0.0]
-        hi = [cfg["max_linear_mps"], cfg["max_angular_radps"], 1.0]
-    return spaces.Box(low=np.array(lo, np.float32), high=np.array(hi, np.float32), dtype=np.float32)
+def _action_space(desc: dict) -> spaces.Space:
+    if desc["type"] == "discrete":
+        return spaces.Discrete(desc["n"])
+    return _box((3,), "float32", desc["low"], desc["high"])
 
 
-def make_spaces(cfg: dict, action_scale: str = "normalized") -> tuple[spaces.Space, spaces.Dict]:
-    """The action and observation spaces of an env config from ``_native``: a continuous or
-    waypoint action space is ``Box(-1, 1, (3,))`` when ``action_scale`` is ``"normalized"``,
-    :func:`physical_action_space` when ``"physical"``."""
-    if action_scale not in ACTION_SCALES:
-        raise SpecError(f"action_scale {action_scale!r}: expected one of {list(ACTION_SCALES)}")
-    h, w, d = cfg["height"], cfg["width"], cfg["embedding_dim"]
-    action_space = physical_action_space(cfg)
-    if isinstance(action_space, spaces.Box) and action_scale == "normalized":
-        action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+def make_spaces(space_spec: str) -> tuple[spaces.Space, spaces.Dict, spaces.Space]:
+    """The gymnasium spaces of the JSON of a Rust ``SpaceSpec`` (``_native.NativeEnv.space_spec``,
+    the one description of the spaces, the pose bounds and the action scaling): the declared
+    action space (``Box(-1, 1, (3,))`` for normalised continuous and waypoint actions), the
+    observation space and the physical action space."""
+    spec = json.loads(space_spec)
     obs = spaces.Dict(
-        {
-            "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
-            "depth": spaces.Box(0.0, np.float32(cfg["max_depth_m"]), (h, w, 1), np.float32),
-            "pose": pose_space(),
-            "goal": spaces.Box(-1.0, 1.0, (d,), np.float32),
-        }
+        {o["key"]: _box(o["shape"], o["dtype"], o["low"], o["high"]) for o in spec["observation"]}
     )
-    # Instance / category ids: uint32 (H, W, 1), as Habitat's semantic sensor; 0 = nothing.
-    for key in ("semantic", "class"):
-        if cfg.get(key):
-            obs.spaces[key] = spaces.Box(0, ID_MAX, (h, w, 1), np.uint32)
-    return action_space, obs
+    return _action_space(spec["action"]), obs, _action_space(spec["physical_action"])
 
 
 class ActionScaler:
@@ -93,32 +74,26 @@ class ActionScaler:
     the scene's floor bounds (-1 the low edge, 1 the high edge); ``s > 0`` stops (so an
     all-zero action keeps going). Physical actions are ``[linear_mps, angular_radps, stop]``
     or ``[x_m, y_m, stop]`` with stop >= 0.5.
+
+    The scaling is Rust's (``usanet::env::ActionSpace::to_physical``), the one the envs
+    step with; nothing is checked here (the env's step checks the physical action).
     """
 
     def __init__(self, physical: spaces.Box) -> None:
-        self.low = physical.low.astype(np.float64)
-        self.high = physical.high.astype(np.float64)
-        self._centred = bool(np.all(self.low[:2] == -self.high[:2]))
+        self.low = [float(x) for x in physical.low]
+        self.high = [float(x) for x in physical.high]
 
     def to_physical(self, action: np.ndarray) -> np.ndarray:
-        """A valid normalised action (float, shape (3,)) as a physical float32 action."""
-        a = np.asarray(action, dtype=np.float64)
-        if self._centred:
-            xy = a[:2] * self.high[:2]
-        else:
-            xy = self.low[:2] + (a[:2] + 1.0) * 0.5 * (self.high[:2] - self.low[:2])
-        # Only rounding can leave the bounds here: keep the physical value inside them.
-        xy = np.clip(xy.astype(np.float32), self.low[:2].astype(np.float32), self.high[:2].astype(np.float32))
-        return np.array([xy[0], xy[1], 1.0 if a[2] > 0.0 else 0.0], dtype=np.float32)
+        """A normalised action (float, shape (3,)) as a physical float32 action."""
+        a = [float(x) for x in np.asarray(action, dtype=np.float64)]
+        x, y = _native.action_to_physical(self.low, self.high, a[:2])
+        return np.array([x, y, 1.0 if a[2] > 0.0 else 0.0], dtype=np.float32)
 
     def from_physical(self, action: np.ndarray) -> np.ndarray:
         """A physical action as a normalised float32 one (stop as 1 or -1)."""
-        a = np.asarray(action, dtype=np.float64)
-        if self._centred:
-            uv = a[:2] / self.high[:2]
-        else:
-            uv = 2.0 * (a[:2] - self.low[:2]) / (self.high[:2] - self.low[:2]) - 1.0
-        return np.array([uv[0], uv[1], 1.0 if a[2] >= 0.5 else -1.0], dtype=np.float32)
+        a = [float(x) for x in np.asarray(action, dtype=np.float64)]
+        u, v = _native.action_from_physical(self.low, self.high, a[:2])
+        return np.array([u, v, 1.0 if a[2] >= 0.5 else -1.0], dtype=np.float32)
 
 
 def warn_if_outside(cfg: dict) -> None:
@@ -209,37 +184,12 @@ def reset_kwargs(
     }
 
 
-def check_action(action_space: spaces.Space, action: Any) -> Any:
-    """Validates an action's type, shape and range against ``action_space``: returns the
-    plain Python value (an ``int``, or a float32 array of shape (3,)); raises
-    :class:`usanet.InvalidActionError` (values are never clamped; the Rust env checks the
-    physical values again)."""
-    if isinstance(action_space, spaces.Discrete):
-        a = np.asarray(action)
-        if a.shape != () or not np.issubdtype(a.dtype, np.integer):
-            raise InvalidActionError(
-                f"discrete action must be an integer scalar in 0..4, got {action!r}"
-            )
-        return int(a)
-    try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise InvalidActionError(f"action must be 3 numbers, got {action!r}") from e
-    if a.shape != (3,):
-        raise InvalidActionError(
-            f"continuous and waypoint actions must have shape (3,), got shape {a.shape}"
-        )
-    if not np.all(np.isfinite(a)):
-        raise InvalidActionError(f"action must be finite, got {a.tolist()}")
-    lo, hi = action_space.low.astype(np.float64), action_space.high.astype(np.float64)
-    # Physical velocities and waypoints are range-checked in Rust (a stopping waypoint may lie
-    # anywhere); the normalised box and every stop component are checked here.
-    checked = slice(None) if np.all(lo == -1.0) and np.all(hi == 1.0) else slice(2, 3)
-    if np.any(a[checked] < lo[checked]) or np.any(a[checked] > hi[checked]):
-        raise InvalidActionError(
-            f"action {a.tolist()} is outside the action space [{lo.tolist()}, {hi.tolist()}]"
-        )
-    return a.astype(np.float32)
+def plain_action(action: Any) -> Any:
+    """An action as the native step takes it: arrays and numpy scalars as Python lists and
+    numbers (the type, shape and values are checked in Rust)."""
+    if isinstance(action, (np.ndarray, np.generic)):
+        return action.tolist()
+    return action
 
 
 class LangNavEnv(gym.Env):
@@ -384,18 +334,14 @@ class LangNavEnv(gym.Env):
             stop_hold_steps=stop_hold_steps,
             success_on_arrival=success_on_arrival,
             split=split,
+            action_scale=action_scale,
         )
         self._cfg = self._native.config()
         warn_encoder(self._cfg)
         self._goal = goal
-        self.action_space, native_space = make_spaces(self._cfg, action_scale)
+        self.action_space, native_space, _ = make_spaces(self._native.space_spec())
         self.observation_space = self._format.space(native_space, self._cfg["max_depth_m"])
-        physical = physical_action_space(self._cfg)
-        self._scaler = (
-            ActionScaler(physical)
-            if isinstance(physical, spaces.Box) and action_scale == "normalized"
-            else None
-        )
+        self._normalized = isinstance(self.action_space, spaces.Box) and action_scale == "normalized"
         self._last_rgb: Optional[np.ndarray] = None
         self._closed = False
 
@@ -427,16 +373,18 @@ class LangNavEnv(gym.Env):
 
     def to_physical_action(self, action: Any) -> Any:
         """The physical action (SI units, as the Rust env takes it) of a valid action of
-        :attr:`action_space`; discrete and physical actions are returned unchanged."""
-        a = check_action(self.action_space, action)
-        return a if self._scaler is None or isinstance(a, int) else self._scaler.to_physical(a)
+        :attr:`action_space` (an ``int``, or a float32 array of shape (3,)), converted and
+        checked in Rust as ``step`` does; raises :class:`usanet.InvalidActionError`."""
+        a = self._native.to_physical(plain_action(action))
+        return a if isinstance(a, int) else np.asarray(a, dtype=np.float32)
 
     def from_physical_action(self, action: Any) -> Any:
         """The action of :attr:`action_space` for a physical one (e.g. ``[x_m, y_m, 0]`` to
         drive to a waypoint of :meth:`plan`)."""
-        if self._scaler is None:
+        if not self._normalized:
             return action
-        return self._scaler.from_physical(np.asarray(action, np.float64))
+        a = [float(x) for x in np.asarray(action, np.float64)]
+        return np.array(self._native.from_physical(a), dtype=np.float32)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
@@ -447,9 +395,8 @@ class LangNavEnv(gym.Env):
         return self._format.apply(obs, info["goal_text"]), info
 
     def step(self, action):
-        a = self.to_physical_action(action)
-        # One native step for every action mode: Rust dispatches on the env's mode.
-        obs, reward, terminated, truncated, info = self._native.step(a if isinstance(a, int) else a.tolist())
+        # One native step for every action mode and scale: Rust converts, scales and checks.
+        obs, reward, terminated, truncated, info = self._native.step(plain_action(action))
         self._last_rgb = obs["rgb"]
         obs = self._format.apply(obs, info["goal_text"])
         return obs, float(reward), bool(terminated), bool(truncated), info

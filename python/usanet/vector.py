@@ -5,19 +5,16 @@ from __future__ import annotations
 from typing import Any, Optional
 
 import numpy as np
-from gymnasium.spaces import Box
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from usanet import _native
-from usanet.errors import InvalidActionError, ResetNeededError, SpecError
+from usanet.errors import ResetNeededError, SpecError
 from usanet.env import (
-    ActionScaler,
     LangNavEnv,
-    check_action,
     episode_pair,
     make_spaces,
-    physical_action_space,
+    plain_action,
     reset_kwargs,
     warn_encoder,
     warn_if_outside,
@@ -164,17 +161,12 @@ class LangNavVectorEnv(VectorEnv):
             stop_hold_steps=stop_hold_steps,
             success_on_arrival=success_on_arrival,
             split=split,
+            action_scale=action_scale,
         )
         cfg = self._native.config()
         warn_encoder(cfg)
-        self.single_action_space, native_space = make_spaces(cfg, action_scale)
+        self.single_action_space, native_space, _ = make_spaces(self._native.space_spec())
         self.single_observation_space = self._format.space(native_space, cfg["max_depth_m"])
-        physical = physical_action_space(cfg)
-        self._scaler = (
-            ActionScaler(physical)
-            if isinstance(physical, Box) and action_scale == "normalized"
-            else None
-        )
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._discrete = cfg["action_mode"] == "discrete"
@@ -264,21 +256,8 @@ class LangNavVectorEnv(VectorEnv):
         return kwargs
 
     def step(self, actions):
-        if self._discrete:
-            a = np.asarray(actions)
-            if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
-                raise InvalidActionError(
-                    f"expected {self.num_envs} integer actions, got shape {a.shape} dtype {a.dtype}"
-                )
-            physical = [int(x) for x in a]
-        else:
-            a = np.asarray(actions)
-            if a.shape != (self.num_envs, 3):
-                raise InvalidActionError(f"expected actions of shape ({self.num_envs}, 3), got {a.shape}")
-            checked = [check_action(self.single_action_space, x) for x in a]
-            if self._scaler is not None:
-                checked = [self._scaler.to_physical(x) for x in checked]
-            physical = [x.tolist() for x in checked]
+        # Converted, scaled and checked in Rust (the count, and each env's action by name).
+        physical = plain_action(actions)
         if self.autoreset_mode != AutoresetMode.NEXT_STEP:
             ended = np.flatnonzero(self._native.needs_reset())
             if len(ended):
