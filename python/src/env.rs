@@ -106,10 +106,10 @@ impl NativeEnv {
     }
 
     /// The normalised `[u, v, s]` (s 1 or -1) of a physical `[a, b, stop]` in the env's
-    /// current bounds ([`ActionSpace::from_physical`]).
-    fn from_physical(&self, action: [f32; 3]) -> [f32; 3] {
+    /// current bounds ([`ActionSpace::to_normalized`]).
+    fn to_normalized(&self, action: [f32; 3]) -> [f32; 3] {
         let space = self.env.space_spec(self.scale).physical_action;
-        let [u, v] = space.from_physical([action[0], action[1]]);
+        let [u, v] = space.to_normalized([action[0], action[1]]);
         [u, v, if action[2] >= 0.5 { 1.0 } else { -1.0 }]
     }
 
@@ -270,10 +270,10 @@ pub(crate) fn action_to_physical(low: [f32; 3], high: [f32; 3], uv: [f32; 2]) ->
 }
 
 /// The normalised `[u, v]` of physical `[a, b]` in the box `low`..`high`
-/// ([`ActionSpace::from_physical`]).
+/// ([`ActionSpace::to_normalized`]).
 #[pyfunction]
 pub(crate) fn action_from_physical(low: [f32; 3], high: [f32; 3], ab: [f32; 2]) -> [f32; 2] {
-    physical_box(low, high).from_physical(ab)
+    physical_box(low, high).to_normalized(ab)
 }
 
 pub(crate) fn physical_box(low: [f32; 3], high: [f32; 3]) -> ActionSpace {

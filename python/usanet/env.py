@@ -384,7 +384,7 @@ class LangNavEnv(gym.Env):
         if not self._normalized:
             return action
         a = [float(x) for x in np.asarray(action, np.float64)]
-        return np.array(self._native.from_physical(a), dtype=np.float32)
+        return np.array(self._native.to_normalized(a), dtype=np.float32)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)

@@ -192,7 +192,7 @@ impl ActionSpace {
     }
 
     /// The normalised `[u, v]` of physical `[a, b]` (the inverse of [`Self::to_physical`]).
-    pub fn from_physical(&self, ab: [f32; 2]) -> [f32; 2] {
+    pub fn to_normalized(&self, ab: [f32; 2]) -> [f32; 2] {
         let ActionSpace::Box { low, high, .. } = self else {
             return ab;
         };
@@ -453,7 +453,7 @@ mod tests {
         let p = &s.physical_action;
         assert_eq!(p.to_physical([-1.0, 1.0]), [-2.0, 4.0]);
         assert_eq!(p.to_physical([0.0, 0.0]), [0.5, 2.5]);
-        assert_eq!(p.from_physical([0.5, 2.5]), [0.0, 0.0]);
+        assert_eq!(p.to_normalized([0.5, 2.5]), [0.0, 0.0]);
         let v = spec(ActionMode::Continuous, ActionScale::Normalized);
         assert_eq!(v.physical_action.to_physical([1.0, -0.5]), [0.3, -0.95]);
         // Outside [-1, 1] maps outside the box (not clamped).
