@@ -215,8 +215,8 @@ class LangNavEnv(gym.Env):
     ## Observation space
     ``Dict(rgb: uint8 (H, W, 3), depth: float32 (H, W, 1) metres in [0, max_depth], 0 =
     invalid, pose: float32 (3,) [x, y, yaw] the reported pose (with the spec's pose noise;
-    the true pose is ``info["true_pose"]``), x and y within +-1000 m, yaw in [-pi, pi], goal: float32 (D,) goal text embedding, D = 384 for both encoders
-    ``minilm`` (the default) and ``hashed`` (see ``encoder``))``, plus, when the env file's
+    the true pose is ``info["true_pose"]``), x and y within +-1000 m, yaw in [-pi, pi], goal: float32 (D,) goal text embedding, D = 384 for
+    ``minilm`` (the default) and ``hashed``, 768 for ``mpnet`` (see ``encoder``))``, plus, when the env file's
     ``[sensor]`` sets ``semantic = true`` / ``class = true``, ``semantic: uint32 (H, W, 1)``
     (the instance id of the object seen, 0 = nothing; labels in :attr:`instance_labels`) and
     ``class: uint32 (H, W, 1)`` (its category id through the scene's lexicon; labels in
