@@ -1,5 +1,6 @@
 //! The crate-wide error type.
 
+use crate::agent::AgentError;
 use crate::demo::DemoError;
 use crate::embed::EmbedError;
 use crate::env::EnvError;
@@ -51,6 +52,9 @@ pub enum Error {
     /// A planner evaluation could not be run or written.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// The online map or the mapping agent failed.
+    #[error(transparent)]
+    Agent(#[from] AgentError),
     /// The demo could not start or write its report.
     #[error(transparent)]
     Demo(#[from] DemoError),

@@ -10,6 +10,7 @@
 //! World convention everywhere: **Z-up, right-handed, metres, radians**.
 #![warn(missing_docs)]
 
+pub mod agent;
 pub mod demo;
 pub mod embed;
 pub mod env;

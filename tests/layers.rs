@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// (the crate's error enum wrapping every module's) and `lib.rs` sit above all of them.
 const LAYERS: &[&str] = &[
     "store", "progress", "viz", "math", "scene", "physics", "grid", "sensor", "import", "embed",
-    "language", "map", "plan", "eval", "env", "demo",
+    "language", "map", "plan", "eval", "env", "agent", "demo",
 ];
 
 /// Every `.rs` file under `dir`.

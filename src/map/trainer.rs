@@ -530,43 +530,7 @@ impl Trainer {
             },
             config,
         };
-        let unknown = objects.len() as u32;
-        let map = t.id_to_object.clone();
-        let lookup = |id| map.get(&id).copied().unwrap_or(unknown);
-        t.clouds = (0..data.frame_count())
-            .into_par_iter()
-            .map(|f| frame_cloud(data, &[f], t.config.points_per_frame, &lookup))
-            .collect();
-        let mut clouds: Vec<Vec<Vec3>> = Vec::new();
-        if t.config.sdf_target == SdfTargetSource::Global {
-            let keep = |c: &(Vec<Vec3>, Vec<u32>)| {
-                let stride = c.0.len().div_ceil(t.config.global_points_per_frame).max(1);
-                (0..c.0.len()).step_by(stride)
-            };
-            let cloud: Vec<Vec3> = t
-                .clouds
-                .iter()
-                .flat_map(|c| keep(c).map(|i| c.0[i]))
-                .collect();
-            let objs: Vec<u32> = t
-                .clouds
-                .iter()
-                .flat_map(|c| keep(c).map(|i| c.1[i]))
-                .collect();
-            t.global = Some((KdTree::new(&cloud), objs));
-            clouds.push(cloud);
-        } else if estimating {
-            for step in 0..BIAS_BATCH_CLOUDS {
-                let frames = sample_points(data, &t.config, step).frames;
-                clouds.push(frames.iter().flat_map(|&f| t.clouds[f].0.clone()).collect());
-            }
-        }
-        if let (true, Some(noise)) = (estimating, data.noise()) {
-            let refs: Vec<&[Vec3]> = clouds.iter().map(Vec::as_slice).collect();
-            let estimate = measure_surface_bias(noise, data, &refs)?;
-            t.bias = BiasTable::from_surface_cloud(&estimate)?;
-            t.bias_estimate = Some(estimate);
-        }
+        t.derive_from_frames(data, estimating)?;
         Ok(t)
     }
 
@@ -644,6 +608,120 @@ impl Trainer {
         t.step = meta.step;
         t.last_loss = meta.last_loss;
         Ok(t)
+    }
+
+    /// Recomputes what the trainer derives from the frames of `data` (each frame's strided
+    /// cloud, the global target cloud and, when `estimating`, the measured bias correction),
+    /// and forgets the prefetched batch.
+    fn derive_from_frames(
+        &mut self,
+        data: &dyn TrainingData,
+        estimating: bool,
+    ) -> Result<(), MapError> {
+        let t = self;
+        t.prefetched = None;
+        t.global = None;
+        let unknown = t.meta_objects.len() as u32;
+        let map = t.id_to_object.clone();
+        let lookup = |id| map.get(&id).copied().unwrap_or(unknown);
+        t.clouds = (0..data.frame_count())
+            .into_par_iter()
+            .map(|f| frame_cloud(data, &[f], t.config.points_per_frame, &lookup))
+            .collect();
+        let mut clouds: Vec<Vec<Vec3>> = Vec::new();
+        if t.config.sdf_target == SdfTargetSource::Global {
+            let keep = |c: &(Vec<Vec3>, Vec<u32>)| {
+                let stride = c.0.len().div_ceil(t.config.global_points_per_frame).max(1);
+                (0..c.0.len()).step_by(stride)
+            };
+            let cloud: Vec<Vec3> = t
+                .clouds
+                .iter()
+                .flat_map(|c| keep(c).map(|i| c.0[i]))
+                .collect();
+            let objs: Vec<u32> = t
+                .clouds
+                .iter()
+                .flat_map(|c| keep(c).map(|i| c.1[i]))
+                .collect();
+            t.global = Some((KdTree::new(&cloud), objs));
+            clouds.push(cloud);
+        } else if estimating {
+            for step in 0..BIAS_BATCH_CLOUDS {
+                let frames = sample_points(data, &t.config, step).frames;
+                clouds.push(frames.iter().flat_map(|&f| t.clouds[f].0.clone()).collect());
+            }
+        }
+        if let (true, Some(noise)) = (estimating, data.noise()) {
+            let refs: Vec<&[Vec3]> = clouds.iter().map(Vec::as_slice).collect();
+            let estimate = measure_surface_bias(noise, data, &refs)?;
+            t.bias = BiasTable::from_surface_cloud(&estimate)?;
+            t.bias_estimate = Some(estimate);
+        }
+        Ok(())
+    }
+
+    /// Takes the frames of `data` as the data from now on (an online map's replay after a
+    /// frame arrived or left): the network, its optimizer state and the step counter are kept
+    /// (a warm start), the per-frame clouds, the global target cloud and the `estimated`
+    /// bias correction are rebuilt from these frames. `data` must describe the same objects
+    /// as the data the trainer was made with (their target embeddings are kept).
+    ///
+    /// # Errors
+    /// [`MapError::Data`] when `data` has other objects or no frame with a valid pixel; a
+    /// failed bias measurement.
+    pub fn set_frames(&mut self, data: &dyn TrainingData) -> Result<(), MapError> {
+        let same_objects = data.objects().len() == self.meta_objects.len()
+            && data
+                .objects()
+                .iter()
+                .zip(&self.meta_objects)
+                .all(|(a, b)| a.instance_id == b.instance_id && a.label == b.label);
+        if !same_objects {
+            return Err(MapError::Data {
+                message: format!(
+                    "{}: set_frames needs the objects the trainer was made with",
+                    data.source()
+                ),
+            });
+        }
+        if (0..data.frame_count()).all(|i| data.frame(i).points.is_empty()) {
+            return Err(MapError::Data {
+                message: format!("{}: no frame has a valid pixel", data.source()),
+            });
+        }
+        let estimating =
+            self.config.bias_correction == BiasCorrection::Estimated && data.noise().is_some();
+        self.noise = data.noise().copied();
+        self.derive_from_frames(data, estimating)
+    }
+
+    /// The bias correction applied to the SDF targets (measured on the frames with the
+    /// `estimated` correction).
+    pub fn bias(&self) -> &BiasTable {
+        &self.bias
+    }
+
+    /// Raw outputs of the current network at `points`, row-major `[n, 1 + embedding_dim]`
+    /// (column 0: the signed distance, metres; then the unnormalised embedding).
+    ///
+    /// # Errors
+    /// [`MapError::Readback`].
+    pub fn outputs(&self, points: &[Vec3]) -> Result<Vec<f32>, MapError> {
+        let model = self.model();
+        let mut out = Vec::with_capacity(points.len() * self.config.output_width());
+        for chunk in points.chunks(16384) {
+            let x = model.encode(&self.config.encoding, chunk, None, &self.device);
+            let y = model
+                .forward(x)
+                .into_data()
+                .try_into_vec_as::<f32>()
+                .map_err(|e| MapError::Readback {
+                    message: format!("{e:?}"),
+                })?;
+            out.extend(y);
+        }
+        Ok(out)
     }
 
     fn batch_sources(&self) -> BatchSources<'_> {
