@@ -17,6 +17,10 @@ pub enum Policy {
     Expert,
     /// Uniformly random actions (never stops on purpose).
     Random,
+    /// The agent that maps as it goes (`usanet::agent::MappingAgent`): an online USA-Net map
+    /// from its own frames (the class sensor as its detector, switched on), frontiers scored
+    /// by the map's goal similarity, the goal once the map locates it.
+    Mapping,
 }
 
 /// Arguments of `usanet rollout`.
@@ -51,6 +55,14 @@ pub struct RolloutArgs {
     /// training and caching one.
     #[arg(long, conflicts_with = "oracle")]
     map: Option<PathBuf>,
+    /// With `--policy mapping`: a JSON file of `usanet::agent::MappingAgentConfig` (fields
+    /// not given keep their defaults).
+    #[arg(long)]
+    mapping_config: Option<PathBuf>,
+    /// For a houses env (`[scene.houses]`): draw houses of this split (`train`, `val`,
+    /// `test`) instead of the spec's.
+    #[arg(long)]
+    split: Option<String>,
     /// Print the JSON report only, with per-episode rows.
     #[arg(long)]
     json: bool,
@@ -66,8 +78,17 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         spec.expert.source = usanet::env::ExpertSource::Map;
         spec.expert.map_dir = Some(map.clone());
     }
+    if let Some(split) = &args.split {
+        let houses = spec.scene.houses.as_mut().with_context(|| {
+            format!("--split {split}: env `{}` has no [scene.houses]", spec.id)
+        })?;
+        houses.split = usanet::env::HouseSplit::from_name(split, &spec.id)?;
+    }
     if let Some(w) = usanet::env::encoder_warning(&spec.id, &spec.encoder) {
         eprintln!("warning: {w}");
+    }
+    if matches!(args.policy, Policy::Mapping) {
+        return run_mapping(&args, spec);
     }
     let mut env = NavEnv::new(spec).context("building the env")?;
     if !args.json && matches!(args.policy, Policy::Expert) {
@@ -79,6 +100,7 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     let policy = match args.policy {
         Policy::Expert => RolloutPolicy::Expert,
         Policy::Random => RolloutPolicy::Random,
+        Policy::Mapping => anyhow::bail!("the mapping policy runs in run_mapping"),
     };
     let mut report = match &args.episodes_file {
         Some(file) => {
@@ -105,6 +127,42 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     if !args.json {
         // The summary only: rows are in the --json output.
         report.rows.clear();
+    }
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
+}
+
+/// `--policy mapping`: the agent's rollout, its map quality and its time per step.
+fn run_mapping(args: &RolloutArgs, mut spec: usanet::env::EnvSpec) -> anyhow::Result<()> {
+    if args.episodes_file.is_some() {
+        anyhow::bail!("--policy mapping samples its episodes: --episodes-file is not supported");
+    }
+    spec.sensor.class = true;
+    let config: usanet::agent::MappingAgentConfig = match &args.mapping_config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+        }
+        None => usanet::agent::MappingAgentConfig::default().with_seed(args.seed),
+    };
+    let encoder = usanet::env::encoder_for(&spec.id, &spec.encoder)?;
+    let mut env = NavEnv::new(spec).context("building the env")?;
+    let bars = crate::progress::Bars::new();
+    let bar: &dyn Progress = if args.json { &Silent } else { &bars };
+    bar.begin("episodes", Some(args.episodes as u64));
+    let mut report = usanet::agent::rollout_mapping(
+        &mut env,
+        &config,
+        encoder,
+        args.episodes,
+        args.seed,
+        bar,
+    )?;
+    bar.end();
+    if !args.json {
+        report.rollout.rows.clear();
+        report.episodes.clear();
     }
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
