@@ -1,6 +1,7 @@
 //! Integration tests, compiled as one binary: one module per area.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod agent;
 mod cli;
 mod common;
 mod demo;

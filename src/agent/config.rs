@@ -48,6 +48,9 @@ pub struct OnlineMapConfig {
     pub train_steps_per_frame: usize,
     /// Every `pixel_stride`-th pixel of every `pixel_stride`-th row is back-projected [2].
     pub pixel_stride: usize,
+    /// The `estimated` SDF-bias correction is measured again on the replay every this many
+    /// frames [16] (and on the first): a measurement costs tens of milliseconds.
+    pub bias_every_frames: u64,
     /// The carved floor plan ([`ExploredConfig`]).
     pub explored: ExploredConfig,
 }
@@ -59,6 +62,7 @@ impl Default for OnlineMapConfig {
             replay_frames: 32,
             train_steps_per_frame: 2,
             pixel_stride: 2,
+            bias_every_frames: 16,
             explored: ExploredConfig::default(),
         }
     }
@@ -76,6 +80,12 @@ impl OnlineMapConfig {
             return Err(AgentError::config(
                 "map.replay_frames",
                 format!("expected at least 2 frames, found {}", self.replay_frames),
+            ));
+        }
+        if self.bias_every_frames == 0 {
+            return Err(AgentError::config(
+                "map.bias_every_frames",
+                "expected at least 1 frame, found 0",
             ));
         }
         if self.pixel_stride == 0 {
@@ -112,9 +122,10 @@ pub struct ExplorerConfig {
     /// Radius around a frontier within which surface cells lend it their goal similarity,
     /// metres [1.5].
     pub frontier_similarity_radius_m: f32,
-    /// The map is classified again every this many steps [4] (each pass queries every
-    /// surface cell).
+    /// The map is classified again every this many steps [4].
     pub classify_every_steps: u32,
+    /// A classification queries at most this many surface cells (every k-th of them) [3000].
+    pub classify_max_points: usize,
 }
 
 impl Default for ExplorerConfig {
@@ -128,6 +139,7 @@ impl Default for ExplorerConfig {
             frontier_similarity_weight_m: 4.0,
             frontier_similarity_radius_m: 1.5,
             classify_every_steps: 4,
+            classify_max_points: 3000,
         }
     }
 }
@@ -177,6 +189,12 @@ impl ExplorerConfig {
             return Err(AgentError::config(
                 "explorer.goal_min_cells",
                 "expected at least 1 cell, found 0",
+            ));
+        }
+        if self.classify_max_points == 0 {
+            return Err(AgentError::config(
+                "explorer.classify_max_points",
+                "expected at least 1 point, found 0",
             ));
         }
         if self.classify_every_steps == 0 {

@@ -4,8 +4,9 @@
 //! the order frames arrive in, nor on threads): a *hit* where a depth point landed inside the
 //! robot's height band, a *miss* where a ray to a point crossed the cell inside the band, a
 //! floor hit where a point landed on the floor. A cell is
-//! - occupied when its hits are at least [`ExploredConfig::occupied_ratio`] of its hits and
-//!   misses,
+//! - occupied when it has at least [`ExploredConfig::min_hits`] hits (a ray passing over a low
+//!   obstacle on its way to a wall says nothing of the obstacle's height band, so misses never
+//!   clear a hit; bumps of the robot count as hits, [`ExploredGrid::mark_obstacle`]),
 //! - free when it is not occupied and a ray crossed it or ended on its floor (or the robot stood
 //!   on it),
 //! - unknown otherwise.
@@ -32,8 +33,9 @@ pub struct ExploredConfig {
     pub step_height_m: f32,
     /// Top of the robot above the floor, metres [1.45]: higher points are ignored.
     pub robot_top_m: f32,
-    /// A cell is occupied when its hits are at least this share of hits and misses [0.2].
-    pub occupied_ratio: f32,
+    /// A cell is occupied when it has at least this many hits [1: the env's depth is exact
+    /// with the `none` noise preset; raise it for noisy depth].
+    pub min_hits: u32,
     /// Depth readings at or beyond this range are not used, metres [4.5] (far readings of a
     /// D435 are its least reliable).
     pub max_range_m: f32,
@@ -46,7 +48,7 @@ impl Default for ExploredConfig {
             extent_m: 40.0,
             step_height_m: 0.05,
             robot_top_m: 1.45,
-            occupied_ratio: 0.2,
+            min_hits: 1,
             max_range_m: 4.5,
         }
     }
@@ -83,10 +85,10 @@ impl ExploredConfig {
                 ),
             ));
         }
-        if !(self.occupied_ratio > 0.0 && self.occupied_ratio <= 1.0) {
+        if self.min_hits == 0 {
             return Err(AgentError::config(
-                "explored.occupied_ratio",
-                format!("expected a share in (0, 1], found {}", self.occupied_ratio),
+                "explored.min_hits",
+                "expected at least 1 hit, found 0",
             ));
         }
         let cells = self.extent_m / self.cell_m;
@@ -183,6 +185,20 @@ impl ExploredGrid {
         }
     }
 
+    /// Marks the cell at `p` occupied (the robot bumped into something there that no depth
+    /// point showed), at the robot's mid height.
+    pub fn mark_obstacle(&mut self, p: Vec2) {
+        let Some(c) = self.hits.cell_at(p) else {
+            return;
+        };
+        let i = self.hits.index(c);
+        let add = self.config.min_hits;
+        self.hits.data[i] = self.hits.data[i].saturating_add(add);
+        self.hit_height_mm.data[i] = self.hit_height_mm.data[i]
+            .saturating_add(u64::from(add) * (self.config.robot_top_m * 500.0) as u64);
+        self.touch(c);
+    }
+
     /// Counts the rays from the camera at `origin` to each of `points` (world, metres).
     pub fn add_rays(&mut self, origin: Vec3, points: &[Vec3]) {
         for &p in points {
@@ -229,8 +245,10 @@ impl ExploredGrid {
     /// The state of cell index `i`.
     pub fn state_at(&self, i: usize) -> CellState {
         let hits = self.hits.data[i];
-        let seen = hits + self.misses.data[i] + self.floor.data[i];
-        if hits > 0 && hits as f32 >= self.config.occupied_ratio * seen as f32 {
+        let seen = hits
+            .saturating_add(self.misses.data[i])
+            .saturating_add(self.floor.data[i]);
+        if hits >= self.config.min_hits {
             CellState::Occupied
         } else if seen > 0 || self.visited.data[i] {
             CellState::Free
@@ -406,15 +424,19 @@ mod tests {
         assert_eq!(at(3.0), CellState::Unknown);
         assert!(!ExploredGrid::frontiers(&s).is_empty());
         assert_eq!(g.surface_points().len(), 1);
+        // A ray over a low obstacle to a wall behind it does not clear the obstacle.
+        g.add_rays(Vec3::new(0.0, 0.0, 1.3), &[Vec3::new(2.0, 0.0, 0.3), Vec3::new(4.0, 0.0, 1.0)]);
+        let s = g.window(40);
+        assert_eq!(s.data[s.index(s.cell_at(Vec2::new(2.0, 0.0)).unwrap())], CellState::Occupied);
     }
 
     #[test]
     fn a_bad_field_is_named() {
         let c = ExploredConfig {
-            occupied_ratio: 0.0,
+            min_hits: 0,
             ..ExploredConfig::default()
         };
         let e = ExploredGrid::new(c, Vec2::ZERO, 0.0).unwrap_err().to_string();
-        assert!(e.contains("explored.occupied_ratio"), "{e}");
+        assert!(e.contains("explored.min_hits"), "{e}");
     }
 }

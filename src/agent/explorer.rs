@@ -17,6 +17,7 @@
 
 use std::collections::HashMap;
 use std::sync::Arc;
+use std::time::Instant;
 
 use crate::embed::Embedder;
 use crate::env::{
@@ -25,7 +26,7 @@ use crate::env::{
 use crate::grid::{Cell, OccupancyGrid, astar, distance_field, segment_is_free, smooth_path};
 use crate::map::ObjectInfo;
 use crate::math::Vec2;
-use crate::physics::{RobotConfig, RobotPose};
+use crate::physics::{RobotConfig, RobotPose, wrap_angle};
 use crate::plan::PlannedPath;
 use crate::sensor::{Intrinsics, NoiseConfig};
 
@@ -43,7 +44,8 @@ const REACHED_M: f32 = 0.3;
 const EXHAUSTED_RADIUS_M: f32 = 0.75;
 
 /// What the agent is doing, for reports and tests.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum AgentPhase {
     /// Turning in place before the first move.
     LookingAround,
@@ -80,6 +82,41 @@ pub struct MappingAgent {
     phase: AgentPhase,
     /// The reported position of the last observation.
     last_xy: Vec2,
+    /// The pose the last forward action started from, when the last action was one.
+    last_forward_from: Option<RobotPose>,
+    timings: AgentTimings,
+    trace: Vec<AgentStep>,
+    best_similarity: f32,
+}
+
+/// One step of the agent, as recorded in its trace.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AgentStep {
+    /// What it did.
+    pub phase: AgentPhase,
+    /// The reported pose it acted from, `[x_m, y_m, yaw_rad]`.
+    pub pose: [f32; 3],
+    /// Surface cells the map classified as the goal (at the last classification).
+    pub goal_cells: usize,
+    /// The best goal similarity of any surface cell (at the last classification).
+    pub best_similarity: f32,
+    /// The frontier it was heading for, if exploring.
+    pub target: Option<[f32; 2]>,
+}
+
+/// Where the agent's steps spent their wall time, milliseconds summed over the steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AgentTimings {
+    /// Steps timed.
+    pub steps: u64,
+    /// Back-projection, carving, the replay and the trainer's data update.
+    pub frame_ms: f64,
+    /// Optimizer steps.
+    pub train_ms: f64,
+    /// Classifying the surfaces seen (network queries).
+    pub classify_ms: f64,
+    /// Drivable grid, frontiers, distance field and A*.
+    pub plan_ms: f64,
 }
 
 impl std::fmt::Debug for MappingAgent {
@@ -172,6 +209,10 @@ impl MappingAgent {
             exhausted: Vec::new(),
             phase: AgentPhase::LookingAround,
             last_xy: Vec2::ZERO,
+            last_forward_from: None,
+            timings: AgentTimings::default(),
+            trace: Vec::new(),
+            best_similarity: f32::NEG_INFINITY,
         })
     }
 
@@ -190,6 +231,16 @@ impl MappingAgent {
         self.phase
     }
 
+    /// Every step so far.
+    pub fn trace(&self) -> &[AgentStep] {
+        &self.trace
+    }
+
+    /// Where the steps so far spent their time.
+    pub fn timings(&self) -> AgentTimings {
+        self.timings
+    }
+
     /// Whether the map has located the goal.
     pub fn goal_located(&self) -> bool {
         self.goal_points.len() >= self.config.goal_min_cells
@@ -200,12 +251,38 @@ impl MappingAgent {
     /// # Errors
     /// A malformed observation, or the map failing to train or answer.
     pub fn act(&mut self, obs: &Observation) -> Result<Action, AgentError> {
+        let action = self.decide(obs)?;
+        self.trace.push(AgentStep {
+            phase: self.phase,
+            pose: obs.pose,
+            goal_cells: self.goal_points.len(),
+            best_similarity: self.best_similarity,
+            target: (self.phase == AgentPhase::Exploring)
+                .then(|| self.target.map(|t| t.to_array()))
+                .flatten(),
+        });
+        self.last_forward_from = matches!(action, Action::Discrete(DiscreteAction::MoveForward))
+            .then(|| RobotPose::new(obs.pose[0], obs.pose[1], obs.pose[2]));
+        Ok(action)
+    }
+
+    fn decide(&mut self, obs: &Observation) -> Result<Action, AgentError> {
+        let t0 = Instant::now();
         let ids = obs.class_id.as_ref().ok_or_else(|| {
             AgentError::Observation("no class ids (spec field `sensor.class` is off)".into())
         })?;
         let [x, y, yaw] = obs.pose;
         let p = Vec2::new(x, y);
         self.last_xy = p;
+        // A forward step that did not move the robot hit something: a bump where it would
+        // have gone.
+        if let Some(from) = self.last_forward_from
+            && Vec2::new(from.x, from.y).distance(p) < 0.25 * self.motion.forward_m
+        {
+            let ahead = Vec2::new(from.yaw.cos(), from.yaw.sin());
+            let reach = self.robot_radius_m + 0.5 * self.motion.forward_m;
+            self.mapper.mark_obstacle(p + ahead * reach, self.floor_z)?;
+        }
         self.mapper
             .mark_visited(p, self.robot_radius_m, self.floor_z)?;
         let (frame, _) = frame_from_depth(
@@ -217,25 +294,40 @@ impl MappingAgent {
             self.pitch_rad,
             self.mapper.config().pixel_stride,
         )?;
-        self.mapper.observe(frame, yaw, self.floor_z)?;
+        let train_ms = self.mapper.observe(frame, yaw, self.floor_z)?;
         self.steps += 1;
+        self.timings.steps += 1;
+        self.timings.train_ms += train_ms;
+        self.timings.frame_ms += t0.elapsed().as_secs_f64() * 1000.0 - train_ms;
         let pose = RobotPose::new(x, y, yaw);
         if self.steps <= self.config.initial_turns && self.mode != ActionMode::Waypoint {
             self.phase = AgentPhase::LookingAround;
             return Ok(self.turn());
         }
         if self.steps % self.config.classify_every_steps == 0 || self.value.is_empty() {
+            let t = Instant::now();
             self.classify()?;
+            self.timings.classify_ms += t.elapsed().as_secs_f64() * 1000.0;
         }
+        let t = Instant::now();
+        let action = self.plan(p, pose);
+        self.timings.plan_ms += t.elapsed().as_secs_f64() * 1000.0;
+        Ok(action)
+    }
+
+    fn plan(&mut self, p: Vec2, pose: RobotPose) -> Action {
         let Some(explored) = self.mapper.explored() else {
-            return Ok(self.turn());
+            return self.turn();
         };
         let pad = (self.config.clearance_m / explored.config().cell_m).ceil() as usize + 2;
         let states = explored.window(pad);
         let drivable = explored.traversable(&states, self.config.clearance_m);
+        // Where the robot's body physically fits (its radius and 2 cm): no forward step ever
+        // ends outside it.
+        let fits = explored.traversable(&states, self.robot_radius_m + 0.02);
         let Some(start) = nearest_free(&drivable, p, 0.4) else {
             self.phase = AgentPhase::Stuck;
-            return Ok(self.turn());
+            return self.turn();
         };
         if self.goal_located() {
             let nearest = self
@@ -245,22 +337,22 @@ impl MappingAgent {
                 .fold(f32::INFINITY, f32::min);
             if nearest <= self.config.stop_distance_m {
                 self.phase = AgentPhase::Stopping;
-                return Ok(self.stop(pose));
+                return self.stop(pose);
             }
             let reach = (self.config.stop_distance_m - 0.15).max(0.1);
             if let Some(path) = self.plan_to_goal(&drivable, start, p, reach) {
                 self.phase = AgentPhase::GoingToGoal;
-                return Ok(self.follow(pose, &path, &drivable));
+                return self.follow(pose, &path, &drivable, &fits);
             }
         }
         match self.plan_to_frontier(&states, &drivable, start, p) {
             Some(path) => {
                 self.phase = AgentPhase::Exploring;
-                Ok(self.follow(pose, &path, &drivable))
+                self.follow(pose, &path, &drivable, &fits)
             }
             None => {
                 self.phase = AgentPhase::Stuck;
-                Ok(self.turn())
+                self.turn()
             }
         }
     }
@@ -290,10 +382,32 @@ impl MappingAgent {
         expert_action_checked(self.mode, &self.motion, pose, &none, true, &|_, _| true)
     }
 
-    fn follow(&self, pose: RobotPose, path: &PlannedPath, drivable: &OccupancyGrid) -> Action {
-        expert_action_checked(self.mode, &self.motion, pose, path, false, &|a, b| {
-            segment_is_free(drivable, a, b)
-        })
+    /// The action along `path`: discrete steps by [`discrete_follow`] (a forward step only
+    /// when it ends where the robot fits), other modes by [`expert_action_checked`].
+    fn follow(
+        &self,
+        pose: RobotPose,
+        path: &PlannedPath,
+        drivable: &OccupancyGrid,
+        fits: &OccupancyGrid,
+    ) -> Action {
+        match self.mode {
+            ActionMode::Discrete => Action::Discrete(discrete_follow(
+                pose,
+                path,
+                &self.motion,
+                &|a, b| segment_is_free(drivable, a, b),
+                &|a, b| {
+                    let mid = 0.5 * (a + b);
+                    [mid, b]
+                        .iter()
+                        .all(|q| fits.cell_at(*q).is_some_and(|c| fits.is_free(c)))
+                },
+            )),
+            _ => expert_action_checked(self.mode, &self.motion, pose, path, false, &|a, b| {
+                segment_is_free(drivable, a, b)
+            }),
+        }
     }
 
     /// Classifies every surface cell seen: the goal's points, and the pooled goal
@@ -302,11 +416,14 @@ impl MappingAgent {
         let Some(explored) = self.mapper.explored() else {
             return Ok(());
         };
-        let points = explored.surface_points();
+        let all = explored.surface_points();
+        let stride = all.len().div_ceil(self.config.classify_max_points).max(1);
+        let points: Vec<_> = all.into_iter().step_by(stride).collect();
         let classes = self.mapper.classify(&points)?;
         let sims = self.mapper.goal_similarity(&points, &self.goal_objects)?;
         self.goal_points.clear();
         self.value.clear();
+        self.best_similarity = sims.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         for ((q, c), s) in points.iter().zip(&classes).zip(&sims) {
             if self.goal_objects.contains(&c.object) && c.similarity >= self.config.goal_min_similarity
             {
@@ -413,6 +530,46 @@ impl MappingAgent {
         };
         self.target = Some(dist.cell_center(goal));
         path_between(drivable, start, goal, p)
+    }
+}
+
+/// The discrete action along `path` from `pose`: head for the first waypoint more than 10 cm
+/// away, turning while it is more than half a turn off; drive forward when the step is
+/// `preferred` (on the drivable grid) or at least `allowed` (the robot fits where it ends);
+/// otherwise turn towards the waypoint (left when straight ahead), never forward into what
+/// the map shows.
+pub fn discrete_follow(
+    pose: RobotPose,
+    path: &PlannedPath,
+    motion: &crate::env::MotionConfig,
+    preferred: &dyn Fn(Vec2, Vec2) -> bool,
+    allowed: &dyn Fn(Vec2, Vec2) -> bool,
+) -> DiscreteAction {
+    let p = Vec2::new(pose.x, pose.y);
+    let Some(target) = path
+        .waypoints
+        .iter()
+        .copied()
+        .find(|w| w.distance(p) > 0.1)
+    else {
+        return DiscreteAction::TurnLeft;
+    };
+    let d = target - p;
+    let diff = wrap_angle(d.y.atan2(d.x) - pose.yaw);
+    let half_turn = 0.5 * motion.turn_deg.to_radians();
+    let toward = if diff < 0.0 {
+        DiscreteAction::TurnRight
+    } else {
+        DiscreteAction::TurnLeft
+    };
+    if diff.abs() > half_turn + 1e-3 {
+        return toward;
+    }
+    let ahead = p + Vec2::new(pose.yaw.cos(), pose.yaw.sin()) * motion.forward_m;
+    if preferred(p, ahead) || allowed(p, ahead) {
+        DiscreteAction::MoveForward
+    } else {
+        toward
     }
 }
 

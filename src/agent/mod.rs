@@ -24,7 +24,7 @@ pub use self::config::{
 };
 pub use self::error::AgentError;
 pub use self::explored::{CellState, ExploredConfig, ExploredGrid};
-pub use self::explorer::{AgentPhase, MappingAgent};
+pub use self::explorer::{AgentPhase, AgentStep, AgentTimings, MappingAgent, discrete_follow};
 pub use self::online_map::{OnlineMapper, PointClass, frame_from_depth};
 pub use self::replay::FrameReplay;
 pub use self::rollout::{MapQuality, MappingEpisode, MappingReport, rollout_mapping};

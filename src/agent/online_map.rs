@@ -141,8 +141,18 @@ impl OnlineMapper {
             .ok_or_else(|| AgentError::Observation("no explored grid".into()))
     }
 
+    /// Marks the cell at `p` occupied (a bump, see [`ExploredGrid::mark_obstacle`]).
+    ///
+    /// # Errors
+    /// A bad explored-grid config.
+    pub fn mark_obstacle(&mut self, p: Vec2, floor_z: f32) -> Result<(), AgentError> {
+        self.explored_or_new(p, floor_z)?.mark_obstacle(p);
+        Ok(())
+    }
+
     /// Takes one frame: carves it into the explored grid (over a floor at `floor_z`), adds it
-    /// to the replay and trains `train_steps_per_frame` steps.
+    /// to the replay and trains `train_steps_per_frame` steps. Returns the milliseconds the
+    /// optimizer steps took.
     ///
     /// # Errors
     /// Training errors.
@@ -151,17 +161,20 @@ impl OnlineMapper {
         frame: PreparedFrame,
         heading_rad: f32,
         floor_z: f32,
-    ) -> Result<(), AgentError> {
+    ) -> Result<f64, AgentError> {
         self.frames_seen += 1;
         let origin = frame.origin;
         self.explored_or_new(origin.truncate(), floor_z)?
             .add_rays(origin, &frame.points);
         if frame.points.is_empty() {
-            return Ok(());
+            return Ok(0.0);
         }
         self.replay.push(frame, heading_rad);
         match &mut self.trainer {
-            Some(t) => t.set_frames(&self.replay)?,
+            Some(t) => {
+                let bias = self.frames_seen % self.config.bias_every_frames == 0;
+                t.set_frames(&self.replay, bias)?;
+            }
             None => {
                 self.trainer = Some(Trainer::new(
                     self.config.map.clone(),
@@ -170,12 +183,13 @@ impl OnlineMapper {
                 )?);
             }
         }
+        let t0 = std::time::Instant::now();
         if let Some(t) = &mut self.trainer {
             for _ in 0..self.config.train_steps_per_frame {
                 t.step(&self.replay)?;
             }
         }
-        Ok(())
+        Ok(t0.elapsed().as_secs_f64() * 1000.0)
     }
 
     /// The map's prediction at each point (empty before any training).

@@ -48,6 +48,10 @@ pub struct MappingEpisode {
     /// Mean wall time per env step, milliseconds: the env's step and render, the mapper's
     /// carving and training, the agent's planning.
     pub ms_per_step: f64,
+    /// The agent's share of it, by part.
+    pub agent_timings: super::AgentTimings,
+    /// The agent's steps.
+    pub trace: Vec<super::AgentStep>,
 }
 
 /// The result of [`rollout_mapping`].
@@ -189,6 +193,8 @@ fn run_episode(
         goal_located: agent.goal_located(),
         quality,
         ms_per_step: elapsed_ms / f64::from(info.episode_step.max(1)),
+        agent_timings: agent.timings(),
+        trace: agent.trace().to_vec(),
     })
 }
 

@@ -664,13 +664,18 @@ impl Trainer {
     /// Takes the frames of `data` as the data from now on (an online map's replay after a
     /// frame arrived or left): the network, its optimizer state and the step counter are kept
     /// (a warm start), the per-frame clouds, the global target cloud and the `estimated`
-    /// bias correction are rebuilt from these frames. `data` must describe the same objects
+    /// bias correction are rebuilt from these frames (the correction only when
+    /// `estimate_bias`; else the last one is kept). `data` must describe the same objects
     /// as the data the trainer was made with (their target embeddings are kept).
     ///
     /// # Errors
     /// [`MapError::Data`] when `data` has other objects or no frame with a valid pixel; a
     /// failed bias measurement.
-    pub fn set_frames(&mut self, data: &dyn TrainingData) -> Result<(), MapError> {
+    pub fn set_frames(
+        &mut self,
+        data: &dyn TrainingData,
+        estimate_bias: bool,
+    ) -> Result<(), MapError> {
         let same_objects = data.objects().len() == self.meta_objects.len()
             && data
                 .objects()
@@ -690,8 +695,9 @@ impl Trainer {
                 message: format!("{}: no frame has a valid pixel", data.source()),
             });
         }
-        let estimating =
-            self.config.bias_correction == BiasCorrection::Estimated && data.noise().is_some();
+        let estimating = estimate_bias
+            && self.config.bias_correction == BiasCorrection::Estimated
+            && data.noise().is_some();
         self.noise = data.noise().copied();
         self.derive_from_frames(data, estimating)
     }
