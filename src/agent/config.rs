@@ -111,7 +111,9 @@ pub struct ExplorerConfig {
     /// Surface cells the map must classify as the goal before the agent goes there [6].
     pub goal_min_cells: usize,
     /// A surface cell is the goal's when its predicted embedding's best match among the
-    /// map's targets is a goal target and its cosine similarity to it is at least this [0.5].
+    /// map's targets is a goal target and its cosine similarity to it is at least this [0:
+    /// the contrastive loss ranks targets, it does not drive cosines to 1; measured best
+    /// similarities run at 0.1-0.2 after a few hundred steps].
     pub goal_min_similarity: f32,
     /// Stop when the robot's centre is this close to a goal cell, metres [0.8; the task's
     /// success distance is measured to the object's surface].
@@ -134,7 +136,7 @@ impl Default for ExplorerConfig {
             clearance_m: 0.38,
             initial_turns: 12,
             goal_min_cells: 6,
-            goal_min_similarity: 0.5,
+            goal_min_similarity: 0.0,
             stop_distance_m: 0.8,
             frontier_similarity_weight_m: 4.0,
             frontier_similarity_radius_m: 1.5,

@@ -280,8 +280,12 @@ impl MappingAgent {
             && Vec2::new(from.x, from.y).distance(p) < 0.25 * self.motion.forward_m
         {
             let ahead = Vec2::new(from.yaw.cos(), from.yaw.sin());
-            let reach = self.robot_radius_m + 0.5 * self.motion.forward_m;
-            self.mapper.mark_obstacle(p + ahead * reach, self.floor_z)?;
+            let side = ahead.perp();
+            let at = p + ahead * (self.robot_radius_m + 0.05);
+            for k in -4..=4 {
+                self.mapper
+                    .mark_obstacle(at + side * (0.05 * k as f32), self.floor_z)?;
+            }
         }
         self.mapper
             .mark_visited(p, self.robot_radius_m, self.floor_z)?;
@@ -534,10 +538,12 @@ impl MappingAgent {
 }
 
 /// The discrete action along `path` from `pose`: head for the first waypoint more than 10 cm
-/// away, turning while it is more than half a turn off; drive forward when the step is
-/// `preferred` (on the drivable grid) or at least `allowed` (the robot fits where it ends);
-/// otherwise turn towards the waypoint (left when straight ahead), never forward into what
-/// the map shows.
+/// away. Of the headings the robot can reach by whole turns, those whose forward step is
+/// `preferred` (on the drivable grid), else those where it is at least `allowed` (the robot
+/// fits where it ends), are candidates; the one closest to the waypoint's direction (within
+/// a quarter turn) wins: forward when it is the current heading, else a turn towards it.
+/// Never a forward step into what the map shows; a left turn when no heading qualifies. The
+/// choice depends only on the headings, so the robot never swings between two turns.
 pub fn discrete_follow(
     pose: RobotPose,
     path: &PlannedPath,
@@ -555,22 +561,36 @@ pub fn discrete_follow(
         return DiscreteAction::TurnLeft;
     };
     let d = target - p;
-    let diff = wrap_angle(d.y.atan2(d.x) - pose.yaw);
-    let half_turn = 0.5 * motion.turn_deg.to_radians();
-    let toward = if diff < 0.0 {
-        DiscreteAction::TurnRight
-    } else {
-        DiscreteAction::TurnLeft
+    let desired = d.y.atan2(d.x);
+    let turn = motion.turn_deg.to_radians().max(1e-3);
+    let n = ((std::f32::consts::PI / turn).floor() as i32).max(1);
+    let step = |k: i32| {
+        let h = pose.yaw + k as f32 * turn;
+        (h, p + Vec2::new(h.cos(), h.sin()) * motion.forward_m)
     };
-    if diff.abs() > half_turn + 1e-3 {
-        return toward;
+    for check in [preferred, allowed] {
+        let mut best: Option<(f32, i32)> = None;
+        for k in -n..=n {
+            let (h, ahead) = step(k);
+            let off = wrap_angle(desired - h).abs();
+            // Ties (a waypoint exactly between two headings) go to the smaller turn.
+            let cost = off + 1e-4 * k.abs() as f32;
+            if off <= std::f32::consts::FRAC_PI_2
+                && check(p, ahead)
+                && best.is_none_or(|(c, _)| cost < c)
+            {
+                best = Some((cost, k));
+            }
+        }
+        if let Some((_, k)) = best {
+            return match k.cmp(&0) {
+                std::cmp::Ordering::Equal => DiscreteAction::MoveForward,
+                std::cmp::Ordering::Less => DiscreteAction::TurnRight,
+                std::cmp::Ordering::Greater => DiscreteAction::TurnLeft,
+            };
+        }
     }
-    let ahead = p + Vec2::new(pose.yaw.cos(), pose.yaw.sin()) * motion.forward_m;
-    if preferred(p, ahead) || allowed(p, ahead) {
-        DiscreteAction::MoveForward
-    } else {
-        toward
-    }
+    DiscreteAction::TurnLeft
 }
 
 /// The drivable cell nearest to `p` within `radius_m`.
