@@ -1,5 +1,6 @@
 //! The `usanet` command-line tool.
 
+mod bench_mapping_cmd;
 mod capture_cmd;
 mod demo_cmd;
 mod embed_cmd;

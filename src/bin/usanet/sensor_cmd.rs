@@ -19,6 +19,9 @@ pub enum BenchCommand {
     /// The house distribution: a vector env with a house per env against one scene, the cost
     /// of a house switch (generate + build) and its amortised share, memory per house.
     Houses(crate::houses_cmd::BenchHousesArgs),
+    /// The mapping agent (`rollout --policy mapping`): wall time per env step with the online
+    /// map's training, classification and planning, on a fixed number of threads.
+    Mapping(crate::bench_mapping_cmd::BenchMappingArgs),
 }
 
 /// Arguments of `usanet bench render`.
@@ -75,6 +78,7 @@ pub fn run_bench(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Render(args) => bench_render(args),
         BenchCommand::Houses(args) => crate::houses_cmd::bench(args),
+        BenchCommand::Mapping(args) => crate::bench_mapping_cmd::bench(args),
     }
 }
 
