@@ -95,9 +95,7 @@ impl ExploredConfig {
         if cells > 4096.0 {
             return Err(AgentError::config(
                 "explored.extent_m",
-                format!(
-                    "expected at most 4096 cells a side (extent_m / cell_m), found {cells:.0}"
-                ),
+                format!("expected at most 4096 cells a side (extent_m / cell_m), found {cells:.0}"),
             ));
         }
         Ok(())
@@ -235,8 +233,8 @@ impl ExploredGrid {
         let i = self.hits.index(end);
         if hit {
             self.hits.data[i] = self.hits.data[i].saturating_add(1);
-            self.hit_height_mm.data[i] = self.hit_height_mm.data[i]
-                .saturating_add((h * 1000.0).round().max(0.0) as u64);
+            self.hit_height_mm.data[i] =
+                self.hit_height_mm.data[i].saturating_add((h * 1000.0).round().max(0.0) as u64);
         } else {
             self.floor.data[i] = self.floor.data[i].saturating_add(1);
         }
@@ -260,7 +258,10 @@ impl ExploredGrid {
     fn touch(&mut self, c: Cell) {
         self.touched = Some(match self.touched {
             None => (c, c),
-            Some((lo, hi)) => ((lo.0.min(c.0), lo.1.min(c.1)), (hi.0.max(c.0), hi.1.max(c.1))),
+            Some((lo, hi)) => (
+                (lo.0.min(c.0), lo.1.min(c.1)),
+                (hi.0.max(c.0), hi.1.max(c.1)),
+            ),
         });
     }
 
@@ -344,7 +345,10 @@ impl ExploredGrid {
         let Some((lo, hi)) = self.touched else {
             return out;
         };
-        for i in (lo.1..=hi.1).flat_map(|y| (lo.0..=hi.0).map(move |x| (x, y))).map(|c| self.hits.index(c)) {
+        for i in (lo.1..=hi.1)
+            .flat_map(|y| (lo.0..=hi.0).map(move |x| (x, y)))
+            .map(|c| self.hits.index(c))
+        {
             if self.state_at(i) != CellState::Occupied {
                 continue;
             }
@@ -425,9 +429,15 @@ mod tests {
         assert!(!ExploredGrid::frontiers(&s).is_empty());
         assert_eq!(g.surface_points().len(), 1);
         // A ray over a low obstacle to a wall behind it does not clear the obstacle.
-        g.add_rays(Vec3::new(0.0, 0.0, 1.3), &[Vec3::new(2.0, 0.0, 0.3), Vec3::new(4.0, 0.0, 1.0)]);
+        g.add_rays(
+            Vec3::new(0.0, 0.0, 1.3),
+            &[Vec3::new(2.0, 0.0, 0.3), Vec3::new(4.0, 0.0, 1.0)],
+        );
         let s = g.window(40);
-        assert_eq!(s.data[s.index(s.cell_at(Vec2::new(2.0, 0.0)).unwrap())], CellState::Occupied);
+        assert_eq!(
+            s.data[s.index(s.cell_at(Vec2::new(2.0, 0.0)).unwrap())],
+            CellState::Occupied
+        );
     }
 
     #[test]
@@ -436,7 +446,9 @@ mod tests {
             min_hits: 0,
             ..ExploredConfig::default()
         };
-        let e = ExploredGrid::new(c, Vec2::ZERO, 0.0).unwrap_err().to_string();
+        let e = ExploredGrid::new(c, Vec2::ZERO, 0.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("explored.min_hits"), "{e}");
     }
 }

@@ -308,7 +308,7 @@ impl MappingAgent {
             self.phase = AgentPhase::LookingAround;
             return Ok(self.turn());
         }
-        if self.steps % self.config.classify_every_steps == 0 || self.value.is_empty() {
+        if self.steps.is_multiple_of(self.config.classify_every_steps) || self.value.is_empty() {
             let t = Instant::now();
             self.classify()?;
             self.timings.classify_ms += t.elapsed().as_secs_f64() * 1000.0;
@@ -429,7 +429,8 @@ impl MappingAgent {
         self.value.clear();
         self.best_similarity = sims.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         for ((q, c), s) in points.iter().zip(&classes).zip(&sims) {
-            if self.goal_objects.contains(&c.object) && c.similarity >= self.config.goal_min_similarity
+            if self.goal_objects.contains(&c.object)
+                && c.similarity >= self.config.goal_min_similarity
             {
                 self.goal_points.push(q.truncate());
             }
@@ -491,10 +492,8 @@ impl MappingAgent {
         start: Cell,
         p: Vec2,
     ) -> Option<PlannedPath> {
-        let near_unknown = ExploredGrid::near_unknown(
-            states,
-            self.config.clearance_m + 1.5 * states.cell_m,
-        );
+        let near_unknown =
+            ExploredGrid::near_unknown(states, self.config.clearance_m + 1.5 * states.cell_m);
         if let Some(t) = self.target
             && t.distance(p) <= REACHED_M
         {
@@ -552,12 +551,7 @@ pub fn discrete_follow(
     allowed: &dyn Fn(Vec2, Vec2) -> bool,
 ) -> DiscreteAction {
     let p = Vec2::new(pose.x, pose.y);
-    let Some(target) = path
-        .waypoints
-        .iter()
-        .copied()
-        .find(|w| w.distance(p) > 0.1)
-    else {
+    let Some(target) = path.waypoints.iter().copied().find(|w| w.distance(p) > 0.1) else {
         return DiscreteAction::TurnLeft;
     };
     let d = target - p;

@@ -19,9 +19,7 @@ mod online_map;
 mod replay;
 mod rollout;
 
-pub use self::config::{
-    ExplorerConfig, MappingAgentConfig, OnlineMapConfig, online_map_network,
-};
+pub use self::config::{ExplorerConfig, MappingAgentConfig, OnlineMapConfig, online_map_network};
 pub use self::error::AgentError;
 pub use self::explored::{CellState, ExploredConfig, ExploredGrid};
 pub use self::explorer::{AgentPhase, AgentStep, AgentTimings, MappingAgent, discrete_follow};

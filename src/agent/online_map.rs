@@ -11,8 +11,8 @@
 use std::sync::Arc;
 
 use crate::embed::{Embedder, cosine_similarity};
-use crate::math::{Vec2, Vec3};
 use crate::map::{ObjectInfo, PreparedFrame, Trainer, TrainingData, target_embeddings};
+use crate::math::{Vec2, Vec3};
 use crate::sensor::{Camera, Intrinsics, NoiseConfig};
 
 use super::{AgentError, ExploredGrid, FrameReplay, OnlineMapConfig};
@@ -128,7 +128,11 @@ impl OnlineMapper {
         Ok(())
     }
 
-    fn explored_or_new(&mut self, start: Vec2, floor_z: f32) -> Result<&mut ExploredGrid, AgentError> {
+    fn explored_or_new(
+        &mut self,
+        start: Vec2,
+        floor_z: f32,
+    ) -> Result<&mut ExploredGrid, AgentError> {
         if self.explored.is_none() {
             self.explored = Some(ExploredGrid::new(
                 self.config.explored.clone(),
@@ -172,7 +176,9 @@ impl OnlineMapper {
         self.replay.push(frame, heading_rad);
         match &mut self.trainer {
             Some(t) => {
-                let bias = self.frames_seen % self.config.bias_every_frames == 0;
+                let bias = self
+                    .frames_seen
+                    .is_multiple_of(self.config.bias_every_frames);
                 t.set_frames(&self.replay, bias)?;
             }
             None => {

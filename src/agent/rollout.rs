@@ -232,7 +232,11 @@ pub fn map_quality(env: &NavEnv, agent: &MappingAgent) -> Result<MapQuality, Age
     let floor_z = explored.floor_z();
     let surface = explored.surface_points();
     let stride = |n: usize| n.div_ceil(SDF_POINTS).max(1);
-    let mut points: Vec<Vec3> = surface.iter().step_by(stride(surface.len())).copied().collect();
+    let mut points: Vec<Vec3> = surface
+        .iter()
+        .step_by(stride(surface.len()))
+        .copied()
+        .collect();
     for h in [0.3, 0.9] {
         points.extend(
             free_points

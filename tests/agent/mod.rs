@@ -54,11 +54,17 @@ fn a_bad_config_value_names_its_field() {
     let mut c = MappingAgentConfig::default();
     c.explorer.clearance_m = -1.0;
     let e = c.validate().unwrap_err().to_string();
-    assert!(e.contains("explorer.clearance_m") && e.contains("-1"), "{e}");
+    assert!(
+        e.contains("explorer.clearance_m") && e.contains("-1"),
+        "{e}"
+    );
     let mut c = MappingAgentConfig::default();
     c.map.replay_frames = 1;
     let e = c.validate().unwrap_err().to_string();
-    assert!(e.contains("map.replay_frames") && e.contains("at least 2"), "{e}");
+    assert!(
+        e.contains("map.replay_frames") && e.contains("at least 2"),
+        "{e}"
+    );
     let mut c = MappingAgentConfig::default();
     c.map.map.samples_per_batch = 0;
     let e = c.validate().unwrap_err().to_string();
@@ -87,7 +93,10 @@ fn sdf_error(mapper: &OnlineMapper, truth: &GroundTruth, points: &[Vec3]) -> f32
 fn the_online_sdf_gets_closer_to_the_exact_field_as_frames_arrive() {
     let scene = room();
     let truth = GroundTruth::new(&scene).unwrap();
-    let data = ring_frames(&scene, &[(1.5, 1.5), (-1.5, 1.5), (1.5, -1.5), (-1.5, -1.5)]);
+    let data = ring_frames(
+        &scene,
+        &[(1.5, 1.5), (-1.5, 1.5), (1.5, -1.5), (-1.5, -1.5)],
+    );
     let objects: Vec<ObjectInfo> = scene.objects.iter().map(ObjectInfo::from).collect();
     let mut mapper = OnlineMapper::new(
         config(3).map,

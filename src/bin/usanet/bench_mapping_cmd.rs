@@ -60,7 +60,12 @@ pub fn bench(args: BenchMappingArgs) -> anyhow::Result<()> {
     })?;
     let steps: u64 = report.episodes.iter().map(|e| e.agent_timings.steps).sum();
     let sum = |f: &dyn Fn(&usanet::agent::AgentTimings) -> f64| {
-        report.episodes.iter().map(|e| f(&e.agent_timings)).sum::<f64>() / steps.max(1) as f64
+        report
+            .episodes
+            .iter()
+            .map(|e| f(&e.agent_timings))
+            .sum::<f64>()
+            / steps.max(1) as f64
     };
     let (frame, train, classify, plan) = (
         sum(&|t| t.frame_ms),

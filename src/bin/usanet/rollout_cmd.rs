@@ -79,9 +79,10 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         spec.expert.map_dir = Some(map.clone());
     }
     if let Some(split) = &args.split {
-        let houses = spec.scene.houses.as_mut().with_context(|| {
-            format!("--split {split}: env `{}` has no [scene.houses]", spec.id)
-        })?;
+        let houses =
+            spec.scene.houses.as_mut().with_context(|| {
+                format!("--split {split}: env `{}` has no [scene.houses]", spec.id)
+            })?;
         houses.split = usanet::env::HouseSplit::from_name(split, &spec.id)?;
     }
     if let Some(w) = usanet::env::encoder_warning(&spec.id, &spec.encoder) {
@@ -151,14 +152,8 @@ fn run_mapping(args: &RolloutArgs, mut spec: usanet::env::EnvSpec) -> anyhow::Re
     let bars = crate::progress::Bars::new();
     let bar: &dyn Progress = if args.json { &Silent } else { &bars };
     bar.begin("episodes", Some(args.episodes as u64));
-    let mut report = usanet::agent::rollout_mapping(
-        &mut env,
-        &config,
-        encoder,
-        args.episodes,
-        args.seed,
-        bar,
-    )?;
+    let mut report =
+        usanet::agent::rollout_mapping(&mut env, &config, encoder, args.episodes, args.seed, bar)?;
     bar.end();
     if !args.json {
         report.rollout.rows.clear();
