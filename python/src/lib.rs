@@ -18,6 +18,8 @@ use usanet::env::{
 };
 use usanet::eval::PhrasingSet;
 
+mod mapping;
+
 /// The exception families of `usanet.errors`: the classes are defined in Python (so that they
 /// can derive from `gymnasium.error`) and raised from here.
 #[derive(Clone, Copy, Debug)]
@@ -1091,6 +1093,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(locate_spec, m)?)?;
     m.add_function(wrap_pyfunction!(generate_scene, m)?)?;
     m.add_function(wrap_pyfunction!(split_houses, m)?)?;
+    m.add_function(wrap_pyfunction!(mapping::rollout_mapping, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
