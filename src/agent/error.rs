@@ -20,6 +20,9 @@ pub enum AgentError {
     /// The map could not be trained or queried.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// A picture could not be written.
+    #[error(transparent)]
+    Viz(#[from] crate::viz::VizError),
     /// The env failed (reset, step, goal resolution).
     #[error(transparent)]
     Env(#[from] EnvError),

@@ -241,6 +241,16 @@ impl MappingAgent {
         self.timings
     }
 
+    /// The objects (indices into the mapper's) the goal text means.
+    pub fn goal_objects(&self) -> &[usize] {
+        &self.goal_objects
+    }
+
+    /// The surface points the map classified as the goal at its last classification.
+    pub fn goal_points(&self) -> &[Vec2] {
+        &self.goal_points
+    }
+
     /// Whether the map has located the goal.
     pub fn goal_located(&self) -> bool {
         self.goal_points.len() >= self.config.goal_min_cells

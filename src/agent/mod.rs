@@ -9,6 +9,7 @@
 //!   map scores best; stops within the success distance.
 //! - [`rollout_mapping`]: episodes of the agent in an env, with the map's quality at each
 //!   episode's end ([`MapQuality`]).
+//! - [`map_picture`]: a top view of the map growing ([`rollout_mapping_with_pictures`]).
 //! - [`MappingAgentConfig`]: every knob, serde with documented defaults.
 
 mod config;
@@ -16,6 +17,7 @@ mod error;
 mod explored;
 mod explorer;
 mod online_map;
+mod picture;
 mod replay;
 mod rollout;
 
@@ -24,5 +26,9 @@ pub use self::error::AgentError;
 pub use self::explored::{CellState, ExploredConfig, ExploredGrid};
 pub use self::explorer::{AgentPhase, AgentStep, AgentTimings, MappingAgent, discrete_follow};
 pub use self::online_map::{OnlineMapper, PointClass, frame_from_depth};
+pub use self::picture::map_picture;
 pub use self::replay::FrameReplay;
-pub use self::rollout::{MapQuality, MappingEpisode, MappingReport, rollout_mapping};
+pub use self::rollout::{
+    MapQuality, MappingEpisode, MappingReport, Pictures, map_quality, rollout_mapping,
+    rollout_mapping_with_pictures,
+};

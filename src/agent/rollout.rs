@@ -83,12 +83,39 @@ pub fn rollout_mapping(
     seed: u64,
     bar: &dyn crate::progress::Progress,
 ) -> Result<MappingReport, AgentError> {
+    rollout_mapping_with_pictures(env, config, encoder, episodes, seed, bar, None)
+}
+
+/// Where [`rollout_mapping_with_pictures`] writes the first episode's map as it grows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pictures {
+    /// The folder (created if missing): `map-step-<n>.png` ([`super::map_picture`]).
+    pub dir: std::path::PathBuf,
+    /// The steps after which a picture is taken (and one at the episode's end).
+    pub steps: Vec<u32>,
+}
+
+/// As [`rollout_mapping`], writing pictures of the first episode's map at `pictures.steps`
+/// and at its end.
+///
+/// # Errors
+/// As [`rollout_mapping`], and a picture that cannot be written.
+pub fn rollout_mapping_with_pictures(
+    env: &mut NavEnv,
+    config: &MappingAgentConfig,
+    encoder: Arc<dyn Embedder>,
+    episodes: usize,
+    seed: u64,
+    bar: &dyn crate::progress::Progress,
+    pictures: Option<&Pictures>,
+) -> Result<MappingReport, AgentError> {
     config.validate()?;
     bar.set_total(episodes as u64);
     let mut out = Vec::with_capacity(episodes);
     for i in 0..episodes {
         let ep_seed = seed.wrapping_add(i as u64);
-        out.push(run_episode(env, config, encoder.clone(), ep_seed)?);
+        let pics = if i == 0 { pictures } else { None };
+        out.push(run_episode(env, config, encoder.clone(), ep_seed, pics)?);
         bar.advance(1);
     }
     let rows: Vec<EpisodeRow> = out.iter().map(|e| e.row.clone()).collect();
@@ -151,7 +178,17 @@ fn run_episode(
     config: &MappingAgentConfig,
     encoder: Arc<dyn Embedder>,
     ep_seed: u64,
+    pictures: Option<&Pictures>,
 ) -> Result<MappingEpisode, AgentError> {
+    let snapshot = |agent: &MappingAgent, step: u32| -> Result<(), AgentError> {
+        let Some(p) = pictures else {
+            return Ok(());
+        };
+        if let Some(img) = super::map_picture(agent)? {
+            crate::viz::save_png(&img, &p.dir.join(format!("map-step-{step:03}.png")))?;
+        }
+        Ok(())
+    };
     let t0 = Instant::now();
     let mut obs = env.reset(Some(ep_seed), &ResetOptions::default())?.0;
     let start_pose = env
@@ -165,8 +202,13 @@ fn run_episode(
         let s = env.step(&action)?;
         total_reward += f64::from(s.reward);
         obs = s.observation;
+        let step = s.info.episode_step;
         if s.terminated || s.truncated {
+            snapshot(&agent, step)?;
             break s.info;
+        }
+        if pictures.is_some_and(|p| p.steps.contains(&step)) {
+            snapshot(&agent, step)?;
         }
     };
     let elapsed_ms = t0.elapsed().as_secs_f64() * 1000.0;

@@ -59,6 +59,10 @@ pub struct RolloutArgs {
     /// not given keep their defaults).
     #[arg(long)]
     mapping_config: Option<PathBuf>,
+    /// With `--policy mapping`: write top views of the first episode's map as it grows
+    /// (`map-step-<n>.png` after steps 25, 100, 200, 300, 400 and at its end) to this folder.
+    #[arg(long)]
+    pictures: Option<PathBuf>,
     /// For a houses env (`[scene.houses]`): draw houses of this split (`train`, `val`,
     /// `test`) instead of the spec's.
     #[arg(long)]
