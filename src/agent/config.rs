@@ -126,7 +126,9 @@ pub struct ExplorerConfig {
     pub frontier_similarity_radius_m: f32,
     /// The map is classified again every this many steps [4].
     pub classify_every_steps: u32,
-    /// A classification queries at most this many surface cells (every k-th of them) [3000].
+    /// A classification queries at most this many surface cells [3000]: every k-th of the
+    /// surfaces in the robot's band within two thirds of it, of the floor-level surfaces
+    /// (rugs) and of those above the robot (wall cabinets) within a sixth each.
     pub classify_max_points: usize,
 }
 

@@ -36,6 +36,9 @@ pub struct ExploredConfig {
     /// A cell is occupied when it has at least this many hits [1: the env's depth is exact
     /// with the `none` noise preset; raise it for noisy depth].
     pub min_hits: u32,
+    /// Points up to this height above the floor are surfaces the map is asked about (wall
+    /// cabinets above the robot), metres [2.5]; they never block the robot.
+    pub max_surface_m: f32,
     /// Depth readings at or beyond this range are not used, metres [4.5] (far readings of a
     /// D435 are its least reliable).
     pub max_range_m: f32,
@@ -49,6 +52,7 @@ impl Default for ExploredConfig {
             step_height_m: 0.05,
             robot_top_m: 1.45,
             min_hits: 1,
+            max_surface_m: 2.5,
             max_range_m: 4.5,
         }
     }
@@ -125,6 +129,13 @@ pub struct ExploredGrid {
     visited: Grid2<bool>,
     /// Per cell: the sum of its hits' heights above the floor (millimetres) for a mean height.
     hit_height_mm: Grid2<u64>,
+    /// Per cell: the sum of its floor points' heights above the floor (millimetres, offset by
+    /// [`HEIGHT_OFFSET_MM`] so that points a little below the floor stay positive).
+    floor_height_mm: Grid2<u64>,
+    /// Per cell: points above the robot's top (up to [`ExploredConfig::max_surface_m`]) and
+    /// the sum of their heights (millimetres).
+    high: Grid2<u32>,
+    high_height_mm: Grid2<u64>,
     /// Lowest and highest cell touched so far (inclusive), `None` before any.
     touched: Option<(Cell, Cell)>,
 }
@@ -144,6 +155,9 @@ impl ExploredGrid {
             floor: g(0),
             visited: Grid2::covering(start - half, start + half, config.cell_m, false),
             hit_height_mm: Grid2::covering(start - half, start + half, config.cell_m, 0),
+            floor_height_mm: Grid2::covering(start - half, start + half, config.cell_m, 0),
+            high: g(0),
+            high_height_mm: Grid2::covering(start - half, start + half, config.cell_m, 0),
             floor_z,
             config,
             touched: None,
@@ -211,12 +225,19 @@ impl ExploredGrid {
             return;
         }
         let h = point.z - self.floor_z;
-        if h >= c.robot_top_m {
-            return;
-        }
         let Some(end) = self.hits.cell_at(point.truncate()) else {
             return;
         };
+        if h >= c.robot_top_m {
+            if h < c.max_surface_m {
+                let i = self.high.index(end);
+                self.high.data[i] = self.high.data[i].saturating_add(1);
+                self.high_height_mm.data[i] = self.high_height_mm.data[i]
+                    .saturating_add((h * 1000.0).round().max(0.0) as u64);
+                self.touch(end);
+            }
+            return;
+        }
         let hit = h >= c.step_height_m;
         let Some(start) = self.hits.cell_at(origin.truncate()) else {
             return;
@@ -237,6 +258,8 @@ impl ExploredGrid {
                 self.hit_height_mm.data[i].saturating_add((h * 1000.0).round().max(0.0) as u64);
         } else {
             self.floor.data[i] = self.floor.data[i].saturating_add(1);
+            self.floor_height_mm.data[i] = self.floor_height_mm.data[i]
+                .saturating_add((h * 1000.0 + HEIGHT_OFFSET_MM).round().max(0.0) as u64);
         }
     }
 
@@ -360,6 +383,32 @@ impl ExploredGrid {
         out
     }
 
+    /// The points the map's semantics are asked about, in three groups: the surfaces of
+    /// [`Self::surface_points`]; the floor-level surfaces (each free cell's mean floor point:
+    /// rugs, mats); the surfaces above the robot (each cell's mean point between the robot's
+    /// top and [`ExploredConfig::max_surface_m`]: wall cabinets, shelves).
+    pub fn semantic_points(&self) -> [Vec<Vec3>; 3] {
+        let mut floor = Vec::new();
+        let mut high = Vec::new();
+        if let Some((lo, hi)) = self.touched {
+            for c in (lo.1..=hi.1).flat_map(|y| (lo.0..=hi.0).map(move |x| (x, y))) {
+                let i = self.hits.index(c);
+                let xy = self.hits.cell_center(c);
+                if self.floor.data[i] > 0 && self.state_at(i) == CellState::Free {
+                    let h = (self.floor_height_mm.data[i] as f32 / self.floor.data[i] as f32
+                        - HEIGHT_OFFSET_MM)
+                        / 1000.0;
+                    floor.push(Vec3::new(xy.x, xy.y, self.floor_z + h));
+                }
+                if self.high.data[i] > 0 {
+                    let h = self.high_height_mm.data[i] as f32 / 1000.0 / self.high.data[i] as f32;
+                    high.push(Vec3::new(xy.x, xy.y, self.floor_z + h));
+                }
+            }
+        }
+        [self.surface_points(), floor, high]
+    }
+
     /// Cell of a world point.
     pub fn cell_at(&self, p: Vec2) -> Option<Cell> {
         self.hits.cell_at(p)
@@ -370,6 +419,9 @@ impl ExploredGrid {
         self.hits.cell_center(c)
     }
 }
+
+/// Offset of the summed floor heights, millimetres (floor points may lie below the floor).
+const HEIGHT_OFFSET_MM: f32 = 1000.0;
 
 /// Cells within `radius_m` (centre to centre) of a cell where `blocked` holds: only the
 /// blocked cells with an unblocked 4-neighbour are grown (the others lie inside what they

@@ -430,9 +430,19 @@ impl MappingAgent {
         let Some(explored) = self.mapper.explored() else {
             return Ok(());
         };
-        let all = explored.surface_points();
-        let stride = all.len().div_ceil(self.config.classify_max_points).max(1);
-        let points: Vec<_> = all.into_iter().step_by(stride).collect();
+        // Each group (surfaces in the robot's band, floor-level, above the robot) within its
+        // share of the budget: two thirds for the band, a sixth each for the others.
+        let [band, floor, high] = explored.semantic_points();
+        let max = self.config.classify_max_points;
+        let mut points = Vec::new();
+        for (group, budget) in [
+            (band, max - 2 * (max / 6)),
+            (floor, max / 6),
+            (high, max / 6),
+        ] {
+            let stride = group.len().div_ceil(budget.max(1)).max(1);
+            points.extend(group.into_iter().step_by(stride));
+        }
         let classes = self.mapper.classify(&points)?;
         let sims = self.mapper.goal_similarity(&points, &self.goal_objects)?;
         self.goal_points.clear();
