@@ -156,8 +156,25 @@ fn run_mapping(args: &RolloutArgs, mut spec: usanet::env::EnvSpec) -> anyhow::Re
     let bars = crate::progress::Bars::new();
     let bar: &dyn Progress = if args.json { &Silent } else { &bars };
     bar.begin("episodes", Some(args.episodes as u64));
-    let mut report =
-        usanet::agent::rollout_mapping(&mut env, &config, encoder, args.episodes, args.seed, bar)?;
+    let pictures = match &args.pictures {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            Some(usanet::agent::Pictures {
+                dir: dir.clone(),
+                steps: vec![25, 100, 200, 300, 400],
+            })
+        }
+        None => None,
+    };
+    let mut report = usanet::agent::rollout_mapping_with_pictures(
+        &mut env,
+        &config,
+        encoder,
+        args.episodes,
+        args.seed,
+        bar,
+        pictures.as_ref(),
+    )?;
     bar.end();
     if !args.json {
         report.rollout.rows.clear();
