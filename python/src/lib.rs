@@ -3,11 +3,13 @@
 //!
 //! One concept per file: `env` (`NativeEnv`), `vec_env` (`NativeVecEnv`), `scenes`
 //! (generated houses, house splits), `spec` (spec and episode files, the spec lookup),
-//! `convert` (Python values to Rust and back), `errors` (exception families, the call guard).
+//! `convert` (Python values to Rust and back), `errors` (exception families, the call guard),
+//! `mapping` (the mapping agent's rollout).
 
 mod convert;
 mod env;
 mod errors;
+mod mapping;
 mod scenes;
 mod spec;
 mod vec_env;
@@ -27,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenes::split_houses, m)?)?;
     m.add_function(wrap_pyfunction!(env::action_to_physical, m)?)?;
     m.add_function(wrap_pyfunction!(env::action_from_physical, m)?)?;
+    m.add_function(wrap_pyfunction!(mapping::rollout_mapping, m)?)?;
     m.add("POSE_LIMIT_M", usanet::env::POSE_LIMIT_M)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -132,6 +132,13 @@ def generate_scene(
     (``dataset_config``: its path)."""
     ...
 def split_houses(spec_path: str, split: str, count: Optional[int] = None) -> list[str]: ...
+def rollout_mapping(
+    spec_path: str,
+    episodes: int = 1,
+    seed: int = 0,
+    split: Optional[str] = None,
+    config_json: Optional[str] = None,
+) -> str: ...
 def _panic_for_tests() -> None: ...
 
 #: Bound of the pose observation's x and y, metres (``usanet::env::POSE_LIMIT_M``).
