@@ -112,15 +112,17 @@ pub struct DemonstrationSet {
     pub demonstrations: Vec<Demonstration>,
 }
 
-/// The expert's action at the env's current step, or a stop when it finds no plan (then
-/// `true`: it gave up). Rollouts and demonstrations follow the same expert.
+/// The expert's action at the env's current step, or a stop when it finds no plan (then with
+/// the planning error's text: it gave up, a failed episode). Rollouts and demonstrations
+/// follow the same expert.
 ///
 /// # Errors
 /// Errors other than a failed plan.
-pub fn expert_or_stop(env: &NavEnv) -> Result<(Action, bool)> {
+pub fn expert_or_stop(env: &NavEnv) -> Result<(Action, Option<String>)> {
     match env.expert_action() {
-        Ok(action) => Ok((action, false)),
-        Err(EnvError::Plan(_) | EnvError::ExpertNoPath { .. }) => {
+        Ok(action) => Ok((action, None)),
+        // No plan on the expert's grid (a map may close a passage): the expert stops.
+        Err(e @ (EnvError::Plan(_) | EnvError::ExpertNoPath { .. })) => {
             let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
             let none = PlannedPath {
                 waypoints: Vec::new(),
@@ -129,7 +131,7 @@ pub fn expert_or_stop(env: &NavEnv) -> Result<(Action, bool)> {
             let spec = env.spec();
             Ok((
                 expert_action(spec.action_mode, &spec.motion, pose, &none, true),
-                true,
+                Some(e.to_string()),
             ))
         }
         Err(e) => Err(e),
@@ -170,8 +172,8 @@ pub fn record_demonstrations(
         let mut actions = Vec::new();
         let mut gave_up = false;
         let last = loop {
-            let (action, stopped) = expert_or_stop(env)?;
-            gave_up |= stopped;
+            let (action, error) = expert_or_stop(env)?;
+            gave_up |= error.is_some();
             let step = env.step(&action)?;
             actions.push(GymAction::of(&action));
             poses.push(step.info.true_pose);

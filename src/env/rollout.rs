@@ -5,14 +5,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::error::Result;
-use crate::math::Vec2;
 use crate::physics::RobotPose;
-use crate::plan::PlannedPath;
 
 use super::action::{Action, ActionMode, DiscreteAction};
+use super::demonstrations::expert_or_stop;
 use super::episodes::EpisodeSet;
 use super::error::EnvError;
-use super::expert::expert_action;
 use super::goal::{EpisodeChoice, ResetOptions};
 use super::nav_env::NavEnv;
 use super::spec::EnvSpec;
@@ -205,22 +203,14 @@ fn run_episode(
             .true_pose;
         let info = loop {
             let action = match policy {
-                RolloutPolicy::Expert => match env.expert_action() {
-                    Ok(action) => action,
-                    // No plan on the expert's grid (a map may close a passage): the expert
-                    // gives up and stops (a failed episode).
-                    Err(e @ (EnvError::Plan(_) | EnvError::ExpertNoPath { .. })) => {
+                RolloutPolicy::Expert => {
+                    let (action, error) = expert_or_stop(env)?;
+                    if error.is_some() {
                         gave_up = true;
-                        expert_error = Some(e.to_string());
-                        let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
-                        let none = PlannedPath {
-                            waypoints: Vec::new(),
-                            goal: Vec2::ZERO,
-                        };
-                        expert_action(mode, &motion, pose, &none, true)
+                        expert_error = error;
                     }
-                    Err(e) => return Err(e),
-                },
+                    action
+                }
                 RolloutPolicy::Random => {
                     let pose = env.pose().ok_or(EnvError::NeedsReset("before reset"))?;
                     // Waypoints off the scene's floor bounds are redrawn.
