@@ -4,7 +4,7 @@ measured on unseen test houses beside ``houses_ppo.py``'s PPO.
 Run with: python python/examples/houses_bc.py --test-episodes episodes/ --out runs/houses_bc
           (after houses_ppo.py, whose ``--ppo-out`` folder holds the training episodes)
 Needs:    torch
-CI runs:  nothing; a short run: --train-houses 2 --eval-episodes 8
+CI runs:  a smoke run (.ci/run: 2 train houses, 2 epochs, 2 test houses)
 
 ``demos.json.gz`` (written first) holds one trajectory per training episode: the episode,
 the expert's discrete actions and the true poses (observations are re-rendered on load by

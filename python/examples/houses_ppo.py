@@ -4,7 +4,7 @@ train houses and on unseen test houses, for each goal split (the generalisation 
 Run with: usanet episodes houses --split test --out episodes/
           python python/examples/houses_ppo.py --test-episodes episodes/ --out runs/houses_ppo
 Needs:    torch (pip install "./python[sb3]" brings it; or pip install torch)
-CI runs:  nothing; a short run: --timesteps 2048 --train-houses 2 --eval-episodes 8
+CI runs:  a smoke run (.ci/run: 512 steps, 2 train houses, 2 test houses)
 
 The task is the easy setting of ``cleanrl_ppo.py`` over many houses: starts 1-3 m (geodesic)
 from the goal region, 40 steps at most. Training episodes are drawn in ``--train-houses``
