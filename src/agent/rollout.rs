@@ -138,39 +138,17 @@ pub fn rollout_mapping_with_pictures(
         explored_m2: mean(&|q| q.explored_m2),
     };
     Ok(MappingReport {
-        rollout: report(env, rows),
+        rollout: RolloutReport::from_rows(
+            env,
+            "mapping",
+            "online USA-Net map, A* on the explored grid".into(),
+            rows,
+        ),
         episodes: out,
         ms_per_step: ms,
         quality,
         config: config.clone(),
     })
-}
-
-/// The env-style report of the agent's rows.
-fn report(env: &NavEnv, rows: Vec<EpisodeRow>) -> RolloutReport {
-    let episodes = rows.len();
-    let n = episodes.max(1) as f64;
-    let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
-    let collision_steps: u64 = rows.iter().map(|r| u64::from(r.collisions)).sum();
-    RolloutReport {
-        env: env.spec().id.clone(),
-        policy: "mapping".into(),
-        planner: "online USA-Net map, A* on the explored grid".into(),
-        episodes,
-        success: rows.iter().filter(|r| r.success).count() as f64 / n,
-        spl: rows.iter().map(|r| r.spl).sum::<f64>() / n,
-        soft_spl: rows.iter().map(|r| r.soft_spl).sum::<f64>() / n,
-        collision_rate: if steps > 0 {
-            collision_steps as f64 / steps as f64
-        } else {
-            0.0
-        },
-        contact_episode_rate: rows.iter().filter(|r| r.collisions > 0).count() as f64 / n,
-        mean_steps: steps as f64 / n,
-        expert_gave_up: 0,
-        map_cache: None,
-        rows,
-    }
 }
 
 fn run_episode(

@@ -252,31 +252,40 @@ fn run_episode(
 
 /// The report of `rows`.
 fn report(env: &NavEnv, policy: RolloutPolicy, rows: Vec<EpisodeRow>) -> RolloutReport {
-    let episodes = rows.len();
-    let n = episodes.max(1) as f64;
-    let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
-    let collision_steps: u64 = rows.iter().map(|r| u64::from(r.collisions)).sum();
-    RolloutReport {
-        env: env.spec().id.clone(),
-        policy: policy.name().into(),
-        planner: match policy {
-            RolloutPolicy::Expert => env.expert_planner_name(),
-            RolloutPolicy::Random => "none".into(),
-        },
-        episodes,
-        success: rows.iter().filter(|r| r.success).count() as f64 / n,
-        spl: rows.iter().map(|r| r.spl).sum::<f64>() / n,
-        soft_spl: rows.iter().map(|r| r.soft_spl).sum::<f64>() / n,
-        collision_rate: if steps > 0 {
-            collision_steps as f64 / steps as f64
-        } else {
-            0.0
-        },
-        contact_episode_rate: rows.iter().filter(|r| r.collisions > 0).count() as f64 / n,
-        mean_steps: steps as f64 / n,
-        expert_gave_up: rows.iter().filter(|r| r.expert_gave_up).count(),
-        map_cache: env.context().map_cache().cloned(),
-        rows,
+    let planner = match policy {
+        RolloutPolicy::Expert => env.expert_planner_name(),
+        RolloutPolicy::Random => "none".into(),
+    };
+    RolloutReport::from_rows(env, policy.name(), planner, rows)
+}
+
+impl RolloutReport {
+    /// The report of `rows` run in `env` by `policy` following `planner`: success, SPL, soft
+    /// SPL and the collision figures as means over the rows, and the env's map cache entry.
+    pub fn from_rows(env: &NavEnv, policy: &str, planner: String, rows: Vec<EpisodeRow>) -> Self {
+        let episodes = rows.len();
+        let n = episodes.max(1) as f64;
+        let steps: u64 = rows.iter().map(|r| u64::from(r.steps)).sum();
+        let collision_steps: u64 = rows.iter().map(|r| u64::from(r.collisions)).sum();
+        Self {
+            env: env.spec().id.clone(),
+            policy: policy.into(),
+            planner,
+            episodes,
+            success: rows.iter().filter(|r| r.success).count() as f64 / n,
+            spl: rows.iter().map(|r| r.spl).sum::<f64>() / n,
+            soft_spl: rows.iter().map(|r| r.soft_spl).sum::<f64>() / n,
+            collision_rate: if steps > 0 {
+                collision_steps as f64 / steps as f64
+            } else {
+                0.0
+            },
+            contact_episode_rate: rows.iter().filter(|r| r.collisions > 0).count() as f64 / n,
+            mean_steps: steps as f64 / n,
+            expert_gave_up: rows.iter().filter(|r| r.expert_gave_up).count(),
+            map_cache: env.context().map_cache().cloned(),
+            rows,
+        }
     }
 }
 
