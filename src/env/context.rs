@@ -573,6 +573,13 @@ impl SceneContext {
         let Some(kind) = self.named_room(text, objects, encoder)? else {
             return Ok(None);
         };
+        Ok(self.room_goal(&kind))
+    }
+
+    /// The room goal of room kind `kind` ([`crate::scene::SceneRoom::kind`]): the free cells
+    /// inside every room of that kind; success is stopping inside one. `None` when the scene
+    /// has no such room or it has no free cell.
+    pub fn room_goal(&self, kind: &str) -> Option<GoalClass> {
         let rooms: Vec<SceneRoom> = self
             .scene
             .rooms
@@ -588,17 +595,84 @@ impl SceneContext {
             })
             .collect();
         if region.is_empty() {
-            return Ok(None);
+            return None;
         }
-        Ok(Some(GoalClass {
-            label: kind,
+        Some(GoalClass {
+            label: kind.to_string(),
             instance_ids: Vec::new(),
             descriptions: Vec::new(),
             field: distance_field(&self.grid, &region),
             region_distance_m: vec![0.0; region.len()],
             region,
             rooms,
-        }))
+        })
+    }
+
+    /// The instance goal of the one object `instance_id` (success: within the success
+    /// distance of it alone); `None` when it is no goal object (no free cell near it).
+    pub fn instance_goal(&self, instance_id: u32) -> Option<GoalClass> {
+        let region = self
+            .object_regions
+            .iter()
+            .find(|r| r.instance_id == instance_id && !r.cells.is_empty())?;
+        Some(self.objects_goal(&[region]))
+    }
+
+    /// The goal of the objects labelled one of `labels` whose bounds centre lies inside a
+    /// room of kind `kind` ("the plant in the bedroom"); `None` when there is none.
+    pub fn in_room_goal(&self, labels: &[String], kind: &str) -> Option<GoalClass> {
+        let inside: Vec<&ObjectRegion> = self
+            .object_regions
+            .iter()
+            .filter(|r| labels.contains(&r.label) && !r.cells.is_empty())
+            .filter(|r| {
+                self.scene
+                    .rooms
+                    .iter()
+                    .any(|room| room.kind() == kind && room.contains(r.centre))
+            })
+            .collect();
+        (!inside.is_empty()).then(|| self.objects_goal(&inside))
+    }
+
+    /// How an episode file names `goal` beyond its category (see
+    /// [`crate::env::NavEpisode::goal_object_id`] and [`crate::env::NavEpisode::goal_room`]):
+    /// a room goal by its room kind; an instance goal (fewer objects than its label's class)
+    /// by its one object's id, or, for several, by the room kind they all stand in; a
+    /// category goal by neither.
+    pub fn goal_reference(&self, goal: &GoalClass) -> (Option<u32>, Option<String>) {
+        if !goal.rooms.is_empty() {
+            return (None, Some(goal.label.clone()));
+        }
+        let whole = self.classes.iter().find(|c| c.label == goal.label);
+        if whole.is_none_or(|c| c.instance_ids == goal.instance_ids) {
+            return (None, None);
+        }
+        if let [id] = goal.instance_ids.as_slice() {
+            return (Some(*id), None);
+        }
+        let kinds: Vec<Option<String>> = goal
+            .instance_ids
+            .iter()
+            .map(|id| {
+                let centre = self
+                    .object_regions
+                    .iter()
+                    .find(|r| r.instance_id == *id)?
+                    .centre;
+                self.scene
+                    .rooms
+                    .iter()
+                    .find(|r| r.contains(centre))
+                    .map(SceneRoom::kind)
+            })
+            .collect();
+        match kinds.first() {
+            Some(Some(k)) if kinds.iter().all(|x| x.as_deref() == Some(k.as_str())) => {
+                (None, Some(k.clone()))
+            }
+            _ => (None, None),
+        }
     }
 
     /// An instance goal ("the lamp next to the bed", [`parse_relation`]): when the target part
@@ -683,18 +757,7 @@ impl SceneContext {
         let Some(kind) = self.named_room(&relation.anchor, objects, encoder)? else {
             return Ok(None);
         };
-        let inside: Vec<&ObjectRegion> = self
-            .object_regions
-            .iter()
-            .filter(|r| targets.contains(&r.label) && !r.cells.is_empty())
-            .filter(|r| {
-                self.scene
-                    .rooms
-                    .iter()
-                    .any(|room| room.kind() == kind && room.contains(r.centre))
-            })
-            .collect();
-        Ok((!inside.is_empty()).then(|| self.objects_goal(&inside)))
+        Ok(self.in_room_goal(&targets, &kind))
     }
 
     /// The goal made of these objects (one label, that of the first): their regions merged

@@ -11,7 +11,11 @@
 //! `instruction.instruction_text` (the goal text, as Habitat's language tasks keep it) and
 //! `goals` (empty in the file, as Habitat writes ObjectNav sets: the goals are those of
 //! `goals_by_category["<basename of scene_id>_<object_category>"]`, each with `object_id`
-//! (the instance id), `object_category`, `position` and `view_points`).
+//! (the instance id), `object_category`, `position` and `view_points`). An instance goal
+//! ("the lamp next to the bed") names its object in `goal_object_id` (Habitat's
+//! InstanceImageNav field) and keeps it in the episode's own `goals`; a room goal ("go to the
+//! kitchen") names its room kind in `goal_room`, as does an instance goal of several objects
+//! in one kind of room ("the plant in the bedroom").
 //!
 //! # Frames
 //! Positions and rotations are in **Habitat's frame: Y-up, -Z forward** (the inverse of
@@ -138,9 +142,20 @@ pub struct NavEpisode {
     /// The goal text (`None`: drawn from the spec's templates on replay).
     #[serde(default)]
     pub instruction: Option<Instruction>,
-    /// The goals (empty in files: see [`EpisodeSet::goals_by_category`]).
+    /// The goals (empty in files for category goals: see [`EpisodeSet::goals_by_category`];
+    /// an instance goal's own object is kept here, as Habitat's InstanceImageNav does).
     #[serde(default)]
     pub goals: Vec<ObjectGoal>,
+    /// An instance goal's object ("the lamp next to the bed"; Habitat's InstanceImageNav
+    /// field): success is within the success distance of this object alone, not of any
+    /// object of `object_category` [absent: a category goal].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_object_id: Option<u32>,
+    /// A room kind (`kitchen`, `living room`): when `object_category` is that kind, a room
+    /// goal ("go to the kitchen": success is stopping inside such a room); otherwise the
+    /// objects of `object_category` inside such rooms ("the plant in the bedroom") [absent].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_room: Option<String>,
 }
 
 fn default_dataset() -> String {

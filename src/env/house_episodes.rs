@@ -265,5 +265,7 @@ fn episode_here(
             instruction_text: text,
         }),
         goals: Vec::new(),
+        goal_object_id: None,
+        goal_room: None,
     })
 }

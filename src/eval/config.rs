@@ -8,6 +8,7 @@ use crate::sensor::OccupancyConfig;
 
 use super::error::EvalError;
 use super::queries::{QuerySpec, ResolvedQuery, is_paraphrase, object_labels, shipped_paraphrases};
+use super::structured_queries::{StructuredQueryCounts, instance_and_room_queries};
 
 /// Harness settings. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,6 +27,10 @@ pub struct HarnessConfig {
     /// Also evaluate every shipped paraphrase (`assets/queries/paraphrases.jsonl`) whose
     /// labels the scene has, on top of `queries` [false].
     pub paraphrases: bool,
+    /// Also evaluate instance and room goals drawn from the scene's ground truth ("the lamp
+    /// next to the bed", "the plant in the bedroom", "go to the kitchen";
+    /// [`super::instance_and_room_queries`], drawn by `seed`) [false].
+    pub instance_and_room_goals: bool,
     /// Starts per query (random free positions) [3].
     pub starts_per_query: usize,
     /// ObjectNav success radius: the final waypoint within this distance of the surface of an
@@ -70,6 +75,7 @@ impl Default for HarnessConfig {
             min_goal_fraction: 0.1,
             queries: Vec::new(),
             paraphrases: false,
+            instance_and_room_goals: false,
             starts_per_query: 3,
             success_radius_m: 1.0,
             start_margin_m: 0.15,
@@ -187,14 +193,54 @@ pub fn resolve_queries(
             }
         }
     }
+    if config.instance_and_room_goals {
+        let drawn = instance_and_room_queries(scene, config.seed, StructuredQueryCounts::default());
+        for q in drawn {
+            let known = specs
+                .iter()
+                .any(|s| s.text.trim().eq_ignore_ascii_case(q.text.trim()));
+            if !known {
+                specs.push(q);
+            }
+        }
+    }
+    let mut room_kinds: Vec<String> = scene.rooms.iter().map(|r| r.kind()).collect();
+    room_kinds.sort();
+    room_kinds.dedup();
     specs
         .into_iter()
         .map(|s| {
             let targets = s.resolve(&labels).map_err(&scene_error)?;
+            let near = match &s.near {
+                Some(near) => QuerySpec::with_labels(s.text.clone(), near.clone())
+                    .resolve(&labels)
+                    .map_err(|m| scene_error(format!("`near`: {m}")))?,
+                None => Vec::new(),
+            };
+            let room = match &s.room {
+                Some(r) => {
+                    let r = r.trim().to_lowercase();
+                    if !room_kinds.contains(&r) {
+                        return Err(scene_error(format!(
+                            "query `{}`: room kind `{r}` is not in the scene (rooms: {})",
+                            s.text,
+                            if room_kinds.is_empty() {
+                                "none".to_string()
+                            } else {
+                                room_kinds.join(", ")
+                            }
+                        )));
+                    }
+                    Some(r)
+                }
+                None => None,
+            };
             Ok(ResolvedQuery {
-                paraphrase: is_paraphrase(&s.text, &targets),
+                paraphrase: !s.is_room_goal() && is_paraphrase(&s.text, &targets),
                 text: s.text,
                 labels: targets,
+                near,
+                room,
             })
         })
         .collect()

@@ -15,14 +15,16 @@ use crate::plan::{
     GridPlanner, GridPlannerConfig, Planner, Traversability,
 };
 use crate::progress::Progress;
-use crate::scene::{GroundTruth, Scene};
+use crate::scene::{GroundTruth, Scene, SceneRoom};
 use crate::sensor::free_space_grid;
 
 use super::config::{HarnessConfig, resolve_queries};
 use super::error::EvalError;
 use super::metrics::{path_collisions, spl};
 use super::plot::{PlotData, QueryPlot};
+use super::queries::QueryGoal;
 use super::report::{FirstContact, HarnessReport, PairRecord, PlanRecord, PlannerRow, QueryRecord};
+use super::structured_queries::target_instances;
 
 /// Length of the pieces paths are swept in, metres.
 const SWEEP_PIECE_M: f32 = 0.1;
@@ -45,7 +47,16 @@ struct QueryTarget {
     labels: Vec<String>,
     /// Whether the text names none of `labels`.
     paraphrase: bool,
-    truth: GroundTruth,
+    /// What success is judged against.
+    goal: QueryGoal,
+    /// The target objects' instance ids (a room goal's: none).
+    instance_ids: Vec<u32>,
+    /// A room goal's rooms (success: stopping inside one); empty otherwise.
+    rooms: Vec<SceneRoom>,
+    /// The room kind of a room goal or of an instance goal in a room.
+    room_kind: Option<String>,
+    /// The target objects' exact distance (`None` for a room goal).
+    truth: Option<GroundTruth>,
     /// Free cells of the geodesic grid from which the goal counts as reached.
     success_cells: Vec<Cell>,
 }
@@ -440,6 +451,9 @@ impl<F: DifferentiableField> Scorer<'_, F> {
             query: q.text.clone(),
             labels: q.labels.clone(),
             paraphrase: q.paraphrase,
+            goal: q.goal,
+            instance_ids: q.instance_ids.clone(),
+            room: q.room_kind.clone(),
             start: start.to_array(),
             geodesic_m: geodesic_m.is_finite().then_some(geodesic_m),
             plans,
@@ -529,8 +543,8 @@ impl<F: DifferentiableField> Scorer<'_, F> {
     }
 
     /// Whether a path ending at `end` (sampled at `points`) reached `q`: within the success
-    /// radius of its objects, where the robot fits, and connected to the start
-    /// (`geodesics`).
+    /// radius of its objects (inside one of a room goal's rooms), where the robot fits, and
+    /// connected to the start (`geodesics`).
     ///
     /// # Errors
     /// A physics failure.
@@ -541,11 +555,17 @@ impl<F: DifferentiableField> Scorer<'_, F> {
         points: &[Vec3],
         geodesics: &Grid2<f32>,
     ) -> Result<bool, EvalError> {
-        let near = points
-            .iter()
-            .map(|p| q.truth.distance(*p).distance_m())
-            .fold(f32::INFINITY, f32::min)
-            <= self.config.success_radius_m;
+        let near = match &q.truth {
+            _ if !q.rooms.is_empty() => q.rooms.iter().any(|r| r.contains(end)),
+            Some(truth) => {
+                points
+                    .iter()
+                    .map(|p| truth.distance(*p).distance_m())
+                    .fold(f32::INFINITY, f32::min)
+                    <= self.config.success_radius_m
+            }
+            None => false,
+        };
         let fits = !self
             .space
             .physics
@@ -555,8 +575,9 @@ impl<F: DifferentiableField> Scorer<'_, F> {
     }
 }
 
-/// The queries with their targets (see [`resolve_queries`]): the objects with the query's
-/// labels, and the free cells within the success radius of them.
+/// The queries with their targets (see [`resolve_queries`]): the objects a query means (every
+/// object of its labels, or one instance, [`target_instances`]) and the free cells within the
+/// success radius of them; for a room goal, its rooms and the free cells inside them.
 fn query_targets(
     scene: &Scene,
     scene_name: &str,
@@ -566,13 +587,47 @@ fn query_targets(
 ) -> Result<Vec<QueryTarget>, EvalError> {
     let mut out = Vec::new();
     for q in resolve_queries(scene, scene_name, config)? {
-        let matched = q.labels;
+        let goal = q.goal();
+        let ids = target_instances(scene, &q);
+        if goal == QueryGoal::Room {
+            let rooms: Vec<SceneRoom> = scene
+                .rooms
+                .iter()
+                .filter(|r| Some(r.kind()) == q.room)
+                .cloned()
+                .collect();
+            let success_cells = (0..geo.data.len())
+                .map(|i| geo.cell_of_index(i))
+                .filter(|&c| geo.is_free(c) && rooms.iter().any(|r| r.contains(geo.cell_center(c))))
+                .collect();
+            out.push(QueryTarget {
+                text: q.text,
+                labels: q.labels,
+                paraphrase: false,
+                goal,
+                instance_ids: Vec::new(),
+                rooms,
+                room_kind: q.room,
+                truth: None,
+                success_cells,
+            });
+            continue;
+        }
         let objects: Vec<_> = scene
             .objects
             .iter()
-            .filter(|o| matched.contains(&o.label) && o.triangle_count() > 0)
+            .filter(|o| ids.contains(&o.instance_id) && o.triangle_count() > 0)
             .cloned()
             .collect();
+        if objects.is_empty() {
+            return Err(EvalError::Scene {
+                scene: scene_name.to_string(),
+                message: format!(
+                    "query `{}`: no object of {:?} is its target (near {:?}, room {:?})",
+                    q.text, q.labels, q.near, q.room
+                ),
+            });
+        }
         let bounds = Scene::from_objects(objects.clone()).bounds();
         let truth =
             GroundTruth::new(&Scene::from_objects(objects)).map_err(|e| EvalError::Scene {
@@ -585,9 +640,13 @@ fn query_targets(
         };
         out.push(QueryTarget {
             text: q.text,
-            labels: matched,
+            labels: q.labels,
             paraphrase: q.paraphrase,
-            truth,
+            goal,
+            instance_ids: ids,
+            rooms: Vec::new(),
+            room_kind: q.room,
+            truth: Some(truth),
             success_cells,
         });
     }
@@ -655,6 +714,10 @@ fn summarise(
                 label_spl: spl(&q.label_episodes),
                 paraphrase_success: success_rate(&q.paraphrase_episodes),
                 paraphrase_spl: spl(&q.paraphrase_episodes),
+                instance_success: success_rate(&q.instance_episodes),
+                instance_spl: spl(&q.instance_episodes),
+                room_success: success_rate(&q.room_episodes),
+                room_spl: spl(&q.room_episodes),
                 plan_time_s: p.mean_time_s,
                 max_plan_time_s: p.max_time_s,
                 build_time_s: build_times.get(i).copied().unwrap_or(0.0),
@@ -707,6 +770,10 @@ struct QueryTally {
     label_episodes: Vec<Episode>,
     /// Those of `episodes` whose text names none.
     paraphrase_episodes: Vec<Episode>,
+    /// Those of `episodes` of instance goals (not among the label and paraphrase ones).
+    instance_episodes: Vec<Episode>,
+    /// Those of `episodes` of room goals (not among the label and paraphrase ones).
+    room_episodes: Vec<Episode>,
 }
 
 impl QueryTally {
@@ -737,10 +804,11 @@ impl QueryTally {
                 let success = q.successes[i].unwrap_or(false);
                 let p = q.plans[i].length_m.unwrap_or(f32::INFINITY);
                 tally.episodes.push((success, l, p));
-                if q.paraphrase {
-                    tally.paraphrase_episodes.push((success, l, p));
-                } else {
-                    tally.label_episodes.push((success, l, p));
+                match (q.goal, q.paraphrase) {
+                    (QueryGoal::Instance, _) => tally.instance_episodes.push((success, l, p)),
+                    (QueryGoal::Room, _) => tally.room_episodes.push((success, l, p)),
+                    (QueryGoal::Category, true) => tally.paraphrase_episodes.push((success, l, p)),
+                    (QueryGoal::Category, false) => tally.label_episodes.push((success, l, p)),
                 }
             }
         }
@@ -906,6 +974,9 @@ mod tests {
             query: "the sofa".into(),
             labels: vec!["sofa".into()],
             paraphrase: false,
+            goal: QueryGoal::Category,
+            instance_ids: Vec::new(),
+            room: None,
             start: [0.0, 0.0],
             geodesic_m: Some(3.0),
             plans: vec![plan(Some(6.0), 0), plan(Some(2.0), 0)],
@@ -936,6 +1007,9 @@ mod tests {
             query: "somewhere to sit".into(),
             labels: vec!["sofa".into()],
             paraphrase: true,
+            goal: QueryGoal::Category,
+            instance_ids: Vec::new(),
+            room: None,
             start: [0.0, 0.0],
             geodesic_m: Some(2.0),
             plans: vec![plan(None, 0), plan(Some(2.0), 0)],
@@ -953,6 +1027,45 @@ mod tests {
         assert!((a.label_spl.unwrap() - 0.5).abs() < 1e-6);
         assert_eq!((a.paraphrase_spl, b.paraphrase_spl), (Some(0.0), Some(1.0)));
         assert!((a.spl.unwrap() - 0.25).abs() < 1e-6);
+        assert_eq!((a.instance_success, a.room_success), (None, None));
+
+        // An instance goal A reaches and a room goal B reaches: counted apart, never as
+        // label queries or paraphrases.
+        queries.push(QueryRecord {
+            query: "the lamp next to the bed".into(),
+            labels: vec!["lamp".into()],
+            paraphrase: false,
+            goal: QueryGoal::Instance,
+            instance_ids: vec![7],
+            room: None,
+            start: [0.0, 0.0],
+            geodesic_m: Some(2.0),
+            plans: vec![plan(Some(2.0), 0), plan(Some(2.0), 0)],
+            scores: vec![Some(0.5), Some(0.5)],
+            successes: vec![Some(true), Some(false)],
+        });
+        queries.push(QueryRecord {
+            query: "go to the kitchen".into(),
+            labels: Vec::new(),
+            paraphrase: false,
+            goal: QueryGoal::Room,
+            instance_ids: Vec::new(),
+            room: Some("kitchen".into()),
+            start: [0.0, 0.0],
+            geodesic_m: Some(1.0),
+            plans: vec![plan(Some(1.0), 0), plan(Some(1.0), 0)],
+            scores: vec![Some(0.5), Some(0.5)],
+            successes: vec![Some(false), Some(true)],
+        });
+        let rows = summarise_two(&pairs, &queries);
+        let (a, b) = (&rows[0], &rows[1]);
+        assert_eq!((a.label_success, b.label_success), (Some(1.0), Some(0.0)));
+        assert_eq!(
+            (a.instance_success, b.instance_success),
+            (Some(1.0), Some(0.0))
+        );
+        assert_eq!((a.room_success, b.room_success), (Some(0.0), Some(1.0)));
+        assert_eq!((a.success, b.success), (Some(0.5), Some(0.5)));
     }
 
     #[test]

@@ -7,7 +7,8 @@
 //! [`baseline_grid`] builds the baseline's occupancy grid from captured frames. Queries:
 //! [`QuerySpec`] (label queries and paraphrases with their target labels), queries files
 //! ([`read_queries`]), the shipped paraphrases ([`shipped_paraphrases`]) and a scene's query
-//! set ([`resolve_queries`]). Goal resolution alone: [`evaluate_resolution`] (queries with
+//! set ([`resolve_queries`]); instance and room goals from a scene's ground truth
+//! ([`instance_and_room_queries`]). Goal resolution alone: [`evaluate_resolution`] (queries with
 //! known labels through a [`crate::language::GoalResolver`]), [`label_plain_queries`].
 
 mod baseline_grid;
@@ -20,6 +21,7 @@ mod plot;
 mod queries;
 mod report;
 mod resolution;
+mod structured_queries;
 
 pub use self::baseline_grid::baseline_grid;
 pub use self::config::{HarnessConfig, resolve_queries};
@@ -32,8 +34,8 @@ pub use self::map_quality::{
 pub use self::metrics::{PathCollisions, path_collisions, spl};
 pub use self::plot::write_paths_png;
 pub use self::queries::{
-    HELDOUT_PARAPHRASES_PATH, PARAPHRASES_PATH, PhrasingSet, QueryLine, QuerySpec, ResolvedQuery,
-    is_paraphrase, object_labels, parse_queries, read_queries, shipped_paraphrases,
+    HELDOUT_PARAPHRASES_PATH, PARAPHRASES_PATH, PhrasingSet, QueryGoal, QueryLine, QuerySpec,
+    ResolvedQuery, is_paraphrase, object_labels, parse_queries, read_queries, shipped_paraphrases,
     shipped_phrasings,
 };
 pub use self::report::{
@@ -41,4 +43,8 @@ pub use self::report::{
 };
 pub use self::resolution::{
     ResolutionCounts, ResolutionRecord, ResolutionReport, evaluate_resolution, label_plain_queries,
+};
+pub use self::structured_queries::{
+    NEAR_MARGIN_M, NEAR_MAX_M, StructuredQueryCounts, instance_and_room_queries, instances_in_room,
+    nearest_instance, target_instances,
 };

@@ -71,10 +71,21 @@ pub struct QuerySpec {
     /// Labels of the objects that satisfy it [none: the scene's labels the text contains].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub labels: Option<Vec<String>>,
-    /// What kind of phrasing it is (`synonym`, `use`, `description`, `misspelling`, `label`),
-    /// for reports broken down by kind [none].
+    /// What kind of phrasing it is (`synonym`, `use`, `description`, `misspelling`, `label`,
+    /// `instance`, `room`), for reports broken down by kind [none].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kind: Option<String>,
+    /// An instance goal's anchor labels: the target is the one object of `labels` whose
+    /// bounds centre lies nearest (floor plane) to an object of these ("the lamp next to the
+    /// bed": `labels` `["lamp"]`, `near` `["bed"]`) [none].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near: Option<Vec<String>>,
+    /// A room kind (`kitchen`, `living room`, as [`crate::scene::SceneRoom::kind`] gives it):
+    /// with `labels`, the targets are those objects inside a room of this kind ("the plant in
+    /// the bedroom"); without, the goal is the room itself, reached by stopping inside it
+    /// ("go to the kitchen") [none].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub room: Option<String>,
 }
 
 /// The object form of a [`QuerySpec`].
@@ -86,6 +97,22 @@ struct QuerySpecObject {
     labels: Option<Vec<String>>,
     #[serde(default)]
     kind: Option<String>,
+    #[serde(default)]
+    near: Option<Vec<String>>,
+    #[serde(default)]
+    room: Option<String>,
+}
+
+impl From<QuerySpecObject> for QuerySpec {
+    fn from(o: QuerySpecObject) -> Self {
+        Self {
+            text: o.text.trim().to_string(),
+            labels: o.labels,
+            kind: o.kind,
+            near: o.near,
+            room: o.room,
+        }
+    }
 }
 
 /// A string or an object (serde's untagged choice, with a message saying what was expected).
@@ -95,11 +122,7 @@ impl<'de> Deserialize<'de> for QuerySpec {
         match value {
             serde_json::Value::String(text) => Ok(Self::new(text)),
             other => serde_json::from_value::<QuerySpecObject>(other)
-                .map(|o| Self {
-                    text: o.text,
-                    labels: o.labels,
-                    kind: o.kind,
-                })
+                .map(Self::from)
                 .map_err(|e| {
                     serde::de::Error::custom(format!(
                         "expected a query: a string or {{\"text\": \"...\", \"labels\": \
@@ -129,6 +152,8 @@ impl QuerySpec {
             text: text.into(),
             labels: None,
             kind: None,
+            near: None,
+            room: None,
         }
     }
 
@@ -141,7 +166,51 @@ impl QuerySpec {
             text: text.into(),
             labels: Some(labels.into_iter().map(Into::into).collect()),
             kind: None,
+            near: None,
+            room: None,
         }
+    }
+
+    /// An instance goal: the object of `labels` nearest an object of `near` (see
+    /// [`Self::near`]), of kind `instance`.
+    pub fn instance(
+        text: impl Into<String>,
+        labels: impl IntoIterator<Item = impl Into<String>>,
+        near: impl IntoIterator<Item = impl Into<String>>,
+    ) -> Self {
+        Self {
+            near: Some(near.into_iter().map(Into::into).collect()),
+            kind: Some("instance".into()),
+            ..Self::with_labels(text, labels)
+        }
+    }
+
+    /// The objects of `labels` inside a room of kind `room` ("the plant in the bedroom"), of
+    /// kind `instance`.
+    pub fn in_room(
+        text: impl Into<String>,
+        labels: impl IntoIterator<Item = impl Into<String>>,
+        room: impl Into<String>,
+    ) -> Self {
+        Self {
+            room: Some(room.into()),
+            kind: Some("instance".into()),
+            ..Self::with_labels(text, labels)
+        }
+    }
+
+    /// A room goal: stop inside a room of kind `room` ("go to the kitchen"), of kind `room`.
+    pub fn room(text: impl Into<String>, room: impl Into<String>) -> Self {
+        Self {
+            room: Some(room.into()),
+            kind: Some("room".into()),
+            ..Self::new(text)
+        }
+    }
+
+    /// Whether it is a room goal (a room and no labels).
+    pub fn is_room_goal(&self) -> bool {
+        self.room.is_some() && self.labels.is_none()
     }
 
     /// What is wrong with it, if anything: an empty text, an empty label list or label.
@@ -158,7 +227,24 @@ impl QuerySpec {
                 "query `{}`: expected non-empty labels, found an empty one",
                 self.text
             )),
-            _ => None,
+            _ => match (&self.near, &self.room) {
+                (Some(_), _) if self.labels.is_none() => Some(format!(
+                    "query `{}`: `near` needs the target's `labels`",
+                    self.text
+                )),
+                (Some(n), _) if n.is_empty() || n.iter().any(|l| l.trim().is_empty()) => Some(
+                    format!("query `{}`: expected non-empty labels in `near`", self.text),
+                ),
+                (Some(_), Some(_)) => Some(format!(
+                    "query `{}`: give `near` or `room`, not both",
+                    self.text
+                )),
+                (_, Some(r)) if r.trim().is_empty() => Some(format!(
+                    "query `{}`: expected a room kind in `room`, found an empty one",
+                    self.text
+                )),
+                _ => None,
+            },
         }
     }
 
@@ -173,6 +259,9 @@ impl QuerySpec {
             return Err(p);
         }
         let listing = || scene_labels.join(", ");
+        if self.is_room_goal() {
+            return Ok(Vec::new());
+        }
         match &self.labels {
             Some(given) => {
                 let mut out: Vec<String> = Vec::with_capacity(given.len());
@@ -266,14 +355,10 @@ pub fn parse_queries(text: &str, path: &Path) -> Result<Vec<QueryLine>, EvalErro
             let o: QuerySpecObject = serde_json::from_str(trimmed).map_err(|e| {
                 error(format!(
                     "expected a JSON object {{\"text\": \"...\", \"labels\": [\"...\"]}} \
-                     (labels and kind optional): {e}"
+                     (labels, kind, near and room optional): {e}"
                 ))
             })?;
-            QuerySpec {
-                text: o.text.trim().to_string(),
-                labels: o.labels,
-                kind: o.kind,
-            }
+            QuerySpec::from(o)
         } else {
             QuerySpec::new(trimmed)
         };
@@ -366,6 +451,35 @@ pub struct ResolvedQuery {
     pub labels: Vec<String>,
     /// Whether the text names none of them (see [`is_paraphrase`]).
     pub paraphrase: bool,
+    /// An instance goal's anchor labels (see [`QuerySpec::near`]); empty otherwise.
+    pub near: Vec<String>,
+    /// The room kind of a room goal or of an instance goal in a room (see
+    /// [`QuerySpec::room`]).
+    pub room: Option<String>,
+}
+
+impl ResolvedQuery {
+    /// What its success is judged against.
+    pub fn goal(&self) -> QueryGoal {
+        match (&self.room, self.near.is_empty(), self.labels.is_empty()) {
+            (Some(_), _, true) => QueryGoal::Room,
+            (Some(_), _, false) | (None, false, _) => QueryGoal::Instance,
+            (None, true, _) => QueryGoal::Category,
+        }
+    }
+}
+
+/// What a query's success is judged against.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QueryGoal {
+    /// Any object of its labels (ObjectNav).
+    #[default]
+    Category,
+    /// One object, or those inside one kind of room (GOAT-Bench's instance goals).
+    Instance,
+    /// A kind of room: stopping inside one.
+    Room,
 }
 
 #[cfg(test)]

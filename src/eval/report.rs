@@ -12,6 +12,7 @@ use crate::math::Vec2;
 use super::config::HarnessConfig;
 use super::error::EvalError;
 use super::plot::{PlotData, write_pictures};
+use super::queries::QueryGoal;
 
 /// One planner's plan in one episode.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -64,6 +65,16 @@ pub struct QueryRecord {
     /// Whether its text names none of `labels` (a paraphrase, "a place to take a nap") rather
     /// than one of them (a label query, "the bed").
     pub paraphrase: bool,
+    /// What its success is judged against: any object of `labels`, one instance, or a room.
+    #[serde(default)]
+    pub goal: QueryGoal,
+    /// An instance goal's target objects (instance ids); empty for other goals.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub instance_ids: Vec<u32>,
+    /// The room kind of a room goal, or of an instance goal in a room ("the plant in the
+    /// bedroom").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub room: Option<String>,
     /// Start `(x, y)`, metres.
     pub start: [f32; 2],
     /// Geodesic distance to the nearest success position, metres.
@@ -108,6 +119,18 @@ pub struct PlannerRow {
     pub paraphrase_success: Option<f64>,
     /// SPL on the paraphrases.
     pub paraphrase_spl: Option<f64>,
+    /// Success rate on the instance goals ("the lamp next to the bed": that lamp only).
+    #[serde(default)]
+    pub instance_success: Option<f64>,
+    /// SPL on the instance goals.
+    #[serde(default)]
+    pub instance_spl: Option<f64>,
+    /// Success rate on the room goals ("go to the kitchen": stopping inside one).
+    #[serde(default)]
+    pub room_success: Option<f64>,
+    /// SPL on the room goals.
+    #[serde(default)]
+    pub room_spl: Option<f64>,
     /// Mean planning time, seconds.
     pub plan_time_s: f64,
     /// Longest planning time, seconds.
@@ -213,13 +236,16 @@ impl HarnessReport {
                 r.build_time_s
             );
         }
-        let paraphrases = self.queries.iter().filter(|q| q.paraphrase).count();
+        let of_goal = |goal: QueryGoal| self.queries.iter().filter(move |q| q.goal == goal);
+        let paraphrases = of_goal(QueryGoal::Category)
+            .filter(|q| q.paraphrase)
+            .count();
         s += "\n## Open vocabulary: label queries and paraphrases\n\n";
         s += &format!(
             "Success and SPL as above, split into {} label-query episodes (the text names a \
              target label, \"the bed\") and {} paraphrase episodes (it names none, \"a place \
              to take a nap\").\n\n",
-            self.queries.len() - paraphrases,
+            of_goal(QueryGoal::Category).count() - paraphrases,
             paraphrases
         );
         s += "| planner | label success | label SPL | paraphrase success | paraphrase SPL |\n|---|---|---|---|---|\n";
@@ -232,6 +258,31 @@ impl HarnessReport {
                 fmt_opt(r.paraphrase_success, 3),
                 fmt_opt(r.paraphrase_spl, 3)
             );
+        }
+        let (instances, rooms) = (
+            of_goal(QueryGoal::Instance).count(),
+            of_goal(QueryGoal::Room).count(),
+        );
+        if instances + rooms > 0 {
+            s += "\n## Instance and room goals\n\n";
+            s += &format!(
+                "{instances} instance-goal episodes (one object by its relation to another or \
+                 to a room, \"the lamp next to the bed\", \"the plant in the bedroom\": \
+                 success is stopping within the success radius of that object) and {rooms} \
+                 room-goal episodes (\"go to the kitchen\": success is stopping inside a room \
+                 of that kind).\n\n"
+            );
+            s += "| planner | instance success | instance SPL | room success | room SPL |\n|---|---|---|---|---|\n";
+            for r in self.planners.iter().filter(|r| r.success.is_some()) {
+                s += &format!(
+                    "| {} | {} | {} | {} | {} |\n",
+                    r.name,
+                    fmt_opt(r.instance_success, 3),
+                    fmt_opt(r.instance_spl, 3),
+                    fmt_opt(r.room_success, 3),
+                    fmt_opt(r.room_spl, 3)
+                );
+            }
         }
         s += "\n## Pictures\n\n- `pairs.png`: the first pairs, every planner's path on the true free space.\n";
         for (i, q) in self.plot.query_plots.iter().enumerate() {

@@ -70,8 +70,12 @@ pub struct GroundTruthField {
     truth: GroundTruth,
     /// Per object: (label, description, truth of that object alone).
     objects: Vec<(String, Option<String>, GroundTruth)>,
+    /// Per object of `objects`: its instance id.
+    instance_ids: Vec<u32>,
     /// Lower-cased, trimmed query text -> lower-cased target labels.
     query_labels: HashMap<String, Vec<String>>,
+    /// Lower-cased, trimmed query text -> the instance ids it means (an instance goal).
+    query_instances: HashMap<String, Vec<u32>>,
 }
 
 impl std::fmt::Debug for GroundTruthField {
@@ -90,10 +94,12 @@ impl GroundTruthField {
     pub fn new(scene: &Scene) -> Result<Self, crate::scene::SceneError> {
         let truth = GroundTruth::new(scene)?;
         let mut objects = Vec::new();
+        let mut instance_ids = Vec::new();
         for o in &scene.objects {
             if o.triangle_count() == 0 {
                 continue;
             }
+            instance_ids.push(o.instance_id);
             objects.push((
                 o.label.clone(),
                 o.description.clone(),
@@ -103,8 +109,19 @@ impl GroundTruthField {
         Ok(Self {
             truth,
             objects,
+            instance_ids,
             query_labels: HashMap::new(),
+            query_instances: HashMap::new(),
         })
+    }
+
+    /// Tells the field the objects the query `text` means by instance id (an instance goal,
+    /// "the lamp next to the bed"): it then matches those objects only. Takes precedence over
+    /// [`Self::with_query_labels`] for the same text.
+    pub fn with_query_instances(mut self, text: &str, ids: impl IntoIterator<Item = u32>) -> Self {
+        self.query_instances
+            .insert(text.trim().to_lowercase(), ids.into_iter().collect());
+        self
     }
 
     /// Tells the field the target labels of the query `text` (case-insensitive): it then
@@ -131,11 +148,21 @@ impl GroundTruthField {
         &self.truth
     }
 
-    /// The objects matching `query`: for a query told its labels
+    /// The objects matching `query`: for a query told its instances
+    /// ([`Self::with_query_instances`]), those; for a query told its labels
     /// ([`Self::with_query_labels`]), those with one of them; otherwise those whose label is
     /// contained in the query ("go to the refrigerator" matches "refrigerator") or equals it.
     fn matching(&self, query: &str) -> Vec<&GroundTruth> {
         let q = query.to_lowercase();
+        if let Some(ids) = self.query_instances.get(q.trim()) {
+            return self
+                .objects
+                .iter()
+                .zip(&self.instance_ids)
+                .filter(|(_, id)| ids.contains(id))
+                .map(|((_, _, t), _)| t)
+                .collect();
+        }
         let told = self.query_labels.get(q.trim());
         self.objects
             .iter()

@@ -8,6 +8,8 @@
 //!   robot occupies and the map's observed free space; what the grid planners read.
 //! - [`GradientPlanner`]: the grid path optimised with Adam through a [`DifferentiableField`]
 //!   (the paper's four losses).
+//! - [`map_instances`]: a map's objects as instances, behind instance goals ("the lamp next to
+//!   the bed") and room goals ("go to the kitchen") on a map.
 
 mod baseline;
 mod differentiable;
@@ -17,6 +19,7 @@ mod gradient_planner;
 mod grid_planner;
 mod grid_search;
 mod planner;
+mod structured_goal;
 mod trained_field;
 mod traversability;
 
@@ -30,6 +33,9 @@ pub use self::gradient_planner::{
 pub use self::grid_planner::{GridPlanner, GridPlannerConfig};
 pub(crate) use self::grid_search::free_cell;
 pub use self::planner::{Goal, PlannedPath, Planner};
+pub use self::structured_goal::{
+    INSTANCE_LINK_M, INSTANCE_MIN_SAMPLES, MapInstance, map_instances,
+};
 pub use self::traversability::{
     CellEvidence, Footprint, RaisedFloorConfig, Traversability, TraversabilityConfig,
     TraversabilityStats,

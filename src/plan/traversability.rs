@@ -27,6 +27,7 @@ use crate::math::{Vec2, Vec3};
 
 use super::error::PlanError;
 use super::field::SceneField;
+use super::structured_goal::structured_scores;
 use crate::map::Vocabulary;
 
 /// Settings of the fine traversability grid. Defaults in brackets.
@@ -584,6 +585,12 @@ impl SurfaceSemantics {
                 _ => field.similarity(samples, query),
             },
             Self::Classified { vocabulary, scores } => {
+                let embed = |text: &str| field.query_embedding(text).transpose();
+                if let Some(structured) =
+                    structured_scores(query, samples, vocabulary, scores, &embed)?
+                {
+                    return Ok(structured);
+                }
                 let label = query_embedding()?
                     .as_deref()
                     .and_then(|q| vocabulary.decode_text(query, q))

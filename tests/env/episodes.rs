@@ -366,3 +366,99 @@ fn an_episode_scene_elsewhere_is_found_under_scenes_dir_or_named_in_the_error() 
         [ep.start_pose().x.to_bits(), ep.start_pose().y.to_bits()]
     );
 }
+
+#[test]
+fn instance_and_room_goals_are_written_by_id_and_room_and_replay_as_such() {
+    let texts: Vec<String> = [
+        "the nightstand by the sofa",
+        "the trash can in the kitchen",
+        "go to the kitchen",
+        "the sofa",
+    ]
+    .iter()
+    .map(|t| t.to_string())
+    .collect();
+    let mut env = apartment_env(0);
+    let set = EpisodeSet::generate_for_goals(&mut env, &texts, 8, 5).unwrap();
+    assert_eq!(set.len(), 8);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("goals.json.gz");
+    set.write(&path).unwrap();
+    let back = EpisodeSet::read(&path).unwrap();
+    assert!(back == set);
+    let mut sampled = apartment_env(0);
+    let mut replayed = apartment_env(7);
+    for ep in &back.episodes {
+        let text = ep.goal_text().unwrap().to_string();
+        let opts = ResetOptions {
+            goal: Some(text.clone()),
+            ..Default::default()
+        };
+        let (_, drawn) = sampled.reset(ep.info.seed, &opts).unwrap();
+        let want = sampled.goal().unwrap().clone();
+        match text.as_str() {
+            "the nightstand by the sofa" | "the trash can in the kitchen" => {
+                // One object of its category: named by id, kept in the episode's own goals.
+                assert_eq!(ep.goal_object_id, Some(want.instance_ids[0]), "{text}");
+                assert_eq!(want.instance_ids.len(), 1);
+                assert_eq!(ep.goal_room, None);
+                assert_eq!(
+                    ep.goals.iter().map(|g| g.object_id).collect::<Vec<_>>(),
+                    want.instance_ids
+                );
+            }
+            "go to the kitchen" => {
+                assert_eq!(
+                    (ep.goal_object_id, ep.goal_room.as_deref()),
+                    (None, Some("kitchen"))
+                );
+                assert_eq!(ep.object_category, "kitchen");
+                assert!(ep.goals.is_empty() && !want.rooms.is_empty());
+            }
+            _ => {
+                assert_eq!((ep.goal_object_id, ep.goal_room.as_deref()), (None, None));
+                assert!(ep.goals.is_empty() && !back.goals_of(ep).is_empty());
+            }
+        }
+        // The replay scores the same object or room, whatever the goal text would resolve to
+        // with another encoder.
+        let mut no_text = ep.clone();
+        no_text.instruction = None;
+        let (_, info) = replayed
+            .reset(
+                None,
+                &ResetOptions {
+                    episode: Some(EpisodeChoice::Episode(Box::new(no_text))),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+        let got = replayed.goal().unwrap();
+        assert_eq!(got.instance_ids, want.instance_ids, "{text}");
+        assert_eq!(got.rooms, want.rooms, "{text}");
+        assert_eq!(info.distance_to_goal_m, drawn.distance_to_goal_m, "{text}");
+    }
+    // An id of another category, a room the scene lacks: errors naming the field.
+    let mut bad = back.episodes[0].clone();
+    bad.object_category = "sofa".into();
+    let replay = |ep: &usanet::env::NavEpisode, env: &mut NavEnv| {
+        env.reset(
+            None,
+            &ResetOptions {
+                episode: Some(EpisodeChoice::Episode(Box::new(ep.clone()))),
+                ..Default::default()
+            },
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+    };
+    let e = replay(&bad, &mut replayed);
+    assert!(e.contains("goal_object_id"), "{e}");
+    let mut bad = back.episodes[2].clone();
+    bad.object_category = "garage".into();
+    bad.goal_room = Some("garage".into());
+    let e = replay(&bad, &mut replayed);
+    assert!(e.contains("goal_room") && e.contains("garage"), "{e}");
+    assert!(EpisodeSet::generate_for_goals(&mut env, &[], 1, 0).is_err());
+}

@@ -477,3 +477,232 @@ fn the_oracle_reaches_a_paraphrase_told_its_labels_and_the_report_splits_success
         serde_json::json!({"text": "a place to take a nap", "labels": ["bed"]})
     );
 }
+
+#[test]
+fn instance_and_room_goals_are_drawn_from_the_truth_and_the_oracle_reaches_them() {
+    use usanet::eval::{QueryGoal, target_instances};
+    let scene = crate::plan::structured::bedroom_and_kitchen();
+    let lamps: Vec<u32> = scene
+        .objects
+        .iter()
+        .filter(|o| o.label == "lamp")
+        .map(|o| o.instance_id)
+        .collect();
+    let config = HarnessConfig {
+        pairs: 0,
+        starts_per_query: 2,
+        seed: 9,
+        queries: vec![QuerySpec::new("the table")],
+        instance_and_room_goals: true,
+        grid_cells_m: vec![0.1],
+        with_gradient: false,
+        ..HarnessConfig::default()
+    };
+    let queries = resolve_queries(&scene, "bedroom_and_kitchen", &config).unwrap();
+    let texts: Vec<&str> = queries.iter().map(|q| q.text.as_str()).collect();
+    // The bedroom lamp is 1.7 m from the bed, the kitchen one 6.0 m: one near-goal, the lamp
+    // by the bed (the counter is 2.2 m from its lamp, beyond NEAR_MAX_M; the table 1.95 m,
+    // with a narrower margin than the bed's). Each lamp is the one in its room; two rooms.
+    let near: Vec<_> = queries.iter().filter(|q| !q.near.is_empty()).collect();
+    assert_eq!(near.len(), 1, "{texts:?}");
+    assert_eq!(
+        (near[0].labels.as_slice(), near[0].near.as_slice()),
+        (&["lamp".to_string()][..], &["bed".to_string()][..])
+    );
+    assert_eq!(target_instances(&scene, near[0]), [lamps[0]]);
+    let in_room: Vec<_> = queries
+        .iter()
+        .filter(|q| q.goal() == QueryGoal::Instance && q.room.is_some())
+        .collect();
+    assert!(!in_room.is_empty(), "{texts:?}");
+    for q in &in_room {
+        let expected = if q.room.as_deref() == Some("bedroom") {
+            lamps[0]
+        } else {
+            lamps[1]
+        };
+        assert_eq!(target_instances(&scene, q), [expected], "{}", q.text);
+    }
+    let mut rooms: Vec<&str> = queries
+        .iter()
+        .filter(|q| q.goal() == QueryGoal::Room)
+        .filter_map(|q| q.room.as_deref())
+        .collect();
+    rooms.sort_unstable();
+    assert_eq!(rooms, ["bedroom", "kitchen"], "{texts:?}");
+    // The same seed draws the same goals; the texts name what they ask for.
+    let again = resolve_queries(&scene, "bedroom_and_kitchen", &config).unwrap();
+    assert_eq!(again, queries);
+    assert!(
+        near[0].text.contains("lamp") && near[0].text.contains("bed"),
+        "{}",
+        near[0].text
+    );
+
+    // The oracle, told each goal's objects, reaches every one; the report counts them apart.
+    let mut field = GroundTruthField::new(&scene).unwrap();
+    for q in &queries {
+        field = match q.goal() {
+            QueryGoal::Category => field.with_query_labels(&q.text, &q.labels),
+            _ => field.with_query_instances(&q.text, target_instances(&scene, q)),
+        };
+    }
+    let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
+    let baseline = free_space_grid(&physics, 0.1, 0.05).unwrap();
+    let inputs = HarnessInputs {
+        scene_name: "bedroom_and_kitchen".into(),
+        scene: &scene,
+        map: &field,
+        baseline_grid: &baseline,
+    };
+    let report = run_harness(&inputs, &config, &usanet::progress::Silent).unwrap();
+    let grid = report.row("grid 10 cm").unwrap();
+    assert_eq!(grid.instance_success, Some(1.0), "{:?}", report.queries);
+    assert_eq!(grid.room_success, Some(1.0), "{:?}", report.queries);
+    assert_eq!(grid.label_success, Some(1.0));
+    assert_eq!(grid.collision_rate, 0.0);
+    let md = report.markdown();
+    assert!(
+        md.contains("## Instance and room goals") && md.contains("instance success"),
+        "{md}"
+    );
+
+    // Success is that object's: a path ending by the other lamp fails the near-goal. The
+    // oracle told the wrong lamp ends there, and the report scores it a failure.
+    let mut wrong = GroundTruthField::new(&scene).unwrap();
+    for q in &queries {
+        wrong = match q.goal() {
+            QueryGoal::Instance if q.room.is_none() => {
+                wrong.with_query_instances(&q.text, [lamps[1]])
+            }
+            QueryGoal::Category => wrong.with_query_labels(&q.text, &q.labels),
+            _ => wrong.with_query_instances(&q.text, target_instances(&scene, q)),
+        };
+    }
+    let inputs = HarnessInputs {
+        map: &wrong,
+        ..inputs
+    };
+    let report = run_harness(&inputs, &config, &usanet::progress::Silent).unwrap();
+    let near_records: Vec<_> = report
+        .queries
+        .iter()
+        .filter(|q| q.goal == QueryGoal::Instance && q.room.is_none())
+        .collect();
+    assert_eq!(near_records.len(), 2);
+    assert!(
+        near_records.iter().all(|q| q.successes[1] == Some(false)),
+        "{near_records:?}"
+    );
+}
+
+#[test]
+fn bad_instance_and_room_goals_name_the_query_and_what_was_expected() {
+    let scene = crate::plan::structured::bedroom_and_kitchen();
+    let run = |q: QuerySpec| {
+        let config = HarnessConfig {
+            queries: vec![q],
+            ..HarnessConfig::default()
+        };
+        resolve_queries(&scene, "s", &config)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let e = run(QuerySpec::room("go to the garage", "garage"));
+    assert!(
+        e.contains("`garage`") && e.contains("bedroom, kitchen"),
+        "{e}"
+    );
+    let e = run(QuerySpec::instance(
+        "the lamp by the piano",
+        ["lamp"],
+        ["piano"],
+    ));
+    assert!(e.contains("`near`") && e.contains("piano"), "{e}");
+    let e =
+        serde_json::from_str::<HarnessConfig>(r#"{"queries": [{"text": "x", "near": ["bed"]}]}"#)
+            .unwrap()
+            .validate()
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("`near` needs the target's `labels`"), "{e}");
+    // Without rooms, no room goals are drawn.
+    let plain = crate::sensor::trajectory::two_rooms();
+    let drawn = usanet::eval::instance_and_room_queries(&plain, 0, Default::default());
+    assert!(drawn.iter().all(|q| q.room.is_none()), "{drawn:?}");
+}
+
+#[test]
+fn goals_drawn_in_generated_houses_single_out_their_object_and_name_real_rooms() {
+    use usanet::eval::{NEAR_MARGIN_M, NEAR_MAX_M, QueryGoal, target_instances};
+    use usanet::scene::generate::{GeneratorConfig, Preset, generate};
+    let (mut near, mut rooms) = (0, 0);
+    for (preset, seed) in [
+        (Preset::Apartment, 41),
+        (Preset::House, 42),
+        (Preset::Office, 43),
+    ] {
+        let scene = generate(&GeneratorConfig::new(preset, seed))
+            .unwrap()
+            .to_scene();
+        let config = HarnessConfig {
+            instance_and_room_goals: true,
+            seed,
+            ..HarnessConfig::default()
+        };
+        let queries = resolve_queries(&scene, "generated", &config).unwrap();
+        let centre = |id: u32| {
+            let o = scene.objects.iter().find(|o| o.instance_id == id).unwrap();
+            let (lo, hi) = o.bounds().unwrap();
+            (0.5 * (lo + hi)).truncate()
+        };
+        for q in queries.iter().filter(|q| !q.near.is_empty()) {
+            near += 1;
+            // Recomputed here from the objects: the target is within NEAR_MAX_M of an anchor
+            // and every other object of its label is NEAR_MARGIN_M farther.
+            let ids = target_instances(&scene, q);
+            assert_eq!(ids.len(), 1, "{}", q.text);
+            let to_anchor = |id: u32| {
+                scene
+                    .objects
+                    .iter()
+                    .filter(|o| q.near.contains(&o.label))
+                    .map(|o| {
+                        let (lo, hi) = o.bounds().unwrap();
+                        (0.5 * (lo + hi)).truncate().distance(centre(id))
+                    })
+                    .fold(f32::INFINITY, f32::min)
+            };
+            let d = to_anchor(ids[0]);
+            assert!(d <= NEAR_MAX_M, "{}: {d} m", q.text);
+            for o in scene
+                .objects
+                .iter()
+                .filter(|o| q.labels.contains(&o.label) && o.instance_id != ids[0])
+            {
+                assert!(
+                    to_anchor(o.instance_id) >= d + NEAR_MARGIN_M - 1e-4,
+                    "{}",
+                    q.text
+                );
+            }
+            assert!(
+                q.text.contains(&q.labels[0]) && q.text.contains(&q.near[0]),
+                "{}",
+                q.text
+            );
+        }
+        for q in queries.iter().filter(|q| q.goal() == QueryGoal::Room) {
+            rooms += 1;
+            let kind = q.room.as_deref().unwrap();
+            assert!(scene.rooms.iter().any(|r| r.kind() == kind), "{}", q.text);
+            assert!(
+                q.text.ends_with(kind) || q.text.ends_with("please"),
+                "{}",
+                q.text
+            );
+        }
+    }
+    assert!(near >= 3 && rooms >= 9, "near {near}, rooms {rooms}");
+}

@@ -13,6 +13,7 @@ use crate::sensor::trajectory::two_rooms;
 
 mod gradient;
 mod passages;
+pub(crate) mod structured;
 mod trained;
 mod traversability;
 

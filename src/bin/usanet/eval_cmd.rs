@@ -8,8 +8,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 use usanet::eval::{
-    HarnessConfig, HarnessInputs, baseline_grid, label_plain_queries, object_labels, read_queries,
-    resolve_queries, run_harness,
+    HarnessConfig, HarnessInputs, QueryGoal, baseline_grid, label_plain_queries, object_labels,
+    read_queries, resolve_queries, run_harness, target_instances,
 };
 use usanet::grid::OccupancyGrid;
 use usanet::language::{GoalResolver, ResolverConfig, scene_candidates};
@@ -145,6 +145,11 @@ pub struct EvalArgs {
     /// and SPL into label queries and paraphrases.
     #[arg(long)]
     paraphrases: bool,
+    /// Also evaluate instance and room goals drawn from the scene's ground truth ("the lamp
+    /// next to the bed", "the plant in the bedroom", "go to the kitchen"; rooms where the
+    /// scene knows them): success is reaching that object, or stopping inside that room.
+    #[arg(long)]
+    instance_and_room_goals: bool,
     /// Seed of the pairs and query starts.
     #[arg(long)]
     seed: Option<u64>,
@@ -185,6 +190,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     }
     if args.paraphrases {
         config.paraphrases = true;
+    }
+    if args.instance_and_room_goals {
+        config.instance_and_room_goals = true;
     }
     let scene = load_scene(&args.scene, args.name.as_deref())
         .with_context(|| format!("loading the scene {}", args.scene.display()))?;
@@ -245,7 +253,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             // The oracle scores each query by its target labels (a paraphrase names none).
             let mut field = GroundTruthField::new(&scene)?;
             for q in &queries {
-                field = field.with_query_labels(&q.text, &q.labels);
+                field = match q.goal() {
+                    QueryGoal::Category => field.with_query_labels(&q.text, &q.labels),
+                    _ => field.with_query_instances(&q.text, target_instances(&scene, q)),
+                };
             }
             let grid = capture_baseline_grid(&scene, &args.scene, &noise, &config.occupancy)?;
             let inputs = HarnessInputs {

@@ -65,8 +65,19 @@ impl NavEnv {
     /// # Errors
     /// As [`NavEnv::reset`].
     pub fn sample_episode(&mut self, seed: u64) -> Result<NavEpisode> {
+        self.sample_episode_with(seed, &ResetOptions::default())
+    }
+
+    /// [`Self::sample_episode`] with reset `options` (a goal text or label, as
+    /// `reset(Some(seed), options)` draws it; no scene or episode). An instance or room goal
+    /// ("the lamp next to the bed", "go to the kitchen") is written as such
+    /// ([`NavEpisode::goal_object_id`], [`NavEpisode::goal_room`]).
+    ///
+    /// # Errors
+    /// As [`NavEnv::reset`].
+    pub fn sample_episode_with(&mut self, seed: u64, options: &ResetOptions) -> Result<NavEpisode> {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        let (goal, goal_text, pose) = self.draw_episode(&ResetOptions::default())?;
+        let (goal, goal_text, pose) = self.draw_episode(options)?;
         let ctx = self.ctx.clone();
         // Scene paths canonical where they exist (as a written and read set holds them).
         let canonical = |p: &PathBuf| {
@@ -83,6 +94,7 @@ impl NavEnv {
             (Some(p), Some(n)) => (n.clone(), canonical(p)),
         };
         let floor_z = ctx.floor_z();
+        let (goal_object_id, goal_room) = ctx.goal_reference(&goal);
         Ok(NavEpisode {
             episode_id: seed.to_string(),
             scene_id,
@@ -99,6 +111,8 @@ impl NavEnv {
                 instruction_text: goal_text,
             }),
             goals: self.goals_of(&goal),
+            goal_object_id,
+            goal_room,
         })
     }
 

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::state::NavEnv;
+use crate::env::context::SceneContext;
 use crate::env::episodes::{EpisodeSet, IN_MEMORY_SCENE, NavEpisode};
 use crate::env::error::{EnvError, Result};
 use crate::env::goal::{EpisodeChoice, GoalClass, ResetOptions};
@@ -131,25 +132,62 @@ impl NavEnv {
             }
         }
         let ctx = self.ctx.clone();
-        let goal = match ctx.classes().iter().find(|c| c.label == ep.object_category) {
-            Some(c) => c.clone(),
-            None => {
-                let text = ep.goal_text().unwrap_or(&ep.object_category);
-                match ctx.class_for_text(text, &self.encoder) {
-                    Ok(c) if c.label == ep.object_category => c,
-                    _ => {
-                        return Err(EnvError::UnknownGoal {
-                            goal: ep.object_category.clone(),
-                            labels: ctx.labels().join(", "),
-                        });
-                    }
-                }
+        let unknown = |what: String| EnvError::UnknownGoal {
+            goal: what,
+            labels: ctx.labels().join(", "),
+        };
+        let is_label = ctx.classes().iter().any(|c| c.label == ep.object_category);
+        let goal = match (ep.goal_object_id, &ep.goal_room) {
+            (Some(id), _) => ctx
+                .instance_goal(id)
+                .filter(|g| g.label == ep.object_category)
+                .ok_or_else(|| {
+                    unknown(format!(
+                        "{} (goal_object_id {id}: no goal object of that category)",
+                        ep.object_category
+                    ))
+                })?,
+            (None, Some(kind)) if !is_label && *kind == ep.object_category => {
+                ctx.room_goal(kind).ok_or_else(|| {
+                    unknown(format!("{kind} (goal_room: the scene has no such room)"))
+                })?
             }
+            (None, Some(kind)) => ctx
+                .in_room_goal(std::slice::from_ref(&ep.object_category), kind)
+                .ok_or_else(|| {
+                    unknown(format!(
+                        "{} in the {kind} (goal_room: no such object in such a room)",
+                        ep.object_category
+                    ))
+                })?,
+            (None, None) => self.category_goal(&ctx, ep)?,
         };
         let text = match ep.goal_text() {
             Some(t) => t.to_string(),
             None => goal.sample_phrasing(&self.phrasings, &self.spec.task.templates, &mut self.rng),
         };
         Ok((goal, text, ep.start_pose()))
+    }
+
+    /// The goal class of a category episode: its `object_category`'s, or what its goal text
+    /// means when that is the category (a `a|b` union).
+    fn category_goal(&self, ctx: &SceneContext, ep: &NavEpisode) -> Result<GoalClass> {
+        Ok(
+            match ctx.classes().iter().find(|c| c.label == ep.object_category) {
+                Some(c) => c.clone(),
+                None => {
+                    let text = ep.goal_text().unwrap_or(&ep.object_category);
+                    match ctx.class_for_text(text, &self.encoder) {
+                        Ok(c) if c.label == ep.object_category => c,
+                        _ => {
+                            return Err(EnvError::UnknownGoal {
+                                goal: ep.object_category.clone(),
+                                labels: ctx.labels().join(", "),
+                            });
+                        }
+                    }
+                }
+            },
+        )
     }
 }

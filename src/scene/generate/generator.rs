@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::math::{Mat4, Quat, Vec3, z_up_from_y_up};
-use crate::scene::{Mesh, Scene, SceneObject};
+use crate::scene::{Mesh, Scene, SceneObject, SceneRoom};
 
 use super::error::GenerateError;
 use super::furniture::FurnitureKind;
@@ -120,7 +120,7 @@ impl GeneratedScene {
     }
 
     /// The whole scene in world coordinates: stage parts first (instance ids from 1), then
-    /// the objects in order. As a loader would report it for the written dataset,
+    /// the objects in order, with the layout's rooms. As a loader would report it for the written dataset,
     /// `world_from_object` maps the Y-up asset frame of the written GLB to the world (the
     /// instance pose after [`z_up_from_y_up`]).
     pub fn to_scene(&self) -> Scene {
@@ -156,7 +156,19 @@ impl GeneratedScene {
                 },
             )
             .collect();
-        Scene::from_objects(objects)
+        let mut scene = Scene::from_objects(objects);
+        // The rooms, as the written dataset's `user_defined.rooms` gives them to the loader.
+        scene.rooms = self
+            .layout
+            .rooms
+            .iter()
+            .map(|r| SceneRoom {
+                name: r.name.clone(),
+                min: r.rect.min,
+                max: r.rect.max,
+            })
+            .collect();
+        scene
     }
 
     /// Total triangles of stage and objects.
