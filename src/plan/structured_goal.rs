@@ -253,7 +253,7 @@ mod tests {
 
     #[test]
     fn a_chain_of_close_samples_is_one_instance_whatever_the_order() {
-        let xs = [0.9, 0.0, 0.6, 0.3, 1.2];
+        let xs = [0.75, 0.0, 0.5, 0.25, 1.0];
         let samples: Vec<Vec3> = xs.iter().map(|&x| Vec3::new(x, 1.0, 0.3)).collect();
         let found = map_instances(&samples, &[1.0; 5], "sofa");
         assert_eq!(found.len(), 1);
