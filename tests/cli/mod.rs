@@ -581,3 +581,89 @@ fn env_ids_are_found_as_the_python_package_finds_them() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("known ids"), "{err}");
 }
+
+#[test]
+fn episodes_of_instance_and_room_goals_are_written_with_their_object_and_room() {
+    let files = usanet::embed::ModelFiles::locate().ok();
+    if !files.is_some_and(|f| f.is_complete()) {
+        assert!(
+            std::env::var_os("USANET_REQUIRE_MODEL").is_none(),
+            "USANET_REQUIRE_MODEL is set but the MiniLM files are missing"
+        );
+        eprintln!("SKIPPED: MiniLM model files absent (run `usanet models fetch`)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out_file = dir.path().join("goals.json.gz");
+    let out = usanet()
+        .args([
+            "episodes",
+            "generate",
+            "--env",
+            "LangNav-v0",
+            "--count",
+            "6",
+            "--seed",
+            "2",
+        ])
+        .args([
+            "--goal",
+            "the trash can in the kitchen",
+            "--goal",
+            "go to the kitchen",
+        ])
+        .arg("--instance-and-room-goals")
+        .arg("--out")
+        .arg(&out_file)
+        .env_remove("USANET_ENVS_DIR")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let set = usanet::env::EpisodeSet::read(&out_file).unwrap();
+    assert_eq!(set.len(), 6);
+    let texts: Vec<&str> = set.episodes.iter().filter_map(|e| e.goal_text()).collect();
+    // The given texts first, then the drawn ones.
+    assert_eq!(
+        &texts[..2],
+        ["the trash can in the kitchen", "go to the kitchen"]
+    );
+    let can = &set.episodes[0];
+    assert_eq!(can.object_category, "trash can");
+    assert!(
+        can.goal_object_id.is_some() && can.goals.len() == 1,
+        "{can:?}"
+    );
+    let room = &set.episodes[1];
+    assert_eq!(
+        (room.object_category.as_str(), room.goal_room.as_deref()),
+        ("kitchen", Some("kitchen"))
+    );
+    // Drawn goals are instance or room goals too.
+    for ep in &set.episodes[2..] {
+        assert!(
+            ep.goal_object_id.is_some() || ep.goal_room.is_some(),
+            "{ep:?}"
+        );
+    }
+    let bad = usanet()
+        .args([
+            "episodes",
+            "generate",
+            "--env",
+            "LangNav-v0",
+            "--count",
+            "1",
+        ])
+        .args(["--goal", "xyzzy plugh"])
+        .arg("--out")
+        .arg(dir.path().join("bad.json.gz"))
+        .env_remove("USANET_ENVS_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("xyzzy"), "{err}");
+}
