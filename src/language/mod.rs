@@ -10,7 +10,8 @@
 //! - [`AffordanceLexicon`]: other names and uses of household objects (shipped in
 //!   `assets/lexicon/affordances.jsonl`), looked up by label or alias.
 //! - [`parse_relation`]: an instance goal's parts ("the lamp" next to "the bed").
-//! - [`room_asked_for`]: the room a request names ("go to the kitchen"), from [`ROOM_WORDS`].
+//! - [`room_asked_for`]: the room a request names ("go to the kitchen"), from [`ROOM_WORDS`];
+//!   [`RoomPrior`]: which objects stand in which room (`assets/lexicon/rooms.jsonl`).
 //! - [`words`], [`exact_spans`], [`typo_spans`]: how a text's words are read.
 
 mod error;
@@ -27,5 +28,5 @@ pub use self::resolver::{
     GoalCandidate, GoalResolver, LabelFeatures, LabelScore, MatchKind, Resolution, ResolverConfig,
     candidate_texts, nearest, scene_candidates,
 };
-pub use self::rooms::{ROOM_WORDS, room_asked_for};
+pub use self::rooms::{ROOM_WORDS, RoomEntry, RoomPrior, room_asked_for, shipped_prior};
 pub use self::words::{exact_spans, typo_spans, words};

@@ -9,16 +9,18 @@
 //! - an **instance goal** (a target that names its label, a relation and an anchor,
 //!   [`parse_relation`]) is the target instance whose centre lies nearest an anchor instance;
 //! - a room named as the anchor ("in the bedroom") or as the goal itself ("go to the kitchen",
-//!   [`room_asked_for`]) is read through the objects the text encoder puts nearest the room's
-//!   name (a bed for a bedroom; a stove, a fridge and a counter for a kitchen): the anchor's
-//!   instances are theirs, and a room goal is the instance with the most of them around it.
+//!   [`room_asked_for`]) is read through its typical objects (the shipped
+//!   [`crate::language::RoomPrior`]: a bed for a bedroom; a stove, an oven, a refrigerator for a
+//!   kitchen) that name labels of the map, else through the labels the text encoder puts
+//!   nearest the room's name: the anchor's instances are theirs, and a room goal is the
+//!   instance with the most of them around it.
 //!
 //! [`structured_scores`] gives the planner's per-sample scores for such a goal: the target's
 //! margins on the chosen instance only, so the usual peak search ends beside it.
 
 use std::collections::BTreeMap;
 
-use crate::language::{LabelScore, MatchKind, parse_relation, room_asked_for};
+use crate::language::{LabelScore, MatchKind, parse_relation, room_asked_for, shipped_prior};
 use crate::map::Vocabulary;
 use crate::math::{Vec2, Vec3};
 
@@ -153,7 +155,7 @@ pub(crate) fn structured_scores(
         && let Some(target) = named(&rank(&relation.target)?)
     {
         let anchors: Vec<(String, f32)> = match room_asked_for(&relation.anchor) {
-            Some(room) => room_labels(&rank(room)?),
+            Some(room) => room_reading(room, &rank)?,
             None => rank(&relation.anchor)?
                 .first()
                 .map(|s| vec![(s.label.clone(), s.score)])
@@ -186,7 +188,7 @@ pub(crate) fn structured_scores(
     if named(&rank(query)?).is_some() {
         return Ok(None);
     }
-    let labels = room_labels(&rank(room)?);
+    let labels = room_reading(room, &rank)?;
     let candidates: Vec<(MapInstance, f32)> = labels
         .iter()
         .flat_map(|(label, w)| instances(label).into_iter().map(move |m| (m, *w)))
@@ -206,6 +208,38 @@ pub(crate) fn structured_scores(
             _ => Some((d, m)),
         });
     Ok(chosen.map(|(_, m)| only_on(m, &vocabulary.margins(scores, &m.label))))
+}
+
+/// The map labels a room is read through, weighted: the labels its typical objects
+/// ([`crate::language::RoomPrior`]) name (by name or alias, a [`MatchKind::Name`] or typo),
+/// weighted from 1 down by 0.05 a place in the prior's order; for a room the prior does not
+/// know, or whose objects name no label of the map, [`room_labels`] of the room's name.
+///
+/// # Errors
+/// The encoder's, through `rank`.
+fn room_reading(
+    room: &str,
+    rank: &dyn Fn(&str) -> Result<Vec<LabelScore>, PlanError>,
+) -> Result<Vec<(String, f32)>, PlanError> {
+    let mut out: Vec<(String, f32)> = Vec::new();
+    if let Some(objects) = shipped_prior().and_then(|p| p.objects_of(room)) {
+        for (i, object) in objects.iter().enumerate() {
+            let ranking = rank(object)?;
+            let Some(best) = ranking
+                .first()
+                .filter(|s| matches!(s.kind, MatchKind::Name | MatchKind::Typo))
+            else {
+                continue;
+            };
+            if !out.iter().any(|(l, _)| *l == best.label) {
+                out.push((best.label.clone(), 1.0 - 0.05 * i as f32));
+            }
+        }
+    }
+    if out.is_empty() {
+        out = room_labels(&rank(room)?);
+    }
+    Ok(out)
 }
 
 /// The labels a room's name is read through: the best of `ranking` and those within
