@@ -311,7 +311,7 @@ fn train_houses_never_make_an_unseen_category_a_goal() {
 }
 
 #[test]
-fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
+fn val_and_test_houses_span_1_to_10_rooms_with_and_without_hallways_and_hold_every_category() {
     let h = HousesSpec::default();
     let categories: Vec<String> = usanet::scene::generate::semantic_classes()
         .into_iter()
@@ -321,8 +321,13 @@ fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
     for split in [HouseSplit::Val, HouseSplit::Test] {
         let mut rooms = BTreeSet::new();
         let mut houses_of = std::collections::BTreeMap::<String, usize>::new();
+        let (mut with_hallway, mut houses) = (0, 0);
         for id in h.houses(split, "t").unwrap().unwrap() {
             let s = id.generate().unwrap().stats();
+            assert!((1..=usanet::scene::generate::MAX_ROOMS).contains(&s.rooms));
+            assert!(s.hallways <= 1);
+            with_hallway += s.hallways;
+            houses += 1;
             rooms.insert(s.rooms);
             for c in s.categories {
                 *houses_of.entry(c).or_default() += 1;
@@ -331,6 +336,11 @@ fn val_and_test_houses_span_1_to_9_rooms_and_hold_every_category_in_5_houses() {
         assert!(
             rooms.contains(&1) && rooms.iter().any(|&r| r >= 9),
             "{split}: {rooms:?}"
+        );
+        // Some houses with a hallway (corridor), most without (kitchens, studios, many flats).
+        assert!(
+            with_hallway * 5 >= houses && with_hallway * 3 <= houses * 2,
+            "{split}: {with_hallway} of {houses} houses with a hallway"
         );
         for c in &categories {
             let n = houses_of.get(c).copied().unwrap_or(0);

@@ -165,6 +165,48 @@ fn every_room_is_reachable_by_the_robot() {
 }
 
 #[test]
+fn houses_with_a_hallway_are_reachable_along_it_from_the_rendered_geometry() {
+    use usanet::scene::generate::{RoomKind, hallway_clear_width_m};
+    let mut with = 0;
+    for seed in 0..50 {
+        let g = generate(&GeneratorConfig::new(Preset::House, seed)).unwrap();
+        let Some(h) = g
+            .layout
+            .rooms
+            .iter()
+            .position(|r| r.kind == RoomKind::Hallway)
+        else {
+            continue;
+        };
+        with += 1;
+        let rect = g.layout.rooms[h].rect;
+        let clear = hallway_clear_width_m(&rect, g.config.wall_thickness_m);
+        assert!((1.1..=1.6).contains(&clear), "house {seed}: {clear}");
+        // From the triangles: every room reached from the first, and the hallway reached
+        // from end to end, every cross-section (no furniture cuts it).
+        let reached = check_reachability(&g);
+        let interior = rect.inflated(-0.05);
+        let mut x = interior.min.x + ROBOT_RADIUS_M + 0.1;
+        while x < interior.max.x - ROBOT_RADIUS_M - 0.1 {
+            let near = reached
+                .iter()
+                .any(|c| (c.x - x).abs() <= CELL_M && c.y > interior.min.y && c.y < interior.max.y);
+            assert!(near, "house {seed}: the hallway is cut at x = {x}");
+            x += 0.1;
+        }
+        // Doors into the hallway from at least two other rooms.
+        let onto = g
+            .layout
+            .doors
+            .iter()
+            .filter(|d| d.rooms.contains(&h))
+            .count();
+        assert!(onto >= 2, "house {seed}: {onto} doors into the hallway");
+    }
+    assert!(with >= 30, "{with} of 50 houses with a hallway");
+}
+
+#[test]
 fn a_wall_without_a_door_would_be_caught() {
     // The check above must be able to fail: close one door with a solid wall piece.
     let mut g = generate(&GeneratorConfig::new(Preset::Kitchen, 3)).unwrap();

@@ -285,8 +285,9 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
     let col = |f: &dyn Fn(&usanet::scene::generate::SceneStats) -> f32| -> Vec<f32> {
         rows.iter().map(|(_, s)| f(s)).collect()
     };
-    let quantities: [(&str, Vec<f32>, f32, f32, usize); 5] = [
+    let quantities: [(&str, Vec<f32>, f32, f32, usize); 6] = [
         ("rooms", col(&|s| s.rooms as f32), 1.0, 1.0, 10),
+        ("hallways", col(&|s| s.hallways as f32), 0.0, 1.0, 2),
         ("floor_area_m2", col(&|s| s.floor_area_m2), 0.0, 20.0, 12),
         ("objects", col(&|s| s.objects as f32), 0.0, 10.0, 12),
         (
@@ -319,6 +320,32 @@ pub fn stats(args: StatsArgs) -> anyhow::Result<()> {
             .map(|(p, c)| format!("{p} {c}"))
             .collect::<Vec<_>>()
             .join(", ")
+    )?;
+    // Houses with a hallway (corridor), by preset.
+    let mut halls: BTreeMap<&str, (usize, usize)> = BTreeMap::new();
+    for (_, s) in &rows {
+        let e = halls.entry(s.preset).or_default();
+        e.0 += usize::from(s.hallways > 0);
+        e.1 += 1;
+    }
+    let with: usize = halls.values().map(|v| v.0).sum();
+    let rooms_with: Vec<usize> = rows
+        .iter()
+        .filter(|(_, s)| s.hallways > 0)
+        .map(|(_, s)| s.rooms)
+        .collect();
+    writeln!(
+        md,
+        "Houses with a hallway (a corridor other rooms open onto; counted among the rooms): {with} of {n} ({}){}\n",
+        halls
+            .iter()
+            .map(|(p, (w, k))| format!("{p} {w}/{k}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        match (rooms_with.iter().min(), rooms_with.iter().max()) {
+            (Some(lo), Some(hi)) => format!("; they have {lo} to {hi} rooms"),
+            _ => String::new(),
+        }
     )?;
     writeln!(
         md,

@@ -176,9 +176,10 @@ impl GeneratedScene {
 pub fn generate(config: &GeneratorConfig) -> Result<GeneratedScene, GenerateError> {
     config.validate()?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let hallway = config.preset.has_hallway(config.seed);
     let mut layout = None;
     for _ in 0..LAYOUT_ATTEMPTS {
-        let (size, kinds) = config.preset.program(&mut rng);
+        let (size, kinds) = config.preset.program(&mut rng, hallway);
         if let Ok(l) = Layout::generate(&mut rng, config, size, &kinds, MIN_ROOM_M) {
             layout = Some(l);
             break;

@@ -1,5 +1,7 @@
 //! Room layouts: a rectangular floor plan split into rooms (binary space partition), walls
-//! along the splits with door openings, one door per split so every room is connected.
+//! along the splits with door openings, one door per split so every room is connected; or,
+//! when the room kinds hold a [`RoomKind::Hallway`], a plan with a hallway that rows of rooms
+//! open onto ([`super::hallway`]).
 //!
 //! Entry points: [`Layout::generate`], [`Layout`], [`Room`], [`Door`], [`Rect`].
 //!
@@ -130,9 +132,11 @@ pub struct Layout {
     pub outer: Rect,
     /// The rooms; together they tile `outer`.
     pub rooms: Vec<Room>,
-    /// The walls: the four outer walls first, then one per split.
+    /// The walls: the four outer walls first, then the inner walls (one per split of the
+    /// partition; with a hallway also its long walls and those between the rooms along it).
     pub walls: Vec<Wall>,
-    /// The doors, one per split, so the rooms form a connected tree.
+    /// The doors, one fewer than the rooms, so the rooms form a connected tree (a wall may
+    /// hold several: a hallway's long wall holds a door to every room along it).
     pub doors: Vec<Door>,
 }
 
@@ -211,21 +215,22 @@ impl Wall {
 }
 
 /// A split made while partitioning: the new wall and the leaves on either side.
-struct Split {
+pub(super) struct Split {
     wall: Wall,
     side_a: Vec<usize>,
     side_b: Vec<usize>,
 }
 
 /// Margin between a door opening and the end of the wall stretch shared by its two rooms.
-const DOOR_MARGIN_M: f32 = 0.25;
+pub(super) const DOOR_MARGIN_M: f32 = 0.25;
 
 /// Why one partition attempt failed (the caller retries with fresh random draws).
 #[derive(Debug)]
 pub(crate) struct Retry;
 
 impl Layout {
-    /// One random layout for `rooms` (room kinds, largest first) in a plan of `size`.
+    /// One random layout for `rooms` (room kinds, largest first) in a plan of `size`; with a
+    /// [`RoomKind::Hallway`] among them, a plan with that hallway ([`super::hallway`]).
     ///
     /// Fails (to be retried with new random draws) when the rooms do not fit with at least
     /// `min_room_m` per side or two neighbouring rooms share too little wall for a door.
@@ -236,6 +241,9 @@ impl Layout {
         kinds: &[RoomKind],
         min_room_m: f32,
     ) -> Result<Layout, Retry> {
+        if kinds.contains(&RoomKind::Hallway) {
+            return super::hallway::generate(rng, config, size, kinds, min_room_m);
+        }
         let outer = Rect::new(Vec2::ZERO, size);
         let mut leaves = Vec::new();
         let mut splits = Vec::new();
@@ -247,108 +255,16 @@ impl Layout {
             &mut leaves,
             &mut splits,
         )?;
-        let mut walls = vec![
-            Wall {
-                along_x: true,
-                offset: 0.0,
-                from: 0.0,
-                to: size.x,
-            },
-            Wall {
-                along_x: true,
-                offset: size.y,
-                from: 0.0,
-                to: size.x,
-            },
-            Wall {
-                along_x: false,
-                offset: 0.0,
-                from: 0.0,
-                to: size.y,
-            },
-            Wall {
-                along_x: false,
-                offset: size.x,
-                from: 0.0,
-                to: size.y,
-            },
-        ];
+        let mut walls = outer_walls(size);
         let mut doors = Vec::new();
-        let need = config.door_width_m + 2.0 * DOOR_MARGIN_M;
-        for split in &splits {
-            let w = split.wall;
-            let mut candidates = Vec::new();
-            for &a in &split.side_a {
-                for &b in &split.side_b {
-                    let (ra, rb): (Rect, Rect) = (leaves[a], leaves[b]);
-                    let (touch_a, touch_b, lo, hi) = if w.along_x {
-                        (
-                            ra.max.y == w.offset,
-                            rb.min.y == w.offset,
-                            ra.min.x.max(rb.min.x),
-                            ra.max.x.min(rb.max.x),
-                        )
-                    } else {
-                        (
-                            ra.max.x == w.offset,
-                            rb.min.x == w.offset,
-                            ra.min.y.max(rb.min.y),
-                            ra.max.y.min(rb.max.y),
-                        )
-                    };
-                    if touch_a && touch_b && hi - lo >= need {
-                        candidates.push((a, b, lo, hi));
-                    }
-                }
-            }
-            if candidates.is_empty() {
-                return Err(Retry);
-            }
-            let (a, b, lo, hi) = candidates[rng.random_range(0..candidates.len())];
-            let half = config.door_width_m / 2.0 + DOOR_MARGIN_M;
-            let center = if hi - lo > 2.0 * half {
-                rng.random_range(lo + half..hi - half)
-            } else {
-                0.5 * (lo + hi)
-            };
-            walls.push(w);
-            doors.push(Door {
-                wall: walls.len() - 1,
-                center: (center * 100.0).round() / 100.0,
-                width: config.door_width_m,
-                rooms: [a, b],
-            });
-        }
+        split_doors(rng, config, &leaves, &splits, &mut walls, &mut doors)?;
         // Largest leaf gets the first (main) room kind, and so on.
-        let mut order: Vec<usize> = (0..leaves.len()).collect();
-        order.sort_by(|&i, &j| {
-            leaves[j]
-                .area()
-                .total_cmp(&leaves[i].area())
-                .then(i.cmp(&j))
-        });
         let mut assigned = vec![kinds[0]; leaves.len()];
-        for (rank, &leaf) in order.iter().enumerate() {
-            assigned[leaf] = kinds[rank];
-        }
-        let mut rooms = Vec::new();
-        for (i, rect) in leaves.iter().enumerate() {
-            let kind = assigned[i];
-            let same = assigned[..i].iter().filter(|&&k| k == kind).count();
-            let name = if same == 0 {
-                kind.name().to_string()
-            } else {
-                format!("{}_{}", kind.name(), same + 1)
-            };
-            rooms.push(Room {
-                kind,
-                name,
-                rect: *rect,
-            });
-        }
+        let all: Vec<usize> = (0..leaves.len()).collect();
+        assign_by_area(&leaves, &all, kinds, &mut assigned);
         Ok(Layout {
             outer,
-            rooms,
+            rooms: name_rooms(&leaves, &assigned),
             walls,
             doors,
         })
@@ -377,8 +293,144 @@ impl Layout {
     }
 }
 
+/// The four outer walls of a plan of `size` (south, north, west, east).
+pub(super) fn outer_walls(size: Vec2) -> Vec<Wall> {
+    vec![
+        Wall {
+            along_x: true,
+            offset: 0.0,
+            from: 0.0,
+            to: size.x,
+        },
+        Wall {
+            along_x: true,
+            offset: size.y,
+            from: 0.0,
+            to: size.x,
+        },
+        Wall {
+            along_x: false,
+            offset: 0.0,
+            from: 0.0,
+            to: size.y,
+        },
+        Wall {
+            along_x: false,
+            offset: size.x,
+            from: 0.0,
+            to: size.y,
+        },
+    ]
+}
+
+/// One wall per split and one door in it between two leaves on either side that share at
+/// least a door and its margins of that wall (drawn at random among such pairs).
+pub(super) fn split_doors<R: Rng>(
+    rng: &mut R,
+    config: &GeneratorConfig,
+    leaves: &[Rect],
+    splits: &[Split],
+    walls: &mut Vec<Wall>,
+    doors: &mut Vec<Door>,
+) -> Result<(), Retry> {
+    let need = config.door_width_m + 2.0 * DOOR_MARGIN_M;
+    for split in splits {
+        let w = split.wall;
+        let mut candidates = Vec::new();
+        for &a in &split.side_a {
+            for &b in &split.side_b {
+                let (ra, rb): (Rect, Rect) = (leaves[a], leaves[b]);
+                let (touch_a, touch_b, lo, hi) = if w.along_x {
+                    (
+                        ra.max.y == w.offset,
+                        rb.min.y == w.offset,
+                        ra.min.x.max(rb.min.x),
+                        ra.max.x.min(rb.max.x),
+                    )
+                } else {
+                    (
+                        ra.max.x == w.offset,
+                        rb.min.x == w.offset,
+                        ra.min.y.max(rb.min.y),
+                        ra.max.y.min(rb.max.y),
+                    )
+                };
+                if touch_a && touch_b && hi - lo >= need {
+                    candidates.push((a, b, lo, hi));
+                }
+            }
+        }
+        if candidates.is_empty() {
+            return Err(Retry);
+        }
+        let (a, b, lo, hi) = candidates[rng.random_range(0..candidates.len())];
+        walls.push(w);
+        doors.push(Door {
+            wall: walls.len() - 1,
+            center: door_center(rng, config, lo, hi),
+            width: config.door_width_m,
+            rooms: [a, b],
+        });
+    }
+    Ok(())
+}
+
+/// A random door centre on the shared stretch `[lo, hi]` of a wall, keeping the door and its
+/// margins on it (the middle when the stretch is just long enough), rounded to 1 cm.
+pub(super) fn door_center<R: Rng>(rng: &mut R, config: &GeneratorConfig, lo: f32, hi: f32) -> f32 {
+    let half = config.door_width_m / 2.0 + DOOR_MARGIN_M;
+    let center = if hi - lo > 2.0 * half {
+        rng.random_range(lo + half..hi - half)
+    } else {
+        0.5 * (lo + hi)
+    };
+    (center * 100.0).round() / 100.0
+}
+
+/// Gives the leaves `of` (indices into `leaves`) the `kinds` in order of decreasing area (ties
+/// by index): the largest leaf the first kind, and so on.
+pub(super) fn assign_by_area(
+    leaves: &[Rect],
+    of: &[usize],
+    kinds: &[RoomKind],
+    assigned: &mut [RoomKind],
+) {
+    let mut order = of.to_vec();
+    order.sort_by(|&i, &j| {
+        leaves[j]
+            .area()
+            .total_cmp(&leaves[i].area())
+            .then(i.cmp(&j))
+    });
+    for (&leaf, &kind) in order.iter().zip(kinds) {
+        assigned[leaf] = kind;
+    }
+}
+
+/// The rooms of `leaves` with their kinds, named `<kind>` and then `<kind>_2`, `<kind>_3`.
+pub(super) fn name_rooms(leaves: &[Rect], assigned: &[RoomKind]) -> Vec<Room> {
+    leaves
+        .iter()
+        .zip(assigned)
+        .enumerate()
+        .map(|(i, (rect, &kind))| {
+            let same = assigned[..i].iter().filter(|&&k| k == kind).count();
+            let name = if same == 0 {
+                kind.name().to_string()
+            } else {
+                format!("{}_{}", kind.name(), same + 1)
+            };
+            Room {
+                kind,
+                name,
+                rect: *rect,
+            }
+        })
+        .collect()
+}
+
 /// Splits `rect` into `n` leaves, appending them to `leaves` and the splits to `splits`.
-fn partition<R: Rng>(
+pub(super) fn partition<R: Rng>(
     rng: &mut R,
     rect: Rect,
     n: usize,

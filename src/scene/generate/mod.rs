@@ -13,6 +13,7 @@
 mod error;
 mod furniture;
 mod generator;
+mod hallway;
 mod layout;
 mod palette;
 mod parts;
@@ -26,10 +27,11 @@ mod writer;
 pub use self::error::GenerateError;
 pub use self::furniture::{Furniture, FurnitureKind};
 pub use self::generator::{GeneratedObject, GeneratedScene, StagePart, generate, semantic_classes};
+pub use self::hallway::{HALLWAY_CLEAR_M, HALLWAY_MIN_ASPECT, hallway_clear_width_m};
 pub use self::layout::{Door, Layout, Rect, Room, Wall};
 pub use self::palette::Color;
 pub use self::placement::Placed;
-pub use self::preset::{GeneratorConfig, Preset, RoomKind};
+pub use self::preset::{GeneratorConfig, MAX_ROOMS, Preset, RoomKind};
 pub use self::primitives::{
     append, box_centered, cuboid, cylinder_between, cylinder_z, ellipsoid, frustum_between,
     rotate_z, sphere, torus, translate,

@@ -137,6 +137,8 @@ const GRID_CELL_M: f32 = 0.05;
 const APPROACH_M: f32 = 0.5;
 /// Random positions tried per piece.
 const TRIES: usize = 30;
+/// What a hallway's furniture leaves clear across it beyond the robot's diameter, metres.
+pub const HALLWAY_PASSAGE_M: f32 = 0.2;
 
 struct Furnisher<'a, R: Rng> {
     rng: &'a mut R,
@@ -657,6 +659,7 @@ impl<R: Rng> Furnisher<'_, R> {
             RoomKind::MeetingRoom => self.meeting_room(room),
             RoomKind::BreakRoom => self.break_room(room),
             RoomKind::Laundry => self.laundry(room),
+            RoomKind::Hallway => self.hallway(room),
         }
     }
 
@@ -846,6 +849,39 @@ impl<R: Rng> Furnisher<'_, R> {
         self.some(room, K::PottedPlant, 0.6, 1);
     }
 
+    /// A hallway holds at most a few shallow pieces against one of its long walls (a shoe
+    /// rack, a plant, a lamp, a bin), none in front of a door, each leaving at least
+    /// [`HALLWAY_PASSAGE_M`] beyond the robot's diameter clear across the hallway (one wall
+    /// only, so no two pieces face each other across it).
+    fn hallway(&mut self, room: usize) {
+        use FurnitureKind as K;
+        let interior = self.interior(room);
+        let along_x = interior.size().x >= interior.size().y;
+        let clear = interior.size().min_element();
+        let max_depth = clear - 2.0 * self.config.robot_radius_m - HALLWAY_PASSAGE_M;
+        let sides = if along_x {
+            [Side::South, Side::North]
+        } else {
+            [Side::West, Side::East]
+        };
+        let side = sides[usize::from(self.rng.random_bool(0.5))];
+        for (kind, p) in [
+            (K::ShoeRack, 0.6),
+            (K::PottedPlant, 0.5),
+            (K::Lamp, 0.3),
+            (K::TrashCan, 0.2),
+        ] {
+            if !self.chance(p) {
+                continue;
+            }
+            let f = self.build(kind);
+            if f.size.y > max_depth {
+                continue;
+            }
+            let _ = self.against_wall(room, f, Some(side));
+        }
+    }
+
     /// Washing machines and laundry baskets, shelves, a bin, sometimes a bicycle.
     fn laundry(&mut self, room: usize) {
         use FurnitureKind as K;
@@ -894,7 +930,7 @@ mod tests {
     fn furnished(preset: Preset, seed: u64) -> (Layout, Vec<Placed>) {
         let config = GeneratorConfig::new(preset, seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (size, kinds) = config.preset.program(&mut rng);
+        let (size, kinds) = config.preset.program(&mut rng, preset.has_hallway(seed));
         let layout = loop {
             if let Ok(l) = Layout::generate(&mut rng, &config, size, &kinds, 2.4) {
                 break l;

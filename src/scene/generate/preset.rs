@@ -4,28 +4,41 @@
 
 use std::str::FromStr;
 
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::math::Vec2;
 
 use super::error::GenerateError;
 
+/// The most rooms a generated scene has, a hallway counted.
+pub const MAX_ROOMS: usize = 10;
+
+/// Salt of the stream that draws whether a scene has a hallway ([`Preset::has_hallway`]);
+/// chosen so the shipped scenes (`assets/`: apartment 1, kitchen 2, office 1) draw none.
+const HALLWAY_SALT: u64 = 0x4841_4c4c_5741_5955;
+
 /// What kind of place to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// An apartment of four or five rooms: living room, kitchen, bedroom(s), bathroom, study.
+    /// An apartment of four or five rooms: living room, kitchen, bedroom(s), bathroom, study;
+    /// about a third of them (see [`Preset::hallway_probability`]) also have a hallway the
+    /// bedrooms, bathroom and study open onto (five or six rooms, the hallway counted).
     #[default]
     Apartment,
     /// A kitchen with a dining room, sometimes a laundry room.
     Kitchen,
-    /// An office floor: open-plan office, meeting room, break room, sometimes a private office.
+    /// An office floor: open-plan office, meeting room, break room, sometimes a private office;
+    /// some offices have a corridor the meeting room, break room and private office open onto
+    /// (three to five rooms, the corridor counted).
     Office,
     /// A studio: one open-plan room, sometimes with a bathroom.
     Studio,
     /// A house of five to ten rooms: living room, kitchen, dining room, bedrooms, bathrooms,
-    /// sometimes a study and a laundry room.
+    /// sometimes a study and a laundry room; most houses have a hallway the bedrooms,
+    /// bathrooms, study and laundry open onto (the hallway is one of the ten rooms at most).
     House,
 }
 
@@ -50,15 +63,47 @@ impl Preset {
         }
     }
 
-    /// Random plan size (metres) and room kinds, largest room first.
-    pub(crate) fn program<R: Rng>(self, rng: &mut R) -> (Vec2, Vec<RoomKind>) {
+    /// The share of this preset's scenes with a hallway ([`RoomKind::Hallway`]): house 0.8,
+    /// apartment 0.35, office 0.4, kitchen and studio 0.
+    pub fn hallway_probability(self) -> f64 {
+        match self {
+            Preset::House => 0.8,
+            Preset::Apartment => 0.35,
+            Preset::Office => 0.4,
+            Preset::Kitchen | Preset::Studio => 0.0,
+        }
+    }
+
+    /// Whether the scene of `seed` has a hallway, drawn with
+    /// [`Preset::hallway_probability`] from a stream of its own (the seed salted), so the
+    /// draws of the plan and the furniture, and so every scene without a hallway, are what
+    /// they were before hallways existed.
+    pub fn has_hallway(self, seed: u64) -> bool {
+        let p = self.hallway_probability();
+        p > 0.0 && ChaCha8Rng::seed_from_u64(seed ^ HALLWAY_SALT).random_bool(p)
+    }
+
+    /// Random plan size (metres) and room kinds, largest room first; with `hallway`, the
+    /// kinds end with [`RoomKind::Hallway`] (counted as a room) and the plan is sized for it.
+    pub(crate) fn program<R: Rng>(self, rng: &mut R, hallway: bool) -> (Vec2, Vec<RoomKind>) {
+        let (size, mut kinds) = self.rooms(rng, hallway);
+        if hallway {
+            kinds.push(RoomKind::Hallway);
+        }
+        (size, kinds)
+    }
+
+    /// The plan size and the room kinds without the hallway.
+    fn rooms<R: Rng>(self, rng: &mut R, hallway: bool) -> (Vec2, Vec<RoomKind>) {
         let round = |v: f32| (v * 10.0).round() / 10.0;
+        // A hallway takes some 1.4 m across the plan: deeper plans leave the rooms their size.
+        let deeper = if hallway { 1.1 } else { 1.0 };
         match self {
             Preset::Apartment => {
                 let five = rng.random_bool(0.5);
                 let size = Vec2::new(
                     round(rng.random_range(9.5..12.0)),
-                    round(rng.random_range(7.0..8.8)),
+                    round(rng.random_range(7.0..8.8) * deeper),
                 );
                 let mut kinds = vec![RoomKind::LivingRoom, RoomKind::Bedroom, RoomKind::Kitchen];
                 if five {
@@ -87,7 +132,7 @@ impl Preset {
                 let four = rng.random_bool(0.5);
                 let size = Vec2::new(
                     round(rng.random_range(10.0..13.0)),
-                    round(rng.random_range(7.0..9.0)),
+                    round(rng.random_range(7.0..9.0) * deeper),
                 );
                 let mut kinds = vec![
                     RoomKind::OpenOffice,
@@ -124,8 +169,18 @@ impl Preset {
                     kinds.push(RoomKind::Laundry);
                 }
                 kinds.extend(std::iter::repeat_n(RoomKind::Bathroom, bathrooms));
-                // Some 11 m2 a room.
-                let area = 11.0 * kinds.len() as f32 * rng.random_range(0.95..1.2);
+                if hallway && kinds.len() == MAX_ROOMS {
+                    // The hallway is the tenth room: the laundry (or the study) gives way.
+                    let drop = [RoomKind::Laundry, RoomKind::Study]
+                        .into_iter()
+                        .find_map(|k| kinds.iter().position(|&x| x == k));
+                    if let Some(i) = drop {
+                        kinds.remove(i);
+                    }
+                }
+                // Some 11 m2 a room, the hallway counted as one.
+                let rooms = kinds.len() + usize::from(hallway);
+                let area = 11.0 * rooms as f32 * rng.random_range(0.95..1.2);
                 let aspect = rng.random_range(1.2..1.5);
                 let size = Vec2::new(round((area * aspect).sqrt()), round((area / aspect).sqrt()));
                 (size, kinds)
@@ -179,6 +234,9 @@ pub enum RoomKind {
     BreakRoom,
     /// Washing machine, shelf, trash can.
     Laundry,
+    /// A long narrow hallway (corridor) along the plan that other rooms open onto; at most a
+    /// shoe rack, a plant or a lamp against one of its long walls, so it stays passable.
+    Hallway,
 }
 
 impl RoomKind {
@@ -195,7 +253,17 @@ impl RoomKind {
             RoomKind::MeetingRoom => "meeting_room",
             RoomKind::BreakRoom => "break_room",
             RoomKind::Laundry => "laundry_room",
+            RoomKind::Hallway => "hallway",
         }
+    }
+
+    /// Whether the room belongs to the open, shared end of a plan with a hallway (living
+    /// room, kitchen, dining room, open-plan office) rather than along the hallway.
+    pub fn is_public(self) -> bool {
+        matches!(
+            self,
+            RoomKind::LivingRoom | RoomKind::Kitchen | RoomKind::DiningRoom | RoomKind::OpenOffice
+        )
     }
 }
 

@@ -1,5 +1,5 @@
-//! Dataset statistics of generated scenes, as ProcTHOR reports its houses': rooms, floor
-//! area, doors, objects, categories and distinct colours per scene ([`SceneStats`]).
+//! Dataset statistics of generated scenes, as ProcTHOR reports its houses': rooms, hallways,
+//! floor area, doors, objects, categories and distinct colours per scene ([`SceneStats`]).
 
 use std::collections::BTreeSet;
 
@@ -12,8 +12,10 @@ pub struct SceneStats {
     pub name: String,
     /// Its preset's name.
     pub preset: &'static str,
-    /// Rooms.
+    /// Rooms, hallways counted.
     pub rooms: usize,
+    /// Hallways (corridors, [`super::RoomKind::Hallway`]) among the rooms: 0 or 1.
+    pub hallways: usize,
     /// Floor area, the sum of the rooms' rectangles between wall centre lines, m².
     pub floor_area_m2: f32,
     /// Door openings.
@@ -45,6 +47,12 @@ impl GeneratedScene {
             name: self.name.clone(),
             preset: self.config.preset.name(),
             rooms: self.layout.rooms.len(),
+            hallways: self
+                .layout
+                .rooms
+                .iter()
+                .filter(|r| r.kind == super::RoomKind::Hallway)
+                .count(),
             floor_area_m2: self.layout.rooms.iter().map(|r| r.rect.area()).sum(),
             doors: self.layout.doors.len(),
             objects: self.objects.len(),
@@ -72,5 +80,10 @@ mod tests {
             s.floor_area_m2
         );
         assert!(s.colours >= 3);
+        assert_eq!(s.hallways, 0);
+        let seed = (0..20).find(|&s| Preset::House.has_hallway(s)).unwrap();
+        let h = generate(&GeneratorConfig::new(Preset::House, seed)).unwrap();
+        assert_eq!(h.stats().hallways, 1);
+        assert!(h.layout.rooms.iter().any(|r| r.name == "hallway"));
     }
 }
