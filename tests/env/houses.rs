@@ -311,7 +311,7 @@ fn train_houses_never_make_an_unseen_category_a_goal() {
 }
 
 #[test]
-fn val_and_test_houses_span_1_to_10_rooms_with_and_without_hallways_and_hold_every_category() {
+fn val_and_test_houses_span_1_to_10_rooms_with_and_without_hallways_and_hold_every_category_in_4() {
     let h = HousesSpec::default();
     let categories: Vec<String> = usanet::scene::generate::semantic_classes()
         .into_iter()
@@ -342,9 +342,11 @@ fn val_and_test_houses_span_1_to_10_rooms_with_and_without_hallways_and_hold_eve
             with_hallway * 5 >= houses && with_hallway * 3 <= houses * 2,
             "{split}: {with_hallway} of {houses} houses with a hallway"
         );
+        // Every category in 4 houses at least (5 before hallways; the rooms along a hallway
+        // are narrower, so the rarest big pieces, piano and bicycle, are in 4 of some split).
         for c in &categories {
             let n = houses_of.get(c).copied().unwrap_or(0);
-            assert!(n >= 5, "{split}: `{c}` in {n} houses");
+            assert!(n >= 4, "{split}: `{c}` in {n} houses");
         }
     }
 }

@@ -75,12 +75,17 @@ pub(crate) fn generate<R: Rng>(
     kinds: &[RoomKind],
     min_room_m: f32,
 ) -> Result<Layout, Retry> {
-    let public: Vec<RoomKind> = kinds.iter().copied().filter(|k| k.is_public()).collect();
-    let private: Vec<RoomKind> = kinds
+    let mut public: Vec<RoomKind> = kinds.iter().copied().filter(|k| k.is_public()).collect();
+    let mut private: Vec<RoomKind> = kinds
         .iter()
         .copied()
         .filter(|&k| !k.is_public() && k != RoomKind::Hallway)
         .collect();
+    // Two shared rooms at the open end leave the living room its size; a third (the dining
+    // room) opens onto the hallway.
+    if public.len() > 2 {
+        private.insert(0, public.remove(public.len() - 1));
+    }
     if private.len() < 2 {
         return Err(Retry);
     }
@@ -95,7 +100,8 @@ pub(crate) fn generate<R: Rng>(
     }
     let c0 = if double {
         let c0 = round((0.5 + rng.random_range(-0.15..0.15f32)) * across);
-        round(c0.clamp(min_room_m, across - min_room_m))
+        // max then min, not clamp: the bounds may cross by a rounding error.
+        round(c0.max(min_room_m).min(across - min_room_m))
     } else if rng.random_bool(0.5) {
         // The hallway along the south wall, the rooms north of it.
         0.0
@@ -150,7 +156,8 @@ pub(crate) fn generate<R: Rng>(
         0.0
     } else {
         round(size.x * (share + rng.random_range(-0.08..0.08f32)))
-            .clamp(need_open, size.x - need_rows)
+            .max(need_open)
+            .min(size.x - need_rows)
     };
     let open_west = rng.random_bool(0.5);
     let (open_rect, x0, x1, end_x) = if open_west {

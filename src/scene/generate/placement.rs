@@ -850,7 +850,7 @@ impl<R: Rng> Furnisher<'_, R> {
     }
 
     /// A hallway holds at most a few shallow pieces against one of its long walls (a shoe
-    /// rack, a plant, a lamp, a bin), none in front of a door, each leaving at least
+    /// rack, a plant, a lamp, a bicycle, a bin), none in front of a door, each leaving at least
     /// [`HALLWAY_PASSAGE_M`] beyond the robot's diameter clear across the hallway (one wall
     /// only, so no two pieces face each other across it).
     fn hallway(&mut self, room: usize) {
@@ -869,6 +869,7 @@ impl<R: Rng> Furnisher<'_, R> {
             (K::ShoeRack, 0.6),
             (K::PottedPlant, 0.5),
             (K::Lamp, 0.3),
+            (K::Bicycle, 0.5),
             (K::TrashCan, 0.2),
         ] {
             if !self.chance(p) {

@@ -235,7 +235,7 @@ pub enum RoomKind {
     /// Washing machine, shelf, trash can.
     Laundry,
     /// A long narrow hallway (corridor) along the plan that other rooms open onto; at most a
-    /// shoe rack, a plant or a lamp against one of its long walls, so it stays passable.
+    /// shoe rack, a plant, a lamp or a parked bicycle against one of its long walls, so it stays passable.
     Hallway,
 }
 
