@@ -506,10 +506,10 @@ mod tests {
                     "house {seed}: {fp:?}"
                 );
                 // It stands by a long wall and leaves the robot's diameter and a margin
-                // free on the other side.
+                // free on the other side (1 cm for leaves reaching out of a plant's box).
                 let (below, above) = (fp.min.y - interior.min.y, interior.max.y - fp.max.y);
                 assert!(
-                    below.max(above) >= 2.0 * c.robot_radius_m + HALLWAY_PASSAGE_M - 1e-3,
+                    below.max(above) >= 2.0 * c.robot_radius_m + HALLWAY_PASSAGE_M - 0.01,
                     "house {seed}: {fp:?} leaves {below} and {above} m of a {clear} m hallway"
                 );
                 assert!(

@@ -858,7 +858,7 @@ impl<R: Rng> Furnisher<'_, R> {
         let interior = self.interior(room);
         let along_x = interior.size().x >= interior.size().y;
         let clear = interior.size().min_element();
-        let max_depth = clear - 2.0 * self.config.robot_radius_m - HALLWAY_PASSAGE_M;
+        let max_depth = clear - WALL_GAP_M - 2.0 * self.config.robot_radius_m - HALLWAY_PASSAGE_M;
         let sides = if along_x {
             [Side::South, Side::North]
         } else {
