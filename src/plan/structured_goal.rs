@@ -118,6 +118,9 @@ pub fn map_instances(samples: &[Vec3], margins: &[f32], label: &str) -> Vec<MapI
     out
 }
 
+/// A text's embedding, `None` when the field has no encoder.
+pub(crate) type TextEmbedding<'a> = dyn Fn(&str) -> Result<Option<Vec<f32>>, PlanError> + 'a;
+
 /// The per-sample scores of `query` when it is an instance or a room goal: `margins` of the
 /// target's label on the chosen instance, `-inf` elsewhere; `None` when `query` is neither
 /// (or the map sees none of its target), so that it is read as a whole.
@@ -132,7 +135,7 @@ pub(crate) fn structured_scores(
     samples: &[Vec3],
     vocabulary: &Vocabulary,
     scores: &[f32],
-    embed: &dyn Fn(&str) -> Result<Option<Vec<f32>>, PlanError>,
+    embed: &TextEmbedding<'_>,
 ) -> Result<Option<Vec<f32>>, PlanError> {
     let Some(resolver) = vocabulary.resolver.as_deref() else {
         return Ok(None);

@@ -171,44 +171,74 @@ pub fn scan_trajectory(
     let free = free_space_grid(physics, config.cell_m, config.margin_m)?;
     // A doorway that fits the robot but not the robot with the full margin cuts the rooms
     // behind it off the scan (a fresh apartment lost two of its four rooms that way): when a
-    // thinner margin reaches clearly more of the floor, the scan plans on that grid, and falls
-    // back to the full margin if a motion there touches anything.
+    // thinner margin reaches clearly more of the floor, the scan plans on that grid. A gap the
+    // robot fits with a few centimetres to spare can still fall between the cells' centres
+    // (the trimesh apartment's kitchen, behind a 0.6 m gap beside a dog bed, was never
+    // scanned, so its fridge never reached the map): when half cells with the thin margin
+    // reach clearly more again, the scan plans on those. Each falls back to the coarser grid
+    // if a motion there touches anything.
+    let mut grids = vec![free];
     let thin_m = config.margin_m * THIN_MARGIN_SHARE;
     if thin_m < config.margin_m {
         let thin = free_space_grid(physics, config.cell_m, thin_m)?;
-        if cut_off_cells(&thin, &free) as f32 > free_count(&thin) as f32 * CUT_OFF_SHARE {
-            match plan_on(physics, thin, min_frames, config) {
-                Err(TrajectoryError::Collision { .. }) => {}
-                other => return other,
-            }
+        if reaches_clearly_more(&thin, &grids[0]) {
+            grids.push(thin);
         }
     }
-    plan_on(physics, free, min_frames, config)
+    let fine = free_space_grid(physics, config.cell_m * FINE_CELL_SHARE, thin_m)?;
+    if grids
+        .last()
+        .is_some_and(|coarse| reaches_clearly_more(&fine, coarse))
+    {
+        grids.push(fine);
+    }
+    while let Some(grid) = grids.pop() {
+        match plan_on(physics, grid, min_frames, config) {
+            Err(TrajectoryError::Collision { .. }) if !grids.is_empty() => {}
+            other => return other,
+        }
+    }
+    Err(TrajectoryError::NoFreeSpace {
+        radius_m: physics.robot().bounding_radius_m(),
+        margin_m: config.margin_m,
+    })
 }
 
 /// The share of [`ScanConfig::margin_m`] the thinner grid keeps (see [`scan_trajectory`]).
 const THIN_MARGIN_SHARE: f32 = 0.2;
 
-/// The share of the thinner grid's free cells that must be cut off from the full-margin
+/// The share of [`ScanConfig::cell_m`] the fine grid's cells take (see [`scan_trajectory`]).
+const FINE_CELL_SHARE: f32 = 0.5;
+
+/// The share of the thinner grid's free floor that must be cut off from the full-margin
 /// grid's region for the scan to plan on the thinner one.
 const CUT_OFF_SHARE: f32 = 0.05;
+
+/// Whether more than [`CUT_OFF_SHARE`] of `wide`'s free floor lies away from `narrow`'s.
+fn reaches_clearly_more(wide: &OccupancyGrid, narrow: &OccupancyGrid) -> bool {
+    cut_off_cells(wide, narrow) as f32 > free_count(wide) as f32 * CUT_OFF_SHARE
+}
 
 /// Free cells of a grid.
 fn free_count(grid: &OccupancyGrid) -> usize {
     grid.data.iter().filter(|b| !**b).count()
 }
 
-/// Free cells of `thin` with no free cell of `full` within two cells (the margins differ by
-/// less than a cell, so a cell farther than that lies in a room `full` does not reach).
+/// Free cells of `thin` with no free cell of `full` within two of `full`'s cells (the margins
+/// differ by less than a cell, so a cell farther than that lies in a room `full` does not
+/// reach); `thin`'s cells may be finer than `full`'s.
 fn cut_off_cells(thin: &OccupancyGrid, full: &OccupancyGrid) -> usize {
-    let near_full = |x: usize, y: usize| {
+    let near_full = |p: Vec2| {
+        let Some((x, y)) = full.cell_at(p) else {
+            return false;
+        };
         let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
         let (x1, y1) = ((x + 2).min(full.width - 1), (y + 2).min(full.height - 1));
         (y0..=y1).any(|j| (x0..=x1).any(|i| full.is_free((i, j))))
     };
     (0..thin.data.len())
         .map(|i| thin.cell_of_index(i))
-        .filter(|&c| thin.is_free(c) && !near_full(c.0, c.1))
+        .filter(|&c| thin.is_free(c) && !near_full(thin.cell_center(c)))
         .count()
 }
 

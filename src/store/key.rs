@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 /// Bump when the meaning of a stored artefact changes without a config change (a new capture
 /// or training algorithm), so that old entries are not reused.
-pub const STORE_FORMAT_VERSION: u32 = 4;
+pub const STORE_FORMAT_VERSION: u32 = 5;
 
 /// A hex sha256 naming one stored artefact.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
