@@ -46,5 +46,5 @@ pub use self::resolution::{
 };
 pub use self::structured_queries::{
     NEAR_MARGIN_M, NEAR_MAX_M, StructuredQueryCounts, instance_and_room_queries, instances_in_room,
-    nearest_instance, target_instances,
+    nearest_instance, oracle_field, target_instances,
 };

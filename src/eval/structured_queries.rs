@@ -268,3 +268,28 @@ pub fn target_instances(scene: &Scene, query: &super::queries::ResolvedQuery) ->
             .collect(),
     }
 }
+
+/// The exact scene as a field told what each of `queries` means, the oracle `usanet eval`
+/// runs without a map: a category goal its labels
+/// ([`crate::plan::GroundTruthField::with_query_labels`], so that a paraphrase scores), an
+/// instance or room goal its objects ([`target_instances`],
+/// [`crate::plan::GroundTruthField::with_query_instances`]).
+///
+/// # Errors
+/// When the scene has no triangles.
+pub fn oracle_field(
+    scene: &Scene,
+    queries: &[super::queries::ResolvedQuery],
+) -> Result<crate::plan::GroundTruthField, crate::scene::SceneError> {
+    use super::queries::QueryGoal;
+    let mut field = crate::plan::GroundTruthField::new(scene)?;
+    for q in queries {
+        field = match q.goal() {
+            QueryGoal::Category => field.with_query_labels(&q.text, &q.labels),
+            QueryGoal::Instance | QueryGoal::Room => {
+                field.with_query_instances(&q.text, target_instances(scene, q))
+            }
+        };
+    }
+    Ok(field)
+}

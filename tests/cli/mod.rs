@@ -584,13 +584,8 @@ fn env_ids_are_found_as_the_python_package_finds_them() {
 
 #[test]
 fn episodes_of_instance_and_room_goals_are_written_with_their_object_and_room() {
-    let files = usanet::embed::ModelFiles::locate().ok();
-    if !files.is_some_and(|f| f.is_complete()) {
-        assert!(
-            std::env::var_os("USANET_REQUIRE_MODEL").is_none(),
-            "USANET_REQUIRE_MODEL is set but the MiniLM files are missing"
-        );
-        eprintln!("SKIPPED: MiniLM model files absent (run `usanet models fetch`)");
+    // The env resolves the goal texts with MiniLM (a skip without it, a failure in CI).
+    if crate::embed::support::minilm().is_none() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

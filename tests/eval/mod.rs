@@ -540,13 +540,7 @@ fn instance_and_room_goals_are_drawn_from_the_truth_and_the_oracle_reaches_them(
     );
 
     // The oracle, told each goal's objects, reaches every one; the report counts them apart.
-    let mut field = GroundTruthField::new(&scene).unwrap();
-    for q in &queries {
-        field = match q.goal() {
-            QueryGoal::Category => field.with_query_labels(&q.text, &q.labels),
-            _ => field.with_query_instances(&q.text, target_instances(&scene, q)),
-        };
-    }
+    let field = usanet::eval::oracle_field(&scene, &queries).unwrap();
     let physics = PhysicsScene::new(&scene, RobotConfig::default()).unwrap();
     let baseline = free_space_grid(&physics, 0.1, 0.05).unwrap();
     let inputs = HarnessInputs {

@@ -8,14 +8,13 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 use usanet::eval::{
-    HarnessConfig, HarnessInputs, QueryGoal, baseline_grid, label_plain_queries, object_labels,
-    read_queries, resolve_queries, run_harness, target_instances,
+    HarnessConfig, HarnessInputs, baseline_grid, label_plain_queries, object_labels, oracle_field,
+    read_queries, resolve_queries, run_harness,
 };
 use usanet::grid::OccupancyGrid;
 use usanet::language::{GoalResolver, ResolverConfig, scene_candidates};
 use usanet::map::{MapRecipe, ScanSubject, TrainedMap};
 use usanet::physics::{PhysicsScene, RobotConfig};
-use usanet::plan::GroundTruthField;
 use usanet::scene::{Scene, load_scene};
 use usanet::sensor::{CaptureConfig, NoiseConfig, OccupancyConfig};
 use usanet::store::ArtefactStore;
@@ -251,13 +250,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         }
         None => {
             // The oracle scores each query by its target labels (a paraphrase names none).
-            let mut field = GroundTruthField::new(&scene)?;
-            for q in &queries {
-                field = match q.goal() {
-                    QueryGoal::Category => field.with_query_labels(&q.text, &q.labels),
-                    _ => field.with_query_instances(&q.text, target_instances(&scene, q)),
-                };
-            }
+            let field = oracle_field(&scene, &queries)?;
             let grid = capture_baseline_grid(&scene, &args.scene, &noise, &config.occupancy)?;
             let inputs = HarnessInputs {
                 scene_name: format!("{scene_name} (oracle: exact SDF)"),
